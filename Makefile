@@ -1,0 +1,59 @@
+# fem_hopper: set-up, tests, demo and benchmarks.
+#
+#   make demo   install what is missing, then run the paper's square p = 20 MN hopper
+#   make test   install what is missing, then run the test suite (CI calls this)
+#   make bench  performance studies (error against wall time), results in bench/results/
+#
+# Debian's python3-dolfinx only imports under the system interpreter, so the project's
+# .venv is made from /usr/bin/python3 with --system-site-packages and numpy is pinned to
+# Debian's version (a pip numpy 2.x breaks Debian's petsc4py).
+
+SHELL := /bin/bash
+VENV := .venv
+PY := $(VENV)/bin/python
+SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
+DEBIAN_PACKAGES := python3-dolfinx python3-gmsh python3-scipy python3-matplotlib \
+	python3-venv python3-pip python3-pytest python3-mpi4py python3-petsc4py \
+	openmpi-bin libgl1 libxrender1
+PIP_PACKAGES := pyvista ezdxf
+# OpenMPI refuses root without these; CI runs as root.
+export OMPI_ALLOW_RUN_AS_ROOT := 1
+export OMPI_ALLOW_RUN_AS_ROOT_CONFIRM := 1
+export OMPI_MCA_rmaps_base_oversubscribe := 1
+export MPLBACKEND := Agg
+
+.PHONY: all setup debian test demo bench clean
+
+all: test
+
+debian:
+	@missing=""; for p in $(DEBIAN_PACKAGES); do \
+	  dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q "install ok installed" || missing="$$missing $$p"; \
+	done; \
+	if [ -n "$$missing" ]; then \
+	  echo "installing Debian packages:$$missing"; \
+	  $(SUDO) apt-get update -q && \
+	  DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -q $$missing; \
+	fi
+
+$(VENV)/.installed: pyproject.toml | debian
+	/usr/bin/python3 -m venv --system-site-packages $(VENV)
+	/usr/bin/python3 -c "import numpy; print('numpy==' + numpy.__version__)" > $(VENV)/constraints.txt
+	$(PY) -m pip install -q -c $(VENV)/constraints.txt $(PIP_PACKAGES)
+	$(PY) -m pip install -q -c $(VENV)/constraints.txt --no-build-isolation --no-deps -e .
+	$(PY) -c "import dolfinx, petsc4py, gmsh, pyvista, fem_hopper; print('environment ok: dolfinx', dolfinx.__version__)"
+	touch $@
+
+setup: debian $(VENV)/.installed
+
+test: setup
+	$(PY) -m pytest -q -p no:cacheprovider tests
+
+demo: setup
+	$(PY) demos/radial_profiles.py --out results/radial
+
+bench: setup
+	for b in bench/bench_*.py; do $(PY) $$b || exit 1; done
+
+clean:
+	rm -rf $(VENV) results .pytest_cache

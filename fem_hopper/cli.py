@@ -1,0 +1,196 @@
+"""The ``fem-hopper`` command line (see ``contract.md``).
+
+Sub-commands:
+
+* ``radial``: the right-cone (Jenike-type) solution as JSON;
+* ``run``: a scene file to a results folder with ``summary.json``.
+
+Every failure the user can cause or meet (bad input, no solution, no convergence, a
+non-physical result) ends with one line ``fem-hopper: error: ...`` on stderr and exit
+status 2; nothing half-written is left looking like a result.
+"""
+
+import argparse
+import json
+import math
+import os
+import sys
+import tempfile
+import time
+
+from .errors import HopperError, InputError
+
+__all__ = ["main", "build_parser"]
+
+EXIT_FAILURE = 2
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (no usage dump) and exit status 2."""
+
+    def error(self, message):
+        raise InputError(f"{self.prog}: {message}")
+
+
+def _finite_float(text):
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"not a finite number: {text!r}")
+    return value
+
+
+def build_parser():
+    parser = _Parser(
+        prog="fem-hopper",
+        description="Steady slow granular flow through converging hoppers: similarity solutions "
+        "(stress ~ r, velocity ~ r^-2) for von Mises and Matsuoka-Nakai materials.",
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+
+    radial = sub.add_parser(
+        "radial",
+        help="radial solution in a right circular cone (paper Section 3)",
+        description="Radial (Jenike-type) similarity solution in the cone theta < theta_w: stresses "
+        "T_rr, T_rt, T_tt, T_pp at r = 1 (rho g = 1) and V_r normalised to V_r(0) = -1, as JSON.",
+    )
+    radial.add_argument("--model", choices=("vm", "mn"), required=True,
+                        help="von Mises (vm) or Matsuoka-Nakai (mn)")
+    radial.add_argument("--delta", type=_finite_float, required=True, metavar="DEG",
+                        help="angle of internal friction in degrees (mu = tan delta)")
+    radial.add_argument("--theta-w", type=_finite_float, required=True, metavar="DEG",
+                        help="wall half-angle of the cone in degrees")
+    radial.add_argument("--mu-w", type=_finite_float, required=True, metavar="MU",
+                        help="coefficient of wall friction")
+    radial.add_argument("--calibration", choices=("paper", "triaxial"), default="paper",
+                        help="Matsuoka-Nakai constant: paper 9(1+mu^2) (default) or triaxial 9+8mu^2")
+    radial.add_argument("--points", type=int, default=101, metavar="N",
+                        help="number of equispaced angles in the output (default 101)")
+    radial.add_argument("--json", default="-", metavar="FILE",
+                        help="write the JSON to FILE ('-' for stdout, the default)")
+
+    run = sub.add_parser(
+        "run",
+        help="solve a scene file and write a results folder",
+        description="Solve the hopper described by a scene (TOML) file and write DIR/summary.json "
+        "with probe values on the plane x3 = 1. Methods: auto (radial for vertical cones, else fe), "
+        "radial, spectral, fe.",
+    )
+    run.add_argument("scene", metavar="SCENE.toml", help="scene file (see contract.md)")
+    run.add_argument("--out", required=True, metavar="DIR", help="results folder")
+    run.add_argument("--method", choices=("auto", "radial", "spectral", "fe"),
+                     help="override solver.method")
+    run.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                     help="override a scene key, e.g. --set material.mu_w=0.25 (repeatable)")
+    run.add_argument("--petsc", metavar="OPTIONS",
+                     help="PETSc options for the fe method, e.g. \"-snes_monitor -ksp_type gmres\"")
+    run.add_argument("--quiet", action="store_true", help="no progress messages on stderr")
+    return parser
+
+
+# ---------------------------------------------------------------------------------
+def _write_json(data, path):
+    """Write JSON atomically: a reader never sees a half-written file."""
+    text = json.dumps(data, indent=1)
+    if path == "-":
+        sys.stdout.write(text + "\n")
+        return
+    directory = os.path.dirname(os.path.abspath(path))
+    os.makedirs(directory, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=directory, prefix=".tmp-", suffix=".json")
+    with os.fdopen(fd, "w") as f:
+        f.write(text + "\n")
+    os.replace(tmp, path)
+
+
+def _cmd_radial(args):
+    from .materials import make_material
+    from .radial import solve_radial
+
+    if args.points < 2:
+        raise InputError(f"--points = {args.points}: need at least 2")
+    if not (0.0 < args.theta_w < 90.0):
+        raise InputError(f"--theta-w = {args.theta_w:g}: wall half-angle must lie in (0, 90) degrees")
+    if args.mu_w < 0.0:
+        raise InputError(f"--mu-w = {args.mu_w:g}: wall friction must not be negative")
+    material = make_material(args.model, delta_deg=args.delta,
+                             calibration=args.calibration if args.model == "mn" else None)
+    t0 = time.perf_counter()
+    solution = solve_radial(material, math.radians(args.theta_w), args.mu_w)
+    seconds = time.perf_counter() - t0
+    out = {"model": args.model, "delta_deg": args.delta, "theta_w_deg": args.theta_w,
+           "mu_w": args.mu_w}
+    if args.model == "mn":
+        out["calibration"] = args.calibration
+    out.update(solution.profile(args.points))
+    out["solve_seconds"] = seconds
+    _write_json(out, args.json)
+    return 0
+
+
+def _summary(scene, solution, seconds):
+    info = dict(solution.info)
+    return {
+        "method": info.pop("method", solution.method),
+        "scene": scene.data,
+        "probes": solution.probes(scene.probes()),
+        "dofs": info.pop("dofs", None),
+        "newton_iterations": info.pop("newton_iterations", None),
+        "solve_seconds": info.pop("solve_seconds", seconds),
+        "total_seconds": seconds,
+        "info": info,
+    }
+
+
+def _cmd_run(args):
+    from . import progress
+    from .scene import load_scene
+    from .solve import solve
+
+    overrides = list(args.overrides)
+    if args.method:
+        overrides.append(f"solver.method=\"{args.method}\"")
+    if args.petsc:
+        overrides.append("fe.petsc_options=" + json.dumps(args.petsc))
+    scene = load_scene(args.scene, overrides)
+    progress.set_quiet(args.quiet or scene.quiet)
+    summary_path = os.path.join(args.out, "summary.json")
+    # A failed run must not leave an older summary looking like its result.
+    if os.path.exists(summary_path):
+        os.remove(summary_path)
+    t0 = time.perf_counter()
+    solution = solve(scene)
+    summary = _summary(scene, solution, time.perf_counter() - t0)
+    if _is_root():
+        _write_json(summary, summary_path)
+    progress.report(f"wrote {summary_path}")
+    return 0
+
+
+def _is_root():
+    mpi = sys.modules.get("mpi4py.MPI")
+    return mpi is None or mpi.COMM_WORLD.rank == 0
+
+
+COMMANDS = {"radial": _cmd_radial, "run": _cmd_run}
+
+
+def main(argv=None):
+    """Entry point of ``fem-hopper``; returns the exit status."""
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+        if args.command is None:
+            parser.print_help()
+            return EXIT_FAILURE
+        return COMMANDS[args.command](args)
+    except HopperError as exc:
+        message = " ".join(str(exc).split())
+        print(f"fem-hopper: error: {message}", file=sys.stderr)
+        return EXIT_FAILURE
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,275 @@
+"""Hopper cross-sections described by their wall, independent of any solver.
+
+A pyramidal hopper is ``{0 <= theta < C(phi)}`` (paper eq. 2).  On the plane
+``x3 = 1`` the same wall is the closed curve ``rho(phi) = tan C(phi)`` in polar
+coordinates about the axis point ``(0, 0)``.  Star-shaped shapes expose both; the
+spectral solver uses ``C``, ``dC``, the FE mesher uses the planar curve.
+
+Symmetry is described by ``rotation_order`` (the shape is invariant under rotations by
+``2 pi / rotation_order`` about the axis) and ``mirror`` (invariant under
+``phi -> -phi``, i.e. the mirror plane x2 = 0).  Solvers use it to shrink the domain.
+"""
+
+import math
+
+import numpy as np
+
+from ..errors import InputError
+
+__all__ = ["Shape", "Cone", "PNorm", "Nozzle", "PolarShape", "make_shape"]
+
+
+def _check_half_angle(theta_w_deg, key="hopper.theta_w_deg"):
+    theta_w_deg = float(theta_w_deg)
+    if not math.isfinite(theta_w_deg) or not (0.0 < theta_w_deg < 80.0):
+        raise InputError(f"{key} = {theta_w_deg}: wall half-angle must lie in (0, 80) degrees")
+    return theta_w_deg
+
+
+class Shape:
+    """A star-shaped cross-section ``theta < C(phi)``.
+
+    Subclasses implement :meth:`C` and :meth:`dC` (derivative in ``phi``); both accept
+    numpy arrays of ``phi`` in radians.
+    """
+
+    name = "shape"
+    rotation_order = 1
+    mirror = False
+
+    def C(self, phi):
+        raise NotImplementedError
+
+    def dC(self, phi):
+        raise NotImplementedError
+
+    def rho(self, phi):
+        """Planar radius of the wall on ``x3 = 1``."""
+        return np.tan(self.C(phi))
+
+    def drho(self, phi):
+        return self.dC(phi) / np.cos(self.C(phi)) ** 2
+
+    def planar_boundary(self, n=400):
+        """``n`` points ``(X, Y)`` of the wall on ``x3 = 1``, counter-clockwise."""
+        phi = np.linspace(-np.pi, np.pi, n, endpoint=False)
+        r = self.rho(phi)
+        return np.column_stack([r * np.cos(phi), r * np.sin(phi)])
+
+    @property
+    def mean_half_angle(self):
+        """Half-angle of the cone with the same mean ``C`` (initial guesses)."""
+        phi = np.linspace(-np.pi, np.pi, 512, endpoint=False)
+        return float(np.mean(self.C(phi)))
+
+    @property
+    def max_half_angle(self):
+        phi = np.linspace(-np.pi, np.pi, 4096, endpoint=False)
+        return float(np.max(self.C(phi)))
+
+    def describe(self):
+        return {"shape": self.name}
+
+
+class Cone(Shape):
+    """Right circular cone ``C(phi) = theta_w``."""
+
+    name = "cone"
+    rotation_order = 0  # every rotation: axisymmetric
+    mirror = True
+
+    def __init__(self, theta_w_deg):
+        self.theta_w_deg = _check_half_angle(theta_w_deg)
+        self.theta_w = math.radians(self.theta_w_deg)
+
+    def C(self, phi):
+        return np.full_like(np.asarray(phi, dtype=float), self.theta_w)
+
+    def dC(self, phi):
+        return np.zeros_like(np.asarray(phi, dtype=float))
+
+    def describe(self):
+        return {"shape": "cone", "theta_w_deg": self.theta_w_deg}
+
+
+class PNorm(Shape):
+    """The paper's "square" family (eq. 43): ``C = theta_w / (|cos|^p + |sin|^p)^(1/p)``.
+
+    ``p = 2`` is the cone; ``p -> infinity`` approaches a square of polar half-angle
+    ``theta_w`` at mid-wall.  Note that ``C`` is a polar angle, so on ``x3 = 1`` the
+    outline is ``rho = tan C``, not a p-norm ball of the plane.
+    """
+
+    name = "pnorm"
+    mirror = True
+
+    def __init__(self, theta_w_deg, p):
+        self.theta_w_deg = _check_half_angle(theta_w_deg)
+        self.theta_w = math.radians(self.theta_w_deg)
+        p = float(p)
+        if not math.isfinite(p) or not (2.0 <= p <= 50.0):
+            raise InputError(f"hopper.p = {p}: the p-norm family is supported for 2 <= p <= 50")
+        self.p = p
+        self.rotation_order = 0 if p == 2.0 else 4
+        if self.max_half_angle >= math.radians(80.0):
+            raise InputError(
+                f"hopper: corner half-angle {math.degrees(self.max_half_angle):.3g} deg "
+                "is not below 80 degrees"
+            )
+
+    def _s(self, phi):
+        c, s = np.abs(np.cos(phi)), np.abs(np.sin(phi))
+        return c**self.p + s**self.p
+
+    def C(self, phi):
+        phi = np.asarray(phi, dtype=float)
+        return self.theta_w * self._s(phi) ** (-1.0 / self.p)
+
+    def dC(self, phi):
+        phi = np.asarray(phi, dtype=float)
+        c, s = np.cos(phi), np.sin(phi)
+        p = self.p
+        # d/dphi (|c|^p + |s|^p) = p (|s|^(p-1) sgn(s) c - |c|^(p-1) sgn(c) s)
+        dS = p * (np.abs(s) ** (p - 1) * np.sign(s) * c - np.abs(c) ** (p - 1) * np.sign(c) * s)
+        return -self.theta_w / p * self._s(phi) ** (-1.0 / p - 1.0) * dS
+
+    def describe(self):
+        return {"shape": "pnorm", "theta_w_deg": self.theta_w_deg, "p": self.p}
+
+
+class Nozzle(Shape):
+    """Reconstruction of the paper's oblong "nozzle" (Fig. 2 right; only drawn there).
+
+    The paper states p = 2 and theta_w = 30 deg and draws an oblong, nozzle-like section
+    with two flat walls.  We take, on the plane x3 = 1, the convex hull of two circles
+    ("p = 2" pieces): a large one of radius ``tan(theta_w)`` centred on the axis, and a
+    small one of radius ``ratio * tan(theta_w)`` centred at ``X = offset * tan(theta_w)``
+    on the e1 axis.  The two common tangents are the flat walls (planes through the
+    apex, hence straight on this plane).  Defaults ``ratio = 0.5``, ``offset = 1.0``.
+    This is our reconstruction, not the paper's definition; results for this shape
+    are comparable with Fig. 5 in character, not digit by digit.
+    """
+
+    name = "nozzle"
+    mirror = True
+
+    def __init__(self, theta_w_deg, ratio=0.5, offset=1.0):
+        self.theta_w_deg = _check_half_angle(theta_w_deg)
+        self.theta_w = math.radians(self.theta_w_deg)
+        self.ratio = float(ratio)
+        self.offset = float(offset)
+        if not (0.0 < self.ratio < 1.0):
+            raise InputError(f"hopper.ratio = {ratio}: must lie in (0, 1)")
+        if not (0.0 < self.offset) or self.offset + self.ratio <= 1.0:
+            raise InputError(
+                f"hopper.offset = {offset}: the small circle must reach beyond the large one"
+            )
+        R1 = math.tan(self.theta_w)
+        self.R1, self.R2, self.d = R1, self.ratio * R1, self.offset * R1
+        # Common external tangent: unit normal n = (sin a, cos a) with
+        # n . c1 - R1 = n . c2 - R2  (same signed distance offset) -> sin a = (R1-R2)/d.
+        self.alpha = math.asin((self.R1 - self.R2) / self.d)
+        # tangent points on the upper wall (mirror for the lower)
+        self.phi_1 = math.pi / 2 - self.alpha  # on the large circle (polar angle of normal)
+        t2 = np.array([self.d, 0.0]) + self.R2 * np.array([math.sin(self.alpha), math.cos(self.alpha)])
+        self.phi_2 = math.atan2(t2[1], t2[0])  # tangent point on the small circle
+        if self.max_half_angle >= math.radians(80.0):
+            raise InputError("hopper: nozzle reaches a wall half-angle of 80 degrees or more")
+
+    def rho(self, phi):
+        phi = np.asarray(phi, dtype=float)
+        ap = np.abs(np.angle(np.exp(1j * phi)))  # mirror symmetric in phi
+        out = np.empty_like(ap)
+        big = ap >= self.phi_1
+        small = ap <= self.phi_2
+        flat = ~(big | small)
+        out[big] = self.R1
+        # ray-circle intersection for the small circle centred at (d, 0)
+        c = np.cos(ap[small])
+        out[small] = self.d * c + np.sqrt(self.R2**2 - self.d**2 * (1 - c**2))
+        # line n . x = R1 with n = (sin a, cos a): rho (sin a cos phi + cos a sin phi) = R1
+        out[flat] = self.R1 / np.sin(ap[flat] + self.alpha)
+        return out
+
+    def C(self, phi):
+        return np.arctan(self.rho(phi))
+
+    def drho(self, phi):
+        phi = np.asarray(phi, dtype=float)
+        wrapped = np.angle(np.exp(1j * phi))
+        sgn = np.where(wrapped >= 0, 1.0, -1.0)
+        ap = np.abs(wrapped)
+        out = np.zeros_like(ap)
+        small = ap <= self.phi_2
+        flat = (ap > self.phi_2) & (ap < self.phi_1)
+        c, s = np.cos(ap[small]), np.sin(ap[small])
+        root = np.sqrt(self.R2**2 - self.d**2 * s**2)
+        out[small] = -self.d * s - self.d**2 * s * c / root
+        a = ap[flat] + self.alpha
+        out[flat] = -self.R1 * np.cos(a) / np.sin(a) ** 2
+        return sgn * out
+
+    def dC(self, phi):
+        r = self.rho(phi)
+        return self.drho(phi) / (1.0 + r**2)
+
+    def describe(self):
+        return {"shape": "nozzle", "theta_w_deg": self.theta_w_deg, "ratio": self.ratio,
+                "offset": self.offset}
+
+
+class PolarShape(Shape):
+    """Any star-shaped section from a function ``C(phi)`` or a periodic sample of it.
+
+    Args:
+        C: callable ``C(phi)`` in radians, or an array of ``C`` at equispaced
+            ``phi_k = -pi + 2 pi k / n`` (interpolated by a trigonometric polynomial).
+        dC: optional derivative; computed spectrally from samples otherwise.
+    """
+
+    name = "polar"
+
+    def __init__(self, C, dC=None, n_sample=1024):
+        if callable(C):
+            phi = np.linspace(-np.pi, np.pi, n_sample, endpoint=False)
+            samples = np.asarray(C(phi), dtype=float)
+            self._C, self._dC = C, dC
+        else:
+            samples = np.asarray(C, dtype=float)
+            self._C = self._dC = None
+        if samples.ndim != 1 or samples.size < 8:
+            raise InputError("hopper: C(phi) sample needs at least 8 values")
+        if not np.all(np.isfinite(samples)) or samples.min() <= 0 or samples.max() >= math.radians(80):
+            raise InputError("hopper: C(phi) must lie in (0, 80) degrees everywhere")
+        self._coef = np.fft.rfft(samples) / samples.size
+        self._n = samples.size
+
+    def _eval(self, phi, deriv):
+        phi = np.asarray(phi, dtype=float)
+        k = np.arange(self._coef.size)
+        c = self._coef.copy()
+        if self._n % 2 == 0:
+            c[-1] *= 0.5
+        wave = np.exp(1j * np.multiply.outer(phi + np.pi, k))
+        fac = (1j * k) ** deriv
+        return np.real(2 * (wave * (fac * c)).sum(axis=-1) - (fac[0] * c[0]))
+
+    def C(self, phi):
+        return self._C(phi) if self._C is not None else self._eval(phi, 0)
+
+    def dC(self, phi):
+        if self._dC is not None:
+            return self._dC(phi)
+        return self._eval(phi, 1)
+
+
+def make_shape(hopper):
+    """Build a shape from the ``[hopper]`` table of a scene (a dict)."""
+    kind = hopper.get("shape", "cone")
+    if kind == "cone":
+        return Cone(hopper["theta_w_deg"])
+    if kind == "pnorm":
+        return PNorm(hopper["theta_w_deg"], hopper.get("p", 20))
+    if kind == "nozzle":
+        return Nozzle(hopper["theta_w_deg"], hopper.get("ratio", 0.5), hopper.get("offset", 1.0))
+    raise InputError(f"hopper.shape = {kind!r}: expected 'cone', 'pnorm' or 'nozzle'")

@@ -1,0 +1,45 @@
+"""Progress messages on stderr for long work (meshing, compilation, Newton, continuation).
+
+Solvers call :func:`report`; the command line silences it with ``--quiet`` (or the
+scene's ``solver.quiet``).  Only MPI rank 0 prints.
+"""
+
+import os
+import sys
+import time
+
+__all__ = ["report", "set_quiet", "is_quiet", "Timer"]
+
+_state = {"quiet": os.environ.get("FEM_HOPPER_QUIET", "") not in ("", "0")}
+
+
+def set_quiet(quiet=True):
+    _state["quiet"] = bool(quiet)
+
+
+def is_quiet():
+    return _state["quiet"]
+
+
+def _rank():
+    mpi = sys.modules.get("mpi4py.MPI")
+    return mpi.COMM_WORLD.rank if mpi is not None else 0
+
+
+def report(message):
+    """Write one progress line to stderr (rank 0 only, unless quiet)."""
+    if not _state["quiet"] and _rank() == 0:
+        print(f"[fem-hopper] {message}", file=sys.stderr, flush=True)
+
+
+class Timer:
+    """Context manager measuring wall seconds: ``with Timer() as t: ...; t.seconds``."""
+
+    def __enter__(self):
+        self._t0 = time.perf_counter()
+        self.seconds = 0.0
+        return self
+
+    def __exit__(self, *exc):
+        self.seconds = time.perf_counter() - self._t0
+        return False

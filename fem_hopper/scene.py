@@ -1,0 +1,247 @@
+"""Scene files: schema, defaults, validation and ``--set`` overrides.
+
+A scene is a TOML file of tables (see ``contract.md``).  :func:`load_scene` returns a
+:class:`Scene` whose ``data`` is the *resolved* scene (every key present, defaults
+filled in), the dict written back into ``summary.json``.  Unknown tables or keys and
+impossible values raise :class:`~fem_hopper.errors.InputError` naming the key.
+
+Method-specific tables (``[spectral]``, ``[fe]``) take their keys from the solvers'
+option schemas (``spectral/options.py``, ``fem/options.py``), which import nothing
+heavy, so validating a scene never loads dolfinx.
+"""
+
+import copy
+import math
+
+try:  # Python 3.11+
+    import tomllib
+except ModuleNotFoundError:  # pragma: no cover - Debian 12/13 ship 3.11+
+    import tomli as tomllib
+
+from .errors import InputError
+from .options import Option
+
+__all__ = ["Scene", "load_scene", "scene_from_dict", "SCHEMA", "METHODS"]
+
+METHODS = ("auto", "radial", "spectral", "fe")
+
+
+def _finite(x):
+    return isinstance(x, (int, float)) and math.isfinite(x)
+
+
+def _probes_ok(v):
+    return all(isinstance(p, (list, tuple)) and len(p) == 2 and all(_finite(c) for c in p) for p in v)
+
+
+_HOPPER = {
+    "shape": Option(str, "cone", "cross-section family", choices=("cone", "pnorm", "nozzle", "outline")),
+    "theta_w_deg": Option(float, 30.0, "wall half-angle (cone), or mid-wall half-angle (pnorm)",
+                          check=lambda x: 0 < x < 80, requirement="must lie in (0, 80) degrees"),
+    "p": Option(float, 20.0, "exponent of the p-norm family (eq. 43)",
+                check=lambda x: 2 <= x <= 50, requirement="must lie in [2, 50]"),
+    "ratio": Option(float, 0.5, "nozzle: small/large end radius ratio",
+                    check=lambda x: 0 < x < 1, requirement="must lie in (0, 1)"),
+    "offset": Option(float, 1.0, "nozzle: centre distance of the small end / large radius",
+                     check=lambda x: x > 0, requirement="must be positive"),
+    "tilt_deg": Option(float, 0.0, "tilt of the hopper axis from vertical, about e2",
+                       check=lambda x: -90 < x < 90, requirement="must lie in (-90, 90) degrees"),
+}
+
+_MATERIAL = {
+    "model": Option(str, "mn", "plasticity law: Matsuoka-Nakai or von Mises", choices=("mn", "vm")),
+    "delta_deg": Option(float, 30.0, "angle of internal friction (mu = tan delta)",
+                        check=lambda x: 0 < x < 90, requirement="must lie in (0, 90) degrees"),
+    "mu_w": Option(float, 0.3, "coefficient of wall friction",
+                   check=lambda x: x >= 0, requirement="wall friction must not be negative"),
+    "calibration": Option(str, "paper", "Matsuoka-Nakai constant: paper 9(1+mu^2) or triaxial 9+8mu^2",
+                          choices=("paper", "triaxial")),
+}
+
+_SOLVER = {
+    "method": Option(str, "auto", "auto | radial | spectral | fe", choices=METHODS),
+    "quiet": Option(bool, False, "no progress messages on stderr"),
+}
+
+_RADIAL = {
+    "points": Option(int, 101, "points of the reported radial profile",
+                     check=lambda x: x >= 2, requirement="must be at least 2"),
+}
+
+_OUTPUT = {
+    "probes": Option(list, [[0.0, 0.0]], "points (X, Y) of the plane x3 = 1 to report",
+                     check=_probes_ok, requirement="must be a list of [X, Y] pairs of numbers"),
+}
+
+
+def _method_schemas():
+    # Imported lazily: the option modules are light, but keep scene import cheap.
+    schemas = {}
+    try:
+        from .spectral.options import OPTIONS as spectral
+        schemas["spectral"] = spectral
+    except ImportError:
+        pass
+    try:
+        from .fem.options import OPTIONS as fe
+        schemas["fe"] = fe
+    except ImportError:
+        pass
+    return schemas
+
+
+def schema():
+    """All tables and their options."""
+    s = {"hopper": _HOPPER, "material": _MATERIAL, "solver": _SOLVER, "radial": _RADIAL,
+         "output": _OUTPUT}
+    s.update(_method_schemas())
+    return s
+
+
+SCHEMA = schema
+
+
+def _coerce(key, opt, value):
+    t = opt.type
+    if t is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise InputError(f"{key} = {value!r}: expected a number")
+        value = float(value)
+        if not math.isfinite(value):
+            raise InputError(f"{key} = {value!r}: expected a finite number")
+    elif t is int:
+        if isinstance(value, bool) or not (isinstance(value, int) or
+                                           (isinstance(value, float) and value.is_integer())):
+            raise InputError(f"{key} = {value!r}: expected an integer")
+        value = int(value)
+    elif t is bool:
+        if not isinstance(value, bool):
+            raise InputError(f"{key} = {value!r}: expected true or false")
+    elif t is str:
+        if not isinstance(value, str):
+            raise InputError(f"{key} = {value!r}: expected a string")
+    elif t is list:
+        if not isinstance(value, (list, tuple)):
+            raise InputError(f"{key} = {value!r}: expected a list")
+        value = list(value)
+    elif t is dict:
+        if not isinstance(value, dict):
+            raise InputError(f"{key} = {value!r}: expected a table")
+    if opt.choices is not None and value not in opt.choices:
+        raise InputError(f"{key} = {value!r}: expected one of {', '.join(map(str, opt.choices))}")
+    if opt.check is not None and not opt.check(value):
+        raise InputError(f"{key} = {value!r}: {opt.requirement or 'invalid value'}")
+    return value
+
+
+def _parse_override(text):
+    """``table.key=value`` with a TOML value (bare words are taken as strings)."""
+    if "=" not in text:
+        raise InputError(f"--set {text!r}: expected table.key=value")
+    key, raw = text.split("=", 1)
+    key = key.strip()
+    if key.count(".") != 1:
+        raise InputError(f"--set {text!r}: the key must be table.key, e.g. material.mu_w")
+    try:
+        value = tomllib.loads(f"v = {raw.strip()}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = raw.strip()
+    return key.split("."), value
+
+
+class Scene:
+    """A validated scene.
+
+    Attributes:
+        data: the resolved scene (every table and key, defaults filled in).
+    """
+
+    def __init__(self, data):
+        self.data = data
+
+    def __getitem__(self, table):
+        return self.data[table]
+
+    @property
+    def method(self):
+        return self.data["solver"]["method"]
+
+    @property
+    def quiet(self):
+        return self.data["solver"]["quiet"]
+
+    @property
+    def mu_w(self):
+        return self.data["material"]["mu_w"]
+
+    @property
+    def tilt_deg(self):
+        return self.data["hopper"]["tilt_deg"]
+
+    @property
+    def is_vertical_cone(self):
+        return self.data["hopper"]["shape"] == "cone" and self.tilt_deg == 0.0
+
+    def material(self):
+        from .materials import make_material
+        m = self.data["material"]
+        return make_material(m["model"], delta_deg=m["delta_deg"], calibration=m["calibration"])
+
+    def shape(self):
+        from .geometry.shapes import make_shape
+        return make_shape(self.data["hopper"])
+
+    def gravity(self):
+        from .frames import gravity_vector
+        return gravity_vector(self.tilt_deg)
+
+    def probes(self):
+        return [tuple(p) for p in self.data["output"]["probes"]]
+
+
+def scene_from_dict(raw, overrides=()):
+    """Validate a scene given as a dict (e.g. parsed TOML) plus ``--set`` overrides."""
+    if not isinstance(raw, dict):
+        raise InputError("scene: expected a table of tables")
+    raw = copy.deepcopy(raw)
+    for text in overrides:
+        (table, key), value = _parse_override(text)
+        raw.setdefault(table, {})
+        if not isinstance(raw[table], dict):
+            raise InputError(f"--set {text!r}: {table} is not a table")
+        raw[table][key] = value
+    sch = schema()
+    out = {}
+    for table, entries in raw.items():
+        if table not in sch:
+            raise InputError(f"scene: unknown table [{table}] (known: {', '.join(sch)})")
+        if not isinstance(entries, dict):
+            raise InputError(f"scene: [{table}] must be a table")
+        for key in entries:
+            if key not in sch[table]:
+                raise InputError(
+                    f"scene: unknown key {table}.{key} (known: {', '.join(sch[table])})")
+    for table, options in sch.items():
+        given = raw.get(table, {})
+        out[table] = {}
+        for key, opt in options.items():
+            if key in given:
+                out[table][key] = _coerce(f"{table}.{key}", opt, given[key])
+            else:
+                out[table][key] = copy.deepcopy(opt.default)
+    if out["material"]["model"] == "vm" and out["material"]["delta_deg"] >= 60.0:
+        raise InputError(
+            f"material.delta_deg = {out['material']['delta_deg']:g}: von Mises needs delta < 60 degrees")
+    return Scene(out)
+
+
+def load_scene(path, overrides=()):
+    """Read and validate a scene file."""
+    try:
+        with open(path, "rb") as f:
+            raw = tomllib.load(f)
+    except FileNotFoundError:
+        raise InputError(f"scene file {path}: not found") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"scene file {path}: not valid TOML ({exc})") from None
+    return scene_from_dict(raw, overrides)

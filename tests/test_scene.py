@@ -1,0 +1,63 @@
+"""Scene schema: defaults, validation messages naming the key, --set overrides."""
+
+import pytest
+
+from fem_hopper.errors import InputError
+from fem_hopper.scene import load_scene, scene_from_dict
+
+
+def test_defaults_fill_every_table():
+    scene = scene_from_dict({})
+    assert scene["hopper"]["shape"] == "cone"
+    assert scene["material"]["model"] == "mn"
+    assert scene.method == "auto"
+    assert scene.probes() == [(0.0, 0.0)]
+    assert scene.is_vertical_cone
+
+
+def test_overrides_are_typed():
+    scene = scene_from_dict({"material": {"mu_w": 0.3}},
+                            ["material.mu_w=0.25", "hopper.shape=pnorm", "hopper.p=8"])
+    assert scene.mu_w == 0.25
+    assert scene["hopper"]["shape"] == "pnorm"
+    assert scene["hopper"]["p"] == 8.0 and isinstance(scene["hopper"]["p"], float)
+    assert not scene.is_vertical_cone
+
+
+@pytest.mark.parametrize("raw, overrides, key", [
+    ({"hopper": {"theta_w_deg": 95}}, [], "hopper.theta_w_deg"),
+    ({"hopper": {"shape": "banana"}}, [], "hopper.shape"),
+    ({"material": {"mu_w": -0.1}}, [], "material.mu_w"),
+    ({"material": {"model": "vm", "delta_deg": 60}}, [], "material.delta_deg"),
+    ({"material": {"colour": "red"}}, [], "material.colour"),
+    ({"nonsense": {}}, [], "nonsense"),
+    ({}, ["solver.method=magic"], "solver.method"),
+    ({}, ["output.probes=[[0, 0, 1]]"], "output.probes"),
+    ({}, ["material.mu_w"], "material.mu_w"),
+    ({"hopper": {"theta_w_deg": "thirty"}}, [], "hopper.theta_w_deg"),
+])
+def test_bad_values_name_the_key(raw, overrides, key):
+    with pytest.raises(InputError, match=key.replace(".", r"\.")):
+        scene_from_dict(raw, overrides)
+
+
+def test_load_scene_file(tmp_path):
+    path = tmp_path / "s.toml"
+    path.write_text('[hopper]\nshape = "pnorm"\np = 20\n[material]\nmodel = "vm"\n'
+                    '[output]\nprobes = [[0.0, 0.0], [0.2, 0.1]]\n')
+    scene = load_scene(path)
+    assert scene.material().name == "vm"
+    assert scene.shape().p == 20
+    assert scene.probes() == [(0.0, 0.0), (0.2, 0.1)]
+    with pytest.raises(InputError, match="not found"):
+        load_scene(tmp_path / "missing.toml")
+    (tmp_path / "bad.toml").write_text("[hopper\n")
+    with pytest.raises(InputError, match="TOML"):
+        load_scene(tmp_path / "bad.toml")
+
+
+def test_gravity_of_tilted_scene():
+    import numpy as np
+    g = scene_from_dict({"hopper": {"tilt_deg": 90 - 1e-9}}).gravity()
+    assert np.allclose(g, [-1, 0, 0], atol=1e-8)
+    assert np.allclose(scene_from_dict({}).gravity(), [0, 0, -1])
