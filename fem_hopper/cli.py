@@ -130,20 +130,6 @@ def _cmd_radial(args):
     return 0
 
 
-def _summary(scene, solution, seconds):
-    info = dict(solution.info)
-    return {
-        "method": info.pop("method", solution.method),
-        "scene": scene.data,
-        "probes": solution.probes(scene.probes()),
-        "dofs": info.pop("dofs", None),
-        "newton_iterations": info.pop("newton_iterations", None),
-        "solve_seconds": info.pop("solve_seconds", seconds),
-        "total_seconds": seconds,
-        "info": info,
-    }
-
-
 def _cmd_run(args):
     from . import progress
     from .scene import load_scene
@@ -158,13 +144,19 @@ def _cmd_run(args):
     progress.set_quiet(args.quiet or scene.quiet)
     summary_path = os.path.join(args.out, "summary.json")
     # A failed run must not leave an older summary looking like its result.
-    if os.path.exists(summary_path):
+    if _is_root() and os.path.exists(summary_path):
         os.remove(summary_path)
     t0 = time.perf_counter()
-    solution = solve(scene)
-    summary = _summary(scene, solution, time.perf_counter() - t0)
-    if _is_root():
-        _write_json(summary, summary_path)
+    model = scene["material"]["model"]
+    models = [model] + ([m for m in ("vm", "mn") if m != model]
+                        if scene["output"]["compare_models"] else [])
+    solutions = {}
+    for m in models:
+        progress.report(f"solving {m} ({scene['hopper']['shape']})")
+        solutions[m] = solve(scene if m == model else scene.with_material(m))
+    seconds = time.perf_counter() - t0
+    from .output.results import write_results
+    write_results(scene, solutions, args.out, seconds)
     progress.report(f"wrote {summary_path}")
     return 0
 

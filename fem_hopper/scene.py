@@ -71,6 +71,28 @@ _RADIAL = {
 _OUTPUT = {
     "probes": Option(list, [[0.0, 0.0]], "points (X, Y) of the plane x3 = 1 to report",
                      check=_probes_ok, requirement="must be a list of [X, Y] pairs of numbers"),
+    # The next three default to false when the scene has an [output] table (compute only
+    # what is asked) and to true when it has none (a complete result by default).
+    "fields": Option(bool, False, "write fields for ParaView/pyvista (XDMF+HDF5, VTU)"),
+    "figures": Option(bool, False, "write PNG figures (paper Fig. 3/5 layout, Fig. 4 wall stress)"),
+    "wall": Option(bool, False, "sample the wall stresses along the circumference (wall.csv)"),
+    "compare_models": Option(bool, False, "solve both von Mises and Matsuoka-Nakai, side by side"),
+    "grid": Option(list, [41, 128], "polar sampling grid [n_rho, n_phi] for fields and figures",
+                   check=lambda v: len(v) == 2 and all(isinstance(n, int) and n >= 4 for n in v),
+                   requirement="must be [n_rho, n_phi], integers >= 4"),
+    "wall_points": Option(int, 256, "points along the circumference for wall stresses",
+                          check=lambda n: n >= 8, requirement="must be at least 8"),
+}
+
+_UNITS = {
+    "bulk_density": Option(float, 0.0, "bulk density [kg/m^3]; 0 means dimensionless results",
+                           check=lambda x: x >= 0, requirement="must not be negative"),
+    "gravity": Option(float, 9.81, "gravitational acceleration [m/s^2]",
+                      check=lambda x: x > 0, requirement="must be positive"),
+    "height": Option(float, 1.0, "height above the apex of the reported cross-section [m]",
+                     check=lambda x: x > 0, requirement="must be positive"),
+    "discharge": Option(float, 0.0, "mass discharge [kg/s]; sets the velocity scale (0: none)",
+                        check=lambda x: x >= 0, requirement="must not be negative"),
 }
 
 
@@ -93,7 +115,7 @@ def _method_schemas():
 def schema():
     """All tables and their options."""
     s = {"hopper": _HOPPER, "material": _MATERIAL, "solver": _SOLVER, "radial": _RADIAL,
-         "output": _OUTPUT}
+         "output": _OUTPUT, "units": _UNITS}
     s.update(_method_schemas())
     return s
 
@@ -198,6 +220,22 @@ class Scene:
     def probes(self):
         return [tuple(p) for p in self.data["output"]["probes"]]
 
+    def units(self):
+        """:class:`fem_hopper.post.Units` when the scene gives a bulk density, else None."""
+        u = self.data["units"]
+        if u["bulk_density"] <= 0:
+            return None
+        from .post import Units
+        return Units(u["bulk_density"], u["gravity"], u["height"], u["discharge"] or None)
+
+    def with_material(self, model):
+        """A copy of this scene for another plasticity law (model comparisons)."""
+        data = copy.deepcopy(self.data)
+        data["material"]["model"] = model
+        if model == "vm" and data["material"]["delta_deg"] >= 60.0:
+            raise InputError("material.delta_deg: von Mises needs delta < 60 degrees")
+        return Scene(data)
+
 
 def scene_from_dict(raw, overrides=()):
     """Validate a scene given as a dict (e.g. parsed TOML) plus ``--set`` overrides."""
@@ -229,6 +267,9 @@ def scene_from_dict(raw, overrides=()):
                 out[table][key] = _coerce(f"{table}.{key}", opt, given[key])
             else:
                 out[table][key] = copy.deepcopy(opt.default)
+    if "output" not in raw:
+        for key in ("fields", "figures", "wall"):
+            out["output"][key] = True
     if out["material"]["model"] == "vm" and out["material"]["delta_deg"] >= 60.0:
         raise InputError(
             f"material.delta_deg = {out['material']['delta_deg']:g}: von Mises needs delta < 60 degrees")

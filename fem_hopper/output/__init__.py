@@ -1,0 +1,1 @@
+"""Writers: summary.json / summary.txt, fields (XDMF, VTU) and PNG figures."""

@@ -1,0 +1,205 @@
+"""A results folder from solved scenes: ``summary.json`` (contract), ``summary.txt``,
+and, when the scene's ``[output]`` asks, wall samples, fields and figures.
+
+Everything is written into a hidden staging folder first and moved into place at the
+end, ``summary.json`` last: a failed or interrupted run never leaves a half-written
+result that looks complete.
+"""
+
+import json
+import os
+import shutil
+import tempfile
+
+import numpy as np
+
+from .. import post, progress
+
+__all__ = ["write_results", "summary_record"]
+
+
+def _jsonable(x):
+    if isinstance(x, dict):
+        return {k: _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return x.tolist()
+    if isinstance(x, np.generic):
+        return x.item()
+    return x
+
+
+def summary_record(scene, solution, seconds=None):
+    """The contract's summary for one solution."""
+    info = dict(solution.info)
+    record = {
+        "method": info.pop("method", solution.method),
+        "scene": scene.data,
+        "probes": solution.probes(scene.probes()),
+        "dofs": info.pop("dofs", None),
+        "newton_iterations": info.pop("newton_iterations", None),
+        "solve_seconds": info.pop("solve_seconds", seconds),
+    }
+    if seconds is not None:
+        record["total_seconds"] = seconds
+    record["info"] = info
+    return _jsonable(record)
+
+
+def _summary_text(summaries, units):
+    lines = []
+    for model, s in summaries.items():
+        sc = s["scene"]
+        h, m = sc["hopper"], sc["material"]
+        lines.append(f"fem-hopper result: {model.upper()} by method {s['method']}")
+        lines.append(f"  hopper: {h['shape']}, theta_w = {h['theta_w_deg']:g} deg"
+                     + (f", p = {h['p']:g}" if h["shape"] == "pnorm" else "")
+                     + (f", tilt = {h['tilt_deg']:g} deg" if h["tilt_deg"] else ""))
+        lines.append(f"  material: delta = {m['delta_deg']:g} deg, mu_w = {m['mu_w']:g}")
+        extra = [f"{k} = {s[k]}" for k in ("dofs", "newton_iterations") if s.get(k) is not None]
+        if s.get("solve_seconds") is not None:
+            extra.append(f"solve {s['solve_seconds']:.3g} s")
+        if extra:
+            lines.append("  " + ", ".join(extra))
+        if "flow_rate" in s:
+            lines.append(f"  dimensionless discharge Q = -int v3 dA = {s['flow_rate']:.6g}")
+        lines.append("  probes (plane x3 = 1, rho g = 1, v3(0,0) = -1):")
+        lines.append("        X        Y            P          v1          v2          v3")
+        for p in s["probes"]:
+            v = p["v"]
+            lines.append(f"  {p['X']:8.4f} {p['Y']:8.4f} {p['P']:12.8f} {v[0]:11.3e} {v[1]:11.3e}"
+                         f" {v[2]:11.8f}")
+        if units is not None:
+            lines.append(f"  at h = {units.height:g} m, rho_b = {units.bulk_density:g} kg/m^3: "
+                         f"P(axis) = {units.stress_kpa(s['probes'][0]['P']):.4g} kPa"
+                         if s["probes"] else "")
+        if "wall" in s:
+            w = s["wall"]
+            lines.append(f"  wall normal stress: min {w['min']:.6g}, max {w['max']:.6g}"
+                         + (f" (max {w['max_kpa']:.4g} kPa)" if "max_kpa" in w else ""))
+        lines.append("")
+    return "\n".join(lines)
+
+
+def _mesh_or_grid(solution, polar_samples):
+    """Point samples for fields: the FE mesh itself where the solution has one."""
+    if hasattr(solution, "output_points"):
+        X, Y, triangles = solution.output_points()
+        f = solution.evaluate(X, Y)
+        samples = {"X": X, "Y": Y, "T": f["T"], "v": f["v"], "L": f["L"],
+                   "P": post.mean_stress(f["T"]), "V_z": post.vertical_velocity(f["v"]),
+                   "secondary_speed": post.secondary_speed(X, Y, f["v"]), "triangles": triangles}
+        return samples
+    return polar_samples
+
+
+def _is_root():
+    import sys
+    mpi = sys.modules.get("mpi4py.MPI")
+    return mpi is None or mpi.COMM_WORLD.rank == 0
+
+
+def write_results(scene, solutions, out_dir, seconds=None):
+    """Write the results folder.
+
+    Collective under MPI: every rank evaluates (the FE solution is distributed), only
+    rank 0 writes.
+
+    Args:
+        scene: the :class:`~fem_hopper.scene.Scene` solved.
+        solutions: dict model name -> Solution; the scene's own model first.
+        out_dir: folder to create or update.
+        seconds: total wall time, for the summary.
+
+    Returns:
+        list of written file names.
+    """
+    out = scene["output"]
+    units = scene.units()
+    shape = scene.shape()
+    summaries, samples, walls, meshes = {}, {}, {}, {}
+    for model, sol in solutions.items():
+        s = summary_record(scene.with_material(model) if model != scene["material"]["model"]
+                           else scene, sol, seconds)
+        s["flow_rate"] = post.flow_rate(sol, shape)
+        if units is not None:
+            s["units"] = {"bulk_density_kg_m3": units.bulk_density, "gravity_m_s2": units.gravity,
+                          "height_m": units.height,
+                          "probe_P_kPa": [units.stress_kpa(p["P"]) for p in s["probes"]]}
+            vs = units.velocity_scale(s["flow_rate"])
+            if vs is not None:
+                s["units"]["velocity_scale_m_s"] = vs
+        if out["wall"] or out["figures"]:
+            progress.report(f"{model}: sampling wall stresses")
+            w = post.sample_wall(sol, shape, n=out["wall_points"])
+            walls[model] = w
+            s["wall"] = {"min": float(w["normal_stress"].min()),
+                         "max": float(w["normal_stress"].max())}
+            if units is not None:
+                s["wall"]["max_kpa"] = float(units.stress_kpa(w["normal_stress"].max()))
+        if out["fields"] or out["figures"]:
+            progress.report(f"{model}: sampling fields")
+            samples[model] = post.sample_polar(sol, shape, *out["grid"])
+        if out["fields"]:
+            meshes[model] = _mesh_or_grid(sol, samples[model])
+        summaries[model] = s
+    if not _is_root():
+        return []
+    return _write(out_dir, scene, summaries, samples, walls, meshes, units)
+
+
+def _write(out_dir, scene, summaries, samples, walls, meshes, units):
+    from .fields import field_arrays, write_vtu, write_xdmf
+
+    os.makedirs(out_dir, exist_ok=True)
+    stage = tempfile.mkdtemp(prefix=".partial-", dir=out_dir)
+    written = []
+    try:
+        for model, w in walls.items():
+            if not scene["output"]["wall"]:
+                break
+            name = f"wall_{model}.csv"
+            cols = [w["phi"], w["arclength"], w["X"], w["Y"], w["normal_stress"],
+                    w["normal_stress_unit_r"], w["shear_stress"]]
+            header = "phi_rad,arclength,X,Y,normal_stress,normal_stress_unit_r,shear_stress"
+            if units is not None:
+                cols.append(units.stress_kpa(w["normal_stress"]))
+                header += ",normal_stress_kPa"
+            np.savetxt(os.path.join(stage, name), np.column_stack(cols), delimiter=",",
+                       header=header, comments="")
+            written.append(name)
+        for model, f in meshes.items():
+            arrays = field_arrays(f)
+            stem = f"fields_{model}"
+            write_xdmf(os.path.join(stage, stem + ".xdmf"), f["X"], f["Y"], f["triangles"], arrays)
+            write_vtu(os.path.join(stage, stem + ".vtu"), f["X"], f["Y"], f["triangles"], arrays)
+            written += [stem + ".xdmf", stem + ".h5", stem + ".vtu"]
+        if scene["output"]["figures"]:
+            from .figures import flow_figure, wall_figure
+            models = list(summaries)
+            flow_figure([samples[m] for m in models], os.path.join(stage, "flow.png"),
+                        titles=models, units=units)
+            wall_figure([walls[m] for m in models], os.path.join(stage, "wall.png"),
+                        titles=models, units=units)
+            written += ["flow.png", "wall.png"]
+
+        main_model = next(iter(summaries))
+        summary = dict(summaries[main_model])
+        if len(summaries) > 1:
+            summary["models"] = {m: {"method": s["method"], "probes": s["probes"],
+                                     "flow_rate": s["flow_rate"], "wall": s.get("wall")}
+                                 for m, s in summaries.items()}
+        with open(os.path.join(stage, "summary.txt"), "w") as f:
+            f.write(_summary_text(summaries, units))
+        written.append("summary.txt")
+        with open(os.path.join(stage, "summary.json"), "w") as f:
+            json.dump(_jsonable(summary), f, indent=1)
+        for name in written:
+            os.replace(os.path.join(stage, name), os.path.join(out_dir, name))
+        # summary.json last: its presence means the folder is complete
+        os.replace(os.path.join(stage, "summary.json"), os.path.join(out_dir, "summary.json"))
+        written.append("summary.json")
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
+    return written

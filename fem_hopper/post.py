@@ -1,0 +1,230 @@
+"""Derived quantities and physical units, for any :class:`~fem_hopper.solution.Solution`.
+
+Everything here is computed from ``Solution.evaluate`` on the plane ``x3 = 1``, so the
+radial, spectral and FE results are post-processed by the same code:
+
+* mean stress ``P = tr T / 3``, vertical velocity ``Vz = v . e3``;
+* secondary speed ``|v - (v . e_r) e_r|``, the cross-stream motion that purely radial
+  flow lacks (paper Fig. 3/5, row 3);
+* the stream function of the secondary circulation: on the plane the ray velocity
+  ``w = (v1 - X v3, v2 - Y v3)`` is divergence free, ``w = (d psi/dY, -d psi/dX)`` and
+  ``psi = 0`` on the wall (``equations.md``); we integrate ``d psi / d rho =
+  w1 sin(phi) - w2 cos(phi)`` inward along rays from the wall;
+* wall normal stress ``s_N = N . T N`` with the interior unit normal
+  ``N = -N~/|N~|``, ``N~ = (nX, nY, -(X nX + Y nY))`` (paper Fig. 4);
+* physical units: stresses scale as ``rho g h`` at height ``h`` above the apex, and the
+  discharge through any horizontal section is ``-rho_b * integral(v3) dA``, the same at
+  every height (similarity), so it sets the velocity scale.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import InputError
+
+__all__ = [
+    "mean_stress",
+    "vertical_velocity",
+    "secondary_speed",
+    "ray_velocity",
+    "interior_wall_normal",
+    "wall_normal_stress",
+    "polar_grid",
+    "sample_polar",
+    "sample_wall",
+    "flow_rate",
+    "Units",
+]
+
+
+def mean_stress(T):
+    """``tr T / 3`` of tensors of shape ``(..., 3, 3)``."""
+    return np.trace(T, axis1=-2, axis2=-1) / 3.0
+
+
+def vertical_velocity(v):
+    """``v . e3`` (hopper frame)."""
+    return np.asarray(v)[..., 2]
+
+
+def _e_r(X, Y):
+    X = np.asarray(X, dtype=float)
+    Y = np.asarray(Y, dtype=float)
+    r = np.sqrt(1.0 + X**2 + Y**2)
+    return np.stack([X / r, Y / r, 1.0 / r], axis=-1)
+
+
+def secondary_speed(X, Y, v):
+    """``|v - (v . e_r) e_r|`` at the points ``(X, Y, 1)``."""
+    e = _e_r(X, Y)
+    v = np.asarray(v)
+    radial = np.sum(v * e, axis=-1)[..., None] * e
+    return np.linalg.norm(v - radial, axis=-1)
+
+
+def ray_velocity(X, Y, v):
+    """Velocity ``w`` of a grain's ray across the plane ``x3 = 1``; zero for radial flow."""
+    v = np.asarray(v)
+    return np.stack([v[..., 0] - X * v[..., 2], v[..., 1] - Y * v[..., 2]], axis=-1)
+
+
+def interior_wall_normal(X, Y, nX, nY):
+    """Interior unit normal ``N`` (3-vector) of the hopper wall through ``(X, Y, 1)``.
+
+    Args:
+        nX, nY: outward unit normal of the outline in the plane.
+    """
+    Nt = np.stack([nX, nY, -(X * nX + Y * nY)], axis=-1)
+    return -Nt / np.linalg.norm(Nt, axis=-1, keepdims=True)
+
+
+def wall_normal_stress(T, N):
+    """``N . T N`` (compression positive)."""
+    return np.einsum("...i,...ij,...j->...", N, T, N)
+
+
+# ---------------------------------------------------------------------------------
+def polar_grid(shape, n_rho=41, n_phi=128, inset=0.0):
+    """Polar grid over a star-shaped cross-section on ``x3 = 1``.
+
+    Rows run from the axis (``rho = 0``) to the wall (``rho = rho_wall(phi)``); the
+    ``phi`` columns are periodic.  ``inset`` pulls the outermost row inside by that
+    fraction (useful for methods that cannot evaluate exactly on the wall).
+
+    Returns:
+        ``(X, Y, s, phi)`` with ``X, Y`` of shape ``(n_rho, n_phi)``, ``s`` the radial
+        fraction in [0, 1] and ``phi`` the azimuths.
+    """
+    s = np.linspace(0.0, 1.0 - inset, n_rho)
+    phi = np.linspace(-np.pi, np.pi, n_phi, endpoint=False)
+    rho_wall = shape.rho(phi)
+    rho = np.outer(s, rho_wall)
+    return rho * np.cos(phi), rho * np.sin(phi), s, phi
+
+
+def _grid_triangles(n_rho, n_phi):
+    """Triangles of a periodic polar grid (the axis row is a collapsed ring)."""
+    tri = []
+    for i in range(n_rho - 1):
+        for j in range(n_phi):
+            a, b = i * n_phi + j, i * n_phi + (j + 1) % n_phi
+            c, d = a + n_phi, b + n_phi
+            if i > 0:
+                tri.append((a, b, d))
+            tri.append((a, d, c))
+    return np.array(tri, dtype=np.int64)
+
+
+def sample_polar(solution, shape, n_rho=41, n_phi=128, inset=1e-9):
+    """Fields of a solution on a polar grid, with the stream function.
+
+    Returns:
+        dict of arrays of shape ``(n_rho, n_phi)``: ``X, Y, T, v, L, P, V_z,
+        secondary_speed, psi``, plus ``triangles`` (indices into the flattened grid).
+    """
+    X, Y, s, phi = polar_grid(shape, n_rho, n_phi, inset)
+    f = solution.evaluate(X, Y)
+    T, v = f["T"], f["v"]
+    w = ray_velocity(X, Y, v)
+    rho_wall = shape.rho(phi) * (1.0 - inset)
+    # d psi / d rho along each ray; rho = s * rho_wall
+    dpsi = (w[..., 0] * np.sin(phi) - w[..., 1] * np.cos(phi)) * rho_wall
+    # integrate from the wall (psi = 0) inward, trapezoid rule in s
+    seg = 0.5 * (dpsi[1:] + dpsi[:-1]) * np.diff(s)[:, None]
+    psi = np.zeros_like(dpsi)
+    psi[:-1] = -np.cumsum(seg[::-1], axis=0)[::-1]
+    return {
+        "X": X, "Y": Y, "T": T, "v": v, "L": f["L"],
+        "P": mean_stress(T), "V_z": vertical_velocity(v),
+        "secondary_speed": secondary_speed(X, Y, v), "psi": psi,
+        "triangles": _grid_triangles(n_rho, n_phi),
+    }
+
+
+def sample_wall(solution, shape, n=256, inset=1e-9):
+    """Wall stresses along the circumference of a star-shaped cross-section.
+
+    Returns:
+        dict with ``phi``, ``arclength`` (on the plane x3 = 1, from phi = -pi), ``X, Y``,
+        ``N`` (interior unit normal), ``normal_stress`` (``s_N`` on the plane x3 = 1,
+        i.e. at unit height), ``normal_stress_unit_r`` (at unit distance from the apex,
+        the paper's Fig. 4 scaling ``s_N / r``), ``shear_stress`` ``|s_T|``, ``v``.
+    """
+    phi = np.linspace(-np.pi, np.pi, n, endpoint=False)
+    rho, drho = shape.rho(phi), shape.drho(phi)
+    X, Y = rho * np.cos(phi), rho * np.sin(phi)
+    tx, ty = drho * np.cos(phi) - rho * np.sin(phi), drho * np.sin(phi) + rho * np.cos(phi)
+    tn = np.hypot(tx, ty)
+    nX, nY = ty / tn, -tx / tn  # outward for a counter-clockwise curve
+    N = interior_wall_normal(X, Y, nX, nY)
+    f = solution.evaluate(X * (1 - inset), Y * (1 - inset))
+    T = f["T"]
+    s = np.einsum("...ij,...j->...i", T, N)
+    sN = np.sum(s * N, axis=-1)
+    sT = s - sN[..., None] * N
+    closed = np.append(np.column_stack([X, Y]), [[X[0], Y[0]]], axis=0)
+    arclength = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(closed, axis=0), axis=1))])
+    return {
+        "phi": phi, "arclength": arclength[:-1], "perimeter": arclength[-1], "X": X, "Y": Y,
+        "N": N, "normal_stress": sN, "normal_stress_unit_r": sN / np.sqrt(1 + rho**2),
+        "shear_stress": np.linalg.norm(sT, axis=-1), "v": f["v"],
+    }
+
+
+def flow_rate(solution, shape, n_rho=48, n_phi=256):
+    """Dimensionless discharge ``Q = -integral_Omega v3 dX dY`` (same at every height).
+
+    Gauss-Legendre in the radial fraction, trapezoid (spectral for periodic) in phi.
+    """
+    xg, wg = np.polynomial.legendre.leggauss(n_rho)
+    s = 0.5 * (xg + 1.0)
+    ws = 0.5 * wg
+    phi = np.linspace(-np.pi, np.pi, n_phi, endpoint=False)
+    rho_wall = shape.rho(phi)
+    R = np.outer(s, rho_wall)
+    v = solution.evaluate(R * np.cos(phi), R * np.sin(phi))["v"]
+    integrand = -v[..., 2] * np.outer(s, rho_wall**2)  # rho drho = s rho_w^2 ds
+    return float(np.sum(ws[:, None] * integrand) * (2 * np.pi / n_phi))
+
+
+@dataclass
+class Units:
+    """Physical scales of a scene's ``[units]`` table.
+
+    Attributes:
+        bulk_density: kg/m^3.
+        gravity: m/s^2.
+        height: m, height above the apex of the cross-section the results refer to.
+        discharge: kg/s through the hopper (optional; sets the velocity scale).
+    """
+
+    bulk_density: float
+    gravity: float = 9.81
+    height: float = 1.0
+    discharge: float = None
+
+    def __post_init__(self):
+        for name in ("bulk_density", "gravity", "height"):
+            value = getattr(self, name)
+            if not (value > 0 and np.isfinite(value)):
+                raise InputError(f"units.{name} = {value}: must be a positive number")
+        if self.discharge is not None and not self.discharge > 0:
+            raise InputError(f"units.discharge = {self.discharge}: must be positive")
+
+    def stress_kpa(self, T_bar, height=None):
+        """Dimensionless plane stress ``T_bar`` to kPa at ``height`` above the apex."""
+        h = self.height if height is None else height
+        return np.asarray(T_bar) * self.bulk_density * self.gravity * h / 1e3
+
+    def velocity_scale(self, q_dimensionless, height=None):
+        """m/s per unit ``v_bar`` at ``height``: ``v = scale * v_bar``.
+
+        From ``discharge = rho_b * c * Q / 1`` with ``v(h) = c v_bar / h^2`` and areas
+        scaling as ``h^2``: ``c = discharge / (rho_b Q)`` [m^3/s], velocity at height h
+        ``c / h^2``.
+        """
+        if self.discharge is None:
+            return None
+        h = self.height if height is None else height
+        return self.discharge / (self.bulk_density * q_dimensionless) / h**2
