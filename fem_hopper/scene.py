@@ -52,6 +52,8 @@ _MATERIAL = {
     "model": Option(str, "mn", "plasticity law: Matsuoka-Nakai or von Mises", choices=("mn", "vm")),
     "delta_deg": Option(float, 30.0, "angle of internal friction (mu = tan delta)",
                         check=lambda x: 0 < x < 90, requirement="must lie in (0, 90) degrees"),
+    "mu": Option(float, None, "coefficient of internal friction tan(delta), instead of delta_deg",
+                 check=lambda x: x > 0, requirement="internal friction must be positive"),
     "mu_w": Option(float, 0.3, "coefficient of wall friction",
                    check=lambda x: x >= 0, requirement="wall friction must not be negative"),
     "calibration": Option(str, "paper", "Matsuoka-Nakai constant: paper 9(1+mu^2) or triaxial 9+8mu^2",
@@ -267,6 +269,12 @@ def scene_from_dict(raw, overrides=()):
                 out[table][key] = _coerce(f"{table}.{key}", opt, given[key])
             else:
                 out[table][key] = copy.deepcopy(opt.default)
+    mat = out["material"]
+    if mat["mu"] is not None:
+        if "delta_deg" in raw.get("material", {}):
+            raise InputError("material.mu: give either delta_deg or mu, not both")
+        mat["delta_deg"] = math.degrees(math.atan(mat["mu"]))
+    mat["mu"] = math.tan(math.radians(mat["delta_deg"]))
     if "output" not in raw:
         for key in ("fields", "figures", "wall"):
             out["output"][key] = True

@@ -61,3 +61,21 @@ def test_gravity_of_tilted_scene():
     g = scene_from_dict({"hopper": {"tilt_deg": 90 - 1e-9}}).gravity()
     assert np.allclose(g, [-1, 0, 0], atol=1e-8)
     assert np.allclose(scene_from_dict({}).gravity(), [0, 0, -1])
+
+
+def test_mu_instead_of_delta():
+    import math
+    scene = scene_from_dict({"material": {"mu": 0.42}})
+    assert math.isclose(scene["material"]["delta_deg"], math.degrees(math.atan(0.42)))
+    assert math.isclose(scene.material().mu, 0.42)
+    with pytest.raises(InputError, match="material.mu"):
+        scene_from_dict({"material": {"mu": 0.42, "delta_deg": 30}})
+    with pytest.raises(InputError, match="material.mu"):
+        scene_from_dict({"material": {"mu": -0.1}})
+
+
+def test_output_defaults_depend_on_table_presence():
+    full = scene_from_dict({})
+    assert full["output"]["fields"] and full["output"]["figures"] and full["output"]["wall"]
+    lean = scene_from_dict({"output": {"probes": [[0.0, 0.0]]}})
+    assert not (lean["output"]["fields"] or lean["output"]["figures"] or lean["output"]["wall"])
