@@ -3,7 +3,9 @@
 Sub-commands:
 
 * ``radial``: the right-cone (Jenike-type) solution as JSON;
-* ``run``: a scene file to a results folder with ``summary.json``.
+* ``run``: a scene file to a results folder with ``summary.json``;
+* ``compare``: the same scene by two methods, their differences and timings;
+* ``outline``: what was understood from a CAD outline (figure and summary).
 
 Every failure the user can cause or meet (bad input, no solution, no convergence, a
 non-physical result) ends with one line ``fem-hopper: error: ...`` on stderr and exit
@@ -87,6 +89,46 @@ def build_parser():
     run.add_argument("--petsc", metavar="OPTIONS",
                      help="PETSc options for the fe method, e.g. \"-snes_monitor -ksp_type gmres\"")
     run.add_argument("--quiet", action="store_true", help="no progress messages on stderr")
+
+    compare = sub.add_parser(
+        "compare",
+        help="solve a scene by two methods and report their differences",
+        description="Solve the scene with two methods (default: radial and fe for a vertical cone, "
+        "spectral and fe otherwise) and report differences at the probes and in norms over the "
+        "cross-section (P relative to max P, v relative to |v3(0,0)| = 1), with timings, as JSON.",
+    )
+    compare.add_argument("scene", metavar="SCENE.toml", help="scene file")
+    compare.add_argument("--methods", nargs=2, metavar=("REFERENCE", "METHOD"),
+                         choices=("radial", "spectral", "fe"), help="the two methods")
+    compare.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                         help="override a scene key (repeatable)")
+    compare.add_argument("--json", default="-", metavar="FILE", help="output file ('-': stdout)")
+    compare.add_argument("--quiet", action="store_true", help="no progress messages on stderr")
+
+    outline = sub.add_parser(
+        "outline",
+        help="show what was understood from a CAD outline",
+        description="Read a hopper cross-section (DXF, SVG, CSV/TXT point list, STEP/IGES/BREP), "
+        "place it on the plane x3 = 1 (scaled by its height above the apex), validate it and "
+        "report the wall half-angle range, corners, symmetry and the FE mesh; draws a PNG.",
+    )
+    outline.add_argument("file", metavar="FILE", help="the drawing")
+    outline.add_argument("--units", required=True, choices=("mm", "cm", "m", "inch", "in", "ft"),
+                         help="units of the drawing")
+    outline.add_argument("--height", type=_finite_float, metavar="H",
+                         help="height of the drawing plane above the apex (drawing units)")
+    outline.add_argument("--apex", type=_finite_float, nargs=2, metavar=("X", "Y"),
+                         help="apex's foot in the drawing plane (default 0 0)")
+    outline.add_argument("--outlet", metavar="FILE",
+                         help="second (outlet) section of the same hopper: apex computed")
+    outline.add_argument("--z-rim", type=_finite_float, metavar="Z", help="height of FILE's section")
+    outline.add_argument("--z-outlet", type=_finite_float, metavar="Z", help="height of the outlet")
+    outline.add_argument("--layer", help="DXF layer holding the outline")
+    outline.add_argument("--spline", action="store_true", help="point lists are a periodic spline")
+    outline.add_argument("--mesh-size", type=_finite_float, metavar="H",
+                         help="mesh size on the plane x3 = 1 (default: 1/15 of the outline size)")
+    outline.add_argument("--png", default="outline.png", metavar="FILE", help="figure (default outline.png)")
+    outline.add_argument("--json", default="-", metavar="FILE", help="summary JSON ('-': stdout)")
     return parser
 
 
@@ -141,7 +183,7 @@ def _cmd_run(args):
     if args.petsc:
         overrides.append("fe.petsc_options=" + json.dumps(args.petsc))
     scene = load_scene(args.scene, overrides)
-    progress.set_quiet(args.quiet or scene.quiet)
+    progress.set_quiet(args.quiet or scene.quiet or progress.is_quiet())
     summary_path = os.path.join(args.out, "summary.json")
     # A failed run must not leave an older summary looking like its result.
     if _is_root() and os.path.exists(summary_path):
@@ -161,12 +203,43 @@ def _cmd_run(args):
     return 0
 
 
+def _cmd_compare(args):
+    from . import progress
+    from .compare import compare_scene
+    from .scene import load_scene
+
+    scene = load_scene(args.scene, args.overrides)
+    progress.set_quiet(args.quiet or scene.quiet or progress.is_quiet())
+    result = compare_scene(scene, tuple(args.methods) if args.methods else None)
+    if _is_root():
+        from .output.results import _jsonable
+        _write_json(_jsonable(result), args.json)
+    return 0
+
+
+def _cmd_outline(args):
+    from .geometry.describe import describe_outline
+    from .geometry.symmetry import detect_symmetry
+    from .geometry.cad import read_outline
+
+    outline = read_outline(args.file, args.units, height=args.height,
+                           apex=tuple(args.apex) if args.apex else (0.0, 0.0), outlet=args.outlet,
+                           z_rim=args.z_rim, z_outlet=args.z_outlet, layer=args.layer,
+                           spline=args.spline)
+    summary = describe_outline(outline, png_path=args.png, mesh_size=args.mesh_size)
+    summary["symmetry"] = detect_symmetry(outline).as_dict()
+    from .output.results import _jsonable
+    _write_json(_jsonable(summary), args.json)
+    return 0
+
+
 def _is_root():
     mpi = sys.modules.get("mpi4py.MPI")
     return mpi is None or mpi.COMM_WORLD.rank == 0
 
 
-COMMANDS = {"radial": _cmd_radial, "run": _cmd_run}
+COMMANDS = {"radial": _cmd_radial, "run": _cmd_run, "compare": _cmd_compare,
+            "outline": _cmd_outline}
 
 
 def main(argv=None):

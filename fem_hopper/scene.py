@@ -44,6 +44,21 @@ _HOPPER = {
                     check=lambda x: 0 < x < 1, requirement="must lie in (0, 1)"),
     "offset": Option(float, 1.0, "nozzle: centre distance of the small end / large radius",
                      check=lambda x: x > 0, requirement="must be positive"),
+    # shape = "outline": a CAD drawing of the cross-section (fem_hopper.geometry.cad)
+    "file": Option(str, None, "outline: drawing (DXF, SVG, CSV/TXT, STEP/IGES/BREP), relative to the scene"),
+    "units": Option(str, None, "outline: drawing units", choices=("mm", "cm", "m", "inch", "in", "ft")),
+    "height": Option(float, None, "outline: height of the drawing plane above the apex (drawing units)",
+                     check=lambda x: x > 0, requirement="must be positive"),
+    "apex": Option(list, None, "outline: [x, y] of the apex's foot in the drawing plane",
+                   check=lambda v: len(v) == 2 and all(_finite(c) for c in v),
+                   requirement="must be [x, y]"),
+    "outlet_file": Option(str, None, "outline: second section (outlet) of the same hopper"),
+    "z_rim": Option(float, None, "outline: height of `file`'s section (with outlet_file)"),
+    "z_outlet": Option(float, None, "outline: height of the outlet section (with outlet_file)"),
+    "layer": Option(str, None, "outline: DXF layer holding the outline"),
+    "spline": Option(bool, False, "outline: point lists are a periodic spline, not a polygon"),
+    "similarity_tol": Option(float, 1e-3, "outline: relative tolerance of the self-similarity check",
+                             check=lambda x: 0 < x < 1, requirement="must lie in (0, 1)"),
     "tilt_deg": Option(float, 0.0, "tilt of the hopper axis from vertical, about e2",
                        check=lambda x: -90 < x < 90, requirement="must lie in (-90, 90) degrees"),
 }
@@ -180,8 +195,10 @@ class Scene:
         data: the resolved scene (every table and key, defaults filled in).
     """
 
-    def __init__(self, data):
+    def __init__(self, data, base_dir="."):
         self.data = data
+        self.base_dir = base_dir
+        self._outline = None
 
     def __getitem__(self, table):
         return self.data[table]
@@ -211,9 +228,32 @@ class Scene:
         m = self.data["material"]
         return make_material(m["model"], delta_deg=m["delta_deg"], calibration=m["calibration"])
 
+    def outline(self):
+        """The cross-section on the plane x3 = 1 as a PlanarOutline (any shape kind)."""
+        if self._outline is None:
+            hopper = self.data["hopper"]
+            if hopper["shape"] == "outline":
+                from .geometry.cad import outline_from_table
+                table = {k: v for k, v in hopper.items() if v is not None}
+                self._outline = outline_from_table(table, self.base_dir)
+            else:
+                from .geometry.outline import outline_from_shape
+                self._outline = outline_from_shape(self.shape())
+        return self._outline
+
     def shape(self):
+        """The cross-section as ``theta < C(phi)``; outlines must be star-shaped."""
+        if self.data["hopper"]["shape"] == "outline":
+            from .geometry.outline_shape import OutlineShape
+            return OutlineShape(self.outline())
         from .geometry.shapes import make_shape
         return make_shape(self.data["hopper"])
+
+    def is_star_shaped(self):
+        if self.data["hopper"]["shape"] != "outline":
+            return True
+        from .geometry.describe import is_star_shaped
+        return is_star_shaped(self.outline())
 
     def gravity(self):
         from .frames import gravity_vector
@@ -236,10 +276,10 @@ class Scene:
         data["material"]["model"] = model
         if model == "vm" and data["material"]["delta_deg"] >= 60.0:
             raise InputError("material.delta_deg: von Mises needs delta < 60 degrees")
-        return Scene(data)
+        return Scene(data, self.base_dir)
 
 
-def scene_from_dict(raw, overrides=()):
+def scene_from_dict(raw, overrides=(), base_dir="."):
     """Validate a scene given as a dict (e.g. parsed TOML) plus ``--set`` overrides."""
     if not isinstance(raw, dict):
         raise InputError("scene: expected a table of tables")
@@ -281,7 +321,11 @@ def scene_from_dict(raw, overrides=()):
     if out["material"]["model"] == "vm" and out["material"]["delta_deg"] >= 60.0:
         raise InputError(
             f"material.delta_deg = {out['material']['delta_deg']:g}: von Mises needs delta < 60 degrees")
-    return Scene(out)
+    if out["hopper"]["shape"] == "outline":
+        for key in ("file", "units"):
+            if out["hopper"][key] is None:
+                raise InputError(f"hopper.{key} missing: shape = 'outline' needs a drawing and its units")
+    return Scene(out, base_dir)
 
 
 def load_scene(path, overrides=()):
@@ -293,4 +337,5 @@ def load_scene(path, overrides=()):
         raise InputError(f"scene file {path}: not found") from None
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"scene file {path}: not valid TOML ({exc})") from None
-    return scene_from_dict(raw, overrides)
+    import os
+    return scene_from_dict(raw, overrides, base_dir=os.path.dirname(os.path.abspath(path)))

@@ -79,3 +79,26 @@ def test_output_defaults_depend_on_table_presence():
     assert full["output"]["fields"] and full["output"]["figures"] and full["output"]["wall"]
     lean = scene_from_dict({"output": {"probes": [[0.0, 0.0]]}})
     assert not (lean["output"]["fields"] or lean["output"]["figures"] or lean["output"]["wall"])
+
+
+def test_outline_scene(tmp_path):
+    import math
+    import os
+    import shutil
+
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    shutil.copy(os.path.join(root, "meshes", "square.dxf"), tmp_path / "square.dxf")
+    shutil.copy(os.path.join(root, "meshes", "l_shape.dxf"), tmp_path / "l_shape.dxf")
+    path = tmp_path / "s.toml"
+    path.write_text('[hopper]\nshape = "outline"\nfile = "square.dxf"\nunits = "mm"\nheight = 500\n')
+    scene = load_scene(path)            # the drawing is found beside the scene file
+    shape = scene.shape()
+    assert shape.rotation_order == 4 and shape.mirror
+    assert math.isclose(shape.rho(0.0), 0.4, rel_tol=1e-12)
+    assert math.isclose(scene.outline().area(), 0.64, rel_tol=1e-12)
+    l_scene = load_scene(path, ['hopper.file="l_shape.dxf"'])
+    assert not l_scene.is_star_shaped()
+    with pytest.raises(InputError, match="star-shaped"):
+        l_scene.shape()
+    with pytest.raises(InputError, match="hopper.units"):
+        scene_from_dict({"hopper": {"shape": "outline", "file": "square.dxf"}})

@@ -1,0 +1,164 @@
+"""Regenerate the example hopper outlines in this folder (small CAD files, millimetres).
+
+Run from the project root:  .venv/bin/python meshes/make_examples.py
+Needs ezdxf (DXF) and gmsh (STEP).  Every drawing is a horizontal section
+``HEIGHT = 500 mm`` above the apex, apex foot at the drawing origin, unless said
+otherwise; ``meshes/README.md`` lists what each file is for.
+"""
+
+import math
+import os
+
+import ezdxf
+import gmsh
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+HEIGHT = 500.0  # mm above the apex
+
+SQUARE = [(-200, -200), (200, -200), (200, 200), (-200, 200)]            # half-angles 21.8..29.5 deg
+SLOT = [(-300, -75), (300, -75), (300, 75), (-300, 75)]                  # 6 : 1.5 slot
+CHAMFER = [(-200 + 60, -200), (200 - 60, -200), (200, -200 + 60), (200, 200 - 60),
+           (200 - 60, 200), (-200 + 60, 200), (-200, 200 - 60), (-200, -200 + 60)]
+# L-shape with the axis in one arm: not star-shaped about it
+L_SHAPE = [(-400, -100), (100, -100), (100, 100), (-200, 100), (-200, 400), (-400, 400)]
+CONE_RADIUS = HEIGHT * math.tan(math.radians(30.0))                     # theta_w = 30 deg
+
+
+def path(name):
+    return os.path.join(HERE, name)
+
+
+def dxf_doc():
+    doc = ezdxf.new("R2010")
+    doc.header["$INSUNITS"] = 4  # millimetres
+    return doc
+
+
+def write_polygon_dxf(name, pts, bulges=None):
+    doc = dxf_doc()
+    pts = [(x, y, b) for (x, y), b in zip(pts, bulges or [0.0] * len(pts))]
+    doc.modelspace().add_lwpolyline(pts, format="xyb", close=True)
+    doc.saveas(path(name))
+
+
+def write_lines_dxf(name, pts):
+    """Separate LINE entities, shuffled and some reversed: the reader must chain them."""
+    doc = dxf_doc()
+    msp = doc.modelspace()
+    n = len(pts)
+    for i in (2, 0, 3, 1)[:n] if n == 4 else range(n):
+        a, b = pts[i], pts[(i + 1) % n]
+        msp.add_line(b, a) if i % 2 else msp.add_line(a, b)
+    doc.saveas(path(name))
+
+
+def write_csv(name, pts, header="x_mm,y_mm"):
+    with open(path(name), "w") as fh:
+        fh.write(f"# hopper cross-section {HEIGHT:g} mm above the apex; units mm\n{header}\n")
+        for x, y in pts:
+            fh.write(f"{x:.10g},{y:.10g}\n")
+
+
+def write_svg(name, d, size=600):
+    h = size / 2
+    with open(path(name), "w") as fh:
+        fh.write(f'<svg xmlns="http://www.w3.org/2000/svg" width="{size}mm" height="{size}mm" '
+                 f'viewBox="{-h} {-h} {size} {size}">\n  <path d="{d}" fill="none" stroke="black"/>\n'
+                 "</svg>\n")
+
+
+def svg_polygon_d(pts):
+    # SVG's y axis points down: write -y so the file shows the same picture
+    return "M " + " L ".join(f"{x:g},{-y:g}" for x, y in pts) + " Z"
+
+
+def occ_wire(pts, z):
+    occ = gmsh.model.occ
+    tags = [occ.addPoint(x, y, z) for x, y in pts]
+    lines = [occ.addLine(tags[i], tags[(i + 1) % len(tags)]) for i in range(len(tags))]
+    return occ.addWire(lines)
+
+
+def planar_face(occ, pts, z):
+    tags = [occ.addPoint(x, y, z) for x, y in pts]
+    lines = [occ.addLine(tags[i], tags[(i + 1) % len(tags)]) for i in range(len(tags))]
+    return occ.addPlaneSurface([occ.addCurveLoop(lines)])
+
+
+def write_step(name, build):
+    gmsh.initialize([], False)
+    gmsh.option.setNumber("General.Terminal", 0)
+    gmsh.model.add(name)
+    build(gmsh.model.occ)
+    gmsh.model.occ.synchronize()
+    gmsh.write(path(name))
+    gmsh.finalize()
+
+
+def scaled(pts, s, shift=(0.0, 0.0)):
+    return [(shift[0] + s * x, shift[1] + s * y) for x, y in pts]
+
+
+def main():
+    # square pyramid: same section in four formats, plus the pyramid's wall itself
+    write_polygon_dxf("square.dxf", SQUARE)
+    write_csv("square.csv", SQUARE)
+    write_svg("square.svg", svg_polygon_d(SQUARE))
+    write_step("square.step", lambda occ: planar_face(occ, SQUARE, HEIGHT))
+    # the wall between z = 100 and z = 500 mm, apex at the origin
+    write_step("square_pyramid_wall.step", lambda occ: occ.addThruSections(
+        [occ_wire(scaled(SQUARE, 100 / HEIGHT), 100.0), occ_wire(SQUARE, HEIGHT)],
+        makeSolid=False, makeRuled=True))
+
+    # rectangular slot hopper (separate LINE entities) and its wall
+    write_lines_dxf("slot.dxf", SLOT)
+    write_csv("slot.csv", SLOT)
+    write_step("slot_wall.step", lambda occ: occ.addThruSections(
+        [occ_wire(scaled(SLOT, 150 / HEIGHT), 150.0), occ_wire(SLOT, HEIGHT)],
+        makeSolid=False, makeRuled=True))
+
+    # chamfered square, and a square with rounded corners (polyline bulges / SVG arcs)
+    write_polygon_dxf("chamfered_square.dxf", CHAMFER)
+    write_svg("chamfered_square.svg", svg_polygon_d(CHAMFER))
+    b = math.tan(math.radians(90.0) / 4)  # a quarter circle per corner
+    write_polygon_dxf("rounded_square.dxf", CHAMFER, [0, b, 0, b, 0, b, 0, b])
+    r = 60.0
+    write_svg("rounded_square.svg",
+              f"M -140,200 L 140,200 A {r},{r} 0 0 0 200,140 L 200,-140 A {r},{r} 0 0 0 140,-200 "
+              f"L -140,-200 A {r},{r} 0 0 0 -200,-140 L -200,140 A {r},{r} 0 0 0 -140,200 Z")
+
+    # L-shaped (not star-shaped about its re-entrant corner region)
+    write_polygon_dxf("l_shape.dxf", L_SHAPE)
+    write_csv("l_shape.csv", L_SHAPE)
+    write_svg("l_shape.svg", svg_polygon_d(L_SHAPE))
+
+    # circle: the cone theta_w = 30 deg (compare with the radial solution)
+    doc = dxf_doc()
+    doc.modelspace().add_circle((0, 0), CONE_RADIUS)
+    doc.saveas(path("circle.dxf"))
+
+    # two sections of an off-centre pyramid: apex foot (30, -20) mm, apex at z = 0
+    apex = (30.0, -20.0)
+    write_polygon_dxf("offset_pyramid_rim.dxf", scaled(SQUARE, 1.0, apex))      # z = 500
+    write_polygon_dxf("offset_pyramid_outlet.dxf", scaled(SQUARE, 0.3, apex))   # z = 150
+
+    # transition hopper: square top (z = 500), round outlet (z = 100): NOT self-similar
+    def transition(occ):
+        top = occ_wire(SQUARE, HEIGHT)
+        # the round outlet as four quarter arcs facing the square's four sides: ruled faces
+        c = occ.addPoint(0, 0, 100.0)
+        ends = [occ.addPoint(60 * math.cos(a), 60 * math.sin(a), 100.0)
+                for a in (math.radians(-135 + 90 * k) for k in range(4))]
+        arcs = [occ.addCircleArc(ends[k], c, ends[(k + 1) % 4]) for k in range(4)]
+        occ.remove([(0, c)])
+        occ.addThruSections([occ.addWire(arcs), top], makeSolid=False, makeRuled=True)
+
+    write_step("transition_wall.step", transition)
+    write_polygon_dxf("transition_rim.dxf", SQUARE)
+    doc = dxf_doc()
+    doc.modelspace().add_circle((0, 0), 60.0)
+    doc.saveas(path("transition_outlet.dxf"))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,361 @@
+"""Planar outlines and their gmsh meshes: exactness, convergence rates, validation, MPI."""
+
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+import textwrap
+
+import numpy as np
+import pytest
+
+from fem_hopper.errors import InputError
+from fem_hopper.geometry.outline import (
+    Arc,
+    Line,
+    PlanarOutline,
+    outline_from_shape,
+    polygon_outline,
+)
+from fem_hopper.geometry.shapes import Cone, Nozzle, PNorm
+
+mesh_mod = pytest.importorskip("fem_hopper.geometry.mesh", reason="needs gmsh")
+pytest.importorskip("dolfinx")
+pytest.importorskip("gmsh")
+
+SQUARE = [(-0.5, -0.5), (0.5, -0.5), (0.5, 0.5), (-0.5, 0.5)]
+L_SHAPE = [(-0.3, -0.3), (0.5, -0.3), (0.5, 0.1), (0.1, 0.1), (0.1, 0.5), (-0.3, 0.5)]
+
+
+def mesh_area(md):
+    """Area of the mesh: integral of 1 with the (curved) geometry map."""
+    import ufl
+    from dolfinx import fem
+    from mpi4py import MPI
+
+    form = fem.form(fem.Constant(md.mesh, 1.0) * ufl.dx(domain=md.mesh,
+                                                         metadata={"quadrature_degree": 8}))
+    return md.mesh.comm.allreduce(fem.assemble_scalar(form), op=MPI.SUM)
+
+
+def n_tagged(md, tag):
+    from mpi4py import MPI
+
+    local = md.mesh.topology.index_map(1).size_local
+    vals = md.facet_tags.values[md.facet_tags.indices < local]
+    return md.mesh.comm.allreduce(int(np.sum(vals == tag)), op=MPI.SUM)
+
+
+# ---- outlines ------------------------------------------------------------------------
+def test_disk_outline_exact():
+    o = outline_from_shape(Cone(30.0))
+    R = math.tan(math.radians(30.0))
+    assert o.area() == pytest.approx(math.pi * R * R, rel=1e-14)
+    lo, hi = o.wall_half_angles()
+    assert lo == pytest.approx(30.0, abs=1e-12) and hi == pytest.approx(30.0, abs=1e-12)
+    assert o.corners() == []
+    pts = o.boundary_points(50)
+    assert np.allclose(np.hypot(pts[:, 0], pts[:, 1]), R, atol=1e-15)
+
+
+def test_nozzle_outline_matches_shape():
+    sh = Nozzle(30.0)
+    o = outline_from_shape(sh).validate()
+    pts = o.boundary_points(2000)
+    r = np.hypot(pts[:, 0], pts[:, 1])
+    assert np.max(np.abs(r - sh.rho(np.arctan2(pts[:, 1], pts[:, 0])))) < 1e-13
+    # tangent-continuous: the 4 junctions are not corners
+    assert o.corners(min_angle_deg=1e-6) == []
+    phi = np.linspace(-np.pi, np.pi, 20001)[:-1]
+    area = 0.5 * np.mean(sh.rho(phi) ** 2) * 2 * np.pi  # periodic trapezoid; rho is C^1
+    assert o.area() == pytest.approx(area, rel=1e-6)
+
+
+@pytest.mark.parametrize("p", [4.0, 20.0])
+def test_pnorm_spline_geometric_error(p):
+    """The spline wall is within 1e-9 of rho = tan C, checked on a grid it never saw."""
+    sh = PNorm(30.0, p)
+    o = outline_from_shape(sh).validate()
+    (spline,) = o.pieces
+    t = np.random.default_rng(0).uniform(0.0, 1.0, 200000)
+    xy = spline.point(t)
+    err = np.abs(np.hypot(xy[:, 0], xy[:, 1]) - sh.rho(np.arctan2(xy[:, 1], xy[:, 0])))
+    assert err.max() < 1e-9
+    phi = np.linspace(-np.pi, np.pi, 40000, endpoint=False)
+    assert o.area() == pytest.approx(np.pi * np.mean(sh.rho(phi) ** 2), rel=1e-9)
+    lo, hi = o.wall_half_angles()
+    assert lo == pytest.approx(30.0, abs=1e-6)
+    assert hi == pytest.approx(math.degrees(sh.max_half_angle), abs=1e-3)
+
+
+def test_polygon_corners_angles_contains():
+    sq = polygon_outline(SQUARE[::-1])  # clockwise input is reversed
+    assert sq.signed_area() == pytest.approx(1.0)
+    corners = sq.corners()
+    assert len(corners) == 4 and all(a == pytest.approx(90.0) for _, a in corners)
+    lo, hi = sq.wall_half_angles()
+    assert lo == pytest.approx(math.degrees(math.atan(0.5)))
+    assert hi == pytest.approx(math.degrees(math.atan(math.sqrt(0.5))))
+    assert list(sq.contains([0.0, 0.49, 0.51, -0.2], [0.0, 0.0, 0.0, 0.6])) == [True, True, False,
+                                                                               False]
+    ell = polygon_outline(L_SHAPE).validate()
+    angles = sorted(a for _, a in ell.corners())
+    assert angles == pytest.approx([90.0] * 5 + [270.0])
+    assert ell.area() == pytest.approx(0.8 * 0.8 - 0.4 * 0.4)
+    assert not ell.contains(0.3, 0.3)
+
+
+def test_mixed_pieces_area():
+    """A stadium (two half circles, two lines): exact area from Green's formula."""
+    r, a = 0.3, 0.4
+    o = PlanarOutline([Line((-a, -r), (a, -r)), Arc((a, 0), r, -np.pi / 2, np.pi / 2),
+                       Line((a, r), (-a, r)), Arc((-a, 0), r, np.pi / 2, 3 * np.pi / 2)]).validate()
+    assert o.area() == pytest.approx(math.pi * r * r + 4 * a * r, rel=1e-14)
+    assert o.corners() == []
+
+
+@pytest.mark.parametrize(
+    "pieces, match",
+    [
+        ([Line((0, 0), (1, 0)), Line((1, 0), (1, 1)), Line((1, 1), (0.1, 1))], "open"),
+        ([Line((-1, -1), (1, 1)), Line((1, 1), (1, -1)), Line((1, -1), (-1, 1)),
+          Line((-1, 1), (-1, -1))], "intersects itself"),
+        ([Line((-1, -1), (1, -1)), Line((1, -1), (1, -1)), Line((1, -1), (0, 1)),
+          Line((0, 1), (-1, -1))], "degenerate"),
+        ([Line((-1, 0), (0, 0)), Line((0, 0), (1, 0)), Line((1, 0), (-1, 0))], "zero area"),
+        ([Line((1, 1), (2, 1)), Line((2, 1), (2, 2)), Line((2, 2), (1, 2)), Line((1, 2), (1, 1))],
+         "axis"),
+        ([Arc((0, 0), 6.0, 0, 2 * np.pi)], "half-angle"),
+    ],
+    ids=["open", "self-intersecting", "degenerate", "zero-area", "axis-outside", "too-wide"],
+)
+def test_validation_errors(pieces, match):
+    with pytest.raises(InputError, match=match):
+        PlanarOutline(pieces, name="bad").validate()
+
+
+def test_validation_names_the_place():
+    o = PlanarOutline([Line((0, 0), (1, 0)), Line((1, 0), (1, 1)), Line((1, 1), (0.1, 1))], name="x")
+    with pytest.raises(InputError, match=r"piece 2 at \(0\.1, 1\)"):
+        o.validate()
+
+
+# ---- meshes: exactness and convergence rates -----------------------------------------
+class AreaConvergence:
+    """Area of the meshed domain vs the outline's exact area, fitted rate in h_wall.
+
+    ``h_wall`` = perimeter / number of wall facets (the boundary resolution that
+    controls the geometric error).  Subclasses set the outline, order and rate.
+    """
+
+    order = 1
+    rate = 2.0
+    sizes = (0.2, 0.1, 0.05, 0.025)
+    finest_error = None
+
+    def outline(self):
+        raise NotImplementedError
+
+    def test_rate(self):
+        o = self.outline()
+        h, err = [], []
+        for size in self.sizes:
+            md = mesh_mod.build_mesh(o, mesh_size=size, order=self.order)
+            h.append(o.perimeter() / n_tagged(md, md.wall_tag))
+            err.append(abs(mesh_area(md) - o.area()))
+        fitted = np.polyfit(np.log(h), np.log(err), 1)[0]
+        assert abs(fitted - self.rate) < 0.1, (h, err, fitted)
+        assert err[-1] < self.finest_error
+
+
+class TestDiskP1(AreaConvergence):
+    order, rate, finest_error = 1, 2.0, 5e-4
+
+    def outline(self):
+        return outline_from_shape(Cone(30.0))
+
+
+class TestDiskP2(AreaConvergence):
+    order, rate, finest_error = 2, 4.0, 2e-8
+
+    def outline(self):
+        return outline_from_shape(Cone(30.0))
+
+
+class TestNozzleP1(AreaConvergence):
+    order, rate, finest_error = 1, 2.0, 5e-4
+
+    def outline(self):
+        return outline_from_shape(Nozzle(30.0))
+
+
+class TestNozzleP2(AreaConvergence):
+    order, rate, finest_error = 2, 4.0, 3e-8
+
+    def outline(self):
+        return outline_from_shape(Nozzle(30.0))
+
+
+@pytest.mark.parametrize("order", [1, 2, 3])
+def test_square_mesh_is_exact(order):
+    """Straight walls: every order meshes the square exactly, corners refined."""
+    md = mesh_mod.build_mesh(polygon_outline(SQUARE), mesh_size=0.2, order=order, corner_size=0.02)
+    assert mesh_area(md) == pytest.approx(1.0, abs=1e-13)
+    assert md.info["corners"] == 4
+    assert md.info["h_min"] < 0.04 and md.info["h_max"] < 0.25
+
+
+@pytest.mark.parametrize("shape, order", [(Cone(30.0), 2), (Nozzle(30.0), 3), (PNorm(30.0, 20.0), 2),
+                                          (PNorm(30.0, 20.0), 3)])
+def test_wall_nodes_on_exact_curve(shape, order):
+    """Every geometry node on the wall lies on rho = tan C(phi) to 1e-9.
+
+    Wall nodes are recognised by their distance to the exact curve; their number
+    must be ``order`` per wall facet, so straight-sided (midpoint) nodes would fail.
+    """
+    o = outline_from_shape(shape)
+    md = mesh_mod.build_mesh(o, mesh_size=0.1, order=order)
+    x = md.mesh.geometry.x
+    dev = np.hypot(x[:, 0], x[:, 1]) - shape.rho(np.arctan2(x[:, 1], x[:, 0]))
+    on_wall = np.abs(dev) < 1e-6
+    assert on_wall.sum() == order * n_tagged(md, md.wall_tag)
+    assert np.max(np.abs(dev[on_wall])) < 1e-9
+    assert np.max(dev) < 1e-9  # nothing outside the wall
+
+
+def test_corner_and_wall_refinement():
+    o = polygon_outline(L_SHAPE)
+    coarse = mesh_mod.build_mesh(o, mesh_size=0.1, order=1)
+    fine = mesh_mod.build_mesh(o, mesh_size=0.1, order=1, corner_size=0.005)
+    walls = mesh_mod.build_mesh(o, mesh_size=0.1, order=1, wall_size=0.02)
+    assert fine.info["h_min"] < 0.01 < coarse.info["h_min"]
+    assert fine.info["cells"] > coarse.info["cells"]
+    assert n_tagged(walls, 1) > 3 * n_tagged(coarse, 1)
+    assert mesh_area(fine) == pytest.approx(0.48, abs=1e-13)
+
+
+def test_sector_tags():
+    """The pnorm square's octant: three tag groups, 1/8 of the area, cuts on the rays."""
+    o = outline_from_shape(PNorm(30.0, 20.0))
+    md = mesh_mod.build_mesh(o, mesh_size=0.025, order=2, sector=(0.0, math.pi / 4))
+    assert md.info["symmetry_tags"] == list(mesh_mod.SYMMETRY_TAGS)
+    assert sorted(set(md.facet_tags.values)) == [1, 2, 3]
+    assert mesh_area(md) == pytest.approx(o.area() / 8, abs=1e-6)
+    from dolfinx.mesh import compute_midpoints
+
+    for tag, phi in zip(mesh_mod.SYMMETRY_TAGS, (0.0, math.pi / 4)):
+        mid = compute_midpoints(md.mesh, 1, md.facet_tags.indices[md.facet_tags.values == tag])
+        assert np.allclose(mid[:, 0] * math.sin(phi) - mid[:, 1] * math.cos(phi), 0, atol=1e-12)
+
+
+def test_bad_mesh_arguments():
+    o = polygon_outline(SQUARE)
+    with pytest.raises(InputError, match="order"):
+        mesh_mod.build_mesh(o, order=4)
+    with pytest.raises(InputError, match="mesh_size"):
+        mesh_mod.build_mesh(o, mesh_size=-1)
+    with pytest.raises(InputError, match="sector"):
+        mesh_mod.build_mesh(o, sector=(1.0, 0.5))
+    with pytest.raises(InputError, match="axis"):
+        mesh_mod.build_mesh(o.mapped(1.0, (2.0, 0.0), axis=(0.0, 0.0)))
+
+
+def test_repeated_sessions():
+    """gmsh is initialised and finalised per call; many calls in one process are fine."""
+    o = outline_from_shape(Cone(20.0))
+    areas = [mesh_area(mesh_mod.build_mesh(o, mesh_size=0.1, order=1)) for _ in range(3)]
+    assert areas[0] == areas[1] == areas[2]
+
+
+def _mpi_launcher():
+    from mpi4py import MPI
+
+    lib = MPI.Get_library_version()
+    if "Open MPI" in lib:
+        exe = shutil.which("mpirun.openmpi") or shutil.which("mpirun")
+        return [exe, "-n", "2"], {"OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1"}
+    exe = shutil.which("mpiexec.mpich") or shutil.which("mpiexec") or shutil.which("mpirun")
+    return [exe, "-n", "2"], {}
+
+
+@pytest.mark.mpi
+def test_mesh_in_parallel(tmp_path):
+    """Two ranks: the disk is split, the area and global counts match serial."""
+    launcher, env_add = _mpi_launcher()
+    if launcher[0] is None:
+        pytest.skip("no mpirun")
+    script = tmp_path / "par.py"
+    script.write_text(textwrap.dedent(f"""
+        import json, sys
+        sys.path.insert(0, {os.path.dirname(os.path.dirname(os.path.abspath(__file__)))!r})
+        sys.path.insert(0, {os.path.dirname(__file__)!r})
+        from fem_hopper.geometry.shapes import Cone
+        from fem_hopper.geometry.outline import outline_from_shape
+        from fem_hopper.geometry.mesh import build_mesh
+        from test_geometry import mesh_area, n_tagged
+        md = build_mesh(outline_from_shape(Cone(30.0)), mesh_size=0.1, order=2)
+        local = md.mesh.topology.index_map(2).size_local
+        out = dict(area=mesh_area(md), walls=n_tagged(md, 1), ranks=md.info["ranks"],
+                   cells=md.info["cells"], local=md.mesh.comm.gather(local, root=0))
+        if md.mesh.comm.rank == 0:
+            print("RESULT", json.dumps(out))
+    """))
+    env = dict(os.environ, **env_add)
+    proc = subprocess.run(launcher + [sys.executable, str(script)], capture_output=True, text=True,
+                          timeout=120, env=env)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("RESULT")]
+    assert len(lines) == 1, proc.stdout[-2000:]
+    par = json.loads(lines[0][len("RESULT"):])
+    serial = mesh_mod.build_mesh(outline_from_shape(Cone(30.0)), mesh_size=0.1, order=2)
+    assert par["ranks"] == 2 and len(par["local"]) == 2 and min(par["local"]) > 0
+    assert sum(par["local"]) == par["cells"] == serial.info["cells"]
+    assert par["walls"] == n_tagged(serial, 1)
+    assert par["area"] == pytest.approx(mesh_area(serial), rel=1e-12)
+
+
+def test_polar_shape_spline():
+    """Any star-shaped C(phi): the spline wall is within 1e-9 of tan C on unseen points."""
+    from fem_hopper.geometry.shapes import PolarShape
+
+    sh = PolarShape(lambda phi: np.radians(25.0) + 0.08 * np.cos(3 * phi) + 0.03 * np.sin(phi))
+    o = outline_from_shape(sh).validate()
+    t = np.random.default_rng(1).uniform(0.0, 1.0, 100000)
+    xy = o.pieces[0].point(t)
+    err = np.abs(np.hypot(xy[:, 0], xy[:, 1]) - sh.rho(np.arctan2(xy[:, 1], xy[:, 0])))
+    assert err.max() < 1e-9
+
+
+# ---- symmetry ----------------------------------------------------------------------------
+@pytest.mark.parametrize("make, order, mirrors_deg", [
+    (lambda: outline_from_shape(Cone(30.0)), 0, []),
+    (lambda: outline_from_shape(Nozzle(30.0)), 1, [0.0]),
+    (lambda: outline_from_shape(PNorm(30.0, 20.0)), 4, [0.0, 45.0, 90.0, 135.0]),
+    (lambda: polygon_outline(SQUARE), 4, [0.0, 45.0, 90.0, 135.0]),
+    (lambda: polygon_outline([(-0.6, -0.15), (0.6, -0.15), (0.6, 0.15), (-0.6, 0.15)]), 2, [0.0, 90.0]),
+    (lambda: polygon_outline(L_SHAPE), 1, [45.0]),  # symmetric about the diagonal
+    (lambda: polygon_outline(SQUARE).mapped(1.0, (0.05, -0.02), axis=(0.0, 0.0)), 1, []),
+    (lambda: polygon_outline([(math.cos(a + 0.3), math.sin(a + 0.3))
+                              for a in np.arange(4) * math.pi / 2]), 4,
+     [17.188733853924695, 62.188733853924695, 107.1887338539247, 152.1887338539247]),
+], ids=["circle", "nozzle", "pnorm", "square", "slot", "L", "off-axis", "turned-square"])
+def test_detect_symmetry(make, order, mirrors_deg):
+    from fem_hopper.geometry.symmetry import detect_symmetry
+
+    sym = detect_symmetry(make())
+    assert sym.rotation_order == order
+    assert np.degrees(sym.mirror_angles) == pytest.approx(mirrors_deg, abs=1e-6)
+    if mirrors_deg and order:
+        assert sym.sector[1] - sym.sector[0] == pytest.approx(math.pi / order)
+
+
+def test_sector_from_symmetry_meshes_one_eighth():
+    from fem_hopper.geometry.symmetry import detect_symmetry
+
+    o = polygon_outline(SQUARE)
+    sym = detect_symmetry(o)
+    md = mesh_mod.build_mesh(o, mesh_size=0.1, order=1, sector=sym.sector)
+    assert mesh_area(md) == pytest.approx(1.0 / 8, abs=1e-14)
+    assert sorted(set(md.facet_tags.values)) == [1, 2, 3]
