@@ -142,32 +142,32 @@ def sample_polar(solution, shape, n_rho=41, n_phi=128, inset=1e-9):
     }
 
 
-def sample_wall(solution, shape, n=256, inset=1e-9):
-    """Wall stresses along the circumference of a star-shaped cross-section.
+def sample_wall(solution, boundary, n=256, inset=1e-9):
+    """Wall stresses along the circumference of the cross-section.
+
+    Args:
+        boundary: a Shape, or a PlanarOutline (any outline, star-shaped or not).
 
     Returns:
-        dict with ``phi``, ``arclength`` (on the plane x3 = 1, from phi = -pi), ``X, Y``,
-        ``N`` (interior unit normal), ``normal_stress`` (``s_N`` on the plane x3 = 1,
-        i.e. at unit height), ``normal_stress_unit_r`` (at unit distance from the apex,
-        the paper's Fig. 4 scaling ``s_N / r``), ``shear_stress`` ``|s_T|``, ``v``.
+        dict with ``phi``, ``arclength`` (on the plane x3 = 1), ``X, Y``, ``N``
+        (interior unit normal), ``normal_stress`` (``s_N`` on the plane x3 = 1, i.e. at
+        unit height), ``normal_stress_unit_r`` (at unit distance from the apex, the
+        paper's Fig. 4 scaling ``s_N / r``), ``shear_stress`` ``|s_T|``, ``v``.
     """
-    phi = np.linspace(-np.pi, np.pi, n, endpoint=False)
-    rho, drho = shape.rho(phi), shape.drho(phi)
-    X, Y = rho * np.cos(phi), rho * np.sin(phi)
-    tx, ty = drho * np.cos(phi) - rho * np.sin(phi), drho * np.sin(phi) + rho * np.cos(phi)
-    tn = np.hypot(tx, ty)
-    nX, nY = ty / tn, -tx / tn  # outward for a counter-clockwise curve
-    N = interior_wall_normal(X, Y, nX, nY)
-    f = solution.evaluate(X * (1 - inset), Y * (1 - inset))
+    from .geometry.outline_shape import wall_geometry
+
+    g = wall_geometry(boundary, n)
+    X, Y = g["X"], g["Y"]
+    N = interior_wall_normal(X, Y, g["nX"], g["nY"])
+    # evaluate a hair inside: curved walls of a discrete mesh may not contain the exact curve
+    f = solution.evaluate(X - inset * g["nX"], Y - inset * g["nY"])
     T = f["T"]
     s = np.einsum("...ij,...j->...i", T, N)
     sN = np.sum(s * N, axis=-1)
     sT = s - sN[..., None] * N
-    closed = np.append(np.column_stack([X, Y]), [[X[0], Y[0]]], axis=0)
-    arclength = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(closed, axis=0), axis=1))])
     return {
-        "phi": phi, "arclength": arclength[:-1], "perimeter": arclength[-1], "X": X, "Y": Y,
-        "N": N, "normal_stress": sN, "normal_stress_unit_r": sN / np.sqrt(1 + rho**2),
+        "phi": g["phi"], "arclength": g["arclength"], "perimeter": g["perimeter"], "X": X, "Y": Y,
+        "N": N, "normal_stress": sN, "normal_stress_unit_r": sN / np.sqrt(1 + X**2 + Y**2),
         "shear_stress": np.linalg.norm(sT, axis=-1), "v": f["v"],
     }
 
