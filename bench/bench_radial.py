@@ -1,0 +1,153 @@
+"""Benchmark of the radial (right-cone) solver: error vs n, time per solve, mass-flow limit.
+
+Run from the project root::
+
+    python3 bench/bench_radial.py [--out bench/results]
+
+Prints the tables and writes ``radial.md`` and ``radial.json`` into the output folder,
+with the machine and the library versions.  Errors are measured against the same solver
+at ``n = 60`` (converged to rounding) and against the paper's reference ``P(0)``.
+"""
+
+import argparse
+import json
+import math
+import os
+import platform
+import statistics
+import sys
+import time
+
+import numpy as np
+import scipy
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+
+from fem_hopper.errors import HopperError  # noqa: E402
+from fem_hopper.materials import make_material  # noqa: E402
+from fem_hopper.radial import DEFAULT_N, mass_flow_limit, shoot_radial, solve_radial  # noqa: E402
+
+REFERENCE_P0 = {"vm": 0.2180992293, "mn": 0.2676648570}
+TW = math.radians(30.0)
+MU_W = 0.3
+
+
+def timed(fn, repeat):
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t0)
+    return out, statistics.median(times)
+
+
+def error_vs_n(model, ns):
+    m = make_material(model, delta_deg=30.0)
+    theta = np.linspace(0.0, TW, 201)
+    ref = solve_radial(m, TW, MU_W, n=60).at(theta)
+    rows = []
+    for n in ns:
+        sol, t = timed(lambda: solve_radial(m, TW, MU_W, n=n), 5)
+        f = sol.at(theta)
+        err = max(np.abs(f[k] - ref[k]).max() / np.abs(ref[k]).max() for k in ("P", "T_rt", "V_r"))
+        rows.append({"n": n, "max_rel_error": float(err),
+                     "P0_minus_reference": float(f["P"][0] - REFERENCE_P0[model]),
+                     "newton_iterations": sol.info["newton_iterations"], "seconds": t})
+    return rows
+
+
+def default_solves():
+    rows = []
+    for model, cal in (("vm", "paper"), ("mn", "paper"), ("mn", "triaxial")):
+        m = make_material(model, delta_deg=30.0, calibration=cal)
+        for tw_deg, mu_w in ((30.0, 0.3), (30.0, 0.49), (45.0, 0.2), (45.0, 0.45), (60.0, 0.2)):
+            tw = math.radians(tw_deg)
+            sol, t = timed(lambda: solve_radial(m, tw, mu_w), 5)
+            theta = np.linspace(0.0, tw, 9)
+            row = {"model": model, "calibration": cal, "theta_w_deg": tw_deg, "mu_w": mu_w,
+                   "n": sol.info["n"], "tail": sol.info["chebyshev_tail"],
+                   "continuation": bool(sol.info.get("continuation")), "seconds": t,
+                   "P0": float(sol.at(0.0)["P"])}
+            if tw_deg <= 45.0:
+                t0 = time.perf_counter()
+                try:
+                    shot = shoot_radial(m, tw, mu_w, theta)
+                except HopperError as exc:  # shooting is ill-conditioned near the limit
+                    row["shoot_failed"] = type(exc).__name__
+                else:
+                    f = sol.at(theta)
+                    row["shoot_max_rel_diff"] = float(max(np.abs(f[k] - shot[k]).max() / np.abs(f[k]).max()
+                                                          for k in ("T_rr", "T_rt", "T_tt", "T_pp", "V_r")))
+                row["shoot_seconds"] = time.perf_counter() - t0
+            rows.append(row)
+    return rows
+
+
+def limits():
+    rows = []
+    for model in ("vm", "mn"):
+        m = make_material(model, delta_deg=30.0)
+        for tw_deg in (10.0, 30.0, 45.0, 60.0, 70.0):
+            t0 = time.perf_counter()
+            try:
+                lim = mass_flow_limit(m, math.radians(tw_deg))
+            except Exception as exc:  # reported, not hidden: no radial solution at all
+                lim = f"{type(exc).__name__}: {exc}"
+            rows.append({"model": model, "theta_w_deg": tw_deg, "mu_w_limit": lim,
+                         "seconds": time.perf_counter() - t0})
+    return rows
+
+
+def environment():
+    return {"platform": platform.platform(), "processor": platform.processor() or platform.machine(),
+            "cpu_count": os.cpu_count(), "python": platform.python_version(),
+            "numpy": np.__version__, "scipy": scipy.__version__}
+
+
+def markdown(env, conv, solves, lims):
+    out = ["# Radial solver benchmark", "",
+           "Machine: " + ", ".join(f"{k} {v}" for k, v in env.items()), "",
+           f"Fig. 1 case: delta = 30 deg, theta_w = 30 deg, mu_w = {MU_W}; default n = {DEFAULT_N}.", ""]
+    for model, rows in conv.items():
+        out += [f"## Error vs n ({model}; max relative error of P, T_rt, V_r vs n = 60)", "",
+                "| n | max rel error | P(0) - reference | Newton its | seconds |", "|---|---|---|---|---|"]
+        out += [f"| {r['n']} | {r['max_rel_error']:.2e} | {r['P0_minus_reference']:.2e} | "
+                f"{r['newton_iterations']} | {r['seconds'] * 1e3:.1f} ms |" for r in rows]
+        out.append("")
+    out += ["## Default solves (median of 5) and shooting cross-check", "",
+            "| model | calib | theta_w | mu_w | n | tail | continuation | solve | P(0) | shoot diff | shoot time |",
+            "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in solves:
+        sd = f"{r['shoot_max_rel_diff']:.1e}" if "shoot_max_rel_diff" in r else r.get("shoot_failed", "-")
+        st = f"{r['shoot_seconds']:.2f} s" if "shoot_seconds" in r else "-"
+        out.append(f"| {r['model']} | {r['calibration']} | {r['theta_w_deg']:g} | {r['mu_w']:g} | {r['n']} | "
+                   f"{r['tail']:.1e} | {r['continuation']} | {r['seconds'] * 1e3:.1f} ms | {r['P0']:.10f} | "
+                   f"{sd} | {st} |")
+    out += ["", "## Mass-flow limit (largest mu_w with a radial solution, delta = 30 deg)", "",
+            "| model | theta_w | mu_w limit | seconds |", "|---|---|---|---|"]
+    for r in lims:
+        lim = r["mu_w_limit"]
+        lim = f"{lim:.5f}" if isinstance(lim, float) else lim
+        out.append(f"| {r['model']} | {r['theta_w_deg']:g} | {lim} | {r['seconds']:.2f} |")
+    return "\n".join(out) + "\n"
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default=os.path.join(os.path.dirname(os.path.abspath(__file__)), "results"))
+    args = ap.parse_args()
+    env = environment()
+    conv = {model: error_vs_n(model, [6, 8, 10, 12, 14, 16, 20, 24, 32]) for model in ("vm", "mn")}
+    solves = default_solves()
+    lims = limits()
+    text = markdown(env, conv, solves, lims)
+    print(text)
+    os.makedirs(args.out, exist_ok=True)
+    with open(os.path.join(args.out, "radial.md"), "w") as f:
+        f.write(text)
+    with open(os.path.join(args.out, "radial.json"), "w") as f:
+        json.dump({"environment": env, "error_vs_n": conv, "default_solves": solves, "limits": lims}, f, indent=1)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,172 @@
+"""Radial (right-cone) similarity solutions: accuracy, consistency, errors."""
+
+import math
+
+import numpy as np
+import pytest
+
+from fem_hopper import frames
+from fem_hopper.errors import InputError, NoSolutionError
+from fem_hopper.materials import make_material
+from fem_hopper.radial import (
+    mass_flow_limit,
+    reduced_relations,
+    shoot_radial,
+    solve_radial,
+    solve_scene,
+)
+from fem_hopper.scene import scene_from_dict
+
+TW30 = math.radians(30.0)
+#: Paper's Fig. 1 case (delta = 30, theta_w = 30, mu_w = 0.3): P(0) (equations.md).
+REFERENCE_P0 = {"vm": 0.2180992293, "mn": 0.2676648570}
+
+
+@pytest.fixture(scope="module", params=["vm", "mn"])
+def fig1(request):
+    m = make_material(request.param, delta_deg=30.0)
+    return solve_radial(m, TW30, 0.3)
+
+
+def test_reference_mean_stress_on_axis(fig1):
+    P0 = float(fig1.at(0.0)["P"])
+    assert abs(P0 - REFERENCE_P0[fig1.material.name]) < 1e-9
+
+
+def test_residuals_between_nodes_are_small(fig1):
+    # Angles that are not collocation nodes (those are cos(j pi / (2n - 1)) theta_w).
+    theta = np.linspace(0.013, TW30, 37)
+    res = fig1.residuals(theta)
+    for name, r in res.items():
+        assert np.abs(r).max() < 1e-10, name
+    wall = fig1.at(TW30)
+    assert abs(wall["T_rt"] + 0.3 * wall["T_tt"]) < 1e-12
+    assert abs(fig1.at(0.0)["T_rt"]) < 1e-14 and abs(fig1.at(0.0)["V_r"] + 1.0) < 1e-14
+
+
+def test_passive_branch_and_physical(fig1):
+    f = fig1.at(np.linspace(0.0, TW30, 50))
+    assert np.all(f["T_tt"] > f["T_rr"])
+    assert np.all(f["L"] > 0) and f["T_rt"][-1] < 0
+    assert np.all(np.diff(np.abs(f["V_r"])) < 0)  # |Vr| decreases toward the wall
+
+
+@pytest.mark.parametrize("model", ["vm", "mn"])
+def test_spectral_convergence(model):
+    m = make_material(model, delta_deg=30.0)
+    theta = np.linspace(0.0, TW30, 41)
+    ref = solve_radial(m, TW30, 0.3, n=40).at(theta)
+    ns = np.array([6, 8, 10, 12, 14, 16])
+    err = np.array([max(np.abs(solve_radial(m, TW30, 0.3, n=n).at(theta)[k] - ref[k]).max()
+                        for k in ("P", "T_rt", "V_r")) for n in ns])
+    slope, icpt = np.polyfit(ns, np.log10(err), 1)
+    fit = slope * ns + icpt
+    r2 = 1 - np.sum((np.log10(err) - fit) ** 2) / np.sum((np.log10(err) - np.log10(err).mean()) ** 2)
+    # Geometric convergence: a straight line in log(err) vs n, at least half a decade per node.
+    assert slope < -0.4 and r2 > 0.95, (slope, r2, err)
+    assert err[0] / err[-1] > 1e4 and err[-1] < 1e-9
+
+
+@pytest.mark.parametrize("model, calibration, theta_w_deg, mu_w", [
+    ("vm", "paper", 30.0, 0.3),
+    ("mn", "paper", 30.0, 0.3),
+    ("mn", "triaxial", 45.0, 0.2),
+])
+def test_agrees_with_shooting(model, calibration, theta_w_deg, mu_w):
+    m = make_material(model, delta_deg=30.0, calibration=calibration)
+    tw = math.radians(theta_w_deg)
+    theta = np.array([0.0, 0.1, 0.37, 0.71, 0.93, 1.0]) * tw
+    a = solve_radial(m, tw, mu_w).at(theta)
+    b = shoot_radial(m, tw, mu_w, theta)
+    for k in ("T_rr", "T_rt", "T_tt", "T_pp", "P", "V_r", "L"):
+        assert np.abs(a[k] - b[k]).max() < 1e-9 * np.abs(a[k]).max(), k
+
+
+def test_reduced_relations_match_paper():
+    rng = np.random.default_rng(1)
+    Trr, Ttt = rng.uniform(0.2, 1.0, 5), rng.uniform(1.0, 2.0, 5)
+    Trt, Tpp = rng.uniform(-0.3, 0.3, 5), rng.uniform(0.5, 2.0, 5)
+    mn = make_material("mn", delta_deg=30.0)
+    flow, _ = reduced_relations(mn, Trr, Trt, Ttt, Tpp)
+    assert np.allclose(flow, Trr * Ttt - Trt**2 - Trr * Tpp, rtol=0, atol=1e-14)  # eq. (12)
+    Tpp12 = Ttt - Trt**2 / Trr  # on eq. (12) the yield function is Tpp times eq. (13)
+    _, yld = reduced_relations(mn, Trr, Trt, Ttt, Tpp12)
+    eq13 = (Trr + Ttt + Tpp12) * (2 * Trr + Ttt) - 9 * (1 + mn.mu**2) * Trr * Tpp12
+    assert np.allclose(yld, Tpp12 * eq13, rtol=0, atol=1e-13)
+    vm = make_material("vm", delta_deg=30.0)
+    flow, _ = reduced_relations(vm, Trr, Trt, Ttt, Tpp)
+    assert np.allclose(flow, Ttt - Tpp, rtol=0, atol=1e-14)  # Tpp = Ttt
+    _, yld = reduced_relations(vm, Trr, Trt, Ttt, Ttt)
+    P = (Trr + 2 * Ttt) / 3
+    assert np.allclose(yld, 2 * ((Trr - Ttt) ** 2 / 3 + Trt**2 - vm.s**2 * P**2), rtol=0, atol=1e-14)
+
+
+def test_evaluate_on_plane(fig1):
+    X = np.array([0.0, 0.2, -0.3, 0.1, 0.4])
+    Y = np.array([0.0, 0.1, 0.25, -0.45, 0.0])
+    out = fig1.evaluate(X, Y)
+    r, theta, phi = frames.plane_to_sphere(X, Y)
+    f = fig1.at(theta)
+    T_sph = frames.tensor_to_spherical(out["T"], theta, phi) / r[:, None, None]
+    expect = np.zeros_like(T_sph)
+    expect[:, 0, 0], expect[:, 1, 1], expect[:, 2, 2] = f["T_rr"], f["T_tt"], f["T_pp"]
+    expect[:, 0, 1] = expect[:, 1, 0] = f["T_rt"]
+    assert np.abs(T_sph - expect).max() < 1e-14
+    v_sph = frames.vector_to_spherical(out["v"], theta, phi) * r[:, None] ** 2
+    assert np.abs(v_sph[:, 0] - f["V_r"]).max() < 1e-14 and np.abs(v_sph[:, 1:]).max() < 1e-14
+    # Purely radial: v_bar is parallel to the ray (X, Y, 1).
+    assert np.abs(np.cross(out["v"], np.column_stack([X, Y, np.ones_like(X)]))).max() < 1e-14
+    assert abs(out["v"][0, 2] + 1.0) < 1e-14
+    assert abs(np.trace(out["T"][0]) / 3 - fig1.at(0.0)["P"]) < 1e-14
+    assert np.allclose(out["L"], r ** fig1.material.lambda_power * f["L"], rtol=1e-14)
+    with pytest.raises(InputError, match="outside the cone"):
+        fig1.evaluate(np.array([0.6]), np.array([0.0]))
+
+
+def test_profile_contract(fig1):
+    p = fig1.profile(points=11)
+    assert set(p) == {"theta", "T_rr", "T_rt", "T_tt", "T_pp", "P", "V_r", "V_z"}
+    assert len(p["theta"]) == 11 and p["theta"][0] == 0.0 and p["theta"][-1] == pytest.approx(TW30, abs=1e-15)
+    assert np.allclose(p["V_z"], np.array(p["V_r"]) * np.cos(p["theta"]), rtol=0, atol=1e-15)
+    assert p["V_r"][0] == pytest.approx(-1.0, abs=1e-14)
+
+
+def test_mass_flow_limit_is_the_wall_bound_for_narrow_cones():
+    # In a narrow cone the branch ends when the wall state reaches Trr = Ttt, where the
+    # yield condition caps -Trt/Ttt: sin(delta) (von Mises, Tpp = Ttt) and
+    # sqrt((k - 9) / (k - 3)) (Matsuoka-Nakai, eq. 12 gives Tpp = Ttt - Trt^2/Trr).
+    vm = make_material("vm", delta_deg=25.0)
+    assert abs(mass_flow_limit(vm, math.radians(20.0)) - vm.s) < 1e-4
+    mn = make_material("mn", delta_deg=25.0)
+    assert abs(mass_flow_limit(mn, math.radians(20.0)) - math.sqrt((mn.k - 9) / (mn.k - 3))) < 1e-4
+
+
+def test_no_solution_beyond_mass_flow_limit():
+    vm = make_material("vm", delta_deg=30.0)
+    with pytest.raises(NoSolutionError, match=r"material\.mu_w = 0\.9.*mass-flow limit.*below 0\.5"):
+        solve_radial(vm, TW30, 0.9)
+    with pytest.raises(NoSolutionError, match=r"hopper\.theta_w_deg = 80"):
+        solve_radial(vm, math.radians(80.0), 0.3)
+
+
+@pytest.mark.parametrize("theta_w, mu_w, n, key", [
+    (0.0, 0.3, None, "hopper.theta_w_deg"),
+    (-0.1, 0.3, None, "hopper.theta_w_deg"),
+    (math.pi / 2, 0.3, None, "hopper.theta_w_deg"),
+    (TW30, -0.1, None, "material.mu_w"),
+    (TW30, math.nan, None, "material.mu_w"),
+    (TW30, 0.3, 2, "radial n"),
+])
+def test_bad_input(theta_w, mu_w, n, key):
+    with pytest.raises(InputError, match=key.replace(".", r"\.")):
+        solve_radial(make_material("mn", delta_deg=30.0), theta_w, mu_w, n=n)
+
+
+def test_solve_scene():
+    sol = solve_scene(scene_from_dict({"hopper": {"shape": "cone", "theta_w_deg": 30.0},
+                                       "material": {"model": "mn", "delta_deg": 30.0, "mu_w": 0.3}}))
+    assert abs(float(sol.at(0.0)["P"]) - REFERENCE_P0["mn"]) < 1e-9 and sol.method == "radial"
+    with pytest.raises(InputError, match=r"hopper\.shape"):
+        solve_scene(scene_from_dict({"hopper": {"shape": "pnorm"}}))
+    with pytest.raises(InputError, match=r"hopper\.tilt_deg"):
+        solve_scene(scene_from_dict({"hopper": {"tilt_deg": 5.0}}))
