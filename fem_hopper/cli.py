@@ -174,8 +174,8 @@ def _cmd_radial(args):
 
 def _cmd_run(args):
     from . import progress
+    from .run import run_scene
     from .scene import load_scene
-    from .solve import solve
 
     overrides = list(args.overrides)
     if args.method:
@@ -184,22 +184,7 @@ def _cmd_run(args):
         overrides.append("fe.petsc_options=" + json.dumps(args.petsc))
     scene = load_scene(args.scene, overrides)
     progress.set_quiet(args.quiet or scene.quiet or progress.is_quiet())
-    summary_path = os.path.join(args.out, "summary.json")
-    # A failed run must not leave an older summary looking like its result.
-    if _is_root() and os.path.exists(summary_path):
-        os.remove(summary_path)
-    t0 = time.perf_counter()
-    model = scene["material"]["model"]
-    models = [model] + ([m for m in ("vm", "mn") if m != model]
-                        if scene["output"]["compare_models"] else [])
-    solutions = {}
-    for m in models:
-        progress.report(f"solving {m} ({scene['hopper']['shape']})")
-        solutions[m] = solve(scene if m == model else scene.with_material(m))
-    seconds = time.perf_counter() - t0
-    from .output.results import write_results
-    write_results(scene, solutions, args.out, seconds)
-    progress.report(f"wrote {summary_path}")
+    run_scene(scene, args.out)
     return 0
 
 
