@@ -24,6 +24,18 @@ __all__ = [
     "mesh_cell",
     "bounding_box_tree",
     "colliding_cells",
+    "form",
+    "create_vector",
+    "create_matrix",
+    "assemble_vector",
+    "assemble_matrix",
+    "assemble_scalar",
+    "owned_size",
+    "owned_cells",
+    "eval_function",
+    "owned_colliding_cells",
+    "element_degree",
+    "ufl_mesh",
 ]
 
 DOLFINX_VERSION = tuple(int(x) for x in dolfinx.__version__.split(".")[:2])
@@ -97,3 +109,114 @@ def colliding_cells(mesh, tree, points):
         if len(links):
             first[i] = links[0]
     return first
+
+
+# -- forms and PETSc assembly (dolfinx.fem.petsc) ------------------------------------
+def form(ufl_form, form_compiler_options=None, jit_options=None):
+    """Compile a UFL form (``form_compiler_params``/``jit_params`` before 0.6)."""
+    import inspect
+
+    params = inspect.signature(dolfinx.fem.form).parameters
+    kwargs = {}
+    if "form_compiler_options" in params:
+        kwargs["form_compiler_options"] = form_compiler_options or {}
+        kwargs["jit_options"] = jit_options or {}
+    else:
+        kwargs["form_compiler_params"] = form_compiler_options or {}
+        kwargs["jit_params"] = jit_options or {}
+    return dolfinx.fem.form(ufl_form, **kwargs)
+
+
+def create_vector(compiled_form):
+    """Ghosted PETSc vector for a compiled linear form."""
+    import dolfinx.fem.petsc as fp
+
+    return fp.create_vector(compiled_form)
+
+
+def create_matrix(compiled_form):
+    import dolfinx.fem.petsc as fp
+
+    return fp.create_matrix(compiled_form)
+
+
+def assemble_vector(vec, compiled_form):
+    """Zero ``vec``, assemble into it and sum the ghost contributions into owners."""
+    import dolfinx.fem.petsc as fp
+    from petsc4py import PETSc
+
+    with vec.localForm() as local:
+        local.set(0.0)
+    fp.assemble_vector(vec, compiled_form)
+    vec.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
+    return vec
+
+
+def assemble_matrix(mat, compiled_form):
+    import dolfinx.fem.petsc as fp
+
+    mat.zeroEntries()
+    fp.assemble_matrix(mat, compiled_form, bcs=[])
+    mat.assemble()
+    return mat
+
+
+def assemble_scalar(compiled_form, comm):
+    """Global value of a compiled functional (summed over ranks)."""
+    from mpi4py import MPI
+
+    return comm.allreduce(dolfinx.fem.assemble_scalar(compiled_form), op=MPI.SUM)
+
+
+def owned_size(V):
+    """Number of owned entries of a function's array (nodes times block size)."""
+    return V.dofmap.index_map.size_local * V.dofmap.index_map_bs
+
+
+def owned_cells(mesh):
+    """Number of cells owned by this rank (they come first in the local numbering)."""
+    return mesh.topology.index_map(mesh.topology.dim).size_local
+
+
+def eval_function(u, points, cells):
+    """``u`` at ``points`` (``(n, 3)``) in the given local ``cells``: array ``(n, value_size)``."""
+    points = np.ascontiguousarray(points, dtype=np.float64)
+    out = u.eval(points, np.asarray(cells, dtype=np.int32))
+    return np.asarray(out).reshape(len(points), -1)
+
+
+def owned_colliding_cells(mesh, tree, points):
+    """First *owned* cell containing each point (``-1`` where none on this rank).
+
+    Ghost cells are skipped so that, in parallel, every point is found by the rank(s)
+    owning a cell that contains it.
+    """
+    points = np.ascontiguousarray(points, dtype=np.float64)
+    if _NEW:
+        candidates = dolfinx.geometry.compute_collisions_points(tree, points)
+    else:
+        candidates = dolfinx.geometry.compute_collisions(tree, points)
+    cells = dolfinx.geometry.compute_colliding_cells(mesh, candidates, points)
+    n_owned = owned_cells(mesh)
+    first = np.full(len(points), -1, dtype=np.int32)
+    for i in range(len(points)):
+        links = cells.links(i)
+        links = links[links < n_owned]
+        if len(links):
+            first[i] = links[0]
+    return first
+
+
+def element_degree(V):
+    """Polynomial degree of a function space's element (a method in 0.5, a property later)."""
+    degree = V.ufl_element().degree
+    return int(degree() if callable(degree) else degree)
+
+
+def ufl_mesh(u):
+    """The UFL domain of a Function (``extract_unique_domain`` in newer UFL)."""
+    try:
+        from ufl.domain import extract_unique_domain
+    except ImportError:  # UFL 2022 (dolfinx 0.5)
+        return u.ufl_domain()
+    return extract_unique_domain(u)

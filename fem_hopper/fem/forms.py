@@ -1,0 +1,263 @@
+"""UFL forms of the similarity equations on the cross-section ``x3 = 1`` (forms only).
+
+Formulation: least squares of the first-order system, with a global flux constraint
+================================================================================
+
+Unknowns.  One blocked continuous Lagrange space of degree ``k`` with ten components,
+on a mesh whose geometry has the same degree (curved walls are curved)::
+
+    u = (T11, T12, T13, T22, T23, T33, v1, v2, v3, Lhat)
+
+``T_bar`` is the symmetric Cartesian stress on the plane, ``v_bar`` the velocity and
+``Lhat`` a scaled plastic multiplier (below).
+
+Residuals (``equations.md``, "The same problem on the plane x3 = 1"), all written with
+the functions of :mod:`fem_hopper.materials`, so the physics is defined once:
+
+* momentum, conservative form, ``i = 1..3``:
+  ``R_i = div_XY (T_i1 - X T_i3, T_i2 - Y T_i3) + 3 T_i3 - rho g_i``;
+* flow rule, ``G_i1 = d_X v_i``, ``G_i2 = d_Y v_i``,
+  ``G_i3 = -2 v_i - X d_X v_i - Y d_Y v_i``:
+  ``F = -(G + G^T)/2 - Lhat A_poly(T) / P^a``, where ``A_poly`` is the inverse-free
+  flow direction (``dev T`` resp. ``-dev cof T``), homogeneous of degree ``a`` in ``T``
+  (1 resp. 2) and ``P = tr T / 3``;
+* yield: ``Y = f(T) / P^b`` with ``f`` the polynomial yield function of degree ``b``
+  (2 resp. 3);
+* wall, ``N`` the interior unit normal of the cone through the wall,
+  ``s = T N``, ``s_N = s.N``, ``s_T = s - s_N N``, ``v_T = v - (v.N) N``:
+  impenetrability ``v.N`` and Coulomb friction ``s_T + mu_w s_N v_T / |v_T|``.
+
+Why these scalings: dividing by powers of ``P`` makes the constitutive residuals
+homogeneous of degree 0 in ``T`` (the yield residual is a pure number, the flow-rule
+residual a strain rate like ``grad v``), and the friction residual is homogeneous of
+degree 0 in ``v``.  Then every term is dimensionally consistent in the problem's own
+units (``rho g = 1``, distance from the apex ``= 1``): momentum ~ ``rho g``, flow ~
+``|v|``/length, traction ~ stress, with the apex distance as the length that converts
+the boundary terms.  No weight depends on the scene; all weights are 1.
+
+Functional.  ``J(u) = 1/2 int_Omega (|R|^2 + |F|^2 + Y^2) + 1/2 int_wall ((v.N)^2 +
+|s_T + mu_w s_N v_T/|v_T||^2)``.  The equations are homogeneous of degree one in
+``(v, Lhat)``; a least-squares minimiser without a scale collapses to ``v = 0`` and a
+*point* normalisation collapses to a spike (feasibility trial).  We therefore minimise
+``J`` subject to the global flux ``int_Omega v3 = q`` with one Lagrange multiplier
+(a bordered Newton system, :mod:`fem_hopper.fem.problem`) and rescale ``(v, Lhat)``
+afterwards so that ``v3(0, 0) = -1``.
+
+Newton uses the exact Hessian of ``J`` (``ufl.derivative`` of its gradient); far from
+the solution, where that Hessian may be indefinite, the solver falls back to the
+Gauss-Newton Hessian with a line search on ``J`` itself (:func:`gauss_newton_form`).
+
+Convergence (measured, not derived).  Every residual of the exact solution vanishes,
+so the method is consistent and ``J(u_h) <= J(I_h u) = O(h^2k)``.  It is not
+norm-equivalent to ``H1`` (plain ``L2`` wall terms, a nonlinear first-order system),
+so the L2 rates are measured: von Mises cone, fitted over the meshes of
+``tests/test_fe.py`` (mesh sizes in brackets), relative L2 errors
+
+=======  ===========================  ======================  =====================
+degree   meshes                       stresses (P)            velocity
+=======  ===========================  ======================  =====================
+P1       h = 0.1, 0.05, 0.025         1.2 (local 1.0 -> 1.4)  1.2 (1.1 -> 1.5)
+P2       h = 0.2, 0.1, 0.05           1.7 (1.8 -> 1.6, then   3.2 (2.7 -> 3.7)
+                                      1.5 at h = 0.025)
+P3       h = 0.2, 0.1, 0.05           2.3 (2.0 -> 2.6)        3.8 (3.8 -> 3.8)
+=======  ===========================  ======================  =====================
+
+Stresses converge at about ``k - 1/2`` for P2/P3 in the finest range measured; the
+velocity is superconvergent.  Weighting the wall terms by ``1/h`` (an ``H^1/2``-like
+trace norm) or by 100 changed errors by < 25% and rates by < 0.2, so the unweighted
+form is kept.  Quadrature ``2k + 2`` versus ``10`` changed nothing (4 digits).
+
+Quadrature: UFL's estimate for these rational integrands is far too high; a fixed
+degree ``2k + 2`` (option ``quadrature_degree``) costs 8x less with no loss of
+accuracy (feasibility trial).
+"""
+
+import numpy as np
+import ufl
+
+__all__ = [
+    "FIELDS",
+    "N_FIELDS",
+    "homogeneity_degree",
+    "split",
+    "stress_tensor",
+    "velocity_gradient",
+    "momentum_residual",
+    "flow_rule_residual",
+    "yield_residual",
+    "wall_frame",
+    "wall_residuals",
+    "multiplier_factor",
+    "residual_terms",
+    "least_squares_functional",
+    "gauss_newton_form",
+    "flux_functional",
+    "friction_sign_functionals",
+]
+
+FIELDS = ("T11", "T12", "T13", "T22", "T23", "T33", "v1", "v2", "v3", "Lhat")
+N_FIELDS = len(FIELDS)
+_T_INDEX = ((0, 1, 2), (1, 3, 4), (2, 4, 5))
+
+
+def homogeneity_degree(fun):
+    """Degree ``d`` with ``fun(c T) = c^d fun(T)``, measured on a generic stress.
+
+    Used so that the residual scalings follow whatever law :mod:`materials` defines
+    instead of restating its degrees here.
+    """
+    T0 = np.array([[1.3, 0.2, -0.1], [0.2, 0.9, 0.15], [-0.1, 0.15, 1.1]])
+
+    def norm(T):
+        out = fun(T.tolist())
+        if isinstance(out, (list, tuple)):
+            return float(np.sqrt(sum(float(out[i][j]) ** 2 for i in range(3) for j in range(3))))
+        return abs(float(out))
+
+    d = np.log(norm(2.0 * T0) / norm(T0)) / np.log(2.0)
+    if abs(d - round(d)) > 1e-8:
+        raise ValueError(f"{fun} is not homogeneous in T (measured degree {d})")
+    return int(round(d))
+
+
+def split(u):
+    """``(T, v, Lhat)`` of the blocked unknown: a 3x3 UFL tensor, a 3-vector, a scalar."""
+    return stress_tensor(u), ufl.as_vector([u[6], u[7], u[8]]), u[9]
+
+
+def stress_tensor(u):
+    return ufl.as_matrix([[u[_T_INDEX[i][j]] for j in range(3)] for i in range(3)])
+
+
+def velocity_gradient(v, x):
+    """3D gradient ``G_ij = d_j v_i`` of a field homogeneous of degree -2, on ``x3 = 1``."""
+    X, Y = x[0], x[1]
+    rows = []
+    for i in range(3):
+        dX, dY = v[i].dx(0), v[i].dx(1)
+        rows.append([dX, dY, -2 * v[i] - X * dX - Y * dY])
+    return ufl.as_matrix(rows)
+
+
+def momentum_residual(T, x, gravity):
+    """``div_XY (T_i1 - X T_i3, T_i2 - Y T_i3) + 3 T_i3 - rho g_i`` for ``i = 1..3``."""
+    X, Y = x[0], x[1]
+    comps = []
+    for i in range(3):
+        flux = ufl.as_vector([T[i, 0] - X * T[i, 2], T[i, 1] - Y * T[i, 2]])
+        comps.append(ufl.div(flux) + 3 * T[i, 2] - float(gravity[i]))
+    return ufl.as_vector(comps)
+
+
+def _mean_stress(T):
+    return ufl.tr(T) / 3
+
+
+def flow_rule_residual(T, v, Lhat, x, material):
+    """``-(G + G^T)/2 - Lhat A_poly(T) / P^a`` (see the module docstring)."""
+    G = velocity_gradient(v, x)
+    a = homogeneity_degree(material.flow_direction_polynomial)
+    A = ufl.as_matrix(material.flow_direction_polynomial(_nested(T)))
+    return -(G + G.T) / 2 - Lhat * A / _mean_stress(T) ** a
+
+
+def yield_residual(T, material):
+    """``f(T) / P^b``: the yield function made a pure number."""
+    b = homogeneity_degree(material.yield_function)
+    return material.yield_function(_nested(T)) / _mean_stress(T) ** b
+
+
+def multiplier_factor(material):
+    """``(c, a)`` such that the true multiplier is ``L = Lhat c(T) / P^a``.
+
+    ``Lhat A_poly / P^a = L A`` with ``A_poly = c(T) A`` (``c = polynomial_factor``).
+    """
+    return material.polynomial_factor, homogeneity_degree(material.flow_direction_polynomial)
+
+
+def wall_frame(x, n):
+    """Interior unit normal ``N = -Ntilde/|Ntilde|``, ``Ntilde = (nX, nY, -(X nX + Y nY))``."""
+    Nt = ufl.as_vector([n[0], n[1], -(x[0] * n[0] + x[1] * n[1])])
+    return -Nt / ufl.sqrt(ufl.dot(Nt, Nt))
+
+
+def wall_residuals(T, v, x, n, mu_w):
+    """Impenetrability ``v.N`` and Coulomb friction ``s_T + mu_w s_N v_T/|v_T|``."""
+    N = wall_frame(x, n)
+    s = T * N
+    sN = ufl.dot(s, N)
+    sT = s - sN * N
+    vT = v - ufl.dot(v, N) * N
+    friction = sT + mu_w * sN * vT / ufl.sqrt(ufl.dot(vT, vT))
+    return ufl.dot(v, N), friction
+
+
+def _domain(u):
+    from .. import compat  # UFL-version shim (lazy: compat imports dolfinx)
+
+    return compat.ufl_mesh(u)
+
+
+def _nested(T):
+    return [[T[i, j] for j in range(3)] for i in range(3)]
+
+
+def residual_terms(u, material, gravity, mu_w, dx, ds_wall):
+    """The residuals of the module docstring as ``[(name, UFL expression, measure)]``.
+
+    ``mu_w`` may be a number or a ``dolfinx.fem.Constant`` (continuation in the wall
+    friction then reuses the compiled forms).
+    """
+    mesh = _domain(u)
+    x = ufl.SpatialCoordinate(mesh)
+    n = ufl.FacetNormal(mesh)
+    T, v, Lhat = split(u)
+    imp, fric = wall_residuals(T, v, x, n, mu_w)
+    return [
+        ("momentum", momentum_residual(T, x, gravity), dx),
+        ("flow_rule", flow_rule_residual(T, v, Lhat, x, material), dx),
+        ("yield", yield_residual(T, material), dx),
+        ("impenetrability", imp, ds_wall),
+        ("friction", fric, ds_wall),
+    ]
+
+
+def least_squares_functional(terms):
+    """``J = 1/2 sum int |residual|^2`` over the terms of :func:`residual_terms`."""
+    return sum(0.5 * ufl.inner(r, r) * m for _, r, m in terms)
+
+
+def gauss_newton_form(terms, u, du, w):
+    """Gauss-Newton part of the Hessian, ``sum int r'(u)[du] . r'(u)[w]``.
+
+    Symmetric positive semi-definite, so its Newton step descends ``J``; used far from
+    the solution, where the exact Hessian may be indefinite.
+    """
+    out = 0
+    for _, r, m in terms:
+        dr_du = ufl.derivative(r, u, du)
+        dr_w = ufl.derivative(r, u, w)
+        out = out + ufl.inner(dr_du, dr_w) * m
+    return out
+
+
+def flux_functional(u, dx):
+    """``int_Omega v3``: the global scale of the velocity (a linear form in ``u``)."""
+    return u[8] * dx
+
+
+def friction_sign_functionals(u, dx, ds_wall):
+    """``(int_wall max(s_T . t, 0), int_wall |s_T|)`` with ``t = v_T/|v_T|``.
+
+    Coulomb friction acts against the slip: ``s_T . t <= 0`` everywhere on the wall.
+    The first integral measures violations, the second is its scale.
+    """
+    mesh = _domain(u)
+    x = ufl.SpatialCoordinate(mesh)
+    N = wall_frame(x, ufl.FacetNormal(mesh))
+    T, v, _ = split(u)
+    s = T * N
+    sT = s - ufl.dot(s, N) * N
+    vT = v - ufl.dot(v, N) * N
+    along = ufl.dot(sT, vT) / ufl.sqrt(ufl.dot(vT, vT))
+    return (ufl.max_value(along, 0.0) * ds_wall, ufl.sqrt(ufl.dot(sT, sT) + 1e-300) * ds_wall)

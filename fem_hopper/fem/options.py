@@ -1,0 +1,40 @@
+"""Scene options of the ``[fe]`` table (light: imported by the scene validator)."""
+
+from ..options import Option
+
+__all__ = ["OPTIONS", "DEFAULT_DEGREE", "DEFAULT_MESH_SIZE"]
+
+DEFAULT_DEGREE = 3
+DEFAULT_MESH_SIZE = 0.06
+
+
+def _positive_or_none(x):
+    return x is None or x > 0
+
+
+OPTIONS = {
+    "degree": Option(int, DEFAULT_DEGREE, "Lagrange degree k of all ten fields and of the geometry",
+                     choices=(1, 2, 3)),
+    "mesh_size": Option(float, DEFAULT_MESH_SIZE, "target edge length on the plane x3 = 1",
+                        check=lambda x: 0 < x <= 1, requirement="must lie in (0, 1]"),
+    "corner_size": Option(float, None, "edge length at the outline's corners (default: mesh_size)",
+                          check=_positive_or_none, requirement="must be positive"),
+    "wall_size": Option(float, None, "edge length along the wall (default: mesh_size)",
+                        check=_positive_or_none, requirement="must be positive"),
+    "curvature_points": Option(int, 24, "elements per 2 pi of wall curvature (0: off; resolves rounded corners)",
+                               check=lambda x: x == 0 or x >= 3, requirement="must be 0 or at least 3"),
+    "quadrature_degree": Option(int, 0, "quadrature degree (0: derived, 2 degree + 2)",
+                                check=lambda x: 0 <= x <= 30, requirement="must lie in [0, 30]"),
+    "snes_type": Option(str, "newtonls", "Newton globalisation: line search or trust region",
+                        choices=("newtonls", "newtontr")),
+    "linear_solver": Option(str, "mumps", "Newton's linear solver: direct (MUMPS) or iterative (GMRES, Schwarz)",
+                            choices=("mumps", "iterative")),
+    "petsc_options": Option(str, "", "PETSc options passed through, e.g. \"-snes_monitor -ksp_type gmres\""),
+    "rtol": Option(float, 1e-10, "SNES relative tolerance on the residual norm",
+                   check=lambda x: 0 < x < 1, requirement="must lie in (0, 1)"),
+    "atol": Option(float, 1e-12, "SNES absolute tolerance on the residual norm",
+                   check=lambda x: x > 0, requirement="must be positive"),
+    "max_iterations": Option(int, 30, "Newton steps allowed per solve",
+                             check=lambda x: x >= 1, requirement="must be at least 1"),
+    "continuation": Option(bool, True, "continue in wall friction when the direct Newton solve fails"),
+}

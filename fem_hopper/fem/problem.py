@@ -1,0 +1,344 @@
+"""The nonlinear problem and its PETSc SNES: Newton on ``grad J = 0`` with a flux constraint.
+
+The unknown of SNES is the augmented vector ``z = (u, m)``: the FE coefficients ``u``
+(a dolfinx Function) and one Lagrange multiplier ``m`` of the global flux constraint
+``int_Omega v3 = q``.  Residual and Jacobian are the bordered system::
+
+    F(z) = [ grad J(u) + m b ]        dF = [ H   b ]      b = d/du int v3  (constant)
+           [ b.u - q         ]             [ b^T 0 ]      H = Hessian of J (exact, UFL)
+
+Layout: the augmented vector has the FE dofs in dolfinx's global order and ``m`` as
+the last global entry, owned by the last rank, so no index mapping is needed.  ``H``
+is assembled by dolfinx into its own matrix and copied into the preallocated bordered
+AIJ matrix through one CSR ``setValuesCSR`` call (the sparsity never changes), which
+works the same in dolfinx 0.5 and 0.9 and in parallel.
+
+Linear solvers (option ``linear_solver``):
+
+* ``"mumps"``: ``preonly`` + symmetric-indefinite ``LDL^T`` (MUMPS ``cholesky`` on the
+  symmetric bordered matrix), the default; its pivoting copes with the zero diagonal
+  entry of the border.
+* ``"iterative"``: GMRES with a Schur-complement field split between the FE block
+  (additive Schwarz, ILU on the subdomains) and the multiplier; for large meshes
+  under MPI.
+
+Any PETSc option can be passed through (``petsc_options``: e.g.
+``"-snes_monitor -ksp_type gmres"``); they are applied under this problem's own
+options prefix, after the defaults, so they override them.
+"""
+
+import shlex
+import time
+from itertools import count
+
+import numpy as np
+import ufl
+from petsc4py import PETSc
+
+from .. import compat
+from ..errors import InputError
+from . import forms
+
+__all__ = ["FluxConstrainedProblem", "parse_petsc_options", "DEFAULT_PETSC_OPTIONS"]
+
+_ids = count()
+
+DEFAULT_PETSC_OPTIONS = {
+    "mumps": {
+        "ksp_type": "preonly",
+        # the bordered matrix is symmetric (Hessian of J): LDL^T, half the cost of LU
+        "pc_type": "cholesky",
+        "pc_factor_mat_solver_type": "mumps",
+    },
+    "iterative": {
+        "ksp_type": "gmres",
+        "ksp_gmres_restart": "200",
+        "ksp_rtol": "1e-10",
+        "ksp_max_it": "2000",
+        "pc_type": "fieldsplit",
+        "pc_fieldsplit_type": "schur",
+        "pc_fieldsplit_schur_fact_type": "full",
+        "pc_fieldsplit_schur_precondition": "selfp",
+        "fieldsplit_fe_ksp_type": "preonly",
+        "fieldsplit_fe_pc_type": "asm",
+        "fieldsplit_fe_pc_asm_overlap": "2",
+        "fieldsplit_fe_sub_pc_type": "ilu",
+        "fieldsplit_fe_sub_pc_factor_levels": "2",
+        "fieldsplit_flux_ksp_type": "preonly",
+        "fieldsplit_flux_pc_type": "jacobi",
+    },
+}
+
+
+def parse_petsc_options(text):
+    """``"-snes_monitor -ksp_type gmres"`` -> ``{"snes_monitor": "", "ksp_type": "gmres"}``.
+
+    Raises:
+        InputError: a token that is neither an option (``-name``) nor its value.
+    """
+    if not text:
+        return {}
+    try:
+        tokens = shlex.split(text)
+    except ValueError as exc:
+        raise InputError(f"fe.petsc_options = {text!r}: {exc}") from None
+    out, key = {}, None
+    for tok in tokens:
+        if tok.startswith("-") and not _is_number(tok):
+            key = tok.lstrip("-")
+            if not key:
+                raise InputError(f"fe.petsc_options = {text!r}: empty option name")
+            out[key] = ""
+        elif key is not None and out[key] == "":
+            out[key] = tok
+        else:
+            raise InputError(f"fe.petsc_options = {text!r}: value {tok!r} without an option")
+    return out
+
+
+def _is_number(tok):
+    try:
+        float(tok)
+        return True
+    except ValueError:
+        return False
+
+
+class FluxConstrainedProblem:
+    """``min J(u)`` subject to ``int v3 = q`` by Newton (SNES) on the bordered system.
+
+    Args:
+        u: the dolfinx Function (holds the initial guess; overwritten by the solution).
+        terms: residual terms of :func:`fem_hopper.fem.forms.residual_terms`.
+        flux: UFL linear form ``int v3`` in ``u``.
+        flux_target: ``q``.
+        flux_component: index of ``v3`` inside the block of ``u``'s space.
+        jit_options: passed to form compilation.
+
+    Attributes:
+        timings: ``compile_seconds``, ``assemble_seconds`` (cumulative).
+    """
+
+    def __init__(self, u, terms, flux, flux_target, flux_component, jit_options=None):
+        self.u = u
+        self.V = u.function_space
+        self.comm = self.V.mesh.comm
+        self.flux_target = float(flux_target)
+        self.timings = {"compile_seconds": 0.0, "assemble_seconds": 0.0}
+        t0 = time.perf_counter()
+        self._terms = terms
+        self._jit = jit_options
+        w = ufl.TestFunction(self.V)
+        du = ufl.TrialFunction(self.V)
+        functional = forms.least_squares_functional(terms)
+        gradient = ufl.derivative(functional, u, w)
+        hessian = ufl.derivative(gradient, u, du)
+        self._F = compat.form(gradient, jit_options=jit_options)
+        self._hessians = {"exact": compat.form(hessian, jit_options=jit_options)}
+        self._H = self._hessians["exact"]
+        self._J = compat.form(functional, jit_options=jit_options)
+        b_form = compat.form(ufl.derivative(flux, u, w), jit_options=jit_options)
+        self.timings["compile_seconds"] = time.perf_counter() - t0
+
+        self._Fvec = compat.create_vector(self._F)
+        self._Hmat = compat.create_matrix(self._H)
+        bvec = compat.assemble_vector(compat.create_vector(b_form), b_form)
+        self.n_local = compat.owned_size(self.V)
+        self.n_global = self.V.dofmap.index_map.size_global * self.V.dofmap.index_map_bs
+        self.bs = self.V.dofmap.index_map_bs
+        self._last = self.comm.size - 1
+        self._owns_m = self.comm.rank == self._last
+        self._b = bvec.getArray(readonly=True)[: self.n_local].copy()
+        bvec.destroy()
+        # structurally nonzero border entries: every v3 dof (P2 vertex integrals vanish)
+        self._b_rows = np.flatnonzero(np.arange(self.n_local) % self.bs == flux_component)
+        n_aug = self.n_local + (1 if self._owns_m else 0)
+        self.z = PETSc.Vec().createMPI((n_aug, self.n_global + 1), comm=self.comm)
+        self.f = self.z.duplicate()
+        self._A = None
+        self.multiplier = 0.0
+        self.residual_history = []
+        self.snes = None
+
+    # -- augmented vector <-> Function ------------------------------------------------
+    def initial_vector(self):
+        z = self.z.getArray()
+        z[: self.n_local] = self.u.x.array[: self.n_local]
+        if self._owns_m:
+            z[self.n_local] = 0.0
+        return self.z
+
+    def _unpack(self, z):
+        arr = z.getArray(readonly=True)
+        self.u.x.array[: self.n_local] = arr[: self.n_local]
+        self.u.x.scatter_forward()
+        m = arr[self.n_local] if self._owns_m else None
+        self.multiplier = self.comm.bcast(m, root=self._last)
+
+    # -- SNES callbacks -----------------------------------------------------------------
+    def _residual(self, snes, z, f):
+        t0 = time.perf_counter()
+        self._unpack(z)
+        compat.assemble_vector(self._Fvec, self._F)
+        local = f.getArray()
+        local[: self.n_local] = self._Fvec.getArray(readonly=True)[: self.n_local]
+        local[self._b_rows] += self.multiplier * self._b[self._b_rows]
+        flux = self.comm.allreduce(float(self._b @ self.u.x.array[: self.n_local]))
+        if self._owns_m:
+            local[self.n_local] = flux - self.flux_target
+        self.timings["assemble_seconds"] += time.perf_counter() - t0
+
+    def _jacobian(self, snes, z, A, P):
+        t0 = time.perf_counter()
+        self._unpack(z)
+        compat.assemble_matrix(self._Hmat, self._H)
+        ai, aj, av = self._Hmat.getValuesCSR()
+        if self._csr is None:
+            self._build_structure(ai, aj)
+        ai2, aj2, pos_h, pos_b, vals_b = self._csr
+        av2 = np.empty(len(aj2), dtype=av.dtype)
+        av2[pos_h] = av
+        av2[pos_b] = vals_b
+        P.zeroEntries()
+        P.setValuesCSR(ai2, aj2, av2)
+        P.assemble()
+        if A.handle != P.handle:
+            A.assemble()
+        self.timings["assemble_seconds"] += time.perf_counter() - t0
+
+    _csr = None
+
+    def _build_structure(self, ai, aj):
+        """CSR of ``[[H, b], [b^T, 0]]`` on this rank from the CSR of ``H``."""
+        N = self.n_global
+        lens = np.diff(ai)
+        extra = np.zeros(self.n_local, dtype=np.int64)
+        extra[self._b_rows] = 1
+        shift = np.concatenate([[0], np.cumsum(extra)])
+        rows_ai = ai + shift  # row pointers with the border column inserted at row ends
+        pos_h = np.arange(len(aj)) + np.repeat(shift[:-1], lens)
+        pos_b = rows_ai[1:][self._b_rows] - 1
+        rstart = self._Hmat.getOwnershipRange()[0]
+        border_cols = self.comm.gather(rstart + self._b_rows, root=self._last)
+        border_vals = self.comm.gather(self._b[self._b_rows], root=self._last)
+        nnz = int(rows_ai[-1])
+        aj2 = np.empty(nnz, dtype=PETSc.IntType)
+        aj2[pos_h] = aj
+        aj2[pos_b] = N
+        vals_b = self._b[self._b_rows].copy()
+        ai2 = rows_ai.astype(PETSc.IntType)
+        if self._owns_m:
+            cols = np.concatenate(border_cols + [[N]]).astype(PETSc.IntType)
+            vals = np.concatenate(border_vals + [[0.0]])
+            order = np.argsort(cols, kind="stable")
+            cols, vals = cols[order], vals[order]
+            base = len(aj2)
+            ai2 = np.concatenate([ai2, [ai2[-1] + len(cols)]]).astype(PETSc.IntType)
+            aj2 = np.concatenate([aj2, cols]).astype(PETSc.IntType)
+            pos_b = np.concatenate([pos_b, base + np.arange(len(cols))])
+            vals_b = np.concatenate([vals_b, vals])
+        self._csr = (ai2, aj2, pos_h, pos_b, vals_b)
+        self._A.setPreallocationCSR((ai2, aj2))
+        self._A.setOption(PETSc.Mat.Option.NEW_NONZERO_ALLOCATION_ERR, True)
+
+    # -- set-up and solve -------------------------------------------------------------
+    def functional_value(self):
+        return compat.assemble_scalar(self._J, self.comm)
+
+    def _objective(self, snes, z):
+        t0 = time.perf_counter()
+        self._unpack(z)
+        value = self.functional_value()
+        self.timings["assemble_seconds"] += time.perf_counter() - t0
+        return value if np.isfinite(value) else np.inf
+
+    def _hessian_form(self, kind):
+        """Compiled exact or Gauss-Newton Hessian (the latter compiled on first use)."""
+        if kind not in self._hessians:
+            t0 = time.perf_counter()
+            w, du = ufl.TestFunction(self.V), ufl.TrialFunction(self.V)
+            self._hessians[kind] = compat.form(
+                forms.gauss_newton_form(self._terms, self.u, du, w), jit_options=self._jit)
+            self.timings["compile_seconds"] += time.perf_counter() - t0
+        return self._hessians[kind]
+
+    def setup(self, snes_type="newtonls", linear_solver="mumps", rtol=1e-10, atol=1e-12,
+              max_iterations=50, petsc_options="", hessian="exact", objective=False):
+        """Create the SNES (options: defaults, then the user's pass-through string).
+
+        Args:
+            hessian: ``"exact"`` or ``"gauss-newton"``.
+            objective: line search on ``J`` itself instead of the residual norm.
+        """
+        if hessian not in ("exact", "gauss-newton"):
+            raise ValueError(f"hessian = {hessian!r}")
+        if linear_solver not in DEFAULT_PETSC_OPTIONS:
+            raise InputError(f"fe.linear_solver = {linear_solver!r}: expected mumps or iterative")
+        self.destroy_snes()
+        prefix = f"fem_hopper_{next(_ids)}_"
+        n_aug = self.z.getLocalSize()
+        self._A = PETSc.Mat().createAIJ(((n_aug, self.n_global + 1), (n_aug, self.n_global + 1)),
+                                        comm=self.comm)
+        self._A.setOptionsPrefix(prefix)
+        self._csr = None
+        self._H = self._hessian_form(hessian)
+        snes = PETSc.SNES().create(self.comm)
+        snes.setOptionsPrefix(prefix)
+        opts = PETSc.Options()
+        settings = {"snes_type": snes_type, "snes_linesearch_type": "bt"}
+        settings.update(DEFAULT_PETSC_OPTIONS[linear_solver])
+        settings.update(parse_petsc_options(petsc_options))
+        for key, value in settings.items():
+            opts[prefix + key] = value
+        self._option_keys = [prefix + k for k in settings]
+        snes.setFunction(self._residual, self.f)
+        snes.setJacobian(self._jacobian, self._A, self._A)
+        if objective:
+            snes.setObjective(self._objective)
+        snes.setTolerances(rtol=rtol, atol=atol, max_it=max_iterations)
+        snes.setConvergenceHistory()
+        snes.setFromOptions()
+        ksp = snes.getKSP()
+        if ksp.getPC().getType() == "fieldsplit":
+            self._set_fieldsplit(ksp.getPC())
+        self.snes = snes
+        self.settings = settings
+        return snes
+
+    def _set_fieldsplit(self, pc):
+        lo, hi = self.z.getOwnershipRange()
+        fe = PETSc.IS().createStride(self.n_local, first=lo, step=1, comm=self.comm)
+        flux = PETSc.IS().createStride(1 if self._owns_m else 0, first=hi - 1, step=1, comm=self.comm)
+        pc.setFieldSplitIS(("fe", fe), ("flux", flux))
+
+    def solve(self):
+        """Run SNES from the Function's current values.
+
+        Returns:
+            ``(converged, reason, iterations, seconds)``; the Function holds the last iterate.
+        """
+        t0 = time.perf_counter()
+        z = self.initial_vector()
+        self.snes.solve(None, z)
+        seconds = time.perf_counter() - t0
+        self._unpack(z)
+        reason = self.snes.getConvergedReason()
+        history = self.snes.getConvergenceHistory()[0]
+        self.residual_history = [float(r) for r in history]
+        return reason > 0, reason, self.snes.getIterationNumber(), seconds
+
+    def destroy_snes(self):
+        """Free the SNES, the bordered matrix and this problem's PETSc options."""
+        opts = PETSc.Options()
+        for key in getattr(self, "_option_keys", []):
+            opts.delValue(key)
+        self._option_keys = []
+        for obj in (self.snes, self._A):
+            if obj is not None:
+                obj.destroy()
+        self.snes, self._A, self._csr = None, None, None
+
+    def destroy(self):
+        self.destroy_snes()
+        for obj in (self.z, self.f, self._Fvec, self._Hmat):
+            obj.destroy()

@@ -1,0 +1,56 @@
+"""Chebyshev-Fourier reference solver for pyramidal hoppers (the paper's method).
+
+Solves the full similarity system (paper eqs. 20-39) for all ten fields
+``Trr, Trt, Ttt, Trp, Ttp, Tpp, Vr, Vt, Vp, L`` in the paper's spherical variables on
+the mapped cap ``Theta = theta_w theta / C(phi)``: Chebyshev-Gauss-Radau collocation
+in ``Theta``, Fourier collocation in ``Phi`` over the smallest period of the scene
+(mirror parity halves it), Newton with the exact sparse Jacobian.
+
+Modules: :mod:`.collocation` (1-D matrices), :mod:`.equations` (pointwise residual and
+the wall conditions), :mod:`.discretization` (grid, reductions, Jacobian assembly),
+:mod:`.newton`, :mod:`.solver` (guess, continuation, physical checks),
+:mod:`.solution` (interpolation on the plane x3 = 1), :mod:`.options` (scene keys).
+
+Convergence is geometric for analytic walls (cone, p-norm with even integer p, any
+smooth ``C``).  The nozzle reconstruction is only C^1 at its four tangent points, so
+there the Fourier part converges algebraically.
+"""
+
+from ..errors import InputError
+
+__all__ = ["solve_scene", "solve_spectral", "SpectralSolution"]
+
+
+def __getattr__(name):
+    # Lazy: the scene validator imports ``fem_hopper.spectral.options``, which runs this
+    # file; scipy is loaded only when a solve is asked for.
+    if name == "solve_spectral":
+        from .solver import solve_spectral
+        return solve_spectral
+    if name == "SpectralSolution":
+        from .solution import SpectralSolution
+        return SpectralSolution
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def solve_scene(scene):
+    """Solve a validated :class:`~fem_hopper.scene.Scene` with its ``[spectral]`` options."""
+    from .solver import solve_spectral
+
+    opts = scene.data["spectral"]
+    sol = solve_spectral(
+        scene.shape(), scene.material(), scene.mu_w, scene.gravity(),
+        n_theta=opts["n_theta"], n_phi=opts["n_phi"], tol=opts["tol"],
+        max_iterations=opts["max_iterations"], continuation=opts["continuation"],
+        symmetry=opts["symmetry"], phi_stretch=opts["phi_stretch"],
+        theta_stretch=opts["theta_stretch"])
+    # Probes outside the hopper are an input error, not an extrapolation.
+    probes = scene.probes()
+    if probes:
+        import numpy as np
+        pts = np.asarray(probes, dtype=float)
+        try:
+            sol.evaluate(pts[:, 0], pts[:, 1])
+        except InputError as exc:
+            raise InputError(f"output.probes: {exc}") from None
+    return sol

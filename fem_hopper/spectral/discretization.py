@@ -1,0 +1,285 @@
+"""The collocation grid of one scene and the discrete system on it (residual, sparse Jacobian).
+
+The grid is ``N`` Chebyshev-Gauss-Radau nodes in ``Theta`` times the azimuth nodes of
+the reduction chosen by :class:`Reduction`.  Unknowns are stored field-major, each field
+as its node values (``Theta`` index major).
+
+The residual is a pointwise function of the fields and of their ``d/dTheta`` and
+``d/dPhi`` (:mod:`.equations`), and those derivatives are linear in the node values
+(Kronecker products of the 1-D collocation matrices).  The exact Jacobian is therefore
+
+    ``J[e, f] = diag(dR_e/du_f) + diag(dR_e/du_f,Theta) D_Theta + diag(dR_e/du_f,Phi) D_Phi[f]``
+
+with the pointwise partials obtained by complex-step differentiation through the same
+residual code (and the material functions), assembled in ``scipy.sparse``.
+"""
+
+import math
+
+import numpy as np
+import scipy.sparse as sp
+
+from . import collocation as col
+from .equations import EQUATION_PARITY, EQUATIONS, FIELDS, PARITY, PointData, pointwise_residual
+
+__all__ = ["Reduction", "Discretization"]
+
+_STEP = 1e-30  # complex step: no subtractive cancellation, any tiny value works
+
+
+class Reduction:
+    """Which symmetry of the scene shrinks the azimuthal grid.
+
+    Attributes:
+        name: ``"axisymmetric"``, ``"rotation+mirror"``, ``"rotation"``, ``"mirror"``
+            or ``"none"``.
+        period: azimuthal period of the grid, ``2 pi / order``.
+        order: rotation order used (1 = none; 0 only for the axisymmetric case).
+        parity: ``True`` if mirror parity halves the grid (cosine/sine collocation).
+        swirl: ``False`` when the odd fields vanish identically (axisymmetric + mirror).
+    """
+
+    def __init__(self, name, order, parity, swirl=True):
+        self.name = name
+        self.order = order
+        self.period = 2.0 * math.pi / order if order > 0 else 2.0 * math.pi
+        self.parity = parity
+        self.swirl = swirl
+
+    @property
+    def axisymmetric(self):
+        return self.order == 0
+
+    def describe(self):
+        return {"reduction": self.name, "rotation_order": self.order, "mirror_parity": self.parity,
+                "period_rad": self.period}
+
+    @classmethod
+    def for_scene(cls, shape, gravity, mode="auto"):
+        """The reduction for ``mode`` in ``auto | rotation | mirror | none``."""
+        from ..errors import InputError
+
+        g = np.asarray(gravity, dtype=float)
+        vertical = abs(g[0]) < 1e-14 and abs(g[1]) < 1e-14
+        mirror_ok = bool(shape.mirror) and abs(g[1]) < 1e-14
+        order = int(shape.rotation_order) if vertical else 1
+        if not vertical and order == 0:
+            order = 1
+        if mode == "auto":
+            if order == 0 and mirror_ok:
+                return cls("axisymmetric", 0, False, swirl=False)
+            name = "rotation+mirror" if (mirror_ok and order != 1) else (
+                "mirror" if mirror_ok else ("rotation" if order > 1 else "none"))
+            return cls(name, max(order, 1) if order else 0, mirror_ok)
+        if mode == "rotation":
+            return cls("rotation", order, False)
+        if mode == "mirror":
+            if not mirror_ok:
+                raise InputError("spectral.symmetry = 'mirror': the scene has no mirror plane x2 = 0")
+            return cls("mirror", 1, True)
+        if mode == "none":
+            return cls("none", 1, False)
+        raise InputError(f"spectral.symmetry = {mode!r}: expected auto, rotation, mirror or none")
+
+
+class Discretization:
+    """Collocation grid and discrete system for one reduction.
+
+    The residual is evaluated on the grid ``G``: the ``N`` Radau nodes times the
+    azimuth nodes of the period (only ``phi >= 0`` with mirror parity).  An even field
+    has an unknown at every node of ``G``; an odd field is zero at ``phi = 0`` and has
+    unknowns at ``phi > 0`` only, and odd equations (whose residual vanishes there
+    identically) are imposed at ``phi > 0`` only, so the system stays square.
+
+    Args:
+        n_theta: Chebyshev-Gauss-Radau nodes ``N`` in ``Theta``.
+        n_phi: Fourier nodes ``M`` (odd) over the reduction's period (ignored when
+            axisymmetric, where ``M = 1``).
+        reduction: a :class:`Reduction`.
+        theta_ref: ``theta_w`` of the mapped coordinate ``Theta``.
+        phi_map: optional :class:`~.collocation.AzimuthMap`; the Fourier nodes are
+            equispaced in its variable ``tau`` and ``d/dPhi = (1/phi'(tau)) d/dtau``.
+        theta_map: optional :class:`~.collocation.WallMap`; ``Theta = theta_ref xi(x)``
+            with the Radau nodes ``x`` (identity: ``xi = (1 + x) / 2``).
+    """
+
+    def __init__(self, n_theta, n_phi, reduction, theta_ref, phi_map=None, theta_map=None):
+        self.N = int(n_theta)
+        self.reduction = reduction
+        self.M = 1 if reduction.axisymmetric else int(n_phi)
+        self.theta_ref = float(theta_ref)
+        self.theta_map = theta_map if theta_map is not None else col.WallMap()
+        self.x = col.radau_nodes(self.N)
+        self.w = col.barycentric_weights(self.x)
+        self.Theta = self.theta_ref * self.theta_map.xi(self.x)
+        D_theta = col.differentiation_matrix(self.x, self.w) / (
+            self.theta_ref * self.theta_map.dxi(self.x))[:, None]
+        M = self.M
+        self.phi_map = phi_map if phi_map is not None else col.AzimuthMap()
+        self.tau_full = col.fourier_nodes(M, reduction.period)
+        self.phi_full = self.phi_map.phi(self.tau_full)
+        D_full = col.fourier_differentiation(M, reduction.period)
+        D_full = D_full / self.phi_map.dphi(self.tau_full)[:, None]
+        parity = reduction.parity or (reduction.axisymmetric and not reduction.swirl)
+        if parity:
+            c = (M - 1) // 2
+            self.Mg = c + 1
+            self.phi = self.phi_full[c:]
+            self._ext = {p: col.parity_extension(M, p) for p in (1, -1)}
+            restrict = np.eye(M)[c:]
+            self._eq_cols = {1: np.arange(self.Mg), -1: np.arange(1, self.Mg)}
+        else:
+            self.Mg = M
+            self.phi = self.phi_full
+            self._ext = {1: np.eye(M), -1: np.eye(M)}
+            restrict = np.eye(M)
+            self._eq_cols = {1: np.arange(M), -1: np.arange(M)}
+        self.parity = parity
+        self.npts = self.N * self.Mg
+        # Per parity: value, d/dTheta and d/dPhi on G from the unknowns of one field.
+        eye_t = sp.identity(self.N, format="csr")
+        K_theta = sp.kron(sp.csr_matrix(D_theta), sp.identity(self.Mg), format="csr")
+        self._ops = {}
+        for p in (1, -1):
+            S = sp.kron(eye_t, sp.csr_matrix(restrict @ self._ext[p]), format="csr")
+            D_phi = sp.kron(eye_t, sp.csr_matrix(restrict @ D_full @ self._ext[p]), format="csr")
+            self._ops[p] = (S, K_theta @ S, D_phi)
+        self._cols = {p: self._ext[p].shape[1] for p in (1, -1)}
+        self.fields = [f for f in FIELDS if self._cols[PARITY[f]] > 0]
+        self.equations = [e for e in EQUATIONS if self._eq_cols[EQUATION_PARITY[e]].size > 0]
+        self._size = {f: self.N * self._cols[PARITY[f]] for f in self.fields}
+        self.unknowns = sum(self._size.values()) + 1  # + alpha of the normalisation
+        self._rows = {}
+        for e in self.equations:
+            cols = self._eq_cols[EQUATION_PARITY[e]]
+            self._rows[e] = (np.arange(self.N)[:, None] * self.Mg + cols[None, :]).ravel()
+        if sum(r.size for r in self._rows.values()) + 1 != self.unknowns:
+            raise AssertionError("collocation system is not square")
+        self.Theta_pts = np.repeat(self.Theta, self.Mg)
+        self.Phi_pts = np.tile(self.phi, self.N)
+        self.wall = self.Theta_pts == self.Theta[0]
+        # Velocity scale fixed at the node next to the pole at phi = 0.  The same node
+        # in every reduction, so that the replaced equation (hence the discrete
+        # solution) does not depend on the reduction.
+        self.norm_point = np.zeros(self.npts, dtype=bool)
+        self.norm_point[(self.N - 1) * self.Mg + int(np.argmin(np.abs(self.phi)))] = True
+
+    # -- geometry ------------------------------------------------------------------
+    def points(self, C, dC, gravity):
+        """:class:`~.equations.PointData` of the nodes of ``G`` for a wall ``C`` and gravity."""
+        return PointData(self.Theta_pts, self.Phi_pts, self.theta_ref, C, dC, gravity,
+                         self.wall, self.norm_point)
+
+    # -- unknown vector <-> fields -----------------------------------------------------
+    def split(self, u):
+        """Ten arrays of field values on ``G`` (zeros for fields absent from the reduction).
+
+        ``u`` ends with ``alpha``, which is not a field.
+        """
+        out, k = [], 0
+        for f in FIELDS:
+            if f in self.fields:
+                n = self._size[f]
+                out.append(self._ops[PARITY[f]][0] @ u[k:k + n])
+                k += n
+            else:
+                out.append(np.zeros(self.npts, dtype=u.dtype))
+        return out
+
+    def join(self, fields):
+        """Unknown vector from a dict ``name -> values on G``."""
+        parts = []
+        for f in self.fields:
+            v = np.asarray(fields[f], dtype=float).reshape(self.N, self.Mg)
+            if PARITY[f] == -1 and self.parity:
+                v = v[:, 1:]
+            parts.append(v.ravel())
+        parts.append(np.zeros(1))  # alpha
+        return np.concatenate(parts)
+
+    def full_period(self, u):
+        """Dict ``name -> (N, M)`` node values over the whole period (mirror rebuilt)."""
+        out, k = {}, 0
+        for f in FIELDS:
+            if f in self.fields:
+                n = self._size[f]
+                vals = u[k:k + n].reshape(self.N, -1)
+                out[f] = vals @ self._ext[PARITY[f]].T
+                k += n
+            else:
+                out[f] = np.zeros((self.N, self.M))
+        return out
+
+    # -- the discrete system -------------------------------------------------------------
+    def _pieces(self, u):
+        vals, uT, uP, k = [], [], [], 0
+        for f in FIELDS:
+            if f in self.fields:
+                n = self._size[f]
+                S, KT, KP = self._ops[PARITY[f]]
+                x = u[k:k + n]
+                vals.append(S @ x)
+                uT.append(KT @ x)
+                uP.append(KP @ x)
+                k += n
+            else:
+                z = np.zeros(self.npts)
+                vals.append(z)
+                uT.append(z)
+                uP.append(z)
+        return vals, uT, uP
+
+    def residual(self, u, problem, pts):
+        vals, uT, uP = self._pieces(u)
+        res = pointwise_residual(problem.material, problem.mu_w, pts, vals, uT, uP,
+                                 problem.stress_scale, alpha=u[-1])
+        parts = [res[EQUATIONS.index(e)][self._rows[e]] for e in self.equations]
+        parts.append(vals[6][self.norm_point] + 1.0)  # normalisation Vr = -1
+        return np.concatenate(parts)
+
+    def alpha(self, u):
+        """The normalisation shift ``alpha`` (a discretisation-error indicator)."""
+        return float(u[-1])
+
+    def jacobian(self, u, problem, pts):
+        """Exact sparse Jacobian (complex-step partials times collocation matrices)."""
+        vals, uT, uP = self._pieces(u)
+        base = ([v.astype(complex) for v in vals], [v.astype(complex) for v in uT],
+                [v.astype(complex) for v in uP])
+        kinds = (0, 1) if self.M == 1 else (0, 1, 2)
+        blocks = [[None] * len(self.fields) for _ in self.equations]
+        for jf, f in enumerate(self.fields):
+            k = FIELDS.index(f)
+            ops = self._ops[PARITY[f]]
+            for kind in kinds:
+                args = [list(a) for a in base]
+                args[kind][k] = args[kind][k] + 1j * _STEP
+                res = pointwise_residual(problem.material, problem.mu_w, pts, *args,
+                                         problem.stress_scale, alpha=u[-1])
+                for ie, e in enumerate(self.equations):
+                    d = np.imag(res[EQUATIONS.index(e)]) / _STEP
+                    rows = self._rows[e]
+                    d = d[rows]
+                    if not np.any(d):
+                        continue
+                    term = sp.diags(d) @ ops[kind][rows]
+                    blocks[ie][jf] = term if blocks[ie][jf] is None else blocks[ie][jf] + term
+        for ie, e in enumerate(self.equations):
+            for jf, f in enumerate(self.fields):
+                if blocks[ie][jf] is None and ie == jf:
+                    blocks[ie][jf] = sp.csr_matrix((self._rows[e].size, self._size[f]))
+        # Border: d(flow_rt)/d(alpha) on the pole ring, and the normalisation row.
+        col_alpha = [sp.csr_matrix(pts.pole_ring[self._rows[e]][:, None]) if e == "flow_rt"
+                     else None for e in self.equations]
+        col_alpha[0] = col_alpha[0] if col_alpha[0] is not None else \
+            sp.csr_matrix((self._rows[self.equations[0]].size, 1))
+        row = [None] * len(self.fields)
+        jv = self.fields.index("Vr")
+        pick = self._ops[1][0][self.norm_point]  # Vr on G at the node, from its unknowns
+        row[jv] = sp.csr_matrix(pick)
+        for jf, f in enumerate(self.fields):
+            if row[jf] is None:
+                row[jf] = sp.csr_matrix((1, self._size[f])) if jf == 0 else None
+        full = [blocks[ie] + [col_alpha[ie]] for ie in range(len(self.equations))]
+        full.append(row + [sp.csr_matrix((1, 1))])
+        return sp.bmat(full, format="csc")

@@ -1,0 +1,126 @@
+"""Newton's method with a sparse direct solve and a backtracking line search.
+
+Globalisation: the full step is tried first; while the residual 2-norm does not
+decrease by the Armijo factor the step is halved (down to ``min_step``).  Near the
+solution the exact Jacobian gives quadratic convergence, so the stopping test is on
+the max-norm of the (already scaled, dimensionless) residual.
+
+Linear solves: the sparse LU factorisation dominates the cost, so a factorisation is
+kept and reused as the preconditioner of GMRES on the *current* exact Jacobian (also
+across the steps of a continuation).  The Newton step is solved to a relative
+tolerance of 1e-9, so convergence stays (nearly) quadratic; the matrix is refactored only
+when the stale factor no longer makes GMRES converge within a few dozen iterations.
+"""
+
+import inspect
+import time
+
+import numpy as np
+import scipy.sparse.linalg as spla
+
+from ..errors import ConvergenceError
+
+__all__ = ["NewtonResult", "newton"]
+
+
+class NewtonResult:
+    """Outcome of :func:`newton`: ``u``, ``iterations``, ``residual_norm`` (max-norm),
+    ``history`` (max-norm per iterate), ``seconds``, ``factorizations`` and the last
+    ``factor`` (reusable as a preconditioner)."""
+
+    def __init__(self, u, iterations, residual_norm, history, seconds, factor, factorizations):
+        self.u = u
+        self.iterations = iterations
+        self.residual_norm = residual_norm
+        self.history = history
+        self.seconds = seconds
+        self.factor = factor
+        self.factorizations = factorizations
+
+
+_GMRES_RTOL = "rtol" if "rtol" in inspect.signature(spla.gmres).parameters else "tol"
+
+
+def _factorize(J, it, label):
+    try:
+        with np.errstate(all="ignore"):
+            return spla.splu(J, permc_spec="COLAMD")
+    except RuntimeError as exc:  # "Factor is exactly singular"
+        raise ConvergenceError(f"{label}: singular Jacobian at Newton step {it} ({exc})") from None
+
+
+def _preconditioned_step(J, R, factor, maxiter=60, rtol=1e-9):
+    """Newton step by GMRES on ``J`` preconditioned with a (stale) LU; None if it fails.
+
+    Acceptance is decided on the true linear residual ``|J delta + R| <= 10 rtol |R|``.
+    """
+    pre = spla.LinearOperator(J.shape, matvec=factor.solve, dtype=float)
+    kwargs = {_GMRES_RTOL: rtol, "atol": 0.0}
+    with np.errstate(all="ignore"):
+        delta, _ = spla.gmres(J, -R, M=pre, restart=maxiter, maxiter=1, **kwargs)
+    if not np.all(np.isfinite(delta)):
+        return None
+    if np.linalg.norm(J @ delta + R) > 10 * rtol * np.linalg.norm(R):
+        return None
+    return delta
+
+
+def newton(residual, jacobian, u0, tol=1e-12, max_iterations=30, min_step=1.0 / 256, label="spectral",
+           factor=None):
+    """Solve ``residual(u) = 0``.
+
+    Args:
+        residual: ``u -> R(u)``.
+        jacobian: ``u -> dR/du`` as a scipy sparse matrix.
+        u0: initial guess.
+        tol: convergence when ``max |R| <= tol``.
+        max_iterations: Newton steps allowed.
+        min_step: smallest line-search step before giving up.
+        label: names the solve in error messages.
+        factor: optional LU factorisation of a nearby Jacobian, used as preconditioner.
+
+    Raises:
+        ConvergenceError: no convergence in ``max_iterations``, a failed line search, a
+            singular Jacobian or a non-finite residual.
+    """
+    t0 = time.perf_counter()
+    u = np.array(u0, dtype=float)
+    R = residual(u)
+    norm2 = np.linalg.norm(R)
+    history = [float(np.max(np.abs(R)))]
+    factorizations = 0
+    if not np.isfinite(norm2):
+        raise ConvergenceError(f"{label}: the initial guess gives a non-finite residual")
+    for it in range(1, max_iterations + 1):
+        if history[-1] <= tol:
+            return NewtonResult(u, it - 1, history[-1], history, time.perf_counter() - t0,
+                                factor, factorizations)
+        J = jacobian(u)
+        delta = _preconditioned_step(J, R, factor) if factor is not None else None
+        if delta is None:
+            factor = _factorize(J, it, label)
+            factorizations += 1
+            delta = factor.solve(-R)
+        if not np.all(np.isfinite(delta)):
+            raise ConvergenceError(f"{label}: non-finite Newton step at iteration {it}")
+        step = 1.0
+        while True:
+            trial = u + step * delta
+            with np.errstate(all="ignore"):
+                R_trial = residual(trial)
+            n_trial = np.linalg.norm(R_trial)
+            if np.isfinite(n_trial) and n_trial <= (1.0 - 1e-4 * step) * norm2:
+                break
+            step *= 0.5
+            if step < min_step:
+                raise ConvergenceError(
+                    f"{label}: line search failed at Newton step {it} "
+                    f"(residual {history[-1]:.3g})")
+        u, R, norm2 = trial, R_trial, n_trial
+        history.append(float(np.max(np.abs(R))))
+    if history[-1] <= tol:
+        return NewtonResult(u, max_iterations, history[-1], history, time.perf_counter() - t0,
+                            factor, factorizations)
+    raise ConvergenceError(
+        f"{label}: no convergence in {max_iterations} Newton steps (residual {history[-1]:.3g}, "
+        f"tolerance {tol:.3g}); raise spectral.max_iterations or use continuation")

@@ -1,0 +1,233 @@
+"""Finite-element solver: cone against the radial solution, h-convergence, checks, errors.
+
+The cone tests use the exact radial solution as reference.  Convergence classes
+(scikit-fem style) fit the L2 rates of the mean stress P and of the velocity over a
+fixed sequence of meshes and assert them within 0.1 of the rates stated for the
+formulation (``fem_hopper/fem/forms.py``), plus a bound on the finest error.
+"""
+
+import logging
+import math
+
+import numpy as np
+import pytest
+
+pytest.importorskip("dolfinx")
+
+from fem_hopper.errors import ConvergenceError, InputError  # noqa: E402
+from fem_hopper.fem import solve_fe  # noqa: E402
+from fem_hopper.fem.options import DEFAULT_DEGREE, DEFAULT_MESH_SIZE  # noqa: E402
+from fem_hopper.fem.problem import parse_petsc_options  # noqa: E402
+from fem_hopper.geometry.shapes import Cone  # noqa: E402
+from fem_hopper.materials import make_material  # noqa: E402
+from fem_hopper.radial import solve_radial  # noqa: E402
+
+logging.getLogger("ffcx").setLevel(logging.WARNING)
+logging.getLogger("UFL").setLevel(logging.WARNING)
+
+THETA_W, MU_W, DELTA = 30.0, 0.3, 30.0
+PROBES = np.array([[0.0, 0.0], [0.2, 0.1], [-0.3, 0.2], [0.1, -0.4], [0.45, 0.0], [0.0, 0.5]])
+
+
+@pytest.fixture(scope="module")
+def radial():
+    return {m: solve_radial(make_material(m, DELTA), math.radians(THETA_W), MU_W) for m in ("vm", "mn")}
+
+
+def _l2_errors(sol, reference):
+    """Relative L2 errors of P and v against the radial solution (degree k+2 interpolant)."""
+    import dolfinx
+    import ufl
+    from fem_hopper import compat
+
+    mesh = sol.mesh
+    k = sol.info["degree"]
+    R = math.tan(reference.theta_w) * (1 - 1e-12)
+    S = compat.function_space(mesh, compat.lagrange_element(mesh, k + 2))
+    W = compat.function_space(mesh, compat.lagrange_element(mesh, k + 2, shape=(3,)))
+
+    def exact(x):
+        rho = np.hypot(x[0], x[1])
+        s = np.minimum(1.0, R / np.maximum(rho, 1e-300))
+        return reference.evaluate(x[0] * s, x[1] * s)
+
+    P_ex = dolfinx.fem.Function(S)
+    P_ex.interpolate(lambda x: np.trace(exact(x)["T"], axis1=-2, axis2=-1) / 3)
+    v_ex = dolfinx.fem.Function(W)
+    v_ex.interpolate(lambda x: exact(x)["v"].T)
+    u = sol.u
+    P_h = (u[0] + u[3] + u[5]) / 3
+    v_h = ufl.as_vector([u[6], u[7], u[8]])
+    dx = ufl.Measure("dx", domain=mesh, metadata={"quadrature_degree": 2 * k + 6})
+
+    def integral(e):
+        return compat.assemble_scalar(compat.form(e * dx), mesh.comm)
+
+    eP = math.sqrt(integral((P_h - P_ex) ** 2) / integral(P_ex ** 2))
+    ev = math.sqrt(integral(ufl.dot(v_h - v_ex, v_h - v_ex)) / integral(ufl.dot(v_ex, v_ex)))
+    return eP, ev
+
+
+# ---------------------------------------------------------------------------------
+# Default resolution reproduces the radial solution
+# ---------------------------------------------------------------------------------
+@pytest.mark.parametrize("model", ["vm", "mn"])
+def test_cone_default_resolution_matches_radial(model, radial):
+    sol = solve_fe(Cone(THETA_W), make_material(model, DELTA), MU_W)
+    assert sol.info["degree"] == DEFAULT_DEGREE and sol.info["mesh_size"] == DEFAULT_MESH_SIZE
+    f = sol.evaluate(PROBES[:, 0], PROBES[:, 1])
+    e = radial[model].evaluate(PROBES[:, 0], PROBES[:, 1])
+    P = np.trace(f["T"], axis1=-2, axis2=-1) / 3
+    P_ex = np.trace(e["T"], axis1=-2, axis2=-1) / 3
+    assert np.max(np.abs(P / P_ex - 1)) <= 1e-4
+    assert np.max(np.abs(f["v"] - e["v"])) <= 1e-4
+    assert f["v"][0, 2] == pytest.approx(-1.0, abs=1e-12)  # the contract's normalisation
+    # the full stress tensor and the multiplier, not only their trace
+    assert np.max(np.abs(f["T"] - e["T"])) <= 1e-4 * np.max(np.abs(P_ex))
+    assert np.max(np.abs(f["L"] / e["L"] - 1)) <= 1e-2
+    info = sol.info
+    for key in ("dofs", "newton_iterations", "mesh_seconds", "compile_seconds", "assemble_seconds",
+                "solve_seconds", "residual_history"):
+        assert key in info
+    assert info["checks"]["min_stress_eigenvalue"] > 0 and info["checks"]["min_L"] > 0
+    fn = sol.functions
+    assert set(fn) >= {"T11", "T33", "v", "P", "L"}
+
+
+# ---------------------------------------------------------------------------------
+# h-convergence on the cone (von Mises; MN shares every form but the law)
+# ---------------------------------------------------------------------------------
+class _ConeConvergence:
+    """Fitted L2 rates over ``sizes``; subclasses change the element and the rates."""
+
+    degree = None
+    sizes = ()
+    rate_stress = None  # stated in fem_hopper/fem/forms.py
+    rate_velocity = None
+    finest_stress = None
+    finest_velocity = None
+
+    @pytest.fixture(scope="class")
+    def errors(self, radial):
+        mat = make_material("vm", DELTA)
+        out = []
+        for h in self.sizes:
+            sol = solve_fe(Cone(THETA_W), mat, MU_W, degree=self.degree, mesh_size=h)
+            out.append(_l2_errors(sol, radial["vm"]))
+        return np.array(out)
+
+    def _rate(self, e):
+        return np.polyfit(np.log(self.sizes), np.log(e), 1)[0]
+
+    def test_stress_rate(self, errors):
+        assert self._rate(errors[:, 0]) == pytest.approx(self.rate_stress, abs=0.1)
+        assert errors[-1, 0] <= self.finest_stress
+
+    def test_velocity_rate(self, errors):
+        assert self._rate(errors[:, 1]) == pytest.approx(self.rate_velocity, abs=0.1)
+        assert errors[-1, 1] <= self.finest_velocity
+
+
+class TestConvergenceP1(_ConeConvergence):
+    degree = 1
+    sizes = (0.1, 0.05, 0.025)
+    rate_stress, rate_velocity = 1.2, 1.2
+    finest_stress, finest_velocity = 8e-3, 4e-2
+
+
+class TestConvergenceP2(_ConeConvergence):
+    degree = 2
+    sizes = (0.2, 0.1, 0.05)
+    rate_stress, rate_velocity = 1.7, 3.2
+    finest_stress, finest_velocity = 4e-4, 2e-4
+
+
+class TestConvergenceP3(_ConeConvergence):
+    degree = 3
+    sizes = (0.2, 0.1, 0.05)
+    rate_stress, rate_velocity = 2.3, 3.8
+    finest_stress, finest_velocity = 1.5e-5, 1.5e-6
+
+
+# ---------------------------------------------------------------------------------
+# Options, errors, continuation
+# ---------------------------------------------------------------------------------
+def test_petsc_options_parsing():
+    assert parse_petsc_options("-snes_monitor -ksp_type gmres -ksp_rtol 1e-8 -x -1") == {
+        "snes_monitor": "", "ksp_type": "gmres", "ksp_rtol": "1e-8", "x": "-1"}
+    with pytest.raises(InputError, match="petsc_options"):
+        parse_petsc_options("gmres")
+
+
+def test_bad_input_names_the_key():
+    mat = make_material("vm", DELTA)
+    with pytest.raises(InputError, match="fe.degree"):
+        solve_fe(Cone(THETA_W), mat, MU_W, degree=4)
+    with pytest.raises(InputError, match="mu_w"):
+        solve_fe(Cone(THETA_W), mat, -0.1)
+    with pytest.raises(InputError, match="linear_solver"):
+        solve_fe(Cone(THETA_W), mat, MU_W, degree=1, mesh_size=0.2, linear_solver="cg")
+
+
+def test_no_convergence_is_reported():
+    """One Newton step allowed and no continuation: a ConvergenceError naming SNES."""
+    with pytest.raises(ConvergenceError, match="SNES reason"):
+        solve_fe(Cone(THETA_W), make_material("vm", DELTA), MU_W, degree=1, mesh_size=0.1,
+                 max_iterations=1, continuation=False, rtol=1e-14, atol=1e-30)
+
+
+def test_iterative_and_trust_region_agree_with_direct(radial):
+    """The scalable linear solver and the trust-region Newton reach the same solution."""
+    mat = make_material("vm", DELTA)
+    kw = dict(degree=1, mesh_size=0.1)
+    direct = solve_fe(Cone(THETA_W), mat, MU_W, **kw)
+    iterative = solve_fe(Cone(THETA_W), mat, MU_W, linear_solver="iterative", **kw)
+    trust = solve_fe(Cone(THETA_W), mat, MU_W, snes_type="newtontr", **kw)
+    a = direct.evaluate(PROBES[:, 0], PROBES[:, 1])
+    for other in (iterative, trust):
+        b = other.evaluate(PROBES[:, 0], PROBES[:, 1])
+        assert np.max(np.abs(a["T"] - b["T"])) < 1e-8
+        assert np.max(np.abs(a["v"] - b["v"])) < 1e-8
+
+
+def test_continuation_path_is_reported():
+    """Direct Newton capped below what it needs: the globalised path takes over and is recorded."""
+    sol = solve_fe(Cone(THETA_W), make_material("vm", DELTA), MU_W, degree=1, mesh_size=0.1,
+                   max_iterations=3)
+    path = sol.info["continuation"]
+    assert len(path) > 1 and path[-1]["converged"] and not path[0]["converged"]
+
+
+def test_point_outside_is_an_input_error():
+    sol = solve_fe(Cone(THETA_W), make_material("vm", DELTA), MU_W, degree=1, mesh_size=0.2)
+    with pytest.raises(InputError, match="outside"):
+        sol.evaluate(np.array([1.0]), np.array([0.0]))
+
+
+# ---------------------------------------------------------------------------------
+# The paper's square against the independent spectral solver
+# ---------------------------------------------------------------------------------
+def test_square_default_resolution_matches_spectral():
+    """p = 20 square, MN: FE at the default resolution within 1e-3 of the spectral answer.
+
+    Probes up to 0.8 of the wall radius on 24 rays (the rounded corners included); the
+    spectral reference (N = 20, M = 57) differs from N = 16, M = 41 by 5e-4, so it is
+    accurate well below the tolerance.  Refinement studies: ``bench/bench_fe.py --square``.
+    """
+    from fem_hopper.geometry.shapes import PNorm
+    from fem_hopper.spectral import solve_spectral
+
+    shape, mat = PNorm(THETA_W, 20), make_material("mn", DELTA)
+    phi = np.linspace(0.0, 2 * np.pi, 24, endpoint=False)
+    pts = [(0.0, 0.0)]
+    for frac in (0.3, 0.6, 0.8):
+        r = frac * shape.rho(phi)
+        pts += list(zip(r * np.cos(phi), r * np.sin(phi)))
+    pts = np.array(pts)
+    spec = solve_spectral(shape, mat, MU_W, np.array([0.0, 0.0, -1.0]), n_theta=20, n_phi=57)
+    sol = solve_fe(shape, mat, MU_W)
+    f, e = sol.evaluate(pts[:, 0], pts[:, 1]), spec.evaluate(pts[:, 0], pts[:, 1])
+    P, P_ref = (np.trace(a, axis1=-2, axis2=-1) / 3 for a in (f["T"], e["T"]))
+    assert np.max(np.abs(P / P_ref - 1)) <= 1e-3
+    assert np.max(np.abs(f["v"] - e["v"])) <= 1e-3
+    assert sol.info["continuation"]  # the approximate guess goes through the globalised path

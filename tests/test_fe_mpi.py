@@ -1,0 +1,76 @@
+"""``mpirun -n 2`` gives the serial finite-element answer (to 1e-10).
+
+The parallel run solves a cone scene (Matsuoka-Nakai, P2) in a subprocess on two ranks
+(MUMPS distributed, evaluation collective) and prints probe values from rank 0; the
+serial solve in this process must agree.
+"""
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+import textwrap
+
+import numpy as np
+import pytest
+
+pytest.importorskip("dolfinx")
+
+from fem_hopper.fem import solve_fe  # noqa: E402
+from fem_hopper.geometry.shapes import Cone  # noqa: E402
+from fem_hopper.materials import make_material  # noqa: E402
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+PROBES = [[0.0, 0.0], [0.2, 0.1], [-0.3, 0.2], [0.1, -0.4], [0.5, 0.0]]
+CASE = dict(degree=2, mesh_size=0.1)
+
+
+def _mpi_launcher():
+    from mpi4py import MPI
+
+    if "Open MPI" in MPI.Get_library_version():
+        exe = shutil.which("mpirun.openmpi") or shutil.which("mpirun")
+        return [exe, "-n", "2"], {"OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1",
+                                  "OMPI_MCA_rmaps_base_oversubscribe": "1"}
+    exe = shutil.which("mpiexec.mpich") or shutil.which("mpiexec") or shutil.which("mpirun")
+    return [exe, "-n", "2"], {}
+
+
+@pytest.mark.mpi
+@pytest.mark.parametrize("linear_solver", ["mumps"])
+def test_two_ranks_match_serial(tmp_path, linear_solver):
+    launcher, env_add = _mpi_launcher()
+    if launcher[0] is None:
+        pytest.skip("no mpirun")
+    script = tmp_path / "fe_par.py"
+    script.write_text(textwrap.dedent(f"""
+        import json, logging, sys
+        logging.disable(logging.INFO)
+        sys.path.insert(0, {ROOT!r})
+        import numpy as np
+        from fem_hopper.fem import solve_fe
+        from fem_hopper.geometry.shapes import Cone
+        from fem_hopper.materials import make_material
+        sol = solve_fe(Cone(30.0), make_material("mn", 30.0), 0.3, linear_solver={linear_solver!r},
+                       **{CASE!r})
+        pts = np.array({PROBES!r})
+        f = sol.evaluate(pts[:, 0], pts[:, 1])
+        if sol.comm.rank == 0:
+            print("RESULT", json.dumps(dict(T=f["T"].tolist(), v=f["v"].tolist(), L=f["L"].tolist(),
+                                            ranks=sol.info["ranks"], dofs=sol.info["dofs"])))
+    """))
+    env = dict(os.environ, **env_add)
+    proc = subprocess.run(launcher + [sys.executable, str(script)], capture_output=True, text=True,
+                          timeout=300, env=env)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("RESULT")]
+    assert len(lines) == 1, proc.stdout[-2000:]
+    par = json.loads(lines[0][len("RESULT"):])
+    serial = solve_fe(Cone(30.0), make_material("mn", 30.0), 0.3, linear_solver=linear_solver, **CASE)
+    pts = np.array(PROBES)
+    f = serial.evaluate(pts[:, 0], pts[:, 1])
+    assert par["ranks"] == 2 and par["dofs"] == serial.info["dofs"]
+    assert np.max(np.abs(np.array(par["T"]) - f["T"])) <= 1e-10
+    assert np.max(np.abs(np.array(par["v"]) - f["v"])) <= 1e-10
+    assert np.max(np.abs(np.array(par["L"]) - f["L"]) / np.abs(f["L"])) <= 1e-10

@@ -1,0 +1,280 @@
+"""The Chebyshev-Fourier reference solver (fem_hopper.spectral).
+
+Checked against the independent radial solver (cone, also through the full 2-D
+machinery), for geometric convergence on the paper's p = 20 square, for the size of
+the discrete residual, for independence of the symmetry reduction, for the tilted
+cone, and for its error handling.  Sizes are small; the slow studies are in
+``bench/bench_spectral.py``.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from fem_hopper.errors import ConvergenceError, InputError
+from fem_hopper.frames import gravity_vector
+from fem_hopper.geometry.shapes import Cone, PNorm, PolarShape
+from fem_hopper.materials import make_material
+from fem_hopper.radial import solve_radial
+from fem_hopper.scene import scene_from_dict
+from fem_hopper.spectral import SpectralSolution, solve_scene, solve_spectral
+from fem_hopper.spectral import collocation as col
+
+LAWS = ("vm", "mn")
+THETA_W = 30.0
+MU_W = 0.3
+
+
+def _probes(theta_w_deg, n=12, seed=1):
+    """Points of the plane x3 = 1 inside the cone, the axis and the wall included."""
+    rng = np.random.default_rng(seed)
+    R = math.tan(math.radians(theta_w_deg))
+    rad = R * np.concatenate([[0.0, 1.0, 0.5], np.sqrt(rng.uniform(0, 1, n))])
+    phi = np.concatenate([[0.0, 0.3, -2.0], rng.uniform(-np.pi, np.pi, n)])
+    return rad * np.cos(phi), rad * np.sin(phi)
+
+
+def _max_errors(sol, ref, X, Y):
+    a, b = sol.evaluate(X, Y), ref.evaluate(X, Y)
+    P = lambda f: np.trace(f["T"], axis1=-2, axis2=-1) / 3.0  # noqa: E731
+    return np.max(np.abs(P(a) - P(b))), np.max(np.abs(a["v"] - b["v"])), np.max(np.abs(a["T"] - b["T"]))
+
+
+# -- collocation building blocks ----------------------------------------------------------
+def test_chebyshev_radau_differentiation_and_pole_extrapolation():
+    x = col.radau_nodes(26)
+    assert x[0] == 1.0 and x.min() > -1.0
+    w = col.barycentric_weights(x)
+    f = np.exp(np.sin(2 * x))
+    D = col.differentiation_matrix(x, w)
+    assert np.max(np.abs(D @ f - 2 * np.cos(2 * x) * f)) < 1e-7
+    B = col.barycentric_matrix(x, w, np.array([-1.0, 0.123]))
+    assert np.max(np.abs(B @ f - np.exp(np.sin(2 * np.array([-1.0, 0.123]))))) < 1e-8
+    Q = col.chebyshev_antiderivative_matrix(x, np.array([-1.0, 0.0]))
+    exact = np.array([np.sinh(1) * 2 - 0.0, np.sinh(1) - 0.0])  # int_t^1 cosh
+    assert np.max(np.abs(Q @ np.cosh(x) - exact)) < 1e-12
+
+
+def test_fourier_parity_matrices_match_full_grid():
+    m, period = 11, 2 * np.pi
+    t = col.fourier_nodes(m, period)
+    D = col.fourier_differentiation(m, period)
+    f = np.cos(3 * t) + np.sin(2 * t)
+    assert np.max(np.abs(D @ f - (-3 * np.sin(3 * t) + 2 * np.cos(2 * t)))) < 1e-12
+    F = col.trigonometric_matrix(m, period, np.array([0.3, -2.9]))
+    exact = np.array([np.cos(0.9) + np.sin(0.6), np.cos(-8.7) + np.sin(-5.8)])
+    assert np.max(np.abs(F @ f - exact)) < 1e-12
+    even, odd = np.cos(2 * t), np.sin(3 * t)
+    c = (m - 1) // 2
+    assert np.allclose(col.parity_extension(m, 1) @ even[c:], even)
+    assert np.allclose(col.parity_extension(m, -1) @ odd[c + 1:], odd)
+    amap = col.AzimuthMap(4, 2.5)
+    tau = np.linspace(-4, 4, 101)
+    assert np.max(np.abs(amap.tau(amap.phi(tau)) - tau)) < 1e-13
+    assert np.allclose(amap.phi(-tau), -amap.phi(tau))
+
+
+# -- p = 2 against the radial solution ------------------------------------------------------
+@pytest.mark.parametrize("law", LAWS)
+def test_cone_reproduces_radial_solution(law):
+    mat = make_material(law, delta_deg=30.0)
+    ref = solve_radial(mat, math.radians(THETA_W), MU_W)
+    sol = solve_spectral(Cone(THETA_W), mat, MU_W, n_theta=28)
+    assert isinstance(sol, SpectralSolution) and sol.info["symmetry"]["reduction"] == "axisymmetric"
+    eP, ev, eT = _max_errors(sol, ref, *_probes(THETA_W))
+    assert eP < 1e-9 and ev < 1e-9 and eT < 1e-9
+    X, Y = _probes(THETA_W)
+    a, b = sol.evaluate(X, Y)["L"], ref.evaluate(X, Y)["L"]
+    assert np.max(np.abs(a - b) / np.abs(b)) < 1e-9
+
+
+@pytest.mark.parametrize("law", LAWS)
+def test_pnorm2_through_full_2d_machinery_reproduces_radial(law):
+    """PNorm(p=2) with the symmetry switched off: every Fourier mode is in the system."""
+    mat = make_material(law, delta_deg=30.0)
+    ref = solve_radial(mat, math.radians(THETA_W), MU_W)
+    sol = solve_spectral(PNorm(THETA_W, 2), mat, MU_W, n_theta=26, n_phi=7, symmetry="none")
+    assert sol.info["symmetry"]["reduction"] == "none" and sol.info["n_phi"] == 7
+    eP, ev, eT = _max_errors(sol, ref, *_probes(THETA_W))
+    assert eP < 1e-9 and ev < 1e-9 and eT < 1e-9
+    g = sol.grid(n_theta=9, n_phi=13)
+    assert np.max(np.abs(g["V_p"])) < 1e-9 and np.max(np.abs(g["psi"])) < 1e-9
+
+
+def test_chebyshev_convergence_in_the_cone_is_geometric():
+    mat = make_material("mn", delta_deg=30.0)
+    ref = solve_radial(mat, math.radians(THETA_W), MU_W)
+    ns = np.array([6, 9, 12, 15])
+    err = np.array([_max_errors(solve_spectral(Cone(THETA_W), mat, MU_W, n_theta=n), ref,
+                                *_probes(THETA_W))[0] for n in ns])
+    rate = -np.polyfit(ns, np.log(err), 1)[0]
+    assert rate > 1.0, (err, rate)  # error ~ exp(-rate n)
+    assert np.all(np.diff(np.log(err)) < 0)
+
+
+# -- the p = 20 square ----------------------------------------------------------------------
+SQUARE_PROBES = np.array([[0.0, 0.0], [0.2, 0.1], [0.4, 0.0], [0.3, 0.3], [0.45, 0.3]])
+
+
+def _square_P(sol):
+    f = sol.evaluate(SQUARE_PROBES[:, 0], SQUARE_PROBES[:, 1])
+    return np.trace(f["T"], axis1=-2, axis2=-1) / 3.0
+
+
+@pytest.mark.parametrize("law", LAWS)
+def test_square_p20_converges_geometrically(law):
+    """Probe values settle geometrically as (N, M) grow (grid sequencing keeps it quick)."""
+    mat = make_material(law, delta_deg=30.0)
+    shape = PNorm(THETA_W, 20)
+    levels = [(8, 11), (11, 17), (14, 23), (17, 29)]
+    values, prev, paths = [], None, []
+    for n, m in levels:
+        prev = solve_spectral(shape, mat, MU_W, n_theta=n, n_phi=m, initial=prev)
+        assert prev.info["residual_norm"] < 1e-10
+        values.append(_square_P(prev))
+        paths.append(prev.info["continuation"])
+    diffs = np.array([np.max(np.abs(values[k + 1] - values[k])) for k in range(len(values) - 1)])
+    # Geometric: every refinement (about 3 more nodes in N, 6 in M) gains a factor
+    # >= 5, and the finest change is small.
+    assert np.all(diffs[1:] < diffs[:-1] / 5.0), diffs
+    assert diffs[-1] < 1.5e-4, diffs
+    # The coarsest level was reached by continuation in p from the cone, the others
+    # directly from the interpolated coarser solution.
+    assert [step["parameter"] for step in paths[0]][-1] == "p" and paths[0][-1]["values"][-1] == 20.0
+    assert all(path == [] for path in paths[1:])
+
+
+# -- discrete residual, reductions ------------------------------------------------------------
+def test_discrete_residual_is_small_and_reductions_agree():
+    mat = make_material("mn", delta_deg=30.0)
+    shape = PNorm(THETA_W, 4)
+    auto = solve_spectral(shape, mat, MU_W, n_theta=12, n_phi=9)
+    rot = solve_spectral(shape, mat, MU_W, n_theta=12, n_phi=9, symmetry="rotation")
+    assert auto.info["symmetry"]["reduction"] == "rotation+mirror"
+    assert rot.info["unknowns"] > auto.info["unknowns"]
+    for s in (auto, rot):
+        assert s.info["residual_norm"] < 1e-10
+        d = s._disc
+        problem = _problem(s)
+        res = d.residual(s.u, problem, d.points(shape.C, shape.dC, problem.gravity))
+        assert np.max(np.abs(res)) < 1e-10
+    X, Y = _probes(THETA_W, seed=3)
+    X, Y = 0.8 * X, 0.8 * Y
+    eP, ev, eT = _max_errors(auto, rot, X, Y)
+    assert eP < 1e-10 and ev < 1e-10 and eT < 1e-10
+
+
+def _problem(sol):
+    from fem_hopper.spectral.solver import Problem
+    ref = solve_radial(sol.material, sol.shape.mean_half_angle, sol.mu_w)
+    return Problem(sol.material, sol.mu_w, sol.shape.C, sol.shape.dC, sol.gravity,
+                   float(ref.at(np.array([0.0]))["P"][0]))
+
+
+@pytest.mark.parametrize("law", LAWS)
+def test_tilted_cone_breaks_axisymmetry(law):
+    """Fig. 6 scene: theta_w = 24, mu = 0.42, mu_w = 0.34, tilt 8 degrees."""
+    mat = make_material(law, mu=0.42)
+    g = gravity_vector(8.0)
+    mirror = solve_spectral(Cone(24.0), mat, 0.34, g, n_theta=14, n_phi=9)
+    full = solve_spectral(Cone(24.0), mat, 0.34, g, n_theta=14, n_phi=9, symmetry="none")
+    assert mirror.info["symmetry"]["reduction"] == "mirror"
+    assert full.info["residual_norm"] < 1e-10 and mirror.info["residual_norm"] < 1e-10
+    X, Y = _probes(24.0, seed=5)
+    eP, ev, _ = _max_errors(mirror, full, X, Y)
+    assert eP < 1e-10 and ev < 1e-10
+    th = math.radians(24.0)
+    phi = np.array([0.0, math.pi / 2, math.pi - 1e-12, -math.pi / 2])
+    w = mirror.spherical_fields(np.full(4, th), phi)
+    # The wall at phi = 0 is 8 degrees steeper than the one at phi = pi: it flows faster.
+    assert w["Vr"][0] < w["Vr"][2] < 0
+    # Secondary flow: V_phi odd in phi, clearly nonzero at the side walls.
+    assert abs(w["Vp"][1]) > 1e-4 and abs(w["Vp"][1] + w["Vp"][3]) < 1e-10
+    # Untilted, the same solver returns an axisymmetric flow.
+    straight = solve_spectral(Cone(24.0), mat, 0.34, gravity_vector(0.0), n_theta=14, n_phi=9,
+                              symmetry="mirror")
+    assert np.max(np.abs(straight.grid(7, 9)["V_p"])) < 1e-10
+
+
+# -- outputs -----------------------------------------------------------------------------------
+def test_grid_fields_and_stream_function():
+    mat = make_material("mn", delta_deg=30.0)
+    sol = solve_spectral(PNorm(THETA_W, 4), mat, MU_W, n_theta=12, n_phi=9)
+    g = sol.grid(n_theta=11, n_phi=41)
+    assert g["X"].shape == (11, 41)
+    assert abs(sol.evaluate(np.zeros(1), np.zeros(1))["v"][0, 2] + 1.0) < 1e-12
+    assert np.max(np.abs(g["psi"][-1])) < 1e-12  # zero on the wall
+    # Psi is odd under the mirror (phi grid symmetric about 0), the secondary speed is
+    # small but nonzero.
+    assert np.max(np.abs(g["psi"] + g["psi"][:, ::-1])) < 1e-12
+    assert np.max(np.abs(g["psi"])) > 1e-6
+    assert 0 < np.max(g["secondary_speed"]) < 0.1 * np.max(np.abs(g["V_z"]))
+    assert np.all(g["wall"]["normal_stress"] > 0)
+    # The stream function's phi-derivative is sin(theta) V_theta (eq. 41), checked by
+    # finite differences along a circle inside the section.
+    theta, phi, h = 0.3, np.linspace(-1, 1, 5), 1e-5
+    dpsi = (sol.stream_function(np.full(5, theta), phi + h)
+            - sol.stream_function(np.full(5, theta), phi - h)) / (2 * h)
+    Vt = sol.spherical_fields(np.full(5, theta), phi)["Vt"]
+    assert np.max(np.abs(dpsi - np.sin(theta) * Vt)) < 1e-3 * np.max(np.abs(Vt)) + 1e-9
+
+
+def test_scene_runner_and_probe_outside():
+    scene = scene_from_dict({"hopper": {"shape": "cone", "theta_w_deg": 30.0},
+                             "material": {"model": "vm"},
+                             "spectral": {"n_theta": 20},
+                             "output": {"probes": [[0.0, 0.0], [0.1, 0.2]]}})
+    sol = solve_scene(scene)
+    rec = sol.probes(scene.probes())
+    assert abs(rec[0]["v"][2] + 1.0) < 1e-12 and abs(rec[0]["P"] - 0.2180992293) < 1e-9
+    bad = scene_from_dict({"hopper": {"shape": "cone", "theta_w_deg": 30.0},
+                           "output": {"probes": [[2.0, 0.0]]}})
+    with pytest.raises(InputError, match="output.probes"):
+        solve_scene(bad)
+
+
+# -- bad input ------------------------------------------------------------------------------------
+def test_bad_input_raises_input_error():
+    mat = make_material("mn", delta_deg=30.0)
+    with pytest.raises(InputError, match="n_phi"):
+        solve_spectral(PNorm(THETA_W, 4), mat, MU_W, n_phi=8)
+    with pytest.raises(InputError, match="n_theta"):
+        solve_spectral(Cone(THETA_W), mat, MU_W, n_theta=2)
+    with pytest.raises(InputError, match="mu_w"):
+        solve_spectral(Cone(THETA_W), mat, -0.1)
+    with pytest.raises(InputError, match="mirror"):
+        solve_spectral(PolarShape(lambda p: 0.5 + 0.05 * np.sin(p)), mat, MU_W, symmetry="mirror")
+    with pytest.raises(InputError, match="hopper"):
+        solve_spectral(PolarShape(lambda p: 0.5 + 0.1 * np.tan(p)), mat, MU_W)
+    with pytest.raises(InputError, match="phi_stretch"):
+        solve_spectral(PNorm(THETA_W, 20), mat, MU_W, phi_stretch=0.5)
+    with pytest.raises(InputError, match="spectral.n_phi"):
+        scene_from_dict({"spectral": {"n_phi": 10}})
+
+
+def test_no_convergence_raises_convergence_error():
+    mat = make_material("mn", delta_deg=30.0)
+    with pytest.raises(ConvergenceError):
+        solve_spectral(PNorm(THETA_W, 20), mat, MU_W, n_theta=8, n_phi=7, max_iterations=1,
+                       continuation=False)
+
+
+def test_physical_checks_reject_unphysical_states():
+    from fem_hopper.spectral.solver import check_physical
+    mat = make_material("mn", delta_deg=30.0)
+    sol = solve_spectral(Cone(THETA_W), mat, MU_W, n_theta=12)
+    d, problem = sol._disc, _problem(sol)
+    factor = mat.polynomial_factor
+    assert check_physical(d, problem, sol.u, factor) == ""
+    n = d.N  # axisymmetric grid: fields Trr, Trt, Ttt, Tpp, Vr, Vt, L of n values each
+    blocks = {f: slice(k * n, (k + 1) * n) for k, f in enumerate(d.fields)}
+    u = sol.u.copy()
+    u[:4 * n] *= -1.0  # compression turned into tension
+    assert "positive definite" in check_physical(d, problem, u, factor)
+    u = sol.u.copy()
+    u[blocks["L"]] *= -1.0
+    assert "multiplier" in check_physical(d, problem, u, factor)
+    u = sol.u.copy()
+    u[blocks["Trt"]] *= -1.0  # wall shear along the slip instead of against it
+    assert "friction" in check_physical(d, problem, u, factor)
