@@ -98,13 +98,44 @@ def limits():
     return rows
 
 
+#: (model, delta, theta_w, mu_w): large and small friction angles, wide cones, near
+#: the mass-flow limit (the brief's hard cases); "before" times are the author's.
+HARD_CASES = [
+    ("mn", 60.0, 30.0, 0.3), ("mn", 75.0, 30.0, 0.3), ("mn", 75.0, 45.0, 0.49),
+    ("mn", 85.0, 10.0, 0.5), ("mn", 85.0, 30.0, 0.3), ("mn", 85.0, 30.0, 0.5),
+    ("mn", 85.0, 45.0, 0.3), ("mn", 85.0, 60.0, 0.0), ("mn", 80.0, 10.0, 0.95),
+    ("mn", 60.0, 60.0, 0.2), ("mn", 10.0, 30.0, 0.1), ("mn", 10.0, 30.0, 0.0),
+    ("mn", 5.0, 10.0, 0.1), ("mn", 5.0, 30.0, 0.1),
+    ("vm", 55.0, 30.0, 0.4), ("vm", 55.0, 45.0, 0.1), ("vm", 30.0, 60.0, 0.24),
+    ("vm", 30.0, 60.0, 0.26), ("vm", 10.0, 30.0, 0.1), ("vm", 5.0, 5.0, 0.08), ("vm", 5.0, 30.0, 0.0),
+]
+
+
+def hard_cases():
+    rows = []
+    for model, delta, tw_deg, mu_w in HARD_CASES:
+        m = make_material(model, delta_deg=delta)
+        t0 = time.perf_counter()
+        try:
+            sol = solve_radial(m, math.radians(tw_deg), mu_w)
+        except HopperError as exc:
+            rows.append({"model": model, "delta_deg": delta, "theta_w_deg": tw_deg, "mu_w": mu_w,
+                         "seconds": time.perf_counter() - t0, "outcome": f"{type(exc).__name__}: {exc}"})
+            continue
+        rows.append({"model": model, "delta_deg": delta, "theta_w_deg": tw_deg, "mu_w": mu_w,
+                     "seconds": time.perf_counter() - t0, "outcome": "solved", "n": sol.info["n"],
+                     "newton_iterations": sol.info["newton_iterations"], "tail": sol.info["chebyshev_tail"],
+                     "continuation": bool(sol.info.get("continuation")), "P0": float(sol.at(0.0)["P"])})
+    return rows
+
+
 def environment():
     return {"platform": platform.platform(), "processor": platform.processor() or platform.machine(),
             "cpu_count": os.cpu_count(), "python": platform.python_version(),
             "numpy": np.__version__, "scipy": scipy.__version__}
 
 
-def markdown(env, conv, solves, lims):
+def markdown(env, conv, solves, lims, hard):
     out = ["# Radial solver benchmark", "",
            "Machine: " + ", ".join(f"{k} {v}" for k, v in env.items()), "",
            f"Fig. 1 case: delta = 30 deg, theta_w = 30 deg, mu_w = {MU_W}; default n = {DEFAULT_N}.", ""]
@@ -123,6 +154,20 @@ def markdown(env, conv, solves, lims):
         out.append(f"| {r['model']} | {r['calibration']} | {r['theta_w_deg']:g} | {r['mu_w']:g} | {r['n']} | "
                    f"{r['tail']:.1e} | {r['continuation']} | {r['seconds'] * 1e3:.1f} ms | {r['P0']:.10f} | "
                    f"{sd} | {st} |")
+    out += ["", "## Hard cases (one solve each, default n; the machine is shared and loaded, "
+            "load average 2.4 to 3 on 2 cores during the runs: times are upper bounds)", "",
+            "Before the passive-branch Newton (author's report): MN delta = 60, theta_w = 30, "
+            "mu_w = 0.3 took 4.6 s; delta = 75 took 120-220 s; delta <= 10 failed without a reason.", "",
+            "| model | delta | theta_w | mu_w | time | n | Newton its | tail | continuation | P(0) / outcome |",
+            "|---|---|---|---|---|---|---|---|---|---|"]
+    for r in hard:
+        if r["outcome"] == "solved":
+            out.append(f"| {r['model']} | {r['delta_deg']:g} | {r['theta_w_deg']:g} | {r['mu_w']:g} | "
+                       f"{r['seconds'] * 1e3:.0f} ms | {r['n']} | {r['newton_iterations']} | {r['tail']:.0e} | "
+                       f"{r['continuation']} | {r['P0']:.10g} |")
+        else:
+            out.append(f"| {r['model']} | {r['delta_deg']:g} | {r['theta_w_deg']:g} | {r['mu_w']:g} | "
+                       f"{r['seconds'] * 1e3:.0f} ms | - | - | - | - | {r['outcome']} |")
     out += ["", "## Mass-flow limit (largest mu_w with a radial solution, delta = 30 deg)", "",
             "| model | theta_w | mu_w limit | seconds |", "|---|---|---|---|"]
     for r in lims:
@@ -140,13 +185,15 @@ def main():
     conv = {model: error_vs_n(model, [6, 8, 10, 12, 14, 16, 20, 24, 32]) for model in ("vm", "mn")}
     solves = default_solves()
     lims = limits()
-    text = markdown(env, conv, solves, lims)
+    hard = hard_cases()
+    text = markdown(env, conv, solves, lims, hard)
     print(text)
     os.makedirs(args.out, exist_ok=True)
     with open(os.path.join(args.out, "radial.md"), "w") as f:
         f.write(text)
     with open(os.path.join(args.out, "radial.json"), "w") as f:
-        json.dump({"environment": env, "error_vs_n": conv, "default_solves": solves, "limits": lims}, f, indent=1)
+        json.dump({"environment": env, "error_vs_n": conv, "default_solves": solves, "limits": lims,
+                   "hard_cases": hard}, f, indent=1)
 
 
 if __name__ == "__main__":

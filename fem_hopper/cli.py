@@ -14,6 +14,7 @@ status 2; nothing half-written is left looking like a result.
 
 import argparse
 import json
+import logging
 import math
 import os
 import sys
@@ -230,6 +231,9 @@ COMMANDS = {"radial": _cmd_radial, "run": _cmd_run, "compare": _cmd_compare,
 def main(argv=None):
     """Entry point of ``fem-hopper``; returns the exit status."""
     parser = build_parser()
+    # The JIT compiler chain (ffcx -> cffi -> distutils) logs every compiler command at
+    # INFO on the root logger; a command line shows only our own progress lines.
+    logging.getLogger().addFilter(lambda record: record.levelno >= logging.WARNING)
     try:
         args = parser.parse_args(argv)
         if args.command is None:

@@ -20,8 +20,16 @@ Gauss-Lobatto points; the ``n`` points in ``(0, theta_w]`` are the unknowns.  Th
 not a node, ``Trt(0) = 0`` holds by construction and the ``cot(theta)`` terms are
 evaluated only at nodes ``theta > 0``.  The momentum equations are linear; the two
 algebraic relations are linearised exactly by complex-step differentiation through the
-material functions, so Newton converges quadratically.  ``Vr`` follows by integrating the
-odd Chebyshev series of ``(log |Vr|)'`` exactly.
+material functions, so Newton converges quadratically.  After every update ``Trr, Tpp``
+are re-solved pointwise on the passive branch (nonlinear elimination): at large friction
+angles the other roots of the relations lie close and a plain Newton jumps to them.  The
+guess tracks the passive state from the axis into the wall shear.  ``Vr`` follows by
+integrating the odd Chebyshev series of ``(log |Vr|)'`` exactly.
+
+Existence: beyond the mass-flow limit (large ``mu_w``) and, at small friction angles
+(axis passive ratio ``K = Ttt/Trr`` below about 3/2), below a minimum wall friction
+given by the gravity-free passive field, there is no radial solution; both raise
+:class:`NoSolutionError` with the reason.
 
 Independent check (:func:`shoot_radial`): an initial-value integration from a series
 start next to the pole (``Trt ~ a theta``, ``2a = -1 - 3Trr + 2Ttt``) with the algebraic
@@ -52,10 +60,11 @@ __all__ = [
 ]
 
 #: Collocation nodes in (0, theta_w] used first when ``n`` is not given (for
-#: ``theta_w <= 30 deg``; wider cones start proportionally finer); the solve refines by
-#: 1.5x while the Chebyshev tail shows the profile is not resolved to ~1e-11.
+#: ``theta_w <= 30 deg``; wider cones start proportionally finer); the solve refines
+#: (grid predicted from the coefficient decay) while the Chebyshev tail shows the profile
+#: is not resolved to ~1e-11, up to ``_MAX_N``.
 DEFAULT_N = 20
-_MAX_N = 200
+_MAX_N = 320
 _TAIL_TOL = 1e-11
 _FIELDS = ("T_rr", "T_rt", "T_tt", "T_pp")
 
@@ -157,12 +166,14 @@ def _relations_and_gradients(material, U):
         ``(F, G)``: ``F`` of shape ``(2, n)`` (flow, yield), ``G`` of shape ``(2, 4, n)``.
     """
     h = 1e-30
-    F = np.array(_solver_relations(material, *U))
-    G = np.empty((2, 4, U.shape[1]))
+    n = U.shape[1]
+    # The four perturbations side by side: one evaluation of the material functions.
+    Uc = np.tile(U.astype(complex), (1, 4))
     for k in range(4):
-        Uc = U.astype(complex)
-        Uc[k] += 1j * h
-        G[:, k] = np.imag(np.array(_solver_relations(material, *Uc))) / h
+        Uc[k, k * n:(k + 1) * n] += 1j * h
+    Fc = np.array(_solver_relations(material, *Uc))
+    F = Fc[:, :n].real
+    G = np.stack([Fc[:, k * n:(k + 1) * n].imag / h for k in range(4)], axis=1)
     return F, G
 
 
@@ -203,7 +214,7 @@ class _ParityGrid:
         self.C_even = Vinv @ P_even
         self.C_odd = Vinv @ P_odd
         # Exact integral from 0 of the odd interpolant, evaluated at the half grid.
-        integ = np.column_stack([cheb.chebint(e, lbnd=0.0) for e in np.eye(M + 1)])
+        integ = cheb.chebint(np.eye(M + 1), lbnd=0.0, axis=0)
         self.I_odd = cheb.chebvander(self.x, M + 1) @ integ @ self.C_odd
 
 
@@ -416,42 +427,168 @@ class _System:
         return np.concatenate([F[0], F[1], self.linear @ u - self.rhs])
 
 
-def _initial_guess(material, theta_w, mu_w, x):
-    """Uniform passive state with a linear shear meeting the wall condition.
+def _passive_closure(material, Trt, Ttt, Trr, Tpp, tol=1e-15, maxit=30):
+    """``(Trr, Tpp)`` solving both relations node by node for given ``(Trt, Ttt)``.
 
-    The axis relation ``2a + (3 - 2K) Trr = -1`` and ``-a theta_w = mu_w K Trr`` give the
-    level ``Trr``; a crude guess, good enough for Newton in the cases tried, and the
-    continuation in ``mu_w`` covers the rest.
+    Vectorised 2x2 Newton from ``(Trr, Tpp)``, which must be near the wanted passive
+    root (the relations have other roots; at large friction angles they lie close).
+
+    Returns:
+        ``(Trr, Tpp)``, or ``None`` if Newton fails or lands off the passive branch
+        (``0 < Trr < Ttt``, ``Tpp > 0``).
+    """
+    h = 1e-30
+    Trr = np.array(Trr, dtype=float)
+    Tpp = np.array(Tpp, dtype=float)
+    Trt_c = np.broadcast_to(np.asarray(Trt, dtype=complex), Trr.shape)
+    Ttt_c = np.broadcast_to(np.asarray(Ttt, dtype=complex), Trr.shape)
+    prev = np.inf
+    m = Trr.size
+    Trt_c, Ttt_c = np.concatenate([Trt_c, Trt_c]), np.concatenate([Ttt_c, Ttt_c])
+    for _ in range(maxit):
+        # Both complex-step directions side by side: one evaluation of the material.
+        a = _solver_relations(material, np.concatenate([Trr + 1j * h, Trr + 0j]), Trt_c, Ttt_c,
+                              np.concatenate([Tpp + 0j, Tpp + 1j * h]))
+        f0, f1 = a[0][:m].real, a[1][:m].real
+        j11, j12, j21, j22 = (a[0][:m].imag / h, a[0][m:].imag / h,
+                              a[1][:m].imag / h, a[1][m:].imag / h)
+        det_j = j11 * j22 - j12 * j21
+        d0 = (-f0 * j22 + f1 * j12) / det_j
+        d1 = (f0 * j21 - f1 * j11) / det_j
+        Trr, Tpp = Trr + d0, Tpp + d1
+        if not (np.all(np.isfinite(Trr)) and np.all(np.isfinite(Tpp))):
+            return None
+        size = np.max(np.abs(d0) + np.abs(d1))
+        scale = np.max(np.abs(Trr) + np.abs(Tpp))
+        # Converged, or at the rounding floor (updates no longer shrink).
+        if size <= tol * scale or (size <= 1e-12 * scale and size > 0.25 * prev):
+            break
+        if size > prev and size > 1e-6 * scale:
+            return None  # diverging: no root near the start (the caller shortens its step)
+        prev = size
+    else:
+        return None
+    if not (np.all(Trr > 0) and np.all(Tpp > 0) and np.all(Ttt > Trr)):
+        return None
+    return Trr, Tpp
+
+
+def _closure_nodes(material, Trt, Ttt, Trr, Tpp, maxit=12):
+    """Node-wise variant of :func:`_passive_closure`: ``(Trr, Tpp, ok)``.
+
+    ``ok`` marks the nodes where Newton converged (to 1e-10) on the passive branch; the
+    other nodes keep their starting values.
+    """
+    h = 1e-30
+    m = Trr.size
+    Trt_c, Ttt_c = np.concatenate([Trt, Trt]) + 0j, np.concatenate([Ttt, Ttt]) + 0j
+    rr, pp = Trr.copy(), Tpp.copy()
+    size = np.full(m, np.inf)
+    for _ in range(maxit):
+        a = _solver_relations(material, np.concatenate([rr + 1j * h, rr + 0j]), Trt_c, Ttt_c,
+                              np.concatenate([pp + 0j, pp + 1j * h]))
+        f0, f1 = a[0][:m].real, a[1][:m].real
+        j11, j12, j21, j22 = (a[0][:m].imag / h, a[0][m:].imag / h,
+                              a[1][:m].imag / h, a[1][m:].imag / h)
+        det_j = j11 * j22 - j12 * j21
+        d0 = (-f0 * j22 + f1 * j12) / det_j
+        d1 = (f0 * j21 - f1 * j11) / det_j
+        rr, pp = rr + d0, pp + d1
+        size = np.abs(d0) + np.abs(d1)
+        if np.all(size <= 1e-12 * (np.abs(rr) + np.abs(pp))):
+            break
+    ok = (np.isfinite(rr) & np.isfinite(pp) & (size <= 1e-10 * (np.abs(rr) + np.abs(pp)))
+          & (rr > 0) & (pp > 0) & (Ttt > rr))
+    return np.where(ok, rr, Trr), np.where(ok, pp, Tpp), ok
+
+
+def _initial_guess(material, theta_w, mu_w, x):
+    """Passive state of uniform ``Ttt`` with a linear shear ratio meeting the wall condition.
+
+    ``Ttt = K Trr0`` (``K``: axis passive ratio) and ``Trt = -mu_w x Ttt``; ``Trr, Tpp``
+    then solve the algebraic relations on the passive branch at every node.  They are
+    tracked from the axis state ``Trt = 0`` by continuation in the shear, with steps
+    adapted node by node: at large friction angles the passive state is very sensitive
+    to the shear (``Tpp`` drops to a fraction of ``Ttt``) and the branch folds back in
+    the shear ratio; a node stops at its fold, and a guess with ``Trr, Tpp`` off their
+    branch would send Newton to the other root of the relations.  The level ``Trr0``
+    comes from the axis relation ``2a + (3 - 2K) Trr = -1`` with
+    ``a theta_w = -mu_w K Trr``.
     """
     K = passive_ratio(material)
     denom = 2 * K - 3 + 2 * mu_w * K / theta_w
-    Trr = 1.0 / max(denom, 0.5)
-    ones = np.ones_like(x)
-    return np.concatenate([Trr * ones, -mu_w * K * Trr * x, K * Trr * ones, K * Trr * ones])
+    Trr0 = 1.0 / max(denom, 0.5)
+    Ttt = K * Trr0 * np.ones_like(x)
+    Trr, Tpp = Trr0 * np.ones_like(x), Ttt.copy()
+    reached = np.zeros_like(x)
+    step = np.full_like(x, 0.25)
+    active = np.full(x.shape, mu_w > 0.0)
+    for _ in range(200):  # each node: a few steps to the wall shear or to its fold
+        if not np.any(active):
+            break
+        s = np.where(active, np.minimum(1.0, reached + step), reached)
+        Trr, Tpp, ok = _closure_nodes(material, -s * mu_w * x * Ttt, Ttt, Trr, Tpp)
+        ok &= active
+        reached = np.where(ok, s, reached)
+        step = np.where(ok, np.minimum(2 * step, 0.5), np.where(active, 0.5 * step, step))
+        # Approaching a fold only by ever smaller steps gains nothing for the guess.
+        active &= (reached < 1.0) & (step >= 1e-4)
+    return np.concatenate([Trr, -reached * mu_w * x * Ttt, Ttt, Tpp])
+
+
+def _project(material, u, n):
+    """``u`` with ``Trr, Tpp`` re-solved from ``Trt, Ttt`` on the passive branch, or ``None``."""
+    U = u.reshape(4, n)
+    r = _passive_closure(material, U[1], U[2], U[0], U[3])
+    if r is None:
+        return None
+    return np.concatenate([r[0], U[1], U[2], r[1]])
 
 
 def _newton(system, u, tol, maxit=25):
-    """Damped Newton; returns ``(u, iterations)`` or raises ConvergenceError."""
-    R, du = system.newton_step(u)
-    rnorm = np.linalg.norm(R)
+    """Newton with nonlinear elimination of the algebraic relations.
+
+    The update is the exact Newton step of the full system (Schur complement in
+    :meth:`_System.newton_step`); after it ``Trr, Tpp`` are re-solved pointwise from the
+    new ``Trt, Ttt`` on the passive branch (:func:`_project`), so every iterate satisfies
+    the algebraic relations exactly and stays on the physical branch.  The line search
+    then only measures the momentum and wall rows, which all have the units of stress
+    and need no weighting (the yield row, of size ``k = 9 (1 + mu^2)``, would swamp
+    them at large friction angles).  Near the root this is Newton on the reduced
+    system ``(Trt, Ttt)``: quadratic convergence.
+
+    Returns ``(u, iterations)`` or raises ConvergenceError.
+    """
+    material, n = system.material, system.n
+    u = _project(material, u, n)
+    if u is None:
+        raise ConvergenceError("radial Newton: the initial guess has no passive closure")
+
+    def merit(v):
+        return np.linalg.norm(system.linear @ v - system.rhs)
+
+    rnorm = merit(u)
     prev_step = np.inf
     for it in range(1, maxit + 1):
+        _, du = system.newton_step(u)
         if not np.all(np.isfinite(du)):
             raise ConvergenceError("radial Newton: non-finite update")
         scale = np.abs(u).max()
-        step = 1.0
         # Small updates are taken whole: near the root the residual sits at rounding level
         # and a decrease test would reject exact Newton steps.
-        if np.abs(du).max() > 1e-8 * scale:
-            for _ in range(12):
-                rt = np.linalg.norm(system.residual(u + step * du))
-                if np.isfinite(rt) and rt < (1 - 1e-4 * step) * rnorm:
+        small = np.abs(du).max() <= 1e-8 * scale
+        step = 1.0
+        for _ in range(20):
+            v = _project(material, u + step * du, n)
+            if v is not None:
+                rt = merit(v)
+                if small or rt < (1 - 1e-4 * step) * rnorm:
                     break
-                step *= 0.5
-            else:
-                raise ConvergenceError("radial Newton: line search failed")
-        u = u + step * du
-        size = np.abs(du).max() * step
+            step *= 0.5
+        else:
+            raise ConvergenceError("radial Newton: line search failed")
+        size = np.abs(v - u).max()
+        u, rnorm = v, rt
         if step == 1.0 and (size <= tol * scale or
                             (size <= 1e-8 * scale and size**2 <= tol * scale * prev_step) or
                             (size <= 1e-10 * scale and size > 0.25 * prev_step)):
@@ -459,8 +596,6 @@ def _newton(system, u, tol, maxit=25):
             # size^2 / prev_step) is already below tol.  Third: the rounding floor.
             return u, it
         prev_step = size if step == 1.0 else np.inf
-        R, du = system.newton_step(u)
-        rnorm = np.linalg.norm(R)
     raise ConvergenceError(f"radial Newton: no convergence in {maxit} iterations")
 
 
@@ -538,7 +673,9 @@ def _continue(material, start, end, n, tol, u, min_step=1e-6):
         try:
             # From a neighbouring solution Newton needs a few steps; failing fast keeps
             # the step halving near the end of a branch cheap.
-            sol_new, u_new = _solve_at(material, *at(frac), n, tol, u0=u, maxit=10)
+            # Intermediate points only guide the walk: 1e-9 is plenty there.
+            sol_new, u_new = _solve_at(material, *at(frac), n, tol if frac == 1.0 else max(tol, 1e-9),
+                                       u0=u, maxit=10)
         except (ConvergenceError, NotPhysicalError):
             step *= 0.5
             if step < min_step:
@@ -550,18 +687,82 @@ def _continue(material, start, end, n, tol, u, min_step=1e-6):
     return sol, u, reached, total
 
 
-def _no_solution_message(material, theta_w, mu_w, limit):
+#: Axis value of ``Trr`` at which gravity (of size 1) is negligible: the shooting
+#: trajectory is then the gravity-free passive field to about this relative accuracy.
+_GRAVITY_FREE_TRR = 1e12
+
+
+def _gravity_free_wall_friction(material, theta_w):
+    """Smallest wall friction with a radial solution, from the gravity-free passive field.
+
+    The wall residual ``Trt(theta_w) + mu_w Ttt(theta_w)`` of the field integrated from
+    the axis grows with the axis stress ``Trr(0)`` (gravity pulls ``Trt`` negative, by
+    ``2a = -1 - (3 - 2K) Trr(0)``) and tends to its gravity-free value as
+    ``Trr(0) -> infinity``.  Hence a radial solution needs ``mu_w > -Trt/Ttt`` of the
+    gravity-free field at the wall.  This bound is positive when the axis passive
+    ratio ``K = Ttt/Trr`` is below about 3/2, i.e. at small friction angles, where the
+    passive state cannot carry the converging radial stress field without wall
+    friction (at ``K < 3/2`` already the pole series has ``Trt' < 0`` for every axis
+    stress).
+
+    Returns:
+        the bound (negative when any ``mu_w >= 0`` is fine), or ``None`` if even the
+        gravity-free field leaves the passive states before reaching the wall.
+    """
+    K = passive_ratio(material)
+    try:
+        # A trajectory that leaves the passive states ends at a fold of the algebraic
+        # relations, where the integrator's steps shrink without bound: the call cap
+        # (20x what a regular field needs at this tolerance) catches that too.
+        y = _shoot_once(material, theta_w, 0.0, _GRAVITY_FREE_TRR, K, np.array([theta_w]), 1e-7,
+                        max_calls=1000)
+    except _Breakdown:
+        return None
+    if y.status != 0:
+        return None
+    return float(-y.y[0, -1] / y.y[1, -1])
+
+
+def _too_little_friction(material, theta_w, mu_w, minimum):
+    where = (f"material.delta_deg = {material.delta_deg:.6g}: no radial solution for "
+             f"{material.name} in the cone theta_w = {math.degrees(theta_w):.6g} deg")
+    if minimum is None:
+        exc = NoSolutionError(
+            f"{where} with any wall friction: the friction angle is too small for a passive "
+            f"radial stress field there (even without gravity the field from the axis leaves "
+            f"the passive states T_tt > T_rr before the wall; passive ratio on the axis "
+            f"K = {passive_ratio(material):.4g})")
+    else:
+        exc = NoSolutionError(
+            f"{where} and material.mu_w = {mu_w:g}: the friction angle is too small for a "
+            f"passive radial stress field unless the wall friction exceeds {minimum:.4g} "
+            f"(the wall shear ratio of the gravity-free passive field, at which the stress "
+            f"level grows without bound; passive ratio on the axis K = "
+            f"{passive_ratio(material):.4g})")
+    exc.mu_w_minimum = minimum
+    return exc
+
+
+def _no_solution_message(material, theta_w, mu_w, limit, n):
+    # The continuation runs on a modest grid; where the profile is steep (friction
+    # angles near 90 deg) its branch can end before the resolved one, so say so.
     return (f"material.mu_w = {mu_w:g}: no radial solution for theta_w = {math.degrees(theta_w):.6g} deg "
             f"and {material.name} delta = {material.delta_deg:.6g} deg (beyond the mass-flow limit, "
-            f"which is about mu_w = {limit:.4g})")
+            f"which is about mu_w = {limit:.4g}, found by continuation on n = {n} nodes)")
 
 
 #: Frictionless cone from which continuation in theta_w starts when a direct solve fails.
 _SAFE_THETA_W = math.radians(20.0)
 
 
-def _solve_path(material, theta_w, mu_w, n, tol, mu_resolution=1e-6):
-    """Newton from the crude guess, else continuation ``(20 deg, 0) -> (theta_w, 0) -> (theta_w, mu_w)``.
+def _solve_path(material, theta_w, mu_w, n, tol, mu_resolution=1e-6, finer=()):
+    """Newton from the guess, else continuation ``(20 deg, 0) -> (theta_w, 0) -> (theta_w, mu_w)``.
+
+    Args:
+        finer: grids on which the direct solve is retried before any continuation (a
+            grid too coarse for a steep profile can make Newton fail, and its discrete
+            branch can end before the true one).  The continuation runs on ``n``: on
+            finer grids its many small steps cost too much.
 
     Returns:
         ``(solution, u, path)`` where ``path`` lists the legs that were needed.
@@ -569,11 +770,12 @@ def _solve_path(material, theta_w, mu_w, n, tol, mu_resolution=1e-6):
     Raises:
         NoSolutionError: a leg stalls before its end (the message names the parameter).
     """
-    try:
-        sol, u = _solve_at(material, theta_w, mu_w, n, tol)
-        return sol, u, []
-    except (ConvergenceError, NotPhysicalError):
-        pass
+    for m in (n,) + tuple(finer):
+        try:
+            sol, u = _solve_at(material, theta_w, mu_w, m, tol)
+            return sol, u, []
+        except (ConvergenceError, NotPhysicalError):
+            pass
     bound = wall_friction_bound(material)
     if mu_w >= bound:
         exc = NoSolutionError(
@@ -582,6 +784,13 @@ def _solve_path(material, theta_w, mu_w, n, tol, mu_resolution=1e-6):
             f"friction must stay below {bound:.6g}, where the wall state reaches T_rr = T_tt)")
         exc.mu_w_limit = bound
         raise exc
+    minimum = _gravity_free_wall_friction(material, theta_w)
+    # A gravity-free field that breaks down only proves a small friction angle the
+    # culprit when K < 3/2 (shear of the wrong sign from the pole on, for every axis
+    # stress); at large friction angles it may break down in the steep interior layer
+    # while the field with gravity exists.
+    if (minimum is not None and mu_w <= minimum) or (minimum is None and passive_ratio(material) < 1.5):
+        raise _too_little_friction(material, theta_w, mu_w, minimum)
     total, path = 0, []
     for theta0 in (_SAFE_THETA_W, math.radians(5.0), math.radians(1.0)):
         theta0 = min(theta_w, theta0)
@@ -612,7 +821,7 @@ def _solve_path(material, theta_w, mu_w, n, tol, mu_resolution=1e-6):
         total += its
         path.append({"parameter": "mu_w", "from": 0.0, "to": mu_w})
         if reached < 1.0:
-            exc = NoSolutionError(_no_solution_message(material, theta_w, mu_w, reached * mu_w))
+            exc = NoSolutionError(_no_solution_message(material, theta_w, mu_w, reached * mu_w, n))
             exc.mu_w_limit = reached * mu_w  # read by mass_flow_limit
             raise exc
     sol.info["newton_iterations"] = total
@@ -649,6 +858,20 @@ def mass_flow_limit(material, theta_w, n=None, resolution=1e-6, mu_max=10.0):
     return float(mu_max)
 
 
+def _next_n(n, tail):
+    """Finer grid predicted from the Chebyshev tail.
+
+    Coefficients of a profile analytic near ``[-theta_w, theta_w]`` decay geometrically,
+    ``tail ~ rho^(2n)``, so ``tail^(n'/n)`` reaches the target at the predicted ``n'``
+    (with 15 % margin); at least 1.3x, at most 3x the old grid, capped at the maximum.
+    """
+    if 0.0 < tail < 1.0:
+        want = 1.15 * n * math.log(_TAIL_TOL) / math.log(tail)
+    else:
+        want = 3.0 * n
+    return int(min(_MAX_N, max(math.ceil(1.3 * n), min(math.ceil(want), 3 * n))))
+
+
 def _starting_n(theta_w):
     # The profiles steepen with the cone's width (a near-stagnant layer forms at the
     # wall of wide cones), so the first grid grows with theta_w.
@@ -664,7 +887,8 @@ def solve_radial(material, theta_w, mu_w, n=None, tol=1e-13):
         mu_w: wall friction coefficient, ``>= 0``.
         n: collocation nodes in ``(0, theta_w]`` (polynomial degree ``2n - 1`` on
             ``[-theta_w, theta_w]``); default: :data:`DEFAULT_N` scaled with
-            ``theta_w``, refined up to 200 until the Chebyshev tail is below ~1e-11.
+            ``theta_w``, refined (the finer grid predicted from the coefficient decay)
+            up to 320 until the Chebyshev tail is below ~1e-11.
         tol: Newton stopping tolerance on the relative update.
 
     Returns:
@@ -673,8 +897,13 @@ def solve_radial(material, theta_w, mu_w, n=None, tol=1e-13):
     Raises:
         InputError: impossible ``theta_w``, ``mu_w`` or ``n``.
         NoSolutionError: no radial solution (beyond the mass-flow limit).
-        ConvergenceError: so close to the limit that 200 nodes do not resolve the
-            near-stagnant wall layer to 1e-8.
+        ConvergenceError: so close to the limit (or at so large a friction angle) that
+            the largest grid (``n = 320``) does not resolve the profile to 1e-8.
+
+    The accuracy is reported, not assumed: ``info["chebyshev_tail"]`` estimates the
+    relative truncation error and ``info["resolved"]`` is true when it is below
+    ~1e-11; a profile with a tail between 1e-11 and 1e-8 is returned with
+    ``resolved = False``.
     """
     theta_w, mu_w = _check_inputs(material, theta_w, mu_w)
     if n is not None and (isinstance(n, bool) or int(n) != n or n < 3):
@@ -682,11 +911,15 @@ def solve_radial(material, theta_w, mu_w, n=None, tol=1e-13):
     t0 = time.perf_counter()
     adaptive = n is None
     n = _starting_n(theta_w) if adaptive else int(n)
-    sol, u, path = _solve_path(material, theta_w, mu_w, n, tol)
+    # The limit quoted in a NoSolutionError needs only a few digits (mass_flow_limit
+    # brackets it finely).
+    finer = (min(_MAX_N, 3 * n),) if adaptive else ()
+    sol, u, path = _solve_path(material, theta_w, mu_w, n, tol, mu_resolution=1e-4, finer=finer)
+    n = sol.info["n"]
     its = sol.info["newton_iterations"]
     while adaptive and sol.info["chebyshev_tail"] > _TAIL_TOL and n < _MAX_N:
         # Not resolved: the interpolated profile is the guess on a finer grid.
-        n = min(_MAX_N, (3 * n) // 2)
+        n = _next_n(n, sol.info["chebyshev_tail"])
         f = sol.at(theta_w * _grid(n).x)
         sol, u = _solve_at(material, theta_w, mu_w, n, tol, u0=np.concatenate([f[k] for k in _FIELDS]))
         its += sol.info["newton_iterations"]
@@ -696,6 +929,7 @@ def solve_radial(material, theta_w, mu_w, n=None, tol=1e-13):
             f"{sol.info['chebyshev_tail']:.1e}) for material.mu_w = {mu_w:g}, theta_w = "
             f"{math.degrees(theta_w):.6g} deg: too close to the mass-flow limit")
     sol.info["newton_iterations"] = its
+    sol.info["resolved"] = bool(sol.info["chebyshev_tail"] <= _TAIL_TOL)
     if path:
         sol.info["continuation"] = path
     sol.info["solve_seconds"] = time.perf_counter() - t0
@@ -782,7 +1016,13 @@ def shoot_radial(material, theta_w, mu_w, theta, rtol=1e-12):
         raise InputError(f"theta must lie in [0, theta_w = {theta_w:.6g}] radians")
     K = passive_ratio(material)
 
-    theta_eval = np.sort(theta.ravel())
+    # The closure (Trr, Tpp) is tracked from sample to sample along the branch, so the
+    # requested angles are joined by a dense set: from a distant neighbour the 2x2
+    # Newton can land on the other root (at large friction angles the roots are close).
+    flat = theta.ravel()
+    samples, where = np.unique(np.concatenate([flat, np.linspace(0.0, theta_w, 129)]),
+                               return_inverse=True)
+    theta_eval = samples[samples >= 1e-7 * theta_w]  # strictly increasing, past the series start
     last = {}
 
     def wall(Trr0, tol):
@@ -820,22 +1060,22 @@ def shoot_radial(material, theta_w, mu_w, theta, rtol=1e-12):
     if not (math.isfinite(w1) and abs(w1) < 1e-10):
         raise ConvergenceError(f"shoot_radial: wall condition not met (residual {w1:.3g})")
     Trr0 = c1
-    flat = theta.ravel()
-    order = np.argsort(flat)
-    y = last[Trr0]  # the integration of the accepted iterate, sampled at sorted theta
-    cols = np.empty((3, flat.size))
-    cols[:, order] = y.y
+    y = last[Trr0]  # the integration of the accepted iterate, sampled at theta_eval
+    cols = np.empty((3, samples.size))
+    near = samples < 1e-7 * theta_w
+    cols[:, ~near] = y.y
     # Below the series start the fields are the series values.
-    near = flat < 1e-7 * theta_w
     a = 0.5 * (-1.0 - 3.0 * Trr0 + 2.0 * K * Trr0)
-    cols[0, near] = a * flat[near]
+    cols[0, near] = a * samples[near]
     cols[1, near] = K * Trr0
     cols[2, near] = 0.0
-    Trr = np.empty(flat.size)
-    Tpp = np.empty(flat.size)
+    Trr = np.empty(samples.size)
+    Tpp = np.empty(samples.size)
     guess = (Trr0, K * Trr0)
-    for i in order:  # ascending theta, each closure started from its neighbour
+    for i in range(samples.size):  # ascending theta, each closure started from its neighbour
         guess = Trr[i], Tpp[i] = _algebraic_closure(material, cols[0, i], cols[1, i], guess)
+    pick = where[:flat.size]  # back to the requested angles
+    cols, Trr, Tpp = cols[:, pick], Trr[pick], Tpp[pick]
     out = {"T_rr": Trr, "T_rt": cols[0], "T_tt": cols[1], "T_pp": Tpp}
     out["P"] = (Trr + cols[1] + Tpp) / 3.0
     out["V_r"] = -np.exp(cols[2])

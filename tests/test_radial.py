@@ -170,3 +170,94 @@ def test_solve_scene():
         solve_scene(scene_from_dict({"hopper": {"shape": "pnorm"}}))
     with pytest.raises(InputError, match=r"hopper\.tilt_deg"):
         solve_scene(scene_from_dict({"hopper": {"tilt_deg": 5.0}}))
+
+
+# ---------------------------------------------------------------------------------
+# Hard cases: large and small friction angles, wide cones, near the mass-flow limit
+# ---------------------------------------------------------------------------------
+def _check_solution(sol, mu_w):
+    """Residuals between the nodes, wall condition, physical passive branch."""
+    tw = sol.theta_w
+    theta = np.linspace(0.0, tw, 97)[1:] - 0.0031 * tw  # off the collocation nodes
+    f = sol.at(theta)
+    # Each residual relative to the size of its terms (the velocity one: the size of
+    # (log |Vr|)' = -6 Trt / (Trr - Ttt), large where Trr nears Ttt at the limit).
+    size = {"momentum_r": np.abs(f["T_rr"]).max(), "momentum_theta": np.abs(f["T_tt"]).max(),
+            "velocity": np.abs(6 * f["T_rt"] / (f["T_rr"] - f["T_tt"])).max()}
+    for name, r in sol.residuals(theta).items():
+        assert np.abs(r).max() < 1e-9 * max(1.0, size.get(name, 1.0)), name
+    wall = sol.at(tw)
+    assert abs(wall["T_rt"] + mu_w * wall["T_tt"]) < 1e-11 * abs(wall["T_tt"])
+    f = sol.at(np.linspace(0.0, tw, 201))
+    assert np.all(f["T_tt"] > f["T_rr"]) and np.all(f["T_rr"] > 0) and np.all(f["T_pp"] > 0)
+    assert np.all(f["L"] > 0) and np.all(np.diff(np.abs(f["V_r"])) < 0)
+    assert sol.info["resolved"] and sol.info["chebyshev_tail"] < 1e-10
+
+
+@pytest.mark.parametrize("model, delta, theta_w_deg, mu_w", [
+    ("mn", 60.0, 30.0, 0.3),    # took 4.6 s before the passive-branch Newton
+    ("mn", 75.0, 30.0, 0.3),    # took 120-220 s
+    ("mn", 85.0, 30.0, 0.5),    # steep interior layer in T_pp
+    ("mn", 80.0, 10.0, 0.95),   # narrow cone, wall friction near the bound 0.9898
+    ("mn", 60.0, 60.0, 0.2),
+    ("vm", 55.0, 45.0, 0.1),    # limit about 0.118: T_rr nears T_tt inside the cone
+    ("vm", 30.0, 60.0, 0.24),   # wide cone near the mass-flow limit ~0.2476
+    ("mn", 10.0, 30.0, 0.1),    # small friction angle: needs wall friction > 0.0187
+    ("vm", 5.0, 5.0, 0.08),
+])
+def test_hard_cases_solve(model, delta, theta_w_deg, mu_w):
+    m = make_material(model, delta_deg=delta)
+    sol = solve_radial(m, math.radians(theta_w_deg), mu_w)
+    _check_solution(sol, mu_w)
+    assert "continuation" not in sol.info  # the guess tracks the passive branch
+
+
+@pytest.mark.parametrize("model, delta, theta_w_deg, mu_w", [
+    ("mn", 60.0, 30.0, 0.3),
+    ("mn", 10.0, 30.0, 0.05),
+])
+def test_hard_cases_agree_with_shooting(model, delta, theta_w_deg, mu_w):
+    m = make_material(model, delta_deg=delta)
+    tw = math.radians(theta_w_deg)
+    theta = np.array([0.0, 0.23, 0.61, 0.88, 1.0]) * tw
+    a = solve_radial(m, tw, mu_w).at(theta)
+    b = shoot_radial(m, tw, mu_w, theta)
+    for k in ("T_rr", "T_rt", "T_tt", "T_pp", "V_r"):
+        assert np.abs(a[k] - b[k]).max() < 1e-9 * np.abs(a[k]).max(), k
+
+
+def test_small_friction_angle_needs_wall_friction():
+    # K = Ttt/Trr on the axis is below 3/2: the radial field needs wall shear.  The bound
+    # comes from the gravity-free field (shooting); check it against the collocation
+    # solver, independently: just above it solutions exist and the stress level grows
+    # like 1 / (mu_w - bound) (the gravity-free field is the limit of large stress).
+    m = make_material("mn", delta_deg=10.0)
+    tw = math.radians(30.0)
+    with pytest.raises(NoSolutionError, match=r"material\.delta_deg = 10.*material\.mu_w = 0:.*exceeds 0\.018"):
+        solve_radial(m, tw, 0.0)
+    with pytest.raises(NoSolutionError, match=r"material\.delta_deg = 10.*exceeds 0\.018"):
+        solve_radial(m, tw, 0.0185)
+    scaled = []
+    for excess in (0.002, 0.004, 0.008):
+        sol = solve_radial(m, tw, 0.0187 + excess)
+        _check_solution(sol, 0.0187 + excess)
+        scaled.append(float(sol.at(0.0)["P"]) * (0.0187 + excess - 0.018699164))
+    assert float(sol.at(0.0)["P"]) > 20.0
+    assert max(scaled) / min(scaled) < 1.01  # P(0) (mu_w - bound) tends to a constant
+
+
+@pytest.mark.parametrize("model, delta, theta_w_deg, mu_w", [
+    ("vm", 5.0, 30.0, 0.0),
+    ("vm", 5.0, 30.0, 0.08),
+])
+def test_small_friction_angle_no_solution(model, delta, theta_w_deg, mu_w):
+    with pytest.raises(NoSolutionError, match=r"material\.delta_deg = 5: .*too small"):
+        solve_radial(make_material(model, delta_deg=delta), math.radians(theta_w_deg), mu_w)
+
+
+def test_hard_case_beyond_mass_flow_limit():
+    # Wide cone: the branch ends below the algebraic bound 0.5; the message names mu_w
+    # and quotes the limit found by continuation.
+    vm = make_material("vm", delta_deg=30.0)
+    with pytest.raises(NoSolutionError, match=r"material\.mu_w = 0\.26: .*mass-flow limit.*0\.247"):
+        solve_radial(vm, math.radians(60.0), 0.26)
