@@ -117,6 +117,8 @@ def test_results_folder(tmp_path):
     pyvista = pytest.importorskip("pyvista")
     grid = pyvista.read(tmp_path / "out" / "fields_mn.vtu")
     assert np.allclose(grid.point_data["P"], P)
+    xdmf = pyvista.read(tmp_path / "out" / "fields_mn.xdmf")
+    assert np.allclose(xdmf.point_data["P"], P) and xdmf.n_cells == grid.n_cells
     # figures are non-trivial images
     import matplotlib.image as mpimg
     img = mpimg.imread(tmp_path / "out" / "flow.png")

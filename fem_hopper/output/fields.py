@@ -62,7 +62,10 @@ def write_xdmf(path, X, Y, triangles, fields):
         for name, values in fields.items():
             h5[f"fields/{name}"] = np.asarray(values, dtype=float)
     lines = ['<?xml version="1.0"?>', '<Xdmf Version="3.0">', " <Domain>",
+             # a one-step temporal collection: what ParaView's and pyvista's XDMF readers expect
+             '  <Grid Name="fields" GridType="Collection" CollectionType="Temporal">',
              '  <Grid Name="cross_section" GridType="Uniform">',
+             '   <Time Value="0"/>',
              f'   <Topology TopologyType="Triangle" NumberOfElements="{len(tri)}" NodesPerElement="3">',
              f'    <DataItem Dimensions="{len(tri)} 3" NumberType="Int" Precision="8" Format="HDF">'
              f"{h5_name}:/mesh/topology</DataItem>",
@@ -79,7 +82,7 @@ def write_xdmf(path, X, Y, triangles, fields):
                   f'    <DataItem Dimensions="{len(values)} {width}" NumberType="Float" '
                   f'Precision="8" Format="HDF">{h5_name}:/fields/{name}</DataItem>',
                   "   </Attribute>"]
-    lines += ["  </Grid>", " </Domain>", "</Xdmf>"]
+    lines += ["  </Grid>", "  </Grid>", " </Domain>", "</Xdmf>"]
     with open(path, "w") as f:
         f.write("\n".join(lines) + "\n")
     return path, h5_path
