@@ -422,10 +422,6 @@ class _System:
         d_pp = c[1] + e_rt[1] * d_rt + e_tt[1] * d_tt
         return R, np.concatenate([d_rr, d_rt, d_tt, d_pp])
 
-    def residual(self, u):
-        F = np.array(_solver_relations(self.material, *u.reshape(4, self.n)))
-        return np.concatenate([F[0], F[1], self.linear @ u - self.rhs])
-
 
 def _passive_closure(material, Trt, Ttt, Trr, Tpp, tol=1e-15, maxit=30):
     """``(Trr, Tpp)`` solving both relations node by node for given ``(Trt, Ttt)``.
