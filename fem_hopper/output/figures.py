@@ -5,7 +5,6 @@
   solution (e.g. von Mises beside Matsuoka-Nakai).
 * :func:`wall_figure`: paper Fig. 4 — wall normal stress along the circumference,
   against the azimuth and against arclength.
-* :func:`radial_figure`: paper Fig. 1 — radial profiles of P and Vz.
 """
 
 import matplotlib
@@ -15,7 +14,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import matplotlib.tri as mtri  # noqa: E402
 import numpy as np  # noqa: E402
 
-__all__ = ["flow_figure", "wall_figure", "radial_figure"]
+__all__ = ["flow_figure", "wall_figure"]
 
 _LABELS = {"vm": "von Mises", "mn": "Matsuoka-Nakai"}
 
@@ -88,32 +87,6 @@ def wall_figure(walls, path, titles=None, units=None):
                   else f"arclength along the wall [m] / {units.height:g}")
     for a in (a1, a2):
         a.set_ylabel(ylabel)
-        a.grid(alpha=0.3)
-        if titles:
-            a.legend()
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
-
-
-def radial_figure(profiles, path, titles=None):
-    """Paper Fig. 1: mean stress and vertical velocity against theta.
-
-    Args:
-        profiles: list of dicts with ``theta`` (radians), ``P``, ``V_z``.
-    """
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
-    styles = ["-", "--", ":", "-."]
-    for k, p in enumerate(profiles):
-        label = _title(titles[k]) if titles else None
-        th = np.degrees(np.asarray(p["theta"]))
-        a1.plot(th, p["P"], styles[k % 4], label=label)
-        a2.plot(th, p["V_z"], styles[k % 4], label=label)
-    a1.set_ylabel("mean stress (T_rr + T_tt + T_pp)/3")
-    a2.set_ylabel("vertical velocity V_z")
-    for a in (a1, a2):
-        a.set_xlabel("theta [deg]")
         a.grid(alpha=0.3)
         if titles:
             a.legend()
