@@ -50,7 +50,7 @@ test: setup
 	$(PY) -m pytest -q -p no:cacheprovider tests
 
 demo: setup
-	$(PY) demos/radial_profiles.py --out results/radial
+	$(VENV)/bin/fem-hopper run demos/square_mn.toml --out results/square
 
 bench: setup
 	for b in bench/bench_*.py; do $(PY) $$b || exit 1; done
