@@ -14,12 +14,13 @@ import pytest
 
 from fem_hopper.errors import ConvergenceError, InputError
 from fem_hopper.frames import gravity_vector
-from fem_hopper.geometry.shapes import Cone, PNorm, PolarShape
+from fem_hopper.geometry.shapes import Cone, Nozzle, PNorm, PolarShape
 from fem_hopper.materials import make_material
 from fem_hopper.radial import solve_radial
 from fem_hopper.scene import scene_from_dict
 from fem_hopper.spectral import SpectralSolution, solve_scene, solve_spectral
 from fem_hopper.spectral import collocation as col
+from fem_hopper.spectral.equations import FIELDS, spherical_tensor
 
 LAWS = ("vm", "mn")
 THETA_W = 30.0
@@ -73,6 +74,26 @@ def test_fourier_parity_matrices_match_full_grid():
     tau = np.linspace(-4, 4, 101)
     assert np.max(np.abs(amap.tau(amap.phi(tau)) - tau)) < 1e-13
     assert np.allclose(amap.phi(-tau), -amap.phi(tau))
+
+
+def test_segment_map_is_flat_at_the_breaks_and_odd():
+    nz = Nozzle(30.0)
+    breaks = [-nz.phi_1, -nz.phi_2, nz.phi_2, nz.phi_1]
+    m = 29
+    smap = col.SegmentMap(breaks, n_nodes=m)
+    tau = np.linspace(-7.0, 7.0, 1001)
+    assert np.max(np.abs(smap.tau(smap.phi(tau)) - tau)) < 1e-8
+    assert np.max(np.abs(smap.phi(-tau) + smap.phi(tau))) < 1e-13  # mirror kept
+    assert np.all(np.diff(smap.phi(tau)) > 0)
+    h = 1e-6
+    assert np.max(np.abs((smap.phi(tau + h) - smap.phi(tau - h)) / (2 * h) - smap.dphi(tau))) < 1e-6
+    tau_b = smap.tau_breaks
+    assert np.max(np.abs(smap.phi(tau_b) - np.sort(breaks))) < 1e-12 and np.max(smap.dphi(tau_b)) < 1e-12
+    assert np.max(np.abs(smap.tau(np.sort(breaks)) - tau_b)) < 1e-4  # cube-root sensitive there
+    # The tau breaks sit half-way between Fourier nodes (phi' never tiny at a node).
+    nodes = col.fourier_nodes(m, 2 * np.pi)
+    gap = np.min(np.abs(nodes[:, None] - tau_b[None, :]), axis=0) / (2 * np.pi / m)
+    assert np.allclose(gap, 0.5)
 
 
 # -- p = 2 against the radial solution ------------------------------------------------------
@@ -145,6 +166,56 @@ def test_square_p20_converges_geometrically(law):
     assert all(path == [] for path in paths[1:])
 
 
+@pytest.mark.parametrize("law", LAWS)
+def test_square_p20_rotation_and_mirror_reductions_agree(law):
+    """On p = 20 itself: the quarter period with mirror parity (auto) and without it
+    (rotation only, twice the azimuth unknowns) give the same discrete solution."""
+    mat = make_material(law, delta_deg=30.0)
+    shape = PNorm(THETA_W, 20)
+    auto = solve_spectral(shape, mat, MU_W, n_theta=8, n_phi=11)
+    rot = solve_spectral(shape, mat, MU_W, n_theta=8, n_phi=11, symmetry="rotation", initial=auto)
+    assert auto.info["symmetry"]["reduction"] == "rotation+mirror"
+    assert rot.info["symmetry"]["reduction"] == "rotation" and rot.info["unknowns"] > auto.info["unknowns"]
+    assert rot.info["residual_norm"] < 1e-10
+    X, Y = 0.9 * SQUARE_PROBES[:, 0], 0.9 * SQUARE_PROBES[:, 1]
+    eP, ev, eT = _max_errors(auto, rot, np.concatenate([X, -Y]), np.concatenate([Y, X]))
+    assert eP < 1e-10 and ev < 1e-10 and eT < 1e-10
+    # Fields off the mirror line: the rotation-only grid carries the odd fields freely,
+    # and still finds them odd.
+    g = rot.grid(n_theta=7, n_phi=33)
+    assert np.max(np.abs(g["V_p"] + g["V_p"][:, ::-1])) < 1e-10
+
+
+# -- the nozzle (C^1 wall: curvature jumps at four tangent points) ----------------------------
+NOZZLE_PROBES = np.array([[0.0, 0.0], [0.3, 0.1], [-0.3, 0.2], [0.7, 0.05], [0.2, 0.45],
+                          [-0.5, -0.2], [0.9, 0.1]]) * math.tan(math.radians(30.0))
+
+
+def _nozzle_P(sol):
+    f = sol.evaluate(NOZZLE_PROBES[:, 0], NOZZLE_PROBES[:, 1])
+    return np.trace(f["T"], axis1=-2, axis2=-1) / 3.0
+
+
+def test_nozzle_converges_with_the_tangent_point_map():
+    """The map flat at the tangent points: successive differences shrink fast, and at
+    equal size it is far closer to the finest solution than plain Fourier."""
+    mat = make_material("vm", delta_deg=30.0)
+    shape = Nozzle(30.0)
+    levels = [(10, 21), (14, 29), (18, 41)]
+    values, prev = [], None
+    for n, m in levels:
+        prev = solve_spectral(shape, mat, MU_W, n_theta=n, n_phi=m, initial=prev)
+        assert prev.info["residual_norm"] < 1e-10 and len(prev.info["phi_breaks"]) == 4
+        values.append(_nozzle_P(prev))
+    diffs = np.array([np.max(np.abs(values[k + 1] - values[k])) for k in range(2)])
+    assert diffs[1] < diffs[0] / 3.0 and diffs[1] < 1e-3, diffs
+    plain = solve_spectral(shape, mat, MU_W, n_theta=14, n_phi=29, initial=prev, phi_stretch=1.0)
+    assert plain.info["phi_breaks"] == []
+    err_plain = np.max(np.abs(_nozzle_P(plain) - values[-1]))
+    err_map = np.max(np.abs(values[1] - values[-1]))
+    assert err_plain > 5.0 * err_map, (err_plain, err_map)
+
+
 # -- discrete residual, reductions ------------------------------------------------------------
 def test_discrete_residual_is_small_and_reductions_agree():
     mat = make_material("mn", delta_deg=30.0)
@@ -195,6 +266,49 @@ def test_tilted_cone_breaks_axisymmetry(law):
     straight = solve_spectral(Cone(24.0), mat, 0.34, gravity_vector(0.0), n_theta=14, n_phi=9,
                               symmetry="mirror")
     assert np.max(np.abs(straight.grid(7, 9)["V_p"])) < 1e-10
+
+
+def test_tilted_cone_secondary_cell_is_linear_in_tilt_with_law_dependent_sense():
+    """Small-tilt structure of the secondary flow in the Fig. 6 cone.
+
+    The cross-section flow is divergence-free on the sphere and V_phi vanishes on the
+    mirror plane, so the stream function is zero on the axis and on the wall: the net
+    azimuthal flux ``int_0^theta_w V_phi dtheta`` through every meridian is zero (one
+    closed cell per half, V_phi changes sign along theta).  V_phi is linear in the tilt
+    for small tilts.  Its sense is the law's: eq. (26) gives
+    ``3 V_phi = dVr/dphi / sin(theta) + 2 lambda A_rphi``, a near cancellation of the
+    differential descent (positive) and the plastic shear (negative); at the wall the
+    shear wins for von Mises (flow towards the steeper side phi = 0), the descent for
+    Matsuoka-Nakai (towards the shallow side).
+    """
+    th_w = math.radians(24.0)
+    theta = np.linspace(0.0, th_w, 201)
+    phi = np.full(theta.size, math.pi / 2)
+    wall = {}
+    for law in LAWS:
+        mat = make_material(law, mu=0.42)
+        one = solve_spectral(Cone(24.0), mat, 0.34, gravity_vector(1.0), n_theta=12, n_phi=9)
+        two = solve_spectral(Cone(24.0), mat, 0.34, gravity_vector(2.0), n_theta=12, n_phi=9,
+                             initial=one)
+        v1 = one.spherical_fields(theta, phi)["Vp"]
+        v2 = two.spherical_fields(theta, phi)["Vp"]
+        # Stream function (41) at the axis = the net flux through the meridian phi = 90.
+        psi = one.stream_function(theta, phi)
+        # (zero up to the discretisation error: continuity holds at the nodes only)
+        assert abs(psi[0]) < 1e-3 * np.max(np.abs(psi)), (psi[0], np.max(np.abs(psi)))
+        assert v1.max() > 0 > v1.min()
+        assert np.max(np.abs(v2 - 2.0 * v1)) < 0.02 * np.max(np.abs(v2))
+        wall[law] = v1[-1]
+        # eq. (26) at the wall point, with the material's flow direction
+        h = 1e-5
+        f = one.spherical_fields(theta[-1:], phi[-1:])
+        dVr = (one.spherical_fields(theta[-1:], phi[-1:] + h)["Vr"]
+               - one.spherical_fields(theta[-1:], phi[-1:] - h)["Vr"]) / (2 * h)
+        A_rp = mat.flow_direction(spherical_tensor([f[k] for k in FIELDS]))[0][2]
+        descent, shear = dVr / math.sin(th_w), 2.0 * f["L"] * A_rp
+        assert abs(3.0 * f["Vp"] - descent - shear) < 1e-6 * abs(descent)
+        assert descent > 0 > shear
+    assert wall["vm"] < 0 < wall["mn"]
 
 
 # -- outputs -----------------------------------------------------------------------------------

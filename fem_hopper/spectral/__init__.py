@@ -12,8 +12,11 @@ the wall conditions), :mod:`.discretization` (grid, reductions, Jacobian assembl
 :mod:`.solution` (interpolation on the plane x3 = 1), :mod:`.options` (scene keys).
 
 Convergence is geometric for analytic walls (cone, p-norm with even integer p, any
-smooth ``C``).  The nozzle reconstruction is only C^1 at its four tangent points, so
-there the Fourier part converges algebraically.
+smooth ``C``).  The nozzle reconstruction is only C^1 at its four tangent points (its
+curvature jumps there), which plain Fourier resolves like ``M^-2``; the solver then
+collocates in a variable ``tau`` whose map ``phi(tau)`` is flat at the tangent points
+(:class:`~.collocation.SegmentMap`), which raises the algebraic order (measured in
+``bench/bench_spectral.py``).
 """
 
 from ..errors import InputError
@@ -33,8 +36,14 @@ def __getattr__(name):
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
-def solve_scene(scene):
-    """Solve a validated :class:`~fem_hopper.scene.Scene` with its ``[spectral]`` options."""
+def solve_scene(scene, initial=None):
+    """Solve a validated :class:`~fem_hopper.scene.Scene` with its ``[spectral]`` options.
+
+    Args:
+        scene: the scene.
+        initial: optional solution of a nearby scene (e.g. the previous point of a sweep
+            in tilt) to start Newton from; continuation from the cone remains the fallback.
+    """
     from .solver import solve_spectral
 
     opts = scene.data["spectral"]
@@ -43,7 +52,7 @@ def solve_scene(scene):
         n_theta=opts["n_theta"], n_phi=opts["n_phi"], tol=opts["tol"],
         max_iterations=opts["max_iterations"], continuation=opts["continuation"],
         symmetry=opts["symmetry"], phi_stretch=opts["phi_stretch"],
-        theta_stretch=opts["theta_stretch"])
+        theta_stretch=opts["theta_stretch"], initial=initial)
     # Probes outside the hopper are an input error, not an extrapolation.
     probes = scene.probes()
     if probes:

@@ -25,6 +25,9 @@ __all__ = [
     "fourier_differentiation",
     "trigonometric_matrix",
     "parity_extension",
+    "AzimuthMap",
+    "SegmentMap",
+    "WallMap",
 ]
 
 
@@ -195,6 +198,117 @@ class AzimuthMap:
         s0, shift = self._wrap(self.q * np.asarray(phi, dtype=float))
         t = 2.0 * np.arctan2(np.sin(0.5 * s0) / self.kappa, np.cos(0.5 * s0))
         return (t + shift) / self.q
+
+
+class SegmentMap:
+    """Periodic map ``phi(tau)`` that is flat (``phi' = 0``) at given break angles.
+
+    For a wall that is only piecewise analytic in ``phi`` (the nozzle: its curvature
+    jumps at the tangent points), every field on the mapped cap has a jump in a
+    higher ``phi``-derivative along the whole line ``Phi = phi_k`` (the map
+    ``Theta = theta_w theta / C(phi)`` carries the wall's kink into the interior), and
+    Fourier collocation converges only like ``M^-2``.  Composing with a map whose
+    derivative vanishes at the breaks hides the jump in a high ``tau``-derivative.
+
+    Between consecutive breaks ``phi_k < phi_k+1`` (``tau_k < tau_k+1``) the map is
+    ``phi = phi_k + (phi_k+1 - phi_k) psi(s)``, ``s = (tau - tau_k) / (tau_k+1 - tau_k)``,
+    ``psi(s) = s - sin(2 pi s) / (2 pi)``, so that ``phi - phi_k ~ c (tau - tau_k)^3``
+    with odd expansions about each break.  The ``tau``-lengths are chosen
+    ``dtau_j ~ dphi_j^(1/3)``, which makes the cubic coefficient ``c`` equal on both
+    sides: ``phi(tau)`` is then C^4, and a field whose second ``phi``-derivative jumps
+    becomes C^4 in ``tau`` (interpolation error ~ ``M^-5`` instead of ``M^-2``).
+    Derivatives use ``d/dphi = (1/phi'(tau)) d/dtau``; the nodes never sit on a break.
+
+    A node very close to a break (where ``phi'`` is tiny) spoils the discrete system,
+    so with ``n_nodes`` given the ``tau`` breaks are moved to the nearest midpoints
+    between the :func:`fourier_nodes` of that grid.  The cubic coefficients then differ
+    by ``O(h)`` across a break (a jump of size ``O(h)`` in the third derivative of
+    ``phi(tau)``), which still leaves an ``O(M^-4)`` interpolation error.
+
+    Args:
+        breaks: break angles (radians), distinct modulo ``2 pi``, at least two.
+            A mirror-symmetric set (``{-b} = {b}``) gives an odd map, so the mirror
+            reduction keeps its meaning.
+        n_nodes: optional number of Fourier nodes over ``2 pi`` (odd) the map is for.
+    """
+
+    def __init__(self, breaks, n_nodes=None):
+        b = np.sort(np.mod(np.asarray(breaks, dtype=float) + np.pi, 2.0 * np.pi) - np.pi)
+        if b.size < 2 or np.any(np.diff(b) <= 1e-9) or (b[0] + 2.0 * np.pi - b[-1]) <= 1e-9:
+            raise ValueError("SegmentMap needs at least two distinct break angles")
+        self.breaks = b
+        dphi = np.diff(np.append(b, b[0] + 2.0 * np.pi))
+        dtau = dphi ** (1.0 / 3.0)
+        dtau *= 2.0 * np.pi / dtau.sum()
+        tau_b = np.concatenate([[0.0], np.cumsum(dtau)[:-1]])
+        self._dphi = dphi
+        # Centre the tau breaks like the phi breaks: for a set symmetric about 0 both
+        # means vanish, the tau breaks are symmetric too and the map is odd.
+        tau_b = tau_b + float(np.mean(b) - np.mean(tau_b))
+        if n_nodes is not None:
+            h = 2.0 * np.pi / int(n_nodes)
+            tau_b = -np.pi + h * np.round((tau_b + np.pi) / h)
+            dtau = np.diff(np.append(tau_b, tau_b[0] + 2.0 * np.pi))
+            if np.any(dtau < 1.5 * h):
+                raise ValueError(f"SegmentMap: {n_nodes} nodes are too few for {b.size} segments")
+        self._dtau = dtau
+        self._tau_b = tau_b
+
+    @property
+    def tau_breaks(self):
+        """The ``tau`` of the breaks (sorted like :attr:`breaks`)."""
+        return self._tau_b.copy()
+
+    identity = False
+    flat_at_breaks = True  # phi' = 0 there: the discretisation weights rows by phi'
+
+    @staticmethod
+    def _psi(s):
+        return s - np.sin(2.0 * np.pi * s) / (2.0 * np.pi)
+
+    @staticmethod
+    def _dpsi(s):
+        return 1.0 - np.cos(2.0 * np.pi * s)
+
+    def _locate(self, t, starts):
+        # Segment index and the start of that segment, periodically.
+        t0 = starts[0]
+        tw = np.mod(t - t0, 2.0 * np.pi)
+        k = np.searchsorted(starts - t0, tw, side="right") - 1
+        k = np.clip(k, 0, starts.size - 1)
+        return k, tw - (starts[k] - t0), t - (tw + t0)
+
+    def phi(self, tau):
+        tau = np.asarray(tau, dtype=float)
+        k, local, shift = self._locate(tau, self._tau_b)
+        s = local / self._dtau[k]
+        return self.breaks[k] + self._dphi[k] * self._psi(s) + shift
+
+    def dphi(self, tau):
+        tau = np.asarray(tau, dtype=float)
+        k, local, _ = self._locate(tau, self._tau_b)
+        s = local / self._dtau[k]
+        return self._dphi[k] / self._dtau[k] * self._dpsi(s)
+
+    def tau(self, phi):
+        phi = np.asarray(phi, dtype=float)
+        k, local, shift = self._locate(phi, self.breaks)
+        y = local / self._dphi[k]
+        # Invert psi(s) = y on [0, 1]: bisection (monotone) then Newton polish.  Next to
+        # a break s ~ y^(1/3), so tau is only accurate to ~ eps^(1/3) there; harmless,
+        # since every field is flat in tau at a break.
+        lo, hi = np.zeros_like(y), np.ones_like(y)
+        for _ in range(30):
+            mid = 0.5 * (lo + hi)
+            below = self._psi(mid) < y
+            lo, hi = np.where(below, mid, lo), np.where(below, hi, mid)
+        s = 0.5 * (lo + hi)
+        for _ in range(3):
+            d = self._dpsi(s)
+            ok = d > 1e-8
+            s = np.where(ok, s - (self._psi(s) - y) / np.where(ok, d, 1.0), s)
+        s = np.clip(s, 0.0, 1.0)
+        return self._tau_b[k] + self._dtau[k] * s + shift
 
 
 class WallMap:

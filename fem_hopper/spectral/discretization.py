@@ -156,6 +156,17 @@ class Discretization:
         if sum(r.size for r in self._rows.values()) + 1 != self.unknowns:
             raise AssertionError("collocation system is not square")
         self.Theta_pts = np.repeat(self.Theta, self.Mg)
+        # Row weights: with a map that is flat at break angles (SegmentMap) the
+        # d/dPhi terms carry 1/phi'(tau), huge next to a break; weighting those rows by
+        # phi'(tau) (i.e. writing the equations in tau) keeps the Newton merit function
+        # balanced.  The discrete solution is the same (rows scaled by nonzero weights).
+        if getattr(self.phi_map, "flat_at_breaks", False):
+            wphi = self.phi_map.dphi(self.tau_full)[-self.Mg:] if parity else \
+                self.phi_map.dphi(self.tau_full)
+            wpts = np.tile(wphi, self.N)
+            self._row_weight = np.concatenate([wpts[self._rows[e]] for e in self.equations] + [np.ones(1)])
+        else:
+            self._row_weight = None
         self.Phi_pts = np.tile(self.phi, self.N)
         self.wall = self.Theta_pts == self.Theta[0]
         # Velocity scale fixed at the node next to the pole at phi = 0.  The same node
@@ -235,7 +246,8 @@ class Discretization:
                                  problem.stress_scale, alpha=u[-1])
         parts = [res[EQUATIONS.index(e)][self._rows[e]] for e in self.equations]
         parts.append(vals[6][self.norm_point] + 1.0)  # normalisation Vr = -1
-        return np.concatenate(parts)
+        R = np.concatenate(parts)
+        return R if self._row_weight is None else R * self._row_weight
 
     def alpha(self, u):
         """The normalisation shift ``alpha`` (a discretisation-error indicator)."""
@@ -282,4 +294,5 @@ class Discretization:
                 row[jf] = sp.csr_matrix((1, self._size[f])) if jf == 0 else None
         full = [blocks[ie] + [col_alpha[ie]] for ie in range(len(self.equations))]
         full.append(row + [sp.csr_matrix((1, 1))])
-        return sp.bmat(full, format="csc")
+        J = sp.bmat(full, format="csc")
+        return J if self._row_weight is None else (sp.diags(self._row_weight) @ J).tocsc()

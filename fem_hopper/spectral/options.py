@@ -19,7 +19,8 @@ OPTIONS = {
     "max_iterations": Option(int, 30, "Newton steps allowed per solve",
                              check=lambda x: x >= 1, requirement="must be at least 1"),
     "continuation": Option(bool, True, "continue in p / shape / tilt when the direct solve fails"),
-    "phi_stretch": Option(float, 0.0, "corner clustering kappa of the azimuth nodes (0 = auto, 1 = none)",
+    "phi_stretch": Option(float, 0.0, "corner clustering kappa of the azimuth nodes (0 = auto, 1 = none); "
+                      "for the nozzle 0 = map flat at the tangent points, 1 = plain Fourier",
                           check=lambda x: x == 0 or x >= 1, requirement="must be 0 (auto) or >= 1"),
     "theta_stretch": Option(float, -1.0, "wall clustering gamma of the polar nodes (negative = auto, 0 = none)",
                             check=lambda x: x < 0 or x <= 10, requirement="must be negative (auto) or in [0, 10]"),

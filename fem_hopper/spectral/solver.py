@@ -14,12 +14,13 @@ import time
 import numpy as np
 
 from ..errors import ConvergenceError, InputError, NotPhysicalError
-from .collocation import AzimuthMap, WallMap
+from .collocation import AzimuthMap, SegmentMap, WallMap
 from .discretization import Discretization, Reduction
 from .equations import FIELDS, spherical_tensor
 from .newton import newton
 
-__all__ = ["Problem", "solve_spectral", "check_physical", "check_shape", "default_stretch"]
+__all__ = ["Problem", "solve_spectral", "check_physical", "check_shape", "default_stretch",
+           "azimuth_breaks"]
 
 
 class Problem:
@@ -199,6 +200,17 @@ def _far_from_cone(shape, gravity):
     return np.max(np.abs(C - theta_m)) > 0.15 * theta_m or tilt > 15.0
 
 
+def azimuth_breaks(shape):
+    """Azimuths where the wall ``C(phi)`` is not analytic (curvature jumps), or None.
+
+    The nozzle's tangent points ``+-phi_1`` (large circle / flat wall) and ``+-phi_2``
+    (flat wall / small circle); there the solver uses a :class:`~.collocation.SegmentMap`.
+    """
+    if getattr(shape, "name", "") == "nozzle" and hasattr(shape, "phi_1") and hasattr(shape, "phi_2"):
+        return [-shape.phi_1, -shape.phi_2, shape.phi_2, shape.phi_1]
+    return None
+
+
 def default_stretch(shape):
     """Corner clustering for the p-norm family: none for the cone, growing with ``p``."""
     p = getattr(shape, "p", None)
@@ -236,7 +248,9 @@ def solve_spectral(shape, material, mu_w, gravity=(0.0, 0.0, -1.0), n_theta=26, 
         symmetry: ``auto | rotation | mirror | none`` (see :class:`Reduction`).
         phi_stretch: node clustering ``kappa >= 1`` at the corners of shapes with a
             rotation order ``q >= 2`` (:class:`~.collocation.AzimuthMap`); ``0`` picks
-            :func:`default_stretch`, ``1`` is plain equispaced Fourier.
+            :func:`default_stretch`, ``1`` is plain equispaced Fourier.  For shapes
+            with :func:`azimuth_breaks` (the nozzle) any value but ``1`` selects the
+            :class:`~.collocation.SegmentMap` flat at the breaks.
         theta_stretch: wall clustering ``gamma >= 0`` of the polar nodes
             (:class:`~.collocation.WallMap`); negative picks :func:`default_stretch`'s
             companion :func:`default_wall_stretch`, ``0`` is plain Chebyshev.
@@ -276,12 +290,19 @@ def solve_spectral(shape, material, mu_w, gravity=(0.0, 0.0, -1.0), n_theta=26, 
         raise InputError(f"spectral.phi_stretch = {phi_stretch}: must be 0 (auto) or >= 1")
     q = int(shape.rotation_order)
     phi_map = AzimuthMap(q, kappa) if (q >= 2 and kappa > 1.0) else None
+    breaks = azimuth_breaks(shape)
+    if breaks is not None and phi_stretch != 1.0:
+        try:
+            phi_map = SegmentMap(breaks, n_nodes=n_phi if reduction.period == 2.0 * math.pi else None)
+        except ValueError as exc:
+            raise InputError(f"spectral.n_phi = {n_phi}: {exc}") from None
     gamma = default_wall_stretch(shape) if theta_stretch < 0 else float(theta_stretch)
     if not math.isfinite(gamma):
         raise InputError(f"spectral.theta_stretch = {theta_stretch}: must be a finite number")
     disc = Discretization(n_theta, n_phi, reduction, theta_ref, phi_map, WallMap(gamma))
 
-    u0, stress_scale = _radial_guess(disc, material, mu_w, shape.mean_half_angle)
+    u_radial, stress_scale = _radial_guess(disc, material, mu_w, shape.mean_half_angle)
+    u0 = u_radial
     stages, tilt = _homotopy(shape, g)
 
     def problem_at(C, dC, tilt_rad):
@@ -298,7 +319,7 @@ def solve_spectral(shape, material, mu_w, gravity=(0.0, 0.0, -1.0), n_theta=26, 
             and (n_coarse, m_coarse) != (disc.N, disc.M)):
         initial = solve_spectral(shape, material, mu_w, g, n_coarse, m_coarse, tol=tol,
                                  max_iterations=max_iterations, continuation=True,
-                                 symmetry=symmetry, phi_stretch=kappa, theta_stretch=gamma,
+                                 symmetry=symmetry, phi_stretch=phi_stretch, theta_stretch=gamma,
                                  coarse_grid=True)
         path.extend(initial.info["continuation"])
         coarse_iterations = initial.info["newton_iterations"]
@@ -323,7 +344,9 @@ def solve_spectral(shape, material, mu_w, gravity=(0.0, 0.0, -1.0), n_theta=26, 
             raise
         start = problem_at(lambda phi: np.full_like(np.asarray(phi, float), shape.mean_half_angle),
                            lambda phi: np.zeros_like(np.asarray(phi, float)), 0.0)
-        res0 = _newton_at(disc, start, u0, tol, max_iterations)
+        # The homotopy starts at the cone, so from the cone's (radial) guess, also when
+        # the direct attempt started from an interpolated solution.
+        res0 = _newton_at(disc, start, u_radial, tol, max_iterations)
         res, steps, iterations = _continue(disc, problem_at, res0, tol, max_iterations, stages, tilt)
         iterations += res0.iterations
         path.append({"parameter": "start", "values": ["cone of mean half-angle"]})
@@ -339,7 +362,8 @@ def solve_spectral(shape, material, mu_w, gravity=(0.0, 0.0, -1.0), n_theta=26, 
         "newton_iterations": iterations + coarse_iterations,
         "newton_iterations_finest": iterations, "residual_norm": float(np.max(np.abs(residual))),
         "residual_history": res.history, "continuation": path,
-        "symmetry": reduction.describe(), "phi_stretch": kappa if phi_map else 1.0,
+        "symmetry": reduction.describe(), "phi_stretch": kappa if isinstance(phi_map, AzimuthMap) else 1.0,
+        "phi_breaks": [] if not isinstance(phi_map, SegmentMap) else phi_map.breaks.tolist(),
         "theta_stretch": gamma, "solve_seconds": time.perf_counter() - t0,
     }
     return SpectralSolution(material, shape, disc, u, g, mu_w, info)
