@@ -18,6 +18,7 @@ import time
 import numpy as np
 import scipy.sparse.linalg as spla
 
+from .. import progress
 from ..errors import ConvergenceError
 
 __all__ = ["NewtonResult", "newton"]
@@ -118,6 +119,7 @@ def newton(residual, jacobian, u0, tol=1e-12, max_iterations=30, min_step=1.0 / 
                     f"(residual {history[-1]:.3g})")
         u, R, norm2 = trial, R_trial, n_trial
         history.append(float(np.max(np.abs(R))))
+        progress.report(f"{label}: Newton {it}: residual {history[-1]:.3e} (step {step:g})")
     if history[-1] <= tol:
         return NewtonResult(u, max_iterations, history[-1], history, time.perf_counter() - t0,
                             factor, factorizations)

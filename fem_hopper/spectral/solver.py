@@ -13,6 +13,7 @@ import time
 
 import numpy as np
 
+from .. import progress
 from ..errors import ConvergenceError, InputError, NotPhysicalError
 from .collocation import AzimuthMap, SegmentMap, WallMap
 from .discretization import Discretization, Reduction
@@ -155,6 +156,7 @@ def _continue(disc, problem_at, start, tol, max_iterations, stages, tilt):
             factor = res.factor
             total += res.iterations
             values.append(round(float(value(s)), 10))
+            progress.report(f"spectral: continuation {name} = {values[-1]:.6g} (target {target:.6g})")
             ds = min(1.0 - s, 1.5 * ds) if s < 1.0 else ds
         if name != "tilt_deg":
             geometry = make(1.0)
