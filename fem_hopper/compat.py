@@ -36,6 +36,8 @@ __all__ = [
     "owned_colliding_cells",
     "element_degree",
     "ufl_mesh",
+    "cell_geometry_nodes",
+    "nearest_owned_cells",
 ]
 
 DOLFINX_VERSION = tuple(int(x) for x in dolfinx.__version__.split(".")[:2])
@@ -220,3 +222,46 @@ def ufl_mesh(u):
     except ImportError:  # UFL 2022 (dolfinx 0.5)
         return u.ufl_domain()
     return extract_unique_domain(u)
+
+
+def cell_geometry_nodes(mesh):
+    """Geometry node indices of every local cell: array ``(n_cells, nodes_per_cell)``.
+
+    ``mesh.geometry.dofmap`` is an AdjacencyList in 0.5 and a 2D array from 0.7 on.
+    """
+    dofmap = mesh.geometry.dofmap
+    if hasattr(dofmap, "array"):
+        n_cells = dofmap.num_nodes
+        return np.asarray(dofmap.array, dtype=np.int64).reshape(n_cells, -1)
+    return np.asarray(dofmap, dtype=np.int64)
+
+
+def nearest_owned_cells(mesh, points, candidates=8):
+    """Closest *owned* cell to each point and the distance to it (convex hull of its nodes).
+
+    For points a little outside the meshed domain (curved P_k walls cut high-curvature
+    corners).  The ``candidates`` cells with the nearest node midpoints are measured
+    exactly with ``dolfinx.geometry.squared_distance`` (same call in 0.5 and 0.9).
+
+    Returns:
+        ``(cells, distances)``: ``-1`` and ``inf`` on a rank without owned cells.
+    """
+    from scipy.spatial import cKDTree
+
+    points = np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 3)
+    n_owned = owned_cells(mesh)
+    cells = np.full(len(points), -1, dtype=np.int32)
+    dist = np.full(len(points), np.inf)
+    if n_owned == 0 or len(points) == 0:
+        return cells, dist
+    nodes = cell_geometry_nodes(mesh)[:n_owned]
+    mid = mesh.geometry.x[nodes].mean(axis=1)
+    k = min(int(candidates), n_owned)
+    _, near = cKDTree(mid[:, :2]).query(points[:, :2], k=k)
+    near = np.asarray(near, dtype=np.int32).reshape(len(points), k)
+    d2 = dolfinx.geometry.squared_distance(mesh, mesh.topology.dim, near.ravel(),
+                                           np.repeat(points, k, axis=0))
+    d2 = np.asarray(d2).reshape(len(points), k)
+    best = np.argmin(d2, axis=1)
+    rows = np.arange(len(points))
+    return near[rows, best], np.sqrt(d2[rows, best])

@@ -231,3 +231,163 @@ def test_square_default_resolution_matches_spectral():
     assert np.max(np.abs(P / P_ref - 1)) <= 1e-3
     assert np.max(np.abs(f["v"] - e["v"])) <= 1e-3
     assert sol.info["continuation"]  # the approximate guess goes through the globalised path
+
+
+# ---------------------------------------------------------------------------------
+# Evaluation just outside the curved mesh; output mesh
+# ---------------------------------------------------------------------------------
+def test_points_just_outside_the_curved_mesh_are_extrapolated():
+    """p = 20 square, P2, h = 0.12: Gauss points at s = 0.9994 fall outside the P2 cells
+    near the rounded corners; they are evaluated in the nearest cell, consistently with
+    the field just inside, and the flow rate integrates.  Far points still fail."""
+    from fem_hopper import compat, post
+    from fem_hopper.fem.solver import SNAP_FRACTION
+    from fem_hopper.geometry.shapes import PNorm
+
+    shape = PNorm(THETA_W, 20)
+    sol = solve_fe(shape, make_material("mn", DELTA), MU_W, degree=2, mesh_size=0.12)
+    phi = np.linspace(-np.pi, np.pi, 256, endpoint=False)  # post.flow_rate's outer Gauss ring
+    r = 0.5 * (np.polynomial.legendre.leggauss(48)[0][-1] + 1) * shape.rho(phi)
+    pts = np.column_stack([r * np.cos(phi), r * np.sin(phi), np.zeros_like(phi)])
+    outside = compat.owned_colliding_cells(sol.mesh, sol._tree, pts) < 0
+    assert outside.sum() >= 1  # the situation of the bug report exists on this mesh
+    _, dist = compat.nearest_owned_cells(sol.mesh, pts[outside])
+    assert np.all(dist > 0) and np.all(dist <= sol.snap_tolerance)
+    assert sol.snap_tolerance == pytest.approx(SNAP_FRACTION * sol._h_min)
+    f_out = sol.evaluate(pts[outside, 0], pts[outside, 1])
+    inner = pts[outside] * (1 - 3 * dist / np.hypot(pts[outside, 0], pts[outside, 1]))[:, None]
+    assert np.all(compat.owned_colliding_cells(sol.mesh, sol._tree, inner) >= 0)
+    f_in = sol.evaluate(inner[:, 0], inner[:, 1])
+    P_out, P_in = (np.trace(f["T"], axis1=-2, axis2=-1) / 3 for f in (f_out, f_in))
+    assert np.all(np.isfinite(P_out)) and np.max(np.abs(P_out / P_in - 1)) < 1e-3
+    # the reported failure: flow_rate's Gauss points; Q = -int v3 against the FE flux
+    Q = post.flow_rate(sol, shape)
+    assert Q == pytest.approx(sol.info["flow_rate"], rel=2e-3)
+    with pytest.raises(InputError, match="output.probes"):
+        sol.evaluate(np.array([0.0, 0.7]), np.array([0.0, 0.7]))
+
+
+def test_output_mesh_subdivides_cells_and_xdmf_matches_evaluate(tmp_path):
+    """P2 cone: k^2 linear triangles per cell through the geometry nodes; the XDMF's P
+    equals ``evaluate`` at the written points."""
+    import h5py
+    from fem_hopper.output.results import write_results
+    from fem_hopper.scene import scene_from_dict
+
+    scene = scene_from_dict({"units": {"bulk_density": 1600.0}, "solver": {"method": "fe"},
+                             "output": {"fields": True, "figures": False, "wall": False}})
+    sol = solve_fe(scene.shape(), scene.material(), scene.mu_w, degree=2, mesh_size=0.2)
+    X, Y, tri = sol.output_points()
+    cells = sol.info["cells"]
+    assert tri.shape == (4 * cells, 3)
+    assert len(X) == len(np.unique(tri)) == (sol.info["dofs"] - 1) // 10  # P2 nodes = geometry nodes
+    # every sub-triangle is positively oriented with the same orientation, and the
+    # sub-triangulation covers the curved mesh: areas sum to the mesh area
+    e1 = np.column_stack([X[tri[:, 1]] - X[tri[:, 0]], Y[tri[:, 1]] - Y[tri[:, 0]]])
+    e2 = np.column_stack([X[tri[:, 2]] - X[tri[:, 0]], Y[tri[:, 2]] - Y[tri[:, 0]]])
+    area = 0.5 * (e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0])
+    assert np.all(area * np.sign(area[0]) > 0)
+    # chords of half the length: a quarter of the vertex triangulation's area deficit
+    from fem_hopper import compat
+
+    exact = math.pi * math.tan(math.radians(THETA_W)) ** 2
+    x = sol.mesh.geometry.x
+    v = compat.cell_geometry_nodes(sol.mesh)[:, :3]
+    coarse = 0.5 * np.abs(np.cross(x[v[:, 1], :2] - x[v[:, 0], :2], x[v[:, 2], :2] - x[v[:, 0], :2])).sum()
+    ratio = (exact - np.abs(area).sum()) / (exact - coarse)
+    assert 0.2 < ratio < 0.3
+    write_results(scene, {"mn": sol}, tmp_path / "out")
+    with h5py.File(tmp_path / "out" / "fields_mn.h5") as h5:
+        pts = h5["mesh/geometry"][...]
+        topo = h5["mesh/topology"][...]
+        P = h5["fields/P"][...]
+    assert np.array_equal(topo, tri) and np.allclose(pts[:, 0], X) and np.allclose(pts[:, 1], Y)
+    ref = sol.evaluate(pts[:, 0], pts[:, 1])
+    assert np.max(np.abs(P - np.trace(ref["T"], axis1=1, axis2=2) / 3)) < 1e-12
+
+
+# ---------------------------------------------------------------------------------
+# Symmetry reduction (sector meshes are not restrictions of a symmetric full mesh, so
+# reduced and full solves agree to the discretisation error, not to rounding)
+# ---------------------------------------------------------------------------------
+def _random_points(shape, n=40, seed=1):
+    rng = np.random.default_rng(seed)
+    phi, s = rng.uniform(-np.pi, np.pi, n), rng.uniform(0.0, 0.9, n)
+    r = s * shape.rho(phi)
+    return r * np.cos(phi), r * np.sin(phi)
+
+
+def _max_diff(a, b):
+    return max(np.max(np.abs(a["T"] - b["T"])), np.max(np.abs(a["v"] - b["v"])))
+
+
+def test_square_eighth_sector_converges_to_the_full_solve():
+    """p = 4 square: solved on the sector 0 < phi < pi/4 (dihedral group of order 8),
+    reported everywhere; the reduced-full difference falls from P2 to P3 (h = 0.1) by
+    more than 5x, to below 1e-3, and the discharge agrees."""
+    from fem_hopper.geometry.shapes import PNorm
+
+    shape, mat = PNorm(THETA_W, 4), make_material("mn", DELTA)
+    X, Y = _random_points(shape)
+    diffs = []
+    for degree in (2, 3):
+        full = solve_fe(shape, mat, MU_W, degree=degree, mesh_size=0.1)
+        red = solve_fe(shape, mat, MU_W, degree=degree, mesh_size=0.1, symmetry="auto")
+        assert red.info["symmetry"]["order"] == 8 and full.info["symmetry"] is None
+        assert red.info["dofs"] < 0.3 * full.info["dofs"]
+        diffs.append(_max_diff(full.evaluate(X, Y), red.evaluate(X, Y)))
+        assert red.info["flow_rate"] == pytest.approx(full.info["flow_rate"], rel=3e-3)
+    assert diffs[1] < 1e-3 and diffs[0] > 5 * diffs[1]
+
+
+def test_nozzle_half_domain_matches_full_solve_to_its_asymmetry():
+    """Nozzle (one mirror line Y = 0): the half-domain solve differs from the full one by
+    no more than twice the full solve's own mirror asymmetry (the mesh's error), and is
+    exactly mirror symmetric: T(X, -Y) = R T R, v(X, -Y) = R v."""
+    from fem_hopper.fem.symmetry import reflection
+    from fem_hopper.geometry.shapes import Nozzle
+
+    shape, mat = Nozzle(24.0), make_material("vm", DELTA)
+    X, Y = _random_points(shape)
+    full = solve_fe(shape, mat, MU_W, degree=2, mesh_size=0.1)
+    red = solve_fe(shape, mat, MU_W, degree=2, mesh_size=0.1, symmetry="auto")
+    assert red.info["symmetry"] == {"sector": [0.0, math.pi], "order": 2}
+    R = reflection(0.0)
+
+    def mirrored(f):
+        return {"T": np.einsum("ij,njk,kl->nil", R, f["T"], R), "v": f["v"] @ R.T}
+
+    fu, fd = full.evaluate(X, Y), full.evaluate(X, -Y)
+    ru, rd = red.evaluate(X, Y), red.evaluate(X, -Y)
+    asymmetry = _max_diff(fu, mirrored(fd))
+    assert _max_diff(ru, mirrored(rd)) < 1e-12
+    assert 0 < _max_diff(fu, ru) < 2 * asymmetry
+
+
+@pytest.mark.parametrize("model", ["vm", "mn"])
+def test_tilted_cone_half_domain_matches_spectral(model):
+    """Cone 24 deg, mu = 0.42, mu_w = 0.34, axis tilted 8 deg: FE (P3, h = 0.1, the half
+    domain Y > 0, the only mirror line left by the tilt) against the independent spectral
+    solver (N = 16, M = 15; 12/11 differs by 2e-4 (VM), 7e-6 (MN)) to 1e-3 in P and v,
+    and the same sign pattern of the azimuthal velocity V_phi."""
+    from fem_hopper.scene import scene_from_dict
+    from fem_hopper import fem, spectral
+
+    scene = scene_from_dict({"hopper": {"shape": "cone", "theta_w_deg": 24.0, "tilt_deg": 8.0},
+                             "material": {"model": model, "mu": 0.42, "mu_w": 0.34},
+                             "solver": {"method": "fe"}, "fe": {"degree": 3, "mesh_size": 0.1},
+                             "spectral": {"n_theta": 16, "n_phi": 15}})
+    fs, sp = fem.solve_scene(scene), spectral.solve_scene(scene)
+    assert fs.info["symmetry"] == {"sector": [0.0, math.pi], "order": 2}  # scene default: auto
+    R = math.tan(math.radians(24.0))
+    phi = np.linspace(-np.pi, np.pi, 16, endpoint=False) + 0.1
+    pts = np.array([(0.0, 0.0)] + [(f * R * math.cos(p), f * R * math.sin(p))
+                                   for f in (0.3, 0.6, 0.85) for p in phi])
+    a, b = fs.evaluate(pts[:, 0], pts[:, 1]), sp.evaluate(pts[:, 0], pts[:, 1])
+    Pa, Pb = (np.trace(x["T"], axis1=1, axis2=2) / 3 for x in (a, b))
+    assert np.max(np.abs(Pa / Pb - 1)) <= 1e-3
+    assert np.max(np.abs(a["v"] - b["v"])) <= 1e-3
+    ph = np.arctan2(pts[1:, 1], pts[1:, 0])
+    vphi = [-np.sin(ph) * f["v"][1:, 0] + np.cos(ph) * f["v"][1:, 1] for f in (a, b)]
+    clear = np.abs(vphi[1]) > 2e-4
+    assert clear.sum() > 20 and np.all(np.sign(vphi[0][clear]) == np.sign(vphi[1][clear]))

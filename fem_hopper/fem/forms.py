@@ -87,6 +87,7 @@ __all__ = [
     "yield_residual",
     "wall_frame",
     "wall_residuals",
+    "symmetry_residuals",
     "multiplier_factor",
     "residual_terms",
     "least_squares_functional",
@@ -192,6 +193,14 @@ def wall_residuals(T, v, x, n, mu_w):
     return ufl.dot(v, N), friction
 
 
+def symmetry_residuals(T, v, n):
+    """Mirror cut with in-plane unit normal ``m = (n1, n2, 0)``: ``v . m`` and the
+    tangential traction ``T m - (m . T m) m`` (both vanish for a symmetric solution)."""
+    m = ufl.as_vector([n[0], n[1], 0])
+    s = T * m
+    return ufl.dot(v, m), s - ufl.dot(s, m) * m
+
+
 def _domain(u):
     from .. import compat  # UFL-version shim (lazy: compat imports dolfinx)
 
@@ -202,11 +211,12 @@ def _nested(T):
     return [[T[i, j] for j in range(3)] for i in range(3)]
 
 
-def residual_terms(u, material, gravity, mu_w, dx, ds_wall):
+def residual_terms(u, material, gravity, mu_w, dx, ds_wall, ds_symmetry=None):
     """The residuals of the module docstring as ``[(name, UFL expression, measure)]``.
 
     ``mu_w`` may be a number or a ``dolfinx.fem.Constant`` (continuation in the wall
-    friction then reuses the compiled forms).
+    friction then reuses the compiled forms).  ``ds_symmetry``: the mirror cuts of a
+    reduced sector (:func:`symmetry_residuals`), unweighted like the wall terms.
     """
     mesh = _domain(u)
     x = ufl.SpatialCoordinate(mesh)
@@ -219,7 +229,9 @@ def residual_terms(u, material, gravity, mu_w, dx, ds_wall):
         ("yield", yield_residual(T, material), dx),
         ("impenetrability", imp, ds_wall),
         ("friction", fric, ds_wall),
-    ]
+    ] + ([] if ds_symmetry is None else [
+        (name, r, ds_symmetry) for name, r in zip(("symmetry_velocity", "symmetry_traction"),
+                                                  symmetry_residuals(T, v, n))])
 
 
 def least_squares_functional(terms):

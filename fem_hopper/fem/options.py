@@ -37,4 +37,7 @@ OPTIONS = {
     "max_iterations": Option(int, 30, "Newton steps allowed per solve",
                              check=lambda x: x >= 1, requirement="must be at least 1"),
     "continuation": Option(bool, True, "continue in wall friction when the direct Newton solve fails"),
+    "symmetry": Option(str, "auto",
+                       "mirror symmetry of outline and gravity: solve on the smallest sector (auto) or not (none)",
+                       choices=("auto", "none")),
 }

@@ -15,6 +15,15 @@ directions even where the exact Hessian is indefinite) followed by exact Newton,
 a path in the wall friction from ``mu_w = 0`` to the target with the same two phases,
 halving the step on failure.  Every attempt is recorded in ``info["continuation"]``.
 
+Symmetry (option ``symmetry``, :mod:`.symmetry`): with ``"auto"`` the mesh is the
+sector between adjacent mirror lines of outline and gravity (the half plane for a
+single line, and for the cone), with least-squares mirror conditions on the cuts; the
+result is evaluated on the whole cross-section through the group.
+
+Evaluation (:meth:`FESolution.evaluate`): points in no cell but within a quarter of the
+smallest cell of the curved mesh are evaluated in their nearest cell; the output mesh
+(:meth:`FESolution.output_points`) splits each P_k cell into ``k^2`` linear triangles.
+
 Physical checks after convergence: ``T`` positive definite and ``L > 0`` at every
 node, and the wall traction opposing the slip (``NotPhysicalError``); no convergence
 raises ``ConvergenceError`` with the SNES reason.
@@ -32,12 +41,14 @@ from ..solution import Solution
 from . import forms
 from .options import DEFAULT_DEGREE, DEFAULT_MESH_SIZE
 from .problem import FluxConstrainedProblem
+from .symmetry import choose_reduction
 
-__all__ = ["FESolution", "solve_fe", "solve_scene"]
+__all__ = ["FESolution", "solve_fe", "solve_scene", "SNAP_FRACTION"]
 
 _T_PAIRS = ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))
 _DIRECT_STEPS = 8
 _FRICTION_TOL = 1e-3  # allowed relative wall traction along the slip
+SNAP_FRACTION = 0.25  # of the smallest cell: evaluation tolerance outside the curved mesh
 _SNES_REASONS = {
     -1: "function domain error", -2: "function count exceeded", -3: "linear solve failed",
     -4: "residual became NaN", -5: "maximum iterations reached", -6: "line search failed",
@@ -99,8 +110,9 @@ class FESolution(Solution):
 
     method = "fe"
 
-    def __init__(self, material, u, mesh_data, outline, info):
+    def __init__(self, material, u, mesh_data, outline, info, reduction=None):
         super().__init__(material, info)
+        self.reduction = reduction
         self.u = u
         self.mesh = mesh_data.mesh
         self.facet_tags = mesh_data.facet_tags
@@ -108,6 +120,9 @@ class FESolution(Solution):
         self.outline = outline
         self._tree = compat.bounding_box_tree(self.mesh)
         self._functions = None
+        # points this close to the mesh are evaluated in their nearest cell
+        self._h_min = float(mesh_data.info.get("h_min", 0.0))
+        self.snap_tolerance = SNAP_FRACTION * self._h_min
 
     @property
     def comm(self):
@@ -116,11 +131,32 @@ class FESolution(Solution):
     def evaluate(self, X, Y):
         """Fields at points of the plane; collective: call on every rank with the same points.
 
+        With a symmetry reduction (``reduction``) a point is first mapped into the
+        solved sector, ``x_s = M x``, and the fields there are mapped back:
+        ``T(x) = M^T T(x_s) M``, ``v(x) = M^T v(x_s)``.
+        """
+        if self.reduction is None:
+            return self._evaluate_mesh(X, Y)
+        X, Y = np.broadcast_arrays(np.asarray(X, dtype=float), np.asarray(Y, dtype=float))
+        shape = X.shape
+        Xs, Ys, M = self.reduction.to_sector(X, Y)
+        f = self._evaluate_mesh(Xs, Ys)
+        T = np.einsum("nji,njk,nkl->nil", M, f["T"], M)
+        v = np.einsum("nji,nj->ni", M, f["v"])
+        return {"T": T.reshape(shape + (3, 3)), "v": v.reshape(shape + (3,)), "L": f["L"].reshape(shape)}
+
+    def _evaluate_mesh(self, X, Y):
+        """Fields at points of the meshed domain (the sector when reduced); collective.
+
         Each rank evaluates the points in the cells it owns; the results are summed
-        over ranks so that every rank returns the full arrays.
+        over ranks so that every rank returns the full arrays.  A point in no cell but
+        within :attr:`snap_tolerance` of the mesh (inside the exact outline, outside
+        the curved P_k cells near a high-curvature corner) is evaluated in its closest
+        cell, i.e. that cell's polynomial is extrapolated by less than a quarter of
+        the smallest cell; exactly one rank (the closest, lowest rank on ties) does it.
 
         Raises:
-            InputError: a point outside the meshed cross-section.
+            InputError: a point farther than :attr:`snap_tolerance` from the mesh.
         """
         from mpi4py import MPI
 
@@ -130,15 +166,26 @@ class FESolution(Solution):
         pts[:, 0], pts[:, 1] = X.ravel(), Y.ravel()
         cells = compat.owned_colliding_cells(self.mesh, self._tree, pts)
         found = cells >= 0
+        count = self.comm.allreduce(found.astype(np.int64), op=MPI.SUM)
+        missing = np.flatnonzero(count == 0)
+        if len(missing):
+            near, dist = compat.nearest_owned_cells(self.mesh, pts[missing])
+            best = self.comm.allreduce(dist, op=MPI.MIN)
+            if np.any(best > self.snap_tolerance):
+                bad = missing[int(np.argmax(best > self.snap_tolerance))]
+                raise InputError(
+                    f"output.probes: point (X, Y) = ({pts[bad, 0]:.6g}, {pts[bad, 1]:.6g}) lies "
+                    f"outside the meshed cross-section (distance {best.max():.3g} > "
+                    f"{self.snap_tolerance:.3g})")
+            mine = np.where(dist == best, self.comm.rank, self.comm.size)
+            chosen = self.comm.allreduce(mine, op=MPI.MIN) == self.comm.rank
+            cells[missing[chosen]] = near[chosen]
+            found[missing[chosen]] = True
+            count[missing] = 1
         values = np.zeros((len(pts), forms.N_FIELDS))
         if found.any():
             values[found] = compat.eval_function(self.u, pts[found], cells[found])
-        count = self.comm.allreduce(found.astype(np.int64), op=MPI.SUM)
         values = self.comm.allreduce(values, op=MPI.SUM)
-        if np.any(count == 0):
-            bad = int(np.argmax(count == 0))
-            raise InputError(f"point (X, Y) = ({pts[bad, 0]:.6g}, {pts[bad, 1]:.6g}) lies outside "
-                             "the meshed cross-section")
         values /= count[:, None]
         T = _tensor_from_columns(values)
         return {
@@ -147,12 +194,100 @@ class FESolution(Solution):
             "L": _multiplier(self.material, T, values[:, 9]).reshape(shape),
         }
 
+    def output_points(self):
+        """Mesh nodes and a linear sub-triangulation for field output (collective).
+
+        Each P_k cell is split into ``k^2`` linear triangles through its geometry nodes
+        (the nodes are matched to the reference lattice ``(i/k, j/k)`` by the affine
+        map of the cell's vertices, so no node ordering is assumed), so P3 fields are
+        shown faithfully.  Gathered to rank 0 and broadcast, so every rank returns the
+        same arrays and the following collective :meth:`evaluate` sees the same points.
+
+        With a symmetry reduction the sector's triangulation is copied by every group
+        element onto the whole cross-section (nodes on the cuts merged).
+
+        Returns:
+            ``(X, Y, triangles)``: node coordinates and ``(n, 3)`` vertex indices.
+        """
+        X, Y, tri = self._mesh_output_points()
+        if self.reduction is None:
+            return X, Y, tri
+        pts = np.column_stack([X, Y, np.zeros_like(X)])
+        images = np.concatenate([pts @ E.T for E in self.reduction.elements])
+        tris = np.concatenate([tri + j * len(X) for j in range(self.reduction.order)])
+        scale = max(float(np.abs(pts).max()), 1e-300)
+        key = np.round(images[:, :2] / scale * 1e10).astype(np.int64)
+        _, first, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
+        inverse = inverse.ravel()
+        return images[first, 0].copy(), images[first, 1].copy(), inverse[tris]
+
+    def _mesh_output_points(self):
+        nodes = compat.cell_geometry_nodes(self.mesh)[: compat.owned_cells(self.mesh)]
+        k = compat.element_degree(self.u.function_space)
+        x = self.mesh.geometry.x[:, :2]
+        gid = np.asarray(self.mesh.geometry.input_global_indices, dtype=np.int64)
+        tri = _sub_triangles(x, nodes, k)
+        used = np.unique(tri) if len(tri) else np.zeros(0, dtype=np.int64)
+        parts = self.comm.gather((gid[used], x[used], gid[tri]), root=0)
+        if self.comm.rank == 0:
+            ids = np.concatenate([p[0] for p in parts])
+            xy = np.concatenate([p[1] for p in parts])
+            glob_tri = np.concatenate([p[2].reshape(-1, 3) for p in parts])
+            uniq, first = np.unique(ids, return_index=True)
+            tri_out = np.searchsorted(uniq, glob_tri)
+            out = (xy[first, 0].copy(), xy[first, 1].copy(), tri_out.astype(np.int64))
+        else:
+            out = None
+        return self.comm.bcast(out, root=0)
+
     @property
     def functions(self):
         """Collapsed Functions (built on first use) for XDMF output."""
         if self._functions is None:
             self._functions = _collapsed_functions(self.material, self.u)
         return self._functions
+
+
+def _sub_triangles(x, cell_nodes, k):
+    """``k^2`` linear triangles per P_k cell, in local geometry-node indices.
+
+    The first three geometry nodes of a cell are its vertices (every dolfinx
+    version); the others are placed on the lattice ``(i, j) / k`` through the
+    inverse affine map of the vertex triangle and rounded.  A cell whose nodes do not
+    map one-to-one (a badly curved cell) falls back to its vertex triangle.
+    """
+    n_cells = len(cell_nodes)
+    if n_cells == 0:
+        return np.zeros((0, 3), dtype=np.int64)
+    if k == 1 or cell_nodes.shape[1] == 3:
+        return cell_nodes[:, :3].astype(np.int64)
+    lattice = {}
+    for i in range(k + 1):
+        for j in range(k + 1 - i):
+            lattice[(i, j)] = len(lattice)
+    local = []
+    for i in range(k):
+        for j in range(k - i):
+            local.append((lattice[(i, j)], lattice[(i + 1, j)], lattice[(i, j + 1)]))
+            if i + j < k - 1:
+                local.append((lattice[(i + 1, j)], lattice[(i + 1, j + 1)], lattice[(i, j + 1)]))
+    local = np.array(local)
+    p = x[cell_nodes]  # (n, m, 2)
+    A = np.stack([p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]], axis=-1)  # columns: edge vectors
+    xi = np.linalg.solve(A[:, None, :, :], (p - p[:, :1])[..., None])[..., 0] * k
+    ij = np.rint(xi).astype(np.int64)
+    code = ij[..., 0] * (k + 1) + ij[..., 1]
+    valid = np.all(np.all(ij >= 0, axis=-1) & (ij.sum(axis=-1) <= k), axis=1)
+    codes = np.array([i * (k + 1) + j for (i, j) in lattice])
+    order = np.full((n_cells, len(lattice)), -1, dtype=np.int64)
+    for slot, c in enumerate(codes):
+        hit = code == c
+        ok = hit.sum(axis=1) == 1
+        valid &= ok
+        order[ok, slot] = cell_nodes[ok][hit[ok]]
+    out = [order[valid][:, local].reshape(-1, 3)]
+    out.append(cell_nodes[~valid, :3])
+    return np.concatenate(out).astype(np.int64)
 
 
 def _collapsed_functions(material, u):
@@ -194,7 +329,17 @@ def _guess_cone(domain, outline):
     """Half-angle (radians) of the cone whose radial solution is the initial guess."""
     if hasattr(domain, "mean_half_angle"):
         return float(domain.mean_half_angle)
-    return math.atan(math.sqrt(outline.area / math.pi))
+    return math.atan(math.sqrt(outline.area() / math.pi))
+
+
+def _is_axis_circle(outline):
+    """A single full circle about the axis (a cone drawn in CAD): the guess is exact."""
+    pieces = getattr(outline, "pieces", ())
+    if len(pieces) != 1 or getattr(pieces[0], "kind", "") != "arc":
+        return False
+    arc = pieces[0]
+    return (abs(abs(arc.angle1 - arc.angle0) - 2 * math.pi) < 1e-12
+            and float(np.hypot(*arc.center)) <= 1e-12 * arc.radius)
 
 
 def _interpolate_radial(u, radial, material, axis=(0.0, 0.0)):
@@ -212,10 +357,12 @@ def _interpolate_radial(u, radial, material, axis=(0.0, 0.0)):
 
 
 def _measures(mesh_data, quadrature_degree):
+    """``dx``, the wall ``ds`` and the mirror cuts' ``ds`` (``None`` without a sector)."""
     md = {"quadrature_degree": int(quadrature_degree)}
     dx = ufl.Measure("dx", domain=mesh_data.mesh, metadata=md)
     ds = ufl.Measure("ds", domain=mesh_data.mesh, subdomain_data=mesh_data.facet_tags, metadata=md)
-    return dx, ds(mesh_data.wall_tag)
+    cuts = tuple(mesh_data.info.get("symmetry_tags") or ())
+    return dx, ds(mesh_data.wall_tag), (ds(cuts) if cuts else None)
 
 
 def _check_inputs(degree, mesh_size, mu_w, gravity):
@@ -350,8 +497,8 @@ def _solve_with_continuation(attempts, mu_w, snes_type, continuation, guess, gue
 def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DEGREE,
              mesh_size=DEFAULT_MESH_SIZE, corner_size=None, wall_size=None, curvature_points=24,
              quadrature_degree=0, snes_type="newtonls", linear_solver="mumps", petsc_options="",
-             rtol=1e-10, atol=1e-12, max_iterations=30, continuation=True, comm=None,
-             jit_options=None):
+             rtol=1e-10, atol=1e-12, max_iterations=30, continuation=True, symmetry="none",
+             comm=None, jit_options=None):
     """Solve the similarity equations by finite elements on the cross-section.
 
     Args:
@@ -368,6 +515,9 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
         petsc_options: PETSc options string passed through to this solve.
         rtol, atol, max_iterations: SNES tolerances.
         continuation: try trust region and a friction path when Newton fails.
+        symmetry: ``"auto"``: solve on the smallest sector the outline's and gravity's
+            mirror symmetry allow (:mod:`.symmetry`), results on the whole section;
+            ``"none"``: the whole cross-section (the default here; scenes default to auto).
         comm: MPI communicator (default COMM_WORLD).
 
     Returns:
@@ -391,8 +541,10 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
     outline = domain if isinstance(domain, PlanarOutline) else outline_from_shape(domain)
     if np.linalg.norm(np.asarray(outline.axis, dtype=float)) > 1e-12 * outline.size:
         raise InputError("hopper: the outline's axis point must be the origin (0, 0)")
+    reduction = choose_reduction(outline, gravity, symmetry)
     mesh_data = build_mesh(outline, mesh_size=mesh_size, order=degree, corner_size=corner_size,
-                           wall_size=wall_size, comm=comm, curvature_points=curvature_points or None)
+                           wall_size=wall_size, comm=comm, curvature_points=curvature_points or None,
+                           sector=None if reduction is None else reduction.sector)
     mesh_seconds = time.perf_counter() - t_start
     mesh = mesh_data.mesh
 
@@ -402,14 +554,14 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
     radial = solve_radial(material, theta_g, mu_w)
     _interpolate_radial(u, radial, material)
     guess = u.x.array.copy()
-    dx, ds_wall = _measures(mesh_data, q)
+    dx, ds_wall, ds_cuts = _measures(mesh_data, q)
     flux = forms.flux_functional(u, dx)
     flux_target = compat.assemble_scalar(compat.form(flux, jit_options=jit_options), comm)
 
     from petsc4py import PETSc
 
     mu_constant = dolfinx.fem.Constant(mesh, PETSc.ScalarType(mu_w))
-    terms = forms.residual_terms(u, material, gravity, mu_constant, dx, ds_wall)
+    terms = forms.residual_terms(u, material, gravity, mu_constant, dx, ds_wall, ds_cuts)
     problem = FluxConstrainedProblem(u, terms, flux, flux_target, forms.FIELDS.index("v3"),
                                      jit_options=jit_options)
     settings = dict(linear_solver=linear_solver, rtol=rtol, atol=atol,
@@ -417,7 +569,7 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
     attempts = _Attempts(problem, mu_constant, u, settings)
     try:
         # a cone's guess is its radial solution: exact Newton converges from it directly
-        close = getattr(domain, "name", "") == "cone"
+        close = getattr(domain, "name", "") == "cone" or _is_axis_circle(outline)
         ok, reason = _solve_with_continuation(attempts, mu_w, snes_type, continuation, guess, close)
     finally:
         problem.destroy()
@@ -443,6 +595,10 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
         "continuation": attempts.path if len(attempts.path) > 1 else [],
         "guess_half_angle_deg": math.degrees(theta_g),
         "velocity_scale": alpha,
+        # Q = -int v3 dX dY over the whole cross-section (the constraint: exact on the mesh)
+        "flow_rate": -alpha * flux_target * (1 if reduction is None else reduction.order),
+        "symmetry": None if reduction is None else {"sector": list(reduction.sector),
+                                                     "order": reduction.order},
         "mesh_seconds": mesh_seconds,
         **attempts.timings,
         "total_seconds": time.perf_counter() - t_start,
@@ -450,17 +606,20 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
         "snes_type": snes_type,
         "linear_solver": linear_solver,
     }
-    return FESolution(material, u, mesh_data, outline, info)
+    return FESolution(material, u, mesh_data, outline, info, reduction)
 
 
 def solve_scene(scene):
     """Solve a validated scene with the ``[fe]`` options."""
     opts = scene.data["fe"]
+    # CAD outlines are meshed as drawn (star-shaped or not); analytic shapes keep their
+    # name (the cone's radial guess is exact)
+    domain = scene.outline() if scene.data["hopper"]["shape"] == "outline" else scene.shape()
     return solve_fe(
-        scene.shape(), scene.material(), scene.mu_w, gravity=scene.gravity(),
+        domain, scene.material(), scene.mu_w, gravity=scene.gravity(),
         degree=opts["degree"], mesh_size=opts["mesh_size"], corner_size=opts["corner_size"],
         wall_size=opts["wall_size"], curvature_points=opts["curvature_points"],
         quadrature_degree=opts["quadrature_degree"], snes_type=opts["snes_type"],
         linear_solver=opts["linear_solver"], petsc_options=opts["petsc_options"],
         rtol=opts["rtol"], atol=opts["atol"], max_iterations=opts["max_iterations"],
-        continuation=opts["continuation"])
+        continuation=opts["continuation"], symmetry=opts["symmetry"])

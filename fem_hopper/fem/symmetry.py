@@ -1,0 +1,128 @@
+"""Mirror symmetry of the problem: the reduced sector, its group, and the field maps.
+
+The *problem* is symmetric under a reflection in a line through the axis when the
+outline is (:func:`fem_hopper.geometry.symmetry.detect_symmetry`) and gravity's
+horizontal part lies along the line (a tilt about ``e2`` keeps only ``Y = 0``).  With
+two adjacent admissible mirror lines at angle ``pi / n`` the FE domain is the sector
+between them (dihedral group of order ``2 n``); with a single one it is the half
+domain on one side (order 2).  On the cuts, with in-plane unit normal ``m``, the
+symmetric fields satisfy ``v . m = 0`` and ``T m - (m . T m) m = 0`` (least-squares
+residuals in :mod:`.forms`).
+
+A symmetric solution satisfies ``T(R x) = R T(x) R^T`` and ``v(R x) = R v(x)`` for every
+group element ``R`` (a 3x3 orthogonal map fixing ``e3``), which is how the fields on
+the whole cross-section are recovered from the sector.
+"""
+
+import math
+
+import numpy as np
+
+from ..errors import InputError
+
+__all__ = ["Reduction", "choose_reduction", "reflection"]
+
+_ANGLE_TOL = 1e-7
+# An axisymmetric problem allows any sector, but a sector's corner at the axis costs
+# accuracy there (10x at P3 for pi/4, where v3(0, 0) = -1 normalises): the half plane,
+# whose cut runs straight through the axis, has no such corner.
+_CONE_ORDER = 1
+
+
+def reflection(angle):
+    """3x3 reflection in the vertical plane through the line at ``angle`` (radians)."""
+    c, s = math.cos(2 * angle), math.sin(2 * angle)
+    return np.array([[c, s, 0.0], [s, -c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def _rotation(angle):
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+class Reduction:
+    """The sector ``(phi0, phi1)`` bounded by mirror lines and its symmetry group.
+
+    Attributes:
+        sector: ``(phi0, phi1)`` radians; ``phi1 - phi0 = pi / n`` (``n = 1``: half domain).
+        order: number of group elements (``2 n``): full area / sector area.
+        elements: the ``2 n`` maps ``R`` (3x3) with ``R(sector)`` tiling the plane.
+    """
+
+    def __init__(self, phi0, phi1):
+        self.sector = (float(phi0), float(phi1))
+        n = math.pi / (phi1 - phi0)
+        if abs(n - round(n)) > 1e-6:
+            raise InputError(f"fe.symmetry: sector angle {phi1 - phi0:.6g} is not pi / n")
+        self.n = int(round(n))
+        self.order = 2 * self.n
+        rot = [_rotation(2 * math.pi * j / self.n) for j in range(self.n)]
+        self.elements = rot + [r @ reflection(phi0) for r in rot]
+
+    def to_sector(self, X, Y):
+        """Map points into the closed sector: ``(Xs, Ys, M)`` with ``(Xs, Ys, .) = M (X, Y, .)``.
+
+        Repeated reflection in the bounding line on the side the point lies beyond;
+        every reflection moves its angle toward the sector, so ``n + 1`` passes suffice.
+        """
+        X, Y = np.asarray(X, dtype=float).ravel(), np.asarray(Y, dtype=float).ravel()
+        M = np.broadcast_to(np.eye(3), (len(X), 3, 3)).copy()
+        pts = np.column_stack([X, Y, np.zeros_like(X)])
+        phi0, phi1 = self.sector
+        mid = 0.5 * (phi0 + phi1)
+        half = 0.5 * (phi1 - phi0)
+        for _ in range(4 * self.n + 4):
+            ang = np.arctan2(pts[:, 1], pts[:, 0])
+            rel = (ang - mid + math.pi) % (2 * math.pi) - math.pi  # in [-pi, pi)
+            r = np.hypot(pts[:, 0], pts[:, 1])
+            out = (np.abs(rel) > half * (1 + 1e-12)) & (r > 0)
+            if not out.any():
+                break
+            # reflect in the nearer bounding line on the point's side
+            line = np.where(rel > 0, phi1, phi0)
+            for a in np.unique(line[out]):
+                sel = out & (line == a)
+                R = reflection(a)
+                pts[sel] = pts[sel] @ R.T
+                M[sel] = R @ M[sel]
+        else:
+            raise RuntimeError("symmetry: a point could not be mapped into the sector")
+        return pts[:, 0], pts[:, 1], M
+
+
+def choose_reduction(outline, gravity, mode="auto"):
+    """The largest admissible reduction, or ``None``.
+
+    Args:
+        outline: the planar outline (axis at the origin).
+        gravity: the 3-vector ``rho g`` in the hopper frame.
+        mode: ``"auto"`` or ``"none"``.
+    """
+    if mode == "none":
+        return None
+    if mode != "auto":
+        raise InputError(f"fe.symmetry = {mode!r}: expected 'auto' or 'none'")
+    from ..geometry.symmetry import detect_symmetry
+
+    sym = detect_symmetry(outline)
+    g = np.asarray(gravity, dtype=float)
+    gh = float(np.hypot(g[0], g[1]))
+    tilted = gh > 1e-12 * float(np.linalg.norm(g))
+    g_angle = math.atan2(g[1], g[0]) % math.pi if tilted else None
+
+    if sym.rotation_order == 0:  # a circle about the axis: every line is a mirror line
+        if tilted:
+            return Reduction(g_angle, g_angle + math.pi)
+        return Reduction(0.0, math.pi / _CONE_ORDER)
+    if not sym.mirror_angles:
+        return None
+    if not tilted:
+        if sym.sector is None:
+            a = sym.mirror_angles[0]
+            return Reduction(a, a + math.pi)
+        return Reduction(*sym.sector)
+    for a in sym.mirror_angles:
+        d = (a - g_angle) % math.pi
+        if min(d, math.pi - d) < _ANGLE_TOL:
+            return Reduction(g_angle, g_angle + math.pi)
+    return None

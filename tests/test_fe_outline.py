@@ -1,0 +1,115 @@
+"""Finite elements on CAD outlines: the drawn cone, the square pyramid in three formats,
+and the non-star-shaped L-shape (FE only).
+
+Files: ``meshes/README.md`` (millimetres, the section 500 mm above the apex).
+"""
+
+import logging
+import math
+import os
+
+import numpy as np
+import pytest
+
+pytest.importorskip("dolfinx")
+
+from fem_hopper.fem import solve_fe, solve_scene  # noqa: E402
+from fem_hopper.geometry.cad import read_outline  # noqa: E402
+from fem_hopper.geometry.shapes import Cone  # noqa: E402
+from fem_hopper.materials import make_material  # noqa: E402
+from fem_hopper.radial import solve_radial  # noqa: E402
+from fem_hopper.scene import scene_from_dict  # noqa: E402
+
+logging.getLogger("ffcx").setLevel(logging.WARNING)
+logging.getLogger("UFL").setLevel(logging.WARNING)
+
+DELTA, MU_W = 30.0, 0.3
+PROBES = np.array([[0.0, 0.0], [0.2, 0.1], [-0.3, 0.2], [0.1, -0.35]])
+_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def _outline_scene(name, **fe):
+    return scene_from_dict({
+        "hopper": {"shape": "outline", "file": f"meshes/{name}", "units": "mm", "height": 500},
+        "material": {"model": "mn", "delta_deg": DELTA, "mu_w": MU_W},
+        "solver": {"method": "fe"}, "fe": fe}, base_dir=_ROOT)
+
+
+def _P(f):
+    return np.trace(f["T"], axis1=-2, axis2=-1) / 3
+
+
+def test_circle_dxf_is_the_cone():
+    """circle.dxf (radius 500 tan 30 mm at 500 mm): at the default P3, h = 0.06 the radial
+    solution to 1e-4 in P and v; at P2, h = 0.1 the same discrete solution as Cone(30)
+    (identical meshes: the outline's exact arc is the cone's wall)."""
+    mat = make_material("mn", DELTA)
+    radial = solve_radial(mat, math.radians(30.0), MU_W)
+    e = radial.evaluate(PROBES[:, 0], PROBES[:, 1])
+    sol = solve_scene(_outline_scene("circle.dxf"))
+    f = sol.evaluate(PROBES[:, 0], PROBES[:, 1])
+    assert np.max(np.abs(_P(f) / _P(e) - 1)) <= 1e-4
+    assert np.max(np.abs(f["v"] - e["v"])) <= 1e-4
+    assert not sol.info["continuation"]  # the drawn circle gets the exact radial guess
+    assert sol.info["symmetry"]["order"] == 2  # the scene default: the half plane
+    coarse = solve_scene(_outline_scene("circle.dxf", degree=2, mesh_size=0.1, symmetry="none"))
+    cone = solve_fe(Cone(30.0), mat, MU_W, degree=2, mesh_size=0.1)
+    a, b = coarse.evaluate(PROBES[:, 0], PROBES[:, 1]), cone.evaluate(PROBES[:, 0], PROBES[:, 1])
+    assert np.max(np.abs(a["T"] - b["T"])) <= 1e-10 and np.max(np.abs(a["v"] - b["v"])) <= 1e-10
+    # and the coarse error is 10x the default one: the check above is not vacuous
+    assert np.max(np.abs(_P(a) / _P(e) - 1)) > 10 * np.max(np.abs(_P(f) / _P(e) - 1))
+
+
+def test_square_pyramid_in_three_formats():
+    """square.dxf / .csv / .step: the same outline, mesh and solution (to 1e-10).
+
+    The four 90 degree corners: Newton converges with the corners refined
+    (``fe.corner_size``); the velocity there runs along the corner's ray (zero
+    secondary speed, it is tangent to both walls) while the mean stress grows toward
+    the corner as the corner mesh is refined (a weak stress singularity); the interior
+    probes converge: P2 (h = 0.1, corner 0.02) is within 5e-3 of P3 (h = 0.06,
+    corner 0.01): measured 3.3e-3 in P (the probe 0.05 from the wall), 1e-3 in v.
+    Unreduced (symmetry = "none"): the P2 eighth sector is 1% off at the axis, the
+    sector's corner (``test_fe.py`` covers the reduction).
+    """
+    kw = dict(degree=2, mesh_size=0.1, corner_size=0.02, symmetry="none")
+    sols = {ext: solve_scene(_outline_scene(f"square.{ext}", **kw))
+            for ext in ("dxf", "csv", "step")}
+    vals = {k: s.evaluate(PROBES[:, 0], PROBES[:, 1]) for k, s in sols.items()}
+    for ext in ("csv", "step"):
+        assert sols[ext].info["dofs"] == sols["dxf"].info["dofs"]
+        assert np.max(np.abs(vals[ext]["T"] - vals["dxf"]["T"])) <= 1e-10
+        assert np.max(np.abs(vals[ext]["v"] - vals["dxf"]["v"])) <= 1e-10
+    fine = solve_scene(_outline_scene("square.dxf", degree=3, mesh_size=0.06, corner_size=0.01,
+                                      symmetry="none"))
+    f = fine.evaluate(PROBES[:, 0], PROBES[:, 1])
+    assert np.max(np.abs(_P(vals["dxf"]) / _P(f) - 1)) <= 5e-3  # measured 3.3e-3, 0.05 from the wall
+    assert np.max(np.abs(vals["dxf"]["v"] - f["v"])) <= 3e-3
+    # at the corner (0.4, 0.4): flow along the corner ray, stress rising toward it
+    d = np.array([0.05, 0.01, 0.002])
+    X = Y = 0.4 - d / math.sqrt(2)
+    c = fine.evaluate(X, Y)
+    secondary = np.hypot(c["v"][:, 0] - X * c["v"][:, 2], c["v"][:, 1] - Y * c["v"][:, 2])
+    assert secondary[-1] < 1e-3 < secondary[0]
+    assert np.all(np.diff(_P(c)) > 0)
+    for sol in (sols["dxf"], fine):
+        assert sol.info["checks"]["min_stress_eigenvalue"] > 0 and sol.info["checks"]["min_L"] > 0
+
+
+def test_l_shape_solves_but_its_far_arm_stagnates_under_refinement():
+    """l_shape.dxf (not star-shaped, one re-entrant corner; FE only): Newton converges
+    (globalised path) to a state with T > 0, L > 0 and friction opposing slip, but the
+    arm far from the axis (half-angles to 48.5 degrees) carries almost no flow and its
+    plastic multiplier falls with refinement (min L 0.018 -> 0.0085 -> 0.0044 at h = 0.1,
+    0.1 + corner 0.02, 0.05 + corner 0.01): the fully plastic similarity solution is
+    approached only by a near-rigid (dead) zone, so L-shape values are mesh dependent."""
+    coarse = solve_scene(_outline_scene("l_shape.dxf", degree=2, mesh_size=0.1))
+    refined = solve_scene(_outline_scene("l_shape.dxf", degree=2, mesh_size=0.1, corner_size=0.02))
+    far = np.array([[-0.6, 0.6]])  # in the far arm
+    v_far = [s.evaluate(far[:, 0], far[:, 1])["v"][0, 2] for s in (coarse, refined)]
+    for sol in (coarse, refined):
+        checks = sol.info["checks"]
+        assert checks["min_stress_eigenvalue"] > 0 and checks["min_L"] > 0
+        assert checks["friction_sign_violation"] < 1e-3
+    assert -0.1 < v_far[0] < 0 and abs(v_far[1]) < 0.5 * abs(v_far[0])  # near stagnation, decaying
+    assert refined.info["checks"]["min_L"] < 0.6 * coarse.info["checks"]["min_L"]
