@@ -35,7 +35,7 @@ import numpy as np
 import ufl
 from petsc4py import PETSc
 
-from .. import compat
+from .. import compat, progress
 from ..errors import InputError
 from . import forms
 
@@ -297,6 +297,7 @@ class FluxConstrainedProblem:
             snes.setObjective(self._objective)
         snes.setTolerances(rtol=rtol, atol=atol, max_it=max_iterations)
         snes.setConvergenceHistory()
+        snes.setMonitor(lambda _snes, it, norm: progress.report(f"fe: Newton {it}: residual {norm:.3e}"))
         snes.setFromOptions()
         ksp = snes.getKSP()
         if ksp.getPC().getType() == "fieldsplit":

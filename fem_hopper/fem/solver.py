@@ -35,7 +35,7 @@ import time
 import numpy as np
 import ufl
 
-from .. import compat
+from .. import compat, progress
 from ..errors import ConvergenceError, InputError, NotPhysicalError
 from ..solution import Solution
 from . import forms
@@ -542,11 +542,16 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
     if np.linalg.norm(np.asarray(outline.axis, dtype=float)) > 1e-12 * outline.size:
         raise InputError("hopper: the outline's axis point must be the origin (0, 0)")
     reduction = choose_reduction(outline, gravity, symmetry)
+    progress.report(f"fe: meshing (P{degree}, h = {mesh_size:g}"
+                    + (", symmetry sector {:g}..{:g} deg".format(*np.degrees(reduction.sector))
+                       if reduction is not None else "") + ")")
     mesh_data = build_mesh(outline, mesh_size=mesh_size, order=degree, corner_size=corner_size,
                            wall_size=wall_size, comm=comm, curvature_points=curvature_points or None,
                            sector=None if reduction is None else reduction.sector)
     mesh_seconds = time.perf_counter() - t_start
     mesh = mesh_data.mesh
+    progress.report(f"fe: {mesh_data.info.get('cells', '?')} cells in {mesh_seconds:.2f} s; "
+                    "compiling forms (first time per degree and law: tens of seconds)")
 
     V = compat.function_space(mesh, compat.lagrange_element(mesh, degree, shape=(forms.N_FIELDS,)))
     u = dolfinx.fem.Function(V, name="fields")
