@@ -23,7 +23,6 @@ __all__ = [
     "function_space",
     "mesh_cell",
     "bounding_box_tree",
-    "colliding_cells",
     "form",
     "create_vector",
     "create_matrix",
@@ -93,27 +92,6 @@ def bounding_box_tree(mesh):
     return dolfinx.geometry.BoundingBoxTree(mesh, tdim)
 
 
-def colliding_cells(mesh, tree, points):
-    """First cell containing each point (``-1`` where none on this rank).
-
-    Args:
-        points: array ``(n, 3)``.
-    """
-    points = np.ascontiguousarray(points, dtype=np.float64)
-    if _NEW:
-        candidates = dolfinx.geometry.compute_collisions_points(tree, points)
-    else:
-        candidates = dolfinx.geometry.compute_collisions(tree, points)
-    cells = dolfinx.geometry.compute_colliding_cells(mesh, candidates, points)
-    first = np.full(len(points), -1, dtype=np.int32)
-    for i in range(len(points)):
-        links = cells.links(i)
-        if len(links):
-            first[i] = links[0]
-    return first
-
-
-# -- forms and PETSc assembly (dolfinx.fem.petsc) ------------------------------------
 def form(ufl_form, form_compiler_options=None, jit_options=None):
     """Compile a UFL form (``form_compiler_params``/``jit_params`` before 0.6)."""
     import inspect

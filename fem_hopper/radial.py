@@ -423,6 +423,22 @@ class _System:
         return R, np.concatenate([d_rr, d_rt, d_tt, d_pp])
 
 
+def _closure_step(material, Trr, Tpp, Trt_c, Ttt_c, h=1e-30):
+    """Node-wise 2x2 Newton step ``(dTrr, dTpp)`` on the two algebraic relations.
+
+    ``Trt_c, Ttt_c`` are the given fields duplicated (length ``2 m``): both complex-step
+    directions are evaluated side by side in one call of the material functions.
+    """
+    m = Trr.size
+    a = _solver_relations(material, np.concatenate([Trr + 1j * h, Trr + 0j]), Trt_c, Ttt_c,
+                          np.concatenate([Tpp + 0j, Tpp + 1j * h]))
+    f0, f1 = a[0][:m].real, a[1][:m].real
+    j11, j12, j21, j22 = (a[0][:m].imag / h, a[0][m:].imag / h,
+                          a[1][:m].imag / h, a[1][m:].imag / h)
+    det_j = j11 * j22 - j12 * j21
+    return (-f0 * j22 + f1 * j12) / det_j, (f0 * j21 - f1 * j11) / det_j
+
+
 def _passive_closure(material, Trt, Ttt, Trr, Tpp, tol=1e-15, maxit=30):
     """``(Trr, Tpp)`` solving both relations node by node for given ``(Trt, Ttt)``.
 
@@ -433,24 +449,14 @@ def _passive_closure(material, Trt, Ttt, Trr, Tpp, tol=1e-15, maxit=30):
         ``(Trr, Tpp)``, or ``None`` if Newton fails or lands off the passive branch
         (``0 < Trr < Ttt``, ``Tpp > 0``).
     """
-    h = 1e-30
     Trr = np.array(Trr, dtype=float)
     Tpp = np.array(Tpp, dtype=float)
     Trt_c = np.broadcast_to(np.asarray(Trt, dtype=complex), Trr.shape)
     Ttt_c = np.broadcast_to(np.asarray(Ttt, dtype=complex), Trr.shape)
     prev = np.inf
-    m = Trr.size
     Trt_c, Ttt_c = np.concatenate([Trt_c, Trt_c]), np.concatenate([Ttt_c, Ttt_c])
     for _ in range(maxit):
-        # Both complex-step directions side by side: one evaluation of the material.
-        a = _solver_relations(material, np.concatenate([Trr + 1j * h, Trr + 0j]), Trt_c, Ttt_c,
-                              np.concatenate([Tpp + 0j, Tpp + 1j * h]))
-        f0, f1 = a[0][:m].real, a[1][:m].real
-        j11, j12, j21, j22 = (a[0][:m].imag / h, a[0][m:].imag / h,
-                              a[1][:m].imag / h, a[1][m:].imag / h)
-        det_j = j11 * j22 - j12 * j21
-        d0 = (-f0 * j22 + f1 * j12) / det_j
-        d1 = (f0 * j21 - f1 * j11) / det_j
+        d0, d1 = _closure_step(material, Trr, Tpp, Trt_c, Ttt_c)
         Trr, Tpp = Trr + d0, Tpp + d1
         if not (np.all(np.isfinite(Trr)) and np.all(np.isfinite(Tpp))):
             return None
@@ -475,20 +481,12 @@ def _closure_nodes(material, Trt, Ttt, Trr, Tpp, maxit=12):
     ``ok`` marks the nodes where Newton converged (to 1e-10) on the passive branch; the
     other nodes keep their starting values.
     """
-    h = 1e-30
     m = Trr.size
     Trt_c, Ttt_c = np.concatenate([Trt, Trt]) + 0j, np.concatenate([Ttt, Ttt]) + 0j
     rr, pp = Trr.copy(), Tpp.copy()
     size = np.full(m, np.inf)
     for _ in range(maxit):
-        a = _solver_relations(material, np.concatenate([rr + 1j * h, rr + 0j]), Trt_c, Ttt_c,
-                              np.concatenate([pp + 0j, pp + 1j * h]))
-        f0, f1 = a[0][:m].real, a[1][:m].real
-        j11, j12, j21, j22 = (a[0][:m].imag / h, a[0][m:].imag / h,
-                              a[1][:m].imag / h, a[1][m:].imag / h)
-        det_j = j11 * j22 - j12 * j21
-        d0 = (-f0 * j22 + f1 * j12) / det_j
-        d1 = (f0 * j21 - f1 * j11) / det_j
+        d0, d1 = _closure_step(material, rr, pp, Trt_c, Ttt_c)
         rr, pp = rr + d0, pp + d1
         size = np.abs(d0) + np.abs(d1)
         if np.all(size <= 1e-12 * (np.abs(rr) + np.abs(pp))):
