@@ -51,8 +51,8 @@ def flow_figure(samples, path, titles=None, units=None):
             ax = axes[i, j]
             c = ax.tricontourf(tri, values, levels=24, cmap=cmap)
             fig.colorbar(c, ax=ax, shrink=0.8, format="%.3g").set_label(label, fontsize=7)
-            if i == 2:
-                psi = f["psi"].ravel()
+            if i == 2 and "psi" in f:
+                psi = np.ravel(f["psi"])
                 if np.ptp(psi) > 0:
                     ax.tricontour(tri, psi, levels=12, colors="k", linewidths=0.6)
             ax.set_aspect("equal")

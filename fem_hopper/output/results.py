@@ -14,6 +14,7 @@ import tempfile
 import numpy as np
 
 from .. import post, progress
+from ..errors import InputError
 
 __all__ = ["write_results", "summary_record"]
 
@@ -53,7 +54,9 @@ def _summary_text(summaries, units):
         sc = s["scene"]
         h, m = sc["hopper"], sc["material"]
         lines.append(f"fem-hopper result: {model.upper()} by method {s['method']}")
-        lines.append(f"  hopper: {h['shape']}, theta_w = {h['theta_w_deg']:g} deg"
+        lines.append(f"  hopper: {h['shape']}, "
+                     + (f"file {h['file']} ({h['units']})" if h["shape"] == "outline"
+                        else f"theta_w = {h['theta_w_deg']:g} deg")
                      + (f", p = {h['p']:g}" if h["shape"] == "pnorm" else "")
                      + (f", tilt = {h['tilt_deg']:g} deg" if h["tilt_deg"] else ""))
         lines.append(f"  material: delta = {m['delta_deg']:g} deg, mu_w = {m['mu_w']:g}")
@@ -62,7 +65,7 @@ def _summary_text(summaries, units):
             extra.append(f"solve {s['solve_seconds']:.3g} s")
         if extra:
             lines.append("  " + ", ".join(extra))
-        if "flow_rate" in s:
+        if s.get("flow_rate") is not None:
             lines.append(f"  dimensionless discharge Q = -int v3 dA = {s['flow_rate']:.6g}")
         lines.append("  probes (plane x3 = 1, rho g = 1, v3(0,0) = -1):")
         lines.append("        X        Y            P          v1          v2          v3")
@@ -82,16 +85,32 @@ def _summary_text(summaries, units):
     return "\n".join(lines)
 
 
-def _mesh_or_grid(solution, polar_samples):
-    """Point samples for fields: the FE mesh itself where the solution has one."""
-    if hasattr(solution, "output_points"):
-        X, Y, triangles = solution.output_points()
-        f = solution.evaluate(X, Y)
-        samples = {"X": X, "Y": Y, "T": f["T"], "v": f["v"], "L": f["L"],
-                   "P": post.mean_stress(f["T"]), "V_z": post.vertical_velocity(f["v"]),
-                   "secondary_speed": post.secondary_speed(X, Y, f["v"]), "triangles": triangles}
-        return samples
-    return polar_samples
+def _mesh_samples(solution, polar_samples=None):
+    """Fields at the FE mesh's own points (None for methods without a mesh).
+
+    The stream function comes from the polar samples (ray integration needs a
+    star-shaped section), interpolated linearly onto the mesh points; without them the
+    mesh files carry no ``psi``.
+    """
+    if not hasattr(solution, "output_points"):
+        return None
+    X, Y, triangles = solution.output_points()
+    f = solution.evaluate(X, Y)
+    samples = {"X": X, "Y": Y, "T": f["T"], "v": f["v"], "L": f["L"],
+               "P": post.mean_stress(f["T"]), "V_z": post.vertical_velocity(f["v"]),
+               "secondary_speed": post.secondary_speed(X, Y, f["v"]), "triangles": triangles}
+    if polar_samples is not None:
+        from scipy.interpolate import LinearNDInterpolator, NearestNDInterpolator
+
+        pts = np.column_stack([polar_samples["X"].ravel(), polar_samples["Y"].ravel()])
+        psi = polar_samples["psi"].ravel()
+        q = np.column_stack([np.ravel(X), np.ravel(Y)])
+        values = LinearNDInterpolator(pts, psi)(q)
+        outside = ~np.isfinite(values)  # beyond the grid's outer ring, next to the wall
+        if np.any(outside):
+            values[outside] = NearestNDInterpolator(pts, psi)(q[outside])
+        samples["psi"] = values.reshape(np.shape(X))
+    return samples
 
 
 def _is_root():
@@ -117,22 +136,26 @@ def write_results(scene, solutions, out_dir, seconds=None):
     """
     out = scene["output"]
     units = scene.units()
-    shape = scene.shape()
+    # Polar sampling (grids, psi, the discharge quadrature) needs theta < C(phi); other
+    # outlines are sampled on the FE mesh and along the outline itself.
+    star = scene.is_star_shaped()
+    shape = scene.shape() if star else None
+    boundary = shape if star else scene.outline()
     summaries, samples, walls, meshes = {}, {}, {}, {}
     for model, sol in solutions.items():
         s = summary_record(scene.with_material(model) if model != scene["material"]["model"]
                            else scene, sol, seconds)
-        s["flow_rate"] = post.flow_rate(sol, shape)
+        s["flow_rate"] = post.flow_rate(sol, shape) if star else sol.info.get("flow_rate")
         if units is not None:
             s["units"] = {"bulk_density_kg_m3": units.bulk_density, "gravity_m_s2": units.gravity,
                           "height_m": units.height,
                           "probe_P_kPa": [units.stress_kpa(p["P"]) for p in s["probes"]]}
-            vs = units.velocity_scale(s["flow_rate"])
+            vs = units.velocity_scale(s["flow_rate"]) if s["flow_rate"] else None
             if vs is not None:
                 s["units"]["velocity_scale_m_s"] = vs
         if out["wall"] or out["figures"]:
             progress.report(f"{model}: sampling wall stresses")
-            w = post.sample_wall(sol, shape, n=out["wall_points"])
+            w = post.sample_wall(sol, boundary, n=out["wall_points"])
             walls[model] = w
             s["wall"] = {"min": float(w["normal_stress"].min()),
                          "max": float(w["normal_stress"].max())}
@@ -140,9 +163,13 @@ def write_results(scene, solutions, out_dir, seconds=None):
                 s["wall"]["max_kpa"] = float(units.stress_kpa(w["normal_stress"].max()))
         if out["fields"] or out["figures"]:
             progress.report(f"{model}: sampling fields")
-            samples[model] = post.sample_polar(sol, shape, *out["grid"])
-        if out["fields"]:
-            meshes[model] = _mesh_or_grid(sol, samples[model])
+            polar = post.sample_polar(sol, shape, *out["grid"]) if star else None
+            mesh = _mesh_samples(sol, polar) if (out["fields"] or polar is None) else None
+            if polar is None and mesh is None:
+                raise InputError("output: fields of a non-star-shaped outline need the fe method")
+            samples[model] = polar if polar is not None else mesh
+            if out["fields"]:
+                meshes[model] = mesh if mesh is not None else polar
         summaries[model] = s
     if not _is_root():
         return []
