@@ -170,15 +170,20 @@ class FESolution(Solution):
         missing = np.flatnonzero(count == 0)
         if len(missing):
             near, dist = compat.nearest_owned_cells(self.mesh, pts[missing])
-            best = self.comm.allreduce(dist, op=MPI.MIN)
+            # element-wise minima need the buffer interface (pickled MIN compares arrays)
+            dist = np.ascontiguousarray(dist, dtype=np.float64)
+            best = np.empty_like(dist)
+            self.comm.Allreduce(dist, best, op=MPI.MIN)
             if np.any(best > self.snap_tolerance):
                 bad = missing[int(np.argmax(best > self.snap_tolerance))]
                 raise InputError(
                     f"output.probes: point (X, Y) = ({pts[bad, 0]:.6g}, {pts[bad, 1]:.6g}) lies "
                     f"outside the meshed cross-section (distance {best.max():.3g} > "
                     f"{self.snap_tolerance:.3g})")
-            mine = np.where(dist == best, self.comm.rank, self.comm.size)
-            chosen = self.comm.allreduce(mine, op=MPI.MIN) == self.comm.rank
+            mine = np.where(dist == best, self.comm.rank, self.comm.size).astype(np.int64)
+            owner = np.empty_like(mine)
+            self.comm.Allreduce(mine, owner, op=MPI.MIN)
+            chosen = owner == self.comm.rank
             cells[missing[chosen]] = near[chosen]
             found[missing[chosen]] = True
             count[missing] = 1

@@ -1,0 +1,38 @@
+"""`mpirun -n 2 fem-hopper run` writes the same complete results folder as a serial run."""
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+
+import pytest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+MPIRUN = shutil.which("mpirun.openmpi") or shutil.which("mpirun")
+ARGS = ["run", "demos/square_mn.toml", "--method", "fe", "--set", "fe.degree=2",
+        "--set", "fe.mesh_size=0.15", "--set", "output.compare_models=false", "--quiet"]
+
+
+@pytest.mark.mpi
+@pytest.mark.skipif(MPIRUN is None, reason="no mpirun")
+def test_parallel_run_matches_serial(tmp_path):
+    env = dict(os.environ, PYTHONPATH=ROOT, OPENBLAS_NUM_THREADS="1",
+               OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
+               OMPI_MCA_rmaps_base_oversubscribe="1")
+    serial = subprocess.run([sys.executable, "-m", "fem_hopper", *ARGS, "--out", str(tmp_path / "s")],
+                            cwd=ROOT, env=env, capture_output=True, text=True, timeout=600)
+    assert serial.returncode == 0, serial.stderr
+    par = subprocess.run([MPIRUN, "-n", "2", sys.executable, "-m", "fem_hopper", *ARGS, "--out",
+                          str(tmp_path / "p")], cwd=ROOT, env=env, capture_output=True, text=True,
+                         timeout=600)
+    assert par.returncode == 0, par.stderr[-3000:]
+    s = json.loads((tmp_path / "s" / "summary.json").read_text())
+    p = json.loads((tmp_path / "p" / "summary.json").read_text())
+    for a, b in zip(s["probes"], p["probes"]):
+        assert b["P"] == pytest.approx(a["P"], abs=1e-10)
+        assert b["v"] == pytest.approx(a["v"], abs=1e-10)
+    assert p["flow_rate"] == pytest.approx(s["flow_rate"], abs=1e-10)
+    assert p["wall"]["max"] == pytest.approx(s["wall"]["max"], abs=1e-10)
+    for name in ("fields_mn.xdmf", "fields_mn.h5", "flow.png", "wall.png", "wall_mn.csv"):
+        assert (tmp_path / "p" / name).exists()
