@@ -36,3 +36,23 @@ def test_parallel_run_matches_serial(tmp_path):
     assert p["wall"]["max"] == pytest.approx(s["wall"]["max"], abs=1e-10)
     for name in ("fields_mn.xdmf", "fields_mn.h5", "flow.png", "wall.png", "wall_mn.csv"):
         assert (tmp_path / "p" / name).exists()
+
+
+@pytest.mark.mpi
+@pytest.mark.skipif(MPIRUN is None, reason="no mpirun")
+def test_parallel_iterative_solver_matches_direct(tmp_path):
+    env = dict(os.environ, PYTHONPATH=ROOT, OPENBLAS_NUM_THREADS="1",
+               OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
+               OMPI_MCA_rmaps_base_oversubscribe="1")
+    base = ["run", "demos/cone_mn.toml", "--method", "fe", "--set", "fe.degree=2",
+            "--set", "fe.mesh_size=0.1", "--quiet"]
+    out = {}
+    for solver in ("mumps", "iterative"):
+        proc = subprocess.run([MPIRUN, "-n", "2", sys.executable, "-m", "fem_hopper", *base,
+                               "--set", f'fe.linear_solver="{solver}"', "--out", str(tmp_path / solver)],
+                              cwd=ROOT, env=env, capture_output=True, text=True, timeout=600)
+        assert proc.returncode == 0, proc.stderr[-3000:]
+        out[solver] = json.loads((tmp_path / solver / "summary.json").read_text())
+    for a, b in zip(out["mumps"]["probes"], out["iterative"]["probes"]):
+        assert b["P"] == pytest.approx(a["P"], abs=1e-8)
+        assert b["v"] == pytest.approx(a["v"], abs=1e-8)

@@ -19,8 +19,9 @@ Linear solvers (option ``linear_solver``):
   symmetric bordered matrix), the default; its pivoting copes with the zero diagonal
   entry of the border.
 * ``"iterative"``: GMRES with a Schur-complement field split between the FE block
-  (additive Schwarz, ILU on the subdomains) and the multiplier; for large meshes
-  under MPI.
+  (additive Schwarz with overlap 2 and LU on the subdomains) and the multiplier; for
+  meshes too large for one direct factorisation, under MPI (iteration counts grow
+  with the number of subdomains: a domain-decomposition, not an optimal, method).
 
 Any PETSc option can be passed through (``petsc_options``: e.g.
 ``"-snes_monitor -ksp_type gmres"``); they are applied under this problem's own
@@ -62,8 +63,9 @@ DEFAULT_PETSC_OPTIONS = {
         "fieldsplit_fe_ksp_type": "preonly",
         "fieldsplit_fe_pc_type": "asm",
         "fieldsplit_fe_pc_asm_overlap": "2",
-        "fieldsplit_fe_sub_pc_type": "ilu",
-        "fieldsplit_fe_sub_pc_factor_levels": "2",
+        # exact subdomain solves: ILU(2) on the least-squares Hessian failed under
+        # mpirun -n 2 (GMRES stagnates); LU subdomains converge in ~200 iterations
+        "fieldsplit_fe_sub_pc_type": "lu",
         "fieldsplit_flux_ksp_type": "preonly",
         "fieldsplit_flux_pc_type": "jacobi",
     },
