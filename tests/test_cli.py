@@ -118,3 +118,18 @@ def test_outline_command(tmp_path):
     assert_clean_failure(run_cli("outline", "meshes/transition_wall.step", "--units", "mm",
                                  "--png", str(png)), "not self-similar")
     assert_clean_failure(run_cli("outline", "meshes/square.dxf", "--png", str(png)), "--units")
+
+
+def test_compare_command(tmp_path):
+    proc = run_cli("compare", "demos/cone_mn.toml", "--methods", "radial", "spectral",
+                   "--set", "spectral.n_theta=16", "--json", "-")
+    assert proc.returncode == 0, proc.stderr
+    data = json.loads(proc.stdout)
+    assert data["reference"] == "radial" and data["method"] == "spectral"
+    assert set(data["seconds"]) == {"radial", "spectral"}
+    d = data["differences"]
+    assert d["P_max"] < 1e-8 and d["v_max"] < 1e-7  # the two agree to ~1e-10 at n = 16
+    assert len(d["probes"]) == 3 and all(p["P_rel"] < 1e-8 for p in d["probes"])
+    coarse = json.loads(run_cli("compare", "demos/cone_mn.toml", "--methods", "radial", "spectral",
+                                "--set", "spectral.n_theta=6", "--json", "-").stdout)
+    assert coarse["differences"]["P_max"] > 10 * d["P_max"]  # the norms see the error
