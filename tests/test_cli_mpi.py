@@ -10,6 +10,13 @@ import pytest
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 MPIRUN = shutil.which("mpirun.openmpi") or shutil.which("mpirun")
+def mpi_env():
+    # one BLAS thread per rank on 2 cores; Open MPI refuses root without the two flags
+    return dict(os.environ, PYTHONPATH=ROOT, OPENBLAS_NUM_THREADS="1",
+                OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
+                OMPI_MCA_rmaps_base_oversubscribe="1")
+
+
 ARGS = ["run", "demos/square_mn.toml", "--method", "fe", "--set", "fe.degree=2",
         "--set", "fe.mesh_size=0.15", "--set", "output.compare_models=false", "--quiet"]
 
@@ -17,9 +24,7 @@ ARGS = ["run", "demos/square_mn.toml", "--method", "fe", "--set", "fe.degree=2",
 @pytest.mark.mpi
 @pytest.mark.skipif(MPIRUN is None, reason="no mpirun")
 def test_parallel_run_matches_serial(tmp_path):
-    env = dict(os.environ, PYTHONPATH=ROOT, OPENBLAS_NUM_THREADS="1",
-               OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
-               OMPI_MCA_rmaps_base_oversubscribe="1")
+    env = mpi_env()
     serial = subprocess.run([sys.executable, "-m", "fem_hopper", *ARGS, "--out", str(tmp_path / "s")],
                             cwd=ROOT, env=env, capture_output=True, text=True, timeout=600)
     assert serial.returncode == 0, serial.stderr
@@ -41,9 +46,7 @@ def test_parallel_run_matches_serial(tmp_path):
 @pytest.mark.mpi
 @pytest.mark.skipif(MPIRUN is None, reason="no mpirun")
 def test_parallel_iterative_solver_matches_direct(tmp_path):
-    env = dict(os.environ, PYTHONPATH=ROOT, OPENBLAS_NUM_THREADS="1",
-               OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
-               OMPI_MCA_rmaps_base_oversubscribe="1")
+    env = mpi_env()
     base = ["run", "demos/cone_mn.toml", "--method", "fe", "--set", "fe.degree=2",
             "--set", "fe.mesh_size=0.1", "--quiet"]
     out = {}
