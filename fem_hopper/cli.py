@@ -45,6 +45,28 @@ def _finite_float(text):
     return value
 
 
+def _add_overrides(parser):
+    parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                        help="override a scene key, e.g. --set material.mu_w=0.25 (repeatable)")
+    parser.add_argument("--quiet", action="store_true", help="no progress messages on stderr")
+
+
+def _add_json(parser, what="the JSON"):
+    parser.add_argument("--json", default="-", metavar="FILE",
+                        help=f"write {what} to FILE ('-' for stdout, the default)")
+
+
+def _scene_keys_help():
+    """The scene's tables and keys with defaults, from the one schema (scene.py)."""
+    from .scene import schema
+
+    lines = ["scene keys (table.key = default: meaning):"]
+    for table, options in schema().items():
+        for key, opt in options.items():
+            lines.append(f"  {table}.{key} = {opt.default!r}: {opt.doc}")
+    return "\n".join(lines)
+
+
 def build_parser():
     parser = _Parser(
         prog="fem-hopper",
@@ -71,8 +93,7 @@ def build_parser():
                         help="Matsuoka-Nakai constant: paper 9(1+mu^2) (default) or triaxial 9+8mu^2")
     radial.add_argument("--points", type=int, default=101, metavar="N",
                         help="number of equispaced angles in the output (default 101)")
-    radial.add_argument("--json", default="-", metavar="FILE",
-                        help="write the JSON to FILE ('-' for stdout, the default)")
+    _add_json(radial)
 
     run = sub.add_parser(
         "run",
@@ -80,16 +101,16 @@ def build_parser():
         description="Solve the hopper described by a scene (TOML) file and write DIR/summary.json "
         "with probe values on the plane x3 = 1. Methods: auto (radial for vertical cones, else fe), "
         "radial, spectral, fe.",
+        epilog=_scene_keys_help(),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     run.add_argument("scene", metavar="SCENE.toml", help="scene file (see contract.md)")
     run.add_argument("--out", required=True, metavar="DIR", help="results folder")
     run.add_argument("--method", choices=("auto", "radial", "spectral", "fe"),
                      help="override solver.method")
-    run.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
-                     help="override a scene key, e.g. --set material.mu_w=0.25 (repeatable)")
     run.add_argument("--petsc", metavar="OPTIONS",
                      help="PETSc options for the fe method, e.g. \"-snes_monitor -ksp_type gmres\"")
-    run.add_argument("--quiet", action="store_true", help="no progress messages on stderr")
+    _add_overrides(run)
 
     compare = sub.add_parser(
         "compare",
@@ -101,10 +122,8 @@ def build_parser():
     compare.add_argument("scene", metavar="SCENE.toml", help="scene file")
     compare.add_argument("--methods", nargs=2, metavar=("REFERENCE", "METHOD"),
                          choices=("radial", "spectral", "fe"), help="the two methods")
-    compare.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
-                         help="override a scene key (repeatable)")
-    compare.add_argument("--json", default="-", metavar="FILE", help="output file ('-': stdout)")
-    compare.add_argument("--quiet", action="store_true", help="no progress messages on stderr")
+    _add_overrides(compare)
+    _add_json(compare, "the differences")
 
     outline = sub.add_parser(
         "outline",
@@ -129,7 +148,7 @@ def build_parser():
     outline.add_argument("--mesh-size", type=_finite_float, metavar="H",
                          help="mesh size on the plane x3 = 1 (default: 1/15 of the outline size)")
     outline.add_argument("--png", default="outline.png", metavar="FILE", help="figure (default outline.png)")
-    outline.add_argument("--json", default="-", metavar="FILE", help="summary JSON ('-': stdout)")
+    _add_json(outline, "the summary")
     return parser
 
 

@@ -64,7 +64,8 @@ def compare_scene(scene, methods=None):
         t0 = time.perf_counter()
         sols.append(solve(scene, m))
         timings[m] = time.perf_counter() - t0
+    n_rho, n_phi = scene["output"]["grid"]
     diff = compare_solutions(sols[0], sols[1], scene.shape(), scene.probes(),
-                             grid=scene["output"]["grid"][:1] + [min(scene["output"]["grid"][1], 128)])
+                             grid=(n_rho, min(n_phi, 128)))
     return {"reference": methods[0], "method": methods[1], "seconds": timings,
             "info": {m: s.info for m, s in zip(methods, sols)}, "differences": diff}

@@ -14,7 +14,6 @@ import numpy as np
 __all__ = [
     "spherical_basis",
     "plane_to_sphere",
-    "sphere_to_plane",
     "tensor_to_cartesian",
     "vector_to_cartesian",
     "tensor_to_spherical",
@@ -46,12 +45,6 @@ def plane_to_sphere(X, Y):
     Y = np.asarray(Y, dtype=float)
     rho = np.hypot(X, Y)
     return np.sqrt(1.0 + rho**2), np.arctan(rho), np.arctan2(Y, X)
-
-
-def sphere_to_plane(theta, phi):
-    """Point ``(X, Y)`` where the ray ``(theta, phi)`` meets the plane ``x3 = 1``."""
-    rho = np.tan(np.asarray(theta, dtype=float))
-    return rho * np.cos(phi), rho * np.sin(phi)
 
 
 def tensor_to_cartesian(T_sph, theta, phi):

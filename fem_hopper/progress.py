@@ -6,9 +6,8 @@ scene's ``solver.quiet``).  Only MPI rank 0 prints.
 
 import os
 import sys
-import time
 
-__all__ = ["report", "set_quiet", "is_quiet", "Timer"]
+__all__ = ["report", "set_quiet", "is_quiet"]
 
 _state = {"quiet": os.environ.get("FEM_HOPPER_QUIET", "") not in ("", "0")}
 
@@ -30,16 +29,3 @@ def report(message):
     """Write one progress line to stderr (rank 0 only, unless quiet)."""
     if not _state["quiet"] and _rank() == 0:
         print(f"[fem-hopper] {message}", file=sys.stderr, flush=True)
-
-
-class Timer:
-    """Context manager measuring wall seconds: ``with Timer() as t: ...; t.seconds``."""
-
-    def __enter__(self):
-        self._t0 = time.perf_counter()
-        self.seconds = 0.0
-        return self
-
-    def __exit__(self, *exc):
-        self.seconds = time.perf_counter() - self._t0
-        return False

@@ -50,12 +50,6 @@ class Shape:
     def drho(self, phi):
         return self.dC(phi) / np.cos(self.C(phi)) ** 2
 
-    def planar_boundary(self, n=400):
-        """``n`` points ``(X, Y)`` of the wall on ``x3 = 1``, counter-clockwise."""
-        phi = np.linspace(-np.pi, np.pi, n, endpoint=False)
-        r = self.rho(phi)
-        return np.column_stack([r * np.cos(phi), r * np.sin(phi)])
-
     @property
     def mean_half_angle(self):
         """Half-angle of the cone with the same mean ``C`` (initial guesses)."""
