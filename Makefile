@@ -21,6 +21,8 @@ export OMPI_ALLOW_RUN_AS_ROOT := 1
 export OMPI_ALLOW_RUN_AS_ROOT_CONFIRM := 1
 export OMPI_MCA_rmaps_base_oversubscribe := 1
 export MPLBACKEND := Agg
+# Extra pytest arguments, e.g. make test PYTEST_ARGS='-x -k radial'.
+PYTEST_ARGS ?=
 
 .PHONY: all setup debian test demo bench clean
 
@@ -47,7 +49,7 @@ $(VENV)/.installed: pyproject.toml | debian
 setup: debian $(VENV)/.installed
 
 test: setup
-	$(PY) -m pytest -q -p no:cacheprovider tests
+	$(PY) -m pytest -q -p no:cacheprovider tests $(PYTEST_ARGS)
 
 demo: setup
 	$(VENV)/bin/fem-hopper run demos/square_mn.toml --out results/square
