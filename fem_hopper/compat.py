@@ -20,6 +20,8 @@ __all__ = [
     "model_to_mesh",
     "lagrange_element",
     "mixed_element",
+    "dg0_element",
+    "dofmap_array",
     "function_space",
     "mesh_cell",
     "bounding_box_tree",
@@ -69,6 +71,23 @@ def lagrange_element(mesh, degree, shape=None):
     if shape is None:
         return ufl.FiniteElement("Lagrange", mesh.ufl_cell(), degree)
     return ufl.VectorElement("Lagrange", mesh.ufl_cell(), degree, dim=shape[0])
+
+
+def dg0_element(mesh):
+    """Piecewise-constant element (one value per cell: error indicators)."""
+    if _NEW:
+        import basix.ufl
+
+        return basix.ufl.element("DG", mesh.basix_cell(), 0)
+    return ufl.FiniteElement("DG", mesh.ufl_cell(), 0)
+
+
+def dofmap_array(V):
+    """Dof indices of every local cell, ``(n_cells, dofs_per_cell)`` (AdjacencyList in 0.5)."""
+    dofmap = V.dofmap.list
+    if hasattr(dofmap, "array"):
+        return np.asarray(dofmap.array, dtype=np.int64).reshape(dofmap.num_nodes, -1)
+    return np.asarray(dofmap, dtype=np.int64)
 
 
 def mixed_element(elements):

@@ -7,7 +7,7 @@ scene's ``solver.quiet``).  Only MPI rank 0 prints.
 import os
 import sys
 
-__all__ = ["report", "set_quiet", "is_quiet"]
+__all__ = ["report", "warn", "set_quiet", "is_quiet"]
 
 _state = {"quiet": os.environ.get("FEM_HOPPER_QUIET", "") not in ("", "0")}
 
@@ -29,3 +29,13 @@ def report(message):
     """Write one progress line to stderr (rank 0 only, unless quiet)."""
     if not _state["quiet"] and _rank() == 0:
         print(f"[fem-hopper] {message}", file=sys.stderr, flush=True)
+
+
+def warn(message):
+    """Write one warning line to stderr (rank 0 only; not silenced by quiet).
+
+    For results that are complete but less trustworthy than asked (an accuracy target
+    not met, a solution near the mass-flow limit).
+    """
+    if _rank() == 0:
+        print(f"fem-hopper: warning: {message}", file=sys.stderr, flush=True)

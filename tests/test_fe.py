@@ -90,8 +90,6 @@ def test_cone_default_resolution_matches_radial(model, radial):
                 "solve_seconds", "residual_history"):
         assert key in info
     assert info["checks"]["min_stress_eigenvalue"] > 0 and info["checks"]["min_L"] > 0
-    fn = sol.functions
-    assert set(fn) >= {"T11", "T33", "v", "P", "L"}
 
 
 # ---------------------------------------------------------------------------------
@@ -241,7 +239,7 @@ def test_points_just_outside_the_curved_mesh_are_extrapolated():
     near the rounded corners; they are evaluated in the nearest cell, consistently with
     the field just inside, and the flow rate integrates.  Far points still fail."""
     from fem_hopper import compat, post
-    from fem_hopper.fem.solver import SNAP_FRACTION
+    from fem_hopper.fem.solution import SNAP_FRACTION
     from fem_hopper.geometry.shapes import PNorm
 
     shape = PNorm(THETA_W, 20)

@@ -33,15 +33,37 @@ residual a strain rate like ``grad v``), and the friction residual is homogeneou
 degree 0 in ``v``.  Then every term is dimensionally consistent in the problem's own
 units (``rho g = 1``, distance from the apex ``= 1``): momentum ~ ``rho g``, flow ~
 ``|v|``/length, traction ~ stress, with the apex distance as the length that converts
-the boundary terms.  No weight depends on the scene; all weights are 1.
+the boundary terms.  No residual carries a weight that depends on the scene.
+
+The velocity scale inside the functional (canonical, :func:`canonical_flux`).  The
+equations are homogeneous of degree one in ``(v, Lhat)``, but the functional is not:
+the kinematic residuals (flow rule, impenetrability) scale with the square of the
+velocity scale while the static ones (momentum, yield, friction) do not, so the
+minimiser depends on the scale at which the velocity is held.  We hold it at
+``int_Omega v3 = -|Omega|``: the *mean* vertical velocity over the meshed section is
+``-1``.  This is fixed by the mesh alone (never by the initial guess), it makes the
+kinematic residuals ``O(1)`` like the static ones in the units ``rho g = 1`` for every
+shape and size of section (an axis value such as ``v3(0, 0)`` would not: the axis may
+lie near a wall or a dead zone), and it is the same normalisation as the contract's
+``v3(0, 0) = -1`` up to an ``O(1)`` factor, applied afterwards.
+
+Friction at stagnant wall points (:func:`wall_residuals`).  Coulomb's law
+``s_T = -mu_w s_N v_T/|v_T|`` is set-valued where the slip ``v_T`` vanishes (corners of
+a pyramid, dead zones): there only ``|s_T| <= mu_w s_N`` holds, and the residual
+``v_T/|v_T|`` is undefined (NaN in the Newton matrix).  We use the smoothed direction
+``v_T / sqrt(|v_T|^2 + eps^2)`` with ``eps = SLIP_REGULARISATION`` in the canonical
+velocity scale above: where the wall slips (``|v_T| >> eps``) the law changes by
+``O(eps^2/|v_T|^2)`` (1e-8 relative at ``|v_T| = 0.01``), and at a stagnant point it
+becomes a stiff viscous creep law whose traction stays inside the Coulomb cone, the
+standard regularisation of frictional contact.  Tests check that the result does not
+change when ``eps`` is divided by 10.
 
 Functional.  ``J(u) = 1/2 int_Omega (|R|^2 + |F|^2 + Y^2) + 1/2 int_wall ((v.N)^2 +
-|s_T + mu_w s_N v_T/|v_T||^2)``.  The equations are homogeneous of degree one in
-``(v, Lhat)``; a least-squares minimiser without a scale collapses to ``v = 0`` and a
-*point* normalisation collapses to a spike (feasibility trial).  We therefore minimise
-``J`` subject to the global flux ``int_Omega v3 = q`` with one Lagrange multiplier
-(a bordered Newton system, :mod:`fem_hopper.fem.problem`) and rescale ``(v, Lhat)``
-afterwards so that ``v3(0, 0) = -1``.
+|s_T + mu_w s_N v_T/|v_T|_eps|^2)``.  A least-squares minimiser without a scale
+collapses to ``v = 0`` and a *point* normalisation collapses to a spike (feasibility
+trial), so we minimise ``J`` subject to the global flux constraint above with one
+Lagrange multiplier (a bordered Newton system, :mod:`fem_hopper.fem.problem`) and
+rescale ``(v, Lhat)`` afterwards so that ``v3(0, 0) = -1``.
 
 Newton uses the exact Hessian of ``J`` (``ufl.derivative`` of its gradient); far from
 the solution, where that Hessian may be indefinite, the solver falls back to the
@@ -93,8 +115,16 @@ __all__ = [
     "least_squares_functional",
     "gauss_newton_form",
     "flux_functional",
+    "canonical_flux",
+    "slip_direction",
+    "wall_traction",
+    "SLIP_REGULARISATION",
     "friction_sign_functionals",
 ]
+
+#: Slip speed (canonical velocity scale, mean ``v3 = -1``) below which Coulomb friction
+#: is smoothed into viscous creep; see "Friction at stagnant wall points" above.
+SLIP_REGULARISATION = 1e-4
 
 FIELDS = ("T11", "T12", "T13", "T22", "T23", "T33", "v1", "v2", "v3", "Lhat")
 N_FIELDS = len(FIELDS)
@@ -182,15 +212,24 @@ def wall_frame(x, n):
     return -Nt / ufl.sqrt(ufl.dot(Nt, Nt))
 
 
-def wall_residuals(T, v, x, n, mu_w):
-    """Impenetrability ``v.N`` and Coulomb friction ``s_T + mu_w s_N v_T/|v_T|``."""
+def slip_direction(vT, eps=None):
+    """``v_T / sqrt(|v_T|^2 + eps^2)``: the slip direction, smoothed at stagnant points."""
+    eps = SLIP_REGULARISATION if eps is None else eps
+    return vT / ufl.sqrt(ufl.dot(vT, vT) + eps**2)
+
+
+def wall_traction(T, v, x, n):
+    """``(N, s_N, s_T, v_T)`` on the wall: interior normal, normal and tangential traction, slip."""
     N = wall_frame(x, n)
     s = T * N
     sN = ufl.dot(s, N)
-    sT = s - sN * N
-    vT = v - ufl.dot(v, N) * N
-    friction = sT + mu_w * sN * vT / ufl.sqrt(ufl.dot(vT, vT))
-    return ufl.dot(v, N), friction
+    return N, sN, s - sN * N, v - ufl.dot(v, N) * N
+
+
+def wall_residuals(T, v, x, n, mu_w, eps=None):
+    """Impenetrability ``v.N`` and Coulomb friction ``s_T + mu_w s_N v_T/|v_T|_eps``."""
+    N, sN, sT, vT = wall_traction(T, v, x, n)
+    return ufl.dot(v, N), sT + mu_w * sN * slip_direction(vT, eps)
 
 
 def symmetry_residuals(T, v, n):
@@ -211,18 +250,19 @@ def _nested(T):
     return [[T[i, j] for j in range(3)] for i in range(3)]
 
 
-def residual_terms(u, material, gravity, mu_w, dx, ds_wall, ds_symmetry=None):
+def residual_terms(u, material, gravity, mu_w, dx, ds_wall, ds_symmetry=None, eps=None):
     """The residuals of the module docstring as ``[(name, UFL expression, measure)]``.
 
     ``mu_w`` may be a number or a ``dolfinx.fem.Constant`` (continuation in the wall
     friction then reuses the compiled forms).  ``ds_symmetry``: the mirror cuts of a
     reduced sector (:func:`symmetry_residuals`), unweighted like the wall terms.
+    ``eps``: slip regularisation (default :data:`SLIP_REGULARISATION`).
     """
     mesh = _domain(u)
     x = ufl.SpatialCoordinate(mesh)
     n = ufl.FacetNormal(mesh)
     T, v, Lhat = split(u)
-    imp, fric = wall_residuals(T, v, x, n, mu_w)
+    imp, fric = wall_residuals(T, v, x, n, mu_w, eps)
     return [
         ("momentum", momentum_residual(T, x, gravity), dx),
         ("flow_rule", flow_rule_residual(T, v, Lhat, x, material), dx),
@@ -258,6 +298,11 @@ def flux_functional(u, dx):
     return u[8] * dx
 
 
+def canonical_flux(dx):
+    """``-|Omega|`` as a UFL form: the flux target, mean ``v3 = -1`` (module docstring)."""
+    return -1.0 * dx
+
+
 def friction_sign_functionals(u, dx, ds_wall):
     """``(int_wall max(s_T . t, 0), int_wall |s_T|)`` with ``t = v_T/|v_T|``.
 
@@ -265,11 +310,7 @@ def friction_sign_functionals(u, dx, ds_wall):
     The first integral measures violations, the second is its scale.
     """
     mesh = _domain(u)
-    x = ufl.SpatialCoordinate(mesh)
-    N = wall_frame(x, ufl.FacetNormal(mesh))
     T, v, _ = split(u)
-    s = T * N
-    sT = s - ufl.dot(s, N) * N
-    vT = v - ufl.dot(v, N) * N
-    along = ufl.dot(sT, vT) / ufl.sqrt(ufl.dot(vT, vT))
+    _, _, sT, vT = wall_traction(T, v, ufl.SpatialCoordinate(mesh), ufl.FacetNormal(mesh))
+    along = ufl.dot(sT, slip_direction(vT))
     return (ufl.max_value(along, 0.0) * ds_wall, ufl.sqrt(ufl.dot(sT, sT) + 1e-300) * ds_wall)

@@ -40,7 +40,8 @@ from .. import compat, progress
 from ..errors import InputError
 from . import forms
 
-__all__ = ["FluxConstrainedProblem", "parse_petsc_options", "DEFAULT_PETSC_OPTIONS"]
+__all__ = ["FluxConstrainedProblem", "build_problem", "measures", "parse_petsc_options",
+           "DEFAULT_PETSC_OPTIONS"]
 
 _ids = count()
 
@@ -345,3 +346,39 @@ class FluxConstrainedProblem:
         self.destroy_snes()
         for obj in (self.z, self.f, self._Fvec, self._Hmat):
             obj.destroy()
+
+
+def measures(mesh_data, quadrature_degree):
+    """``dx``, the wall ``ds`` and the mirror cuts' ``ds`` (``None`` without a sector)."""
+    md = {"quadrature_degree": int(quadrature_degree)}
+    dx = ufl.Measure("dx", domain=mesh_data.mesh, metadata=md)
+    ds = ufl.Measure("ds", domain=mesh_data.mesh, subdomain_data=mesh_data.facet_tags, metadata=md)
+    cuts = tuple(mesh_data.info.get("symmetry_tags") or ())
+    return dx, ds(mesh_data.wall_tag), (ds(cuts) if cuts else None)
+
+
+def build_problem(u, mesh_data, material, gravity, mu_w, quadrature_degree, jit_options=None):
+    """The discrete problem of a scene on a mesh: forms, canonical flux target, SNES host.
+
+    The flux target is :func:`fem_hopper.fem.forms.canonical_flux` (mean ``v3 = -1``
+    over the meshed section), so the discrete problem depends on the scene and the
+    mesh only, never on the initial guess held in ``u``.
+
+    Returns:
+        :class:`FluxConstrainedProblem` with two extra attributes: ``mu_w`` (the
+        ``dolfinx.fem.Constant`` of the wall friction, for continuation) and
+        ``measures`` (``dx, ds_wall, ds_cuts``).
+    """
+    import dolfinx
+
+    mesh = mesh_data.mesh
+    dx, ds_wall, ds_cuts = measures(mesh_data, quadrature_degree)
+    mu_constant = dolfinx.fem.Constant(mesh, PETSc.ScalarType(mu_w))
+    terms = forms.residual_terms(u, material, gravity, mu_constant, dx, ds_wall, ds_cuts)
+    flux_target = compat.assemble_scalar(
+        compat.form(forms.canonical_flux(dx), jit_options=jit_options), mesh.comm)
+    problem = FluxConstrainedProblem(u, terms, forms.flux_functional(u, dx), flux_target,
+                                     forms.FIELDS.index("v3"), jit_options=jit_options)
+    problem.mu_w = mu_constant
+    problem.measures = (dx, ds_wall, ds_cuts)
+    return problem

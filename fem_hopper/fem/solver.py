@@ -1,12 +1,20 @@
-"""The finite-element solve: mesh, initial guess, Newton with continuation, checks, result.
+"""The finite-element driver: mesh, guess, Newton with continuation, estimate, adaptivity.
 
-:func:`solve_fe` runs the whole pipeline on a shape or a planar outline; the result is
-an :class:`FESolution`, the common :class:`~fem_hopper.solution.Solution` interface
-over the dolfinx Functions.
+:func:`solve_fe` runs the whole pipeline on a shape or a planar outline and returns an
+:class:`~fem_hopper.fem.solution.FESolution` whose ``info["accuracy"]`` holds its own
+error estimate (:mod:`.estimate`).
+
+Adaptivity (``target_error``): solve, estimate, and while the estimate misses the
+target remesh the exact geometry with the sizes the indicator asks for
+(:mod:`.adapt`), starting each Newton solve from the previous cycle's solution, until
+the target is met or the next mesh would exceed ``max_dofs`` (then the result says
+``resolved: false`` and a warning goes to stderr).  Every cycle is listed in
+``info["cycles"]``.
 
 Initial guess: the radial solution of the cone with the shape's mean half-angle (for a
 general outline: the cone of equal cross-section area), interpolated at the nodes;
-nodes outside that cone take the value on its wall along their ray.
+nodes outside that cone take the value on its wall along their ray.  The discrete
+problem does not depend on it (:func:`fem_hopper.fem.problem.build_problem`).
 
 Continuation, when the direct (exact) Newton solve fails, or at once for shapes other
 than the cone, whose guess is only approximate (option ``continuation``):
@@ -20,35 +28,34 @@ sector between adjacent mirror lines of outline and gravity (the half plane for 
 single line, and for the cone), with least-squares mirror conditions on the cuts; the
 result is evaluated on the whole cross-section through the group.
 
-Evaluation (:meth:`FESolution.evaluate`): points in no cell but within a quarter of the
-smallest cell of the curved mesh are evaluated in their nearest cell; the output mesh
-(:meth:`FESolution.output_points`) splits each P_k cell into ``k^2`` linear triangles.
-
 Physical checks after convergence: ``T`` positive definite and ``L > 0`` at every
-node, and the wall traction opposing the slip (``NotPhysicalError``); no convergence
-raises ``ConvergenceError`` with the SNES reason.
+node, and the wall traction opposing the slip (``NotPhysicalError``); a region that
+barely deforms (``min L / mean L`` below :data:`NEAR_RIGID`) is reported, as a sign of
+the mass-flow limit or of a spurious branch that the estimate must confirm or refute.
+No convergence raises ``ConvergenceError`` with the SNES reason.
 """
 
 import math
 import time
 
 import numpy as np
-import ufl
 
 from .. import compat, progress
 from ..errors import ConvergenceError, InputError, NotPhysicalError
-from ..solution import Solution
-from . import forms
-from .options import DEFAULT_DEGREE, DEFAULT_MESH_SIZE
-from .problem import FluxConstrainedProblem
+from . import adapt, forms
+from .estimate import accuracy_record, enriched_solution
+from .options import DEFAULT_DEGREE, DEFAULT_MAX_DOFS, DEFAULT_MESH_SIZE
+from .problem import build_problem
+from .solution import FESolution, columns_from_fields, multiplier, tensor_from_columns
 from .symmetry import choose_reduction
 
-__all__ = ["FESolution", "solve_fe", "solve_scene", "SNAP_FRACTION"]
+__all__ = ["solve_fe", "solve_scene", "NEAR_RIGID"]
 
-_T_PAIRS = ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))
 _DIRECT_STEPS = 8
 _FRICTION_TOL = 1e-3  # allowed relative wall traction along the slip
-SNAP_FRACTION = 0.25  # of the smallest cell: evaluation tolerance outside the curved mesh
+_MAX_CYCLES = 8
+#: ``min L / mean L`` below which a region of the section is reported as barely deforming
+NEAR_RIGID = 1e-3
 _SNES_REASONS = {
     -1: "function domain error", -2: "function count exceeded", -3: "linear solve failed",
     -4: "residual became NaN", -5: "maximum iterations reached", -6: "line search failed",
@@ -62,273 +69,7 @@ def snes_reason(reason):
 
 
 # ---------------------------------------------------------------------------------
-# Fields on the nodes <-> Cartesian T, v, L
-# ---------------------------------------------------------------------------------
-def _tensor_from_columns(cols):
-    """``(n, 10)`` node values -> ``(n, 3, 3)`` stresses."""
-    T = np.empty(cols.shape[:-1] + (3, 3))
-    for c, (i, j) in enumerate(_T_PAIRS):
-        T[..., i, j] = T[..., j, i] = cols[..., c]
-    return T
-
-
-def _multiplier(material, T, Lhat):
-    """True multiplier ``L = Lhat c(T) / P^a`` (see :func:`forms.multiplier_factor`)."""
-    factor, a = forms.multiplier_factor(material)
-    nested = [[T[..., i, j] for j in range(3)] for i in range(3)]
-    P = np.trace(T, axis1=-2, axis2=-1) / 3.0
-    return Lhat * np.asarray(factor(nested), dtype=float) / P**a
-
-
-def _columns_from_fields(material, T, v, L):
-    """Inverse of the above: ``(10, n)`` interpolation values."""
-    out = np.empty((forms.N_FIELDS, T.shape[0]))
-    for c, (i, j) in enumerate(_T_PAIRS):
-        out[c] = T[:, i, j]
-    out[6:9] = v.T
-    factor, a = forms.multiplier_factor(material)
-    nested = [[T[:, i, j] for j in range(3)] for i in range(3)]
-    P = np.trace(T, axis1=-2, axis2=-1) / 3.0
-    out[9] = L * P**a / np.asarray(factor(nested), dtype=float)
-    return out
-
-
-# ---------------------------------------------------------------------------------
-# The result
-# ---------------------------------------------------------------------------------
-class FESolution(Solution):
-    """The finite-element solution on the mesh of the cross-section.
-
-    Attributes:
-        mesh: the dolfinx mesh (geometry of degree ``degree``).
-        facet_tags, wall_tag: wall facets.
-        u: the blocked Function of the ten fields (velocity already normalised).
-        functions: collapsed Functions for output: ``"T11" ... "T33"``, ``"v"`` (vector),
-            ``"P"``, ``"L"`` (nodal values of the true multiplier).
-        outline: the planar outline that was meshed.
-    """
-
-    method = "fe"
-
-    def __init__(self, material, u, mesh_data, outline, info, reduction=None):
-        super().__init__(material, info)
-        self.reduction = reduction
-        self.u = u
-        self.mesh = mesh_data.mesh
-        self.facet_tags = mesh_data.facet_tags
-        self.wall_tag = mesh_data.wall_tag
-        self.outline = outline
-        self._tree = compat.bounding_box_tree(self.mesh)
-        self._functions = None
-        # points this close to the mesh are evaluated in their nearest cell
-        self._h_min = float(mesh_data.info.get("h_min", 0.0))
-        self.snap_tolerance = SNAP_FRACTION * self._h_min
-
-    @property
-    def comm(self):
-        return self.mesh.comm
-
-    def evaluate(self, X, Y):
-        """Fields at points of the plane; collective: call on every rank with the same points.
-
-        With a symmetry reduction (``reduction``) a point is first mapped into the
-        solved sector, ``x_s = M x``, and the fields there are mapped back:
-        ``T(x) = M^T T(x_s) M``, ``v(x) = M^T v(x_s)``.
-        """
-        if self.reduction is None:
-            return self._evaluate_mesh(X, Y)
-        X, Y = np.broadcast_arrays(np.asarray(X, dtype=float), np.asarray(Y, dtype=float))
-        shape = X.shape
-        Xs, Ys, M = self.reduction.to_sector(X, Y)
-        f = self._evaluate_mesh(Xs, Ys)
-        T = np.einsum("nji,njk,nkl->nil", M, f["T"], M)
-        v = np.einsum("nji,nj->ni", M, f["v"])
-        return {"T": T.reshape(shape + (3, 3)), "v": v.reshape(shape + (3,)), "L": f["L"].reshape(shape)}
-
-    def _evaluate_mesh(self, X, Y):
-        """Fields at points of the meshed domain (the sector when reduced); collective.
-
-        Each rank evaluates the points in the cells it owns; the results are summed
-        over ranks so that every rank returns the full arrays.  A point in no cell but
-        within :attr:`snap_tolerance` of the mesh (inside the exact outline, outside
-        the curved P_k cells near a high-curvature corner) is evaluated in its closest
-        cell, i.e. that cell's polynomial is extrapolated by less than a quarter of
-        the smallest cell; exactly one rank (the closest, lowest rank on ties) does it.
-
-        Raises:
-            InputError: a point farther than :attr:`snap_tolerance` from the mesh.
-        """
-        from mpi4py import MPI
-
-        X, Y = np.broadcast_arrays(np.asarray(X, dtype=float), np.asarray(Y, dtype=float))
-        shape = X.shape
-        pts = np.zeros((X.size, 3))
-        pts[:, 0], pts[:, 1] = X.ravel(), Y.ravel()
-        cells = compat.owned_colliding_cells(self.mesh, self._tree, pts)
-        found = cells >= 0
-        count = self.comm.allreduce(found.astype(np.int64), op=MPI.SUM)
-        missing = np.flatnonzero(count == 0)
-        if len(missing):
-            near, dist = compat.nearest_owned_cells(self.mesh, pts[missing])
-            # element-wise minima need the buffer interface (pickled MIN compares arrays)
-            dist = np.ascontiguousarray(dist, dtype=np.float64)
-            best = np.empty_like(dist)
-            self.comm.Allreduce(dist, best, op=MPI.MIN)
-            if np.any(best > self.snap_tolerance):
-                bad = missing[int(np.argmax(best > self.snap_tolerance))]
-                raise InputError(
-                    f"output.probes: point (X, Y) = ({pts[bad, 0]:.6g}, {pts[bad, 1]:.6g}) lies "
-                    f"outside the meshed cross-section (distance {best.max():.3g} > "
-                    f"{self.snap_tolerance:.3g})")
-            mine = np.where(dist == best, self.comm.rank, self.comm.size).astype(np.int64)
-            owner = np.empty_like(mine)
-            self.comm.Allreduce(mine, owner, op=MPI.MIN)
-            chosen = owner == self.comm.rank
-            cells[missing[chosen]] = near[chosen]
-            found[missing[chosen]] = True
-            count[missing] = 1
-        values = np.zeros((len(pts), forms.N_FIELDS))
-        if found.any():
-            values[found] = compat.eval_function(self.u, pts[found], cells[found])
-        values = self.comm.allreduce(values, op=MPI.SUM)
-        values /= count[:, None]
-        T = _tensor_from_columns(values)
-        return {
-            "T": T.reshape(shape + (3, 3)),
-            "v": values[:, 6:9].reshape(shape + (3,)),
-            "L": _multiplier(self.material, T, values[:, 9]).reshape(shape),
-        }
-
-    def output_points(self):
-        """Mesh nodes and a linear sub-triangulation for field output (collective).
-
-        Each P_k cell is split into ``k^2`` linear triangles through its geometry nodes
-        (the nodes are matched to the reference lattice ``(i/k, j/k)`` by the affine
-        map of the cell's vertices, so no node ordering is assumed), so P3 fields are
-        shown faithfully.  Gathered to rank 0 and broadcast, so every rank returns the
-        same arrays and the following collective :meth:`evaluate` sees the same points.
-
-        With a symmetry reduction the sector's triangulation is copied by every group
-        element onto the whole cross-section (nodes on the cuts merged).
-
-        Returns:
-            ``(X, Y, triangles)``: node coordinates and ``(n, 3)`` vertex indices.
-        """
-        X, Y, tri = self._mesh_output_points()
-        if self.reduction is None:
-            return X, Y, tri
-        pts = np.column_stack([X, Y, np.zeros_like(X)])
-        images = np.concatenate([pts @ E.T for E in self.reduction.elements])
-        tris = np.concatenate([tri + j * len(X) for j in range(self.reduction.order)])
-        scale = max(float(np.abs(pts).max()), 1e-300)
-        key = np.round(images[:, :2] / scale * 1e10).astype(np.int64)
-        _, first, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
-        inverse = inverse.ravel()
-        return images[first, 0].copy(), images[first, 1].copy(), inverse[tris]
-
-    def _mesh_output_points(self):
-        nodes = compat.cell_geometry_nodes(self.mesh)[: compat.owned_cells(self.mesh)]
-        k = compat.element_degree(self.u.function_space)
-        x = self.mesh.geometry.x[:, :2]
-        gid = np.asarray(self.mesh.geometry.input_global_indices, dtype=np.int64)
-        tri = _sub_triangles(x, nodes, k)
-        used = np.unique(tri) if len(tri) else np.zeros(0, dtype=np.int64)
-        parts = self.comm.gather((gid[used], x[used], gid[tri]), root=0)
-        if self.comm.rank == 0:
-            ids = np.concatenate([p[0] for p in parts])
-            xy = np.concatenate([p[1] for p in parts])
-            glob_tri = np.concatenate([p[2].reshape(-1, 3) for p in parts])
-            uniq, first = np.unique(ids, return_index=True)
-            tri_out = np.searchsorted(uniq, glob_tri)
-            out = (xy[first, 0].copy(), xy[first, 1].copy(), tri_out.astype(np.int64))
-        else:
-            out = None
-        return self.comm.bcast(out, root=0)
-
-    @property
-    def functions(self):
-        """Collapsed Functions (built on first use) for XDMF output."""
-        if self._functions is None:
-            self._functions = _collapsed_functions(self.material, self.u)
-        return self._functions
-
-
-def _sub_triangles(x, cell_nodes, k):
-    """``k^2`` linear triangles per P_k cell, in local geometry-node indices.
-
-    The first three geometry nodes of a cell are its vertices (every dolfinx
-    version); the others are placed on the lattice ``(i, j) / k`` through the
-    inverse affine map of the vertex triangle and rounded.  A cell whose nodes do not
-    map one-to-one (a badly curved cell) falls back to its vertex triangle.
-    """
-    n_cells = len(cell_nodes)
-    if n_cells == 0:
-        return np.zeros((0, 3), dtype=np.int64)
-    if k == 1 or cell_nodes.shape[1] == 3:
-        return cell_nodes[:, :3].astype(np.int64)
-    lattice = {}
-    for i in range(k + 1):
-        for j in range(k + 1 - i):
-            lattice[(i, j)] = len(lattice)
-    local = []
-    for i in range(k):
-        for j in range(k - i):
-            local.append((lattice[(i, j)], lattice[(i + 1, j)], lattice[(i, j + 1)]))
-            if i + j < k - 1:
-                local.append((lattice[(i + 1, j)], lattice[(i + 1, j + 1)], lattice[(i, j + 1)]))
-    local = np.array(local)
-    p = x[cell_nodes]  # (n, m, 2)
-    A = np.stack([p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]], axis=-1)  # columns: edge vectors
-    xi = np.linalg.solve(A[:, None, :, :], (p - p[:, :1])[..., None])[..., 0] * k
-    ij = np.rint(xi).astype(np.int64)
-    code = ij[..., 0] * (k + 1) + ij[..., 1]
-    valid = np.all(np.all(ij >= 0, axis=-1) & (ij.sum(axis=-1) <= k), axis=1)
-    codes = np.array([i * (k + 1) + j for (i, j) in lattice])
-    order = np.full((n_cells, len(lattice)), -1, dtype=np.int64)
-    for slot, c in enumerate(codes):
-        hit = code == c
-        ok = hit.sum(axis=1) == 1
-        valid &= ok
-        order[ok, slot] = cell_nodes[ok][hit[ok]]
-    out = [order[valid][:, local].reshape(-1, 3)]
-    out.append(cell_nodes[~valid, :3])
-    return np.concatenate(out).astype(np.int64)
-
-
-def _collapsed_functions(material, u):
-    import dolfinx
-
-    V = u.function_space
-    mesh = V.mesh
-    degree = compat.element_degree(V)
-    nodes = u.x.array.reshape(-1, forms.N_FIELDS)
-    S = compat.function_space(mesh, compat.lagrange_element(mesh, degree))
-    W = compat.function_space(mesh, compat.lagrange_element(mesh, degree, shape=(3,)))
-    # Blocked spaces of one scalar element share the node numbering; checked, not assumed.
-    xs, xv = S.tabulate_dof_coordinates(), V.tabulate_dof_coordinates()
-    xw = W.tabulate_dof_coordinates()
-    if xs.shape != xv.shape or not (np.allclose(xs, xv) and np.allclose(xw, xv)):
-        raise RuntimeError("collapsed spaces do not share the node numbering of the mixed space")
-    out = {}
-    T = _tensor_from_columns(nodes)
-    for c, name in enumerate(forms.FIELDS[:6]):
-        f = dolfinx.fem.Function(S, name=name)
-        f.x.array[:] = nodes[:, c]
-        out[name] = f
-    v = dolfinx.fem.Function(W, name="v")
-    v.x.array[:] = nodes[:, 6:9].ravel()
-    out["v"] = v
-    P = dolfinx.fem.Function(S, name="P")
-    P.x.array[:] = np.trace(T, axis1=1, axis2=2) / 3.0
-    out["P"] = P
-    L = dolfinx.fem.Function(S, name="L")
-    L.x.array[:] = _multiplier(material, T, nodes[:, 9])
-    out["L"] = L
-    return out
-
-
-# ---------------------------------------------------------------------------------
-# The solve
+# Guesses
 # ---------------------------------------------------------------------------------
 def _guess_cone(domain, outline):
     """Half-angle (radians) of the cone whose radial solution is the initial guess."""
@@ -355,19 +96,25 @@ def _interpolate_radial(u, radial, material, axis=(0.0, 0.0)):
         rho = np.hypot(X, Y)
         s = np.minimum(1.0, R / np.maximum(rho, 1e-300))  # clamp to the guess cone's wall
         f = radial.evaluate(X * s, Y * s)
-        return _columns_from_fields(material, f["T"], f["v"], f["L"])
+        return columns_from_fields(material, f["T"], f["v"], f["L"])
 
     u.interpolate(values)
     u.x.scatter_forward()
 
 
-def _measures(mesh_data, quadrature_degree):
-    """``dx``, the wall ``ds`` and the mirror cuts' ``ds`` (``None`` without a sector)."""
-    md = {"quadrature_degree": int(quadrature_degree)}
-    dx = ufl.Measure("dx", domain=mesh_data.mesh, metadata=md)
-    ds = ufl.Measure("ds", domain=mesh_data.mesh, subdomain_data=mesh_data.facet_tags, metadata=md)
-    cuts = tuple(mesh_data.info.get("symmetry_tags") or ())
-    return dx, ds(mesh_data.wall_tag), (ds(cuts) if cuts else None)
+def _transfer(previous):
+    """Guess filler: the previous cycle's solution at the new mesh's nodes (collective)."""
+
+    def fill(u):
+        x = u.function_space.tabulate_dof_coordinates()[:, :2]
+        counts = u.function_space.mesh.comm.allgather(len(x))
+        everything = np.concatenate(u.function_space.mesh.comm.allgather(x))
+        start = int(np.sum(counts[: u.function_space.mesh.comm.rank]))
+        values = previous.nodal_columns(everything, tolerance=np.inf)[start: start + len(x)]
+        u.x.array[:] = values.ravel()
+        u.x.scatter_forward()
+
+    return fill
 
 
 def _check_inputs(degree, mesh_size, mu_w, gravity):
@@ -390,11 +137,13 @@ def _physical_check(material, u, dx, ds_wall):
     comm = u.function_space.mesh.comm
     n_owned = compat.owned_size(u.function_space) // forms.N_FIELDS
     nodes = u.x.array.reshape(-1, forms.N_FIELDS)[:n_owned]
-    T = _tensor_from_columns(nodes)
+    T = tensor_from_columns(nodes)
     eig = np.linalg.eigvalsh(T).min(axis=1) if len(T) else np.array([np.inf])
-    L = _multiplier(material, T, nodes[:, 9]) if len(T) else np.array([np.inf])
+    L = multiplier(material, T, nodes[:, 9]) if len(T) else np.array([np.inf])
     eig_min = comm.allreduce(float(eig.min()), op=MPI.MIN)
     L_min = comm.allreduce(float(L.min()), op=MPI.MIN)
+    L_mean = (comm.allreduce(float(np.sum(L[np.isfinite(L)])), op=MPI.SUM)
+              / max(comm.allreduce(int(np.sum(np.isfinite(L))), op=MPI.SUM), 1))
     if eig_min <= 0:
         raise NotPhysicalError(f"fe: stress not positive definite (smallest eigenvalue {eig_min:.3g})")
     if L_min <= 0:
@@ -405,7 +154,7 @@ def _physical_check(material, u, dx, ds_wall):
     if scale > 0 and wrong > _FRICTION_TOL * scale:
         raise NotPhysicalError(
             f"fe: wall traction along the slip (relative {wrong / scale:.3g}): friction sign violated")
-    return {"min_stress_eigenvalue": eig_min, "min_L": L_min,
+    return {"min_stress_eigenvalue": eig_min, "min_L": L_min, "min_L_over_mean_L": L_min / L_mean,
             "friction_sign_violation": wrong / scale if scale > 0 else 0.0}
 
 
@@ -499,11 +248,58 @@ def _solve_with_continuation(attempts, mu_w, snes_type, continuation, guess, gue
     return True, reason
 
 
+# ---------------------------------------------------------------------------------
+# One mesh, then the adaptive loop
+# ---------------------------------------------------------------------------------
+def _solve_on_mesh(mesh_data, material, mu_w, gravity, degree, quadrature, settings, snes_type,
+                   continuation, fill_guess, close, guess_scale, jit_options):
+    """Newton (with continuation) on one mesh; ``u`` in the canonical velocity scale."""
+    import dolfinx
+
+    mesh = mesh_data.mesh
+    V = compat.function_space(mesh, compat.lagrange_element(mesh, degree, shape=(forms.N_FIELDS,)))
+    u = dolfinx.fem.Function(V, name="fields")
+    fill_guess(u)
+    if guess_scale != 1.0:
+        u.x.array.reshape(-1, forms.N_FIELDS)[:, 6:10] *= guess_scale
+    guess = u.x.array.copy()
+    problem = build_problem(u, mesh_data, material, gravity, mu_w, quadrature, jit_options)
+    attempts = _Attempts(problem, problem.mu_w, u, settings)
+    try:
+        ok, reason = _solve_with_continuation(attempts, mu_w, snes_type, continuation, guess, close)
+    finally:
+        problem.destroy()
+    if not ok:
+        raise ConvergenceError(
+            f"fe: Newton did not converge ({snes_reason(reason)}) after "
+            f"{len(attempts.path)} attempt(s) on {mesh_data.info.get('cells', '?')} cells; "
+            "check fe.petsc_options, or try fe.snes_type or a finer fe.mesh_size"
+            + ("" if continuation else " or fe.continuation = true"))
+    return u, problem, attempts
+
+
+def _normalise(u, mesh):
+    """Scale ``(v, Lhat)`` so that ``v3(0, 0) = -1``; returns the factor."""
+    alpha = _velocity_scale(u, mesh)
+    u.x.array.reshape(-1, forms.N_FIELDS)[:, 6:10] *= alpha  # homogeneous of degree 1 in (v, Lhat)
+    u.x.scatter_forward()
+    return alpha
+
+
+def _gathered_cells(mesh, indicator):
+    """Midpoints, sizes and indicators of all cells, on every rank."""
+    mid, h = adapt.cell_geometry(mesh)
+    comm = mesh.comm
+    return (np.concatenate(comm.allgather(mid)), np.concatenate(comm.allgather(h)),
+            np.concatenate(comm.allgather(indicator)))
+
+
 def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DEGREE,
              mesh_size=DEFAULT_MESH_SIZE, corner_size=None, wall_size=None, curvature_points=24,
              quadrature_degree=0, snes_type="newtonls", linear_solver="mumps", petsc_options="",
              rtol=1e-10, atol=1e-12, max_iterations=30, continuation=True, symmetry="none",
-             comm=None, jit_options=None):
+             target_error=None, max_dofs=DEFAULT_MAX_DOFS, estimate=True, wall_points=512,
+             guess_scale=1.0, comm=None, jit_options=None):
     """Solve the similarity equations by finite elements on the cross-section.
 
     Args:
@@ -513,16 +309,25 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
         mu_w: wall friction coefficient.
         gravity: unit vector ``rho g`` in the hopper frame (``scene.gravity()``).
         degree: Lagrange degree of the fields and of the geometry (1, 2, 3).
-        mesh_size, corner_size, wall_size, curvature_points: mesh options.
+        mesh_size, corner_size, wall_size, curvature_points: mesh options (the first
+            mesh of an adaptive run; ``mesh_size`` stays the largest edge length).
         quadrature_degree: 0 for the default ``2 degree + 2``.
         snes_type: ``"newtonls"`` or ``"newtontr"``.
         linear_solver: ``"mumps"`` or ``"iterative"``.
         petsc_options: PETSc options string passed through to this solve.
         rtol, atol, max_iterations: SNES tolerances.
-        continuation: try trust region and a friction path when Newton fails.
+        continuation: Gauss-Newton globalisation and a friction path when Newton fails.
         symmetry: ``"auto"``: solve on the smallest sector the outline's and gravity's
             mirror symmetry allow (:mod:`.symmetry`), results on the whole section;
             ``"none"``: the whole cross-section (the default here; scenes default to auto).
+        target_error: relative accuracy for ``P``, ``v`` and the peak wall stress; with
+            a value the mesh is adapted until the estimate meets it (needs ``estimate``);
+            ``None``: one mesh.
+        max_dofs: budget of an adaptive run.
+        estimate: compute ``info["accuracy"]`` (one P(k+1) solve per mesh).
+        wall_points: wall samples for the peak wall stress of the estimate.
+        guess_scale: multiplies the guess's velocity and multiplier (the result must
+            not change: tests of the guess invariance).
         comm: MPI communicator (default COMM_WORLD).
 
     Returns:
@@ -531,7 +336,6 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
     Raises:
         InputError, ConvergenceError, NotPhysicalError.
     """
-    import dolfinx
     from mpi4py import MPI
 
     from ..geometry.mesh import build_mesh
@@ -541,82 +345,142 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
     comm = MPI.COMM_WORLD if comm is None else comm
     degree, mesh_size, mu_w = int(degree), float(mesh_size), float(mu_w)
     gravity = _check_inputs(degree, mesh_size, mu_w, gravity)
+    if target_error is not None and not (0 < float(target_error) < 1):
+        raise InputError(f"fe.target_error = {target_error}: must lie in (0, 1)")
+    if target_error is not None and not estimate:
+        raise InputError("fe.target_error needs the error estimate (estimate = False given)")
     q = int(quadrature_degree) or 2 * degree + 2
     t_start = time.perf_counter()
     outline = domain if isinstance(domain, PlanarOutline) else outline_from_shape(domain)
     if np.linalg.norm(np.asarray(outline.axis, dtype=float)) > 1e-12 * outline.size:
         raise InputError("hopper: the outline's axis point must be the origin (0, 0)")
     reduction = choose_reduction(outline, gravity, symmetry)
-    progress.report(f"fe: meshing (P{degree}, h = {mesh_size:g}"
-                    + (", symmetry sector {:g}..{:g} deg".format(*np.degrees(reduction.sector))
-                       if reduction is not None else "") + ")")
-    mesh_data = build_mesh(outline, mesh_size=mesh_size, order=degree, corner_size=corner_size,
-                           wall_size=wall_size, comm=comm, curvature_points=curvature_points or None,
-                           sector=None if reduction is None else reduction.sector)
-    mesh_seconds = time.perf_counter() - t_start
-    mesh = mesh_data.mesh
-    progress.report(f"fe: {mesh_data.info.get('cells', '?')} cells in {mesh_seconds:.2f} s; "
-                    "compiling forms (first time per degree and law: tens of seconds)")
-
-    V = compat.function_space(mesh, compat.lagrange_element(mesh, degree, shape=(forms.N_FIELDS,)))
-    u = dolfinx.fem.Function(V, name="fields")
-    theta_g = _guess_cone(domain, outline)
-    radial = solve_radial(material, theta_g, mu_w)
-    _interpolate_radial(u, radial, material)
-    guess = u.x.array.copy()
-    dx, ds_wall, ds_cuts = _measures(mesh_data, q)
-    flux = forms.flux_functional(u, dx)
-    flux_target = compat.assemble_scalar(compat.form(flux, jit_options=jit_options), comm)
-
-    from petsc4py import PETSc
-
-    mu_constant = dolfinx.fem.Constant(mesh, PETSc.ScalarType(mu_w))
-    terms = forms.residual_terms(u, material, gravity, mu_constant, dx, ds_wall, ds_cuts)
-    problem = FluxConstrainedProblem(u, terms, flux, flux_target, forms.FIELDS.index("v3"),
-                                     jit_options=jit_options)
+    mesh_options = dict(order=degree, corner_size=corner_size, wall_size=wall_size, comm=comm,
+                        curvature_points=curvature_points or None,
+                        sector=None if reduction is None else reduction.sector)
     settings = dict(linear_solver=linear_solver, rtol=rtol, atol=atol,
                     max_iterations=max_iterations, petsc_options=petsc_options)
-    attempts = _Attempts(problem, mu_constant, u, settings)
-    try:
-        # a cone's guess is its radial solution: exact Newton converges from it directly
-        close = getattr(domain, "name", "") == "cone" or _is_axis_circle(outline)
-        ok, reason = _solve_with_continuation(attempts, mu_w, snes_type, continuation, guess, close)
-    finally:
-        problem.destroy()
-    if not ok:
-        raise ConvergenceError(
-            f"fe: Newton did not converge ({snes_reason(reason)}) after "
-            f"{len(attempts.path)} attempt(s); try fe.snes_type, a finer fe.mesh_size or "
-            "fe.continuation = true")
-    alpha = _velocity_scale(u, mesh)
-    arr = u.x.array.reshape(-1, forms.N_FIELDS)
-    arr[:, 6:10] *= alpha  # the equations are homogeneous of degree one in (v, Lhat)
-    checks = _physical_check(material, u, dx, ds_wall)
+
+    theta_g = _guess_cone(domain, outline)
+    radial = solve_radial(material, theta_g, mu_w)
+    fill_guess = lambda u: _interpolate_radial(u, radial, material)  # noqa: E731
+    # a cone's guess is its radial solution: exact Newton converges from it directly
+    close = getattr(domain, "name", "") == "cone" or _is_axis_circle(outline)
+    size_map, cycles, totals = None, [], {"mesh_seconds": 0.0, "compile_seconds": 0.0,
+                                          "assemble_seconds": 0.0, "solve_seconds": 0.0,
+                                          "estimate_seconds": 0.0}
+    iterations, history, path = 0, [], []
+    stop_reason = None
+    while True:
+        t_cycle = time.perf_counter()
+        progress.report(f"fe: meshing (P{degree}, h = {mesh_size:g}"
+                        + (", adapted" if size_map is not None else "")
+                        + (", symmetry sector {:g}..{:g} deg".format(*np.degrees(reduction.sector))
+                           if reduction is not None else "") + ")")
+        mesh_data = build_mesh(outline, mesh_size=mesh_size, size_map=size_map, **mesh_options)
+        mesh_seconds = time.perf_counter() - t_cycle
+        totals["mesh_seconds"] += mesh_seconds
+        mesh = mesh_data.mesh
+        progress.report(f"fe: {mesh_data.info.get('cells', '?')} cells in {mesh_seconds:.2f} s; "
+                        "compiling forms (first time per degree and law: tens of seconds)")
+        u, problem, attempts = _solve_on_mesh(mesh_data, material, mu_w, gravity, degree, q,
+                                              settings, snes_type, continuation, fill_guess,
+                                              close, guess_scale, jit_options)
+        for key in ("compile_seconds", "assemble_seconds", "solve_seconds"):
+            totals[key] += attempts.timings[key]
+        iterations += attempts.iterations
+        history += attempts.history
+        path += attempts.path if len(attempts.path) > 1 else []
+        dx, ds_wall, _ = problem.measures
+        flux_target = problem.flux_target
+        u_canonical = u.x.array.copy() if estimate else None
+        alpha = _normalise(u, mesh)
+        checks = _physical_check(material, u, dx, ds_wall)
+        dofs = int(u.function_space.dofmap.index_map.size_global * forms.N_FIELDS + 1)
+        solution = FESolution(material, u, mesh_data, outline, {}, reduction)
+        cycle = {"cells": int(mesh_data.info.get("cells", 0)), "dofs": dofs,
+                 "h_min": float(mesh_data.info.get("h_min", 0.0)),
+                 "newton_iterations": attempts.iterations}
+        accuracy = indicator = None
+        if estimate:
+            t_est = time.perf_counter()
+            progress.report(f"fe: error estimate (P{degree + 1} on the same mesh)")
+            u.x.array[:] = u_canonical
+            u1, est = enriched_solution(u, mesh_data, material, gravity, mu_w, settings, jit_options)
+            _normalise(u, mesh)
+            if not est["converged"]:
+                raise ConvergenceError(
+                    f"fe: the P{degree + 1} solve of the error estimate did not converge "
+                    f"({snes_reason(est['reason'])}): the P{degree} solution is not trustworthy; "
+                    "try a finer fe.mesh_size")
+            _normalise(u1, mesh)
+            enriched = FESolution(material, u1, mesh_data, outline, {}, reduction)
+            accuracy, indicator = accuracy_record(solution, enriched, mesh_data, outline,
+                                                  2 * (degree + 1) + 2, target_error, wall_points)
+            totals["compile_seconds"] += est["compile_seconds"]
+            totals["estimate_seconds"] += time.perf_counter() - t_est
+            cycle["estimate"] = {k: accuracy[k] for k in ("P", "v", "wall_max")}
+            progress.report("fe: estimated relative errors P {P:.2e}, v {v:.2e}, wall max "
+                            "{wall_max:.2e}".format(**accuracy))
+        cycle["seconds"] = time.perf_counter() - t_cycle
+        cycles.append(cycle)
+        if target_error is None or accuracy["resolved"]:
+            break
+        if len(cycles) >= _MAX_CYCLES:
+            stop_reason = f"{_MAX_CYCLES} adaptive cycles"
+            break
+        points, h, eta = _gathered_cells(mesh, indicator)
+        h_new = adapt.refined_sizes(eta, h, degree, float(target_error), mesh_size)
+        predicted = adapt.predicted_cells(h, h_new) * dofs / max(cycle["cells"], 1)
+        if predicted > max_dofs:
+            stop_reason = f"the next mesh would need about {predicted:.3g} dofs > fe.max_dofs = {max_dofs}"
+            break
+        size_map = adapt.size_map(points, h_new)
+        fill_guess, close = _transfer(solution), True
+
+    if accuracy is not None and not accuracy["resolved"]:
+        accuracy["stopped"] = stop_reason
+        if target_error is not None:
+            progress.warn(
+                f"fe: accuracy target {target_error:g} not met ({stop_reason}): estimated "
+                "relative errors P {P:.2e}, v {v:.2e}, wall max {wall_max:.2e}".format(**accuracy))
+    ratio = checks["min_L_over_mean_L"]
+    if ratio < NEAR_RIGID:
+        confirmed = accuracy is not None and accuracy["resolved"]
+        checks["near_rigid"] = {"min_L_over_mean_L": ratio, "confirmed_by_estimate": confirmed}
+        progress.warn(f"fe: a region of the section barely deforms: min L / mean L = {ratio:.2e}"
+                      " (near the mass-flow limit"
+                      + ("; confirmed by the error estimate)" if confirmed
+                         else "; not confirmed by the error estimate: treat with care)"))
     info = {
         "method": "fe",
         "degree": degree,
         "mesh_size": mesh_size,
         "quadrature_degree": q,
-        "dofs": int(V.dofmap.index_map.size_global * forms.N_FIELDS + 1),
-        "cells": int(mesh_data.info.get("cells", 0)),
+        "dofs": dofs,
+        "cells": cycle["cells"],
         "ranks": comm.size,
-        "newton_iterations": attempts.iterations,
-        "residual_history": attempts.history,
-        "continuation": attempts.path if len(attempts.path) > 1 else [],
+        "newton_iterations": iterations,
+        "residual_history": history,
+        "continuation": path,
         "guess_half_angle_deg": math.degrees(theta_g),
         "velocity_scale": alpha,
         # Q = -int v3 dX dY over the whole cross-section (the constraint: exact on the mesh)
         "flow_rate": -alpha * flux_target * (1 if reduction is None else reduction.order),
         "symmetry": None if reduction is None else {"sector": list(reduction.sector),
                                                      "order": reduction.order},
-        "mesh_seconds": mesh_seconds,
-        **attempts.timings,
+        **totals,
         "total_seconds": time.perf_counter() - t_start,
         "checks": checks,
         "snes_type": snes_type,
         "linear_solver": linear_solver,
+        "cycles": cycles,
     }
-    return FESolution(material, u, mesh_data, outline, info, reduction)
+    if accuracy is not None:
+        info["accuracy"] = accuracy
+        solution.error_indicator = indicator
+    solution.info.update(info)
+    return solution
 
 
 def solve_scene(scene):
@@ -632,4 +496,5 @@ def solve_scene(scene):
         quadrature_degree=opts["quadrature_degree"], snes_type=opts["snes_type"],
         linear_solver=opts["linear_solver"], petsc_options=opts["petsc_options"],
         rtol=opts["rtol"], atol=opts["atol"], max_iterations=opts["max_iterations"],
-        continuation=opts["continuation"], symmetry=opts["symmetry"])
+        continuation=opts["continuation"], symmetry=opts["symmetry"],
+        target_error=opts["target_error"] or None, max_dofs=opts["max_dofs"])

@@ -220,7 +220,7 @@ def _mesh_statistics(gmsh, order):
 
 
 def build_mesh(outline, mesh_size=0.05, order=2, corner_size=None, wall_size=None, comm=None,
-               sector=None, grading=0.3, curvature_points=None, verbose=False):
+               sector=None, grading=0.3, curvature_points=None, verbose=False, size_map=None):
     """Triangle mesh of the outline (or of its sector) with tagged wall facets.
 
     Args:
@@ -237,6 +237,9 @@ def build_mesh(outline, mesh_size=0.05, order=2, corner_size=None, wall_size=Non
             curvature per element (gmsh ``Mesh.MeshSizeFromCurvature``): resolves the
             rounded corners of the p-norm squares.
         verbose: let gmsh print.
+        size_map: optional ``f(X, Y) -> edge length`` (called on rank 0 by gmsh's size
+            callback, so adaptive sizes act on the exact geometry); the mesh follows the
+            smaller of it and the sizes above.
 
     Returns:
         :class:`MeshData`.
@@ -273,7 +276,7 @@ def build_mesh(outline, mesh_size=0.05, order=2, corner_size=None, wall_size=Non
             try:
                 gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", int(curvature_points or 0))
                 info = _build_model(gmsh, outline, axis, float(mesh_size), order, corner_size,
-                                    wall_size, sector, grading)
+                                    wall_size, sector, grading, size_map)
             except Exception as exc:  # noqa: BLE001 - re-raised below, after telling the others
                 error = exc
             comm.bcast(error, root=0)
@@ -322,7 +325,8 @@ def triangulate(outline, mesh_size=0.05, corner_size=None, wall_size=None, secto
     return xy, tri, info
 
 
-def _build_model(gmsh, outline, axis, mesh_size, order, corner_size, wall_size, sector, grading):
+def _build_model(gmsh, outline, axis, mesh_size, order, corner_size, wall_size, sector, grading,
+                 size_map=None):
     """Geometry, physical groups, size fields and the mesh in the current gmsh model."""
     size = outline.size
     t0 = time.perf_counter()
@@ -351,7 +355,16 @@ def _build_model(gmsh, outline, axis, mesh_size, order, corner_size, wall_size, 
     gmsh.option.setNumber("Mesh.MeshSizeMin", 0.0)
     _size_field(gmsh, mesh_size, wall, wall_size, corner_pts, corner_size, grading)
     gmsh.option.setNumber("Mesh.Algorithm", 6)
-    gmsh.model.mesh.generate(2)
+    if size_map is not None:
+        gmsh.option.setNumber("Mesh.MeshSizeExtendFromBoundary", 0)
+        gmsh.option.setNumber("Mesh.MeshSizeFromPoints", 0)
+        gmsh.model.mesh.setSizeCallback(
+            lambda dim, tag, x, y, z, lc: min(lc, float(size_map(x, y))))
+    try:
+        gmsh.model.mesh.generate(2)
+    finally:
+        if size_map is not None:
+            gmsh.model.mesh.removeSizeCallback()
     if order > 1:
         gmsh.model.mesh.setOrder(order)
     seconds = time.perf_counter() - t0

@@ -1,0 +1,74 @@
+"""Adaptive mesh sizes from the error indicator, for gmsh to remesh the exact geometry.
+
+Rule (equidistribution).  The indicator ``eta_K^2`` of :mod:`.estimate` sums relative
+squared errors, so the target is ``sum_K eta_K^2 <= target^2``.  With ``n`` cells the
+share of one cell is ``target^2 / n``; a cell's indicator behaves like ``h_K^(2 s)``
+with ``s = k + 1`` (an L2 error of order ``h^k`` over an area ``h^2``: the guaranteed
+least-squares rate, ``docs/equations.md``), so the size that meets its share is
+``h_K (target / (sqrt(n) eta_K))^(1/s)``, taken with a safety factor, limited to a
+refinement by 4 and a coarsening by 2 per cycle (the indicator is a model, not a
+law, far from its share) and never above the scene's ``mesh_size``.
+
+The new sizes live at the old cells' midpoints; gmsh asks for sizes at points of the
+exact outline and the interior through its size callback (:func:`size_map`), answered
+by the smallest size among the nearest old cells, so walls and corners are remeshed
+on the true curves (``fem_hopper.geometry.mesh``).
+"""
+
+import numpy as np
+
+from .. import compat
+
+__all__ = ["cell_geometry", "refined_sizes", "size_map", "predicted_cells"]
+
+_SAFETY = 0.7
+_MAX_REFINE = 4.0
+_MAX_COARSEN = 2.0
+
+
+def cell_geometry(mesh):
+    """Midpoints ``(n, 2)`` and longest vertex-edge lengths of the owned cells."""
+    n_owned = compat.owned_cells(mesh)
+    nodes = compat.cell_geometry_nodes(mesh)[:n_owned]
+    x = mesh.geometry.x[:, :2]
+    vert = x[nodes[:, :3]]
+    mid = vert.mean(axis=1)
+    edges = np.linalg.norm(vert - np.roll(vert, 1, axis=1), axis=2)
+    return mid, edges.max(axis=1)
+
+
+def refined_sizes(indicator, h, degree, target, max_size):
+    """New edge lengths at the old cells (see the module docstring).
+
+    Args:
+        indicator: ``eta_K^2`` per cell (all cells of the mesh, gathered).
+        h: the cells' edge lengths.
+        degree: polynomial degree ``k``.
+        target: relative accuracy asked for.
+        max_size: the largest edge length allowed.
+    """
+    eta = np.sqrt(np.maximum(np.asarray(indicator, dtype=float), 0.0))
+    share = _SAFETY * target / np.sqrt(len(eta))
+    factor = (share / np.maximum(eta, 1e-300)) ** (1.0 / (degree + 1))
+    factor = np.clip(factor, 1.0 / _MAX_REFINE, _MAX_COARSEN)
+    return np.minimum(h * factor, max_size)
+
+
+def predicted_cells(h_old, h_new):
+    """Cells of the remeshed domain: each old cell becomes ``(h_old/h_new)^2`` cells."""
+    return float(np.sum((np.asarray(h_old) / np.asarray(h_new)) ** 2))
+
+
+def size_map(points, sizes, neighbours=4):
+    """``f(X, Y) -> size``: the smallest new size among the nearest old cell midpoints."""
+    from scipy.spatial import cKDTree
+
+    tree = cKDTree(np.asarray(points, dtype=float))
+    sizes = np.asarray(sizes, dtype=float)
+    k = min(int(neighbours), len(sizes))
+
+    def f(X, Y):
+        _, idx = tree.query([X, Y], k=k)
+        return float(np.min(sizes[np.atleast_1d(idx)]))
+
+    return f

@@ -1,0 +1,152 @@
+"""A posteriori error estimate of a finite-element solution: the hierarchical P(k+1) solution.
+
+Estimator.  On the same mesh (same curved geometry), the P_k solution ``u_k`` is
+interpolated into the blocked P_(k+1) space and the discrete problem of
+:func:`fem_hopper.fem.problem.build_problem` is solved there by Newton from it.  Since
+``u_k`` is already close, Newton converges in a few steps (quadratically: after one
+step the P_(k+1) solve is accurate to ``O(|u_k - u_(k+1)|^2)``).  The estimates are
+
+* ``e_P = |P_k - P_(k+1)|_L2 / |P_(k+1)|_L2`` and ``e_v`` likewise for the velocity
+  (both fields normalised by their own ``v3(0, 0) = -1``, as results are reported);
+* ``e_w = |max s_N,k - max s_N,(k+1)| / max s_N,(k+1)``, the peak wall normal stress on
+  the same wall samples as the results;
+* per cell ``eta_K^2 = |P_k - P_(k+1)|^2_K / |P_(k+1)|^2 + |v_k - v_(k+1)|^2_K /
+  |v_(k+1)|^2 + |s_N,k - s_N,(k+1)|^2_(dK on the wall) / |s_N,(k+1)|^2_wall``, the
+  indicator that drives adaptive refinement (:mod:`.adapt`).
+
+Why it is honest: with ``e_k`` the true error, ``|u_k - u_(k+1)|`` lies between
+``e_k - e_(k+1)`` and ``e_k + e_(k+1)``, so the effectivity is within ``1 -/+ r`` of one
+where ``r = e_(k+1)/e_k`` (saturation: the richer space is clearly better).  On smooth
+solutions ``r`` is well below 1 (one more order per step of ``h``); it approaches 1
+only where both spaces are limited by the same singularity (a re-entrant corner), which
+is where the adaptive loop refines until it no longer matters.  Tests measure the
+effectivity on cones against the exact radial solution (``tests/test_fe_accuracy.py``).
+Geometry errors (curved walls approximated to degree ``k``) are shared by both
+solutions and not seen: they are of higher order than the field errors.
+"""
+
+import time
+
+import numpy as np
+import ufl
+
+from .. import compat, post
+from . import forms
+from .problem import build_problem
+
+__all__ = ["ESTIMATOR", "enriched_solution", "accuracy_record"]
+
+ESTIMATOR = "hierarchical P(k+1) solution on the same mesh"
+_ENRICHED_STEPS = 6
+
+
+def enriched_solution(u_k, mesh_data, material, gravity, mu_w, settings, jit_options=None):
+    """Solve the same discrete problem in P_(k+1) from ``u_k`` (canonical scale).
+
+    Returns:
+        ``(u1, info)``: the P_(k+1) Function and ``{"newton_iterations", "seconds",
+        "converged", "compile_seconds"}``.
+    """
+    import dolfinx
+
+    t0 = time.perf_counter()
+    mesh = mesh_data.mesh
+    k = compat.element_degree(u_k.function_space)
+    V1 = compat.function_space(mesh, compat.lagrange_element(mesh, k + 1, shape=(forms.N_FIELDS,)))
+    u1 = dolfinx.fem.Function(V1, name="fields_enriched")
+    u1.interpolate(u_k)
+    u1.x.scatter_forward()
+    problem = build_problem(u1, mesh_data, material, gravity, mu_w, 2 * (k + 1) + 2, jit_options)
+    try:
+        problem.setup(snes_type="newtonls", linear_solver=settings["linear_solver"],
+                      rtol=settings["rtol"], atol=settings["atol"], max_iterations=_ENRICHED_STEPS,
+                      petsc_options=settings["petsc_options"])
+        ok, reason, its, _ = problem.solve()
+        compile_seconds = problem.timings["compile_seconds"]
+    finally:
+        problem.destroy()
+    finite = bool(np.all(np.isfinite(u1.x.array)))
+    # an unfinished Newton (reason -5) from so close a start is still far more accurate
+    # than the estimate needs; anything else means the richer problem failed
+    converged = finite and (ok or reason == -5)
+    return u1, {"newton_iterations": int(its), "converged": converged, "reason": int(reason),
+                "seconds": time.perf_counter() - t0, "compile_seconds": compile_seconds}
+
+
+def _l2_pair(a, b, dx, comm):
+    """``(|a - b|^2, |b|^2)`` integrated over ``dx`` (scalars or vectors)."""
+    diff = compat.assemble_scalar(compat.form(ufl.inner(a - b, a - b) * dx), comm)
+    ref = compat.assemble_scalar(compat.form(ufl.inner(b, b) * dx), comm)
+    return diff, ref
+
+
+def _mean_stress(u):
+    return (u[0] + u[3] + u[5]) / 3
+
+
+def _velocity(u):
+    return ufl.as_vector([u[6], u[7], u[8]])
+
+
+def accuracy_record(solution_k, solution_1, mesh_data, boundary, quadrature_degree,
+                    target=None, wall_points=512):
+    """Estimates and the per-cell indicator from the P_k and P_(k+1) solutions.
+
+    Both solutions are :class:`~fem_hopper.fem.solution.FESolution` objects normalised
+    to ``v3(0, 0) = -1`` on the same mesh.
+
+    Args:
+        boundary: the outline (or shape) whose wall is sampled for the peak ``s_N``.
+        target: the accuracy asked for (``resolved`` is ``max(e) <= target``).
+
+    Returns:
+        ``(record, indicator)``: the ``accuracy`` record of ``summary.json`` and the
+        numpy array of ``eta_K^2`` on the owned cells.
+    """
+    mesh = mesh_data.mesh
+    comm = mesh.comm
+    uk, u1 = solution_k.u, solution_1.u
+    md = {"quadrature_degree": int(quadrature_degree)}
+    dx = ufl.Measure("dx", domain=mesh, metadata=md)
+    ds = ufl.Measure("ds", domain=mesh, subdomain_data=mesh_data.facet_tags, metadata=md)
+    ds_wall = ds(mesh_data.wall_tag)
+    dP, nP = _l2_pair(_mean_stress(uk), _mean_stress(u1), dx, comm)
+    dv, nv = _l2_pair(_velocity(uk), _velocity(u1), dx, comm)
+    x = ufl.SpatialCoordinate(mesh)
+    n = ufl.FacetNormal(mesh)
+    sN_k = forms.wall_traction(forms.stress_tensor(uk), _velocity(uk), x, n)[1]
+    sN_1 = forms.wall_traction(forms.stress_tensor(u1), _velocity(u1), x, n)[1]
+    dw, nw = _l2_pair(sN_k, sN_1, ds_wall, comm)
+
+    w_k = post.sample_wall(solution_k, boundary, n=wall_points)["normal_stress"]
+    w_1 = post.sample_wall(solution_1, boundary, n=wall_points)["normal_stress"]
+    peak_k, peak_1 = float(np.max(w_k)), float(np.max(w_1))
+
+    DG0 = compat.function_space(mesh, compat.dg0_element(mesh))
+    w = ufl.TestFunction(DG0)
+    eta = (ufl.inner(_mean_stress(uk) - _mean_stress(u1), _mean_stress(uk) - _mean_stress(u1)) / nP
+           + ufl.inner(_velocity(uk) - _velocity(u1), _velocity(uk) - _velocity(u1)) / nv) * w * dx
+    eta = eta + (sN_k - sN_1) ** 2 / nw * w * ds_wall
+    eta = compat.form(eta)
+    vec = compat.assemble_vector(compat.create_vector(eta), eta)
+    n_owned = compat.owned_cells(mesh)
+    owned_dofs = compat.owned_size(DG0)
+    with vec.localForm() as local:  # owned and ghost entries, in the local dof numbering
+        values = local.getArray(readonly=True).copy()
+    vec.destroy()
+    dofs = compat.dofmap_array(DG0)[:n_owned, 0]
+    if np.any(dofs >= owned_dofs):  # an owned cell's value lives on its owner's entry
+        raise RuntimeError("DG0 dof of an owned cell is a ghost")
+    indicator = values[dofs]
+
+    record = {
+        "P": float(np.sqrt(dP / nP)),
+        "v": float(np.sqrt(dv / nv)),
+        "wall_max": abs(peak_k - peak_1) / abs(peak_1),
+        "wall_l2": float(np.sqrt(dw / nw)),
+        "method": ESTIMATOR,
+        "target": target,
+    }
+    worst = max(record["P"], record["v"], record["wall_max"])
+    record["resolved"] = bool(target is None or worst <= target)
+    return record, indicator

@@ -1,0 +1,257 @@
+"""The finite-element result: point evaluation, symmetry unfolding, output points.
+
+:class:`FESolution` is the common :class:`~fem_hopper.solution.Solution` interface over
+the blocked dolfinx Function of the ten fields.
+
+Evaluation (:meth:`FESolution.evaluate`): points in no cell but within a quarter of the
+smallest cell of the curved mesh are evaluated in their nearest cell; the output mesh
+(:meth:`FESolution.output_points`) splits each P_k cell into ``k^2`` linear triangles.
+With a symmetry reduction the sector's solution is mapped onto the whole section.
+"""
+
+import numpy as np
+
+from .. import compat
+from ..errors import InputError
+from ..solution import Solution
+from . import forms
+
+__all__ = ["FESolution", "SNAP_FRACTION", "tensor_from_columns", "multiplier", "columns_from_fields"]
+
+_T_PAIRS = ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))
+SNAP_FRACTION = 0.25  # of the smallest cell: evaluation tolerance outside the curved mesh
+
+
+# ---------------------------------------------------------------------------------
+# Fields on the nodes <-> Cartesian T, v, L
+# ---------------------------------------------------------------------------------
+def tensor_from_columns(cols):
+    """``(n, 10)`` node values -> ``(n, 3, 3)`` stresses."""
+    T = np.empty(cols.shape[:-1] + (3, 3))
+    for c, (i, j) in enumerate(_T_PAIRS):
+        T[..., i, j] = T[..., j, i] = cols[..., c]
+    return T
+
+
+def multiplier(material, T, Lhat):
+    """True multiplier ``L = Lhat c(T) / P^a`` (see :func:`forms.multiplier_factor`)."""
+    factor, a = forms.multiplier_factor(material)
+    nested = [[T[..., i, j] for j in range(3)] for i in range(3)]
+    P = np.trace(T, axis1=-2, axis2=-1) / 3.0
+    return Lhat * np.asarray(factor(nested), dtype=float) / P**a
+
+
+def columns_from_fields(material, T, v, L):
+    """Inverse of the above: ``(10, n)`` interpolation values."""
+    out = np.empty((forms.N_FIELDS, T.shape[0]))
+    for c, (i, j) in enumerate(_T_PAIRS):
+        out[c] = T[:, i, j]
+    out[6:9] = v.T
+    factor, a = forms.multiplier_factor(material)
+    nested = [[T[:, i, j] for j in range(3)] for i in range(3)]
+    P = np.trace(T, axis1=-2, axis2=-1) / 3.0
+    out[9] = L * P**a / np.asarray(factor(nested), dtype=float)
+    return out
+
+
+# ---------------------------------------------------------------------------------
+# The result
+# ---------------------------------------------------------------------------------
+class FESolution(Solution):
+    """The finite-element solution on the mesh of the cross-section.
+
+    Attributes:
+        mesh: the dolfinx mesh (geometry of degree ``degree``).
+        facet_tags, wall_tag: wall facets.
+        u: the blocked Function of the ten fields (velocity already normalised).
+        outline: the planar outline that was meshed.
+    """
+
+    method = "fe"
+
+    def __init__(self, material, u, mesh_data, outline, info, reduction=None):
+        super().__init__(material, info)
+        self.reduction = reduction
+        self.u = u
+        self.mesh = mesh_data.mesh
+        self.facet_tags = mesh_data.facet_tags
+        self.wall_tag = mesh_data.wall_tag
+        self.outline = outline
+        self._tree = compat.bounding_box_tree(self.mesh)
+        # points this close to the mesh are evaluated in their nearest cell
+        self._h_min = float(mesh_data.info.get("h_min", 0.0))
+        self.snap_tolerance = SNAP_FRACTION * self._h_min
+
+    @property
+    def comm(self):
+        return self.mesh.comm
+
+    def evaluate(self, X, Y):
+        """Fields at points of the plane; collective: call on every rank with the same points.
+
+        With a symmetry reduction (``reduction``) a point is first mapped into the
+        solved sector, ``x_s = M x``, and the fields there are mapped back:
+        ``T(x) = M^T T(x_s) M``, ``v(x) = M^T v(x_s)``.
+        """
+        if self.reduction is None:
+            return self._evaluate_mesh(X, Y)
+        X, Y = np.broadcast_arrays(np.asarray(X, dtype=float), np.asarray(Y, dtype=float))
+        shape = X.shape
+        Xs, Ys, M = self.reduction.to_sector(X, Y)
+        f = self._evaluate_mesh(Xs, Ys)
+        T = np.einsum("nji,njk,nkl->nil", M, f["T"], M)
+        v = np.einsum("nji,nj->ni", M, f["v"])
+        return {"T": T.reshape(shape + (3, 3)), "v": v.reshape(shape + (3,)), "L": f["L"].reshape(shape)}
+
+    def _evaluate_mesh(self, X, Y):
+        """Fields at points of the meshed domain (the sector when reduced); collective.
+
+        Raises:
+            InputError: a point farther than :attr:`snap_tolerance` from the mesh.
+        """
+        X, Y = np.broadcast_arrays(np.asarray(X, dtype=float), np.asarray(Y, dtype=float))
+        shape = X.shape
+        values = self.nodal_columns(np.column_stack([X.ravel(), Y.ravel()]))
+        T = tensor_from_columns(values)
+        return {
+            "T": T.reshape(shape + (3, 3)),
+            "v": values[:, 6:9].reshape(shape + (3,)),
+            "L": multiplier(self.material, T, values[:, 9]).reshape(shape),
+        }
+
+    def nodal_columns(self, points, tolerance=None):
+        """The ten unknowns ``(T11 .. T33, v1, v2, v3, Lhat)`` at points ``(n, 2)`` of the
+        meshed domain; collective (every rank passes the same points, gets all values).
+
+        Each rank evaluates the points in the cells it owns; the results are summed
+        over ranks.  A point in no cell but within ``tolerance`` (default
+        :attr:`snap_tolerance`; ``numpy.inf`` to accept every point, as when moving a
+        solution to another mesh of the same outline) is evaluated in its closest
+        cell, i.e. that cell's polynomial is extrapolated; exactly one rank (the
+        closest, lowest rank on ties) does it.
+
+        Raises:
+            InputError: a point farther than ``tolerance`` from the mesh.
+        """
+        from mpi4py import MPI
+
+        tolerance = self.snap_tolerance if tolerance is None else tolerance
+        points = np.asarray(points, dtype=float).reshape(-1, 2)
+        pts = np.zeros((len(points), 3))
+        pts[:, :2] = points
+        cells = compat.owned_colliding_cells(self.mesh, self._tree, pts)
+        found = cells >= 0
+        count = self.comm.allreduce(found.astype(np.int64), op=MPI.SUM)
+        missing = np.flatnonzero(count == 0)
+        if len(missing):
+            near, dist = compat.nearest_owned_cells(self.mesh, pts[missing])
+            # element-wise minima need the buffer interface (pickled MIN compares arrays)
+            dist = np.ascontiguousarray(dist, dtype=np.float64)
+            best = np.empty_like(dist)
+            self.comm.Allreduce(dist, best, op=MPI.MIN)
+            if np.any(best > tolerance):
+                bad = missing[int(np.argmax(best > tolerance))]
+                raise InputError(
+                    f"output.probes: point (X, Y) = ({pts[bad, 0]:.6g}, {pts[bad, 1]:.6g}) lies "
+                    f"outside the meshed cross-section (distance {best.max():.3g} > "
+                    f"{tolerance:.3g})")
+            mine = np.where(dist == best, self.comm.rank, self.comm.size).astype(np.int64)
+            owner = np.empty_like(mine)
+            self.comm.Allreduce(mine, owner, op=MPI.MIN)
+            chosen = owner == self.comm.rank
+            cells[missing[chosen]] = near[chosen]
+            found[missing[chosen]] = True
+            count[missing] = 1
+        values = np.zeros((len(pts), forms.N_FIELDS))
+        if found.any():
+            values[found] = compat.eval_function(self.u, pts[found], cells[found])
+        values = self.comm.allreduce(values, op=MPI.SUM)
+        return values / count[:, None]
+
+    def output_points(self):
+        """Mesh nodes and a linear sub-triangulation for field output (collective).
+
+        Each P_k cell is split into ``k^2`` linear triangles through its geometry nodes
+        (the nodes are matched to the reference lattice ``(i/k, j/k)`` by the affine
+        map of the cell's vertices, so no node ordering is assumed), so P3 fields are
+        shown faithfully.  Gathered to rank 0 and broadcast, so every rank returns the
+        same arrays and the following collective :meth:`evaluate` sees the same points.
+
+        With a symmetry reduction the sector's triangulation is copied by every group
+        element onto the whole cross-section (nodes on the cuts merged).
+
+        Returns:
+            ``(X, Y, triangles)``: node coordinates and ``(n, 3)`` vertex indices.
+        """
+        X, Y, tri = self._mesh_output_points()
+        if self.reduction is None:
+            return X, Y, tri
+        pts = np.column_stack([X, Y, np.zeros_like(X)])
+        images = np.concatenate([pts @ E.T for E in self.reduction.elements])
+        tris = np.concatenate([tri + j * len(X) for j in range(self.reduction.order)])
+        scale = max(float(np.abs(pts).max()), 1e-300)
+        key = np.round(images[:, :2] / scale * 1e10).astype(np.int64)
+        _, first, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
+        inverse = inverse.ravel()
+        return images[first, 0].copy(), images[first, 1].copy(), inverse[tris]
+
+    def _mesh_output_points(self):
+        nodes = compat.cell_geometry_nodes(self.mesh)[: compat.owned_cells(self.mesh)]
+        k = compat.element_degree(self.u.function_space)
+        x = self.mesh.geometry.x[:, :2]
+        gid = np.asarray(self.mesh.geometry.input_global_indices, dtype=np.int64)
+        tri = _sub_triangles(x, nodes, k)
+        used = np.unique(tri) if len(tri) else np.zeros(0, dtype=np.int64)
+        parts = self.comm.gather((gid[used], x[used], gid[tri]), root=0)
+        if self.comm.rank == 0:
+            ids = np.concatenate([p[0] for p in parts])
+            xy = np.concatenate([p[1] for p in parts])
+            glob_tri = np.concatenate([p[2].reshape(-1, 3) for p in parts])
+            uniq, first = np.unique(ids, return_index=True)
+            tri_out = np.searchsorted(uniq, glob_tri)
+            out = (xy[first, 0].copy(), xy[first, 1].copy(), tri_out.astype(np.int64))
+        else:
+            out = None
+        return self.comm.bcast(out, root=0)
+
+
+def _sub_triangles(x, cell_nodes, k):
+    """``k^2`` linear triangles per P_k cell, in local geometry-node indices.
+
+    The first three geometry nodes of a cell are its vertices (every dolfinx
+    version); the others are placed on the lattice ``(i, j) / k`` through the
+    inverse affine map of the vertex triangle and rounded.  A cell whose nodes do not
+    map one-to-one (a badly curved cell) falls back to its vertex triangle.
+    """
+    n_cells = len(cell_nodes)
+    if n_cells == 0:
+        return np.zeros((0, 3), dtype=np.int64)
+    if k == 1 or cell_nodes.shape[1] == 3:
+        return cell_nodes[:, :3].astype(np.int64)
+    lattice = {}
+    for i in range(k + 1):
+        for j in range(k + 1 - i):
+            lattice[(i, j)] = len(lattice)
+    local = []
+    for i in range(k):
+        for j in range(k - i):
+            local.append((lattice[(i, j)], lattice[(i + 1, j)], lattice[(i, j + 1)]))
+            if i + j < k - 1:
+                local.append((lattice[(i + 1, j)], lattice[(i + 1, j + 1)], lattice[(i, j + 1)]))
+    local = np.array(local)
+    p = x[cell_nodes]  # (n, m, 2)
+    A = np.stack([p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]], axis=-1)  # columns: edge vectors
+    xi = np.linalg.solve(A[:, None, :, :], (p - p[:, :1])[..., None])[..., 0] * k
+    ij = np.rint(xi).astype(np.int64)
+    code = ij[..., 0] * (k + 1) + ij[..., 1]
+    valid = np.all(np.all(ij >= 0, axis=-1) & (ij.sum(axis=-1) <= k), axis=1)
+    codes = np.array([i * (k + 1) + j for (i, j) in lattice])
+    order = np.full((n_cells, len(lattice)), -1, dtype=np.int64)
+    for slot, c in enumerate(codes):
+        hit = code == c
+        ok = hit.sum(axis=1) == 1
+        valid &= ok
+        order[ok, slot] = cell_nodes[ok][hit[ok]]
+    out = [order[valid][:, local].reshape(-1, 3)]
+    out.append(cell_nodes[~valid, :3])
+    return np.concatenate(out).astype(np.int64)
