@@ -183,6 +183,13 @@ EOF
 fi
 $SUDO cp -L /etc/resolv.conf "$ROOT/etc/resolv.conf"
 [ -f /etc/hosts ] && $SUDO cp -L /etc/hosts "$ROOT/etc/hosts"
+# The host's locally added certificate authorities (a TLS-inspecting proxy in front of
+# PyPI, say): without them pip inside the root fails certificate verification.
+if compgen -G "/usr/local/share/ca-certificates/*.crt" >/dev/null; then
+  $SUDO mkdir -p "$ROOT/usr/local/share/ca-certificates"
+  $SUDO cp -L /usr/local/share/ca-certificates/*.crt "$ROOT/usr/local/share/ca-certificates/"
+  $SUDO chroot "$ROOT" /usr/sbin/update-ca-certificates >/dev/null
+fi
 phase_end
 
 # ---------------------------------------------------------------- 3. clone and mounts
@@ -210,10 +217,14 @@ phase_end
 in_root() {  # in_root COMMAND...: run a bash command in the clone inside the root
   $SUDO chroot "$ROOT" /usr/bin/env -i HOME=/root LANG=C.UTF-8 TERM=dumb \
     PATH=/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin \
-    DEBIAN_FRONTEND=noninteractive PYTEST_ARGS="$PYTEST_ARGS" "${EXTRA_ENV[@]}" \
+    DEBIAN_FRONTEND=noninteractive PYTEST_ARGS="$PYTEST_ARGS" "${PROXY_ENV[@]}" "${EXTRA_ENV[@]}" \
     /bin/bash -c "cd $CHROOT_SRC && $*"
 }
 EXTRA_ENV=()
+PROXY_ENV=()  # the host's proxy settings, if any, for apt-get and pip inside
+for v in http_proxy https_proxy no_proxy HTTP_PROXY HTTPS_PROXY NO_PROXY; do
+  [ -n "${!v:-}" ] && PROXY_ENV+=("$v=${!v}")
+done
 
 # ---------------------------------------------------------------- 4. make setup, make test
 phase_start "make setup (Debian packages, .venv) inside the root"; PHASES+=("$PHASE")
