@@ -2,7 +2,7 @@
 # # Flow in a square and in an oblong hopper: the paper's Figs. 3 and 5
 #
 # Solves the similarity equations (paper eqs. 20-39, in the planar form of
-# `equations.md`) on the cross-section of a pyramidal hopper, for von Mises and
+# `docs/equations.md`) on the cross-section of a pyramidal hopper, for von Mises and
 # Matsuoka-Nakai (delta = 30 deg, wall friction mu_w = 0.3):
 # * `--hopper square` (Fig. 3): the "square" `C(phi) = theta_w / (|cos phi|^p +
 #   |sin phi|^p)^(1/p)`, p = 20, theta_w = 30 deg (scene demos/square_mn.toml);

@@ -1,4 +1,4 @@
-"""The ``fem-hopper`` command line (see ``contract.md``).
+"""The ``fem-hopper`` command line (see ``docs/formats.md``).
 
 Sub-commands:
 
@@ -104,7 +104,7 @@ def build_parser():
         epilog=_scene_keys_help(),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    run.add_argument("scene", metavar="SCENE.toml", help="scene file (see contract.md)")
+    run.add_argument("scene", metavar="SCENE.toml", help="scene file (see docs/formats.md)")
     run.add_argument("--out", required=True, metavar="DIR", help="results folder")
     run.add_argument("--method", choices=("auto", "radial", "spectral", "fe"),
                      help="override solver.method")

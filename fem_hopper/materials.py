@@ -6,7 +6,7 @@ float, a complex number (complex-step derivatives), a numpy array (the laws then
 pointwise, with broadcasting) or a UFL expression (the FE forms).  Every solver in the
 package calls these functions, so there is exactly one definition of the physics.
 
-Conventions (``equations.md``): stress is compression-positive, the strain rate is
+Conventions (``docs/equations.md``): stress is compression-positive, the strain rate is
 ``V = -(grad v + grad v^T)/2`` and the flow rule reads ``V = lambda A(T)`` with
 
 * von Mises:        ``A(T) = dev T``,        yield ``|dev T|^2 = 2 s^2 (tr T/3)^2``;

@@ -8,7 +8,7 @@ radial, spectral and FE results are post-processed by the same code:
   flow lacks (paper Fig. 3/5, row 3);
 * the stream function of the secondary circulation: on the plane the ray velocity
   ``w = (v1 - X v3, v2 - Y v3)`` is divergence free, ``w = (d psi/dY, -d psi/dX)`` and
-  ``psi = 0`` on the wall (``equations.md``); we integrate ``d psi / d rho =
+  ``psi = 0`` on the wall (``docs/equations.md``); we integrate ``d psi / d rho =
   w1 sin(phi) - w2 cos(phi)`` inward along rays from the wall;
 * wall normal stress ``s_N = N . T N`` with the interior unit normal
   ``N = -N~/|N~|``, ``N~ = (nX, nY, -(X nX + Y nY))`` (paper Fig. 4);

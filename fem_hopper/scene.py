@@ -1,6 +1,6 @@
 """Scene files: schema, defaults, validation and ``--set`` overrides.
 
-A scene is a TOML file of tables (see ``contract.md``).  :func:`load_scene` returns a
+A scene is a TOML file of tables (see ``docs/formats.md``).  :func:`load_scene` returns a
 :class:`Scene` whose ``data`` is the *resolved* scene (every key present, defaults
 filled in), the dict written back into ``summary.json``.  Unknown tables or keys and
 impossible values raise :class:`~fem_hopper.errors.InputError` naming the key.
