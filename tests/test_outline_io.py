@@ -8,12 +8,7 @@ import numpy as np
 import pytest
 
 from fem_hopper.errors import InputError
-from fem_hopper.geometry.cad import (
-    _svg_path_pieces,
-    outline_from_table,
-    read_drawing,
-    read_outline,
-)
+from fem_hopper.geometry.cad import outline_from_table, read_drawing, read_outline
 from fem_hopper.geometry.outline import PlanarOutline, outline_from_shape
 from fem_hopper.geometry.shapes import Cone
 
@@ -189,16 +184,20 @@ def test_scene_table(tmp_path):
 
 
 # ---- readers in detail --------------------------------------------------------------------
-def test_svg_arcs_and_compact_flags():
-    # half disc of radius 5 (flags glued, relative commands), mirrored y
-    pieces = _svg_path_pieces("m-5,0 h10 a5,5 0 01-10,0 z")
-    o = PlanarOutline(pieces, axis=(0.0, -1.0))
+def _svg_path(tmp_path, d, name="p.svg"):
+    """An SVG file holding one path ``d``, in user units (no width/height)."""
+    return _txt(tmp_path, name, f'<svg xmlns="http://www.w3.org/2000/svg"><path d="{d}"/></svg>')
+
+
+def test_svg_arcs_and_compact_flags(tmp_path):
+    # half disc of radius 5 (flags glued, relative commands)
+    o, _ = read_drawing(_svg_path(tmp_path, "m-5,0 h10 a5,5 0 01-10,0 z"), "m")
     assert [p.kind for p in o.pieces].count("arc") == 1
     assert o.area() == pytest.approx(math.pi * 25 / 2, rel=1e-14)
     # parabola over [0, 10] of height 5 (area 2/3 * 10 * 5) closed by a cubic below the axis
     # (Green's formula on the Bernstein polynomials: 18)
-    quad = _svg_path_pieces("M0,0 Q 5,10 10,0 C 10,-3 0,-3 0,0 Z")
-    assert PlanarOutline(quad).area() == pytest.approx(100 / 3 + 18, rel=1e-12)
+    quad, _ = read_drawing(_svg_path(tmp_path, "M0,0 Q 5,10 10,0 C 10,-3 0,-3 0,0 Z"), "m")
+    assert quad.area() == pytest.approx(100 / 3 + 18, rel=1e-12)
 
 
 def test_dxf_spline_is_exact(tmp_path):
@@ -275,7 +274,7 @@ SQ = [(-200, -200), (200, -200), (200, 200), (-200, 200)]
     ("height-missing", "height missing"),
     ("too-wide", "wall half-angle reaches"),
     ("axis-outside", "axis point .* not strictly inside"),
-    ("svg-transform", "transform"),
+    ("svg-no-moveto", "does not start with a moveto"),
     ("step-garbage", "OpenCASCADE could not read|holds no shapes"),
     ("empty-layer", "no lines, arcs"),
 ])
@@ -315,9 +314,8 @@ def test_bad_files(tmp_path, case, match):
         path, kw = example("square.csv"), {"units": "mm", "height": 30}
     elif case == "axis-outside":
         path, kw = example("square.csv"), {"units": "mm", "height": 500, "apex": (300, 0)}
-    elif case == "svg-transform":
-        path = _txt(tmp_path, "t.svg", '<svg xmlns="http://www.w3.org/2000/svg"><g transform='
-                    '"scale(2)"><path d="M0,0 L1,0 L0,1 Z"/></g></svg>')
+    elif case == "svg-no-moveto":
+        path = _svg_path(tmp_path, "S 200,200 200,0 L -200,0 Z")
     elif case == "step-garbage":
         path = _txt(tmp_path, "bad.step", "ISO-10303-21;\nnonsense\n")
     elif case == "empty-layer":

@@ -10,23 +10,9 @@ import math
 
 import numpy as np
 
-from .outline import PlanarOutline
+from .outline import PlanarOutline, is_star_shaped
 
-__all__ = ["describe_outline", "is_star_shaped"]
-
-
-def is_star_shaped(outline, n=4000):
-    """Whether every ray from the axis point meets the wall once (``theta < C(phi)`` form).
-
-    The spectral method needs this; the planar FE method does not.
-    """
-    t = np.linspace(0.0, 1.0, max(8, n // len(outline.pieces)), endpoint=False)
-    ax = np.asarray(outline.axis)
-    for p in outline.pieces:
-        r, d = p.point(t) - ax, p.tangent(t)
-        if np.min(r[:, 0] * d[:, 1] - r[:, 1] * d[:, 0]) <= 0.0:
-            return False
-    return True
+__all__ = ["describe_outline"]
 
 
 def describe_outline(source, png_path=None, mesh_size=None, corner_size=None, units=None,

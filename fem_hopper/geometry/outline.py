@@ -2,369 +2,54 @@
 
 The planar (gnomonic) formulation solves on the hopper's horizontal cross-section at
 unit height above the apex: flat walls are straight edges, circular walls are arcs,
-anything else is a B-spline.  A :class:`PlanarOutline` is one closed simple curve,
-counter-clockwise, made of :class:`Line`, :class:`Arc` and :class:`Spline` pieces; it
-knows its area, corners and wall half-angles and validates itself.  The gmsh mesher
-(:mod:`fem_hopper.geometry.mesh`) turns every piece into the *same* curve in
-OpenCASCADE (splines are handed over as explicit B-splines, knots and poles, so the
-curve evaluated here is the curve gmsh meshes).
+anything else is a B-spline (the pieces, :mod:`fem_hopper.geometry.pieces`).  A
+:class:`PlanarOutline` is one closed simple curve, counter-clockwise; it knows its
+area, corners and wall half-angles and validates itself.  :func:`chain_pieces` makes
+one from the unordered pieces a CAD reader finds; :func:`outline_from_shape` from an
+analytic shape.  The gmsh mesher (:mod:`fem_hopper.geometry.mesh`) turns every piece
+into the *same* curve in OpenCASCADE.
+
+Conventions: a full circle is the arc from ``-pi`` to ``pi`` whatever built it (arcs
+of one circle that close it are merged into that arc); a corner is a junction where
+the tangent turns by at least :data:`CORNER_TURN_DEG`.
 
 No gmsh or dolfinx here: this module is cheap to import.
 """
 
 import math
 from dataclasses import dataclass, field
-from functools import cached_property
 
 import numpy as np
 
 from ..errors import InputError
+from .pieces import Arc, Line, Spline, diameter, fmt_point, full_circle
 
 __all__ = [
     "Line",
     "Arc",
     "Spline",
     "PlanarOutline",
+    "chain_pieces",
+    "is_star_shaped",
     "outline_from_shape",
     "polygon_outline",
     "spline_outline",
+    "CORNER_TURN_DEG",
     "MAX_HALF_ANGLE_DEG",
 ]
 
 MAX_HALF_ANGLE_DEG = 80.0
-_GAUSS_X, _GAUSS_W = np.polynomial.legendre.leggauss(6)
-
-
-def _as_point(p):
-    p = np.asarray(p, dtype=float).reshape(-1)
-    if p.size != 2 or not np.all(np.isfinite(p)):
-        raise InputError(f"outline: point {p!r} is not a finite (X, Y) pair")
-    return p
-
-
-@dataclass(frozen=True, eq=False)
-class Line:
-    """Straight edge from ``p0`` to ``p1``."""
-
-    p0: np.ndarray
-    p1: np.ndarray
-
-    def __post_init__(self):
-        object.__setattr__(self, "p0", _as_point(self.p0))
-        object.__setattr__(self, "p1", _as_point(self.p1))
-
-    kind = "line"
-
-    @property
-    def start(self):
-        return self.p0
-
-    @property
-    def end(self):
-        return self.p1
-
-    @property
-    def length(self):
-        return float(np.linalg.norm(self.p1 - self.p0))
-
-    def point(self, t):
-        t = np.asarray(t, dtype=float)[..., None]
-        return self.p0 + t * (self.p1 - self.p0)
-
-    def tangent(self, t):
-        t = np.asarray(t, dtype=float)
-        return np.broadcast_to(self.p1 - self.p0, t.shape + (2,)).copy()
-
-    def reversed(self):
-        return Line(self.p1, self.p0)
-
-    def mapped(self, scale, shift):
-        """Image under ``x -> scale * x + shift`` (a similarity keeps a line a line)."""
-        return Line(scale * self.p0 + shift, scale * self.p1 + shift)
-
-    def area_term(self):
-        """This piece's share of ``1/2 \\oint (X dY - Y dX)``."""
-        return 0.5 * float(self.p0[0] * self.p1[1] - self.p1[0] * self.p0[1])
-
-    def distance_range(self, q):
-        """``(min, max)`` distance from point ``q`` to the piece (exact)."""
-        d = self.p1 - self.p0
-        s = np.clip(np.dot(q - self.p0, d) / max(np.dot(d, d), 1e-300), 0.0, 1.0)
-        dmin = float(np.linalg.norm(self.p0 + s * d - q))
-        dmax = max(float(np.linalg.norm(self.p0 - q)), float(np.linalg.norm(self.p1 - q)))
-        return dmin, dmax
-
-
-@dataclass(frozen=True, eq=False)
-class Arc:
-    """Circular arc ``center + radius (cos a, sin a)``, ``a`` from ``angle0`` to ``angle1``.
-
-    Counter-clockwise when ``angle1 > angle0``; angles in radians; a sweep of ``2 pi``
-    is a full circle.
-    """
-
-    center: np.ndarray
-    radius: float
-    angle0: float
-    angle1: float
-
-    kind = "arc"
-
-    def __post_init__(self):
-        object.__setattr__(self, "center", _as_point(self.center))
-        object.__setattr__(self, "radius", float(self.radius))
-        object.__setattr__(self, "angle0", float(self.angle0))
-        object.__setattr__(self, "angle1", float(self.angle1))
-
-    @property
-    def sweep(self):
-        return self.angle1 - self.angle0
-
-    @property
-    def start(self):
-        return self.point(0.0)
-
-    @property
-    def end(self):
-        return self.point(1.0)
-
-    @property
-    def length(self):
-        return abs(self.radius * self.sweep)
-
-    def point(self, t):
-        a = self.angle0 + np.asarray(t, dtype=float) * self.sweep
-        return self.center + self.radius * np.stack([np.cos(a), np.sin(a)], axis=-1)
-
-    def tangent(self, t):
-        a = self.angle0 + np.asarray(t, dtype=float) * self.sweep
-        return self.radius * self.sweep * np.stack([-np.sin(a), np.cos(a)], axis=-1)
-
-    def reversed(self):
-        return Arc(self.center, self.radius, self.angle1, self.angle0)
-
-    def mapped(self, scale, shift):
-        return Arc(scale * self.center + shift, scale * self.radius, self.angle0, self.angle1)
-
-    def area_term(self):
-        R, (cx, cy) = self.radius, self.center
-        a0, a1 = self.angle0, self.angle1
-        return 0.5 * (R * R * (a1 - a0) + R * cx * (math.sin(a1) - math.sin(a0))
-                      - R * cy * (math.cos(a1) - math.cos(a0)))
-
-    def _contains_angle(self, a):
-        lo, hi = sorted((self.angle0, self.angle1))
-        k = math.ceil((lo - a) / (2 * math.pi))
-        return a + 2 * math.pi * k <= hi
-
-    def distance_range(self, q):
-        v = q - self.center
-        dc = float(np.linalg.norm(v))
-        ends = [float(np.linalg.norm(self.start - q)), float(np.linalg.norm(self.end - q))]
-        dmin, dmax = min(ends), max(ends)
-        if dc > 0:
-            toward = math.atan2(-v[1], -v[0])  # the circle's point farthest from q
-            if self._contains_angle(toward):
-                dmax = max(dmax, dc + self.radius)
-            if self._contains_angle(toward + math.pi):
-                dmin = min(dmin, abs(dc - self.radius))
-        else:
-            dmin = dmax = self.radius
-        return dmin, dmax
-
-
-@dataclass(frozen=True, eq=False)
-class Spline:
-    """Interpolating B-spline through ``points`` (chord-length parameter).
-
-    With ``periodic=True`` the curve is closed and smooth through the first point
-    (do not repeat it at the end); otherwise it runs from ``points[0]`` to
-    ``points[-1]`` (not-a-knot ends).  ``degree`` 3 or 5; the B-spline itself (knots
-    and poles, :meth:`segments`) is what gmsh receives, so both sides mesh the same curve.
-
-    :meth:`from_bspline` makes the piece from given B-spline data instead (a DXF
-    spline, an SVG Bezier): then ``tck = (knots, poles, degree)`` defines the curve
-    and ``points`` are its values at the knots (for drawing and sampling).
-    """
-
-    points: np.ndarray
-    periodic: bool = False
-    degree: int = 3
-    tck: tuple = field(default=None, repr=False)
-
-    kind = "spline"
-
-    @classmethod
-    def from_bspline(cls, knots, poles, degree):
-        """Open (non-periodic) B-spline with the full knot vector ``knots``.
-
-        Its domain is ``[knots[degree], knots[-degree - 1]]``.
-        """
-        t = np.asarray(knots, dtype=float)
-        c = np.asarray(poles, dtype=float)
-        k = int(degree)
-        if c.ndim != 2 or c.shape[1] != 2 or len(t) != len(c) + k + 1 or np.any(np.diff(t) < 0):
-            raise InputError("outline: inconsistent B-spline (knots, poles, degree)")
-        from scipy.interpolate import BSpline
-
-        bs = BSpline(t, c, k)
-        lo, hi = t[k], t[len(c)]
-        u = np.unique(np.clip(t, lo, hi))
-        return cls(bs(u), False, k, (t, c, k))
-
-    def __post_init__(self):
-        pts = np.asarray(self.points, dtype=float)
-        if pts.ndim != 2 or pts.shape[1] != 2 or not np.all(np.isfinite(pts)):
-            raise InputError("outline: spline points must be a finite (n, 2) array")
-        if self.periodic and len(pts) > 1 and np.allclose(pts[0], pts[-1], rtol=0, atol=1e-14):
-            pts = pts[:-1]
-        object.__setattr__(self, "points", pts)
-        object.__setattr__(self, "degree", int(self.degree))
-
-    @cached_property
-    def _curve(self):
-        """``(scipy BSpline, u0, u1)``: the curve on its parameter domain ``[u0, u1]``."""
-        from scipy.interpolate import BSpline, make_interp_spline
-
-        if self.tck is not None:
-            t, c, k = self.tck
-            return BSpline(t, c, k), float(t[k]), float(t[len(c)])
-
-        pts = np.vstack([self.points, self.points[:1]]) if self.periodic else self.points
-        chords = np.linalg.norm(np.diff(pts, axis=0), axis=1)
-        if np.any(chords <= 0):
-            i = int(np.argmin(chords))
-            raise InputError(f"outline: spline has two equal consecutive points at {tuple(pts[i])}")
-        u = np.concatenate([[0.0], np.cumsum(chords)])
-        k = self.degree
-        if len(pts) < k + 1 + (1 if self.periodic else 0):
-            k = min(3, len(pts) - 1 - (1 if self.periodic else 0))
-            if k < 1:
-                raise InputError("outline: spline needs at least 3 points")
-        bc = "periodic" if self.periodic else None
-        return make_interp_spline(u, pts, k=k, bc_type=bc), 0.0, float(u[-1])
-
-    @property
-    def param_length(self):
-        _, u0, u1 = self._curve
-        return u1 - u0
-
-    @property
-    def start(self):
-        return self.point(0.0) if self.tck is not None else self.points[0].copy()
-
-    @property
-    def end(self):
-        if self.tck is not None:
-            return self.point(1.0)
-        return self.points[0].copy() if self.periodic else self.points[-1].copy()
-
-    def point(self, t):
-        bs, u0, u1 = self._curve
-        return bs(u0 + np.asarray(t, dtype=float) * (u1 - u0))
-
-    def tangent(self, t):
-        bs, u0, u1 = self._curve
-        return bs.derivative()(u0 + np.asarray(t, dtype=float) * (u1 - u0)) * (u1 - u0)
-
-    @cached_property
-    def length(self):
-        t, w = self._quadrature()
-        return float(np.sum(w * np.linalg.norm(self.tangent(t), axis=-1)))
-
-    def _quadrature(self):
-        """Gauss points in ``t`` on every knot span (exact for the polynomial pieces)."""
-        bs, u0, u1 = self._curve
-        knots = (np.unique(np.clip(bs.t, u0, u1)) - u0) / (u1 - u0)
-        a, b = knots[:-1], knots[1:]
-        t = (0.5 * (b - a))[:, None] * _GAUSS_X[None, :] + (0.5 * (a + b))[:, None]
-        w = (0.5 * (b - a))[:, None] * _GAUSS_W[None, :]
-        return t.ravel(), w.ravel()
-
-    def reversed(self):
-        if self.tck is not None:
-            t, c, k = self.tck
-            return Spline.from_bspline(t[0] + t[-1] - t[::-1], c[::-1], k)
-        pts = self.points[::-1]
-        if self.periodic:
-            pts = np.roll(pts, 1, axis=0)
-        return Spline(pts, self.periodic, self.degree)
-
-    def mapped(self, scale, shift):
-        if self.tck is not None:
-            t, c, k = self.tck
-            return Spline.from_bspline(t, scale * c + shift, k)
-        return Spline(scale * self.points + shift, self.periodic, self.degree)
-
-    def area_term(self):
-        t, w = self._quadrature()
-        p, d = self.point(t), self.tangent(t)
-        return 0.5 * float(np.sum(w * (p[:, 0] * d[:, 1] - p[:, 1] * d[:, 0])))
-
-    def distance_range(self, q):
-        t = np.linspace(0.0, 1.0, max(64, 8 * len(self.points)) + 1)
-        d = np.linalg.norm(self.point(t) - q, axis=-1)
-        dmin, dmax = float(d.min()), float(d.max())
-        for target, sign in ((int(np.argmin(d)), 1.0), (int(np.argmax(d)), -1.0)):
-            # refine the sampled extremum by golden-section search on its neighbourhood
-            lo, hi = t[max(target - 1, 0)], t[min(target + 1, len(t) - 1)]
-            f = lambda s: sign * float(np.linalg.norm(self.point(s) - q))  # noqa: E731
-            g = (math.sqrt(5) - 1) / 2
-            for _ in range(60):
-                m1, m2 = hi - g * (hi - lo), lo + g * (hi - lo)
-                if f(m1) < f(m2):
-                    hi = m2
-                else:
-                    lo = m1
-            val = abs(f(0.5 * (lo + hi)))
-            dmin, dmax = (min(dmin, val), dmax) if sign > 0 else (dmin, max(dmax, val))
-        return dmin, dmax
-
-    def segments(self, max_spans=128):
-        """The same curve cut into ``ceil(spans / max_spans)`` clamped B-splines.
-
-        Exact (knot insertion, Boehm): each segment is ``(poles, degree, knots,
-        multiplicities)`` in OpenCASCADE's convention, clamped (end multiplicities
-        ``degree + 1``, so the end poles are the end points), and consecutive
-        segments share their end poles.  CAD kernels classify points against short curves much
-        faster than against one curve of a thousand spans.
-        """
-        bs, _, _ = self._curve
-        t, c, k = np.array(bs.t, dtype=float), np.array(bs.c, dtype=float), bs.k
-        n = len(c)
-        lo, hi = t[k], t[n]
-        inner = np.unique(t[(t > lo) & (t < hi)])
-        m = max(1, int(math.ceil((len(inner) + 1) / max_spans)))
-        # cut at the knots nearest to equal parameter (~ arc length) steps
-        cuts = [float(inner[np.argmin(np.abs(inner - (lo + j * (hi - lo) / m)))]) for j in range(1, m)]
-        splits = [lo] + sorted(set(cuts)) + [hi]
-        for u in splits:
-            for _ in range(k - int(np.sum(t == u))):
-                t, c = _insert_knot(t, c, k, u)
-        out = []
-        for a, b in zip(splits[:-1], splits[1:]):
-            ia, ib = np.nonzero(t == a)[0], np.nonzero(t == b)[0]
-            la, fb, lb = ia[-1], ib[0], ib[-1]
-            poles = c[la - k : lb - k + 1]
-            knots, mult = np.unique(t[la + 1 : fb], return_counts=True)
-            out.append((poles, k, [float(a)] + list(map(float, knots)) + [float(b)],
-                        [k + 1] + list(map(int, mult)) + [k + 1]))
-        return out
-
-
-def _insert_knot(t, c, k, u):
-    """Boehm's insertion of knot ``u`` into the B-spline ``(t, c, k)`` (same curve)."""
-    span = int(np.searchsorted(t, u, side="right")) - 1
-    if span > len(c) - 1:  # u at the end of the domain: use the span on its left
-        span = int(np.searchsorted(t, u, side="left")) - 1
-    new = []
-    for i in range(span - k + 1, span + 1):
-        a = (u - t[i]) / (t[i + k] - t[i])
-        new.append((1.0 - a) * c[i - 1] + a * c[i])
-    c = np.concatenate([c[: span - k + 1], np.array(new), c[span:]])
-    t = np.insert(t, span + 1, u)
-    return t, c
-
+# A corner (refined by the mesher, listed by `fem-hopper outline`) is a junction whose
+# tangent turns by at least this much.  A smooth wall given as points turns at each
+# point by its curvature times the spacing; a circle sampled at n points turns by
+# 360/n degrees, and by 1 - cos(turn / 2) of its radius its chords leave the curve:
+# 1 - cos(15 deg) = 3.4% of the radius at 30 deg, a sampling coarser than any point
+# list of a smooth wall (40 points turn 9 deg on a circle, 18 deg at the ends of a 2:1
+# ellipse, 27 deg on a 3:1 one).  Drawn polygon hoppers turn by 90 (square), 60
+# (hexagon) or 45 deg (octagon, chamfers), and 30 deg is the usual feature angle of
+# mesh and CAD tools.  A junction turning less is at most a weak singularity (interior
+# angle within 30 deg of flat), which the mesh resolves without grading.
+CORNER_TURN_DEG = 30.0
 
 @dataclass(eq=False)
 class PlanarOutline:
@@ -391,13 +76,13 @@ class PlanarOutline:
         self.axis = tuple(float(a) for a in self.axis)
         if self.signed_area() < 0:
             self.pieces = [p.reversed() for p in reversed(self.pieces)]
+        self.pieces = _canonical_circle(self.pieces)
 
     # ---- geometry ---------------------------------------------------------------
     @property
     def size(self):
         """Diameter of the bounding box (scale for tolerances)."""
-        pts = self.boundary_points(256)
-        return float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0)))
+        return diameter(self.boundary_points(256))
 
     def signed_area(self):
         return float(sum(p.area_term() for p in self.pieces))
@@ -429,9 +114,7 @@ class PlanarOutline:
 
     def polygon(self, tol=None, max_points=20000):
         """Closed polyline whose chord error is about ``tol`` (default ``1e-4 * size``)."""
-        pts = self.boundary_points(256)
-        size = float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0))) or 1.0
-        tol = 1e-4 * size if tol is None else tol
+        tol = 1e-4 * (self.size or 1.0) if tol is None else tol
         out = []
         for p in self.pieces:
             if p.kind == "line":
@@ -446,26 +129,18 @@ class PlanarOutline:
         return np.vstack(out)
 
     def contains(self, X, Y):
-        """Whether points lie inside (winding number of a fine polygonisation).
+        """Whether points lie inside (a fine polygonisation, ``matplotlib.path.Path``).
 
         Points within about ``1e-4 * size`` of the curve may be misclassified.
         """
-        X, Y = np.broadcast_arrays(np.asarray(X, dtype=float), np.asarray(Y, dtype=float))
-        q = np.column_stack([X.ravel(), Y.ravel()])
-        poly = self.polygon()
-        a, b = poly, np.roll(poly, -1, axis=0)
-        wind = np.zeros(len(q))
-        for s in range(0, len(q), 2048):
-            qx, qy = q[s : s + 2048, 0:1], q[s : s + 2048, 1:2]
-            ay, by = a[None, :, 1], b[None, :, 1]
-            cross = (b[None, :, 0] - a[None, :, 0]) * (qy - ay) - (qx - a[None, :, 0]) * (by - ay)
-            up = (ay <= qy) & (by > qy) & (cross > 0)
-            down = (ay > qy) & (by <= qy) & (cross < 0)
-            wind[s : s + 2048] = up.sum(axis=1) - down.sum(axis=1)
-        return (wind != 0).reshape(X.shape)
+        from matplotlib.path import Path
 
-    def corners(self, min_angle_deg=1.0):
-        """Junctions where the tangent jumps by more than ``min_angle_deg``.
+        X, Y = np.broadcast_arrays(np.asarray(X, dtype=float), np.asarray(Y, dtype=float))
+        inside = Path(self.polygon()).contains_points(np.column_stack([X.ravel(), Y.ravel()]))
+        return inside.reshape(X.shape)
+
+    def corners(self, min_angle_deg=CORNER_TURN_DEG):
+        """Junctions where the tangent turns by at least ``min_angle_deg``.
 
         Returns:
             list of ``(point (2,), interior angle in degrees)``; an interior angle
@@ -481,7 +156,7 @@ class PlanarOutline:
             t_in, t_out = prev.tangent(1.0), nxt.tangent(0.0)
             turn = math.degrees(math.atan2(t_in[0] * t_out[1] - t_in[1] * t_out[0],
                                            float(np.dot(t_in, t_out))))
-            if abs(turn) > min_angle_deg:
+            if abs(turn) >= min_angle_deg - 1e-9:
                 out.append((nxt.start.copy(), 180.0 - turn))
         return out
 
@@ -514,37 +189,35 @@ class PlanarOutline:
         Returns:
             self, so that ``outline.validate()`` can be chained.
         """
-        pts = np.vstack([np.atleast_2d(p.start) for p in self.pieces]
-                        + [self.boundary_points(64)])
-        size = float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0)))
+        size = self.size
         tol = rel_tol * max(size, 1e-300)
         if not math.isfinite(size) or size <= 0:
             raise InputError(f"{self.name}: outline has zero extent")
         for i, p in enumerate(self.pieces):
             if p.length <= tol:
                 raise InputError(f"{self.name}: piece {i} ({p.kind}) is degenerate "
-                                 f"(zero length) at {_fmt(p.start)}")
+                                 f"(zero length) at {fmt_point(p.start)}")
         for i, p in enumerate(self.pieces):
             q = self.pieces[(i + 1) % len(self.pieces)]
             gap = float(np.linalg.norm(p.end - q.start))
             if gap > tol:
                 raise InputError(f"{self.name}: outline is open: gap of {gap:.3g} between the "
-                                 f"end of piece {i} at {_fmt(p.end)} and the start of piece "
-                                 f"{(i + 1) % len(self.pieces)} at {_fmt(q.start)}")
+                                 f"end of piece {i} at {fmt_point(p.end)} and the start of piece "
+                                 f"{(i + 1) % len(self.pieces)} at {fmt_point(q.start)}")
         hit = _self_intersection(self, tol)
         if hit is not None:
-            raise InputError(f"{self.name}: outline intersects itself near {_fmt(hit)}")
+            raise InputError(f"{self.name}: outline intersects itself near {fmt_point(hit)}")
         if self.area() <= tol * size:
             raise InputError(f"{self.name}: outline encloses zero area")
         dmin, dmax = self.distance_range()
         if dmin <= tol or not bool(self.contains(self.axis[0], self.axis[1])):
-            raise InputError(f"{self.name}: hopper axis point {_fmt(self.axis)} is not strictly "
+            raise InputError(f"{self.name}: hopper axis point {fmt_point(self.axis)} is not strictly "
                              "inside the outline (check the apex position)")
         lo, hi = self.wall_half_angles()
         if hi >= MAX_HALF_ANGLE_DEG:
             far = self.boundary_points(2048)
             at = far[np.argmax(np.linalg.norm(far - np.asarray(self.axis), axis=1))]
-            raise InputError(f"{self.name}: wall half-angle reaches {hi:.4g} deg near {_fmt(at)}; "
+            raise InputError(f"{self.name}: wall half-angle reaches {hi:.4g} deg near {fmt_point(at)}; "
                              f"it must stay below {MAX_HALF_ANGLE_DEG:g} deg (check units and "
                              "the height above the apex)")
         return self
@@ -563,13 +236,9 @@ class PlanarOutline:
         }
 
 
-def _fmt(p):
-    return "(" + ", ".join(f"{float(x):.6g}" for x in np.asarray(p).ravel()) + ")"
-
-
 def _self_intersection(outline, tol):
     """First crossing of two non-adjacent edges of a fine polygonisation, or ``None``."""
-    poly = outline.polygon(tol=max(tol, 1e-6 * outline_size(outline)), max_points=4000)
+    poly = outline.polygon(tol=max(tol, 1e-6 * outline.size), max_points=4000)
     n = len(poly)
     if n < 3:
         return None
@@ -608,11 +277,6 @@ def _self_intersection(outline, tol):
     return None
 
 
-def outline_size(outline):
-    pts = outline.boundary_points(256)
-    return float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0)))
-
-
 def _segment_distance(a0, a1, b0, b1):
     def pt_seg(p, s0, s1):
         d = s1 - s0
@@ -620,6 +284,111 @@ def _segment_distance(a0, a1, b0, b1):
         return float(np.linalg.norm(s0 + s * d - p))
 
     return min(pt_seg(a0, b0, b1), pt_seg(a1, b0, b1), pt_seg(b0, a0, a1), pt_seg(b1, a0, a1))
+
+
+def _canonical_circle(pieces, rel_tol=1e-9):
+    """A loop that is one circle (one arc, or arcs of one circle) as :func:`full_circle`."""
+    if not all(p.kind == "arc" for p in pieces):
+        return pieces
+    c, r = pieces[0].center, pieces[0].radius
+    tol = rel_tol * max(r, 1e-300)
+    same = all(np.linalg.norm(p.center - c) <= tol and abs(p.radius - r) <= tol for p in pieces)
+    sweep = sum(p.sweep for p in pieces)
+    if same and abs(abs(sweep) - 2 * math.pi) <= 1e-9 and all(p.sweep * sweep > 0 for p in pieces):
+        circle = full_circle(c, r)
+        return [circle if sweep > 0 else circle.reversed()]
+    return pieces
+
+
+# ---- chaining ------------------------------------------------------------------------
+def chain_pieces(pieces, name="outline", rel_tol=1e-7):
+    """Order and orient unordered pieces into one closed loop.
+
+    Args:
+        pieces: lines, arcs, splines in any order and direction.
+        rel_tol: end points closer than ``rel_tol * size`` are the same point; lines
+            are snapped so that the loop closes exactly.
+
+    Raises:
+        InputError: no pieces, an open loop (names the free end), several loops
+            (names how many), or three pieces meeting at one point.
+    """
+    pieces = list(pieces)
+    if not pieces:
+        raise InputError(f"{name}: no curves found")
+    size = diameter(np.vstack([p.point(np.linspace(0, 1, 5)) for p in pieces]))
+    tol = rel_tol * max(size, 1e-300)
+    for p in pieces:
+        if p.length <= tol:
+            raise InputError(f"{name}: degenerate (zero-length) {p.kind} at {fmt_point(p.start)}")
+    closed = [p for p in pieces if np.linalg.norm(p.end - p.start) <= tol]
+    open_ = [p for p in pieces if np.linalg.norm(p.end - p.start) > tol]
+    if open_:
+        ends = np.array([q for p in open_ for q in (p.start, p.end)])
+        degree = (np.linalg.norm(ends[:, None, :] - ends[None, :, :], axis=2) <= tol).sum(axis=1)
+        if degree.max() > 2:
+            i = int(np.argmax(degree))
+            raise InputError(f"{name}: {degree[i]} curves meet at {fmt_point(ends[i])}; the "
+                             "outline must be one simple closed curve")
+        if degree.min() < 2:
+            free = ends[degree < 2]
+            raise InputError(f"{name}: outline is open: {len(free)} free end(s), e.g. at "
+                             f"{fmt_point(free[0])}"
+                             + (f" and {fmt_point(free[1])}" if len(free) > 1 else ""))
+    loops = [[p] for p in closed]
+    unused = list(range(len(open_)))
+    while unused:
+        loop = [open_[unused.pop(0)]]
+        while True:
+            here = loop[-1].end
+            hits = [i for i in unused
+                    if min(np.linalg.norm(open_[i].start - here), np.linalg.norm(open_[i].end - here))
+                    <= tol]
+            if len(hits) > 1:
+                raise InputError(f"{name}: {len(hits) + 1} curves meet at {fmt_point(here)}; the "
+                                 "outline must be one simple closed curve")
+            if not hits:
+                break
+            i = hits[0]
+            unused.remove(i)
+            p = open_[i]
+            loop.append(p if np.linalg.norm(p.start - here) <= tol else p.reversed())
+        if np.linalg.norm(loop[-1].end - loop[0].start) > tol:
+            gap = float(np.linalg.norm(loop[-1].end - loop[0].start))
+            raise InputError(f"{name}: outline is open: free ends at {fmt_point(loop[0].start)} "
+                             f"and {fmt_point(loop[-1].end)} (gap {gap:.4g})")
+        loops.append(loop)
+    if len(loops) > 1:
+        raise InputError(f"{name}: found {len(loops)} closed loops; the cross-section must be one "
+                         "loop (remove construction lines, inner contours or duplicates)")
+    return _snap(loops[0])
+
+
+def _snap(loop):
+    """Make consecutive end points identical where a line allows it."""
+    out = list(loop)
+    m = len(out)
+    for i in range(m):
+        nxt = out[(i + 1) % m]
+        if out[i].kind == "line" and np.any(out[i].end != nxt.start):
+            out[i] = Line(out[i].start, nxt.start)
+        elif nxt.kind == "line" and np.any(out[i].end != nxt.start):
+            out[(i + 1) % m] = Line(out[i].end, nxt.end)
+    return out
+
+
+def is_star_shaped(outline, n=4000):
+    """Whether every ray from the axis point meets the wall once (``theta < C(phi)`` form).
+
+    The spectral method needs this; the planar FE method does not.
+    """
+    t = np.linspace(0.0, 1.0, max(8, n // len(outline.pieces)), endpoint=False)
+    ax = np.asarray(outline.axis)
+    for p in outline.pieces:
+        r, d = p.point(t) - ax, p.tangent(t)
+        if np.min(r[:, 0] * d[:, 1] - r[:, 1] * d[:, 0]) <= 0.0:
+            return False
+    return True
 
 
 # ---- constructors -------------------------------------------------------------------
@@ -681,7 +450,7 @@ def outline_from_shape(shape, tol=1e-10, max_points=16384):
     desc = shape.describe() if hasattr(shape, "describe") else {"shape": shape.name}
     if isinstance(shape, Cone) or (isinstance(shape, PNorm) and shape.p == 2.0):
         R = math.tan(shape.theta_w)
-        return PlanarOutline([Arc((0.0, 0.0), R, -math.pi, math.pi)], name=shape.name, source=desc)
+        return PlanarOutline([full_circle((0.0, 0.0), R)], name=shape.name, source=desc)
     if isinstance(shape, Nozzle):
         a, R1, R2, d = shape.alpha, shape.R1, shape.R2, shape.d
         n_up, n_lo = np.array([math.sin(a), math.cos(a)]), np.array([math.sin(a), -math.cos(a)])

@@ -14,6 +14,7 @@ import math
 import numpy as np
 
 from ..errors import InputError
+from .outline import is_star_shaped
 from .shapes import Shape
 
 __all__ = ["OutlineShape", "wall_geometry"]
@@ -29,7 +30,6 @@ class OutlineShape(Shape):
     name = "outline"
 
     def __init__(self, outline):
-        from .describe import is_star_shaped
         from .symmetry import detect_symmetry
 
         if any(abs(a) > 1e-12 for a in outline.axis):
