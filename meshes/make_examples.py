@@ -67,6 +67,38 @@ def write_svg(name, d, size=600):
                  "</svg>\n")
 
 
+# ---- files as common drawing tools export them ---------------------------------------------
+PX_PER_MM = 96 / 25.4  # Inkscape's user unit is the CSS pixel in older documents
+
+INKSCAPE_HEAD = (
+    '<?xml version="1.0" encoding="UTF-8" standalone="no"?>\n'
+    '<svg xmlns="http://www.w3.org/2000/svg"\n'
+    '   xmlns:sodipodi="http://sodipodi.sourceforge.net/DTD/sodipodi-0.dtd"\n'
+    '   xmlns:inkscape="http://www.inkscape.org/namespaces/inkscape"\n'
+    '   width="{w}mm" height="{w}mm" viewBox="0 0 {vb!r} {vb!r}" version="1.1"\n'
+    '   inkscape:version="{version}" sodipodi:docname="{name}">\n'
+    '  <sodipodi:namedview id="namedview1" inkscape:document-units="mm" showgrid="false"/>\n'
+    '  <defs id="defs1"/>\n')
+
+
+def write_inkscape_svg(name, body, user_units_per_mm=1.0, version="1.3.2 (091e20e, 2023-11-25)"):
+    """An SVG as Inkscape saves it: a page 600 mm square, origin at its top-left corner.
+
+    The drawing sits in a layer translated to the page centre, so the apex foot
+    (the page centre) is at (300, -300) mm in the reader's y-up frame.
+    """
+    w = 2 * 300
+    with open(path(name), "w") as fh:
+        fh.write(INKSCAPE_HEAD.format(w=w, vb=w * user_units_per_mm, version=version, name=name))
+        fh.write(body)
+        fh.write("</svg>\n")
+
+
+def layer(content, transform):
+    return (f'  <g inkscape:label="Layer 1" inkscape:groupmode="layer" id="layer1" '
+            f'transform="{transform}">\n{content}  </g>\n')
+
+
 def svg_polygon_d(pts):
     # SVG's y axis points down: write -y so the file shows the same picture
     return "M " + " L ".join(f"{x:g},{-y:g}" for x, y in pts) + " Z"
@@ -158,6 +190,64 @@ def main():
     doc = dxf_doc()
     doc.modelspace().add_circle((0, 0), 60.0)
     doc.saveas(path("transition_outlet.dxf"))
+
+    write_tool_examples()
+
+
+def write_tool_examples():
+    """The shapes above (and a few more) as Inkscape, LibreCAD and FreeCAD write them."""
+    # Inkscape 0.92: px user units (viewBox 2267.7 wide for 600 mm), a translated layer and
+    # a path with its own matrix (turn by 90 degrees, mm -> px); relative commands
+    k = PX_PER_MM
+    c = 300 * k
+    write_inkscape_svg("inkscape_square.svg", layer(
+        f'    <path style="fill:none;stroke:#000000;stroke-width:0.26458" id="path1" '
+        f'transform="matrix(0,{k!r},{-k!r},0,0,0)" d="m -200,-200 h 400 v 400 h -400 z"/>\n',
+        f"translate({c!r},{c!r})"), user_units_per_mm=k, version="0.92.4 (5da689c313, 2019-01-14)")
+    # Inkscape 1.x: mm user units, a rounded <rect> in a translated layer
+    write_inkscape_svg("inkscape_rounded_square.svg", layer(
+        '    <rect style="fill:none;stroke:#000000" id="rect1" x="-200" y="-200" width="400" '
+        'height="400" rx="60" ry="60"/>\n', "translate(300,300)"))
+    # a circle converted to a path (four arcs, the implicit repetition of 'a'), scaled by
+    # its group from a unit circle
+    r = CONE_RADIUS
+    write_inkscape_svg("inkscape_circle.svg", layer(
+        '    <g id="g1" transform="scale(2)">\n'
+        f'      <path id="path2" sodipodi:type="arc" d="m {r / 2!r},0 a {r / 2!r},{r / 2!r} 0 0 1 '
+        f'{-r / 2!r},{r / 2!r} {r / 2!r},{r / 2!r} 0 0 1 {-r / 2!r},{-r / 2!r} {r / 2!r},{r / 2!r} '
+        f'0 0 1 {r / 2!r},{-r / 2!r} {r / 2!r},{r / 2!r} 0 0 1 {r / 2!r},{r / 2!r} z"/>\n'
+        '    </g>\n', "translate(300,300)"))
+
+    # LibreCAD, DXF R12: a slot with round ends, one 2D POLYLINE with bulges (semicircles,
+    # bulge 1) inside a block that is INSERTed at the origin; R12 has no $INSUNITS
+    doc = ezdxf.new("R12")
+    block = doc.blocks.new("SLOT")
+    block.add_polyline2d([(-225, -75, 0), (225, -75, 1), (225, 75, 0), (-225, 75, 1)],
+                         format="xyb", close=True)
+    doc.modelspace().add_blockref("SLOT", (0, 0))
+    doc.saveas(path("librecad_slot.dxf"))
+    # LibreCAD: a closed (periodic) cubic SPLINE: the first three poles repeated at the
+    # end, uniform knots
+    doc = dxf_doc()
+    doc.modelspace().add_spline().set_closed(
+        [(250, 0, 0), (150, 220, 0), (-120, 240, 0), (-260, 0, 0), (-120, -240, 0), (150, -220, 0)],
+        degree=3)
+    doc.saveas(path("librecad_spline.dxf"))
+
+    # FreeCAD: an elliptical hopper, one closed ELLIPSE (semi-axes 250 and 150 mm, the
+    # major axis at 30 degrees)
+    doc = dxf_doc()
+    a = 250.0
+    doc.modelspace().add_ellipse((0, 0), (a * math.cos(math.radians(30)),
+                                          a * math.sin(math.radians(30)), 0), ratio=0.6)
+    doc.saveas(path("freecad_ellipse.dxf"))
+    # FreeCAD: a D-shape, the right half of an ellipse (an ELLIPSE arc) closed by a
+    # clamped cubic SPLINE that leaves and meets it tangentially: no corners
+    doc = dxf_doc()
+    msp = doc.modelspace()
+    msp.add_ellipse((0, 0), (0, 250, 0), ratio=0.8, start_param=math.pi, end_param=2 * math.pi)
+    msp.add_open_spline([(0, 250, 0), (-200, 250, 0), (-200, -250, 0), (0, -250, 0)], degree=3)
+    doc.saveas(path("freecad_d_shape.dxf"))
 
 
 if __name__ == "__main__":
