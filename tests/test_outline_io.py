@@ -9,7 +9,7 @@ import pytest
 
 from fem_hopper.errors import InputError
 from fem_hopper.geometry.cad import outline_from_table, read_drawing, read_outline
-from fem_hopper.geometry.outline import PlanarOutline, outline_from_shape
+from fem_hopper.geometry.outline import outline_from_shape
 from fem_hopper.geometry.shapes import Cone
 
 pytest.importorskip("gmsh")
@@ -323,6 +323,218 @@ def test_bad_files(tmp_path, case, match):
         kw = {"units": "mm", "height": 500, "layer": "NOPE"}
     with pytest.raises(InputError, match=match):
         read_outline(path, **kw)
+
+
+# ---- inputs that used to crash: each reads (and meshes) or is refused in one line ----------
+PX = 96 / 25.4  # CSS pixels per millimetre
+SVG_MM = ('<svg xmlns="http://www.w3.org/2000/svg" width="600mm" height="600mm" '
+          'viewBox="-300 -300 600 600">{}</svg>')
+
+
+def _closed_dxf_spline(m):
+    m.add_spline().set_closed([(250, 0, 0), (150, 220, 0), (-120, 240, 0), (-260, 0, 0),
+                               (-120, -240, 0), (150, -220, 0)], degree=3)
+
+
+def _rational_circle(m):  # a full circle as a closed rational SPLINE (FreeCAD exports these)
+    from ezdxf.math import rational_bspline_from_arc
+
+    bs = rational_bspline_from_arc(center=(0, 0), radius=200, start_angle=0, end_angle=360)
+    m.add_rational_spline(bs.control_points, bs.weights(), degree=bs.degree, knots=bs.knots())
+
+
+def _dense_ellipse_csv(tmp_path):
+    t = np.linspace(0, 2 * np.pi, 40, endpoint=False)
+    return _txt(tmp_path, "dense.csv", "".join(f"{200 * math.cos(a)!r},{100 * math.sin(a)!r}\n"
+                                                for a in t))
+
+
+def _shoelace(pts, height=500.0):
+    x, y = pts[:, 0], pts[:, 1]
+    return abs(0.5 * np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y)) / height**2
+
+
+def _flattened_area(path):
+    """Area on x3 = 1 of the curves as drawn, computed without the reader.
+
+    A closed periodic SPLINE (uniform knots, poles wrapped) is the textbook uniform
+    cubic B-spline, segment by segment (ezdxf's own evaluation of such splines runs
+    outside their domain, so it is no reference); anything else is ezdxf's flattening.
+    """
+    doc = ezdxf.readfile(path)
+    pts = []
+    for e in doc.modelspace():
+        if e.dxftype() == "SPLINE" and e.closed:
+            P = np.array([tuple(p)[:2] for p in e.control_points])
+            s = np.linspace(0, 1, 2000, endpoint=False)[:, None]
+            basis = [(1 - s) ** 3, 3 * s**3 - 6 * s**2 + 4, -3 * s**3 + 3 * s**2 + 3 * s + 1, s**3]
+            for i in range(len(P) - 3):
+                pts.extend(sum(b * P[i + j] for j, b in enumerate(basis)) / 6)
+        else:
+            pts.extend(tuple(v)[:2] for v in e.flattening(1e-4))
+    return _shoelace(np.array(pts))
+
+
+# id: (make the input file, read_outline keywords, expected area on x3 = 1 or the words
+# of the refusal, extra check of the outline)
+CRASH_CASES = {
+    # a periodic spline in one piece went to gmsh as one B-spline from a point back to it
+    "csv-spline-repo-square": (lambda tp: example("square.csv"), {"spline": True}, None,
+                               lambda o: [p.kind for p in o.pieces] == ["spline"]),
+    "csv-spline": (lambda tp: _txt(tp, "seven.csv", "".join(
+        f"{200 * math.cos(a) + 20 * math.cos(3 * a)!r} {200 * math.sin(a)!r}\n"
+        for a in np.linspace(0, 2 * np.pi, 7, endpoint=False))), {"spline": True}, None, None),
+    "dxf-closed-spline": (lambda tp: _dxf(tp, "closed.dxf", _closed_dxf_spline), {},
+                          "flattened", lambda o: o.corners() == []),
+    "dxf-closed-rational-spline": (lambda tp: _dxf(tp, "rational.dxf", _rational_circle), {},
+                                   math.pi * 0.4**2, lambda o: o.corners() == []),
+    # the duplicate closing sample of a whole ellipse broke the interpolation
+    "dxf-closed-ellipse": (lambda tp: _dxf(tp, "ellipse.dxf", lambda m: m.add_ellipse(
+        (0, 0), (250, 0, 0), ratio=0.6)), {}, math.pi * 0.5 * 0.3, None),
+    # S/T with no previous curve (and no M) crashed the hand-written parser
+    "svg-path-starts-with-S": (lambda tp: _txt(tp, "s.svg", SVG_MM.format(
+        '<path d="S 200,200 200,0 L -200,0 Z"/>')), {}, ["s.svg", "S 200,200", "moveto (M)"], None),
+    "svg-path-starts-with-T": (lambda tp: _txt(tp, "t.svg", SVG_MM.format(
+        '<path d="T 200,0 L 0,200 Z"/>')), {}, ["t.svg", "T 200,0", "moveto (M)"], None),
+    # 300 mm across a viewBox of 1133.86 px: read as mm, the area was 14 times too large
+    "svg-mm-width-px-viewbox": (lambda tp: _txt(tp, "px.svg", (
+        f'<svg xmlns="http://www.w3.org/2000/svg" width="300mm" height="300mm" viewBox="'
+        f'{-150 * PX!r} {-150 * PX!r} {300 * PX!r} {300 * PX!r}"><path d="M {-100 * PX!r},'
+        f'{-100 * PX!r} h {200 * PX!r} v {200 * PX!r} h {-200 * PX!r} z"/></svg>')), {},
+        0.4**2, lambda o: len(o.corners()) == 4),
+    # transforms were refused: a turned square in nested groups, a skewed ellipse
+    "svg-group-transforms": (lambda tp: _txt(tp, "groups.svg", SVG_MM.format(
+        '<g transform="translate(10,20)"><g transform="rotate(30)"><path transform="scale(2)" '
+        'd="M -50,-50 h 100 v 100 h -100 z"/></g></g>')), {}, 0.4**2,
+        lambda o: sorted(a for _, a in o.corners()) == pytest.approx([90.0] * 4)),
+    "svg-skewed-ellipse": (lambda tp: _txt(tp, "ellipse.svg", SVG_MM.format(
+        '<g transform="rotate(20) skewX(15)"><ellipse cx="0" cy="0" rx="200" ry="120"/></g>')),
+        {}, math.pi * 0.4 * 0.24, None),
+    # 40 points of a smooth wall were 40 corners, each refined by the mesher
+    "csv-dense-smooth-curve": (_dense_ellipse_csv, {}, None, lambda o: o.corners() == []),
+    "svg-malformed-path": (lambda tp: _txt(tp, "bad.svg", SVG_MM.format(
+        '<path id="wall" d="M 0,0 L 10"/>')), {}, ["bad.svg", "malformed path data", "wall"], None),
+    "svg-distorted-viewbox": (lambda tp: _txt(tp, "distorted.svg", (
+        '<svg xmlns="http://www.w3.org/2000/svg" width="600mm" height="300mm" '
+        'viewBox="-300 -300 600 600"><circle r="200"/></svg>')), {},
+        ["distorted.svg", "width and height"], None),
+    "dxf-spline-not-plan-view": (lambda tp: _dxf(tp, "tilted.dxf", lambda m: m.add_open_spline(
+        [(0, 0, 0), (100, 0, 50), (100, 100, 0), (0, 100, 0)])), {},
+        ["tilted.dxf", "not in a horizontal plane"], None),
+}
+
+
+@pytest.mark.parametrize("case", list(CRASH_CASES))
+def test_inputs_that_crashed(tmp_path, case):
+    from fem_hopper.geometry.mesh import triangulate
+
+    make, kw, expected, check = CRASH_CASES[case]
+    path = make(tmp_path)
+    if isinstance(expected, list):  # refused, in one line naming the file and the cause
+        with pytest.raises(InputError) as err:
+            read_outline(path, "mm", height=500, **kw)
+        msg = str(err.value)
+        assert "\n" not in msg and all(w in msg for w in expected), msg
+        return
+    o = read_outline(path, "mm", height=500, **kw)
+    if expected == "flattened":
+        expected = _flattened_area(path)
+    if expected is not None:
+        assert o.area() == pytest.approx(expected, rel=1e-5 if case.startswith("dxf-closed-s")
+                                         else 1e-9)
+    assert check is None or check(o)
+    xy, tri, info = triangulate(o, mesh_size=o.size / 10)  # gmsh crashed on the splines
+    a = xy[tri]
+    mesh_area = 0.5 * np.abs(np.cross(a[:, 1] - a[:, 0], a[:, 2] - a[:, 0])).sum()
+    assert mesh_area == pytest.approx(o.area(), rel=0.03)
+
+
+# ---- outlines as common tools export them (meshes/make_examples.py) -----------------------
+INKSCAPE = {"height": 500, "apex": (300, -300)}  # the apex below the page centre
+
+
+@pytest.mark.parametrize("name, kw, twin, area, kinds", [
+    ("inkscape_square.svg", INKSCAPE, "square.dxf", 0.64, None),
+    ("inkscape_rounded_square.svg", INKSCAPE, "rounded_square.dxf", None, None),
+    ("inkscape_circle.svg", INKSCAPE, "circle.dxf", math.pi * math.tan(math.radians(30)) ** 2, None),
+    ("librecad_slot.dxf", {"height": 500}, None, 0.9 * 0.3 + math.pi * 0.15**2,
+     ["arc", "arc", "line", "line"]),
+    ("librecad_spline.dxf", {"height": 500}, None, "flattened", ["spline"]),
+    ("freecad_ellipse.dxf", {"height": 500}, None, math.pi * 0.5 * 0.3, ["spline"]),
+    ("freecad_d_shape.dxf", {"height": 500}, None, "flattened", ["spline", "spline"]),
+])
+def test_tool_exports(name, kw, twin, area, kinds):
+    from fem_hopper.geometry.mesh import triangulate
+
+    o = read_outline(example(name), "mm", **kw)
+    if twin is not None:  # the same outline to 1e-9 (a mesh may differ: rounding of transforms)
+        same_outline(o, read_outline(example(twin), "mm", height=500))
+    if area == "flattened":
+        assert o.area() == pytest.approx(_flattened_area(example(name)), rel=1e-5)
+    elif area is not None:
+        assert o.area() == pytest.approx(area, rel=1e-10)
+    if kinds is not None:
+        assert sorted(p.kind for p in o.pieces) == kinds and o.corners() == []
+    xy, tri, info = triangulate(o, mesh_size=0.1)
+    assert info["cells"] > 50
+
+
+def test_ellipse_is_the_ellipse():
+    """freecad_ellipse.dxf: the fitted spline lies on the drawn ellipse to 1e-10."""
+    o = read_outline(example("freecad_ellipse.dxf"), "mm", height=500)
+    xy = o.pieces[0].point(np.random.default_rng(2).uniform(0, 1, 20000))
+    c, s = math.cos(math.radians(30)), math.sin(math.radians(30))
+    u, v = xy @ np.array([c, s]), xy @ np.array([-s, c])  # the ellipse's own axes
+    assert np.abs(np.hypot(u / 0.5, v / 0.3) - 1).max() < 1e-10
+    assert o.wall_half_angles() == pytest.approx([math.degrees(math.atan(0.3)),
+                                                  math.degrees(math.atan(0.5))], abs=1e-8)
+
+
+def test_full_circles_are_canonical(tmp_path):
+    """Every circle, however drawn, is the arc (-pi, pi) the cone gets: the same gmsh mesh."""
+    import gmsh
+
+    from fem_hopper.geometry.mesh import gmsh_session, triangulate
+
+    r = 500 * math.tan(math.radians(30))
+    brep = str(tmp_path / "circle.brep")
+    with gmsh_session():
+        loop = gmsh.model.occ.addCurveLoop([gmsh.model.occ.addCircle(0, 0, 500, r)])
+        gmsh.model.occ.addPlaneSurface([loop])
+        gmsh.model.occ.synchronize()
+        gmsh.write(brep)
+    # (file, placement, its numbers reach the plane bit for bit as the cone's: the same
+    # mesh; a circle's mesh changes with the last bit of its radius or centre)
+    files = [
+        (example("circle.dxf"), {}, True),
+        (_dxf(tmp_path, "arcs.dxf", lambda m: (m.add_arc((0, 0), r, 90, 270),
+                                                 m.add_arc((0, 0), r, 270, 90))), {}, True),
+        (_txt(tmp_path, "c.svg", SVG_MM.format(f'<circle cx="0" cy="0" r="{r!r}"/>')), {}, True),
+        (brep, {}, False),  # centre and radius from samples of the OCC curve
+        (example("inkscape_circle.svg"), {"apex": (300, -300)}, False),  # transforms round
+    ]
+    cone = outline_from_shape(Cone(30.0))
+    xy0, tri0, _ = triangulate(cone, mesh_size=0.1)
+    for path, kw, exact in files:
+        o = read_outline(path, "mm", height=500, **kw)
+        (arc,) = o.pieces
+        assert (arc.kind, arc.angle0, arc.angle1) == ("arc", -math.pi, math.pi), path
+        assert arc.radius == pytest.approx(cone.pieces[0].radius, rel=1e-12)
+        assert np.allclose(arc.center, 0.0, atol=1e-15)
+        if exact:
+            xy, tri, _ = triangulate(o, mesh_size=0.1)
+            assert np.array_equal(tri, tri0) and np.allclose(xy, xy0, atol=1e-12), path
+
+
+def test_clockwise_bulges(tmp_path):
+    """A polyline drawn clockwise has negative bulges: the same rounded square."""
+    chamfer = [(-140, -200), (140, -200), (200, -140), (200, 140), (140, 200), (-140, 200),
+               (-200, 140), (-200, -140)]  # meshes/make_examples.py CHAMFER
+    b = -math.tan(math.radians(90.0) / 4)
+    pts = [(x, y, bb) for (x, y), bb in zip(chamfer[::-1], [0, b, 0, b, 0, b, 0, b])]
+    path = _dxf(tmp_path, "cw.dxf", lambda m: m.add_lwpolyline(pts, format="xyb", close=True))
+    same_outline(read_outline(path, "mm", height=500),
+                 read_outline(example("rounded_square.dxf"), "mm", height=500))
 
 
 # ---- describe -------------------------------------------------------------------------------

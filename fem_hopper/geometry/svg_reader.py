@@ -21,6 +21,7 @@ Conventions:
     * a path must start with a moveto (``M``), as SVG requires.
 """
 
+import io
 import math
 import re
 import xml.etree.ElementTree as ET
@@ -33,14 +34,10 @@ from .placement import UNITS
 
 __all__ = ["read_svg"]
 
-_ABSOLUTE_M = {"mm": 1e-3, "cm": 1e-2, "in": 0.0254, "pt": 0.0254 / 72, "pc": 0.0254 / 6,
-               "q": 0.25e-3}
-_CSS_PX_M = 0.0254 / 96
+_ABSOLUTE_M = {"mm": UNITS["mm"], "cm": UNITS["cm"], "in": UNITS["in"], "pt": UNITS["in"] / 72,
+               "pc": UNITS["in"] / 6, "q": UNITS["mm"] / 4}
+_CSS_PX_M = UNITS["in"] / 96
 _LENGTH = re.compile(r"\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*([a-zA-Z%]*)\s*$")
-
-
-def _xy(p):
-    return np.array([float(p.x), float(p.y)])
 
 
 def _bezier(points):
@@ -62,20 +59,21 @@ def _ellipse_piece(center, u, v, t0, sweep):
                          t0, t0 + sweep, closed)
 
 
-def _arc_run(arcs):
-    """Consecutive svgelements arcs of one ellipse as one piece.
+def _arc_run(arcs, xy):
+    """Consecutive svgelements arcs of one ellipse as one piece (``xy`` maps points).
 
     ``prx`` and ``pry`` are the images of the ends of two conjugate semi-axes, so the
     arc is exactly ``center + u cos t + v sin t``; svgelements counts its ``sweep``
     with ``v`` turned to the left of ``u``, and turns it round with each mirroring
-    transform, hence the sign.
+    transform it applies, hence the sign (taken before ``xy``, which keeps ``t``).
     """
     first = arcs[0]
-    c = _xy(first.center)
-    u, v = _xy(first.prx) - c, _xy(first.pry) - c
-    t0 = math.atan2(*np.linalg.solve(np.column_stack([u, v]), _xy(first.start) - c)[::-1])
-    sweep = math.copysign(1.0, u[0] * v[1] - u[1] * v[0]) * sum(float(a.sweep) for a in arcs)
-    return _ellipse_piece(c, u, v, t0, sweep)
+    c, px, py = (np.array([float(p.x), float(p.y)]) for p in (first.center, first.prx, first.pry))
+    turn = math.copysign(1.0, (px - c)[0] * (py - c)[1] - (px - c)[1] * (py - c)[0])
+    c = xy(first.center)
+    u, v = xy(first.prx) - c, xy(first.pry) - c
+    t0 = math.atan2(*np.linalg.solve(np.column_stack([u, v]), xy(first.start) - c)[::-1])
+    return _ellipse_piece(c, u, v, t0, turn * sum(float(a.sweep) for a in arcs))
 
 
 def _same_ellipse(a, b):
@@ -84,16 +82,18 @@ def _same_ellipse(a, b):
                ((a.center, b.center), (a.prx, b.prx), (a.pry, b.pry)))
 
 
-def _path_pieces(svg_path, label):
-    """Pieces of one svgelements Path (already in drawing coordinates)."""
+def _path_pieces(svg_path, xy, label):
+    """Pieces of one svgelements Path; ``xy`` maps its points to drawing coordinates."""
     import svgelements as se
 
     if len(svg_path) and not isinstance(svg_path[0], se.Move):
         raise InputError(f"{label} does not start with a moveto (M), as SVG path data must")
+    ends = np.array([xy(s.end) for s in svg_path if s.end is not None] or [(0.0, 0.0)])
+    tiny = 1e-12 * max(float(np.abs(ends).max()), 1e-300)  # rounding of the transforms
     pieces, run = [], []
     for seg in list(svg_path) + [None]:
         if run and not (isinstance(seg, se.Arc) and _same_ellipse(run[0], seg)):
-            pieces.append(_arc_run(run))
+            pieces.append(_arc_run(run, xy))
             run = []
         if seg is None or isinstance(seg, se.Move):
             continue
@@ -101,44 +101,48 @@ def _path_pieces(svg_path, label):
             run.append(seg)
             continue
         if isinstance(seg, se.Linear):  # Line and Close
-            pts = [_xy(seg.start), _xy(seg.end)]
+            pts = [xy(seg.start), xy(seg.end)]
         elif isinstance(seg, se.QuadraticBezier):
-            pts = [_xy(seg.start), _xy(seg.control), _xy(seg.end)]
+            pts = [xy(seg.start), xy(seg.control), xy(seg.end)]
         elif isinstance(seg, se.CubicBezier):
-            pts = [_xy(seg.start), _xy(seg.control1), _xy(seg.control2), _xy(seg.end)]
+            pts = [xy(seg.start), xy(seg.control1), xy(seg.control2), xy(seg.end)]
         else:  # pragma: no cover - svgelements has no other segment
             raise InputError(f"{label}: unsupported path segment {type(seg).__name__}")
-        if max(np.linalg.norm(p - pts[0]) for p in pts) == 0:
-            continue  # a zero-length segment
+        if max(np.linalg.norm(p - pts[0]) for p in pts) <= tiny:
+            continue  # a zero-length segment (a Close at its start point)
         pieces.append(Line(*pts) if len(pts) == 2 else _bezier(pts))
     return pieces
 
 
-def _units_per_user_unit(doc, units, path):
-    """Drawing units per root user unit (1 without absolute width/height)."""
-    vb = doc.viewbox
+def _units_per_user_unit(root, units, path):
+    """Drawing units per user unit of the root ``<svg>`` (1 without absolute width/height)."""
+    try:
+        box = [float(x) for x in re.split(r"[\s,]+", root.get("viewBox", "").strip()) if x]
+    except ValueError:
+        box = []
+    if len(box) != 4 or box[2] <= 0 or box[3] <= 0:
+        box = None
+    per_unit = 1.0 / UNITS[str(units).strip().lower()]  # drawing units per metre
     found = []
-    for key, extent in (("width", vb.width if vb else None), ("height", vb.height if vb else None)):
-        m = _LENGTH.match(str(doc.values.get(key) or ""))
-        if m and m.group(2).lower() in _ABSOLUTE_M:
-            size_m = float(m.group(1)) * _ABSOLUTE_M[m.group(2).lower()]
-            found.append((key, size_m / extent if extent else _CSS_PX_M))
+    for key, extent in (("width", box and box[2]), ("height", box and box[3])):
+        m = _LENGTH.match(root.get(key) or "")
+        unit = m.group(2).lower() if m else ""
+        if unit in _ABSOLUTE_M:
+            # (value / extent) * (unit / drawing unit): exactly value / extent in the same unit
+            found.append(float(m.group(1)) / extent * (_ABSOLUTE_M[unit] * per_unit) if extent
+                         else _CSS_PX_M * per_unit)
     if not found:
         return 1.0
-    if len(found) == 2 and abs(found[0][1] - found[1][1]) > 1e-6 * found[0][1]:
+    if len(found) == 2 and abs(found[0] - found[1]) > 1e-6 * found[0]:
         raise InputError(f"hopper.file = {path}: width and height give different lengths to a "
                          "viewBox unit (the drawing would be distorted); fix the SVG's size")
-    return found[0][1] / UNITS[str(units).strip().lower()]
+    return found[0]
 
 
-def _malformed(path):
-    """Why svgelements could not parse ``path``: the XML, or the first bad path data."""
+def _malformed(root):
+    """The first path whose data svgelements cannot read, for the message."""
     import svgelements as se
 
-    try:
-        root = ET.parse(path).getroot()
-    except ET.ParseError as exc:
-        return f"not well-formed XML: {exc}"
     for el in root.iter():
         if el.tag.rsplit("}", 1)[-1] == "path":
             try:
@@ -158,26 +162,34 @@ def read_svg(path, units):
     import svgelements as se
 
     try:
-        doc = se.SVG.parse(path, reify=True, on_error="raise")
-    except OSError as exc:
-        raise InputError(f"hopper.file = {path}: cannot open it ({exc})") from exc
+        root = ET.parse(path).getroot()
+    except ET.ParseError as exc:
+        raise InputError(f"hopper.file = {path}: not a readable SVG file (not well-formed XML: "
+                         f"{exc})") from exc
+    if root.tag.rsplit("}", 1)[-1] != "svg":
+        raise InputError(f"hopper.file = {path}: not an SVG file (its root is <{root.tag}>)")
+    s = _units_per_user_unit(root, units, path)
+    # svgelements would map the viewBox to pixels; without the root's size the user
+    # coordinates come through untouched (exactly as written when nothing transforms them)
+    for key in ("width", "height", "viewBox", "preserveAspectRatio"):
+        root.attrib.pop(key, None)
+    try:
+        doc = se.SVG.parse(io.BytesIO(ET.tostring(root)), reify=True, on_error="raise")
     except Exception as exc:  # noqa: BLE001 - svgelements raises ValueError, AttributeError, ...
-        raise InputError(f"hopper.file = {path}: not a readable SVG file ({_malformed(path)})") from exc
-    # undo the root viewport (svgelements maps the viewBox to pixels), scale to the
-    # drawing units and turn the y axis up
-    s = _units_per_user_unit(doc, units, path)
-    to_drawing = se.Matrix(doc.viewbox_transform or "")
-    to_drawing.inverse()
-    to_drawing.post_scale(s, -s)
+        raise InputError(f"hopper.file = {path}: not a readable SVG file ({_malformed(root)})") from exc
+
+    def xy(p):  # user units -> drawing units, y turned up
+        return np.array([s * float(p.x), -s * float(p.y)])
+
     pieces = []
     for el in (e for e in doc.elements() if isinstance(e, se.Shape)):
-        shape = se.Path(el) * to_drawing
-        shape.reify()
+        shape = se.Path(el)
+        shape.reify()  # what svgelements could not bake into the element (a skewed ellipse)
         d = el.values.get("d") if isinstance(el, se.Path) else None
         label = (f"hopper.file = {path}: <{el.values.get('tag', 'shape')}"
                  + (f" id={el.id!r}" if el.id else "") + ">"
                  + (f" d={d[:24] + ('...' if len(d) > 24 else '')!r}" if d else ""))
-        pieces.extend(_path_pieces(shape, label))
+        pieces.extend(_path_pieces(shape, xy, label))
     if not pieces:
         raise InputError(f"hopper.file = {path}: no path, polygon, rect, circle "
                          "or ellipse drawn")
