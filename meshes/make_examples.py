@@ -131,6 +131,13 @@ def scaled(pts, s, shift=(0.0, 0.0)):
     return [(shift[0] + s * x, shift[1] + s * y) for x, y in pts]
 
 
+def write_wall_step(name, pts, z_low):
+    """The ruled wall of the pyramid over ``pts`` (at HEIGHT) from ``z_low`` up, apex at 0."""
+    write_step(name, lambda occ: occ.addThruSections(
+        [occ_wire(scaled(pts, z_low / HEIGHT), z_low), occ_wire(pts, HEIGHT)],
+        makeSolid=False, makeRuled=True))
+
+
 def main():
     # square pyramid: same section in four formats, plus the pyramid's wall itself
     write_polygon_dxf("square.dxf", SQUARE)
@@ -138,16 +145,12 @@ def main():
     write_svg("square.svg", svg_polygon_d(SQUARE))
     write_step("square.step", lambda occ: planar_face(occ, SQUARE, HEIGHT))
     # the wall between z = 100 and z = 500 mm, apex at the origin
-    write_step("square_pyramid_wall.step", lambda occ: occ.addThruSections(
-        [occ_wire(scaled(SQUARE, 100 / HEIGHT), 100.0), occ_wire(SQUARE, HEIGHT)],
-        makeSolid=False, makeRuled=True))
+    write_wall_step("square_pyramid_wall.step", SQUARE, 100.0)
 
     # rectangular slot hopper (separate LINE entities) and its wall
     write_lines_dxf("slot.dxf", SLOT)
     write_csv("slot.csv", SLOT)
-    write_step("slot_wall.step", lambda occ: occ.addThruSections(
-        [occ_wire(scaled(SLOT, 150 / HEIGHT), 150.0), occ_wire(SLOT, HEIGHT)],
-        makeSolid=False, makeRuled=True))
+    write_wall_step("slot_wall.step", SLOT, 150.0)
 
     # chamfered square, and a square with rounded corners (polyline bulges / SVG arcs)
     write_polygon_dxf("chamfered_square.dxf", CHAMFER)

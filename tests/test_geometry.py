@@ -16,6 +16,7 @@ from fem_hopper.geometry.outline import (
     Arc,
     Line,
     PlanarOutline,
+    Spline,
     outline_from_shape,
     polygon_outline,
 )
@@ -114,6 +115,76 @@ def test_mixed_pieces_area():
                        Line((a, r), (-a, r)), Arc((-a, 0), r, np.pi / 2, 3 * np.pi / 2)]).validate()
     assert o.area() == pytest.approx(math.pi * r * r + 4 * a * r, rel=1e-14)
     assert o.corners() == []
+
+
+def _regular(n, a=1.0, b=1.0):
+    t = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    return np.column_stack([0.4 * a * np.cos(t), 0.4 * b * np.sin(t)])
+
+
+@pytest.mark.parametrize("points, corners", [
+    (_regular(40), 0),            # a dense circle turns 9 degrees a point
+    (_regular(40, 1.0, 0.5), 0),  # 2:1 ellipse: up to 18 degrees at its ends
+    (_regular(100, 1.0, 0.3), 0),
+    (_regular(8), 8),             # octagon: 45 degree turns, interior 135
+    (_regular(12), 12),           # 30 degrees: the threshold is a corner
+    (_regular(13), 0),
+    (SQUARE, 4),
+], ids=["circle-40", "ellipse-40", "ellipse-100", "octagon", "12-gon", "13-gon", "square"])
+def test_corners_need_a_turn_of_30_degrees(points, corners):
+    from fem_hopper.geometry.outline import CORNER_TURN_DEG
+
+    o = polygon_outline(points)
+    assert CORNER_TURN_DEG == 30.0 and len(o.corners()) == corners
+    assert len(o.corners(min_angle_deg=1.0)) == len(points)  # every vertex turns
+
+
+def test_full_circle_is_canonical():
+    """However a circle is given (start, sense, in pieces), it is the arc (-pi, pi)."""
+    from fem_hopper.geometry.pieces import full_circle
+
+    want = full_circle((0.1, 0.0), 0.5)
+    for pieces in ([Arc((0.1, 0), 0.5, 0.0, 2 * np.pi)], [Arc((0.1, 0), 0.5, 1.0, 1.0 - 2 * np.pi)],
+                   [Arc((0.1, 0), 0.5, 0.5, np.pi + 0.5), Arc((0.1, 0), 0.5, np.pi + 0.5, 2 * np.pi + 0.5)]):
+        (arc,) = PlanarOutline(pieces).pieces
+        assert (arc.angle0, arc.angle1) == (-np.pi, np.pi) and np.array_equal(arc.center, want.center)
+    assert outline_from_shape(Cone(30.0)).pieces[0].angle0 == -np.pi
+    # arcs of one circle that do not close it stay as they are
+    half = [Arc((0, 0), 0.5, 0, np.pi), Line((-0.5, 0), (0.5, 0))]
+    assert [p.kind for p in PlanarOutline(half).pieces] == ["arc", "line"]
+
+
+@pytest.mark.parametrize("spline", [
+    Spline(np.array(SQUARE), periodic=True),                      # one span per point: 1 segment before
+    Spline.from_bspline(np.arange(12.0), [(250, 0), (150, 220), (-120, 240), (-260, 0), (-120, -240),
+                                           (150, -220), (250, 0), (150, 220)], 3),  # closed, unclamped
+    Spline(np.array(L_SHAPE), periodic=False, degree=3),          # open: one segment
+], ids=["periodic", "closed-unclamped", "open"])
+def test_spline_segments_are_the_curve(spline):
+    """Clamped segments reproduce the curve; a closed one is cut in two at least (gmsh takes a
+    B-spline from a point back to itself for a periodic one)."""
+    from scipy.interpolate import BSpline
+
+    segs = spline.segments()
+    assert len(segs) == (2 if spline.closed else 1)
+    bs, u0, u1 = spline._curve
+    for poles, k, knots, mult in segs:
+        seg = BSpline(np.repeat(knots, mult), poles, k)
+        u = np.linspace(knots[0], knots[-1], 50)
+        assert np.abs(seg(u) - bs(u)).max() < 1e-12 * spline.length
+        assert np.allclose(poles[0], bs(knots[0]), atol=1e-12 * spline.length)
+    assert np.array_equal(segs[0][0][-1], segs[1][0][0]) if len(segs) > 1 else True
+
+
+def test_fitted_spline_reaches_its_tolerance():
+    from fem_hopper.geometry.pieces import fitted_spline
+
+    a, b = 0.5, 0.1  # an eccentric ellipse: curvature 50 at its ends
+    sp = fitted_spline(lambda t: np.column_stack([a * np.cos(t), b * np.sin(t)]), 0, 2 * np.pi,
+                       closed=True)
+    xy = sp.point(np.random.default_rng(3).uniform(0, 1, 50000))
+    assert sp.periodic and np.abs(np.hypot(xy[:, 0] / a, xy[:, 1] / b) - 1).max() < 1e-8
+    assert PlanarOutline([sp]).area() == pytest.approx(np.pi * a * b, rel=1e-10)
 
 
 @pytest.mark.parametrize(

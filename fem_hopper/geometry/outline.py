@@ -33,7 +33,6 @@ __all__ = [
     "is_star_shaped",
     "outline_from_shape",
     "polygon_outline",
-    "spline_outline",
     "CORNER_TURN_DEG",
     "MAX_HALF_ANGLE_DEG",
 ]
@@ -401,11 +400,6 @@ def polygon_outline(points, axis=(0.0, 0.0), name="polygon"):
         pts = pts[:-1]
     pieces = [Line(pts[i], pts[(i + 1) % len(pts)]) for i in range(len(pts))]
     return PlanarOutline(pieces, axis, name)
-
-
-def spline_outline(points, axis=(0.0, 0.0), name="spline", degree=3):
-    """One periodic interpolating spline through ``points`` (smooth closed curve)."""
-    return PlanarOutline([Spline(points, periodic=True, degree=degree)], axis, name)
 
 
 def _curvature_adapted_angles(shape, n, n_fine=20001):

@@ -126,10 +126,6 @@ class Arc:
         return self.angle1 - self.angle0
 
     @property
-    def is_full_circle(self):
-        return abs(abs(self.sweep) - 2 * math.pi) <= 1e-9
-
-    @property
     def start(self):
         return self.point(0.0)
 
@@ -215,10 +211,11 @@ class Spline:
 
     @classmethod
     def from_bspline(cls, knots, poles, degree):
-        """Open (non-periodic) B-spline with the full knot vector ``knots``.
+        """The B-spline of the full knot vector ``knots`` (``len(poles) + degree + 1``).
 
         Its domain is ``[knots[degree], knots[-degree - 1]]``; the knot vector need
-        not be clamped (a DXF periodic spline has uniform knots and wrapped poles).
+        not be clamped (a DXF periodic spline has uniform knots and wrapped poles,
+        and is closed on that domain).
         """
         t = np.asarray(knots, dtype=float)
         c = np.asarray(poles, dtype=float)
