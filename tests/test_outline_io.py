@@ -526,6 +526,45 @@ def test_full_circles_are_canonical(tmp_path):
             assert np.array_equal(tri, tri0) and np.allclose(xy, xy0, atol=1e-12), path
 
 
+def _fit_closed(m):
+    t = np.linspace(0, 2 * np.pi, 9)[:-1]
+    m.add_spline([(220 * math.cos(a), 150 * math.sin(a)) for a in t]).closed = True
+
+
+def _nested_blocks(doc):
+    doc.blocks.new("INNER").add_lwpolyline(SQ, close=True)
+    doc.blocks.new("OUTER").add_blockref("INNER", (0, 0))
+    doc.modelspace().add_blockref("OUTER", (0, 0))
+
+
+def _squashed_circle(doc):  # a CIRCLE in a block inserted at half height: an ellipse
+    doc.blocks.new("C").add_circle((0, 0), 200)
+    doc.modelspace().add_blockref("C", (0, 0), dxfattribs={"xscale": 1.0, "yscale": 0.5})
+
+
+@pytest.mark.parametrize("build, area, kinds, corners", [
+    (lambda doc: _fit_closed(doc.modelspace()), (math.pi * 0.44 * 0.3, 2e-3), ["spline"], 0),
+    (_nested_blocks, (0.64, 1e-14), ["line"] * 4, 4),
+    (_squashed_circle, (math.pi * 0.4 * 0.2, 1e-10), ["spline"], 0),
+], ids=["closed-fit-point-spline", "nested-blocks", "squashed-circle"])
+def test_dxf_variants(tmp_path, build, area, kinds, corners):
+    """What exporters also write: a closed SPLINE by fit points only (LibreCAD), blocks in
+    blocks, a circle inserted with unequal scales."""
+    doc = ezdxf.new()
+    doc.header["$INSUNITS"] = 4
+    build(doc)
+    f = str(tmp_path / "variant.dxf")
+    doc.saveas(f)
+    o = read_outline(f, "mm", height=500)
+    assert [p.kind for p in o.pieces] == kinds and len(o.corners()) == corners
+    assert o.area() == pytest.approx(area[0], rel=area[1])
+    first = ezdxf.readfile(f).modelspace()[0]
+    if first.dxftype() == "SPLINE":  # the closed curve passes through every fit point
+        fit = np.array([tuple(p)[:2] for p in first.fit_points]) / 500
+        d = np.linalg.norm(o.pieces[0].point(np.linspace(0, 1, 20001))[:, None] - fit[None], axis=2)
+        assert o.pieces[0].periodic and d.min(axis=0).max() < 1e-4
+
+
 def test_clockwise_bulges(tmp_path):
     """A polyline drawn clockwise has negative bulges: the same rounded square."""
     chamfer = [(-140, -200), (140, -200), (200, -140), (200, 140), (140, 200), (-140, 200),

@@ -33,7 +33,6 @@ __all__ = [
     "place_outline",
     "outline_from_sections",
     "outline_from_table",
-    "chain_pieces",
 ]
 
 _FORMATS = {
@@ -66,9 +65,11 @@ def _read(fmt, path, units, layer, spline):
             return points_reader.read_points(path, spline)
         return occ_reader.read_occ(path)
     except InputError as exc:
-        if str(path) in str(exc) or os.path.basename(str(path)) in str(exc):
+        msg = _one_line(exc)
+        if msg == str(exc) and os.path.basename(str(path)) in msg:
             raise
-        raise InputError(f"hopper.file = {path}: {_one_line(exc)}") from exc
+        named = os.path.basename(str(path)) in msg
+        raise InputError(msg if named else f"hopper.file = {path}: {msg}") from exc
     except Exception as exc:  # noqa: BLE001 - a malformed file must not end in a traceback
         raise InputError(f"hopper.file = {path}: cannot read this {fmt.upper()} file "
                          f"({type(exc).__name__}: {_one_line(exc) or 'malformed data'})") from exc

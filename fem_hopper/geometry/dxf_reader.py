@@ -13,8 +13,9 @@ Conventions:
     * a ``layer`` keeps only that layer's entities;
     * bulges are arcs (``ezdxf.math.bulge_to_arc``); a CIRCLE is the canonical full
       circle; a non-rational SPLINE is that very B-spline (clamped or not, closed
-      periodic ones included); rational splines and ellipses (whole or arcs) are
-      fitted quintic splines (:func:`~fem_hopper.geometry.pieces.fitted_spline`).
+      periodic ones included), and a closed one given by fit points only is the
+      periodic cubic spline through them; rational splines and ellipses (whole or
+      arcs) are fitted quintic splines (:func:`~fem_hopper.geometry.pieces.fitted_spline`).
 """
 
 import math
@@ -94,11 +95,19 @@ def _polyline(entity, path):
 
 
 def _spline(entity, path):
-    tool = entity.construction_tool()
-    ctrl = np.array([tuple(p) for p in tool.control_points], dtype=float)
-    if np.ptp(ctrl[:, 2]) > 1e-9 * max(diameter(ctrl[:, :2]), 1e-300):
+    fit_only = entity.control_point_count() == 0
+    raw = entity.fit_points if fit_only else entity.control_points
+    pts = np.array([tuple(p) for p in raw], dtype=float).reshape(-1, 3)
+    if np.ptp(pts[:, 2]) > 1e-9 * max(diameter(pts[:, :2]), 1e-300):
         raise InputError(f"hopper.file = {path}: a SPLINE is not in a horizontal plane "
                          "(export the cross-section in plan view)")
+    if fit_only and entity.closed:  # ezdxf's interpolation of fit points ignores "closed"
+        fit = pts[:, :2]
+        if len(fit) > 3 and np.linalg.norm(fit[-1] - fit[0]) <= 1e-12 * diameter(fit):
+            fit = fit[:-1]  # the first point repeated at the end
+        return Spline(fit, periodic=True, degree=3)
+    tool = entity.construction_tool()
+    ctrl = np.array([tuple(p) for p in tool.control_points], dtype=float)
     knots, k = np.asarray(tool.knots(), dtype=float), tool.degree
     weights = np.asarray(tool.weights(), dtype=float) if tool.is_rational else None
     if weights is None or np.allclose(weights, weights[0]):
