@@ -122,15 +122,15 @@ def _units_per_user_unit(root, units, path):
         box = []
     if len(box) != 4 or box[2] <= 0 or box[3] <= 0:
         box = None
-    per_unit = 1.0 / UNITS[str(units).strip().lower()]  # drawing units per metre
+    drawing_unit_m = UNITS[str(units).strip().lower()]
     found = []
     for key, extent in (("width", box and box[2]), ("height", box and box[3])):
         m = _LENGTH.match(root.get(key) or "")
         unit = m.group(2).lower() if m else ""
         if unit in _ABSOLUTE_M:
             # (value / extent) * (unit / drawing unit): exactly value / extent in the same unit
-            found.append(float(m.group(1)) / extent * (_ABSOLUTE_M[unit] * per_unit) if extent
-                         else _CSS_PX_M * per_unit)
+            found.append(float(m.group(1)) / extent * (_ABSOLUTE_M[unit] / drawing_unit_m) if extent
+                         else _CSS_PX_M / drawing_unit_m)
     if not found:
         return 1.0
     if len(found) == 2 and abs(found[0] - found[1]) > 1e-6 * found[0]:
