@@ -40,15 +40,17 @@ __all__ = [
 MAX_HALF_ANGLE_DEG = 80.0
 # A corner (refined by the mesher, listed by `fem-hopper outline`) is a junction whose
 # tangent turns by at least this much.  A smooth wall given as points turns at each
-# point by its curvature times the spacing; a circle sampled at n points turns by
-# 360/n degrees, and by 1 - cos(turn / 2) of its radius its chords leave the curve:
-# 1 - cos(15 deg) = 3.4% of the radius at 30 deg, a sampling coarser than any point
-# list of a smooth wall (40 points turn 9 deg on a circle, 18 deg at the ends of a 2:1
-# ellipse, 27 deg on a 3:1 one).  Drawn polygon hoppers turn by 90 (square), 60
-# (hexagon) or 45 deg (octagon, chamfers), and 30 deg is the usual feature angle of
-# mesh and CAD tools.  A junction turning less is at most a weak singularity (interior
-# angle within 30 deg of flat), which the mesh resolves without grading.
+# point by its curvature times the spacing: by 360/n degrees on a circle of n points,
+# whose chords then leave the circle by 1 - cos(turn / 2) of its radius, 3.4% at a
+# 30 degree turn, far coarser than any point list of a smooth wall (40 points turn by
+# 9 degrees on a circle, by up to 18 on a 2:1 ellipse and 27 on a 3:1 one).  Drawn
+# polygonal hoppers turn by 90 (square), 60 (hexagon) or 45 degrees (octagon,
+# chamfers), and 30 degrees is the usual feature angle of mesh and CAD tools.  A
+# junction that turns less has an interior angle within 30 degrees of flat: at most a
+# weak singularity (for a Laplace-like operator the exponent pi / angle stays within
+# 0.86..1.2 of the smooth wall's 1).
 CORNER_TURN_DEG = 30.0
+
 
 @dataclass(eq=False)
 class PlanarOutline:
