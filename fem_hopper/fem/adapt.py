@@ -3,8 +3,9 @@
 Rule (equidistribution).  The indicator ``eta_K^2`` of :mod:`.estimate` sums relative
 squared errors, so the target is ``sum_K eta_K^2 <= target^2``.  With ``n`` cells the
 share of one cell is ``target^2 / n``; a cell's indicator behaves like ``h_K^(2 s)``
-with ``s = k + 1`` (an L2 error of order ``h^k`` over an area ``h^2``: the guaranteed
-least-squares rate, ``docs/equations.md``), so the size that meets its share is
+with ``s = k + 1`` (an L2 error of order ``h^k`` over an area ``h^2``: the rate
+``docs/equations.md`` states for smooth solutions; where the true local rate is lower
+the next cycle simply refines again), so the size that meets its share is
 ``h_K (target / (sqrt(n) eta_K))^(1/s)``, taken with a safety factor, limited to a
 refinement by 4 and a coarsening by 2 per cycle (the indicator is a model, not a
 law, far from its share) and never above the scene's ``mesh_size``.
@@ -37,7 +38,7 @@ def cell_geometry(mesh):
     return mid, edges.max(axis=1)
 
 
-def refined_sizes(indicator, h, degree, target, max_size):
+def refined_sizes(indicator, h, degree, target, max_size, wall_indicator=None, wall_target=None):
     """New edge lengths at the old cells (see the module docstring).
 
     Args:
@@ -46,10 +47,20 @@ def refined_sizes(indicator, h, degree, target, max_size):
         degree: polynomial degree ``k``.
         target: relative accuracy asked for.
         max_size: the largest edge length allowed.
+        wall_indicator: squared relative pointwise wall-stress error per cell (0 off
+            the wall): the peak wall stress is a pointwise quantity, so each wall cell
+            must meet ``target`` itself (no equidistribution), at the pointwise rate
+            ``h^k``; its target is ``wall_target`` (default ``target``).
     """
+    wall_target = target if wall_target is None else wall_target
     eta = np.sqrt(np.maximum(np.asarray(indicator, dtype=float), 0.0))
     share = _SAFETY * target / np.sqrt(len(eta))
     factor = (share / np.maximum(eta, 1e-300)) ** (1.0 / (degree + 1))
+    if wall_indicator is not None:
+        wall = np.sqrt(np.maximum(np.asarray(wall_indicator, dtype=float), 0.0))
+        on_wall = wall > 0
+        factor[on_wall] = np.minimum(
+            factor[on_wall], (_SAFETY * wall_target / wall[on_wall]) ** (1.0 / degree))
     factor = np.clip(factor, 1.0 / _MAX_REFINE, _MAX_COARSEN)
     return np.minimum(h * factor, max_size)
 

@@ -2,9 +2,9 @@
 
 Estimator.  On the same mesh (same curved geometry), the P_k solution ``u_k`` is
 interpolated into the blocked P_(k+1) space and the discrete problem of
-:func:`fem_hopper.fem.problem.build_problem` is solved there by Newton from it.  Since
-``u_k`` is already close, Newton converges in a few steps (quadratically: after one
-step the P_(k+1) solve is accurate to ``O(|u_k - u_(k+1)|^2)``).  The estimates are
+:func:`fem_hopper.fem.problem.build_problem` is solved there by two Newton steps from
+it to a relative residual of 1e-7: ``u_k`` is already close, so after one step the
+P_(k+1) solution is accurate to ``O(|u_k - u_(k+1)|^2)`` and two steps are typical.  The estimates are
 
 * ``e_P = |P_k - P_(k+1)|_L2 / |P_(k+1)|_L2`` and ``e_v`` likewise for the velocity
   (both fields normalised by their own ``v3(0, 0) = -1``, as results are reported);
@@ -32,12 +32,17 @@ import ufl
 
 from .. import compat, post
 from . import forms
+from .continuation import Attempts, solve_with_continuation
 from .problem import build_problem
 
 __all__ = ["ESTIMATOR", "enriched_solution", "accuracy_record"]
 
 ESTIMATOR = "hierarchical P(k+1) solution on the same mesh"
-_ENRICHED_STEPS = 6
+# The P(k+1) solve stops once its residual fell by this factor (from u_k the error after one
+# step is O(|u_k - u_(k+1)|^2), so two steps are typical); a coarse P1 start far from the
+# P2 solution needs more, up to the cap
+_ENRICHED_RTOL = 1e-7
+_ENRICHED_STEPS = 12
 
 
 def enriched_solution(u_k, mesh_data, material, gravity, mu_w, settings, jit_options=None):
@@ -57,18 +62,19 @@ def enriched_solution(u_k, mesh_data, material, gravity, mu_w, settings, jit_opt
     u1.interpolate(u_k)
     u1.x.scatter_forward()
     problem = build_problem(u1, mesh_data, material, gravity, mu_w, 2 * (k + 1) + 2, jit_options)
+    attempts = Attempts(problem, problem.mu_w, u1,
+                        dict(settings, rtol=max(settings["rtol"], _ENRICHED_RTOL),
+                             max_iterations=_ENRICHED_STEPS))
     try:
-        problem.setup(snes_type="newtonls", linear_solver=settings["linear_solver"],
-                      rtol=settings["rtol"], atol=settings["atol"], max_iterations=_ENRICHED_STEPS,
-                      petsc_options=settings["petsc_options"])
-        ok, reason, its, _ = problem.solve()
+        # from u_k exact Newton converges at once; a coarse u_k far from the P(k+1)
+        # solution takes the globalised path instead
+        ok, reason = solve_with_continuation(attempts, float(mu_w), "newtonls", True,
+                                             u1.x.array.copy(), True)
         compile_seconds = problem.timings["compile_seconds"]
     finally:
         problem.destroy()
-    finite = bool(np.all(np.isfinite(u1.x.array)))
-    # an unfinished Newton (reason -5) from so close a start is still far more accurate
-    # than the estimate needs; anything else means the richer problem failed
-    converged = finite and (ok or reason == -5)
+    its = attempts.iterations
+    converged = bool(ok and np.all(np.isfinite(u1.x.array)))
     return u1, {"newton_iterations": int(its), "converged": converged, "reason": int(reason),
                 "seconds": time.perf_counter() - t0, "compile_seconds": compile_seconds}
 
@@ -89,7 +95,7 @@ def _velocity(u):
 
 
 def accuracy_record(solution_k, solution_1, mesh_data, boundary, quadrature_degree,
-                    target=None, wall_points=512):
+                    target=None, wall_target=None, wall_points=512):
     """Estimates and the per-cell indicator from the P_k and P_(k+1) solutions.
 
     Both solutions are :class:`~fem_hopper.fem.solution.FESolution` objects normalised
@@ -97,11 +103,15 @@ def accuracy_record(solution_k, solution_1, mesh_data, boundary, quadrature_degr
 
     Args:
         boundary: the outline (or shape) whose wall is sampled for the peak ``s_N``.
-        target: the accuracy asked for (``resolved`` is ``max(e) <= target``).
+        target: the L2 accuracy asked for P and v; ``wall_target`` that of the
+            peak wall stress (default ``target``); ``resolved`` when both are met.
 
     Returns:
-        ``(record, indicator)``: the ``accuracy`` record of ``summary.json`` and the
-        numpy array of ``eta_K^2`` on the owned cells.
+        ``(record, indicator, wall_indicator)``: the ``accuracy`` record of
+        ``summary.json``, ``eta_K^2`` on the owned cells, and for cells on the wall the
+        squared relative pointwise wall-stress error ``mean (s_N,k - s_N,(k+1))^2 /
+        max s_N^2`` over their wall facets (0 elsewhere), which drives the refinement
+        for the peak wall stress.
     """
     mesh = mesh_data.mesh
     comm = mesh.comm
@@ -127,17 +137,13 @@ def accuracy_record(solution_k, solution_1, mesh_data, boundary, quadrature_degr
     eta = (ufl.inner(_mean_stress(uk) - _mean_stress(u1), _mean_stress(uk) - _mean_stress(u1)) / nP
            + ufl.inner(_velocity(uk) - _velocity(u1), _velocity(uk) - _velocity(u1)) / nv) * w * dx
     eta = eta + (sN_k - sN_1) ** 2 / nw * w * ds_wall
-    eta = compat.form(eta)
-    vec = compat.assemble_vector(compat.create_vector(eta), eta)
-    n_owned = compat.owned_cells(mesh)
-    owned_dofs = compat.owned_size(DG0)
-    with vec.localForm() as local:  # owned and ghost entries, in the local dof numbering
-        values = local.getArray(readonly=True).copy()
-    vec.destroy()
-    dofs = compat.dofmap_array(DG0)[:n_owned, 0]
-    if np.any(dofs >= owned_dofs):  # an owned cell's value lives on its owner's entry
-        raise RuntimeError("DG0 dof of an owned cell is a ghost")
-    indicator = values[dofs]
+    indicator = _per_cell(eta, DG0)
+    # pointwise wall error: mean squared s_N difference on the cell's wall facets
+    wall_sq = _per_cell((sN_k - sN_1) ** 2 * w * ds_wall, DG0)
+    wall_len = _per_cell(w * ds_wall, DG0)
+    on_wall = wall_len > 0
+    wall_indicator = np.zeros_like(indicator)
+    wall_indicator[on_wall] = wall_sq[on_wall] / wall_len[on_wall] / peak_1**2
 
     record = {
         "P": float(np.sqrt(dP / nP)),
@@ -146,7 +152,23 @@ def accuracy_record(solution_k, solution_1, mesh_data, boundary, quadrature_degr
         "wall_l2": float(np.sqrt(dw / nw)),
         "method": ESTIMATOR,
         "target": target,
+        "wall_target": wall_target if wall_target is not None else target,
     }
-    worst = max(record["P"], record["v"], record["wall_max"])
-    record["resolved"] = bool(target is None or worst <= target)
-    return record, indicator
+    record["resolved"] = bool(target is None or (
+        max(record["P"], record["v"]) <= target and record["wall_max"] <= record["wall_target"]))
+    return record, indicator, wall_indicator
+
+
+def _per_cell(linear_form, DG0):
+    """Values of a linear form on DG0 at this rank's owned cells, in cell order."""
+    compiled = compat.form(linear_form)
+    vec = compat.assemble_vector(compat.create_vector(compiled), compiled)
+    mesh = DG0.mesh
+    n_owned = compat.owned_cells(mesh)
+    with vec.localForm() as local:  # owned and ghost entries, in the local dof numbering
+        values = local.getArray(readonly=True).copy()
+    vec.destroy()
+    dofs = compat.dofmap_array(DG0)[:n_owned, 0]
+    if np.any(dofs >= compat.owned_size(DG0)):  # an owned cell's value lives on its owner's entry
+        raise RuntimeError("DG0 dof of an owned cell is a ghost")
+    return values[dofs]

@@ -3,11 +3,12 @@
 from ..options import Option
 
 __all__ = ["OPTIONS", "DEFAULT_DEGREE", "DEFAULT_MESH_SIZE", "DEFAULT_TARGET_ERROR",
-           "DEFAULT_MAX_DOFS"]
+           "DEFAULT_MAX_DOFS", "DEFAULT_WALL_TARGET_ERROR"]
 
 DEFAULT_DEGREE = 3
 DEFAULT_MESH_SIZE = 0.06
 DEFAULT_TARGET_ERROR = 1e-4
+DEFAULT_WALL_TARGET_ERROR = 1e-3
 DEFAULT_MAX_DOFS = 400_000
 
 
@@ -21,9 +22,13 @@ OPTIONS = {
     "mesh_size": Option(float, DEFAULT_MESH_SIZE, "target edge length on the plane x3 = 1",
                         check=lambda x: 0 < x <= 1, requirement="must lie in (0, 1]"),
     "target_error": Option(float, DEFAULT_TARGET_ERROR,
-                           "relative accuracy of P, v and the peak wall stress: the mesh is adapted "
-                           "until the error estimate meets it (0: one mesh, estimate only)",
+                           "relative L2 accuracy of P and v: the mesh is adapted until the error "
+                           "estimate meets it and wall_target_error (0: one mesh, estimate only)",
                            check=lambda x: 0 <= x < 1, requirement="must lie in [0, 1)"),
+    "wall_target_error": Option(float, DEFAULT_WALL_TARGET_ERROR,
+                                "relative accuracy of the peak wall normal stress (a pointwise value "
+                                "at a corner: it converges more slowly than the L2 errors)",
+                                check=lambda x: 0 < x < 1, requirement="must lie in (0, 1)"),
     "max_dofs": Option(int, DEFAULT_MAX_DOFS, "budget of the adaptive run (unknowns of the last mesh)",
                        check=lambda x: x >= 1000, requirement="must be at least 1000"),
     "corner_size": Option(float, None, "edge length at the outline's corners (default: mesh_size)",

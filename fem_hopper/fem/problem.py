@@ -51,6 +51,8 @@ DEFAULT_PETSC_OPTIONS = {
         # the bordered matrix is symmetric (Hessian of J): LDL^T, half the cost of LU
         "pc_type": "cholesky",
         "pc_factor_mat_solver_type": "mumps",
+        # workspace margin: the default 20 % failed (linear solve failed) on adapted P4 meshes
+        "mat_mumps_icntl_14": "100",
     },
     "iterative": {
         "ksp_type": "gmres",

@@ -168,7 +168,7 @@ class FESolution(Solution):
         values = self.comm.allreduce(values, op=MPI.SUM)
         return values / count[:, None]
 
-    def output_points(self):
+    def output_points(self, cell_values=None):
         """Mesh nodes and a linear sub-triangulation for field output (collective).
 
         Each P_k cell is split into ``k^2`` linear triangles through its geometry nodes
@@ -180,12 +180,17 @@ class FESolution(Solution):
         With a symmetry reduction the sector's triangulation is copied by every group
         element onto the whole cross-section (nodes on the cuts merged).
 
+        Args:
+            cell_values: optional array over this rank's owned cells (e.g. the error
+                indicator); returned per output triangle (its parent cell's value).
+
         Returns:
-            ``(X, Y, triangles)``: node coordinates and ``(n, 3)`` vertex indices.
+            ``(X, Y, triangles)``: node coordinates and ``(n, 3)`` vertex indices, and
+            with ``cell_values`` a fourth item, the values per triangle.
         """
-        X, Y, tri = self._mesh_output_points()
+        X, Y, tri, values = self._mesh_output_points(cell_values)
         if self.reduction is None:
-            return X, Y, tri
+            return (X, Y, tri) if cell_values is None else (X, Y, tri, values)
         pts = np.column_stack([X, Y, np.zeros_like(X)])
         images = np.concatenate([pts @ E.T for E in self.reduction.elements])
         tris = np.concatenate([tri + j * len(X) for j in range(self.reduction.order)])
@@ -193,30 +198,35 @@ class FESolution(Solution):
         key = np.round(images[:, :2] / scale * 1e10).astype(np.int64)
         _, first, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
         inverse = inverse.ravel()
-        return images[first, 0].copy(), images[first, 1].copy(), inverse[tris]
+        out = images[first, 0].copy(), images[first, 1].copy(), inverse[tris]
+        if cell_values is None:
+            return out
+        return out + (np.tile(values, self.reduction.order),)
 
-    def _mesh_output_points(self):
+    def _mesh_output_points(self, cell_values=None):
         nodes = compat.cell_geometry_nodes(self.mesh)[: compat.owned_cells(self.mesh)]
         k = compat.element_degree(self.u.function_space)
         x = self.mesh.geometry.x[:, :2]
         gid = np.asarray(self.mesh.geometry.input_global_indices, dtype=np.int64)
-        tri = _sub_triangles(x, nodes, k)
+        tri, parent = _sub_triangles(x, nodes, k)
+        values = np.zeros(len(tri)) if cell_values is None else np.asarray(cell_values)[parent]
         used = np.unique(tri) if len(tri) else np.zeros(0, dtype=np.int64)
-        parts = self.comm.gather((gid[used], x[used], gid[tri]), root=0)
+        parts = self.comm.gather((gid[used], x[used], gid[tri], values), root=0)
         if self.comm.rank == 0:
             ids = np.concatenate([p[0] for p in parts])
             xy = np.concatenate([p[1] for p in parts])
             glob_tri = np.concatenate([p[2].reshape(-1, 3) for p in parts])
             uniq, first = np.unique(ids, return_index=True)
             tri_out = np.searchsorted(uniq, glob_tri)
-            out = (xy[first, 0].copy(), xy[first, 1].copy(), tri_out.astype(np.int64))
+            out = (xy[first, 0].copy(), xy[first, 1].copy(), tri_out.astype(np.int64),
+                   np.concatenate([p[3] for p in parts]))
         else:
             out = None
         return self.comm.bcast(out, root=0)
 
 
 def _sub_triangles(x, cell_nodes, k):
-    """``k^2`` linear triangles per P_k cell, in local geometry-node indices.
+    """``k^2`` linear triangles per P_k cell, in local geometry-node indices, and their cells.
 
     The first three geometry nodes of a cell are its vertices (every dolfinx
     version); the others are placed on the lattice ``(i, j) / k`` through the
@@ -225,9 +235,9 @@ def _sub_triangles(x, cell_nodes, k):
     """
     n_cells = len(cell_nodes)
     if n_cells == 0:
-        return np.zeros((0, 3), dtype=np.int64)
+        return np.zeros((0, 3), dtype=np.int64), np.zeros(0, dtype=np.int64)
     if k == 1 or cell_nodes.shape[1] == 3:
-        return cell_nodes[:, :3].astype(np.int64)
+        return cell_nodes[:, :3].astype(np.int64), np.arange(n_cells)
     lattice = {}
     for i in range(k + 1):
         for j in range(k + 1 - i):
@@ -254,4 +264,6 @@ def _sub_triangles(x, cell_nodes, k):
         order[ok, slot] = cell_nodes[ok][hit[ok]]
     out = [order[valid][:, local].reshape(-1, 3)]
     out.append(cell_nodes[~valid, :3])
-    return np.concatenate(out).astype(np.int64)
+    cells = np.arange(n_cells)
+    parent = np.concatenate([np.repeat(cells[valid], len(local)), cells[~valid]])
+    return np.concatenate(out).astype(np.int64), parent

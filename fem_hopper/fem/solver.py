@@ -43,6 +43,7 @@ import numpy as np
 from .. import compat, progress
 from ..errors import ConvergenceError, InputError, NotPhysicalError
 from . import adapt, forms
+from .continuation import Attempts, solve_with_continuation
 from .estimate import accuracy_record, enriched_solution
 from .options import DEFAULT_DEGREE, DEFAULT_MAX_DOFS, DEFAULT_MESH_SIZE
 from .problem import build_problem
@@ -51,7 +52,6 @@ from .symmetry import choose_reduction
 
 __all__ = ["solve_fe", "solve_scene", "NEAR_RIGID"]
 
-_DIRECT_STEPS = 8
 _FRICTION_TOL = 1e-3  # allowed relative wall traction along the slip
 _MAX_CYCLES = 8
 #: ``min L / mean L`` below which a region of the section is reported as barely deforming
@@ -177,77 +177,6 @@ def _velocity_scale(u, mesh):
     return -1.0 / v3
 
 
-class _Attempts:
-    """Runs Newton solves from saved states and records the path."""
-
-    def __init__(self, problem, mu_constant, u, settings):
-        self.problem, self.mu, self.u, self.settings = problem, mu_constant, u, settings
-        self.path, self.iterations, self.history = [], 0, []
-        self.timings = {"compile_seconds": 0.0, "assemble_seconds": 0.0, "solve_seconds": 0.0}
-
-    def run(self, mu_w, snes_type, start, hessian="exact", **overrides):
-        self.u.x.array[:] = start
-        self.mu.value = mu_w
-        problem = self.problem
-        settings = dict(self.settings, **overrides)
-        problem.setup(snes_type=snes_type, hessian=hessian, objective=hessian != "exact", **settings)
-        ok, reason, its, seconds = problem.solve()
-        for key in ("compile_seconds", "assemble_seconds"):
-            self.timings[key] = problem.timings[key]
-        self.timings["solve_seconds"] += seconds
-        self.iterations += its
-        self.history.append(problem.residual_history)
-        self.path.append({"mu_w": float(mu_w), "snes_type": snes_type, "hessian": hessian,
-                          "iterations": int(its), "converged": bool(ok), "reason": int(reason)})
-        problem.destroy_snes()
-        finite = bool(np.all(np.isfinite(self.u.x.array)))
-        return ok and finite, reason
-
-    def globalised(self, mu_w, snes_type, start):
-        """Gauss-Newton descent on ``J`` to a loose tolerance, then exact Newton."""
-        ok, reason = self.run(mu_w, "newtonls", start, hessian="gauss-newton", rtol=1e-4,
-                              max_iterations=max(60, self.settings["max_iterations"]))
-        if not ok and reason != -5:  # keep going from an unfinished descent, not from garbage
-            return ok, reason
-        if not np.all(np.isfinite(self.u.x.array)):
-            return False, reason
-        return self.run(mu_w, snes_type, self.u.x.array.copy())
-
-
-def _solve_with_continuation(attempts, mu_w, snes_type, continuation, guess, guess_is_close=True):
-    """Direct exact Newton; then Gauss-Newton globalisation; then a friction path.
-
-    With continuation enabled the direct attempt is capped at ``_DIRECT_STEPS`` steps:
-    from a good guess exact Newton needs 2-4, and beyond that the globalised path is
-    cheaper than a struggling line search.
-    """
-    cap = {"max_iterations": min(_DIRECT_STEPS, attempts.settings["max_iterations"])} if continuation else {}
-    if guess_is_close or not continuation:
-        ok, reason = attempts.run(mu_w, snes_type, guess, **cap)
-        if ok or not continuation:
-            return ok, reason
-    ok, reason = attempts.globalised(mu_w, snes_type, guess)
-    if ok:
-        return ok, reason
-    # friction continuation from the frictionless wall
-    ok, reason = attempts.globalised(0.0, snes_type, guess)
-    if not ok:
-        return ok, reason
-    state, done, step = attempts.u.x.array.copy(), 0.0, mu_w
-    while done < mu_w:
-        target = min(mu_w, done + step)
-        ok, reason = attempts.globalised(target, snes_type, state)
-        if ok:
-            state, done = attempts.u.x.array.copy(), target
-            step *= 1.5
-        else:
-            step *= 0.5
-            if step < 1e-3 * max(mu_w, 1e-300) or len(attempts.path) > 40:
-                attempts.u.x.array[:] = state
-                return False, reason
-    return True, reason
-
-
 # ---------------------------------------------------------------------------------
 # One mesh, then the adaptive loop
 # ---------------------------------------------------------------------------------
@@ -264,9 +193,9 @@ def _solve_on_mesh(mesh_data, material, mu_w, gravity, degree, quadrature, setti
         u.x.array.reshape(-1, forms.N_FIELDS)[:, 6:10] *= guess_scale
     guess = u.x.array.copy()
     problem = build_problem(u, mesh_data, material, gravity, mu_w, quadrature, jit_options)
-    attempts = _Attempts(problem, problem.mu_w, u, settings)
+    attempts = Attempts(problem, problem.mu_w, u, settings)
     try:
-        ok, reason = _solve_with_continuation(attempts, mu_w, snes_type, continuation, guess, close)
+        ok, reason = solve_with_continuation(attempts, mu_w, snes_type, continuation, guess, close)
     finally:
         problem.destroy()
     if not ok:
@@ -286,19 +215,25 @@ def _normalise(u, mesh):
     return alpha
 
 
-def _gathered_cells(mesh, indicator):
+def _miss(estimate, accuracy):
+    """How far an estimate is from the targets (1: just met)."""
+    return max(estimate["P"] / accuracy["target"], estimate["v"] / accuracy["target"],
+               estimate["wall_max"] / accuracy["wall_target"])
+
+
+def _gathered_cells(mesh, *indicators):
     """Midpoints, sizes and indicators of all cells, on every rank."""
     mid, h = adapt.cell_geometry(mesh)
     comm = mesh.comm
-    return (np.concatenate(comm.allgather(mid)), np.concatenate(comm.allgather(h)),
-            np.concatenate(comm.allgather(indicator)))
+    return [np.concatenate(comm.allgather(a)) for a in (mid, h) + indicators]
 
 
 def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DEGREE,
              mesh_size=DEFAULT_MESH_SIZE, corner_size=None, wall_size=None, curvature_points=24,
              quadrature_degree=0, snes_type="newtonls", linear_solver="mumps", petsc_options="",
              rtol=1e-10, atol=1e-12, max_iterations=30, continuation=True, symmetry="none",
-             target_error=None, max_dofs=DEFAULT_MAX_DOFS, estimate=True, wall_points=512,
+             target_error=None, wall_target_error=None, max_dofs=DEFAULT_MAX_DOFS, estimate=True,
+             wall_points=512,
              guess_scale=1.0, comm=None, jit_options=None):
     """Solve the similarity equations by finite elements on the cross-section.
 
@@ -323,6 +258,8 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
         target_error: relative accuracy for ``P``, ``v`` and the peak wall stress; with
             a value the mesh is adapted until the estimate meets it (needs ``estimate``);
             ``None``: one mesh.
+        wall_target_error: relative accuracy of the peak wall normal stress (default
+            ``target_error``).
         max_dofs: budget of an adaptive run.
         estimate: compute ``info["accuracy"]`` (one P(k+1) solve per mesh).
         wall_points: wall samples for the peak wall stress of the estimate.
@@ -415,8 +352,9 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
                     "try a finer fe.mesh_size")
             _normalise(u1, mesh)
             enriched = FESolution(material, u1, mesh_data, outline, {}, reduction)
-            accuracy, indicator = accuracy_record(solution, enriched, mesh_data, outline,
-                                                  2 * (degree + 1) + 2, target_error, wall_points)
+            accuracy, indicator, wall_indicator = accuracy_record(
+                solution, enriched, mesh_data, outline, 2 * (degree + 1) + 2, target_error,
+                wall_target_error, wall_points)
             totals["compile_seconds"] += est["compile_seconds"]
             totals["estimate_seconds"] += time.perf_counter() - t_est
             cycle["estimate"] = {k: accuracy[k] for k in ("P", "v", "wall_max")}
@@ -429,14 +367,21 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
         if len(cycles) >= _MAX_CYCLES:
             stop_reason = f"{_MAX_CYCLES} adaptive cycles"
             break
-        points, h, eta = _gathered_cells(mesh, indicator)
-        h_new = adapt.refined_sizes(eta, h, degree, float(target_error), mesh_size)
+        progress_ratio = [_miss(c["estimate"], accuracy) for c in cycles[-3:]]
+        if len(progress_ratio) == 3 and min(progress_ratio[1:]) > 0.8 * progress_ratio[0]:
+            stop_reason = "the estimate stopped improving under refinement"
+            break
+        points, h, eta, eta_wall = _gathered_cells(mesh, indicator, wall_indicator)
+        h_new = adapt.refined_sizes(eta, h, degree, float(target_error), mesh_size, eta_wall,
+                                    accuracy["wall_target"])
         predicted = adapt.predicted_cells(h, h_new) * dofs / max(cycle["cells"], 1)
         if predicted > max_dofs:
             stop_reason = f"the next mesh would need about {predicted:.3g} dofs > fe.max_dofs = {max_dofs}"
             break
         size_map = adapt.size_map(points, h_new)
-        fill_guess, close = _transfer(solution), True
+        # from the previous cycle's solution, Gauss-Newton first: exact Newton stalls on
+        # the refined corners at a residual of ~1e-7 (measured on the p = 20 square)
+        fill_guess, close = _transfer(solution), False
 
     if accuracy is not None and not accuracy["resolved"]:
         accuracy["stopped"] = stop_reason
@@ -497,4 +442,5 @@ def solve_scene(scene):
         linear_solver=opts["linear_solver"], petsc_options=opts["petsc_options"],
         rtol=opts["rtol"], atol=opts["atol"], max_iterations=opts["max_iterations"],
         continuation=opts["continuation"], symmetry=opts["symmetry"],
-        target_error=opts["target_error"] or None, max_dofs=opts["max_dofs"])
+        target_error=opts["target_error"] or None, wall_target_error=opts["wall_target_error"],
+        max_dofs=opts["max_dofs"])

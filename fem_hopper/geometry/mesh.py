@@ -358,8 +358,9 @@ def _build_model(gmsh, outline, axis, mesh_size, order, corner_size, wall_size, 
     if size_map is not None:
         gmsh.option.setNumber("Mesh.MeshSizeExtendFromBoundary", 0)
         gmsh.option.setNumber("Mesh.MeshSizeFromPoints", 0)
+        # gmsh >= 4.9 passes the size it computed as a sixth argument; 4.8 does not
         gmsh.model.mesh.setSizeCallback(
-            lambda dim, tag, x, y, z, lc: min(lc, float(size_map(x, y))))
+            lambda dim, tag, x, y, z, *lc: min([float(size_map(x, y))] + list(lc)))
     try:
         gmsh.model.mesh.generate(2)
     finally:

@@ -42,14 +42,16 @@ def _points3(X, Y):
     return np.column_stack([X, np.asarray(Y, dtype=float).ravel(), np.ones_like(X)])
 
 
-def write_xdmf(path, X, Y, triangles, fields):
+def write_xdmf(path, X, Y, triangles, fields, cell_fields=None):
     """Write ``path`` (.xdmf) and its heavy data ``path`` with .h5.
 
     Args:
         X, Y: point coordinates on the plane x3 = 1.
         triangles: ``(m, 3)`` vertex indices.
         fields: name -> array of shape ``(n,)``, ``(n, 3)`` or ``(n, 9)``.
+        cell_fields: name -> array of shape ``(m,)`` (one value per triangle).
     """
+    cell_fields = cell_fields or {}
     import h5py
 
     h5_path = os.path.splitext(path)[0] + ".h5"
@@ -59,7 +61,7 @@ def write_xdmf(path, X, Y, triangles, fields):
     with h5py.File(h5_path, "w") as h5:
         h5["mesh/geometry"] = pts
         h5["mesh/topology"] = tri
-        for name, values in fields.items():
+        for name, values in {**fields, **cell_fields}.items():
             h5[f"fields/{name}"] = np.asarray(values, dtype=float)
     lines = ['<?xml version="1.0"?>', '<Xdmf Version="3.0">', " <Domain>",
              # a one-step temporal collection: what ParaView's and pyvista's XDMF readers expect
@@ -82,13 +84,18 @@ def write_xdmf(path, X, Y, triangles, fields):
                   f'    <DataItem Dimensions="{len(values)} {width}" NumberType="Float" '
                   f'Precision="8" Format="HDF">{h5_name}:/fields/{name}</DataItem>',
                   "   </Attribute>"]
+    for name, values in cell_fields.items():
+        lines += [f'   <Attribute Name="{name}" AttributeType="Scalar" Center="Cell">',
+                  f'    <DataItem Dimensions="{len(values)} 1" NumberType="Float" '
+                  f'Precision="8" Format="HDF">{h5_name}:/fields/{name}</DataItem>',
+                  "   </Attribute>"]
     lines += ["  </Grid>", "  </Grid>", " </Domain>", "</Xdmf>"]
     with open(path, "w") as f:
         f.write("\n".join(lines) + "\n")
     return path, h5_path
 
 
-def write_vtu(path, X, Y, triangles, fields):
+def write_vtu(path, X, Y, triangles, fields, cell_fields=None):
     """The same fields as a VTK unstructured grid (pyvista), readable by ParaView."""
     import pyvista
 
@@ -98,5 +105,7 @@ def write_vtu(path, X, Y, triangles, fields):
     grid = pyvista.UnstructuredGrid(cells, np.full(len(tri), 5, dtype=np.uint8), pts)
     for name, values in fields.items():
         grid.point_data[name] = np.asarray(values, dtype=float)
+    for name, values in (cell_fields or {}).items():
+        grid.cell_data[name] = np.asarray(values, dtype=float)
     grid.save(path)
     return path

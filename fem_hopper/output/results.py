@@ -41,6 +41,8 @@ def summary_record(scene, solution, seconds=None):
         "dofs": info.pop("dofs", None),
         "newton_iterations": info.pop("newton_iterations", None),
         "solve_seconds": info.pop("solve_seconds", seconds),
+        # the solver's estimate of its own error (relative L2 of P and v, peak wall stress)
+        "accuracy": info.pop("accuracy", None),
     }
     if seconds is not None:
         record["total_seconds"] = seconds
@@ -65,6 +67,11 @@ def _summary_text(summaries, units):
             extra.append(f"solve {s['solve_seconds']:.3g} s")
         if extra:
             lines.append("  " + ", ".join(extra))
+        acc = s.get("accuracy")
+        if acc:
+            lines.append("  estimated relative errors: P {P:.2g}, v {v:.2g}, wall max {wall_max:.2g}"
+                         .format(**acc) + ("" if acc.get("resolved", True)
+                                           else "  (NOT RESOLVED to the target)"))
         if s.get("flow_rate") is not None:
             lines.append(f"  dimensionless discharge Q = -int v3 dA = {s['flow_rate']:.6g}")
         lines.append("  probes (plane x3 = 1, rho g = 1, v3(0,0) = -1):")
@@ -94,11 +101,18 @@ def _mesh_samples(solution, polar_samples=None):
     """
     if not hasattr(solution, "output_points"):
         return None
-    X, Y, triangles = solution.output_points()
+    indicator = getattr(solution, "error_indicator", None)
+    if indicator is None:
+        X, Y, triangles = solution.output_points()
+        cell_fields = {}
+    else:  # eta_K of the error estimate, per cell (sub-triangles carry their cell's value)
+        X, Y, triangles, eta2 = solution.output_points(indicator)
+        cell_fields = {"error_indicator": np.sqrt(np.maximum(eta2, 0.0))}
     f = solution.evaluate(X, Y)
     samples = {"X": X, "Y": Y, "T": f["T"], "v": f["v"], "L": f["L"],
                "P": post.mean_stress(f["T"]), "V_z": post.vertical_velocity(f["v"]),
-               "secondary_speed": post.secondary_speed(X, Y, f["v"]), "triangles": triangles}
+               "secondary_speed": post.secondary_speed(X, Y, f["v"]), "triangles": triangles,
+               "cell_fields": cell_fields}
     if polar_samples is not None:
         from scipy.interpolate import LinearNDInterpolator, NearestNDInterpolator
 
@@ -198,9 +212,12 @@ def _write(out_dir, scene, summaries, samples, walls, meshes, units):
             written.append(name)
         for model, f in meshes.items():
             arrays = field_arrays(f)
+            cells = f.get("cell_fields", {})
             stem = f"fields_{model}"
-            write_xdmf(os.path.join(stage, stem + ".xdmf"), f["X"], f["Y"], f["triangles"], arrays)
-            write_vtu(os.path.join(stage, stem + ".vtu"), f["X"], f["Y"], f["triangles"], arrays)
+            write_xdmf(os.path.join(stage, stem + ".xdmf"), f["X"], f["Y"], f["triangles"], arrays,
+                       cells)
+            write_vtu(os.path.join(stage, stem + ".vtu"), f["X"], f["Y"], f["triangles"], arrays,
+                      cells)
             written += [stem + ".xdmf", stem + ".h5", stem + ".vtu"]
         if scene["output"]["figures"]:
             from .figures import flow_figure, wall_figure

@@ -1,0 +1,117 @@
+"""Every FE result knows its own accuracy: a discrete problem fixed by the scene and the
+mesh, the hierarchical error estimate against the exact radial solution, and the
+adaptive loop on shapes with corners (``fem_hopper/fem/estimate.py``, ``adapt.py``).
+"""
+
+import logging
+import math
+
+import numpy as np
+import pytest
+
+pytest.importorskip("dolfinx")
+
+from fem_hopper.fem import forms, solve_fe  # noqa: E402
+from fem_hopper.geometry.shapes import Cone, PNorm  # noqa: E402
+from fem_hopper.materials import make_material  # noqa: E402
+from fem_hopper.radial import solve_radial  # noqa: E402
+
+logging.getLogger("ffcx").setLevel(logging.WARNING)
+logging.getLogger("UFL").setLevel(logging.WARNING)
+
+THETA_W, MU_W, DELTA = 30.0, 0.3, 30.0
+PROBES = np.array([[0.0, 0.0], [0.2, 0.1], [-0.3, 0.2], [0.1, -0.4], [0.45, 0.0]])
+
+
+def _fields(sol, pts=PROBES):
+    f = sol.evaluate(pts[:, 0], pts[:, 1])
+    return np.trace(f["T"], axis1=-2, axis2=-1) / 3, f["v"]
+
+
+@pytest.mark.parametrize("shape", [Cone(THETA_W), PNorm(THETA_W, 8)], ids=["cone", "pnorm8"])
+def test_result_does_not_depend_on_the_guess_scale(shape):
+    """The flux target is canonical (mean v3 = -1 over the mesh), so the guess's velocity
+    scale (0.25x, 1x, 4x) changes the Newton path, not the answer (to 1e-9)."""
+    mat = make_material("mn", DELTA)
+    out = [_fields(solve_fe(shape, mat, MU_W, degree=2, mesh_size=0.2, symmetry="auto",
+                            estimate=False, guess_scale=s)) for s in (1.0, 0.25, 4.0)]
+    for P, v in out[1:]:
+        assert np.max(np.abs(P - out[0][0])) <= 1e-9 * np.max(np.abs(out[0][0]))
+        assert np.max(np.abs(v - out[0][1])) <= 1e-9
+
+
+def test_friction_is_finite_where_the_wall_does_not_slip():
+    """At a stagnant wall point (v = 0) the smoothed slip direction is 0, not NaN: the
+    friction residual and its derivative are finite, so Newton can pass through it."""
+    import dolfinx
+    import ufl
+
+    from fem_hopper import compat
+    from fem_hopper.fem.solution import columns_from_fields
+    from fem_hopper.geometry.mesh import build_mesh
+    from fem_hopper.geometry.outline import outline_from_shape
+
+    mat = make_material("vm", DELTA)
+    md = build_mesh(outline_from_shape(Cone(THETA_W)), mesh_size=0.2, order=1)
+    V = compat.function_space(md.mesh, compat.lagrange_element(md.mesh, 1, shape=(forms.N_FIELDS,)))
+    u = dolfinx.fem.Function(V)
+    radial = solve_radial(mat, math.radians(THETA_W), MU_W)
+
+    def stagnant(x):
+        f = radial.evaluate(0.0 * x[0], 0.0 * x[1])
+        return columns_from_fields(mat, f["T"], 0.0 * f["v"], f["L"])
+
+    u.interpolate(stagnant)
+    T, v, _ = forms.split(u)
+    x, n = ufl.SpatialCoordinate(md.mesh), ufl.FacetNormal(md.mesh)
+    _, fric = forms.wall_residuals(T, v, x, n, MU_W)
+    ds = ufl.Measure("ds", domain=md.mesh)
+    value = compat.assemble_scalar(compat.form(ufl.inner(fric, fric) * ds), md.mesh.comm)
+    w = ufl.TestFunction(V)
+    grad = compat.form(ufl.derivative(0.5 * ufl.inner(fric, fric) * ds, u, w))
+    vec = compat.assemble_vector(compat.create_vector(grad), grad)
+    assert np.isfinite(value) and value > 0  # the stress has shear at the wall; v has no slip
+    assert np.all(np.isfinite(vec.getArray()))
+
+
+def test_slip_regularisation_does_not_change_the_answer(monkeypatch):
+    """Square p = 20 (corners where the slip is smallest): dividing the smoothing speed
+    eps by 10 changes P and v by < 1e-7 (the law changes by O(eps^2/|v_T|^2))."""
+    mat = make_material("mn", DELTA)
+    shape = PNorm(THETA_W, 20)
+    kwargs = dict(degree=2, mesh_size=0.15, symmetry="auto", estimate=False)
+    P0, v0 = _fields(solve_fe(shape, mat, MU_W, **kwargs))
+    monkeypatch.setattr(forms, "SLIP_REGULARISATION", forms.SLIP_REGULARISATION / 10)
+    P1, v1 = _fields(solve_fe(shape, mat, MU_W, **kwargs))
+    assert np.max(np.abs(P1 / P0 - 1)) <= 1e-7
+    assert np.max(np.abs(v1 - v0)) <= 1e-7
+
+
+def test_adaptive_run_meets_its_target_on_the_cone():
+    """Cone, P3 from a coarse mesh (h = 0.2: errors 2e-4 to 4e-4), target 1e-4: the loop
+    refines until the estimate is met, lists its cycles, and the true error against the
+    radial solution is within 2x the target."""
+    import sys
+
+    sys.path.insert(0, __file__.rsplit("/", 1)[0])
+    from test_fe import _l2_errors
+
+    mat = make_material("vm", DELTA)
+    sol = solve_fe(Cone(THETA_W), mat, MU_W, degree=3, mesh_size=0.2, symmetry="auto",
+                   target_error=1e-4, wall_target_error=1e-3)
+    acc = sol.info["accuracy"]
+    assert acc["resolved"] and len(sol.info["cycles"]) >= 2
+    assert max(acc["P"], acc["v"]) <= 1e-4
+    eP, ev = _l2_errors(sol, solve_radial(mat, math.radians(THETA_W), MU_W))[:2]
+    assert max(eP, ev) <= 2e-4
+    dofs = [c["dofs"] for c in sol.info["cycles"]]
+    assert dofs == sorted(dofs)
+
+
+def test_budget_stop_is_reported(capfd):
+    """A budget too small for the target stops with resolved = false and a warning line."""
+    sol = solve_fe(Cone(THETA_W), make_material("vm", DELTA), MU_W, degree=1, mesh_size=0.2,
+                   symmetry="auto", target_error=1e-6, max_dofs=2000)
+    acc = sol.info["accuracy"]
+    assert acc["resolved"] is False and "fe.max_dofs" in acc["stopped"]
+    assert "accuracy target 1e-06 not met" in capfd.readouterr().err
