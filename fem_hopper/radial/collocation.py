@@ -43,8 +43,8 @@ import time
 import numpy as np
 from numpy.polynomial import chebyshev as cheb
 
-from .errors import ConvergenceError, InputError, NoSolutionError, NotPhysicalError
-from .solution import Solution
+from ..errors import ConvergenceError, InputError, NoSolutionError, NotPhysicalError
+from ..solution import Solution
 
 __all__ = [
     "reduced_tensor",
@@ -318,7 +318,7 @@ class RadialSolution(Solution):
     # -- the Solution interface on the plane x3 = 1 -----------------------------------
     def evaluate(self, X, Y):
         """Cartesian ``T_bar = r R T~ R^T``, ``v_bar = r^-2 V_r e_r`` and ``L`` on x3 = 1."""
-        from .frames import plane_to_sphere, tensor_to_cartesian, vector_to_cartesian
+        from ..frames import plane_to_sphere, tensor_to_cartesian, vector_to_cartesian
 
         X = np.asarray(X, dtype=float)
         Y = np.asarray(Y, dtype=float)
