@@ -1,4 +1,4 @@
-"""Radial (right-cone) similarity solutions: accuracy, consistency, errors."""
+"""Radial (right-cone) similarity solutions: accuracy, its estimate, existence, errors."""
 
 import math
 
@@ -6,19 +6,23 @@ import numpy as np
 import pytest
 
 from fem_hopper import frames
-from fem_hopper.errors import InputError, NoSolutionError
+from fem_hopper.errors import ConvergenceError, InputError, NoSolutionError
 from fem_hopper.materials import make_material
 from fem_hopper.radial import (
     mass_flow_limit,
     reduced_relations,
     shoot_radial,
+    shooting_mass_flow_limit,
     solve_radial,
     solve_scene,
 )
+from fem_hopper.radial.relations import DELTA_MAX_DEG
 from fem_hopper.scene import scene_from_dict
 
 TW30 = math.radians(30.0)
-#: Paper's Fig. 1 case (delta = 30, theta_w = 30, mu_w = 0.3): P(0) (equations.md).
+#: Paper's Fig. 1 case (delta = 30, theta_w = 30, mu_w = 0.3): P(0) to 10 digits from
+#: docs/equations.md (an independent radial solution whose residuals were checked to
+#: ~1e-10); shoot_radial at rtol 1e-12 reproduces both to 1e-11.
 REFERENCE_P0 = {"vm": 0.2180992293, "mn": 0.2676648570}
 
 
@@ -52,19 +56,84 @@ def test_passive_branch_and_physical(fig1):
 
 
 @pytest.mark.parametrize("model", ["vm", "mn"])
-def test_spectral_convergence(model):
+def test_spectral_convergence_is_geometric(model):
+    # Theory: for a profile analytic near [-theta_w, theta_w] the collocation error
+    # decays geometrically, err ~ C rho^(-2n).  Fit log(err) over six levels: a straight
+    # line in n (and a better fit than the algebraic law log err ~ log n), whose
+    # extrapolation predicts the error at n = 20 to within 10x.  No rate is pinned.
     m = make_material(model, delta_deg=30.0)
     theta = np.linspace(0.0, TW30, 41)
     ref = solve_radial(m, TW30, 0.3, n=40).at(theta)
+
+    def error(n):
+        f = solve_radial(m, TW30, 0.3, n=n).at(theta)
+        return max(np.abs(f[k] - ref[k]).max() / np.abs(ref[k]).max() for k in ("P", "T_rt", "V_r"))
+
     ns = np.array([6, 8, 10, 12, 14, 16])
-    err = np.array([max(np.abs(solve_radial(m, TW30, 0.3, n=n).at(theta)[k] - ref[k]).max()
-                        for k in ("P", "T_rt", "V_r")) for n in ns])
-    slope, icpt = np.polyfit(ns, np.log10(err), 1)
-    fit = slope * ns + icpt
-    r2 = 1 - np.sum((np.log10(err) - fit) ** 2) / np.sum((np.log10(err) - np.log10(err).mean()) ** 2)
-    # Geometric convergence: a straight line in log(err) vs n, at least half a decade per node.
-    assert slope < -0.4 and r2 > 0.95, (slope, r2, err)
-    assert err[0] / err[-1] > 1e4 and err[-1] < 1e-9
+    log_err = np.log(np.array([error(n) for n in ns]))
+
+    def r2(x):
+        fit = np.polyval(np.polyfit(x, log_err, 1), x)
+        return 1 - np.sum((log_err - fit) ** 2) / np.sum((log_err - log_err.mean()) ** 2)
+
+    slope, icpt = np.polyfit(ns, log_err, 1)
+    assert slope < 0 and r2(ns) > 0.97 and r2(ns) > r2(np.log(ns)), (slope, r2(ns), r2(np.log(ns)))
+    predicted = math.exp(slope * 20 + icpt)
+    assert 0.1 < error(20) / predicted < 10.0
+
+
+# ---------------------------------------------------------------------------------
+# The accuracy estimate
+# ---------------------------------------------------------------------------------
+def _true_errors(sol, ref):
+    """Relative errors of ``sol`` against ``ref`` by the definition (not the estimator's code).
+
+    The section x3 = 1: P_bar = P / cos(theta), |v_bar| = cos(theta)^2 |V_r|, area
+    element rho d rho with rho = tan(theta); trapezoidal rule on 4001 angles.
+    """
+    theta = np.linspace(0.0, sol.theta_w, 4001)
+    rho = np.tan(theta)
+    a, b = sol.at(theta), ref.at(theta)
+    out = []
+    for fa, fb in ((a["P"] / np.cos(theta), b["P"] / np.cos(theta)),
+                   (a["V_r"] * np.cos(theta) ** 2, b["V_r"] * np.cos(theta) ** 2)):
+        out.append(math.sqrt(np.trapz((fa - fb) ** 2 * rho, rho) / np.trapz(fb**2 * rho, rho)))
+    wa, wb = float(sol.at(sol.theta_w)["T_tt"]), float(ref.at(ref.theta_w)["T_tt"])
+    out.append(abs(wa - wb) / abs(wb))
+    return out
+
+
+@pytest.mark.parametrize("model", ["vm", "mn"])
+def test_accuracy_estimate_is_honest_on_coarse_grids(model):
+    m = make_material(model, delta_deg=30.0)
+    ref = solve_radial(m, TW30, 0.3, n=60)
+    assert max(ref.info["accuracy"][k] for k in ("P", "v", "wall_max")) < 1e-13  # ref exact here
+    for n in (6, 8, 10, 12):
+        sol = solve_radial(m, TW30, 0.3, n=n)
+        acc = sol.info["accuracy"]
+        assert not acc["resolved"]
+        for key, true in zip(("P", "v", "wall_max"), _true_errors(sol, ref)):
+            assert 1 / 3 <= acc[key] / true <= 3, (n, key, acc[key], true)
+
+
+def test_default_solve_reports_its_accuracy(fig1):
+    acc = fig1.info["accuracy"]
+    assert set(acc) == {"P", "v", "wall_max", "method", "resolved"}
+    assert acc["P"] <= 1e-10 and acc["v"] <= 1e-10 and acc["wall_max"] <= 1e-10
+    assert acc["resolved"] is True and fig1.info["resolved"] is True
+    assert isinstance(acc["method"], str) and acc["method"]
+
+
+def test_target_error():
+    m = make_material("mn", delta_deg=30.0)
+    loose = solve_radial(m, TW30, 0.3, target_error=1e-5)
+    assert loose.info["accuracy"]["resolved"]
+    assert max(loose.info["accuracy"][k] for k in ("P", "v", "wall_max")) <= 1e-5
+    coarse = solve_radial(m, TW30, 0.3, n=6)  # a given grid is not refined
+    assert coarse.info["n"] == 6 and not coarse.info["accuracy"]["resolved"]
+    assert solve_radial(m, TW30, 0.3, n=6, target_error=1e-4).info["accuracy"]["resolved"]
+    with pytest.raises(InputError, match="target_error"):
+        solve_radial(m, TW30, 0.3, target_error=0.0)
 
 
 @pytest.mark.parametrize("model, calibration, theta_w_deg, mu_w", [
@@ -166,6 +235,7 @@ def test_solve_scene():
     sol = solve_scene(scene_from_dict({"hopper": {"shape": "cone", "theta_w_deg": 30.0},
                                        "material": {"model": "mn", "delta_deg": 30.0, "mu_w": 0.3}}))
     assert abs(float(sol.at(0.0)["P"]) - REFERENCE_P0["mn"]) < 1e-9 and sol.method == "radial"
+    assert sol.info["accuracy"]["resolved"]
     with pytest.raises(InputError, match=r"hopper\.shape"):
         solve_scene(scene_from_dict({"hopper": {"shape": "pnorm"}}))
     with pytest.raises(InputError, match=r"hopper\.tilt_deg"):
@@ -176,22 +246,27 @@ def test_solve_scene():
 # Hard cases: large and small friction angles, wide cones, near the mass-flow limit
 # ---------------------------------------------------------------------------------
 def _check_solution(sol, mu_w):
-    """Residuals between the nodes, wall condition, physical passive branch."""
+    """Residuals between the nodes, wall condition, physical passive branch, accuracy.
+
+    Each residual is taken relative to the size of its terms (the velocity one: the size
+    of (log |Vr|)' = -6 Trt / (Trr - Ttt), large where Trr nears Ttt at the limit).  The
+    solution is resolved to 1e-10 in value; a derivative of a Chebyshev series of degree
+    ~2n loses up to ~n^2/theta_w of that, hence 1e-7.
+    """
     tw = sol.theta_w
     theta = np.linspace(0.0, tw, 97)[1:] - 0.0031 * tw  # off the collocation nodes
     f = sol.at(theta)
-    # Each residual relative to the size of its terms (the velocity one: the size of
-    # (log |Vr|)' = -6 Trt / (Trr - Ttt), large where Trr nears Ttt at the limit).
     size = {"momentum_r": np.abs(f["T_rr"]).max(), "momentum_theta": np.abs(f["T_tt"]).max(),
             "velocity": np.abs(6 * f["T_rt"] / (f["T_rr"] - f["T_tt"])).max()}
     for name, r in sol.residuals(theta).items():
-        assert np.abs(r).max() < 1e-9 * max(1.0, size.get(name, 1.0)), name
+        assert np.abs(r).max() < 1e-7 * max(1.0, size.get(name, 1.0)), name
     wall = sol.at(tw)
     assert abs(wall["T_rt"] + mu_w * wall["T_tt"]) < 1e-11 * abs(wall["T_tt"])
     f = sol.at(np.linspace(0.0, tw, 201))
     assert np.all(f["T_tt"] > f["T_rr"]) and np.all(f["T_rr"] > 0) and np.all(f["T_pp"] > 0)
     assert np.all(f["L"] > 0) and np.all(np.diff(np.abs(f["V_r"])) < 0)
-    assert sol.info["resolved"] and sol.info["chebyshev_tail"] < 1e-10
+    acc = sol.info["accuracy"]
+    assert sol.info["resolved"] and max(acc["P"], acc["v"], acc["wall_max"]) <= 1e-10
 
 
 @pytest.mark.parametrize("model, delta, theta_w_deg, mu_w", [
@@ -233,15 +308,16 @@ def test_small_friction_angle_needs_wall_friction():
     # like 1 / (mu_w - bound) (the gravity-free field is the limit of large stress).
     m = make_material("mn", delta_deg=10.0)
     tw = math.radians(30.0)
-    with pytest.raises(NoSolutionError, match=r"material\.delta_deg = 10.*material\.mu_w = 0:.*exceeds 0\.018"):
+    with pytest.raises(NoSolutionError, match=r"material\.delta_deg = 10.*material\.mu_w = 0:.*exceeds 0\.018") as exc:
         solve_radial(m, tw, 0.0)
+    bound = exc.value.mu_w_minimum  # the gravity-free wall shear ratio, as reported
     with pytest.raises(NoSolutionError, match=r"material\.delta_deg = 10.*exceeds 0\.018"):
-        solve_radial(m, tw, 0.0185)
+        solve_radial(m, tw, bound - 2e-4)
     scaled = []
     for excess in (0.002, 0.004, 0.008):
-        sol = solve_radial(m, tw, 0.0187 + excess)
-        _check_solution(sol, 0.0187 + excess)
-        scaled.append(float(sol.at(0.0)["P"]) * (0.0187 + excess - 0.018699164))
+        sol = solve_radial(m, tw, bound + excess)
+        _check_solution(sol, bound + excess)
+        scaled.append(float(sol.at(0.0)["P"]) * excess)
     assert float(sol.at(0.0)["P"]) > 20.0
     assert max(scaled) / min(scaled) < 1.01  # P(0) (mu_w - bound) tends to a constant
 
@@ -261,3 +337,52 @@ def test_hard_case_beyond_mass_flow_limit():
     vm = make_material("vm", delta_deg=30.0)
     with pytest.raises(NoSolutionError, match=r"material\.mu_w = 0\.26: .*mass-flow limit.*0\.247"):
         solve_radial(vm, math.radians(60.0), 0.26)
+
+
+# ---------------------------------------------------------------------------------
+# Large friction angles: existence decided on a resolved profile
+# ---------------------------------------------------------------------------------
+def test_large_friction_angle_88_solves():
+    # Was refused as "beyond the mass-flow limit, about mu_w = 0.2454" (a 20-node
+    # continuation artefact).  The profile has a thin layer in T_pp (it falls from
+    # ~Ttt to ~1e-3 Ttt across a few degrees) that needs a fine grid.
+    m = make_material("mn", delta_deg=88.0)
+    sol = solve_radial(m, TW30, 0.3)
+    _check_solution(sol, 0.3)
+    assert sol.info["n"] > 100
+    theta = np.array([0.0, 0.23, 0.48, 0.61, 0.88, 1.0]) * TW30
+    a = sol.at(theta)
+    # Shooting is ill-conditioned here (the wall friction moves 250x faster than the axis
+    # stress, relatively): the collocation's axis stress only selects the root, the
+    # wall condition decides it, to what the integration error allows.
+    b = shoot_radial(m, TW30, 0.3, theta, Trr0_guess=float(a["T_rr"][0]), wall_tol=1e-9)
+    for k in ("T_rr", "T_rt", "T_tt", "T_pp", "V_r"):
+        assert np.abs(a[k] - b[k]).max() < 2e-8 * np.abs(a[k]).max(), k
+
+
+def test_friction_angle_beyond_the_verified_range_is_refused():
+    m = make_material("mn", delta_deg=DELTA_MAX_DEG + 0.5)
+    with pytest.raises(InputError, match=rf"material\.delta_deg = {DELTA_MAX_DEG + 0.5:g}: .*verified .*"
+                                         rf"up to {DELTA_MAX_DEG:g} deg"):
+        solve_radial(m, TW30, 0.3)
+    with pytest.raises(InputError, match=r"material\.delta_deg"):
+        mass_flow_limit(m, TW30)
+
+
+@pytest.mark.slow
+def test_mass_flow_limit_smooth_in_delta_and_agrees_with_shooting():
+    # Before the adaptive grid: 0.943 (80) -> 0.78 (85) -> 0.245 (88) on 20 nodes.
+    deltas = [70.0, 76.0, 82.0, DELTA_MAX_DEG]
+    limits = [mass_flow_limit(make_material("mn", delta_deg=d), TW30) for d in deltas]
+    rate = np.diff(limits) / np.diff(deltas)
+    assert np.all(rate > 0), limits  # monotone
+    assert np.all(np.diff(rate) < 0), limits  # smooth: increments shrink towards 90 deg
+    # Independent check: the shooting trajectory that first touches Trr = Ttt, started
+    # from the collocation's axis stress at a wall friction below the limit.
+    for d, lim in zip(deltas, limits):
+        if d not in (70.0, 82.0):
+            continue
+        m = make_material("mn", delta_deg=d)
+        start = float(solve_radial(m, TW30, lim - 0.01).at(0.0)["T_rr"])
+        mu_shoot, _ = shooting_mass_flow_limit(m, TW30, start)
+        assert abs(mu_shoot - lim) < 1e-5, (d, mu_shoot, lim)

@@ -1,4 +1,52 @@
-"""Radial similarity solutions in a vertical right cone (paper Section 3)."""
+"""Radial similarity solutions in a vertical right cone (paper Section 3, eqs. 12-19).
 
-from .collocation import *  # noqa: F401,F403
-from .collocation import __all__  # noqa: F401
+The package splits the work in four:
+
+* :mod:`.relations`: the algebraic relations from :mod:`fem_hopper.materials` (flow
+  rule ``A_tt = A_pp`` and yield condition on the reduced tensor), the passive ratio,
+  the wall-friction bound and the pointwise closure on the passive branch;
+* :mod:`.collocation`: parity Chebyshev collocation with Newton, :func:`solve_radial`,
+  :class:`RadialSolution` and its accuracy estimate;
+* :mod:`.existence`: continuation with an adaptive grid, the mass-flow limit and the
+  no-solution messages;
+* :mod:`.shooting`: the independent cross-check :func:`shoot_radial`, which shares
+  only :mod:`.relations` with the rest.
+
+The equations and conventions are those of ``docs/equations.md`` ("Radial solutions
+in a cone").  Importing the package loads numpy and scipy only (no dolfinx).
+"""
+
+from ..errors import InputError
+from .collocation import DEFAULT_N, RadialSolution, estimate_accuracy, solve_radial
+from .existence import mass_flow_limit
+from .relations import passive_ratio, reduced_relations, reduced_tensor, wall_friction_bound
+from .shooting import shoot_radial, shooting_mass_flow_limit
+
+__all__ = [
+    "reduced_tensor",
+    "reduced_relations",
+    "passive_ratio",
+    "RadialSolution",
+    "solve_radial",
+    "shoot_radial",
+    "mass_flow_limit",
+    "wall_friction_bound",
+    "solve_scene",
+    "DEFAULT_N",
+    "estimate_accuracy",
+    "shooting_mass_flow_limit",
+]
+
+
+def solve_scene(scene):
+    """Radial solution for a scene: a vertical cone only.
+
+    Raises:
+        InputError: the scene's hopper is not a cone, or is tilted.
+    """
+    shape = scene.shape()
+    if getattr(shape, "name", None) != "cone":
+        raise InputError(f"hopper.shape = {scene['hopper']['shape']!r}: the radial method needs a cone")
+    if scene.tilt_deg != 0.0:
+        raise InputError(f"hopper.tilt_deg = {scene.tilt_deg:g}: the radial method needs a vertical cone")
+    return solve_radial(scene.material(), shape.theta_w, scene.mu_w)

@@ -1,0 +1,314 @@
+"""The algebraic part of the radial problem, from the one definition of the physics.
+
+In the cone the axisymmetric similarity stress is
+``T~ = [[Trr, Trt, 0], [Trt, Ttt, 0], [0, 0, Tpp]]`` (spherical components, functions of
+the polar angle only, ``docs/equations.md``, "Radial solutions in a cone").  Two of the
+four components follow pointwise from the other two: the radial flow rule
+(``A_tt = A_pp``: von Mises ``Tpp = Ttt``, Matsuoka-Nakai eq. 12) and the yield
+condition (eq. 13).  This module holds those relations, taken from
+:mod:`fem_hopper.materials`, and the pointwise solution of them on the physical
+(passive) branch, which the collocation solver and the shooting check share.  It
+knows nothing of either method.
+"""
+
+import math
+
+import numpy as np
+from scipy.optimize import brentq
+
+from ..errors import InputError, NoSolutionError
+
+__all__ = [
+    "reduced_tensor",
+    "reduced_relations",
+    "passive_ratio",
+    "wall_friction_bound",
+    "solver_relations",
+    "closure_step",
+    "passive_closure",
+    "track_closure",
+    "physical_reason",
+    "check_inputs",
+    "DELTA_MAX_DEG",
+    "BRENTQ_RTOL",
+]
+
+#: Largest Matsuoka-Nakai friction angle (degrees) for which the radial solver is
+#: verified (solutions resolved and checked against shooting, mass-flow limit smooth in
+#: delta); von Mises is limited to delta < 60 by the law itself.
+DELTA_MAX_DEG = 88.0
+
+#: The smallest relative tolerance :func:`scipy.optimize.brentq` accepts.
+BRENTQ_RTOL = 4 * np.finfo(float).eps
+
+
+def reduced_tensor(Trr, Trt, Ttt, Tpp):
+    """Nested 3x3 axisymmetric stress ``[[Trr, Trt, 0], [Trt, Ttt, 0], [0, 0, Tpp]]``."""
+    zero = 0 * Trr
+    return [[Trr, Trt, zero], [Trt, Ttt, zero], [zero, zero, Tpp]]
+
+
+def reduced_relations(material, Trr, Trt, Ttt, Tpp):
+    """The two algebraic relations of the radial problem.
+
+    Args:
+        material: a :mod:`fem_hopper.materials` material.
+        Trr, Trt, Ttt, Tpp: the four stress components; floats, complex numbers or
+            numpy arrays.
+
+    Returns:
+        ``(flow, yld)``: ``flow = A_tt - A_pp`` of the inverse-free flow direction
+        (zero when the strain rates ``V_tt`` and ``V_pp`` are equal, as radial flow
+        requires) and the polynomial yield function.
+    """
+    T = reduced_tensor(Trr, Trt, Ttt, Tpp)
+    A = material.flow_direction_polynomial(T)
+    return A[1][1] - A[2][2], material.yield_function(T)
+
+
+def solver_relations(material, Trr, Trt, Ttt, Tpp):
+    """:func:`reduced_relations` with the yield function divided by the polynomial factor.
+
+    For Matsuoka-Nakai the polynomial yield function carries the factor ``det T``
+    (``Tpp`` times eq. 13 on eq. 12); dividing it out removes the spurious root
+    ``Tpp = 0`` that otherwise attracts Newton from crude guesses (and, in the steep
+    layer of large friction angles, from good ones).
+    """
+    flow, yld = reduced_relations(material, Trr, Trt, Ttt, Tpp)
+    return flow, yld / material.polynomial_factor(reduced_tensor(Trr, Trt, Ttt, Tpp))
+
+
+def _axis_yield(material, K):
+    return material.yield_function(reduced_tensor(1.0, 0.0, K, K))
+
+
+def passive_ratio(material):
+    """``Ttt / Trr`` of the passive state on the axis (``Trt = 0``, ``Tpp = Ttt``).
+
+    The yield function restricted to ``diag(1, K, K)`` is negative at ``K = 1``
+    (isotropic stress is inside the cone) and positive for large ``K``; the passive
+    root is the one above 1, found by Brent's method.
+    """
+    hi = 2.0
+    while _axis_yield(material, hi) <= 0.0:
+        hi *= 2.0
+        if hi > 1e12:  # pragma: no cover - every admissible delta has a root below
+            raise NoSolutionError(f"material.delta_deg = {material.delta_deg:g}: no passive state")
+    return brentq(lambda K: _axis_yield(material, K), 1.0, hi, xtol=1e-300, rtol=BRENTQ_RTOL, maxiter=200)
+
+
+def wall_friction_bound(material):
+    """Largest ``-Trt / Ttt`` of a passive state on the yield surface (radial flow rule).
+
+    On the passive side ``Ttt >= Trr`` the ratio grows up to the state ``Trr = Ttt``,
+    where eq. (16) for ``Vr`` becomes singular: no radial solution has a wall friction
+    at or above this bound (von Mises: ``sin delta``; Matsuoka-Nakai:
+    ``sqrt((k - 9) / (k - 3))``).  Computed from the material functions (Brent's method).
+    """
+    def excess(t):
+        # Trr = Ttt = 1, Trt = -t; the flow relation is affine in Tpp for both laws.
+        f0 = reduced_relations(material, 1.0, -t, 1.0, 0.0)[0]
+        f1 = reduced_relations(material, 1.0, -t, 1.0, 1.0)[0]
+        Tpp = -f0 / (f1 - f0)
+        return material.yield_function(reduced_tensor(1.0, -t, 1.0, Tpp))
+
+    hi = 1.0
+    while excess(hi) < 0.0:
+        hi *= 2.0
+    return brentq(excess, 0.0, hi, xtol=1e-300, rtol=BRENTQ_RTOL, maxiter=200)
+
+
+def closure_step(material, Trr, Trt, Ttt, Tpp, h=1e-30):
+    """One Newton step ``(dTrr, dTpp)`` on the two relations for fixed ``(Trt, Ttt)``.
+
+    The 2x2 Jacobian is exact (complex step through the material functions).  Entries
+    may be floats (the shooting right-hand side) or arrays (node by node); for arrays
+    both complex-step directions are evaluated side by side in one call.
+    """
+    if np.ndim(Trr):
+        m = np.size(Trr)
+        two = (lambda a: np.concatenate([np.broadcast_to(a, (m,))] * 2))
+        a = solver_relations(material, np.concatenate([Trr + 1j * h, Trr + 0j]), two(Trt) + 0j,
+                             two(Ttt) + 0j, np.concatenate([Tpp + 0j, Tpp + 1j * h]))
+        fa, fb = (a[0][:m], a[1][:m]), (a[0][m:], a[1][m:])
+    else:
+        fa = solver_relations(material, Trr + 1j * h, Trt, Ttt, Tpp)
+        fb = solver_relations(material, Trr, Trt, Ttt, Tpp + 1j * h)
+    f0, f1 = fa[0].real, fa[1].real
+    j11, j21, j12, j22 = fa[0].imag / h, fa[1].imag / h, fb[0].imag / h, fb[1].imag / h
+    det_j = j11 * j22 - j12 * j21
+    return (-f0 * j22 + f1 * j12) / det_j, (f0 * j21 - f1 * j11) / det_j
+
+
+def passive_closure(material, Trt, Ttt, Trr, Tpp, maxit=30, passive=True):
+    """``(Trr, Tpp)`` solving both relations for given ``(Trt, Ttt)``, on the passive branch.
+
+    Newton (:func:`closure_step`) from ``(Trr, Tpp)``, which must be near the wanted root
+    (the relations have other roots; at large friction angles they lie close).  Works
+    element by element on arrays or on floats.  An element stops when its update is at
+    1e-15 of the size of its stress state (``|Trr| + |Trt| + |Ttt| + |Tpp|``: at large
+    friction angles ``Trr`` and ``Tpp`` are orders of magnitude below ``Ttt``) or no
+    longer shrinks below 1e-12 of it (the rounding floor).  It fails when an update
+    grows and exceeds a tenth of that size (Newton has left the root's basin; smaller
+    updates of a converging element need not shrink monotonically at first), when it
+    has not converged in ``maxit`` steps, or when it lands off the passive branch
+    ``0 < Trr < Ttt``, ``Tpp > 0``.
+
+    Args:
+        passive: require ``Trr < Ttt``; without it the root is followed on past
+            ``Trr = Ttt`` (where the branch of radial solutions ends).
+
+    Returns:
+        ``(Trr, Tpp, ok)``: the solved values where ``ok``, the starting values elsewhere.
+    """
+    if not np.ndim(Trr):
+        return _passive_closure_scalar(material, Trt, Ttt, Trr, Tpp, maxit, passive)
+    Trr0 = np.array(Trr, dtype=float)
+    Tpp0 = np.array(Tpp, dtype=float)
+    rr, pp = Trr0.copy(), Tpp0.copy()
+    Trt = np.broadcast_to(Trt, rr.shape)
+    Ttt = np.broadcast_to(Ttt, rr.shape)
+    active = np.ones(rr.shape, dtype=bool)
+    done = np.zeros(rr.shape, dtype=bool)
+    prev = np.full(rr.shape, np.inf)
+    with np.errstate(all="ignore"):
+        for _ in range(maxit):
+            idx = np.flatnonzero(active)
+            if idx.size == 0:
+                break
+            d0, d1 = closure_step(material, rr[idx], Trt[idx], Ttt[idx], pp[idx])
+            d0, d1 = _keep_positive(rr[idx], pp[idx], d0, d1)
+            rr[idx] += d0
+            pp[idx] += d1
+            size = np.abs(d0) + np.abs(d1)
+            scale = np.abs(rr[idx]) + np.abs(pp[idx]) + np.abs(Ttt[idx]) + np.abs(Trt[idx])
+            bad = ~np.isfinite(size) | ((size > prev[idx]) & (size > 1e-1 * scale))
+            conv = ~bad & ((size <= 1e-15 * scale) | ((size <= 1e-12 * scale) & (size > 0.25 * prev[idx])))
+            prev[idx] = size
+            done[idx[conv]] = True
+            active[idx[conv | bad]] = False
+    ok = done & (rr > 0) & (pp > 0) & ((Ttt > rr) | (not passive))
+    return np.where(ok, rr, Trr0), np.where(ok, pp, Tpp0), ok
+
+
+def _keep_positive(rr, pp, d0, d1):
+    """The update ``(d0, d1)`` shortened so that ``Trr`` and ``Tpp`` lose at most 90 %.
+
+    The passive root has ``Trr, Tpp > 0``; in the steep layer of large friction angles
+    ``Tpp`` is small and a full Newton step from a nearby state overshoots it into
+    negative values, from where Newton wanders off.
+    """
+    if not np.ndim(rr):
+        a = min(1.0, -0.9 * rr / d0 if d0 < -0.9 * rr else 1.0, -0.9 * pp / d1 if d1 < -0.9 * pp else 1.0)
+        return a * d0, a * d1
+    with np.errstate(divide="ignore", invalid="ignore"):
+        a = np.minimum(np.where(d0 < -0.9 * rr, -0.9 * rr / d0, 1.0),
+                       np.where(d1 < -0.9 * pp, -0.9 * pp / d1, 1.0))
+    return a * d0, a * d1
+
+
+def _passive_closure_scalar(material, Trt, Ttt, Trr, Tpp, maxit, passive):
+    # Plain floats: the shooting right-hand side calls this thousands of times, and
+    # Python arithmetic on floats is many times faster than on 0-d arrays.
+    rr, pp, prev = float(Trr), float(Tpp), math.inf
+    Trt, Ttt = float(Trt), float(Ttt)
+    for _ in range(maxit):
+        try:
+            d0, d1 = _keep_positive(rr, pp, *closure_step(material, rr, Trt, Ttt, pp))
+        except ZeroDivisionError:
+            return Trr, Tpp, False
+        rr, pp = rr + d0, pp + d1
+        size, scale = abs(d0) + abs(d1), abs(rr) + abs(pp) + abs(Ttt) + abs(Trt)
+        if not math.isfinite(size) or (size > prev and size > 0.1 * scale):
+            return Trr, Tpp, False
+        if size <= 1e-15 * scale or (size <= 1e-12 * scale and size > 0.25 * prev):
+            ok = 0.0 < rr and (rr < Ttt or not passive) and pp > 0.0
+            return (rr, pp, True) if ok else (Trr, Tpp, False)
+        prev = size
+    return Trr, Tpp, False
+
+
+def track_closure(material, start, Trt, Ttt, first_step=1.0, min_step=1e-4, max_steps=200,
+                  passive=True):
+    """:func:`passive_closure` followed along the straight path from a solved state.
+
+    The target ``(Trt, Ttt)`` is approached from ``start = (Trt0, Ttt0, Trr0, Tpp0)``
+    (a state on the passive branch) in steps that double after each success and halve
+    after each failure, element by element: at large friction angles the passive
+    state is very sensitive to the shear and a direct Newton from a distant start lands
+    on another root or diverges.  An element stops at the target or when its step
+    falls below ``min_step`` (a fold of the relations: the branch ends there).
+
+    Args:
+        start: the solved state, floats or arrays broadcasting with ``Trt, Ttt``.
+        first_step, min_step: first and smallest step, as fractions of the path.
+        max_steps: cap on the closures per element.
+        passive: as for :func:`passive_closure`.
+
+    Returns:
+        ``(Trr, Tpp, reached)``: the closure at the fraction ``reached`` of the path
+        (1 at the target) and that fraction.
+    """
+    Trt0, Ttt0, rr, pp = (np.array(a, dtype=float) for a in start)
+    shape = np.broadcast(Trt0, Ttt0, rr, pp, np.asarray(Trt), np.asarray(Ttt)).shape
+    Trt0, Ttt0, rr, pp, Trt, Ttt = (np.array(np.broadcast_to(a, shape), dtype=float)
+                                    for a in (Trt0, Ttt0, rr, pp, Trt, Ttt))
+    reached = np.zeros(shape)
+    step = np.full(shape, float(first_step))
+    active = np.ones(shape, dtype=bool)
+    for _ in range(max_steps):
+        if not np.any(active):
+            break
+        s = np.where(active, np.minimum(1.0, reached + step), reached)
+        r1, p1, ok = passive_closure(material, Trt0 + s * (Trt - Trt0), Ttt0 + s * (Ttt - Ttt0), rr, pp,
+                                     passive=passive)
+        ok = ok & active
+        rr, pp = np.where(ok, r1, rr), np.where(ok, p1, pp)
+        reached = np.where(ok, s, reached)
+        step = np.where(ok, np.minimum(2 * step, 0.5), np.where(active, 0.5 * step, step))
+        active &= (reached < 1.0) & (step >= min_step)
+    return rr, pp, reached
+
+
+def physical_reason(material, mu_w, Trr, Trt, Ttt, Tpp):
+    """Empty string if a sampled profile is on the physical passive branch, else why not.
+
+    Physical (``docs/equations.md``): ``Ttt > Trr`` (passive), ``T`` positive definite,
+    ``L > 0`` and, with wall friction, ``Trt < 0`` at the wall (the last sample).  With
+    ``Vr < 0`` the multiplier of ``2 Vr = L A_rr`` is positive exactly where
+    ``A_rr < 0``; the sign is read from ``A_rr``, since near the mass-flow limit ``Vr``
+    underflows to zero beyond the point where ``Trr`` nears ``Ttt``.
+    """
+    if not np.all(Ttt > Trr):
+        return "not the passive branch (T_tt <= T_rr somewhere)"
+    if not (np.all(Trr > 0) and np.all(Tpp > 0) and np.all(Trr * Ttt - Trt**2 > 0)):
+        return "stress not positive definite"
+    if not np.all(material.flow_direction(reduced_tensor(Trr, Trt, Ttt, Tpp))[0][0] < 0):
+        return "plastic multiplier L not positive"
+    if mu_w > 0 and not np.asarray(Trt)[-1] < 0:
+        return "wall shear T_rt(theta_w) not negative (friction opposes the wrong way)"
+    return ""
+
+
+def check_inputs(material, theta_w, mu_w):
+    """Validated ``(theta_w, mu_w)`` as floats; the one place for the accepted ranges.
+
+    Raises:
+        InputError: ``theta_w`` outside ``(0, pi/2)``, negative ``mu_w``, not a material,
+            or a Matsuoka-Nakai friction angle above :data:`DELTA_MAX_DEG`.
+    """
+    theta_w = float(theta_w)
+    mu_w = float(mu_w)
+    if not math.isfinite(theta_w) or not (0.0 < theta_w < 0.5 * math.pi):
+        raise InputError(
+            f"hopper.theta_w_deg = {math.degrees(theta_w) if math.isfinite(theta_w) else theta_w:.6g}: "
+            "the cone half-angle must lie in (0, 90) degrees")
+    if not math.isfinite(mu_w) or mu_w < 0.0:
+        raise InputError(f"material.mu_w = {mu_w:g}: wall friction must be a non-negative number")
+    if getattr(material, "name", None) not in ("vm", "mn"):
+        raise InputError(f"material = {material!r}: expected a fem_hopper.materials material")
+    if material.delta_deg > DELTA_MAX_DEG:
+        raise InputError(
+            f"material.delta_deg = {material.delta_deg:.6g}: the radial solver is verified for "
+            f"friction angles up to {DELTA_MAX_DEG:g} deg only")
+    return theta_w, mu_w

@@ -1,0 +1,180 @@
+"""The result of a radial solve: Chebyshev series in ``x = theta / theta_w``.
+
+:class:`RadialSolution` evaluates the fields of a radial solution in spherical
+components (:meth:`RadialSolution.at`), checks them against the equations between the
+collocation nodes (:meth:`RadialSolution.residuals`), measures its difference to
+another solution over the cross-section (:meth:`RadialSolution.errors_against`, the
+accuracy estimate's norms) and answers the common
+:class:`~fem_hopper.solution.Solution` interface on the plane ``x3 = 1``
+(``docs/equations.md``, "Relations to the sphere").
+"""
+
+import math
+
+import numpy as np
+from numpy.polynomial import chebyshev as cheb
+
+from ..errors import InputError
+from ..solution import Solution
+from .relations import reduced_relations, reduced_tensor
+
+__all__ = ["RadialSolution", "FIELDS"]
+
+#: The stress components, in the order of the collocation unknowns.
+FIELDS = ("T_rr", "T_rt", "T_tt", "T_pp")
+
+
+class RadialSolution(Solution):
+    """A radial solution, stored as Chebyshev series in ``x = theta / theta_w``.
+
+    Attributes:
+        method: ``"radial"``.
+        material: the material solved for.
+        theta_w: wall half-angle in radians.
+        mu_w: wall friction coefficient.
+        coefficients: field name (``T_rr``, ``T_rt``, ``T_tt``, ``T_pp``,
+            ``log_speed`` = ``log |V_r|``) -> Chebyshev coefficients in ``x``.
+        info: ``n``, ``newton_iterations``, ``solve_seconds``, ``chebyshev_tail``
+            (largest trailing coefficient relative to the field's size), ``dofs``,
+            ``accuracy`` (see :func:`~.collocation.estimate_accuracy`), ``resolved``
+            and ``continuation`` (the path if one was needed).
+    """
+
+    method = "radial"
+
+    def __init__(self, material, theta_w, mu_w, coefficients, info=None):
+        super().__init__(material, info)
+        self.theta_w = float(theta_w)
+        self.mu_w = float(mu_w)
+        self.coefficients = coefficients
+
+    # -- fields in the spherical frame ---------------------------------------------
+    def series(self, name, theta, deriv=0):
+        """The series of one field (or its ``deriv``-th derivative in theta) at ``theta``, unchecked."""
+        c = self.coefficients[name]
+        if deriv:
+            c = cheb.chebder(c, deriv) / self.theta_w**deriv
+        return cheb.chebval(np.asarray(theta, dtype=float) / self.theta_w, c)
+
+    def _check_theta(self, theta):
+        theta = np.asarray(theta, dtype=float)
+        slack = 1e-12 * self.theta_w
+        if np.any(~np.isfinite(theta)) or np.any(theta < -slack) or np.any(theta > self.theta_w + slack):
+            raise InputError(f"theta must lie in [0, theta_w = {self.theta_w:.6g}] radians")
+        return theta
+
+    def at(self, theta):
+        """Fields at polar angles ``theta`` (radians, in ``[0, theta_w]``).
+
+        Returns:
+            dict of arrays shaped like ``theta``: ``T_rr, T_rt, T_tt, T_pp`` (spherical
+            components at r = 1), ``P`` (mean stress), ``V_r`` (``V_r(0) = -1``) and
+            ``L`` (similarity multiplier of ``2 V_r = L A_rr``).
+        """
+        theta = self._check_theta(theta)
+        out = {name: self.series(name, theta) for name in FIELDS}
+        out["P"] = (out["T_rr"] + out["T_tt"] + out["T_pp"]) / 3.0
+        out["V_r"] = -np.exp(self.series("log_speed", theta))
+        T = reduced_tensor(out["T_rr"], out["T_rt"], out["T_tt"], out["T_pp"])
+        out["L"] = 2.0 * out["V_r"] / self.material.flow_direction(T)[0][0]
+        return out
+
+    def profile(self, points=101):
+        """The JSON fields of ``fem-hopper radial`` on ``points`` equispaced angles."""
+        points = int(points)
+        if points < 2:
+            raise InputError(f"radial.points = {points}: must be at least 2")
+        theta = np.linspace(0.0, self.theta_w, points)
+        f = self.at(theta)
+        out = {"theta": theta.tolist()}
+        for name in FIELDS + ("P", "V_r"):
+            out[name] = f[name].tolist()
+        out["V_z"] = (f["V_r"] * np.cos(theta)).tolist()
+        return out
+
+    def residuals(self, theta):
+        """Residuals of eqs. (12)-(16) of the interpolated solution at ``0 < theta <= theta_w``.
+
+        Returns:
+            dict of arrays: ``flow``, ``yield`` (divided by ``P**2`` resp. ``P**3`` so that
+            they are relative), ``momentum_r`` (14), ``momentum_theta`` (15) and
+            ``velocity`` (16, divided by ``|V_r|``).
+        """
+        theta = self._check_theta(theta)
+        if np.any(theta <= 0.0):
+            raise InputError("residuals: theta must be positive (cot theta is singular at the pole)")
+        f = self.at(theta)
+        Trr, Trt, Ttt, Tpp, P = (f[k] for k in ("T_rr", "T_rt", "T_tt", "T_pp", "P"))
+        cot = 1.0 / np.tan(theta)
+        flow, yld = reduced_relations(self.material, Trr, Trt, Ttt, Tpp)
+        deg = 2 if self.material.name == "mn" else 1
+        dlog = self.series("log_speed", theta, 1)
+        return {
+            "flow": flow / P**deg,
+            "yield": yld / P ** (deg + 1),
+            "momentum_r": self.series("T_rt", theta, 1) + 3 * Trr + cot * Trt - Ttt - Tpp + np.cos(theta),
+            "momentum_theta": self.series("T_tt", theta, 1) + 4 * Trt + cot * (Ttt - Tpp) - np.sin(theta),
+            "velocity": dlog + 6 * Trt / (Trr - Ttt),
+        }
+
+    # -- accuracy -----------------------------------------------------------------------
+    def errors_against(self, ref):
+        """Relative errors against ``ref``: L2 of P and v over the section, wall normal stress.
+
+        The section is the cross-section of the cone by the plane ``x3 = 1`` (the domain
+        of the other solvers, ``docs/equations.md``, "The same problem on the plane"): the
+        disc of radius ``tan(theta_w)`` with area element ``rho d rho d phi``,
+        ``rho = tan(theta)``, i.e. the weight ``tan(theta) / cos(theta)^2`` in ``theta``,
+        and the fields of that plane ``P_bar = r P``, ``|v_bar| = r^-2 |V_r|`` with
+        ``r = 1 / cos(theta)``.  The wall normal stress is ``s_N = T N . N = r
+        T_tt(theta_w)`` (``N = -e_theta``), the same all round the wall, so its relative
+        error is that of ``T_tt(theta_w)``.
+
+        Returns:
+            ``(e_P, e_v, e_wall)``.
+        """
+        tw = self.theta_w
+        q = 2 * max(self.info["n"], ref.info["n"]) + 16  # Gauss-Legendre: exact to degree 2q - 1
+        xg, wg = np.polynomial.legendre.leggauss(q)
+        theta = 0.5 * tw * (xg + 1.0)
+        w = 0.5 * tw * wg * np.tan(theta) / np.cos(theta) ** 2
+        r = 1.0 / np.cos(theta)
+        a, b = self.at(theta), ref.at(theta)
+
+        def rel_l2(da, norm):
+            return math.sqrt(np.sum(w * da**2) / np.sum(w * norm**2))
+
+        e_P = rel_l2(r * (a["P"] - b["P"]), r * b["P"])
+        e_v = rel_l2(r**-2 * (a["V_r"] - b["V_r"]), r**-2 * b["V_r"])
+        wa, wb = float(self.series("T_tt", tw)), float(ref.series("T_tt", tw))
+        return e_P, e_v, abs(wa - wb) / abs(wb)
+
+    # -- the Solution interface on the plane x3 = 1 -----------------------------------
+    def evaluate(self, X, Y):
+        """Cartesian ``T_bar = r R T~ R^T``, ``v_bar = r^-2 V_r e_r`` and ``L`` on x3 = 1."""
+        from ..frames import plane_to_sphere, tensor_to_cartesian, vector_to_cartesian
+
+        X = np.asarray(X, dtype=float)
+        Y = np.asarray(Y, dtype=float)
+        X, Y = np.broadcast_arrays(X, Y)
+        r, theta, phi = plane_to_sphere(X, Y)
+        if np.any(theta > self.theta_w * (1 + 1e-12)):
+            bad = np.argmax(theta)
+            raise InputError(
+                f"point (X, Y) = ({X.flat[bad]:.6g}, {Y.flat[bad]:.6g}) lies outside the cone "
+                f"(plane radius {math.tan(self.theta_w):.6g})")
+        f = self.at(np.minimum(theta, self.theta_w))
+        T_sph = np.zeros(theta.shape + (3, 3))
+        T_sph[..., 0, 0] = f["T_rr"]
+        T_sph[..., 0, 1] = T_sph[..., 1, 0] = f["T_rt"]
+        T_sph[..., 1, 1] = f["T_tt"]
+        T_sph[..., 2, 2] = f["T_pp"]
+        v_sph = np.zeros(theta.shape + (3,))
+        v_sph[..., 0] = f["V_r"]
+        return {
+            "T": r[..., None, None] * tensor_to_cartesian(T_sph, theta, phi),
+            "v": r[..., None] ** -2 * vector_to_cartesian(v_sph, theta, phi),
+            "L": r ** self.material.lambda_power * f["L"],
+        }
+
+
