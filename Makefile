@@ -46,7 +46,17 @@ $(VENV)/.installed: pyproject.toml | debian
 	$(PY) -c "import dolfinx, petsc4py, gmsh, pyvista, fem_hopper; print('environment ok: dolfinx', dolfinx.__version__)"
 	touch $@
 
-setup: debian $(VENV)/.installed
+# Warm dolfinx's compiled-form cache for what `make demo` solves (P3 and the P4 error
+# estimate, both laws): a coarse, single-mesh run of the demo scene, nothing written.
+$(VENV)/.forms: $(VENV)/.installed fem_hopper/fem/forms.py fem_hopper/materials.py
+	@echo "compiling the FE forms of the demo (once; tens of seconds)"
+	$(VENV)/bin/fem-hopper run demos/square_mn.toml --out $(VENV)/warm-up --quiet \
+	  --set fe.mesh_size=0.3 --set fe.target_error=0 --set output.fields=false \
+	  --set output.figures=false --set output.wall=false > /dev/null
+	rm -rf $(VENV)/warm-up
+	touch $@
+
+setup: debian $(VENV)/.installed $(VENV)/.forms
 
 test: setup
 	$(PY) -m pytest -q -p no:cacheprovider tests $(PYTEST_ARGS)

@@ -39,7 +39,7 @@ scene_file, corner = {"square": ("square_mn.toml", (0.4, 0.4)), "nozzle": ("nozz
 here = os.path.dirname(os.path.abspath(__file__))
 overrides = [f'solver.method="{args.method}"', "output.compare_models=true"]
 if args.small:
-    overrides += ["fe.degree=2", "fe.mesh_size=0.12", "spectral.n_theta=14", "spectral.n_phi=25",
+    overrides += ["fe.degree=2", "fe.mesh_size=0.12", "fe.target_error=0", "spectral.n_theta=14", "spectral.n_phi=25",
                   "output.grid=[21, 96]"]
 
 # %% Solve both laws through the same pipeline as `fem-hopper run`

@@ -42,7 +42,7 @@ here = os.path.dirname(os.path.abspath(__file__))
 tilts = [2.0, 6.0] if args.small else [1.0, 2.0, 4.0, 6.0, 8.0, 10.0, 12.0]
 overrides = [f'solver.method="{args.method}"']
 if args.small:
-    overrides += ["fe.degree=2", "fe.mesh_size=0.12", "spectral.n_theta=12", "spectral.n_phi=21"]
+    overrides += ["fe.degree=2", "fe.mesh_size=0.12", "fe.target_error=0", "spectral.n_theta=12", "spectral.n_phi=21"]
 else:
     # The tilted cone is analytic: at (18, 25) the ratio is converged to ~1e-6
     # (bench/results/spectral.md, tilted-cone table); the defaults (26, 45) cost 10x more.

@@ -35,7 +35,7 @@ args, _ = parser.parse_known_args()
 here = os.path.dirname(os.path.abspath(__file__))
 overrides = [f'solver.method="{args.method}"']
 if args.small:
-    overrides += ["fe.degree=2", "fe.mesh_size=0.12", "spectral.n_theta=14", "spectral.n_phi=25"]
+    overrides += ["fe.degree=2", "fe.mesh_size=0.12", "fe.target_error=0", "spectral.n_theta=14", "spectral.n_phi=25"]
 
 # %% Solve both hoppers for both laws and sample the wall
 walls = {}

@@ -123,7 +123,15 @@ def form(ufl_form, form_compiler_options=None, jit_options=None):
     else:
         kwargs["form_compiler_params"] = form_compiler_options or {}
         kwargs["jit_params"] = jit_options or {}
-    return dolfinx.fem.form(ufl_form, **kwargs)
+    import logging
+
+    # FFCx and the C compiler's build log INFO lines on every compilation: not for users
+    previous = logging.root.manager.disable
+    logging.disable(max(previous, logging.INFO))
+    try:
+        return dolfinx.fem.form(ufl_form, **kwargs)
+    finally:
+        logging.disable(previous)
 
 
 def create_vector(compiled_form):

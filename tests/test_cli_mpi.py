@@ -18,7 +18,8 @@ def mpi_env():
 
 
 ARGS = ["run", "demos/square_mn.toml", "--method", "fe", "--set", "fe.degree=2",
-        "--set", "fe.mesh_size=0.15", "--set", "output.compare_models=false", "--quiet"]
+        "--set", "fe.mesh_size=0.15", "--set", "output.compare_models=false", "--quiet",
+        "--set", "fe.target_error=0"]
 
 
 @pytest.mark.mpi
@@ -48,7 +49,7 @@ def test_parallel_run_matches_serial(tmp_path):
 def test_parallel_iterative_solver_matches_direct(tmp_path):
     env = mpi_env()
     base = ["run", "demos/cone_mn.toml", "--method", "fe", "--set", "fe.degree=2",
-            "--set", "fe.mesh_size=0.1", "--quiet"]
+            "--set", "fe.mesh_size=0.1", "--quiet", "--set", "fe.target_error=0"]
     out = {}
     for solver in ("mumps", "iterative"):
         proc = subprocess.run([MPIRUN, "-n", "2", sys.executable, "-m", "fem_hopper", *base,

@@ -22,7 +22,9 @@ def reference():
 
 
 def _worst(scene, ref, overrides):
-    fe = solve(load_scene(os.path.join(ROOT, "demos", "nozzle.toml"), overrides), "fe")
+    # one mesh each: this test is about the resolution ladder, not the adaptive loop
+    fe = solve(load_scene(os.path.join(ROOT, "demos", "nozzle.toml"),
+                          overrides + ["fe.target_error=0"]), "fe")
     d = compare_solutions(ref, fe, scene.shape(), PROBES)
     return max(p["P_rel"] for p in d["probes"]), max(p["v_diff"] for p in d["probes"])
 

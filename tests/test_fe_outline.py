@@ -32,7 +32,7 @@ def _outline_scene(name, **fe):
     return scene_from_dict({
         "hopper": {"shape": "outline", "file": f"meshes/{name}", "units": "mm", "height": 500},
         "material": {"model": "mn", "delta_deg": DELTA, "mu_w": MU_W},
-        "solver": {"method": "fe"}, "fe": fe}, base_dir=_ROOT)
+        "solver": {"method": "fe"}, "fe": {"target_error": 0, **fe}}, base_dir=_ROOT)
 
 
 def _P(f):

@@ -22,7 +22,8 @@ from fem_hopper.scene import scene_from_dict
 TW30 = math.radians(30.0)
 #: Paper's Fig. 1 case (delta = 30, theta_w = 30, mu_w = 0.3): P(0) to 10 digits from
 #: docs/equations.md (an independent radial solution whose residuals were checked to
-#: ~1e-10); shoot_radial at rtol 1e-12 reproduces both to 1e-11.
+#: ~1e-10); shoot_radial at rtol 1e-12 gives 0.218099229308 and 0.267664856956, the
+#: same to the 10 digits quoted.
 REFERENCE_P0 = {"vm": 0.2180992293, "mn": 0.2676648570}
 
 
@@ -306,6 +307,8 @@ def test_small_friction_angle_needs_wall_friction():
     # comes from the gravity-free field (shooting); check it against the collocation
     # solver, independently: just above it solutions exist and the stress level grows
     # like 1 / (mu_w - bound) (the gravity-free field is the limit of large stress).
+    # The bound, 0.018699 (shooting from T_rr(0) = 1e12 at rtol 1e-7), is read from the
+    # error rather than pinned.
     m = make_material("mn", delta_deg=10.0)
     tw = math.radians(30.0)
     with pytest.raises(NoSolutionError, match=r"material\.delta_deg = 10.*material\.mu_w = 0:.*exceeds 0\.018") as exc:
@@ -333,7 +336,8 @@ def test_small_friction_angle_no_solution(model, delta, theta_w_deg, mu_w):
 
 def test_hard_case_beyond_mass_flow_limit():
     # Wide cone: the branch ends below the algebraic bound 0.5; the message names mu_w
-    # and quotes the limit found by continuation.
+    # and quotes the limit found by continuation (0.2476 from mass_flow_limit at
+    # resolution 1e-6; the message rounds to 4 digits).
     vm = make_material("vm", delta_deg=30.0)
     with pytest.raises(NoSolutionError, match=r"material\.mu_w = 0\.26: .*mass-flow limit.*0\.247"):
         solve_radial(vm, math.radians(60.0), 0.26)

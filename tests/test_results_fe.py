@@ -14,7 +14,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 def test_square_fields_on_the_mesh_carry_psi(tmp_path):
     scene = scene_from_dict({"hopper": {"shape": "pnorm", "p": 4}, "solver": {"method": "fe"},
-                             "fe": {"degree": 2, "mesh_size": 0.15}})
+                             "fe": {"degree": 2, "mesh_size": 0.15, "target_error": 0}})
     solutions, files = run_scene(scene, tmp_path)
     assert {"fields_mn.xdmf", "flow.png", "wall.png", "summary.json"} <= set(files)
     with h5py.File(tmp_path / "fields_mn.h5") as h5:
@@ -31,7 +31,7 @@ def test_square_fields_on_the_mesh_carry_psi(tmp_path):
 def test_non_star_outline_results(tmp_path):
     scene = scene_from_dict({"hopper": {"shape": "outline", "file": "meshes/l_shape.dxf",
                                         "units": "mm", "height": 500},
-                             "fe": {"degree": 2, "mesh_size": 0.1}}, base_dir=ROOT)
+                             "fe": {"degree": 2, "mesh_size": 0.1, "target_error": 0}}, base_dir=ROOT)
     assert not scene.is_star_shaped()
     solutions, files = run_scene(scene, tmp_path)
     summary = json.loads((tmp_path / "summary.json").read_text())

@@ -12,6 +12,7 @@ import math
 import numpy as np
 import pytest
 
+from fem_hopper import post
 from fem_hopper.errors import ConvergenceError, InputError
 from fem_hopper.frames import gravity_vector
 from fem_hopper.geometry.shapes import Cone, Nozzle, PNorm, PolarShape
@@ -52,9 +53,10 @@ def test_chebyshev_radau_differentiation_and_pole_extrapolation():
     assert np.max(np.abs(D @ f - 2 * np.cos(2 * x) * f)) < 1e-7
     B = col.barycentric_matrix(x, w, np.array([-1.0, 0.123]))
     assert np.max(np.abs(B @ f - np.exp(np.sin(2 * np.array([-1.0, 0.123]))))) < 1e-8
-    Q = col.chebyshev_antiderivative_matrix(x, np.array([-1.0, 0.0]))
-    exact = np.array([np.sinh(1) * 2 - 0.0, np.sinh(1) - 0.0])  # int_t^1 cosh
-    assert np.max(np.abs(Q @ np.cosh(x) - exact)) < 1e-12
+    V = col.chebyshev_vandermonde(x, 26)
+    assert np.allclose(V[:, 3], 4 * x**3 - 3 * x)
+    a = np.linalg.solve(V, f)  # Chebyshev coefficients: geometric decay of an entire function
+    assert abs(a[-1]) < 1e-12 and np.max(np.abs(V @ a - f)) < 1e-13
 
 
 def test_fourier_parity_matrices_match_full_grid():
@@ -119,8 +121,9 @@ def test_pnorm2_through_full_2d_machinery_reproduces_radial(law):
     assert sol.info["symmetry"]["reduction"] == "none" and sol.info["n_phi"] == 7
     eP, ev, eT = _max_errors(sol, ref, *_probes(THETA_W))
     assert eP < 1e-9 and ev < 1e-9 and eT < 1e-9
-    g = sol.grid(n_theta=9, n_phi=13)
-    assert np.max(np.abs(g["V_p"])) < 1e-9 and np.max(np.abs(g["psi"])) < 1e-9
+    th, ph = np.meshgrid(np.linspace(0, math.radians(THETA_W), 9), np.linspace(-np.pi, np.pi, 13))
+    assert np.max(np.abs(sol.spherical_fields(th, ph)["Vp"])) < 1e-9
+    assert np.max(np.abs(post.sample_polar(sol, PNorm(THETA_W, 2), n_rho=9, n_phi=13)["psi"])) < 1e-9
 
 
 def test_chebyshev_convergence_in_the_cone_is_geometric():
@@ -182,8 +185,9 @@ def test_square_p20_rotation_and_mirror_reductions_agree(law):
     assert eP < 1e-10 and ev < 1e-10 and eT < 1e-10
     # Fields off the mirror line: the rotation-only grid carries the odd fields freely,
     # and still finds them odd.
-    g = rot.grid(n_theta=7, n_phi=33)
-    assert np.max(np.abs(g["V_p"] + g["V_p"][:, ::-1])) < 1e-10
+    s_, ph = np.meshgrid(np.linspace(0, 1, 7), np.linspace(-np.pi, np.pi, 33), indexing="ij")
+    vp = rot.spherical_fields(s_ * shape.C(ph), ph)["Vp"].reshape(s_.shape)
+    assert np.max(np.abs(vp + vp[:, ::-1])) < 1e-10
 
 
 # -- the nozzle (C^1 wall: curvature jumps at four tangent points) ----------------------------
@@ -265,7 +269,8 @@ def test_tilted_cone_breaks_axisymmetry(law):
     # Untilted, the same solver returns an axisymmetric flow.
     straight = solve_spectral(Cone(24.0), mat, 0.34, gravity_vector(0.0), n_theta=14, n_phi=9,
                               symmetry="mirror")
-    assert np.max(np.abs(straight.grid(7, 9)["V_p"])) < 1e-10
+    th, ph = np.meshgrid(np.linspace(0, math.radians(24.0), 7), np.linspace(-np.pi, np.pi, 9))
+    assert np.max(np.abs(straight.spherical_fields(th, ph)["Vp"])) < 1e-10
 
 
 def test_tilted_cone_secondary_cell_is_linear_in_tilt_with_law_dependent_sense():
@@ -292,8 +297,9 @@ def test_tilted_cone_secondary_cell_is_linear_in_tilt_with_law_dependent_sense()
                              initial=one)
         v1 = one.spherical_fields(theta, phi)["Vp"]
         v2 = two.spherical_fields(theta, phi)["Vp"]
-        # Stream function (41) at the axis = the net flux through the meridian phi = 90.
-        psi = one.stream_function(theta, phi)
+        # Stream function (41) at the axis = the net flux through the meridian phi = 90
+        # (post integrates it along the rays from the wall; column 12 of 16 is phi = 90).
+        psi = post.sample_polar(one, Cone(24.0), n_rho=201, n_phi=16)["psi"][:, 12]
         # (zero up to the discretisation error: continuity holds at the nodes only)
         assert abs(psi[0]) < 1e-3 * np.max(np.abs(psi)), (psi[0], np.max(np.abs(psi)))
         assert v1.max() > 0 > v1.min()
@@ -312,26 +318,29 @@ def test_tilted_cone_secondary_cell_is_linear_in_tilt_with_law_dependent_sense()
 
 
 # -- outputs -----------------------------------------------------------------------------------
-def test_grid_fields_and_stream_function():
+def test_post_fields_and_stream_function_of_a_spectral_solution():
+    """The derived fields of fem_hopper.post on a spectral solution (the solution itself
+    only interpolates): psi vanishes on the wall, is odd under the mirror and is the
+    integral (41) of V_phi; the secondary flow is small; the wall is compressed."""
     mat = make_material("mn", delta_deg=30.0)
-    sol = solve_spectral(PNorm(THETA_W, 4), mat, MU_W, n_theta=12, n_phi=9)
-    g = sol.grid(n_theta=11, n_phi=41)
-    assert g["X"].shape == (11, 41)
+    shape = PNorm(THETA_W, 4)
+    sol = solve_spectral(shape, mat, MU_W, n_theta=12, n_phi=9, estimate=False)
+    g = post.sample_polar(sol, shape, n_rho=201, n_phi=40, inset=0.0)
     assert abs(sol.evaluate(np.zeros(1), np.zeros(1))["v"][0, 2] + 1.0) < 1e-12
-    assert np.max(np.abs(g["psi"][-1])) < 1e-12  # zero on the wall
-    # Psi is odd under the mirror (phi grid symmetric about 0), the secondary speed is
-    # small but nonzero.
-    assert np.max(np.abs(g["psi"] + g["psi"][:, ::-1])) < 1e-12
+    assert np.max(np.abs(g["psi"][-1])) < 1e-15  # zero on the wall
+    # phi = -pi + k pi / 20: column k mirrors column 40 - k
+    assert np.max(np.abs(g["psi"][:, 1:] + g["psi"][:, :0:-1])) < 1e-12
     assert np.max(np.abs(g["psi"])) > 1e-6
     assert 0 < np.max(g["secondary_speed"]) < 0.1 * np.max(np.abs(g["V_z"]))
-    assert np.all(g["wall"]["normal_stress"] > 0)
-    # The stream function's phi-derivative is sin(theta) V_theta (eq. 41), checked by
-    # finite differences along a circle inside the section.
-    theta, phi, h = 0.3, np.linspace(-1, 1, 5), 1e-5
-    dpsi = (sol.stream_function(np.full(5, theta), phi + h)
-            - sol.stream_function(np.full(5, theta), phi - h)) / (2 * h)
-    Vt = sol.spherical_fields(np.full(5, theta), phi)["Vt"]
-    assert np.max(np.abs(dpsi - np.sin(theta) * Vt)) < 1e-3 * np.max(np.abs(Vt)) + 1e-9
+    assert np.all(post.sample_wall(sol, shape, n=64)["normal_stress"] > 0)
+    # eq. (41): psi = int_theta^C(phi) V~_phi dtheta' (Gauss-Legendre along the ray)
+    xg, wg = np.polynomial.legendre.leggauss(40)
+    for i, j in ((100, 3), (150, 7), (180, 13)):
+        th0, phi = math.atan(math.hypot(g["X"][i, j], g["Y"][i, j])), -np.pi + j * np.pi / 20
+        C = float(shape.C(np.array([phi]))[0])
+        th = th0 + (C - th0) * 0.5 * (xg + 1)
+        psi41 = 0.5 * (C - th0) * np.sum(wg * sol.spherical_fields(th, np.full(40, phi))["Vp"])
+        assert abs(g["psi"][i, j] - psi41) < 1e-3 * np.max(np.abs(g["psi"])), (g["psi"][i, j], psi41)
 
 
 def test_scene_runner_and_probe_outside():

@@ -1,0 +1,168 @@
+"""Benchmark: is the FE solver's stated accuracy true, and what does it cost?
+
+Run from the project root:  ``.venv/bin/python bench/bench_accuracy.py [--cases square,cone,slot,lshape]``
+
+* ``square``: the paper's p = 20 square (theta_w = 30, delta = 30, mu_w = 0.3), both
+  laws, default adaptive run (``fe.target_error = 1e-4``, ``fe.wall_target_error =
+  1e-3``) against the spectral solution at ``--spectral N,M``: worst relative P and
+  worst v difference over 73 probes, relative difference of the peak wall stress.
+* ``cone``: MN cone, P3, ``target_error = 1e-6``: true relative L2 errors against the
+  radial solution beside the estimate.
+* ``slot``: the 4:1 slot outline (``meshes/slot.csv``, 600 x 150 mm at 500 mm), default
+  run, against a run with a 10x smaller target.
+* ``lshape``: ``meshes/l_shape.dxf``, default run, against a run with a 4x smaller
+  target (a "4x finer" solution in the error measure).
+
+Writes ``bench/results/accuracy.json`` and ``bench/results/accuracy.md`` with the
+machine and the versions.
+"""
+
+import argparse
+import json
+import logging
+import math
+import os
+import platform
+import time
+
+import numpy as np
+
+logging.disable(logging.INFO)
+
+from fem_hopper import post, progress  # noqa: E402
+from fem_hopper.fem import solve_fe  # noqa: E402
+from fem_hopper.geometry.shapes import Cone, PNorm  # noqa: E402
+from fem_hopper.materials import make_material  # noqa: E402
+from fem_hopper.radial import solve_radial  # noqa: E402
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+RESULTS = os.path.join(ROOT, "bench", "results")
+
+
+def _probes(boundary, rho):
+    phi = np.linspace(0.0, 2 * np.pi, 24, endpoint=False)
+    pts = [(0.0, 0.0)]
+    for frac in (0.3, 0.6, 0.8):
+        r = frac * rho(phi)
+        pts += list(zip(r * np.cos(phi), r * np.sin(phi)))
+    return np.array(pts)
+
+
+def _compare(sol, ref, pts, boundary):
+    f, e = sol.evaluate(pts[:, 0], pts[:, 1]), ref.evaluate(pts[:, 0], pts[:, 1])
+    P, P_ref = (np.trace(a["T"], axis1=-2, axis2=-1) / 3 for a in (f, e))
+    w = post.sample_wall(sol, boundary, n=512)["normal_stress"].max()
+    w_ref = post.sample_wall(ref, boundary, n=512)["normal_stress"].max()
+    return {"P_rel": float(np.max(np.abs(P / P_ref - 1))),
+            "v_diff": float(np.max(np.abs(f["v"] - e["v"]))),
+            "wall_max_rel": float(abs(w / w_ref - 1))}
+
+
+def _row(case, sol, truth, seconds):
+    i = sol.info
+    return {"case": case, "dofs": i["dofs"], "cycles": len(i["cycles"]),
+            "solve_seconds": i["solve_seconds"], "estimate_seconds": i["estimate_seconds"],
+            "total_seconds": seconds, "estimate": {k: i["accuracy"][k] for k in ("P", "v", "wall_max")},
+            "resolved": i["accuracy"]["resolved"], "true": truth}
+
+
+def square(spectral_nm):
+    from fem_hopper.spectral import solve_spectral
+
+    shape = PNorm(30.0, 20)
+    pts = _probes(shape, shape.rho)
+    rows = []
+    for law in ("vm", "mn"):
+        mat = make_material(law, 30.0)
+        ref = solve_spectral(shape, mat, 0.3, np.array([0.0, 0.0, -1.0]),
+                             n_theta=spectral_nm[0], n_phi=spectral_nm[1])
+        t0 = time.perf_counter()
+        sol = solve_fe(shape, mat, 0.3, symmetry="auto", target_error=1e-4, wall_target_error=1e-3)
+        rows.append(_row(f"square p=20 {law}", sol, _compare(sol, ref, pts, shape),
+                         time.perf_counter() - t0))
+    return rows
+
+
+def cone():
+    import sys
+
+    sys.path.insert(0, os.path.join(ROOT, "tests"))
+    from test_fe import _l2_errors
+
+    mat = make_material("mn", 30.0)
+    t0 = time.perf_counter()
+    sol = solve_fe(Cone(30.0), mat, 0.3, degree=3, symmetry="auto", target_error=1e-6,
+                   wall_target_error=1e-5)
+    eP, ev = _l2_errors(sol, solve_radial(mat, math.radians(30.0), 0.3))[:2]
+    return [_row("cone mn target 1e-6", sol, {"P_l2": float(eP), "v_l2": float(ev)},
+                 time.perf_counter() - t0)]
+
+
+def _outline_case(name, file):
+    from fem_hopper.scene import scene_from_dict
+
+    def scene(**fe):
+        return scene_from_dict({
+            "hopper": {"shape": "outline", "file": f"meshes/{file}", "units": "mm", "height": 500},
+            "material": {"model": "mn", "delta_deg": 30.0, "mu_w": 0.3},
+            "solver": {"method": "fe"}, "fe": fe}, base_dir=ROOT)
+
+    from fem_hopper.fem import solve_scene
+
+    t0 = time.perf_counter()
+    sol = solve_scene(scene())
+    seconds = time.perf_counter() - t0
+    fine = solve_scene(scene(target_error=2.5e-5, wall_target_error=2.5e-4))
+    outline = scene().outline()
+    poly = outline.polygon()
+    rng = np.random.default_rng(3)
+    cand = rng.uniform(poly.min(axis=0), poly.max(axis=0), size=(2000, 2))
+    # probes a little inside: 0.97 of the way from the axis keeps them off the wall
+    cand = cand[outline.contains(cand[:, 0], cand[:, 1])
+                & outline.contains(cand[:, 0] / 0.97, cand[:, 1] / 0.97)]
+    pts = np.vstack([[0.0, 0.0], cand[:60]])
+    return [_row(name, sol, _compare(sol, fine, pts, outline), seconds)]
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--cases", default="square,cone,slot,lshape")
+    ap.add_argument("--spectral", default="30,57", help="spectral reference N,M for the square")
+    args = ap.parse_args()
+    progress.set_quiet(True)
+    cases = args.cases.split(",")
+    rows = []
+    if "square" in cases:
+        rows += square(tuple(int(x) for x in args.spectral.split(",")))
+    if "cone" in cases:
+        rows += cone()
+    if "slot" in cases:
+        rows += _outline_case("slot 4:1 (slot.csv)", "slot.csv")
+    if "lshape" in cases:
+        rows += _outline_case("L-shape (l_shape.dxf)", "l_shape.dxf")
+    import dolfinx
+
+    meta = {"machine": platform.platform(), "cpus": os.cpu_count(), "python": platform.python_version(),
+            "dolfinx": dolfinx.__version__, "numpy": np.__version__,
+            "date": time.strftime("%Y-%m-%d %H:%M"), "load_average": os.getloadavg()}
+    os.makedirs(RESULTS, exist_ok=True)
+    with open(os.path.join(RESULTS, "accuracy.json"), "w") as f:
+        json.dump({"meta": meta, "rows": rows}, f, indent=1)
+    lines = ["# FE accuracy: estimate against truth, and cost", "",
+             f"Machine: {meta['machine']}, {meta['cpus']} cores, load {meta['load_average'][0]:.1f}; "
+             f"dolfinx {meta['dolfinx']}, numpy {meta['numpy']}; {meta['date']}.", "",
+             "| case | dofs | cycles | est P | est v | est wall | true | resolved | solve s | total s |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        e = r["estimate"]
+        true = ", ".join(f"{k} {v:.2g}" for k, v in r["true"].items())
+        lines.append(f"| {r['case']} | {r['dofs']} | {r['cycles']} | {e['P']:.2g} | {e['v']:.2g} | "
+                     f"{e['wall_max']:.2g} | {true} | {r['resolved']} | {r['solve_seconds']:.1f} | "
+                     f"{r['total_seconds']:.1f} |")
+    with open(os.path.join(RESULTS, "accuracy.md"), "w") as f:
+        f.write("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()
