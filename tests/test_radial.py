@@ -274,11 +274,11 @@ def _check_solution(sol, mu_w):
     ("mn", 60.0, 30.0, 0.3),    # took 4.6 s before the passive-branch Newton
     ("mn", 75.0, 30.0, 0.3),    # took 120-220 s
     ("mn", 85.0, 30.0, 0.5),    # steep interior layer in T_pp
-    ("mn", 80.0, 10.0, 0.95),   # narrow cone, wall friction near the bound 0.9898
+    ("mn", 80.0, 10.0, 0.95),   # narrow cone, near the bound sqrt((k - 9)/(k - 3)) = 0.9898
     ("mn", 60.0, 60.0, 0.2),
-    ("vm", 55.0, 45.0, 0.1),    # limit about 0.118: T_rr nears T_tt inside the cone
-    ("vm", 30.0, 60.0, 0.24),   # wide cone near the mass-flow limit ~0.2476
-    ("mn", 10.0, 30.0, 0.1),    # small friction angle: needs wall friction > 0.0187
+    ("vm", 55.0, 45.0, 0.1),    # limit 0.11808 (mass_flow_limit): T_rr nears T_tt inside
+    ("vm", 30.0, 60.0, 0.24),   # wide cone near the mass-flow limit 0.24750 (mass_flow_limit)
+    ("mn", 10.0, 30.0, 0.1),    # small friction angle: needs wall friction > 0.0187 (below)
     ("vm", 5.0, 5.0, 0.08),
 ])
 def test_hard_cases_solve(model, delta, theta_w_deg, mu_w):
@@ -336,8 +336,8 @@ def test_small_friction_angle_no_solution(model, delta, theta_w_deg, mu_w):
 
 def test_hard_case_beyond_mass_flow_limit():
     # Wide cone: the branch ends below the algebraic bound 0.5; the message names mu_w
-    # and quotes the limit found by continuation (0.2476 from mass_flow_limit at
-    # resolution 1e-6; the message rounds to 4 digits).
+    # and quotes the limit found by continuation (at the resolution 1e-4 of solve_radial:
+    # 0.2474, against 0.24750 from mass_flow_limit and shooting_mass_flow_limit).
     vm = make_material("vm", delta_deg=30.0)
     with pytest.raises(NoSolutionError, match=r"material\.mu_w = 0\.26: .*mass-flow limit.*0\.247"):
         solve_radial(vm, math.radians(60.0), 0.26)
@@ -371,6 +371,18 @@ def test_friction_angle_beyond_the_verified_range_is_refused():
         solve_radial(m, TW30, 0.3)
     with pytest.raises(InputError, match=r"material\.delta_deg"):
         mass_flow_limit(m, TW30)
+
+
+@pytest.mark.parametrize("theta_w_deg, mu_start", [(45.0, 0.45), (60.0, 0.245)])
+def test_mass_flow_limit_agrees_with_shooting_in_wide_cones(theta_w_deg, mu_start):
+    # von Mises delta = 30: below the wall bound 0.5 the branch ends where T_rr first
+    # touches T_tt inside the cone.  (The limits quoted before the between-samples check
+    # of T_tt > T_rr, 0.45501 and 0.24758, were 5e-5 to 8e-5 too high.)
+    vm = make_material("vm", delta_deg=30.0)
+    tw = math.radians(theta_w_deg)
+    lim = mass_flow_limit(vm, tw)
+    start = float(solve_radial(vm, tw, mu_start, n=200).at(0.0)["T_rr"])  # only a start
+    assert abs(shooting_mass_flow_limit(vm, tw, start)[0] - lim) < 1e-5
 
 
 @pytest.mark.slow

@@ -1,16 +1,18 @@
 """Radial similarity solutions in a vertical right cone (paper Section 3, eqs. 12-19).
 
-The package splits the work in four:
+The package splits the work in four (and the result class):
 
 * :mod:`.relations`: the algebraic relations from :mod:`fem_hopper.materials` (flow
   rule ``A_tt = A_pp`` and yield condition on the reduced tensor), the passive ratio,
-  the wall-friction bound and the pointwise closure on the passive branch;
-* :mod:`.collocation`: parity Chebyshev collocation with Newton, :func:`solve_radial`,
-  :class:`RadialSolution` and its accuracy estimate;
-* :mod:`.existence`: continuation with an adaptive grid, the mass-flow limit and the
-  no-solution messages;
-* :mod:`.shooting`: the independent cross-check :func:`shoot_radial`, which shares
-  only :mod:`.relations` with the rest.
+  the wall-friction bound, the pointwise closure on the passive branch and the
+  accepted input ranges;
+* :mod:`.collocation`: parity Chebyshev collocation with Newton, :func:`solve_radial`
+  and its accuracy estimate (:func:`estimate_accuracy`, ``info["accuracy"]``);
+* :mod:`.result`: :class:`RadialSolution`, the Chebyshev series of a solution;
+* :mod:`.existence`: continuation with an adaptive grid, :func:`mass_flow_limit` and
+  the no-solution messages;
+* :mod:`.shooting`: the independent cross-check (:func:`shoot_radial`,
+  :func:`shooting_mass_flow_limit`), which shares only :mod:`.relations` with the rest.
 
 The equations and conventions are those of ``docs/equations.md`` ("Radial solutions
 in a cone").  Importing the package loads numpy and scipy only (no dolfinx).

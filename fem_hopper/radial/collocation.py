@@ -350,26 +350,28 @@ def estimate_accuracy(sol, target_error=DEFAULT_TARGET_ERROR, tol=1e-13):
 
     The estimates are ``P``, ``v``: relative L2 errors of the mean stress and of the
     velocity over the cross-section ``x3 = 1`` (area weight of that plane, see
-    :meth:`RadialSolution.errors_against`), and ``wall_max``: relative error of the peak wall normal
-    stress (the cone's wall stress is constant round the wall).
+    :meth:`RadialSolution.errors_against`), and ``wall_max``: relative error of the
+    peak wall normal stress (the cone's wall stress is constant round the wall).
 
     Why a solve on ``2n`` nodes, started from the interpolant of ``sol`` (one to three
     Newton steps): the collocation error decays geometrically, ``e_n ~ rho^(-2n)``, so
     the ``2n`` solution is in error by about ``e_n^2`` and ``u_n - u_2n`` is ``u_n - u``
-    to a relative accuracy of about ``e_n``; measured effectivities (estimate / true
-    error against ``n = 100..120``) lie within 0.94-1.01 for both laws, delta 30-75
-    deg, theta_w 10-60 deg, ``n = 6..16``.  The Chebyshev tail of ``sol`` alone (its
+    to a relative accuracy of about ``e_n``.  Measured effectivities (estimate / error
+    against ``n = 150`` or ``320``; both laws, delta 30-88 deg, theta_w 10-60 deg,
+    ``n = 6..40``): 0.99-1.01 for errors above 1e-11, 0.85-1.2 between 1e-13 and
+    1e-11 (the rounding of the reference), 4.3 for a velocity error of order one
+    (von Mises, theta_w = 60 deg, ``n = 6``).  The Chebyshev tail of ``sol`` alone (its
     trailing coefficients relative to the leading ones, extrapolated on their
     geometric envelope) measures the truncation of the series.  That is what
     dominates the L2 error of P, but not the other two: the wall value is a point
-    value whose error is the smooth low-mode part of the collocation error (5 to 250
-    times the tail of ``T_tt`` in the same measurements), and the velocity error is
-    the stress error amplified by ``1 / (T_tt - T_rr)`` through eq. (16) (3 to 20
-    times the tail of ``log |V_r|`` at delta >= 60 deg).  Tail-based estimates were
-    off by factors 0.01 to 250, so the tail is used only where an order of magnitude
-    is enough: to tell a continuation that its grid is too coarse and to predict the
-    next grid.  Near the rounding floor (errors below ~1e-14) the estimate is itself
-    rounding.
+    value whose error is the smooth low-mode part of the collocation error (up to 250
+    times the first neglected coefficient of ``T_tt`` for von Mises), and the velocity
+    error is the stress error amplified by ``1 / (T_tt - T_rr)`` through eq. (16) (2
+    to 26 times that of ``log |V_r|`` at delta = 60-75 deg).  Envelope fits of the
+    tail were off by factors 0.01 to 250, so the tail is used only where an order of
+    magnitude is enough: to tell a continuation that its grid is too coarse and to
+    predict the next grid.  Near the rounding floor (errors below ~1e-14) the
+    estimate is itself rounding.
 
     Args:
         sol: a :class:`RadialSolution`.
