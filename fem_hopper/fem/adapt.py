@@ -50,7 +50,8 @@ def refined_sizes(indicator, h, degree, target, max_size, wall_indicator=None, w
         wall_indicator: squared relative pointwise wall-stress error per cell (0 off
             the wall): the peak wall stress is a pointwise quantity, so each wall cell
             must meet ``target`` itself (no equidistribution), at the pointwise rate
-            ``h^k``; its target is ``wall_target`` (default ``target``).
+            ``h^(k-1)`` measured for the wall traction of this least-squares method (the
+            wall terms are plain L2); its target is ``wall_target`` (default ``target``).
     """
     wall_target = target if wall_target is None else wall_target
     eta = np.sqrt(np.maximum(np.asarray(indicator, dtype=float), 0.0))
@@ -60,7 +61,7 @@ def refined_sizes(indicator, h, degree, target, max_size, wall_indicator=None, w
         wall = np.sqrt(np.maximum(np.asarray(wall_indicator, dtype=float), 0.0))
         on_wall = wall > 0
         factor[on_wall] = np.minimum(
-            factor[on_wall], (_SAFETY * wall_target / wall[on_wall]) ** (1.0 / degree))
+            factor[on_wall], (_SAFETY * wall_target / wall[on_wall]) ** (1.0 / max(degree - 1, 1)))
     factor = np.clip(factor, 1.0 / _MAX_REFINE, _MAX_COARSEN)
     return np.minimum(h * factor, max_size)
 

@@ -72,6 +72,10 @@ def _summary_text(summaries, units):
             lines.append("  estimated relative errors: P {P:.2g}, v {v:.2g}, wall max {wall_max:.2g}"
                          .format(**acc) + ("" if acc.get("resolved", True)
                                            else "  (NOT RESOLVED to the target)"))
+        rigid = (s.get("info") or {}).get("checks", {}).get("near_rigid")
+        if rigid:
+            lines.append("  a region of the section barely deforms: min L / mean L = "
+                         f"{rigid['min_L_over_mean_L']:.2g} (near the mass-flow limit)")
         if s.get("flow_rate") is not None:
             lines.append(f"  dimensionless discharge Q = -int v3 dA = {s['flow_rate']:.6g}")
         lines.append("  probes (plane x3 = 1, rho g = 1, v3(0,0) = -1):")
