@@ -8,8 +8,9 @@ in ``Theta``, Fourier collocation in ``Phi`` over the smallest period of the sce
 
 Modules: :mod:`.collocation` (1-D matrices), :mod:`.equations` (pointwise residual and
 the wall conditions), :mod:`.discretization` (grid, reductions, Jacobian assembly),
-:mod:`.newton`, :mod:`.solver` (guess, continuation, physical checks),
-:mod:`.solution` (interpolation on the plane x3 = 1), :mod:`.options` (scene keys).
+:mod:`.newton`, :mod:`.solver` (grid choice, guess, continuation, physical checks),
+:mod:`.accuracy` (the error estimate in ``info["accuracy"]``), :mod:`.solution`
+(interpolation on the plane x3 = 1), :mod:`.options` (scene keys).
 
 Convergence is geometric for analytic walls (cone, p-norm with even integer p, any
 smooth ``C``).  The nozzle reconstruction is only C^1 at its four tangent points (its
@@ -52,7 +53,9 @@ def solve_scene(scene, initial=None):
         n_theta=opts["n_theta"], n_phi=opts["n_phi"], tol=opts["tol"],
         max_iterations=opts["max_iterations"], continuation=opts["continuation"],
         symmetry=opts["symmetry"], phi_stretch=opts["phi_stretch"],
-        theta_stretch=opts["theta_stretch"], initial=initial)
+        theta_stretch=opts["theta_stretch"], initial=initial, guess=opts["guess"],
+        target_error=opts["target_error"], max_unknowns=opts["max_unknowns"],
+        wall_points=scene.data["output"]["wall_points"])
     # Probes outside the hopper are an input error, not an extrapolation.
     probes = scene.probes()
     if probes:

@@ -20,7 +20,7 @@ __all__ = [
     "barycentric_weights",
     "barycentric_matrix",
     "differentiation_matrix",
-    "chebyshev_antiderivative_matrix",
+    "chebyshev_vandermonde",
     "fourier_nodes",
     "fourier_differentiation",
     "trigonometric_matrix",
@@ -75,25 +75,9 @@ def differentiation_matrix(x, w):
     return D
 
 
-def _chebyshev_vandermonde(x, n):
-    return np.cos(np.outer(np.arccos(np.clip(x, -1.0, 1.0)), np.arange(n)))
-
-
-def chebyshev_antiderivative_matrix(x, t):
-    """Matrix ``Q`` with ``(Q f)_i = int_{t_i}^{1} p(s) ds`` for the interpolant ``p`` of ``f`` at ``x``.
-
-    Used for the stream function, which is an integral from the wall ``x = 1``.
-    """
-    from numpy.polynomial import chebyshev as cheb
-
-    n = x.size
-    Vinv = np.linalg.inv(_chebyshev_vandermonde(x, n))
-    t = np.asarray(t, dtype=float).ravel()
-    Q = np.empty((t.size, n))
-    for j in range(n):
-        prim = cheb.chebint(np.eye(n)[j])
-        Q[:, j] = cheb.chebval(1.0, prim) - cheb.chebval(t, prim)
-    return Q @ Vinv
+def chebyshev_vandermonde(x, n):
+    """``V[i, k] = T_k(x_i)`` for ``k < n``: Chebyshev coefficients to values at ``x``."""
+    return np.cos(np.outer(np.arccos(np.clip(np.asarray(x, dtype=float), -1.0, 1.0)), np.arange(n)))
 
 
 def fourier_nodes(m, period):

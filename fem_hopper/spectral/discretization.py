@@ -62,15 +62,13 @@ class Reduction:
         g = np.asarray(gravity, dtype=float)
         vertical = abs(g[0]) < 1e-14 and abs(g[1]) < 1e-14
         mirror_ok = bool(shape.mirror) and abs(g[1]) < 1e-14
-        order = int(shape.rotation_order) if vertical else 1
-        if not vertical and order == 0:
-            order = 1
+        order = int(shape.rotation_order) if vertical else 1  # 0: axisymmetric
         if mode == "auto":
             if order == 0 and mirror_ok:
                 return cls("axisymmetric", 0, False, swirl=False)
             name = "rotation+mirror" if (mirror_ok and order != 1) else (
                 "mirror" if mirror_ok else ("rotation" if order > 1 else "none"))
-            return cls(name, max(order, 1) if order else 0, mirror_ok)
+            return cls(name, order, mirror_ok)
         if mode == "rotation":
             return cls("rotation", order, False)
         if mode == "mirror":

@@ -56,7 +56,7 @@ reported: it vanishes with the discretisation error.
 import numpy as np
 
 __all__ = ["FIELDS", "EQUATIONS", "PARITY", "EQUATION_PARITY", "WALL_REPLACES",
-           "PointData", "pointwise_residual", "spherical_tensor", "wall_normal",
+           "PointData", "pointwise_residual", "spherical_tensor", "wall_normal", "wall_traction",
            "homogeneity_degree"]
 
 FIELDS = ("Trr", "Trt", "Ttt", "Trp", "Ttp", "Tpp", "Vr", "Vt", "Vp", "L")
@@ -111,6 +111,23 @@ def wall_normal(theta, dC):
     s = np.sin(theta)
     n = np.sqrt(s * s + dC * dC)
     return -s / n, dC / n
+
+
+def wall_traction(u, Nt, Np):
+    """Traction ``s = T N`` on a wall with interior unit normal ``(0, Nt, Np)``.
+
+    Args:
+        u: the fields in the order of :data:`FIELDS` (the first nine are used).
+
+    Returns:
+        ``(s_r, s_N, s_t, v_t)``: radial and normal traction, tangential traction
+        along ``t = (0, -Np, Nt)`` (the tangent of the cross-section), and ``t . V``.
+    """
+    Trr, Trt, Ttt, Trp, Ttp, Tpp, Vr, Vt, Vp = u[:9]
+    s_r = Trt * Nt + Trp * Np
+    s_th = Ttt * Nt + Ttp * Np
+    s_ph = Ttp * Nt + Tpp * Np
+    return s_r, s_th * Nt + s_ph * Np, -Np * s_th + Nt * s_ph, -Np * Vt + Nt * Vp
 
 
 def spherical_tensor(u):
@@ -171,12 +188,7 @@ def pointwise_residual(material, mu_w, pts, u, uT, uP, stress_scale, alpha=0.0):
 
     # Wall conditions at Theta = theta_w.
     Nt, Np = pts.normal
-    s_r = Trt * Nt + Trp * Np
-    s_th = Ttt * Nt + Ttp * Np
-    s_ph = Ttp * Nt + Tpp * Np
-    s_N = s_th * Nt + s_ph * Np
-    s_t = -Np * s_th + Nt * s_ph
-    v_t = -Np * Vt + Nt * Vp
+    s_r, s_N, s_t, v_t = wall_traction(u, Nt, Np)
     speed = np.sqrt(Vr * Vr + v_t * v_t)
     coulomb_r = (s_r * speed + mu_w * s_N * Vr) / stress_scale
     coulomb_t = (s_t * speed + mu_w * s_N * v_t) / stress_scale

@@ -1,11 +1,25 @@
-"""Solve the discrete similarity system: initial guess, Newton, continuation, checks.
+"""Solve the discrete similarity system: grid, initial guess, Newton, continuation, checks.
 
-The initial guess is the radial solution (:mod:`fem_hopper.radial`) of the cone with
-the shape's mean half-angle, placed at the same relative position ``theta / C(phi)``.
-When Newton fails from it, the solve follows a homotopy from the cone to the scene:
-the exponent ``p`` from 2 for the p-norm family, a blend ``C_mean + s (C - C_mean)``
-for other shapes, then the tilt from 0; steps grow on success and halve on failure.
-The path is reported in ``info["continuation"]``.
+Grid.  With ``n_theta`` and ``n_phi`` given the scene is solved on that grid; a
+direction left open (``None``) is chosen adaptively for ``target_error`` (relative, for
+``P``, ``v`` and the peak wall stress): solve at a small start grid, estimate the error
+(:mod:`.accuracy`), predict from the decay rate of the expansion's tail in each
+direction the ``N, M`` that meet the target, re-solve from the interpolated previous
+solution, until the estimate meets the target or the next grid would exceed
+``max_unknowns`` (the result then says ``resolved: false`` and why it stopped).  Every
+cycle is recorded in ``info["cycles"]``.  Grids too coarse to represent the scene
+(:func:`minimum_grid`) are refused.
+
+Initial guess (``guess``).  ``"radial"``: the radial solution (:mod:`fem_hopper.radial`)
+of the cone with the shape's mean half-angle, placed at the same relative position
+``theta / C(phi)``.  ``"generic"``: a state built from the material alone (a uniform
+stress at yield, a parabolic velocity), so that on a cone the solve is an independent
+check of the radial solver rather than a confirmation of its own start.
+
+Continuation.  When Newton fails from the guess the solve follows a homotopy from the
+cone to the scene: the exponent ``p`` from 2 for the p-norm family, a blend
+``C_mean + s (C - C_mean)`` for other shapes, then the tilt from 0; steps grow on
+success and halve on failure.  The path is reported in ``info["continuation"]``.
 """
 
 import math
@@ -16,12 +30,23 @@ import numpy as np
 from .. import progress
 from ..errors import ConvergenceError, InputError, NotPhysicalError
 from .collocation import AzimuthMap, SegmentMap, WallMap
+from . import collocation as col
 from .discretization import Discretization, Reduction
-from .equations import FIELDS, spherical_tensor
+from .equations import FIELDS, spherical_tensor, wall_traction
 from .newton import newton
+from .options import DEFAULT_MAX_UNKNOWNS, DEFAULT_TARGET_ERROR, GUESSES
 
 __all__ = ["Problem", "solve_spectral", "check_physical", "check_shape", "default_stretch",
-           "azimuth_breaks"]
+           "azimuth_breaks", "minimum_grid", "richer_grid"]
+
+#: Start grid of an adaptive run (raised to the scene's minimum).
+START_GRID = (12, 17)
+#: Newton steps of the direct attempt before continuation, and of each continuation step.
+DIRECT_STEPS, CONTINUATION_STEPS = 12, 10
+#: A grid must represent the scene's data to this fraction of their variation.
+REPRESENTATION_TOL = 0.01
+#: An adaptive run stops when a cycle reduces the worst estimate by less than this factor.
+STAGNATION = 0.7
 
 
 class Problem:
@@ -53,10 +78,162 @@ def check_shape(shape, n=2048):
                          "must be star-shaped about the axis and below 80 degrees")
 
 
-def _radial_guess(disc, material, mu_w, theta_mean):
-    from ..radial import solve_radial
+def azimuth_breaks(shape):
+    """Azimuths where the wall ``C(phi)`` is not analytic (curvature jumps), or None.
 
-    radial = solve_radial(material, theta_mean, mu_w)
+    The nozzle's tangent points ``+-phi_1`` (large circle / flat wall) and ``+-phi_2``
+    (flat wall / small circle); there the solver uses a :class:`~.collocation.SegmentMap`.
+    """
+    if getattr(shape, "name", "") == "nozzle" and hasattr(shape, "phi_1") and hasattr(shape, "phi_2"):
+        return [-shape.phi_1, -shape.phi_2, shape.phi_2, shape.phi_1]
+    return None
+
+
+def default_stretch(shape):
+    """Corner clustering for the p-norm family: none for the cone, growing with ``p``."""
+    p = getattr(shape, "p", None)
+    if shape.name != "pnorm" or p is None or p <= 4.0:
+        return 1.0
+    return float(min(3.0, 1.0 + 1.5 * (p - 4.0) / 16.0))
+
+
+def default_wall_stretch(shape):
+    """Wall clustering of the polar nodes: only for the sharp-cornered p-norm squares."""
+    p = getattr(shape, "p", None)
+    if shape.name != "pnorm" or p is None or p <= 4.0:
+        return 0.0
+    return DEFAULT_WALL_STRETCH
+
+
+DEFAULT_WALL_STRETCH = 2.0
+
+
+# -- the scene, independent of the grid -----------------------------------------------------
+class _Scene:
+    """Reduction, coordinate maps, reference solution and grid limits of one solve."""
+
+    def __init__(self, shape, material, mu_w, gravity, symmetry, phi_stretch, theta_stretch, guess):
+        from ..radial import solve_radial
+
+        self.shape, self.material, self.mu_w, self.g = shape, material, mu_w, gravity
+        self.symmetry, self.phi_stretch, self.guess = symmetry, phi_stretch, guess
+        self.reduction = Reduction.for_scene(shape, gravity, symmetry)
+        self.theta_ref = float(getattr(shape, "theta_w", shape.mean_half_angle))
+        self.kappa = default_stretch(shape) if phi_stretch == 0 else float(phi_stretch)
+        if not (self.kappa >= 1.0 and math.isfinite(self.kappa)):
+            raise InputError(f"spectral.phi_stretch = {phi_stretch}: must be 0 (auto) or >= 1")
+        self.breaks = azimuth_breaks(shape) if phi_stretch != 1.0 else None
+        self.gamma = default_wall_stretch(shape) if theta_stretch < 0 else float(theta_stretch)
+        if not math.isfinite(self.gamma):
+            raise InputError(f"spectral.theta_stretch = {theta_stretch}: must be a finite number")
+        self.radial = solve_radial(material, shape.mean_half_angle, mu_w)
+        self.stress_scale = float(self.radial.at(np.array([0.0]))["P"][0])
+        self.n_min, self.m_min = _minimum_n_theta(self), _minimum_n_phi(self)
+
+    def phi_map(self, n_phi):
+        """The azimuth map for ``n_phi`` nodes (ValueError if the map cannot be built)."""
+        if self.breaks is not None:
+            full = self.reduction.period == 2.0 * math.pi
+            return SegmentMap(self.breaks, n_nodes=n_phi if full else None)
+        q = int(self.shape.rotation_order)
+        return AzimuthMap(q, self.kappa) if (q >= 2 and self.kappa > 1.0) else None
+
+    def discretization(self, n_theta, n_phi):
+        return Discretization(n_theta, n_phi, self.reduction, self.theta_ref, self.phi_map(n_phi),
+                              WallMap(self.gamma))
+
+    def problem(self, C=None, dC=None, tilt_rad=None):
+        """The target problem, or a point of the homotopy (wall ``C``, tilt in the x1x3 plane)."""
+        g = self.g
+        if tilt_rad is not None:
+            g = np.array([-math.sin(tilt_rad), self.g[1], -math.cos(tilt_rad)])
+            g /= np.linalg.norm(g)
+        return Problem(self.material, self.mu_w, C or self.shape.C, dC or self.shape.dC, g,
+                       self.stress_scale)
+
+
+def _minimum_n_phi(scene):
+    """Fewest azimuth nodes (odd) representing ``C(phi)`` and gravity over the period.
+
+    The wall, in the collocation variable of the azimuth map, must be reproduced by its
+    trigonometric interpolant to :data:`REPRESENTATION_TOL` of its variation; a tilted
+    gravity varies like ``cos phi`` over the whole circle and needs 3 nodes.
+    """
+    red = scene.reduction
+    if red.axisymmetric:
+        return 1
+    P = red.period
+    tt = np.linspace(-0.5 * P, 0.5 * P, 1001)
+    least = 1 if (abs(scene.g[0]) < 1e-14 and abs(scene.g[1]) < 1e-14) else 3
+    for m in range(1, 402, 2):
+        try:
+            pm = scene.phi_map(m) or AzimuthMap()
+        except ValueError:  # too few nodes for the nozzle's segments
+            continue
+        exact = scene.shape.C(pm.phi(tt))
+        variation = float(np.ptp(exact))
+        if variation <= 1e-12 * float(np.max(exact)):
+            return max(m, least)
+        nodes = scene.shape.C(pm.phi(col.fourier_nodes(m, P)))
+        err = np.max(np.abs(col.trigonometric_matrix(m, P, tt) @ nodes - exact))
+        if err <= REPRESENTATION_TOL * variation:
+            return max(m, least)
+    return 401
+
+
+def _minimum_n_theta(scene):
+    """Fewest polar nodes representing the cone's polar profile (``P``, ``V_r``).
+
+    The radial solution of the mean cone, interpolated on the Radau nodes of the wall
+    map, must be within :data:`REPRESENTATION_TOL` of the variation of each profile.
+    """
+    theta_m = scene.shape.mean_half_angle
+    wmap = WallMap(scene.gamma)
+    tt = np.linspace(0.0, theta_m, 401)
+    fine = scene.radial.at(tt)
+    for n in range(4, 201):
+        x = col.radau_nodes(n)
+        nodes = scene.radial.at(theta_m * wmap.xi(x))
+        B = col.barycentric_matrix(x, col.barycentric_weights(x), wmap.x(tt / theta_m))
+        ok = True
+        for k in ("P", "V_r"):
+            scale = max(float(np.ptp(fine[k])), 1e-2 * float(np.max(np.abs(fine[k]))))
+            ok = ok and np.max(np.abs(B @ nodes[k] - fine[k])) <= REPRESENTATION_TOL * scale
+        if ok:
+            return n
+    return 200
+
+
+def minimum_grid(shape, material, mu_w, gravity=(0.0, 0.0, -1.0), symmetry="auto", phi_stretch=0.0,
+                 theta_stretch=-1.0):
+    """``(n_theta, n_phi)``: the coarsest grid accepted for a scene.
+
+    ``n_phi``: the wall ``C(phi)`` (in the azimuth map's variable, over the reduced
+    period) is reproduced by its trigonometric interpolant to 1 % of its variation,
+    and a tilted gravity gets at least 3 nodes.  ``n_theta``: the radial solution of
+    the mean cone is reproduced on the polar nodes to 1 % of its variation.  Coarser
+    grids converge to the solution of another problem (``n_phi = 1`` on a square is
+    the cone), so they are refused.
+    """
+    s = _Scene(shape, material, float(mu_w), np.asarray(gravity, dtype=float), symmetry,
+               phi_stretch, theta_stretch, "radial")
+    return s.n_min, s.m_min
+
+
+def richer_grid(n_theta, n_phi, reduction):
+    """The grid of the error estimate: 3 more Chebyshev modes, 6 more Fourier pairs
+    (or a quarter more, if that is more).
+
+    The convergence is geometric, a fixed factor per added mode, so absolute steps keep
+    the richer solution's error a fixed fraction (0.1-0.5 on the p = 20 square) of the
+    estimated one (see :mod:`.accuracy`).
+    """
+    m = 1 if reduction.axisymmetric else n_phi + max(12, 2 * math.ceil(n_phi / 8))
+    return n_theta + 3, m
+
+
+# -- initial guesses ---------------------------------------------------------------------
+def _radial_guess(disc, material, radial, theta_mean):
     f = radial.at(np.clip(disc.Theta_pts * theta_mean / disc.theta_ref, 0.0, theta_mean))
     zero = np.zeros(disc.npts)
     T = [[f["T_rr"], f["T_rt"], zero], [f["T_rt"], f["T_tt"], zero], [zero, zero, f["T_pp"]]]
@@ -64,7 +241,52 @@ def _radial_guess(disc, material, mu_w, theta_mean):
     Vr = f["V_r"] / -f["V_r"][disc.norm_point][0]
     fields = {"Trr": f["T_rr"], "Trt": f["T_rt"], "Ttt": f["T_tt"], "Trp": zero, "Ttp": zero,
               "Tpp": f["T_pp"], "Vr": Vr, "Vt": zero, "Vp": zero, "L": 2.0 * Vr / A_rr}
-    return disc.join(fields), float(radial.at(np.array([0.0]))["P"][0])
+    return disc.join(fields)
+
+
+def _yield_amplitude(material):
+    """``a`` with ``diag(1 - a, 1 + a/2, 1 + a/2)`` on the yield surface (bisection)."""
+    def f(a):
+        return float(material.yield_function([[1.0 - a, 0.0, 0.0], [0.0, 1.0 + 0.5 * a, 0.0],
+                                              [0.0, 0.0, 1.0 + 0.5 * a]]))
+    lo, hi = 0.0, 0.999
+    if f(lo) * f(hi) > 0:
+        return 0.5
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if f(lo) * f(mid) > 0 else (lo, mid)
+    return 0.5 * (lo + hi)
+
+
+def _generic_guess(disc, problem):
+    """A guess from the material alone: uniform stress at yield, parabolic ``V_r``.
+
+    ``T = P0 diag(1 - a, 1 + a/2, 1 + a/2)`` (radial stress the minor one) with the
+    Coulomb shear ``T_rt = -mu_w T_tt Theta/theta_w`` growing to the wall,
+    ``V_r = -(1 - Theta^2 / (2 theta_w^2))``, no secondary flow, and ``L`` from
+    ``V_rr = L A_rr``; the level ``P0`` is the one of a geometric sequence from 0.03 to
+    3 (units ``rho g r``) with the smallest discrete residual.
+    """
+    material = problem.material
+    s = disc.Theta_pts / disc.theta_ref
+    a = _yield_amplitude(material)
+    zero = np.zeros(disc.npts)
+    pts = disc.points(problem.C, problem.dC, problem.gravity)
+    best = None
+    for P0 in np.geomspace(0.03, 3.0, 21):
+        Ttt = np.full(disc.npts, P0 * (1.0 + 0.5 * a))
+        Trr = np.full(disc.npts, P0 * (1.0 - a))
+        Trt = -problem.mu_w * Ttt * s
+        T = [[Trr, Trt, zero], [Trt, Ttt, zero], [zero, zero, Ttt]]
+        Vr = -(1.0 - 0.5 * s * s)
+        Vr = Vr / -Vr[disc.norm_point][0]
+        A_rr = material.flow_direction_polynomial(T)[0][0]
+        u = disc.join({"Trr": Trr, "Trt": Trt, "Ttt": Ttt, "Trp": zero, "Ttp": zero, "Tpp": Ttt.copy(),
+                       "Vr": Vr, "Vt": zero, "Vp": zero, "L": 2.0 * Vr / A_rr})
+        norm = np.linalg.norm(disc.residual(u, problem, pts))
+        if best is None or norm < best[0]:
+            best = (norm, u)
+    return best[1]
 
 
 def _interpolated_guess(disc, material, sol):
@@ -83,6 +305,7 @@ def _interpolated_guess(disc, material, sol):
     return disc.join(fields)
 
 
+# -- Newton and continuation -----------------------------------------------------------------
 def _newton_at(disc, problem, u0, tol, max_iterations, factor=None, min_step=1.0 / 256):
     pts = disc.points(problem.C, problem.dC, problem.gravity)
     return newton(lambda u: disc.residual(u, problem, pts),
@@ -91,7 +314,10 @@ def _newton_at(disc, problem, u0, tol, max_iterations, factor=None, min_step=1.0
 
 
 def _homotopy(shape, gravity):
-    """Stages ``(parameter name, target value, make(s) -> (C, dC, gravity))`` from the cone."""
+    """Stages ``(parameter name, target value, value(s), make(s) -> (C, dC))`` from the cone.
+
+    ``make`` is None for the tilt, the last stage (its wall is the scene's).
+    """
     theta_m = shape.mean_half_angle
     g = np.asarray(gravity, dtype=float)
     tilt = math.atan2(-g[0], -g[2])
@@ -113,7 +339,7 @@ def _homotopy(shape, gravity):
     return stages, tilt
 
 
-def _continue(disc, problem_at, start, tol, max_iterations, stages, tilt):
+def _continue(disc, scene, start, tol, max_iterations, stages, tilt):
     """Adaptive continuation from the converged ``start`` through ``stages``.
 
     Returns ``(result, path, iterations)``.
@@ -126,8 +352,6 @@ def _continue(disc, problem_at, start, tol, max_iterations, stages, tilt):
     for name, target, value, make in stages:
         if name == "tilt_deg" and abs(tilt) == 0.0:
             continue
-        if name != "tilt_deg" and make is None:
-            continue
         s, ds, values = 0.0, 0.125, []
         u_prev, s_prev = None, None
         while s < 1.0:
@@ -136,12 +360,13 @@ def _continue(disc, problem_at, start, tol, max_iterations, stages, tilt):
             guess = u if u_prev is None else u + (s_new - s) / (s - s_prev) * (u - u_prev)
             if name == "tilt_deg":
                 C, dC = geometry if geometry else (None, None)
-                prob = problem_at(C, dC, s_new * tilt)
+                prob = scene.problem(C, dC, s_new * tilt)
             else:
                 C, dC = make(s_new)
-                prob = problem_at(C, dC, 0.0)
+                prob = scene.problem(C, dC, 0.0)
             try:
-                res = _newton_at(disc, prob, guess, tol, min(max_iterations, 10), factor)
+                res = _newton_at(disc, prob, guess, tol, min(max_iterations, CONTINUATION_STEPS),
+                                 factor)
                 if check_physical(disc, prob, res.u, prob.material.polynomial_factor):
                     raise ConvergenceError("left the physical branch")
             except ConvergenceError:
@@ -175,19 +400,13 @@ def check_physical(disc, problem, u, factor_fn):
         return reason
     pts = disc.points(problem.C, problem.dC, problem.gravity)
     w = pts.wall
-    Nt, Np = pts.normal[0][w], pts.normal[1][w]
-    Trr, Trt, Ttt, Trp, Ttp, Tpp, Vr, Vt, Vp = (v[w] for v in vals[:9])
-    s_r = Trt * Nt + Trp * Np
-    s_th, s_ph = Ttt * Nt + Ttp * Np, Ttp * Nt + Tpp * Np
-    s_N = s_th * Nt + s_ph * Np
-    s_t = -Np * s_th + Nt * s_ph
-    v_t = -Np * Vt + Nt * Vp
+    s_r, s_N, s_t, v_t = wall_traction([v[w] for v in vals], pts.normal[0][w], pts.normal[1][w])
     if np.any(s_N <= 0):
         return "wall normal stress not compressive"
-    slip = s_r * Vr + s_t * v_t
+    slip = s_r * vals[6][w] + s_t * v_t
     if problem.mu_w > 0 and np.any(slip >= 0):
         return "wall friction does not oppose the slip (sign of eq. 9)"
-    if np.any(Vr >= 0):
+    if np.any(vals[6] >= 0):
         return "flow is not toward the apex (V_r >= 0 somewhere)"
     return ""
 
@@ -202,127 +421,40 @@ def _far_from_cone(shape, gravity):
     return np.max(np.abs(C - theta_m)) > 0.15 * theta_m or tilt > 15.0
 
 
-def azimuth_breaks(shape):
-    """Azimuths where the wall ``C(phi)`` is not analytic (curvature jumps), or None.
+# -- one grid ------------------------------------------------------------------------------------
+def _solve_grid(scene, n_theta, n_phi, tol, max_iterations, continuation, initial=None,
+                coarse_grid=True):
+    """The :class:`~.solution.SpectralSolution` on one grid (no error estimate).
 
-    The nozzle's tangent points ``+-phi_1`` (large circle / flat wall) and ``+-phi_2``
-    (flat wall / small circle); there the solver uses a :class:`~.collocation.SegmentMap`.
-    """
-    if getattr(shape, "name", "") == "nozzle" and hasattr(shape, "phi_1") and hasattr(shape, "phi_2"):
-        return [-shape.phi_1, -shape.phi_2, shape.phi_2, shape.phi_1]
-    return None
-
-
-def default_stretch(shape):
-    """Corner clustering for the p-norm family: none for the cone, growing with ``p``."""
-    p = getattr(shape, "p", None)
-    if shape.name != "pnorm" or p is None or p <= 4.0:
-        return 1.0
-    return float(min(3.0, 1.0 + 1.5 * (p - 4.0) / 16.0))
-
-
-def default_wall_stretch(shape):
-    """Wall clustering of the polar nodes: only for the sharp-cornered p-norm squares."""
-    p = getattr(shape, "p", None)
-    if shape.name != "pnorm" or p is None or p <= 4.0:
-        return 0.0
-    return DEFAULT_WALL_STRETCH
-
-
-DEFAULT_WALL_STRETCH = 2.0
-
-
-def solve_spectral(shape, material, mu_w, gravity=(0.0, 0.0, -1.0), n_theta=26, n_phi=45,
-                   tol=1e-12, max_iterations=30, continuation=True, symmetry="auto",
-                   phi_stretch=0.0, theta_stretch=-1.0, initial=None, coarse_grid=True):
-    """Chebyshev-Fourier collocation solution of the similarity system in a pyramidal hopper.
-
-    Args:
-        shape: a :mod:`fem_hopper.geometry.shapes` shape (``C``, ``dC``, symmetry flags).
-        material: a :mod:`fem_hopper.materials` material.
-        mu_w: wall friction coefficient (``>= 0``).
-        gravity: unit gravity vector in the hopper frame (``rho g = 1``).
-        n_theta: Chebyshev-Gauss-Radau nodes ``N`` in ``Theta``.
-        n_phi: Fourier nodes ``M`` (odd) over the reduced azimuthal period.
-        tol: Newton tolerance on the max-norm of the scaled residual.
-        max_iterations: Newton steps per solve.
-        continuation: follow a homotopy from the cone when the direct solve fails.
-        symmetry: ``auto | rotation | mirror | none`` (see :class:`Reduction`).
-        phi_stretch: node clustering ``kappa >= 1`` at the corners of shapes with a
-            rotation order ``q >= 2`` (:class:`~.collocation.AzimuthMap`); ``0`` picks
-            :func:`default_stretch`, ``1`` is plain equispaced Fourier.  For shapes
-            with :func:`azimuth_breaks` (the nozzle) any value but ``1`` selects the
-            :class:`~.collocation.SegmentMap` flat at the breaks.
-        theta_stretch: wall clustering ``gamma >= 0`` of the polar nodes
-            (:class:`~.collocation.WallMap`); negative picks :func:`default_stretch`'s
-            companion :func:`default_wall_stretch`, ``0`` is plain Chebyshev.
-        initial: optional solution of the same scene (e.g. on a coarser grid) to start
-            Newton from, instead of the radial guess.
-        coarse_grid: for large grids (> 1500 unknowns) solve first on a grid of half
-            the size (with continuation if needed) and start the full grid from its
-            interpolant (grid sequencing: few Newton steps on the expensive grid).
-
-    Returns:
-        :class:`~fem_hopper.spectral.solution.SpectralSolution`.
-
-    Raises:
-        InputError: bad parameters or outline; ConvergenceError: Newton (and
-        continuation) failed; NotPhysicalError: converged to a non-physical state.
+    For large grids (> 1500 unknowns) and no ``initial``, a grid of half the size is
+    solved first (with continuation if needed) and the full grid starts from its
+    interpolant (grid sequencing: few Newton steps on the expensive grid).
     """
     from .solution import SpectralSolution
 
     t0 = time.perf_counter()
-    mu_w = float(mu_w)
-    if not (math.isfinite(mu_w) and mu_w >= 0.0):
-        raise InputError(f"material.mu_w = {mu_w}: wall friction must be a non-negative number")
-    g = np.asarray(gravity, dtype=float)
-    if g.shape != (3,) or not np.all(np.isfinite(g)) or abs(np.linalg.norm(g) - 1.0) > 1e-9:
-        raise InputError("gravity must be a unit 3-vector")
-    if g[2] >= 0:
-        raise InputError("hopper.tilt_deg: gravity must point down the hopper axis (|tilt| < 90)")
-    if int(n_theta) != n_theta or n_theta < 4:
-        raise InputError(f"spectral.n_theta = {n_theta}: need an integer >= 4")
-    if int(n_phi) != n_phi or n_phi < 1 or n_phi % 2 == 0:
-        raise InputError(f"spectral.n_phi = {n_phi}: need an odd positive integer")
-    check_shape(shape)
-    reduction = Reduction.for_scene(shape, g, symmetry)
-    theta_ref = float(getattr(shape, "theta_w", shape.mean_half_angle))
-    kappa = default_stretch(shape) if phi_stretch == 0 else float(phi_stretch)
-    if not (kappa >= 1.0 and math.isfinite(kappa)):
-        raise InputError(f"spectral.phi_stretch = {phi_stretch}: must be 0 (auto) or >= 1")
-    q = int(shape.rotation_order)
-    phi_map = AzimuthMap(q, kappa) if (q >= 2 and kappa > 1.0) else None
-    breaks = azimuth_breaks(shape)
-    if breaks is not None and phi_stretch != 1.0:
-        try:
-            phi_map = SegmentMap(breaks, n_nodes=n_phi if reduction.period == 2.0 * math.pi else None)
-        except ValueError as exc:
-            raise InputError(f"spectral.n_phi = {n_phi}: {exc}") from None
-    gamma = default_wall_stretch(shape) if theta_stretch < 0 else float(theta_stretch)
-    if not math.isfinite(gamma):
-        raise InputError(f"spectral.theta_stretch = {theta_stretch}: must be a finite number")
-    disc = Discretization(n_theta, n_phi, reduction, theta_ref, phi_map, WallMap(gamma))
-
-    u_radial, stress_scale = _radial_guess(disc, material, mu_w, shape.mean_half_angle)
-    u0 = u_radial
+    shape, material, g = scene.shape, scene.material, scene.g
+    try:
+        disc = scene.discretization(n_theta, n_phi)
+    except ValueError as exc:
+        raise InputError(f"spectral.n_phi = {n_phi}: {exc}") from None
+    if scene.guess == "generic":
+        u_start = _generic_guess(disc, scene.problem(lambda phi: np.full_like(
+            np.asarray(phi, float), shape.mean_half_angle), lambda phi: np.zeros_like(
+            np.asarray(phi, float)), 0.0))
+    else:
+        u_start = _radial_guess(disc, material, scene.radial, shape.mean_half_angle)
+    u0 = u_start
     stages, tilt = _homotopy(shape, g)
-
-    def problem_at(C, dC, tilt_rad):
-        grav = np.array([-math.sin(tilt_rad), g[1], -math.cos(tilt_rad)])
-        grav /= np.linalg.norm(grav)
-        return Problem(material, mu_w, C or shape.C, dC or shape.dC, grav, stress_scale)
-
-    target = Problem(material, mu_w, shape.C, shape.dC, g, stress_scale)
+    target = scene.problem()
     path = []
     coarse_iterations = 0
     factor_fn = material.polynomial_factor
-    n_coarse, m_coarse = max(8, disc.N // 2), max(1, (disc.M // 2) | 1)
+    n_coarse = max(scene.n_min, 8, disc.N // 2)
+    m_coarse = disc.M if scene.reduction.axisymmetric else max(scene.m_min, (disc.M // 2) | 1)
     if (initial is None and coarse_grid and disc.unknowns > 1500
             and (n_coarse, m_coarse) != (disc.N, disc.M)):
-        initial = solve_spectral(shape, material, mu_w, g, n_coarse, m_coarse, tol=tol,
-                                 max_iterations=max_iterations, continuation=True,
-                                 symmetry=symmetry, phi_stretch=phi_stretch, theta_stretch=gamma,
-                                 coarse_grid=True)
+        initial = _solve_grid(scene, n_coarse, m_coarse, tol, max_iterations, True)
         path.extend(initial.info["continuation"])
         coarse_iterations = initial.info["newton_iterations"]
         path.append({"parameter": "grid", "values": [[initial.info["n_theta"], initial.info["n_phi"]],
@@ -334,7 +466,7 @@ def solve_spectral(shape, material, mu_w, gravity=(0.0, 0.0, -1.0), n_theta=26, 
             raise ConvergenceError("far from the cone: continuation first")
         # Direct attempt: short, and strict about the line search, since continuation
         # is the fallback.
-        res = _newton_at(disc, target, u0, tol, min(max_iterations, 12) if continuation
+        res = _newton_at(disc, target, u0, tol, min(max_iterations, DIRECT_STEPS) if continuation
                          else max_iterations, min_step=1.0 / 32 if continuation else 1.0 / 256)
         iterations = res.iterations
         reason = check_physical(disc, target, res.u, factor_fn)
@@ -344,28 +476,238 @@ def solve_spectral(shape, material, mu_w, gravity=(0.0, 0.0, -1.0), n_theta=26, 
     except ConvergenceError:
         if not continuation:
             raise
-        start = problem_at(lambda phi: np.full_like(np.asarray(phi, float), shape.mean_half_angle),
-                           lambda phi: np.zeros_like(np.asarray(phi, float)), 0.0)
-        # The homotopy starts at the cone, so from the cone's (radial) guess, also when
-        # the direct attempt started from an interpolated solution.
-        res0 = _newton_at(disc, start, u_radial, tol, max_iterations)
-        res, steps, iterations = _continue(disc, problem_at, res0, tol, max_iterations, stages, tilt)
+        start = scene.problem(lambda phi: np.full_like(np.asarray(phi, float), shape.mean_half_angle),
+                              lambda phi: np.zeros_like(np.asarray(phi, float)), 0.0)
+        # The homotopy starts at the cone, so from the cone's guess, also when the
+        # direct attempt started from an interpolated solution.
+        res0 = _newton_at(disc, start, u_start, tol, max_iterations)
+        res, steps, iterations = _continue(disc, scene, res0, tol, max_iterations, stages, tilt)
         iterations += res0.iterations
         path.append({"parameter": "start", "values": ["cone of mean half-angle"]})
         path.extend(steps)
         reason = check_physical(disc, target, res.u, factor_fn)
     u = res.u
     if reason:
-        raise NotPhysicalError(f"spectral solution ({shape.name}, material.mu_w = {mu_w:g}): {reason}")
+        raise NotPhysicalError(
+            f"spectral solution ({shape.name}, material.mu_w = {scene.mu_w:g}): {reason}")
     residual = disc.residual(u, target, disc.points(target.C, target.dC, target.gravity))
+    phi_map = disc.phi_map
     info = {
         "n_theta": disc.N, "n_phi": disc.M, "unknowns": disc.unknowns, "dofs": disc.unknowns,
         "normalisation_alpha": disc.alpha(u),
         "newton_iterations": iterations + coarse_iterations,
         "newton_iterations_finest": iterations, "residual_norm": float(np.max(np.abs(residual))),
         "residual_history": res.history, "continuation": path,
-        "symmetry": reduction.describe(), "phi_stretch": kappa if isinstance(phi_map, AzimuthMap) else 1.0,
+        "symmetry": scene.reduction.describe(),
+        "phi_stretch": scene.kappa if isinstance(phi_map, AzimuthMap) and not phi_map.identity else 1.0,
         "phi_breaks": [] if not isinstance(phi_map, SegmentMap) else phi_map.breaks.tolist(),
-        "theta_stretch": gamma, "solve_seconds": time.perf_counter() - t0,
+        "theta_stretch": scene.gamma, "guess": scene.guess,
+        "solve_seconds": time.perf_counter() - t0,
     }
-    return SpectralSolution(material, shape, disc, u, g, mu_w, info)
+    return SpectralSolution(material, shape, disc, u, g, scene.mu_w, info)
+
+
+# -- the grid: given, or adapted to the target -------------------------------------------------
+def _check_grid(scene, n_theta, n_phi):
+    if n_theta is not None and n_theta < scene.n_min:
+        raise InputError(f"spectral.n_theta = {n_theta}: too few polar nodes to represent this "
+                         f"hopper's polar profile; need n_theta >= {scene.n_min}")
+    if n_phi is not None and not scene.reduction.axisymmetric and n_phi < scene.m_min:
+        raise InputError(f"spectral.n_phi = {n_phi}: too few azimuth nodes to represent this "
+                         f"hopper's wall ({scene.reduction.name} reduction, period "
+                         f"{math.degrees(scene.reduction.period):g} deg); need n_phi >= {scene.m_min}")
+
+
+def _unknowns(scene, n_theta, n_phi):
+    """Unknowns of a grid (as counted by :class:`~.discretization.Discretization`)."""
+    red = scene.reduction
+    if red.axisymmetric:
+        cols = {1: 1, -1: 0 if not red.swirl else 1}
+    elif red.parity:
+        cols = {1: (n_phi + 1) // 2, -1: (n_phi - 1) // 2}
+    else:
+        cols = {1: n_phi, -1: n_phi}
+    from .equations import PARITY
+    return n_theta * sum(cols[PARITY[f]] for f in FIELDS if cols[PARITY[f]] > 0) + 1
+
+
+def _next_grid(sol, accuracy, target, fixed_theta, fixed_phi):
+    """The grid predicted to meet ``target``, from the tail of ``sol``'s expansion.
+
+    The worst estimated error is split between the directions in proportion to the
+    modelled tails of ``P`` and the wall stress in each, and each share is brought to
+    ``target / 2`` at the fitted decay rate of that direction (at most half as many
+    modes again per cycle).
+    """
+    from .accuracy import direction_tails
+
+    N, M = sol.info["n_theta"], sol.info["n_phi"]
+    axisymmetric = sol._disc.reduction.axisymmetric
+    worst = max(accuracy["P"], accuracy["v"], accuracy["wall_max"])
+    tails = direction_tails(sol)
+    total = sum(t["tail"] for d, t in tails.items() if not (d == "phi" and axisymmetric)) or 1.0
+    add = {}
+    for d, t in tails.items():
+        if (d == "phi" and (axisymmetric or fixed_phi)) or (d == "theta" and fixed_theta):
+            add[d] = 0
+            continue
+        share = worst * t["tail"] / total
+        r = min(max(t["rate"], 0.2), 0.9)
+        need = math.log(0.5 * target / share) / math.log(r) if share > 0.5 * target else 0.0
+        limit = math.ceil(N / 2) if d == "theta" else max(1, math.ceil((M - 1) / 4))
+        add[d] = int(min(max(math.ceil(need) + 1, 0), limit)) if need > 0 else 0
+    if add.get("theta", 0) == 0 and add.get("phi", 0) == 0:
+        if fixed_theta or (fixed_phi and not axisymmetric):
+            return None  # the error is in the direction the user fixed
+        # Below target in both predicted shares but not in the estimate: grow the
+        # larger tail.
+        d = "theta" if axisymmetric else max(("theta", "phi"), key=lambda d: tails[d]["tail"])
+        add[d] = 2
+    return N + add.get("theta", 0), M + 2 * add.get("phi", 0)
+
+
+def solve_spectral(shape, material, mu_w, gravity=(0.0, 0.0, -1.0), n_theta=None, n_phi=None,
+                   tol=1e-12, max_iterations=30, continuation=True, symmetry="auto",
+                   phi_stretch=0.0, theta_stretch=-1.0, initial=None, guess="radial",
+                   target_error=DEFAULT_TARGET_ERROR, max_unknowns=DEFAULT_MAX_UNKNOWNS,
+                   estimate=True, wall_points=512, coarse_grid=True):
+    """Chebyshev-Fourier collocation solution of the similarity system in a pyramidal hopper.
+
+    Args:
+        shape: a :mod:`fem_hopper.geometry.shapes` shape (``C``, ``dC``, symmetry flags).
+        material: a :mod:`fem_hopper.materials` material.
+        mu_w: wall friction coefficient (``>= 0``).
+        gravity: unit gravity vector in the hopper frame (``rho g = 1``).
+        n_theta: Chebyshev-Gauss-Radau nodes ``N`` in ``Theta``; None: adapted.
+        n_phi: Fourier nodes ``M`` (odd) over the reduced azimuthal period; None: adapted.
+        tol: Newton tolerance on the max-norm of the scaled residual.
+        max_iterations: Newton steps per solve (the direct attempt before continuation
+            stops at :data:`DIRECT_STEPS`, each continuation step at
+            :data:`CONTINUATION_STEPS`).
+        continuation: follow a homotopy from the cone when the direct solve fails.
+        symmetry: ``auto | rotation | mirror | none`` (see :class:`Reduction`).
+        phi_stretch: node clustering ``kappa >= 1`` at the corners of shapes with a
+            rotation order ``q >= 2`` (:class:`~.collocation.AzimuthMap`); ``0`` picks
+            :func:`default_stretch`, ``1`` is plain equispaced Fourier.  For shapes
+            with :func:`azimuth_breaks` (the nozzle) any value but ``1`` selects the
+            :class:`~.collocation.SegmentMap` flat at the breaks.
+        theta_stretch: wall clustering ``gamma >= 0`` of the polar nodes
+            (:class:`~.collocation.WallMap`); negative picks :func:`default_wall_stretch`,
+            ``0`` is plain Chebyshev.
+        initial: optional solution of the same or a nearby scene (e.g. on a coarser
+            grid, or the previous point of a sweep) to start Newton from.
+        guess: ``"radial"`` or ``"generic"`` initial guess (see the module docstring).
+        target_error: relative accuracy of ``P``, ``v`` and the peak wall stress that the
+            adaptive choice of the open directions aims at; ``resolved`` in
+            ``info["accuracy"]`` says whether the estimate meets it.
+        max_unknowns: budget of an adaptive run: the largest grid it may solve (the
+            estimate's richer grid included).
+        estimate: compute ``info["accuracy"]`` (one solve on :func:`richer_grid`);
+            needed by the adaptive choice.
+        wall_points: wall samples for the peak wall stress of the estimate.
+        coarse_grid: grid sequencing for large grids (see :func:`_solve_grid`).
+
+    Returns:
+        :class:`~fem_hopper.spectral.solution.SpectralSolution`.
+
+    Raises:
+        InputError: bad parameters, outline or grid; ConvergenceError: Newton (and
+        continuation) failed; NotPhysicalError: converged to a non-physical state.
+    """
+    t0 = time.perf_counter()
+    mu_w = float(mu_w)
+    if not (math.isfinite(mu_w) and mu_w >= 0.0):
+        raise InputError(f"material.mu_w = {mu_w}: wall friction must be a non-negative number")
+    g = np.asarray(gravity, dtype=float)
+    if g.shape != (3,) or not np.all(np.isfinite(g)) or abs(np.linalg.norm(g) - 1.0) > 1e-9:
+        raise InputError("gravity must be a unit 3-vector")
+    if g[2] >= 0:
+        raise InputError("hopper.tilt_deg: gravity must point down the hopper axis (|tilt| < 90)")
+    if n_theta is not None and (int(n_theta) != n_theta or n_theta < 4):
+        raise InputError(f"spectral.n_theta = {n_theta}: need an integer >= 4")
+    if n_phi is not None and (int(n_phi) != n_phi or n_phi < 1 or n_phi % 2 == 0):
+        raise InputError(f"spectral.n_phi = {n_phi}: need an odd positive integer")
+    if guess not in GUESSES:
+        raise InputError(f"spectral.guess = {guess!r}: expected one of {', '.join(GUESSES)}")
+    target_error = float(target_error)
+    if not (0.0 < target_error < 1.0):
+        raise InputError(f"spectral.target_error = {target_error}: must lie in (0, 1)")
+    check_shape(shape)
+    scene = _Scene(shape, material, mu_w, g, symmetry, phi_stretch, theta_stretch, guess)
+    adaptive = n_theta is None or (n_phi is None and not scene.reduction.axisymmetric)
+    if adaptive and not estimate:
+        raise InputError("spectral: choosing n_theta or n_phi for the target needs the error estimate")
+    _check_grid(scene, n_theta, n_phi)
+    N = int(n_theta) if n_theta is not None else max(START_GRID[0], scene.n_min)
+    M = int(n_phi) if n_phi is not None else max(START_GRID[1], scene.m_min)
+    if scene.reduction.axisymmetric:
+        M = 1 if n_phi is None else M
+    kw = dict(tol=tol, max_iterations=max_iterations, continuation=continuation)
+    cycles, iterations, accuracy, stopped = [], 0, None, None
+    prev, reuse = initial, None
+    while True:
+        t_cycle = time.perf_counter()
+        if reuse is not None:
+            sol, reuse = reuse, None
+        else:
+            sol = _solve_grid(scene, N, M, initial=prev, coarse_grid=coarse_grid, **kw)
+            iterations += sol.info["newton_iterations"]
+        cycle = {"n_theta": N, "n_phi": M, "unknowns": sol.info["unknowns"],
+                 "newton_iterations": sol.info["newton_iterations"]}
+        if not estimate:
+            cycle["seconds"] = time.perf_counter() - t_cycle
+            cycles.append(cycle)
+            break
+        from .accuracy import accuracy_record
+
+        Nr, Mr = richer_grid(N, M, scene.reduction)
+        progress.report(f"spectral: error estimate on the grid ({Nr}, {Mr})")
+        richer = _solve_grid(scene, Nr, Mr, initial=sol, coarse_grid=False, **kw)
+        iterations += richer.info["newton_iterations"]
+        accuracy = accuracy_record(sol, richer, target_error, wall_points)
+        cycle.update({"richer_grid": [Nr, Mr],
+                      "estimate": {k: accuracy[k] for k in ("P", "v", "wall_max")},
+                      "seconds": time.perf_counter() - t_cycle})
+        cycles.append(cycle)
+        progress.report("spectral: ({}, {}): estimated relative errors P {P:.2e}, v {v:.2e}, wall max "
+                        "{wall_max:.2e}".format(N, M, **accuracy))
+        if accuracy["resolved"]:
+            break
+        if not adaptive:
+            stopped = "the grid is given (spectral.n_theta, spectral.n_phi)"
+            break
+        given = ("the error is in the direction given by spectral."
+                 + ("n_theta" if n_theta is not None else "n_phi"))
+        worst = max(accuracy[k] for k in ("P", "v", "wall_max"))
+        if len(cycles) > 1 and worst > STAGNATION * max(cycles[-2]["estimate"].values()):
+            stopped = "the estimate no longer decreases with the grid" + (
+                f": {given}" if n_theta is not None or n_phi is not None else "")
+            break
+        nxt = _next_grid(sol, accuracy, target_error, n_theta is not None, n_phi is not None)
+        if nxt is None:
+            stopped = given
+            break
+        # Every cycle grows at least to the estimate's grid, whose solution is at hand.
+        nxt = (nxt[0] if n_theta is not None else max(nxt[0], Nr),
+               nxt[1] if (n_phi is not None or scene.reduction.axisymmetric) else max(nxt[1], Mr))
+        if _unknowns(scene, *richer_grid(*nxt, scene.reduction)) > max_unknowns:
+            stopped = (f"the next grid {nxt} would need more than spectral.max_unknowns = "
+                       f"{max_unknowns} unknowns (with the estimate's grid)")
+            break
+        prev = richer
+        reuse = richer if nxt == (Nr, Mr) else None
+        N, M = nxt
+    info = dict(sol.info)
+    info["newton_iterations"] = iterations
+    info["cycles"] = cycles
+    info["solve_seconds"] = time.perf_counter() - t0
+    if accuracy is not None:
+        if not accuracy["resolved"]:
+            accuracy["stopped"] = stopped
+            if adaptive:
+                progress.warn(
+                    f"spectral: accuracy target {target_error:g} not met ({stopped}): estimated "
+                    "relative errors P {P:.2e}, v {v:.2e}, wall max {wall_max:.2e}".format(**accuracy))
+        info["accuracy"] = accuracy
+    sol.info = info
+    return sol
