@@ -5,9 +5,10 @@ grid ``(N+, M+)`` of :func:`~.solver.richer_grid` (3 more Chebyshev modes, at le
 more Fourier pairs) and the discrete problem is solved there by Newton from it (a few
 steps: the start is already close).  The estimates are
 
-* ``e_P = |P - P+|_L2 / |P+|_L2`` over the cross-section on the plane ``x3 = 1``
-  (:func:`cross_section_quadrature`), ``e_v`` likewise for the velocity (each solution
-  normalised by its own ``v3(0, 0) = -1``, as results are reported);
+* ``e_P = |P - P+|_L2 / |P+|_L2`` (``P = tr T / 3``, ``docs/equations.md``) over the
+  cross-section on the plane ``x3 = 1`` (:func:`cross_section_quadrature`), ``e_v``
+  likewise for the velocity (each solution normalised by its own ``v3(0, 0) = -1``, as
+  results are reported);
 * ``e_w = |max s_N - max s_N+| / max s_N+``, the peak wall normal stress on the wall
   samples of :func:`fem_hopper.post.sample_wall`.
 

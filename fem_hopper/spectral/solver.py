@@ -29,10 +29,11 @@ import numpy as np
 
 from .. import progress
 from ..errors import ConvergenceError, InputError, NotPhysicalError
-from .collocation import AzimuthMap, SegmentMap, WallMap
 from . import collocation as col
+from .collocation import AzimuthMap, SegmentMap, WallMap
+from .accuracy import accuracy_record, direction_tails
 from .discretization import Discretization, Reduction
-from .equations import FIELDS, spherical_tensor, wall_traction
+from .equations import FIELDS, PARITY, spherical_tensor, wall_traction
 from .newton import newton
 from .options import DEFAULT_MAX_UNKNOWNS, DEFAULT_TARGET_ERROR, GUESSES
 
@@ -527,7 +528,6 @@ def _unknowns(scene, n_theta, n_phi):
         cols = {1: (n_phi + 1) // 2, -1: (n_phi - 1) // 2}
     else:
         cols = {1: n_phi, -1: n_phi}
-    from .equations import PARITY
     return n_theta * sum(cols[PARITY[f]] for f in FIELDS if cols[PARITY[f]] > 0) + 1
 
 
@@ -539,8 +539,6 @@ def _next_grid(sol, accuracy, target, fixed_theta, fixed_phi):
     ``target / 2`` at the fitted decay rate of that direction (at most half as many
     modes again per cycle).
     """
-    from .accuracy import direction_tails
-
     N, M = sol.info["n_theta"], sol.info["n_phi"]
     axisymmetric = sol._disc.reduction.axisymmetric
     worst = max(accuracy["P"], accuracy["v"], accuracy["wall_max"])
@@ -652,14 +650,11 @@ def solve_spectral(shape, material, mu_w, gravity=(0.0, 0.0, -1.0), n_theta=None
         else:
             sol = _solve_grid(scene, N, M, initial=prev, coarse_grid=coarse_grid, **kw)
             iterations += sol.info["newton_iterations"]
-        cycle = {"n_theta": N, "n_phi": M, "unknowns": sol.info["unknowns"],
-                 "newton_iterations": sol.info["newton_iterations"]}
+        cycle = {k: sol.info[k] for k in ("n_theta", "n_phi", "unknowns", "newton_iterations")}
         if not estimate:
             cycle["seconds"] = time.perf_counter() - t_cycle
             cycles.append(cycle)
             break
-        from .accuracy import accuracy_record
-
         Nr, Mr = richer_grid(N, M, scene.reduction)
         progress.report(f"spectral: error estimate on the grid ({Nr}, {Mr})")
         richer = _solve_grid(scene, Nr, Mr, initial=sol, coarse_grid=False, **kw)
