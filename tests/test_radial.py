@@ -57,7 +57,7 @@ def test_passive_branch_and_physical(fig1):
 
 
 @pytest.mark.parametrize("model", ["vm", "mn"])
-def test_spectral_convergence_is_geometric(model):
+def test_spectral_convergence(model):
     # Theory: for a profile analytic near [-theta_w, theta_w] the collocation error
     # decays geometrically, err ~ C rho^(-2n).  Fit log(err) over six levels: a straight
     # line in n (and a better fit than the algebraic law log err ~ log n), whose
