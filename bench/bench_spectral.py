@@ -9,14 +9,17 @@ Run from the project root:  ``python3 bench/bench_spectral.py [--quick]``
   sequence, relative max over probes, for growing (N, M).  The sequence is solved by
   grid sequencing (each level starts from the previous one; "seconds" is that level's
   own time, "cumulative" the total so far); the smallest resolution reaching 1e-6 is
-  reported, and the default resolution is also timed as a solve from scratch (radial
-  guess, continuation in p on the half-size grid, then the full grid).
-
+  reported.  These sections time the solve alone (``estimate=False``).
 * Nozzle (theta_w = 30, delta = 30, mu_w = 0.3): grid-sequenced levels with the
   azimuth map flat at the four tangent points, error against the finest; plain Fourier
   rows against the same reference.
 * Tilted cone of Fig. 6 (theta_w = 24, mu = 0.42, mu_w = 0.34, tilt 8 deg): error of
   ``v_r / v_phi`` at the wall point phi = 90 deg and of P against the finest level.
+* Error estimate (``info["accuracy"]``): estimate / true error of P, v and the peak
+  wall stress on the cone (against the radial solver) and on the square at (11, 17),
+  (14, 23), (20, 33) (against the (32, 57) solution), both laws.
+* Adaptive grid: the square at the default ``spectral.target_error`` (1e-6) from
+  scratch, every cycle (N, M, estimate, seconds).
 
 ``--only nozzle,tilted`` reruns some sections and keeps the others from the .json.
 Writes ``bench/results/spectral.json`` and ``bench/results/spectral.md`` (results of
@@ -57,7 +60,7 @@ def bench_cone(law, ns):
     rows = []
     for n in ns:
         t0 = time.perf_counter()
-        sol = solve_spectral(Cone(30.0), mat, 0.3, n_theta=n)
+        sol = solve_spectral(Cone(30.0), mat, 0.3, n_theta=n, estimate=False)
         dt = time.perf_counter() - t0
         P, v = _fields(sol, CONE_PROBES)
         rows.append({"n_theta": n, "n_phi": 1, "unknowns": sol.info["unknowns"], "seconds": dt,
@@ -75,7 +78,7 @@ def bench_square(law, levels):
     sols, rows, sol, total = [], [], None, 0.0
     for n, m in levels:
         t0 = time.perf_counter()
-        sol = solve_spectral(shape, mat, 0.3, n_theta=n, n_phi=m, initial=sol)
+        sol = solve_spectral(shape, mat, 0.3, n_theta=n, n_phi=m, initial=sol, estimate=False)
         dt = time.perf_counter() - t0
         total += dt
         P, v = _fields(sol, PROBES)
@@ -113,7 +116,7 @@ def bench_nozzle(law, levels, plain_levels):
     rows, Ps, sol, total = [], [], None, 0.0
     for n, m in levels:
         t0 = time.perf_counter()
-        sol = solve_spectral(shape, mat, 0.3, n_theta=n, n_phi=m, initial=sol)
+        sol = solve_spectral(shape, mat, 0.3, n_theta=n, n_phi=m, initial=sol, estimate=False)
         dt = time.perf_counter() - t0
         total += dt
         P, _ = _fields(sol, pts)
@@ -131,7 +134,8 @@ def bench_nozzle(law, levels, plain_levels):
     sol, total = None, 0.0
     for n, m in plain_levels:
         t0 = time.perf_counter()
-        sol = solve_spectral(shape, mat, 0.3, n_theta=n, n_phi=m, initial=sol, phi_stretch=1.0)
+        sol = solve_spectral(shape, mat, 0.3, n_theta=n, n_phi=m, initial=sol, phi_stretch=1.0,
+                             estimate=False)
         dt = time.perf_counter() - t0
         total += dt
         P, _ = _fields(sol, pts)
@@ -156,7 +160,8 @@ def bench_tilted(law, levels, tilt=8.0):
     rows, vals, sol, total = [], [], None, 0.0
     for n, m in levels:
         t0 = time.perf_counter()
-        sol = solve_spectral(Cone(24.0), mat, 0.34, g, n_theta=n, n_phi=m, initial=sol)
+        sol = solve_spectral(Cone(24.0), mat, 0.34, g, n_theta=n, n_phi=m, initial=sol,
+                             estimate=False)
         dt = time.perf_counter() - t0
         total += dt
         v = sol.evaluate(X, Y)["v"]
@@ -173,6 +178,59 @@ def bench_tilted(law, levels, tilt=8.0):
         row["error_ratio"] = abs(r - r_ref) / abs(r_ref)
         row["error_P"] = float(np.max(np.abs(P - P_ref)) / np.max(np.abs(P_ref)))
     return rows
+
+
+KEYS = ("P", "v", "wall_max")
+
+
+def bench_accuracy(law, cone_ns, square_levels, reference=(32, 57)):
+    """Estimate / true error on the cone (radial reference) and on the square."""
+    mat = make_material(law, delta_deg=30.0)
+    rows = []
+    exact = solve_radial(mat, math.radians(30.0), 0.3)
+    for n in cone_ns:
+        t0 = time.perf_counter()
+        sol = solve_spectral(Cone(30.0), mat, 0.3, n_theta=n)
+        rows.append(_effectivity_row("cone", sol, exact, time.perf_counter() - t0, Cone(30.0)))
+    shape, sols, sol = PNorm(30.0, 20), {}, None
+    for n, m in sorted(set(square_levels) | {tuple(reference)}):
+        t0 = time.perf_counter()
+        sol = solve_spectral(shape, mat, 0.3, n_theta=n, n_phi=m, initial=sol,
+                             estimate=(n, m) != tuple(reference))
+        sols[n, m] = (sol, time.perf_counter() - t0)
+    ref = sols[tuple(reference)][0]
+    for level in square_levels:
+        sol, dt = sols[tuple(level)]
+        rows.append(_effectivity_row("square p = 20", sol, ref, dt, shape, reference))
+    for r in rows:
+        print(f"accuracy {law} {r['case']} {r['n_theta']},{r['n_phi']}: effectivity "
+              + " ".join(f"{e:.2f}" for e in r["effectivity"]), flush=True)
+    return rows
+
+
+def _effectivity_row(case, sol, ref, seconds, shape, reference=None):
+    from fem_hopper.spectral.accuracy import relative_differences
+
+    true = relative_differences(sol, ref, wall_points=512, shape=shape)
+    acc = sol.info["accuracy"]
+    return {"case": case, "n_theta": sol.info["n_theta"], "n_phi": sol.info["n_phi"],
+            "richer_grid": acc["richer_grid"], "reference": reference or "radial",
+            "true": list(true), "estimate": [acc[k] for k in KEYS],
+            "effectivity": [acc[k] / t for k, t in zip(KEYS, true)], "seconds": seconds}
+
+
+def bench_adaptive(law, target=None):
+    """The square p = 20 from scratch at the default (or given) target: every cycle."""
+    from fem_hopper.spectral.options import DEFAULT_MAX_UNKNOWNS, DEFAULT_TARGET_ERROR
+
+    target = DEFAULT_TARGET_ERROR if target is None else target
+    t0 = time.perf_counter()
+    sol = solve_spectral(PNorm(30.0, 20), make_material(law, delta_deg=30.0), 0.3, target_error=target)
+    out = {"target": target, "max_unknowns": DEFAULT_MAX_UNKNOWNS, "seconds": time.perf_counter() - t0,
+           "cycles": sol.info["cycles"], "accuracy": sol.info["accuracy"],
+           "grid": [sol.info["n_theta"], sol.info["n_phi"]]}
+    print(f"adaptive {law}: {json.dumps(out)}", flush=True)
+    return out
 
 
 def _machine():
@@ -195,72 +253,117 @@ def _machine():
     return info
 
 
+def _table(header, rows):
+    """Markdown table from a header list and rows of cell strings."""
+    return ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)] + \
+        ["| " + " | ".join(r) + " |" for r in rows]
+
+
+def _level_cells(r, *extra):
+    return [str(r["n_theta"]), str(r["n_phi"]), str(r["unknowns"]), *extra,
+            str(r["newton_iterations"]), f"{r['residual']:.1e}", f"{r['alpha']:.1e}",
+            f"{r['seconds']:.1f}", f"{r['cumulative_seconds']:.1f}"]
+
+
+LEVEL_HEADER = ["N", "M", "unknowns"]
+LEVEL_TAIL = ["Newton", "residual", "alpha", "seconds", "cumulative"]
+
+
+def _machine_line(m, load):
+    return (f"Machine: {m.get('cpu', m['processor'])}, {m['cpus']} cores, {m['platform']}; "
+            f"Python {m['python']}, numpy {m['numpy']}, scipy {m['scipy']} (SuperLU; numpy BLAS: "
+            f"{m.get('blas', '?')}); load {load} at the start (shared machine: times are upper "
+            "bounds).")
+
+
 def _markdown(result):
-    m = result["machine"]
+    where = result.get("section_machine", {})
+
+    def machine(section):
+        w = where.get(section, {"machine": result["machine"], "load": result.get("load", "?")})
+        return ["", _machine_line(w["machine"], w["load"]), ""]
+
     out = ["# Spectral solver benchmark", "",
-           f"Machine: {m.get('cpu', m['processor'])}, {m['cpus']} cores, {m['platform']}; "
-           f"Python {m['python']}, numpy {m['numpy']}, scipy {m['scipy']} (SuperLU; numpy BLAS: {m.get('blas', '?')}).", "",
-           "## Cone, theta_w = 30, delta = 30, mu_w = 0.3 (error against the radial solver)", "",
-           "| law | N | unknowns | error P (rel.) | error v | residual | seconds |",
-           "|---|---|---|---|---|---|---|"]
-    for law, rows in result["cone"].items():
-        for r in rows:
-            out.append(f"| {law} | {r['n_theta']} | {r['unknowns']} | {r['error_P']:.2e} | "
-                       f"{r['error_v']:.2e} | {r['residual']:.1e} | {r['seconds']:.2f} |")
+           "## Cone, theta_w = 30, delta = 30, mu_w = 0.3 (error against the radial solver)"]
+    out += machine("cone")
+    out += _table(["law", "N", "unknowns", "error P (rel.)", "error v", "residual", "seconds"],
+                  [[law, str(r["n_theta"]), str(r["unknowns"]), f"{r['error_P']:.2e}", f"{r['error_v']:.2e}",
+                    f"{r['residual']:.1e}", f"{r['seconds']:.2f}"]
+                   for law, rows in result["cone"].items() for r in rows])
     out += ["", "## Square p = 20, theta_w = 30, delta = 30, mu_w = 0.3 "
-            "(error against the finest row; grid sequencing, time per level)", "",
-            "| law | N | M | unknowns | error P (rel.) | error v | Newton | residual | alpha | seconds | cumulative |",
-            "|---|---|---|---|---|---|---|---|---|---|---|"]
-    for law, rows in result["square"].items():
-        for r in rows:
-            out.append(f"| {law} | {r['n_theta']} | {r['n_phi']} | {r['unknowns']} | {r['error_P']:.2e} | "
-                       f"{r['error_v']:.2e} | {r['newton_iterations']} | {r['residual']:.1e} | "
-                       f"{r['alpha']:.1e} | {r['seconds']:.1f} | {r['cumulative_seconds']:.1f} |")
-    out.append("")
-    out.append("(The last row of each law is the reference, so its error is 0 by construction.)")
-    out.append("")
+            "(error against the finest row; grid sequencing, time per level)"]
+    out += machine("square")
+    out += _table(["law"] + LEVEL_HEADER + ["error P (rel.)", "error v"] + LEVEL_TAIL,
+                  [[law] + _level_cells(r, f"{r['error_P']:.2e}", f"{r['error_v']:.2e}")
+                   for law, rows in result["square"].items() for r in rows])
+    out += ["", "(The last row of each law is the reference, so its error is 0 by construction; "
+            "the errors are maxima over probe points, unlike the L2 norms of the accuracy "
+            "section.)", ""]
     for law, hit in result["reaching_1e-6"].items():
-        if hit:
-            out.append(f"- {law}: first resolution with relative P error <= 1e-6: N = {hit['n_theta']}, "
-                       f"M = {hit['n_phi']} ({hit['unknowns']} unknowns), {hit['seconds']:.1f} s from the "
-                       f"previous level, {hit['cumulative_seconds']:.1f} s for the whole sequence.")
-        else:
-            out.append(f"- {law}: no resolution below the reference reached 1e-6.")
-    for law, d in result.get("default_solve", {}).items():
-        out.append(f"- {law}: default resolution N = {d['n_theta']}, M = {d['n_phi']} solved from scratch "
-                   f"in {d['seconds']:.1f} s (relative P error {d['error_P']:.2e}); path "
-                   f"{json.dumps(d['continuation'])}.")
+        out.append(f"- {law}: first resolution with relative P error <= 1e-6 at the probes: "
+                   f"N = {hit['n_theta']}, M = {hit['n_phi']} ({hit['unknowns']} unknowns)." if hit else
+                   f"- {law}: no resolution below the reference reached 1e-6.")
+    if result.get("accuracy"):
+        out += ["", "## Error estimate: estimate / true error (effectivity)"]
+        out += machine("accuracy")
+        out += ["Estimate: difference to the solution on the richer grid (N + 3, M + max(12, M/4)) "
+                "(`fem_hopper/spectral/accuracy.py`).  True error: relative L2 over the cross-section "
+                "of P and v, relative error of the peak wall normal stress (512 wall samples), against "
+                "the radial solution (cone) or the (32, 57) solution (square).  Seconds: the solve "
+                "and its estimate.", ""]
+        out += _table(["law", "case", "N", "M", "richer grid", "true P", "true v", "true wall",
+                       "eff. P", "eff. v", "eff. wall", "seconds"],
+                      [[law, r["case"], str(r["n_theta"]), str(r["n_phi"]), str(tuple(r["richer_grid"])),
+                        *(f"{x:.2e}" for x in r["true"]), *(f"{x:.2f}" for x in r["effectivity"]),
+                        f"{r['seconds']:.1f}"]
+                       for law, rows in result["accuracy"].items() for r in rows])
+        out += ["", "The (32, 57) reference is itself within about 1e-7 in P and v and 1e-5 in the "
+                "MN peak wall stress of the converged solution (continue the square table and the "
+                "adaptive rows below): at most 2 % of the true errors above."]
+    if result.get("adaptive"):
+        out += ["", "## Adaptive grid: the square p = 20 at spectral.target_error, from scratch"]
+        out += machine("adaptive")
+        rows = []
+        for law, a in result["adaptive"].items():
+            for k, c in enumerate(a["cycles"]):
+                e = c["estimate"]
+                rows.append([law, str(k + 1), str(c["n_theta"]), str(c["n_phi"]), str(c["unknowns"]),
+                             str(tuple(c["richer_grid"])), f"{e['P']:.1e}", f"{e['v']:.1e}",
+                             f"{e['wall_max']:.1e}", f"{c['seconds']:.1f}"])
+        out += _table(["law", "cycle", "N", "M", "unknowns", "richer grid", "est. P", "est. v",
+                       "est. wall", "seconds"], rows)
+        out.append("")
+        for law, a in result["adaptive"].items():
+            acc = a["accuracy"]
+            out.append(f"- {law}: target {a['target']:g}, budget {a['max_unknowns']} unknowns: "
+                       + ("resolved" if acc["resolved"] else f"NOT resolved ({acc.get('stopped')})")
+                       + f" at N = {a['grid'][0]}, M = {a['grid'][1]} in {a['seconds']:.1f} s.")
     if result.get("nozzle"):
         out += ["", "## Nozzle, theta_w = 30, delta = 30, mu_w = 0.3 (error against the finest "
-                "row with the tangent-point map; grid sequencing, time per level)", "",
-                "| law | azimuth map | N | M | unknowns | error P (rel.) | Newton | residual | alpha | seconds | cumulative |",
-                "|---|---|---|---|---|---|---|---|---|---|---|"]
-        for law, rows in result["nozzle"].items():
-            for r in rows:
-                out.append(f"| {law} | {r['map']} | {r['n_theta']} | {r['n_phi']} | {r['unknowns']} | "
-                           f"{r['error_P']:.2e} | {r['newton_iterations']} | {r['residual']:.1e} | "
-                           f"{r['alpha']:.1e} | {r['seconds']:.1f} | {r['cumulative_seconds']:.1f} |")
+                "row with the tangent-point map; grid sequencing, time per level)"]
+        out += machine("nozzle")
+        out += _table(["law", "azimuth map"] + LEVEL_HEADER + ["error P (rel.)"] + LEVEL_TAIL,
+                      [[law, r["map"]] + _level_cells(r, f"{r['error_P']:.2e}")
+                       for law, rows in result["nozzle"].items() for r in rows])
         out += ["", "M counts Fourier nodes over the full period (mirror reduction: (M+1)/2 "
                 "columns).  'tangent': SegmentMap flat at the four tangent points (phi' = 0 "
                 "there); 'none': plain equispaced Fourier."]
     if result.get("tilted"):
         out += ["", "## Tilted cone (Fig. 6), theta_w = 24, mu = 0.42, mu_w = 0.34 (error against "
-                "the finest row; grid sequencing)", "",
-                "| law | tilt | N | M | unknowns | v_r/v_phi at phi = 90 | error ratio (rel.) | error P (rel.) | Newton | seconds |",
-                "|---|---|---|---|---|---|---|---|---|---|"]
-        for law, rows in result["tilted"].items():
-            for r in rows:
-                out.append(f"| {law} | {r['tilt_deg']:g} | {r['n_theta']} | {r['n_phi']} | {r['unknowns']} | "
-                           f"{r['ratio']:.6g} | {r['error_ratio']:.1e} | {r['error_P']:.1e} | "
-                           f"{r['newton_iterations']} | {r['seconds']:.1f} |")
+                "the finest row; grid sequencing)"]
+        out += machine("tilted")
+        out += _table(["law", "tilt", "N", "M", "unknowns", "v_r/v_phi at phi = 90", "error ratio (rel.)",
+                       "error P (rel.)", "Newton", "seconds"],
+                      [[law, f"{r['tilt_deg']:g}", str(r["n_theta"]), str(r["n_phi"]), str(r["unknowns"]),
+                        f"{r['ratio']:.6g}", f"{r['error_ratio']:.1e}", f"{r['error_P']:.1e}",
+                        str(r["newton_iterations"]), f"{r['seconds']:.1f}"]
+                       for law, rows in result["tilted"].items() for r in rows])
     out.append("")
     from fem_hopper.spectral.solver import DEFAULT_WALL_STRETCH
-    out.append("M counts Fourier nodes over the quarter period (rotation + mirror reduction, "
-               "so (M+1)/2 columns carry unknowns); nodes clustered at the corners by the "
+    out.append("M counts Fourier nodes over the quarter period for the square (rotation + mirror "
+               "reduction, so (M+1)/2 columns carry unknowns); nodes clustered at the corners by the "
                f"azimuth map with kappa = {result['square'][next(iter(result['square']))][0]['phi_stretch']} "
-               f"and along the wall by the polar map with gamma = {DEFAULT_WALL_STRETCH}.  "
-               f"The machine was shared with other jobs (load {result.get('load', '?')} on 2 cores at the "
-               "start): times are upper bounds.")
+               f"and along the wall by the polar map with gamma = {DEFAULT_WALL_STRETCH}.")
     return "\n".join(out) + "\n"
 
 
@@ -277,9 +380,8 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="small sizes only (a smoke run)")
     ap.add_argument("--laws", default="vm,mn")
-    ap.add_argument("--no-default", action="store_true", help="skip the from-scratch default solve")
     ap.add_argument("--markdown-only", action="store_true", help="rewrite the .md from the .json")
-    ap.add_argument("--only", default="cone,square,nozzle,tilted",
+    ap.add_argument("--only", default="cone,square,nozzle,tilted,accuracy,adaptive",
                     help="comma-separated sections to (re)run; the others are kept from the .json")
     args = ap.parse_args()
     if args.markdown_only:
@@ -288,27 +390,37 @@ def main():
     laws = args.laws.split(",")
     if args.quick:
         ns, levels = [8, 12, 16], [(8, 11), (11, 17), (14, 23)]
+        nozzle_levels, plain_levels = [(10, 21), (14, 29), (18, 41)], [(14, 29)]
+        tilted_levels = [(10, 11), (14, 17), (18, 25)]
+        accuracy_levels, accuracy_reference = [(11, 17), (14, 23)], (23, 41)
     else:
         ns = [6, 8, 10, 12, 14, 16, 20, 24, 28]
         levels = [(11, 17), (14, 23), (20, 33), (26, 45), (32, 57)]
-    here = os.path.dirname(os.path.abspath(__file__))
-    suffix = "_quick" if args.quick else ""
-    path = os.path.join(here, "results", f"spectral{suffix}.json")
-    result = {"cone": {}, "square": {}, "reaching_1e-6": {}, "default_solve": {}, "nozzle": {},
-              "tilted": {}}
-    if os.path.exists(path):
-        with open(path) as f:
-            result.update(json.load(f))
-    result["machine"] = _machine()
-    result["load"] = f"{os.getloadavg()[0]:.1f}"
-    only = set(args.only.split(","))
-    if args.quick:
-        nozzle_levels, plain_levels = [(10, 21), (14, 29), (18, 41)], [(14, 29)]
-        tilted_levels = [(10, 11), (14, 17), (18, 25)]
-    else:
         nozzle_levels = [(14, 29), (18, 41), (22, 57), (26, 69), (30, 81)]
         plain_levels = [(14, 29), (18, 41), (22, 57)]
         tilted_levels = [(10, 11), (14, 17), (18, 25), (22, 33), (26, 45)]
+        accuracy_levels, accuracy_reference = [(11, 17), (14, 23), (20, 33)], (32, 57)
+    here = os.path.dirname(os.path.abspath(__file__))
+    suffix = "_quick" if args.quick else ""
+    path = os.path.join(here, "results", f"spectral{suffix}.json")
+    result = {"cone": {}, "square": {}, "reaching_1e-6": {}, "nozzle": {}, "tilted": {},
+              "accuracy": {}, "adaptive": {}}
+    if os.path.exists(path):
+        with open(path) as f:
+            result.update(json.load(f))
+    result.pop("default_solve", None)  # the default grid is now adaptive (section "adaptive")
+    sections = ("cone", "square", "nozzle", "tilted", "accuracy", "adaptive")
+    # Sections kept from an earlier run keep that run's machine and load.
+    where = result.setdefault("section_machine", {})
+    for name in sections:
+        if result.get(name) and name not in where and "machine" in result:
+            where[name] = {"machine": result["machine"], "load": result.get("load", "?")}
+    result["machine"] = _machine()
+    result["load"] = f"{os.getloadavg()[0]:.1f}"
+    only = set(args.only.split(","))
+    for name in sections:
+        if name in only:
+            where[name] = {"machine": result["machine"], "load": result["load"]}
     for law in laws if "cone" in only else ():
         result["cone"][law] = bench_cone(law, ns)
     for law in laws if "nozzle" in only else ():
@@ -317,25 +429,17 @@ def main():
     for law in laws if "tilted" in only else ():
         result["tilted"][law] = bench_tilted(law, tilted_levels)
         _save(path, suffix, here, result)
-    from fem_hopper.spectral.options import OPTIONS
-    n_def, m_def = OPTIONS["n_theta"].default, OPTIONS["n_phi"].default
     for law in laws if "square" in only else ():
         rows = bench_square(law, levels)
         result["square"][law] = rows
-        hit = next((r for r in rows[:-1] if r["error_P"] <= 1e-6), None)
-        result["reaching_1e-6"][law] = hit
-        if not args.no_default and not args.quick:
-            mat = make_material(law, delta_deg=30.0)
-            t0 = time.perf_counter()
-            sol = solve_spectral(PNorm(30.0, 20), mat, 0.3, n_theta=n_def, n_phi=m_def)
-            dt = time.perf_counter() - t0
-            P, _ = _fields(sol, PROBES)
-            P_ref = np.array(rows[-1]["P"])
-            result["default_solve"][law] = {
-                "n_theta": n_def, "n_phi": m_def, "seconds": dt,
-                "error_P": float(np.max(np.abs(P - P_ref)) / np.max(np.abs(P_ref))),
-                "continuation": sol.info["continuation"]}
-            print(f"default {law}: {dt:.1f}s, error {result['default_solve'][law]['error_P']:.2e}", flush=True)
+        result["reaching_1e-6"][law] = next((r for r in rows[:-1] if r["error_P"] <= 1e-6), None)
+        _save(path, suffix, here, result)
+    for law in laws if "accuracy" in only else ():
+        result["accuracy"][law] = bench_accuracy(law, [6, 8, 10, 12], accuracy_levels, accuracy_reference)
+        _save(path, suffix, here, result)
+    for law in laws if "adaptive" in only else ():
+        result["adaptive"][law] = bench_adaptive(law, 1e-4 if args.quick else None)
+        _save(path, suffix, here, result)
     _save(path, suffix, here, result)
     print(_markdown(result))
 
