@@ -187,7 +187,7 @@ def test_no_convergence_is_reported():
 def test_iterative_and_trust_region_agree_with_direct(radial):
     """The scalable linear solver and the trust-region Newton reach the same solution."""
     mat = make_material("vm", DELTA)
-    kw = dict(degree=1, mesh_size=0.1)
+    kw = dict(degree=1, mesh_size=0.1, estimate=False)  # the solvers, not the estimate
     direct = solve_fe(Cone(THETA_W), mat, MU_W, **kw)
     iterative = solve_fe(Cone(THETA_W), mat, MU_W, linear_solver="iterative", **kw)
     trust = solve_fe(Cone(THETA_W), mat, MU_W, snes_type="newtontr", **kw)
@@ -332,20 +332,22 @@ def _max_diff(a, b):
 def test_square_eighth_sector_converges_to_the_full_solve():
     """p = 4 square: solved on the sector 0 < phi < pi/4 (dihedral group of order 8),
     reported everywhere; the reduced-full difference falls from P2 to P3 (h = 0.1) by
-    more than 5x, to below 1e-3, and the discharge agrees."""
+    more than 5x, to below 1e-3, and at P3 the discharge agrees to 1e-3 (at P2, h = 0.1
+    both differ from the converged value by more than that)."""
     from fem_hopper.geometry.shapes import PNorm
 
     shape, mat = PNorm(THETA_W, 4), make_material("mn", DELTA)
     X, Y = _random_points(shape)
-    diffs = []
+    diffs, rates = [], []
     for degree in (2, 3):
         full = solve_fe(shape, mat, MU_W, degree=degree, mesh_size=0.1)
         red = solve_fe(shape, mat, MU_W, degree=degree, mesh_size=0.1, symmetry="auto")
         assert red.info["symmetry"]["order"] == 8 and full.info["symmetry"] is None
         assert red.info["dofs"] < 0.3 * full.info["dofs"]
         diffs.append(_max_diff(full.evaluate(X, Y), red.evaluate(X, Y)))
-        assert red.info["flow_rate"] == pytest.approx(full.info["flow_rate"], rel=3e-3)
+        rates.append((red.info["flow_rate"], full.info["flow_rate"]))
     assert diffs[1] < 1e-3 and diffs[0] > 5 * diffs[1]
+    assert rates[1][0] == pytest.approx(rates[1][1], rel=1e-3)
 
 
 def test_nozzle_half_domain_matches_full_solve_to_its_asymmetry():

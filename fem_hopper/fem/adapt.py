@@ -57,7 +57,7 @@ def refined_sizes(indicator, h, degree, target, max_size, wall_indicator=None, w
     eta = np.sqrt(np.maximum(np.asarray(indicator, dtype=float), 0.0))
     share = _SAFETY * target / np.sqrt(len(eta))
     factor = (share / np.maximum(eta, 1e-300)) ** (1.0 / (degree + 1))
-    if wall_indicator is not None:
+    if wall_indicator is not None and np.isfinite(wall_target):
         wall = np.sqrt(np.maximum(np.asarray(wall_indicator, dtype=float), 0.0))
         on_wall = wall > 0
         factor[on_wall] = np.minimum(

@@ -152,10 +152,12 @@ def accuracy_record(solution_k, solution_1, mesh_data, boundary, quadrature_degr
         "wall_l2": float(np.sqrt(dw / nw)),
         "method": ESTIMATOR,
         "target": target,
-        "wall_target": wall_target if wall_target is not None else target,
     }
+    wall_target = target if wall_target is None else wall_target
     record["resolved"] = bool(target is None or (
-        max(record["P"], record["v"]) <= target and record["wall_max"] <= record["wall_target"]))
+        max(record["P"], record["v"]) <= target and record["wall_max"] <= wall_target))
+    # None: the peak wall stress is reported, not targeted (JSON has no infinity)
+    record["wall_target"] = wall_target if wall_target is None or np.isfinite(wall_target) else None
     return record, indicator, wall_indicator
 
 

@@ -217,8 +217,8 @@ def _normalise(u, mesh):
 
 def _miss(estimate, accuracy):
     """How far an estimate is from the targets (1: just met)."""
-    return max(estimate["P"] / accuracy["target"], estimate["v"] / accuracy["target"],
-               estimate["wall_max"] / accuracy["wall_target"])
+    wall = estimate["wall_max"] / accuracy["wall_target"] if accuracy["wall_target"] else 0.0
+    return max(estimate["P"] / accuracy["target"], estimate["v"] / accuracy["target"], wall)
 
 
 def _gathered_cells(mesh, *indicators):
@@ -292,6 +292,11 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
     if np.linalg.norm(np.asarray(outline.axis, dtype=float)) > 1e-12 * outline.size:
         raise InputError("hopper: the outline's axis point must be the origin (0, 0)")
     reduction = choose_reduction(outline, gravity, symmetry)
+    # at a sharp corner the wall stress is singular: its peak does not converge, so it is
+    # estimated and reported but not a target of the adaptive loop
+    sharp_corners = len(outline.corners())
+    if sharp_corners and target_error is not None:
+        wall_target_error = math.inf
     mesh_options = dict(order=degree, corner_size=corner_size, wall_size=wall_size, comm=comm,
                         curvature_points=curvature_points or None,
                         sector=None if reduction is None else reduction.sector)
@@ -373,7 +378,7 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
             break
         points, h, eta, eta_wall = _gathered_cells(mesh, indicator, wall_indicator)
         h_new = adapt.refined_sizes(eta, h, degree, float(target_error), mesh_size, eta_wall,
-                                    accuracy["wall_target"])
+                                    accuracy["wall_target"] or math.inf)
         predicted = adapt.predicted_cells(h, h_new) * dofs / max(cycle["cells"], 1)
         if predicted > max_dofs:
             stop_reason = f"the next mesh would need about {predicted:.3g} dofs > fe.max_dofs = {max_dofs}"
@@ -383,6 +388,9 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
         # the refined corners at a residual of ~1e-7 (measured on the p = 20 square)
         fill_guess, close = _transfer(solution), False
 
+    if accuracy is not None and sharp_corners:
+        accuracy["wall_max_note"] = (f"{sharp_corners} sharp corner(s): the wall stress is singular "
+                                     "there, so its peak is estimated but not targeted")
     if accuracy is not None and not accuracy["resolved"]:
         accuracy["stopped"] = stop_reason
         if target_error is not None:
