@@ -45,7 +45,8 @@ from ..errors import ConvergenceError, InputError, NotPhysicalError
 from . import adapt, forms
 from .continuation import Attempts, solve_with_continuation
 from .estimate import accuracy_record, enriched_solution
-from .options import DEFAULT_DEGREE, DEFAULT_MAX_DOFS, DEFAULT_MESH_SIZE
+from .options import (DEFAULT_DEGREE, DEFAULT_MAX_DOFS, DEFAULT_MESH_SIZE, DEFAULT_TARGET_ERROR,
+                      DEFAULT_WALL_TARGET_ERROR)
 from .problem import build_problem
 from .solution import FESolution, columns_from_fields, multiplier, tensor_from_columns
 from .symmetry import choose_reduction
@@ -131,7 +132,11 @@ def _check_inputs(degree, mesh_size, mu_w, gravity):
 
 
 def _physical_check(material, u, dx, ds_wall):
-    """Raise NotPhysicalError unless T > 0, L > 0 at the nodes and friction opposes slip."""
+    """Raise NotPhysicalError unless T > 0 and L > 0 at the nodes; measure the friction sign.
+
+    The wall traction's component along the slip is returned (``friction_sign_violation``,
+    relative) and judged by :func:`_check_friction` once the error estimate is known.
+    """
     from mpi4py import MPI
 
     comm = u.function_space.mesh.comm
@@ -151,11 +156,19 @@ def _physical_check(material, u, dx, ds_wall):
     wrong, scale = forms.friction_sign_functionals(u, dx, ds_wall)
     wrong = compat.assemble_scalar(compat.form(wrong), comm)
     scale = compat.assemble_scalar(compat.form(scale), comm)
-    if scale > 0 and wrong > _FRICTION_TOL * scale:
-        raise NotPhysicalError(
-            f"fe: wall traction along the slip (relative {wrong / scale:.3g}): friction sign violated")
     return {"min_stress_eigenvalue": eig_min, "min_L": L_min, "min_L_over_mean_L": L_min / L_mean,
             "friction_sign_violation": wrong / scale if scale > 0 else 0.0}
+
+
+def _check_friction(checks, accuracy):
+    """Coulomb friction must oppose the slip: a traction along it beyond the discretisation
+    error of the wall traction (3x its estimate, at least ``_FRICTION_TOL``) is not physical."""
+    tol = _FRICTION_TOL if accuracy is None else max(_FRICTION_TOL, 3 * accuracy["wall_l2"])
+    violation = checks["friction_sign_violation"]
+    if violation > tol:
+        raise NotPhysicalError(
+            f"fe: wall traction along the slip (relative {violation:.3g} > {tol:.3g}, the wall "
+            "traction's estimated error): friction sign violated")
 
 
 def _velocity_scale(u, mesh):
@@ -189,10 +202,16 @@ def _solve_on_mesh(mesh_data, material, mu_w, gravity, degree, quadrature, setti
     V = compat.function_space(mesh, compat.lagrange_element(mesh, degree, shape=(forms.N_FIELDS,)))
     u = dolfinx.fem.Function(V, name="fields")
     fill_guess(u)
-    if guess_scale != 1.0:
-        u.x.array.reshape(-1, forms.N_FIELDS)[:, 6:10] *= guess_scale
-    guess = u.x.array.copy()
     problem = build_problem(u, mesh_data, material, gravity, mu_w, quadrature, jit_options)
+    # start on the constraint: the guess's (v, Lhat) scaled to the canonical flux (the
+    # equations are homogeneous of degree one in them); guess_scale then perturbs that
+    # start for the tests of guess invariance
+    flux = compat.assemble_scalar(compat.form(forms.flux_functional(u, problem.measures[0])),
+                                  mesh.comm)
+    scale = guess_scale * (problem.flux_target / flux if flux < 0 else 1.0)
+    u.x.array.reshape(-1, forms.N_FIELDS)[:, 6:10] *= scale
+    u.x.scatter_forward()
+    guess = u.x.array.copy()
     attempts = Attempts(problem, problem.mu_w, u, settings)
     try:
         ok, reason = solve_with_continuation(attempts, mu_w, snes_type, continuation, guess, close)
@@ -255,9 +274,9 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
         symmetry: ``"auto"``: solve on the smallest sector the outline's and gravity's
             mirror symmetry allow (:mod:`.symmetry`), results on the whole section;
             ``"none"``: the whole cross-section (the default here; scenes default to auto).
-        target_error: relative accuracy for ``P``, ``v`` and the peak wall stress; with
-            a value the mesh is adapted until the estimate meets it (needs ``estimate``);
-            ``None``: one mesh.
+        target_error: relative L2 accuracy for ``P`` and ``v``; with a value the mesh is
+            adapted until the estimate meets it (needs ``estimate``); ``None``: one mesh,
+            whose ``resolved`` is judged against the scene defaults (1e-4, 1e-3 wall).
         wall_target_error: relative accuracy of the peak wall normal stress (default
             ``target_error``).
         max_dofs: budget of an adaptive run.
@@ -295,7 +314,12 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
     # at a sharp corner the wall stress is singular: its peak does not converge, so it is
     # estimated and reported but not a target of the adaptive loop
     sharp_corners = len(outline.corners())
-    if sharp_corners and target_error is not None:
+    # what "resolved" is judged against: the targets, or the defaults for a single mesh
+    adaptive = target_error is not None
+    judge = float(target_error) if adaptive else DEFAULT_TARGET_ERROR
+    if wall_target_error is None:
+        wall_target_error = judge if adaptive else DEFAULT_WALL_TARGET_ERROR
+    if sharp_corners:
         wall_target_error = math.inf
     mesh_options = dict(order=degree, corner_size=corner_size, wall_size=wall_size, comm=comm,
                         curvature_points=curvature_points or None,
@@ -358,16 +382,17 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
             _normalise(u1, mesh)
             enriched = FESolution(material, u1, mesh_data, outline, {}, reduction)
             accuracy, indicator, wall_indicator = accuracy_record(
-                solution, enriched, mesh_data, outline, 2 * (degree + 1) + 2, target_error,
+                solution, enriched, mesh_data, outline, 2 * (degree + 1) + 2, judge,
                 wall_target_error, wall_points)
             totals["compile_seconds"] += est["compile_seconds"]
             totals["estimate_seconds"] += time.perf_counter() - t_est
             cycle["estimate"] = {k: accuracy[k] for k in ("P", "v", "wall_max")}
             progress.report("fe: estimated relative errors P {P:.2e}, v {v:.2e}, wall max "
                             "{wall_max:.2e}".format(**accuracy))
+        _check_friction(checks, accuracy)
         cycle["seconds"] = time.perf_counter() - t_cycle
         cycles.append(cycle)
-        if target_error is None or accuracy["resolved"]:
+        if not adaptive or accuracy["resolved"]:
             break
         if len(cycles) >= _MAX_CYCLES:
             stop_reason = f"{_MAX_CYCLES} adaptive cycles"
@@ -392,11 +417,10 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
         accuracy["wall_max_note"] = (f"{sharp_corners} sharp corner(s): the wall stress is singular "
                                      "there, so its peak is estimated but not targeted")
     if accuracy is not None and not accuracy["resolved"]:
-        accuracy["stopped"] = stop_reason
-        if target_error is not None:
-            progress.warn(
-                f"fe: accuracy target {target_error:g} not met ({stop_reason}): estimated "
-                "relative errors P {P:.2e}, v {v:.2e}, wall max {wall_max:.2e}".format(**accuracy))
+        accuracy["stopped"] = stop_reason or "one mesh (fe.target_error = 0)"
+        progress.warn(
+            f"fe: accuracy target {judge:g} not met ({accuracy['stopped']}): estimated "
+            "relative errors P {P:.2e}, v {v:.2e}, wall max {wall_max:.2e}".format(**accuracy))
     ratio = checks["min_L_over_mean_L"]
     if ratio < NEAR_RIGID:
         confirmed = accuracy is not None and accuracy["resolved"]
