@@ -353,16 +353,18 @@ def test_square_eighth_sector_converges_to_the_full_solve():
 
 
 def test_nozzle_half_domain_matches_full_solve_to_its_asymmetry():
-    """Nozzle (one mirror line Y = 0): the half-domain solve differs from the full one by
-    no more than twice the full solve's own mirror asymmetry (the mesh's error), and is
-    exactly mirror symmetric: T(X, -Y) = R T R, v(X, -Y) = R v."""
+    """Nozzle (one mirror line Y = 0): the half-domain solve is exactly mirror symmetric,
+    T(X, -Y) = R T R, v(X, -Y) = R v, and its difference to the full solve is a
+    discretisation error: it falls at least 4x from h = 0.1 to h = 0.05 (P2; measured
+    6.8x with gmsh 4.8 / Debian 12, 6.0x with gmsh 4.13 / Debian 13).  The full mesh's own
+    mirror asymmetry is no bound for it: their ratio depends on the mesh generator."""
     from fem_hopper.fem.symmetry import reflection
     from fem_hopper.geometry.shapes import Nozzle
 
     shape, mat = Nozzle(24.0), make_material("vm", DELTA)
     X, Y = _random_points(shape)
-    full = solve_fe(shape, mat, MU_W, degree=2, mesh_size=0.1)
-    red = solve_fe(shape, mat, MU_W, degree=2, mesh_size=0.1, symmetry="auto")
+    full = solve_fe(shape, mat, MU_W, degree=2, mesh_size=0.1, estimate=False)
+    red = solve_fe(shape, mat, MU_W, degree=2, mesh_size=0.1, symmetry="auto", estimate=False)
     assert red.info["symmetry"] == {"sector": [0.0, math.pi], "order": 2}
     R = reflection(0.0)
 
@@ -371,9 +373,13 @@ def test_nozzle_half_domain_matches_full_solve_to_its_asymmetry():
 
     fu, fd = full.evaluate(X, Y), full.evaluate(X, -Y)
     ru, rd = red.evaluate(X, Y), red.evaluate(X, -Y)
-    asymmetry = _max_diff(fu, mirrored(fd))
+    assert _max_diff(fu, mirrored(fd)) > 0  # the full mesh is not mirror symmetric
     assert _max_diff(ru, mirrored(rd)) < 1e-12
-    assert 0 < _max_diff(fu, ru) < 2 * asymmetry
+    coarse = _max_diff(fu, ru)
+    fine_full = solve_fe(shape, mat, MU_W, degree=2, mesh_size=0.05, estimate=False)
+    fine_red = solve_fe(shape, mat, MU_W, degree=2, mesh_size=0.05, symmetry="auto", estimate=False)
+    fine = _max_diff(fine_full.evaluate(X, Y), fine_red.evaluate(X, Y))
+    assert 0 < fine < coarse / 4
 
 
 @pytest.mark.parametrize("model", ["vm", "mn"])

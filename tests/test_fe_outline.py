@@ -13,7 +13,7 @@ import pytest
 
 pytest.importorskip("dolfinx")
 
-from fem_hopper.errors import NotPhysicalError  # noqa: E402
+from fem_hopper.errors import ConvergenceError, NotPhysicalError  # noqa: E402
 from fem_hopper.fem import solve_fe, solve_scene  # noqa: E402
 from fem_hopper.geometry.cad import read_outline  # noqa: E402
 from fem_hopper.geometry.shapes import Cone  # noqa: E402
@@ -108,11 +108,14 @@ def test_l_shape_solves_but_its_far_arm_stagnates_under_refinement():
     try:
         refined = solve_scene(_outline_scene("l_shape.dxf", degree=2, mesh_size=0.1,
                                              corner_size=0.02))
-    except NotPhysicalError as exc:
-        # the refined far arm stagnates so far that the solver refuses it as non-physical:
-        # an honest outcome of the same finding (no fully plastic solution there)
-        assert "friction sign violated" in str(exc)
+    except (NotPhysicalError, ConvergenceError) as exc:
+        # the refined far arm stagnates so far that the solver refuses it (friction along
+        # the slip, or an error estimate that cannot be computed): an honest outcome of the
+        # same finding, no fully plastic solution there; the coarse result says how
+        # inaccurate it is
+        assert "friction sign violated" in str(exc) or "error estimate" in str(exc)
         assert coarse.info["checks"]["min_L_over_mean_L"] < 0.1
+        assert not coarse.info["accuracy"]["resolved"] and coarse.info["accuracy"]["v"] > 0.01
         return
     far = np.array([[-0.6, 0.6]])  # in the far arm
     v_far = [s.evaluate(far[:, 0], far[:, 1])["v"][0, 2] for s in (coarse, refined)]

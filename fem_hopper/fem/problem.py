@@ -58,6 +58,10 @@ DEFAULT_PETSC_OPTIONS = {
         "ksp_type": "gmres",
         "ksp_gmres_restart": "200",
         "ksp_rtol": "1e-10",
+        # right preconditioning: rtol then bounds the true residual (left-preconditioned
+        # GMRES stopped on a small preconditioned residual, the Newton step was too inexact
+        # and the line search failed on the von Mises cone, P1, h = 0.1)
+        "ksp_pc_side": "right",
         "ksp_max_it": "2000",
         "pc_type": "fieldsplit",
         "pc_fieldsplit_type": "schur",
