@@ -225,8 +225,6 @@ def test_citation_resolver():
     assert [m.group(1) for m in _MD.finditer(line)] == [_md("docs/x"), _md("../y")]
 
 
-@pytest.mark.xfail(strict=False, reason="other owners are still repointing their citations "
-                   "of the outside design notes to docs/equations.md; remove this mark then")
 def test_every_cited_markdown_file_is_in_the_repository():
     bad = _dangling_citations()
     assert not bad, ("files cite Markdown files that are not in the repository "
