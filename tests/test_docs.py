@@ -13,7 +13,6 @@ No solver beyond the radial one (milliseconds) runs here; dolfinx is not needed.
 import os
 import re
 
-import pytest
 
 from fem_hopper import docs
 
