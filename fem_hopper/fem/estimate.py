@@ -32,7 +32,7 @@ import ufl
 
 from .. import compat, post
 from . import forms
-from .continuation import Attempts, solve_with_continuation
+from .continuation import Attempts
 from .problem import build_problem
 
 __all__ = ["ESTIMATOR", "enriched_solution", "accuracy_record"]
@@ -67,9 +67,12 @@ def enriched_solution(u_k, mesh_data, material, gravity, mu_w, settings, jit_opt
                              max_iterations=_ENRICHED_STEPS))
     try:
         # from u_k exact Newton converges at once; a coarse u_k far from the P(k+1)
-        # solution takes the globalised path instead
-        ok, reason = solve_with_continuation(attempts, float(mu_w), "newtonls", True,
-                                             u1.x.array.copy(), True)
+        # solution takes one globalised (Gauss-Newton, then Newton) attempt, never the
+        # friction path: a P(k+1) problem that needs it says u_k is not trustworthy
+        start = u1.x.array.copy()
+        ok, reason = attempts.run(float(mu_w), "newtonls", start)
+        if not ok:
+            ok, reason = attempts.globalised(float(mu_w), "newtonls", start)
         compile_seconds = problem.timings["compile_seconds"]
     finally:
         problem.destroy()
