@@ -1,9 +1,10 @@
 """Finite elements on the hopper's cross-section ``x3 = 1`` (dolfinx + PETSc SNES).
 
 ``forms`` holds the UFL least-squares formulation, ``problem`` the bordered Newton
-system and its SNES, ``solver`` the pipeline (mesh, guess, continuation, checks) and
-the :class:`~fem_hopper.fem.solver.FESolution`.  Importing this package is cheap;
-dolfinx is loaded when a solve starts.
+system and its SNES, ``continuation`` the Newton attempts, ``solver`` the driver (mesh,
+guess, checks, the adaptive loop), ``estimate`` the P(k+1) error estimate, ``adapt`` the
+new mesh sizes, and ``solution`` the :class:`~fem_hopper.fem.solution.FESolution`.
+Importing this package is cheap; dolfinx is loaded when a solve starts.
 """
 
 __all__ = ["solve_scene", "solve_fe"]
