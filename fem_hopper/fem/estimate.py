@@ -45,8 +45,10 @@ _ENRICHED_RTOL = 1e-7
 _ENRICHED_STEPS = 12
 
 
-def enriched_solution(u_k, mesh_data, material, gravity, mu_w, settings, jit_options=None):
-    """Solve the same discrete problem in P_(k+1) from ``u_k`` (canonical scale).
+def enriched_solution(u_k, mesh_data, material, gravity, mu_w, settings, jit_options=None,
+                      velocity_scale=1.0):
+    """Solve the same discrete problem in P_(k+1) from ``u_k`` times ``velocity_scale`` in
+    ``(v, Lhat)`` (the factor back to the canonical flux when ``u_k`` was normalised).
 
     Returns:
         ``(u1, info)``: the P_(k+1) Function and ``{"newton_iterations", "seconds",
@@ -60,6 +62,7 @@ def enriched_solution(u_k, mesh_data, material, gravity, mu_w, settings, jit_opt
     V1 = compat.function_space(mesh, compat.lagrange_element(mesh, k + 1, shape=(forms.N_FIELDS,)))
     u1 = dolfinx.fem.Function(V1, name="fields_enriched")
     u1.interpolate(u_k)
+    u1.x.array.reshape(-1, forms.N_FIELDS)[:, 6:10] *= velocity_scale
     u1.x.scatter_forward()
     problem = build_problem(u1, mesh_data, material, gravity, mu_w, 2 * (k + 1) + 2, jit_options)
     attempts = Attempts(problem, problem.mu_w, u1,

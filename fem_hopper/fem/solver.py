@@ -359,7 +359,6 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
         path += attempts.path if len(attempts.path) > 1 else []
         dx, ds_wall, _ = problem.measures
         flux_target = problem.flux_target
-        u_canonical = u.x.array.copy() if estimate else None
         alpha = _normalise(u, mesh)
         checks = _physical_check(material, u, dx, ds_wall)
         dofs = int(u.function_space.dofmap.index_map.size_global * forms.N_FIELDS + 1)
@@ -371,9 +370,8 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
         if estimate:
             t_est = time.perf_counter()
             progress.report(f"fe: error estimate (P{degree + 1} on the same mesh)")
-            u.x.array[:] = u_canonical
-            u1, est = enriched_solution(u, mesh_data, material, gravity, mu_w, settings, jit_options)
-            _normalise(u, mesh)
+            u1, est = enriched_solution(u, mesh_data, material, gravity, mu_w, settings,
+                                        jit_options, velocity_scale=1.0 / alpha)
             if not est["converged"]:
                 raise ConvergenceError(
                     f"fe: the P{degree + 1} solve of the error estimate did not converge "
