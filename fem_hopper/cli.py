@@ -73,6 +73,9 @@ def build_parser():
         description="Steady slow granular flow through converging hoppers: similarity solutions "
         "(stress ~ r, velocity ~ r^-2) for von Mises and Matsuoka-Nakai materials.",
     )
+    from . import __version__
+
+    parser.add_argument("--version", action="version", version=f"fem-hopper {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
 
     radial = sub.add_parser(
@@ -110,6 +113,8 @@ def build_parser():
                      help="override solver.method")
     run.add_argument("--petsc", metavar="OPTIONS",
                      help="PETSc options for the fe method, e.g. \"-snes_monitor -ksp_type gmres\"")
+    run.add_argument("--json", metavar="FILE",
+                     help="also write summary.json's content to FILE ('-' for stdout)")
     _add_overrides(run)
 
     compare = sub.add_parser(
@@ -205,6 +210,9 @@ def _cmd_run(args):
     scene = load_scene(args.scene, overrides)
     progress.set_quiet(args.quiet or scene.quiet or progress.is_quiet())
     run_scene(scene, args.out)
+    if args.json and _is_root():
+        with open(os.path.join(args.out, "summary.json")) as f:
+            _write_json(json.load(f), args.json)
     return 0
 
 

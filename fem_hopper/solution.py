@@ -19,13 +19,17 @@ class Solution:
         material: the :class:`~fem_hopper.materials.Material` solved for.
         info: solver statistics for ``summary.json`` (``dofs``,
             ``newton_iterations``, ``solve_seconds``, timings, continuation path...).
+        scene: the :class:`~fem_hopper.scene.Scene` solved (set by
+            :func:`fem_hopper.solve`; ``None`` for a solver called directly).
     """
 
     method = ""
+    scene = None
 
     def __init__(self, material, info=None):
         self.material = material
         self.info = dict(info or {})
+        self.scene = None
 
     def evaluate(self, X, Y):
         """Fields at points of the plane ``x3 = 1``.
@@ -41,11 +45,16 @@ class Solution:
         raise NotImplementedError
 
     def mean_stress(self, X, Y):
+        """Mean stress ``P = tr T / 3`` at points ``(X, Y)`` of the plane (shape of X)."""
         T = self.evaluate(X, Y)["T"]
         return np.trace(T, axis1=-2, axis2=-1) / 3.0
 
     def probes(self, points):
-        """Probe records of ``summary.json`` for a list of ``(X, Y)`` points."""
+        """Probe records of ``summary.json`` for a list of ``(X, Y)`` points.
+
+        Returns:
+            list of dicts with ``X``, ``Y``, ``T`` (3x3 list), ``P`` and ``v`` (3 list).
+        """
         pts = np.asarray(points, dtype=float).reshape(-1, 2)
         if pts.size == 0:
             return []
@@ -56,3 +65,39 @@ class Solution:
             out.append({"X": float(x), "Y": float(y), "T": T.tolist(),
                         "P": float(np.trace(T) / 3.0), "v": f["v"][k].tolist()})
         return out
+
+    def _scene(self, what):
+        if self.scene is None:
+            from .errors import InputError
+            raise InputError(f"Solution.{what}: this solution has no scene "
+                             "(solve it with fem_hopper.solve)")
+        return self.scene
+
+    def wall(self, n=256):
+        """Wall tractions along the circumference of the cross-section at unit height.
+
+        Args:
+            n: number of wall points.
+
+        Returns:
+            dict of arrays (:func:`fem_hopper.post.sample_wall`): ``phi``, ``arclength``,
+            ``X``, ``Y``, ``N``, ``normal_stress`` (s_N), ``normal_stress_unit_r``,
+            ``shear_stress``, ``v``.
+        """
+        from .post import sample_wall
+
+        scene = self._scene("wall")
+        boundary = scene.shape() if scene.is_star_shaped() else scene.outline()
+        return sample_wall(self, boundary, n=n)
+
+    def write(self, out_dir, seconds=None):
+        """Write the results folder of this solution (as ``fem-hopper run``, one law).
+
+        Returns:
+            list of the file names written into ``out_dir``.
+        """
+        from .output.results import write_results
+
+        scene = self._scene("write")
+        return write_results(scene, {scene["material"]["model"]: self}, out_dir,
+                             seconds if seconds is not None else self.info.get("solve_seconds"))

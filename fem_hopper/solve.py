@@ -55,4 +55,5 @@ def solve(scene, method=None):
     method = resolve_method(scene, method)
     solution = _load(method).solve_scene(scene)
     solution.info.setdefault("method", method)
+    solution.scene = scene  # what Solution.wall and Solution.write need to know
     return solution

@@ -16,7 +16,11 @@ import numpy as np
 from .. import post, progress
 from ..errors import InputError
 
-__all__ = ["write_results", "summary_record"]
+__all__ = ["write_results", "summary_record", "SCHEMA_VERSION"]
+
+# Version of the summary.json layout (docs/formats.md, section 4.1): raised when a key
+# changes meaning or disappears; adding keys keeps it.
+SCHEMA_VERSION = 1
 
 
 def _jsonable(x):
@@ -33,8 +37,12 @@ def _jsonable(x):
 
 def summary_record(scene, solution, seconds=None):
     """The contract's summary for one solution."""
+    from .. import __version__
+
     info = dict(solution.info)
     record = {
+        "schema_version": SCHEMA_VERSION,
+        "fem_hopper_version": __version__,
         "method": info.pop("method", solution.method),
         "scene": scene.data,
         "probes": solution.probes(scene.probes()),
