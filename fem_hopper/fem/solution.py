@@ -168,6 +168,11 @@ class FESolution(Solution):
         values = self.comm.allreduce(values, op=MPI.SUM)
         return values / count[:, None]
 
+    def owned_cell_ids(self):
+        """Global indices of this rank's owned cells (the ``parent_cell`` of output triangles)."""
+        start = self.mesh.topology.index_map(self.mesh.topology.dim).local_range[0]
+        return start + np.arange(compat.owned_cells(self.mesh))
+
     def output_points(self, cell_values=None):
         """Mesh nodes and a linear sub-triangulation for field output (collective).
 
@@ -182,7 +187,8 @@ class FESolution(Solution):
 
         Args:
             cell_values: optional array over this rank's owned cells (e.g. the error
-                indicator); returned per output triangle (its parent cell's value).
+                indicator; 2-D for several values per cell); returned per output
+                triangle (its parent cell's value).
 
         Returns:
             ``(X, Y, triangles)``: node coordinates and ``(n, 3)`` vertex indices, and
@@ -190,18 +196,21 @@ class FESolution(Solution):
         """
         X, Y, tri, values = self._mesh_output_points(cell_values)
         if self.reduction is None:
+            tri = _counter_clockwise(X, Y, tri)
             return (X, Y, tri) if cell_values is None else (X, Y, tri, values)
         pts = np.column_stack([X, Y, np.zeros_like(X)])
         images = np.concatenate([pts @ E.T for E in self.reduction.elements])
+        # a mirror image reverses the triangles' orientation: reoriented below
         tris = np.concatenate([tri + j * len(X) for j in range(self.reduction.order)])
         scale = max(float(np.abs(pts).max()), 1e-300)
         key = np.round(images[:, :2] / scale * 1e10).astype(np.int64)
         _, first, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
         inverse = inverse.ravel()
-        out = images[first, 0].copy(), images[first, 1].copy(), inverse[tris]
+        X, Y = images[first, 0].copy(), images[first, 1].copy()
+        out = X, Y, _counter_clockwise(X, Y, inverse[tris])
         if cell_values is None:
             return out
-        return out + (np.tile(values, self.reduction.order),)
+        return out + (np.concatenate([values] * self.reduction.order),)
 
     def _mesh_output_points(self, cell_values=None):
         nodes = compat.cell_geometry_nodes(self.mesh)[: compat.owned_cells(self.mesh)]
@@ -223,6 +232,18 @@ class FESolution(Solution):
         else:
             out = None
         return self.comm.bcast(out, root=0)
+
+
+def _counter_clockwise(X, Y, tri):
+    """``tri`` with every triangle turned counter-clockwise in the (X, Y) plane."""
+    tri = np.array(tri, dtype=np.int64)
+    if len(tri) == 0:
+        return tri
+    area2 = ((X[tri[:, 1]] - X[tri[:, 0]]) * (Y[tri[:, 2]] - Y[tri[:, 0]])
+             - (X[tri[:, 2]] - X[tri[:, 0]]) * (Y[tri[:, 1]] - Y[tri[:, 0]]))
+    flip = area2 < 0
+    tri[flip] = tri[flip][:, [0, 2, 1]]
+    return tri
 
 
 def _sub_triangles(x, cell_nodes, k):

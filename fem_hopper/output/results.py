@@ -114,12 +114,14 @@ def _mesh_samples(solution, polar_samples=None):
     if not hasattr(solution, "output_points"):
         return None
     indicator = getattr(solution, "error_indicator", None)
-    if indicator is None:
-        X, Y, triangles = solution.output_points()
-        cell_fields = {}
-    else:  # eta_K of the error estimate, per cell (sub-triangles carry their cell's value)
-        X, Y, triangles, eta2 = solution.output_points(indicator)
-        cell_fields = {"error_indicator": np.sqrt(np.maximum(eta2, 0.0))}
+    ids = solution.owned_cell_ids().astype(float)
+    # per cell: its global index and eta_K of the error estimate (sub-triangles carry
+    # their cell's values)
+    columns = ids[:, None] if indicator is None else np.column_stack([ids, indicator])
+    X, Y, triangles, values = solution.output_points(columns)
+    cell_fields = {"parent_cell": np.rint(values[:, 0]).astype(np.int64)}
+    if indicator is not None:
+        cell_fields["error_indicator"] = np.sqrt(np.maximum(values[:, 1], 0.0))
     f = solution.evaluate(X, Y)
     samples = {"X": X, "Y": Y, "T": f["T"], "v": f["v"], "L": f["L"],
                "P": post.mean_stress(f["T"]), "V_z": post.vertical_velocity(f["v"]),
@@ -137,6 +139,44 @@ def _mesh_samples(solution, polar_samples=None):
             values[outside] = NearestNDInterpolator(pts, psi)(q[outside])
         samples["psi"] = values.reshape(np.shape(X))
     return samples
+
+
+def _velocity_scale(summary):
+    """m/s per unit of the dimensionless velocity at ``units.height``, or None."""
+    return (summary.get("units") or {}).get("velocity_scale_m_s")
+
+
+def _points3(X, Y):
+    """Points of the plane x3 = 1 (hopper frame) as ``(n, 3)`` coordinates."""
+    X = np.asarray(X, dtype=float).ravel()
+    return np.column_stack([X, np.asarray(Y, dtype=float).ravel(), np.ones_like(X)])
+
+
+def versions():
+    """Versions of fem_hopper and of the libraries that computed a result."""
+    import platform
+    import sys
+
+    from .. import __version__
+
+    out = {"fem_hopper": __version__, "python": platform.python_version(),
+           "numpy": np.__version__}
+    for name in ("dolfinx", "petsc4py", "gmsh", "scipy"):
+        module = sys.modules.get(name)
+        if module is not None and hasattr(module, "__version__"):
+            out[name] = module.__version__
+    return out
+
+
+def _metadata(summary, model):
+    """What travels with every field file: scene, law, method, accuracy, versions, frame."""
+    return _jsonable({
+        "schema_version": SCHEMA_VERSION, "model": model, "method": summary["method"],
+        "scene": summary["scene"], "accuracy": summary.get("accuracy"), "versions": versions(),
+        "frame": "hopper frame: apex at the origin, e3 up the axis; points on the plane "
+                 "x3 = 1; rho g = 1 and v3(0, 0) = -1 for the dimensionless fields",
+        "units": summary.get("units"),
+    })
 
 
 def _is_root():
@@ -203,7 +243,8 @@ def write_results(scene, solutions, out_dir, seconds=None):
 
 
 def _write(out_dir, scene, summaries, samples, walls, meshes, units):
-    from .fields import field_arrays, write_vtu, write_xdmf
+    from .fields import (clean_triangulation, field_arrays, unit_arrays, write_vtu,
+                         write_wall_vtp, write_xdmf)
 
     os.makedirs(out_dir, exist_ok=True)
     stage = tempfile.mkdtemp(prefix=".partial-", dir=out_dir)
@@ -222,14 +263,28 @@ def _write(out_dir, scene, summaries, samples, walls, meshes, units):
             np.savetxt(os.path.join(stage, name), np.column_stack(cols), delimiter=",",
                        header=header, comments="")
             written.append(name)
+        for model, w in walls.items():
+            if not scene["output"]["wall"]:
+                break
+            name = f"wall_{model}.vtp"
+            arrays = {k: w[k] for k in ("normal_stress", "shear_stress", "normal_stress_unit_r",
+                                        "v", "N", "phi", "arclength")}
+            if units is not None:
+                arrays.update(unit_arrays(arrays, units, _velocity_scale(summaries[model])))
+            write_wall_vtp(os.path.join(stage, name), _points3(w["X"], w["Y"]), arrays,
+                           _metadata(summaries[model], model))
+            written.append(name)
         for model, f in meshes.items():
-            arrays = field_arrays(f)
-            cells = f.get("cell_fields", {})
+            keep, tri, kept = clean_triangulation(f["X"], f["Y"], f["triangles"])
+            arrays = {k: v[keep] for k, v in field_arrays(f).items()}
+            cells = {k: np.asarray(v)[kept] for k, v in f.get("cell_fields", {}).items()}
+            if units is not None:
+                arrays.update(unit_arrays(arrays, units, _velocity_scale(summaries[model])))
+            points = _points3(np.ravel(f["X"])[keep], np.ravel(f["Y"])[keep])
+            meta = _metadata(summaries[model], model)
             stem = f"fields_{model}"
-            write_xdmf(os.path.join(stage, stem + ".xdmf"), f["X"], f["Y"], f["triangles"], arrays,
-                       cells)
-            write_vtu(os.path.join(stage, stem + ".vtu"), f["X"], f["Y"], f["triangles"], arrays,
-                      cells)
+            write_xdmf(os.path.join(stage, stem + ".xdmf"), points, tri, arrays, cells, meta)
+            write_vtu(os.path.join(stage, stem + ".vtu"), points, tri, arrays, cells, meta)
             written += [stem + ".xdmf", stem + ".h5", stem + ".vtu"]
         if scene["output"]["figures"]:
             from .figures import flow_figure, wall_figure
