@@ -13,8 +13,8 @@ The Python API (see README, "Python API")::
     sol.wall()["normal_stress"]                          # s_N along the circumference
     sol.write("results/square")                          # the folder `fem-hopper run` writes
 
-Importing the package is light: the names below are loaded on first use, so
-``import fem_hopper`` never imports dolfinx, scipy or matplotlib.
+Importing the package is light: it loads the standard library only (numpy, dolfinx,
+scipy and matplotlib are imported when a solve or an output needs them).
 """
 
 from ._dependencies import check_dependencies
@@ -26,16 +26,17 @@ __all__ = ["__version__", "solve", "load_scene", "scene_from_dict", "run_scene",
 
 check_dependencies()
 
-# public name -> (module, attribute), imported on first access (PEP 562)
+# The submodule fem_hopper.solve (method choice) is loaded first, so that binding the API
+# function to the name ``solve`` below is not undone when the submodule is imported
+# later.  These modules need only the standard library.
+from . import solve as _method_choice  # noqa: E402,F401
+from .api import load_scene, run_scene, solve  # noqa: E402
+from .errors import HopperError, InputError  # noqa: E402
+from .scene import Scene, scene_from_dict  # noqa: E402
+
+# public name -> (module, attribute), imported on first access (PEP 562): needs numpy
 _LAZY = {
-    "solve": ("fem_hopper.api", "solve"),
-    "load_scene": ("fem_hopper.api", "load_scene"),
-    "run_scene": ("fem_hopper.api", "run_scene"),
-    "scene_from_dict": ("fem_hopper.scene", "scene_from_dict"),
-    "Scene": ("fem_hopper.scene", "Scene"),
     "Solution": ("fem_hopper.solution", "Solution"),
-    "HopperError": ("fem_hopper.errors", "HopperError"),
-    "InputError": ("fem_hopper.errors", "InputError"),
 }
 
 

@@ -7,6 +7,9 @@ names that survive into 0.10 where they exist.  No other module looks at
 Import this module only where dolfinx is needed (it imports dolfinx).
 """
 
+import contextlib
+import logging
+
 import numpy as np
 
 import dolfinx
@@ -39,6 +42,9 @@ __all__ = [
     "ufl_mesh",
     "cell_geometry_nodes",
     "nearest_owned_cells",
+    "create_mesh",
+    "write_vtk_functions",
+    "quiet_jit",
 ]
 
 DOLFINX_VERSION = tuple(int(x) for x in dolfinx.__version__.split(".")[:2])
@@ -49,7 +55,8 @@ def model_to_mesh(model, comm, rank=0, gdim=2):
     """gmsh model -> ``(mesh, cell_tags, facet_tags)`` on every rank of ``comm``."""
     from dolfinx.io import gmshio
 
-    out = gmshio.model_to_mesh(model, comm, rank, gdim=gdim)
+    with quiet_jit():
+        out = gmshio.model_to_mesh(model, comm, rank, gdim=gdim)
     if hasattr(out, "mesh"):  # 0.10: a MeshData named tuple
         return out.mesh, out.cell_tags, out.facet_tags
     return out[0], out[1], out[2]
@@ -99,9 +106,10 @@ def mixed_element(elements):
 
 
 def function_space(mesh, element):
-    if _NEW:
-        return dolfinx.fem.functionspace(mesh, element)
-    return dolfinx.fem.FunctionSpace(mesh, element)
+    with quiet_jit():
+        if _NEW:
+            return dolfinx.fem.functionspace(mesh, element)
+        return dolfinx.fem.FunctionSpace(mesh, element)
 
 
 def bounding_box_tree(mesh):
@@ -123,13 +131,21 @@ def form(ufl_form, form_compiler_options=None, jit_options=None):
     else:
         kwargs["form_compiler_params"] = form_compiler_options or {}
         kwargs["jit_params"] = jit_options or {}
-    import logging
+    with quiet_jit():
+        return dolfinx.fem.form(ufl_form, **kwargs)
 
-    # FFCx and the C compiler's build log INFO lines on every compilation: not for users
+
+@contextlib.contextmanager
+def quiet_jit():
+    """Silence the INFO lines FFCx and the C compiler's build log on every JIT compilation.
+
+    Forms, function spaces (their elements) and meshes (their coordinate element) are
+    compiled on first use; those lines are not for users.
+    """
     previous = logging.root.manager.disable
     logging.disable(max(previous, logging.INFO))
     try:
-        return dolfinx.fem.form(ufl_form, **kwargs)
+        yield
     finally:
         logging.disable(previous)
 
@@ -270,3 +286,34 @@ def nearest_owned_cells(mesh, points, candidates=8):
     best = np.argmin(d2, axis=1)
     rows = np.arange(len(points))
     return near[rows, best], np.sqrt(d2[rows, best])
+
+
+def create_mesh(comm, cells, x, degree):
+    """A triangle mesh of geometry degree ``degree`` from nodes and cells.
+
+    Args:
+        cells: ``(n, (k+1)(k+2)/2)`` node indices per cell in dolfinx's node order (as
+            :func:`cell_geometry_nodes` returns them); may be empty on all ranks but one.
+        x: ``(m, 2)`` node coordinates.
+    """
+    import dolfinx.mesh
+
+    cells = np.asarray(cells, dtype=np.int64)
+    x = np.ascontiguousarray(x, dtype=float)
+    if _NEW:
+        import basix.ufl
+
+        domain = ufl.Mesh(basix.ufl.element("Lagrange", "triangle", degree, shape=(x.shape[1],)))
+    else:
+        domain = ufl.Mesh(ufl.VectorElement("Lagrange", ufl.triangle, degree, dim=x.shape[1]))
+    with quiet_jit():
+        return dolfinx.mesh.create_mesh(comm, cells, x, domain)
+
+
+def write_vtk_functions(comm, path, functions, time=0.0):
+    """Arbitrary-order Lagrange output (``dolfinx.io.VTKFile``, a .pvd + .vtu per rank).
+
+    Every Function must live on the same mesh with elements of the mesh's degree.
+    """
+    with dolfinx.io.VTKFile(comm, path, "w") as f:
+        f.write_function(list(functions), time)

@@ -237,12 +237,40 @@ def write_results(scene, solutions, out_dir, seconds=None):
             if out["fields"]:
                 meshes[model] = mesh if mesh is not None else polar
         summaries[model] = s
+    lagrange = _lagrange_files(scene, solutions, summaries, out_dir) if out["fields"] else None
     if not _is_root():
         return []
-    return _write(out_dir, scene, summaries, samples, walls, meshes, units)
+    return _write(out_dir, scene, summaries, samples, walls, meshes, units, lagrange)
 
 
-def _write(out_dir, scene, summaries, samples, walls, meshes, units):
+def _lagrange_files(scene, solutions, summaries, out_dir):
+    """The FE solutions' degree-k VTK files and checkpoints (collective).
+
+    Written into a hidden folder of ``out_dir`` that :func:`_write` empties into place.
+
+    Returns:
+        the folder, or None without FE solutions.
+    """
+    fe = {m: sol for m, sol in solutions.items() if hasattr(sol, "u")}
+    if not fe:
+        return None
+    from ..fem.checkpoint import save_checkpoint, write_lagrange_vtk
+
+    comm = next(iter(fe.values())).comm
+    folder = os.path.join(out_dir, ".partial-lagrange")
+    if comm.rank == 0:
+        shutil.rmtree(folder, ignore_errors=True)
+        os.makedirs(folder)
+    comm.barrier()
+    for model, sol in fe.items():
+        degree = sol.info.get("degree")
+        write_lagrange_vtk(sol, os.path.join(folder, f"fields_{model}_P{degree}.pvd"))
+        save_checkpoint(sol, os.path.join(folder, f"solution_{model}.npz"),
+                        _metadata(summaries[model], model))
+    return folder
+
+
+def _write(out_dir, scene, summaries, samples, walls, meshes, units, lagrange=None):
     from .fields import (clean_triangulation, field_arrays, unit_arrays, write_vtu,
                          write_wall_vtp, write_xdmf)
 
@@ -306,6 +334,10 @@ def _write(out_dir, scene, summaries, samples, walls, meshes, units):
         written.append("summary.txt")
         with open(os.path.join(stage, "summary.json"), "w") as f:
             json.dump(_jsonable(summary), f, indent=1)
+        if lagrange is not None:
+            for name in sorted(os.listdir(lagrange)):
+                os.replace(os.path.join(lagrange, name), os.path.join(stage, name))
+                written.append(name)
         for name in written:
             os.replace(os.path.join(stage, name), os.path.join(out_dir, name))
         # summary.json last: its presence means the folder is complete
@@ -313,4 +345,6 @@ def _write(out_dir, scene, summaries, samples, walls, meshes, units):
         written.append("summary.json")
     finally:
         shutil.rmtree(stage, ignore_errors=True)
+        if lagrange is not None:
+            shutil.rmtree(lagrange, ignore_errors=True)
     return written
