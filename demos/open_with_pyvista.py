@@ -1,8 +1,8 @@
 # %% [markdown]
 # # Opening a fem_hopper result with pyvista
 #
-# What it does: reads the fields a `fem-hopper run` wrote (`fields_<model>.vtu` and the
-# XDMF+HDF5 pair `fields_<model>.xdmf`), lists the named fields, prints the range of
+# What it does: reads the fields a `fem-hopper run` wrote (`fields_<model>.vtu` and, via
+# meshio, the XDMF+HDF5 pair `fields_<model>.xdmf`), lists the named fields, prints the range of
 # mean stress, vertical velocity and secondary speed, and draws the mean stress with
 # matplotlib from the pyvista mesh (no display needed).
 #
@@ -41,9 +41,15 @@ for path in files:
             print(f"  {name:16s} min {values.min(): .6g}  max {values.max(): .6g}")
     xdmf = path[:-4] + ".xdmf"
     if os.path.exists(xdmf):
-        same = pyvista.read(xdmf)
-        print(f"  {xdmf}: P agrees with the VTU file:",
-              bool(np.allclose(same.point_data["P"], grid.point_data["P"])))
+        # pyvista's own XDMF reader needs a time step; meshio reads the file as it is
+        try:
+            import meshio
+        except ImportError:
+            print("  (meshio not installed: XDMF not compared)")
+        else:
+            same = pyvista.from_meshio(meshio.read(xdmf))
+            print(f"  {xdmf}: P agrees with the VTU file:",
+                  bool(np.allclose(same.point_data["P"], grid.point_data["P"])))
 
 # %% Draw the mean stress of the first result from the pyvista mesh
 grid = pyvista.read(files[0])

@@ -117,8 +117,10 @@ def test_results_folder(tmp_path):
     pyvista = pytest.importorskip("pyvista")
     grid = pyvista.read(tmp_path / "out" / "fields_mn.vtu")
     assert np.allclose(grid.point_data["P"], P)
-    xdmf = pyvista.read(tmp_path / "out" / "fields_mn.xdmf")
-    assert np.allclose(xdmf.point_data["P"], P) and xdmf.n_cells == grid.n_cells
+    # the XDMF through meshio (pyvista's own XDMF reader insists on a time step)
+    xdmf = pytest.importorskip("meshio").read(tmp_path / "out" / "fields_mn.xdmf")
+    assert np.allclose(xdmf.point_data["P"], P)
+    assert len(xdmf.cells_dict["triangle"]) == grid.n_cells
     # figures are non-trivial images
     import matplotlib.image as mpimg
     img = mpimg.imread(tmp_path / "out" / "flow.png")

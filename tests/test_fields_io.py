@@ -1,0 +1,143 @@
+"""Field files as ParaView, meshio and dolfinx users read them (FE and polar-grid outputs).
+
+One coarse P2 FE solve of the square p = 4 (symmetry-reduced, so mirrored sectors are
+unfolded) with ``[units]`` and one radial cone (polar grid) are written once per module.
+"""
+
+import json
+
+import numpy as np
+import pytest
+
+import fem_hopper
+
+UNITS = {"bulk_density": 1500.0, "height": 2.0, "discharge": 4.0}
+
+
+@pytest.fixture(scope="module")
+def fe_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("fe")
+    scene = {"hopper": {"shape": "pnorm", "p": 4}, "solver": {"method": "fe", "quiet": True},
+             "fe": {"degree": 2, "mesh_size": 0.25, "target_error": 0},
+             "output": {"fields": True, "wall": True, "figures": False}, "units": UNITS}
+    solutions, files = fem_hopper.run_scene(scene, out)
+    return out, solutions["mn"], files
+
+
+@pytest.fixture(scope="module")
+def cone_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("cone")
+    scene = {"hopper": {"shape": "cone"}, "output": {"fields": True, "wall": True, "grid": [9, 64]},
+             "units": UNITS}
+    solutions, files = fem_hopper.run_scene(scene, out)
+    return out, solutions["mn"], files
+
+
+def _areas(points, triangles):
+    p, t = points[:, :2], triangles
+    return 0.5 * ((p[t[:, 1], 0] - p[t[:, 0], 0]) * (p[t[:, 2], 1] - p[t[:, 0], 1])
+                  - (p[t[:, 2], 0] - p[t[:, 0], 0]) * (p[t[:, 1], 1] - p[t[:, 0], 1]))
+
+
+@pytest.mark.parametrize("run", ["fe_run", "cone_run"])
+def test_meshio_reads_one_oriented_triangulation_without_duplicates(run, request):
+    meshio = pytest.importorskip("meshio")
+    out, sol, _ = request.getfixturevalue(run)
+    mesh = meshio.read(out / "fields_mn.xdmf")
+    pts, tri = mesh.points, mesh.cells_dict["triangle"]
+    assert np.all(_areas(pts, tri) > 0)  # counter-clockwise seen from +x3, none flipped
+    assert len(np.unique(np.round(pts, 12), axis=0)) == len(pts)  # the axis is one point
+    assert len(np.unique(tri)) == len(pts)  # every point is used
+    ref = sol.evaluate(pts[:, 0], pts[:, 1])
+    assert np.allclose(mesh.point_data["v"], ref["v"], atol=1e-12)
+    # the section is covered: triangle areas add up to (nearly) the section's area
+    assert abs(_areas(pts, tri).sum() - sol.scene.outline().area()) < 0.02 * sol.scene.outline().area()
+
+
+def test_dolfinx_reads_the_xdmf_with_its_defaults(fe_run):
+    from mpi4py import MPI
+
+    import dolfinx.io
+
+    out, sol, _ = fe_run
+    with dolfinx.io.XDMFFile(MPI.COMM_WORLD, str(out / "fields_mn.xdmf"), "r") as f:
+        mesh = f.read_mesh()
+        tags = f.read_meshtags(mesh, "mesh")
+    meshio_mesh = pytest.importorskip("meshio").read(out / "fields_mn.xdmf")
+    n_tri = len(meshio_mesh.cells_dict["triangle"])
+    assert mesh.topology.index_map(2).size_global == n_tri
+    assert tags.dim == 2 and len(tags.values) == n_tri
+    # the tags are the FE cells the sub-triangles came from: k^2 = 4 per cell and per
+    # image of the solved sector
+    counts = np.bincount(tags.values)
+    assert set(counts[counts > 0]) == {4 * sol.reduction.order}
+
+
+def test_lagrange_vtk_keeps_degree_k_cells(fe_run):
+    pyvista = pytest.importorskip("pyvista")
+    out, sol, files = fe_run
+    assert "fields_mn_P2.pvd" in files
+    grid = pyvista.read(out / "fields_mn_P2_p0_000000.vtu")
+    assert set(grid.celltypes) == {69}  # VTK_LAGRANGE_TRIANGLE
+    assert grid.cells.reshape(-1, 7).shape[0] == sol.info["cells"]  # 6 nodes per P2 cell
+    f = sol._evaluate_mesh(grid.points[:, 0], grid.points[:, 1])  # the solved sector
+    assert np.allclose(grid.point_data["P"], np.trace(f["T"], axis1=1, axis2=2) / 3, atol=1e-12)
+    assert np.allclose(grid.point_data["v3"], f["v"][:, 2], atol=1e-12)
+
+
+def test_checkpoint_reloads_into_an_equal_dolfinx_function(fe_run):
+    from mpi4py import MPI
+
+    from fem_hopper import compat
+    from fem_hopper.fem.checkpoint import load_checkpoint
+
+    out, sol, _ = fe_run
+    u, meta = load_checkpoint(str(out / "solution_mn.npz"), MPI.COMM_WORLD)
+    assert meta["degree"] == 2 and meta["method"] == "fe" and meta["symmetry"] == "sector"
+    points = np.array([[0.02, 0.01, 0.0], [0.2, 0.1, 0.0], [0.35, 0.05, 0.0], [0.3, 0.25, 0.0]])
+    mesh = u.function_space.mesh
+    cells = compat.owned_colliding_cells(mesh, compat.bounding_box_tree(mesh), points)
+    assert np.all(cells >= 0)
+    reloaded = compat.eval_function(u, points, cells)
+    assert np.max(np.abs(reloaded - sol.nodal_columns(points[:, :2]))) < 1e-12
+
+
+def test_unit_arrays_are_the_dimensionless_fields_scaled(fe_run):
+    meshio = pytest.importorskip("meshio")
+    out, sol, _ = fe_run
+    summary = json.loads((out / "summary.json").read_text())
+    rho_g_h = UNITS["bulk_density"] * 9.81 * UNITS["height"] / 1e3  # kPa per unit stress
+    # discharge = rho_b c Q, velocity at height h = c / h^2 times the dimensionless one
+    velocity = UNITS["discharge"] / (UNITS["bulk_density"] * summary["flow_rate"]) / UNITS["height"] ** 2
+    mesh = meshio.read(out / "fields_mn.xdmf")
+    d = mesh.point_data
+    assert np.allclose(d["P_kPa"], d["P"] * rho_g_h, rtol=1e-14)
+    assert np.allclose(d["T_kPa"], d["T"] * rho_g_h, rtol=1e-14)
+    assert np.allclose(d["v_m_s"], d["v"] * velocity, rtol=1e-14)
+    wall = pytest.importorskip("pyvista").read(out / "wall_mn.vtp")
+    assert np.allclose(wall.point_data["normal_stress_kPa"], wall.point_data["normal_stress"] * rho_g_h)
+    assert np.allclose(wall.point_data["shear_stress_kPa"], wall.point_data["shear_stress"] * rho_g_h)
+    assert np.allclose(wall.point_data["v_m_s"], wall.point_data["v"] * velocity)
+
+
+def test_wall_polyline_and_metadata(fe_run):
+    pyvista = pytest.importorskip("pyvista")
+    out, sol, _ = fe_run
+    wall = pyvista.read(out / "wall_mn.vtp")
+    csv = np.genfromtxt(out / "wall_mn.csv", delimiter=",", names=True)
+    assert wall.n_points == len(csv) and wall.n_lines == 1
+    assert np.allclose(wall.point_data["normal_stress"], csv["normal_stress"])
+    assert np.allclose(wall.point_data["shear_stress"], csv["shear_stress"])
+    # wall velocity is tangent to the wall: impenetrability v.N = 0
+    vN = np.sum(wall.point_data["v"] * wall.point_data["N"], axis=1)
+    assert np.abs(vN).max() < 1e-2
+    grid = pyvista.read(out / "fields_mn.vtu")
+    assert grid.active_vectors_name == "v"
+    for meta in (json.loads(wall.field_data["fem_hopper"][0]),
+                 json.loads(grid.field_data["fem_hopper"][0])):
+        assert meta["method"] == "fe" and meta["model"] == "mn"
+        assert meta["scene"]["hopper"]["p"] == 4 and "P" in meta["accuracy"]
+        assert "dolfinx" in meta["versions"] and meta["units"]["height_m"] == 2.0
+    import h5py
+    with h5py.File(out / "fields_mn.h5") as h5:
+        assert json.loads(h5.attrs["fem_hopper"])["method"] == "fe"
