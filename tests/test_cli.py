@@ -133,3 +133,18 @@ def test_compare_command(tmp_path):
     coarse = json.loads(run_cli("compare", "demos/cone_mn.toml", "--methods", "radial", "spectral",
                                 "--set", "spectral.n_theta=6", "--json", "-").stdout)
     assert coarse["differences"]["P_max"] > 10 * d["P_max"]  # the norms see the error
+
+
+def test_version_is_the_package_version():
+    import fem_hopper
+
+    proc = run_cli("--version")
+    assert proc.returncode == 0 and proc.stdout.strip() == f"fem-hopper {fem_hopper.__version__}"
+
+
+def test_run_json_to_stdout_is_the_summary(tmp_path):
+    proc = run_cli("run", "demos/cone_mn.toml", "--out", str(tmp_path), "--json", "-")
+    assert proc.returncode == 0, proc.stderr
+    printed = json.loads(proc.stdout)
+    assert printed == json.loads((tmp_path / "summary.json").read_text())
+    assert printed["schema_version"] == 1 and printed["method"] == "radial"

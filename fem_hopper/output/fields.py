@@ -89,8 +89,13 @@ def clean_triangulation(X, Y, triangles, tolerance=1e-12):
     tri = np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
     scale = max(float(np.max(np.abs(np.concatenate([X, Y])))) if X.size else 0.0, 1e-300)
     key = np.round(np.column_stack([X, Y]) / (scale * tolerance)).astype(np.int64)
-    _, keep, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
-    tri = inverse.ravel()[tri]
+    _, first, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
+    # keep the points in their given order (a triangulation without duplicates is unchanged)
+    order = np.argsort(first)
+    keep = first[order]
+    rank = np.empty_like(order)
+    rank[order] = np.arange(len(order))
+    tri = rank[inverse.ravel()][tri]
     distinct = (tri[:, 0] != tri[:, 1]) & (tri[:, 1] != tri[:, 2]) & (tri[:, 0] != tri[:, 2])
     tri = tri[distinct]
     x, y = X[keep], Y[keep]
