@@ -96,8 +96,14 @@ class Solution:
         Returns:
             list of the file names written into ``out_dir``.
         """
+        from . import progress
         from .output.results import write_results
 
         scene = self._scene("write")
-        return write_results(scene, {scene["material"]["model"]: self}, out_dir,
-                             seconds if seconds is not None else self.info.get("solve_seconds"))
+        before = progress.is_quiet()
+        progress.set_quiet(before or scene.quiet)  # solver.quiet, as for the solve
+        try:
+            return write_results(scene, {scene["material"]["model"]: self}, out_dir,
+                                 seconds if seconds is not None else self.info.get("solve_seconds"))
+        finally:
+            progress.set_quiet(before)
