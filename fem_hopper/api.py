@@ -33,7 +33,12 @@ def load_scene(scene, overrides=()):
     if isinstance(scene, Scene):
         if not overrides:
             return scene
-        return scene_from_dict(scene.data, overrides, base_dir=scene.base_dir)
+        # re-validate the resolved tables: unset keys and the derived material.mu
+        # (delta_deg holds it) are left out, as in a file
+        raw = {table: {k: v for k, v in entries.items() if v is not None}
+               for table, entries in scene.data.items()}
+        raw["material"].pop("mu", None)
+        return scene_from_dict(raw, overrides, base_dir=scene.base_dir)
     if isinstance(scene, dict):
         return scene_from_dict(scene, overrides, base_dir=os.getcwd())
     if isinstance(scene, (str, os.PathLike)):

@@ -42,9 +42,11 @@ def test_solve_accepts_a_path_a_dict_and_a_scene():
     assert P[0] == pytest.approx(ref[1]["P"], rel=1e-14)
     f = by_path.evaluate(np.array([0.2]), np.array([0.1]))
     assert np.allclose(f["v"][0], ref[1]["v"]) and f["T"].shape == (1, 3, 3)
-    # overrides as with --set
-    vm = fem_hopper.solve(CONE, overrides=['material.model="vm"'])
-    assert vm.probes([(0, 0)])[0]["P"] == pytest.approx(0.2180992293, abs=1e-9)
+    # overrides as with --set, on a path or on a Scene
+    for source in (CONE, scene):
+        vm = fem_hopper.solve(source, overrides=['material.model="vm"'])
+        assert vm.probes([(0, 0)])[0]["P"] == pytest.approx(0.2180992293, abs=1e-9)
+        assert vm.scene.data == fem_hopper.load_scene(CONE, ['material.model="vm"']).data
 
 
 def test_wall_and_write(tmp_path):

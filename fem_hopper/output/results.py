@@ -317,11 +317,11 @@ def _write(out_dir, scene, summaries, samples, walls, meshes, units, lagrange=No
         if scene["output"]["figures"]:
             from .figures import flow_figure, wall_figure
             models = list(summaries)
-            flow_figure([samples[m] for m in models], os.path.join(stage, "flow.png"),
-                        titles=models, units=units)
-            wall_figure([walls[m] for m in models], os.path.join(stage, "wall.png"),
-                        titles=models, units=units)
-            written += ["flow.png", "wall.png"]
+            paths = flow_figure([samples[m] for m in models], os.path.join(stage, "flow.png"),
+                                titles=models, units=units)
+            paths += wall_figure([walls[m] for m in models], os.path.join(stage, "wall.png"),
+                                 titles=models, units=units)
+            written += [os.path.basename(p) for p in paths]
 
         main_model = next(iter(summaries))
         summary = dict(summaries[main_model])
