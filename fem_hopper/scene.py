@@ -99,6 +99,10 @@ _OUTPUT = {
                    requirement="must be [n_rho, n_phi], integers >= 4"),
     "wall_points": Option(int, 256, "points along the circumference for wall stresses",
                           check=lambda n: n >= 8, requirement="must be at least 8"),
+    "frame": Option(str, "hopper", "coordinates of field and wall files: hopper (plane x3 = 1, "
+                    "apex at the origin) or drawing (a CAD outline's own frame and units, to "
+                    "overlay the drawing)", check=lambda v: v in ("hopper", "drawing"),
+                    requirement="must be 'hopper' or 'drawing'"),
 }
 
 _UNITS = {

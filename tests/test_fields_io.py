@@ -141,3 +141,37 @@ def test_wall_polyline_and_metadata(fe_run):
     import h5py
     with h5py.File(out / "fields_mn.h5") as h5:
         assert json.loads(h5.attrs["fem_hopper"])["method"] == "fe"
+
+
+def test_drawing_frame_puts_the_outline_where_the_drawing_has_it(tmp_path):
+    """square.dxf (400 mm side, corners at +-200 mm) placed 500 mm above an apex whose
+    foot is (10, -20) mm: in the drawing frame the results lie on the drawing's plane
+    z = 0 with the square's corners at (+-200, +-200) mm."""
+    import os
+
+    pyvista = pytest.importorskip("pyvista")
+    meshio = pytest.importorskip("meshio")
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    scene = {"hopper": {"shape": "outline", "file": os.path.join(root, "meshes", "square.dxf"),
+                        "units": "mm", "height": 500.0, "apex": [10.0, -20.0]},
+             "solver": {"quiet": True}, "fe": {"degree": 2, "mesh_size": 0.25, "target_error": 0},
+             "output": {"fields": True, "wall": True, "frame": "drawing", "wall_points": 64}}
+    fem_hopper.run_scene(scene, tmp_path)
+    corners = np.array([[-200.0, -200.0], [200.0, -200.0], [200.0, 200.0], [-200.0, 200.0]])
+    mesh = meshio.read(tmp_path / "fields_mn.xdmf")
+    assert np.allclose(mesh.points[:, 2], 0.0, atol=1e-9)
+    for corner in corners:  # a mesh node sits on every corner of the drawing
+        assert np.min(np.linalg.norm(mesh.points[:, :2] - corner, axis=1)) < 1e-9
+    assert np.allclose(mesh.points[:, :2].min(axis=0), -200.0) and np.allclose(mesh.points[:, :2].max(axis=0), 200.0)
+    wall = pyvista.read(tmp_path / "wall_mn.vtp")
+    # every wall point lies on one of the square's sides
+    on_side = np.min(np.abs(np.abs(wall.points[:, :2]) - 200.0), axis=1)
+    assert on_side.max() < 1e-9 and np.allclose(wall.points[:, 2], 0.0, atol=1e-9)
+    meta = json.loads(wall.field_data["fem_hopper"][0])
+    assert meta["frame"] == "drawing" and "mm" in meta["coordinates"]
+
+
+def test_drawing_frame_needs_a_drawing():
+    with pytest.raises(fem_hopper.InputError, match="output.frame"):
+        fem_hopper.run_scene({"hopper": {"shape": "cone"},
+                              "output": {"wall": True, "frame": "drawing"}}, "/nonexistent/never")

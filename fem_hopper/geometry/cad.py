@@ -159,9 +159,10 @@ def read_outline(path, units=None, height=None, apex=(0.0, 0.0), outlet=None, z_
         if height is None:
             raise InputError(f"hopper.height missing for {name}: give the outline plane's height "
                              "above the apex (or an outlet section)")
-        drawing, _ = read_drawing(path, units, layer, spline)
+        drawing, z = read_drawing(path, units, layer, spline)
         out = place_outline(drawing, float(height) * scale, np.asarray(apex, dtype=float) * scale)
-        out.source.update(placement="height")
+        # the drawing's plane in its own frame (a 2-D drawing: z = 0), for output there
+        out.source.update(placement="height", plane_z_m=0.0 if z is None else float(z))
     return out.validate() if validate else out
 
 

@@ -146,12 +146,6 @@ def _velocity_scale(summary):
     return (summary.get("units") or {}).get("velocity_scale_m_s")
 
 
-def _points3(X, Y):
-    """Points of the plane x3 = 1 (hopper frame) as ``(n, 3)`` coordinates."""
-    X = np.asarray(X, dtype=float).ravel()
-    return np.column_stack([X, np.asarray(Y, dtype=float).ravel(), np.ones_like(X)])
-
-
 def versions():
     """Versions of fem_hopper and of the libraries that computed a result."""
     import platform
@@ -168,13 +162,14 @@ def versions():
     return out
 
 
-def _metadata(summary, model):
+def _metadata(summary, model, frame=None):
     """What travels with every field file: scene, law, method, accuracy, versions, frame."""
     return _jsonable({
         "schema_version": SCHEMA_VERSION, "model": model, "method": summary["method"],
         "scene": summary["scene"], "accuracy": summary.get("accuracy"), "versions": versions(),
-        "frame": "hopper frame: apex at the origin, e3 up the axis; points on the plane "
-                 "x3 = 1; rho g = 1 and v3(0, 0) = -1 for the dimensionless fields",
+        "frame": None if frame is None else frame.name,
+        "coordinates": None if frame is None else frame.description,
+        "scaling": "dimensionless fields: rho g = 1 at unit height, v3(0, 0) = -1",
         "units": summary.get("units"),
     })
 
@@ -243,6 +238,12 @@ def write_results(scene, solutions, out_dir, seconds=None):
     return _write(out_dir, scene, summaries, samples, walls, meshes, units, lagrange)
 
 
+def _frame(scene):
+    from .frame import output_frame
+
+    return output_frame(scene)
+
+
 def _lagrange_files(scene, solutions, summaries, out_dir):
     """The FE solutions' degree-k VTK files and checkpoints (collective).
 
@@ -274,6 +275,7 @@ def _write(out_dir, scene, summaries, samples, walls, meshes, units, lagrange=No
     from .fields import (clean_triangulation, field_arrays, unit_arrays, write_vtu,
                          write_wall_vtp, write_xdmf)
 
+    frame = _frame(scene)
     os.makedirs(out_dir, exist_ok=True)
     stage = tempfile.mkdtemp(prefix=".partial-", dir=out_dir)
     written = []
@@ -299,8 +301,8 @@ def _write(out_dir, scene, summaries, samples, walls, meshes, units, lagrange=No
                                         "v", "N", "phi", "arclength")}
             if units is not None:
                 arrays.update(unit_arrays(arrays, units, _velocity_scale(summaries[model])))
-            write_wall_vtp(os.path.join(stage, name), _points3(w["X"], w["Y"]), arrays,
-                           _metadata(summaries[model], model))
+            write_wall_vtp(os.path.join(stage, name), frame.points(w["X"], w["Y"]), arrays,
+                           _metadata(summaries[model], model, frame))
             written.append(name)
         for model, f in meshes.items():
             keep, tri, kept = clean_triangulation(f["X"], f["Y"], f["triangles"])
@@ -308,8 +310,8 @@ def _write(out_dir, scene, summaries, samples, walls, meshes, units, lagrange=No
             cells = {k: np.asarray(v)[kept] for k, v in f.get("cell_fields", {}).items()}
             if units is not None:
                 arrays.update(unit_arrays(arrays, units, _velocity_scale(summaries[model])))
-            points = _points3(np.ravel(f["X"])[keep], np.ravel(f["Y"])[keep])
-            meta = _metadata(summaries[model], model)
+            points = frame.points(np.ravel(f["X"])[keep], np.ravel(f["Y"])[keep])
+            meta = _metadata(summaries[model], model, frame)
             stem = f"fields_{model}"
             write_xdmf(os.path.join(stage, stem + ".xdmf"), points, tri, arrays, cells, meta)
             write_vtu(os.path.join(stage, stem + ".vtu"), points, tri, arrays, cells, meta)
