@@ -101,9 +101,23 @@ _OUTPUT = {
                           check=lambda n: n >= 8, requirement="must be at least 8"),
     "frame": Option(str, "hopper", "coordinates of field and wall files: hopper (plane x3 = 1, "
                     "apex at the origin) or drawing (a CAD outline's own frame and units, to "
-                    "overlay the drawing)", check=lambda v: v in ("hopper", "drawing"),
-                    requirement="must be 'hopper' or 'drawing'"),
+                    "overlay the drawing)", choices=("hopper", "drawing")),
+    "volume": Option(dict, None, "3-D hopper between two heights above the apex, "
+                     "{z_outlet = ..., z_rim = ..., layers = 24} (metres with [units], else in "
+                     "units of the section's height): volume_<model>.vtu",
+                     check=lambda v: _volume_ok(v),
+                     requirement="must be {z_outlet, z_rim[, layers]} with 0 < z_outlet < z_rim "
+                     "and layers an integer >= 1"),
 }
+
+
+def _volume_ok(v):
+    if not set(v) <= {"z_outlet", "z_rim", "layers"} or not {"z_outlet", "z_rim"} <= set(v):
+        return False
+    z0, z1, n = v["z_outlet"], v["z_rim"], v.get("layers", 24)
+    numbers = all(isinstance(z, (int, float)) and not isinstance(z, bool) and _finite(z)
+                  for z in (z0, z1))
+    return numbers and 0 < z0 < z1 and isinstance(n, int) and not isinstance(n, bool) and n >= 1
 
 _UNITS = {
     "bulk_density": Option(float, 0.0, "bulk density [kg/m^3]; 0 means dimensionless results",

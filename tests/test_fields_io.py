@@ -27,8 +27,9 @@ def fe_run(tmp_path_factory):
 @pytest.fixture(scope="module")
 def cone_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("cone")
-    scene = {"hopper": {"shape": "cone"}, "output": {"fields": True, "wall": True, "grid": [9, 64]},
-             "units": UNITS}
+    scene = {"hopper": {"shape": "cone"}, "units": UNITS,
+             "output": {"fields": True, "wall": True, "grid": [9, 64],
+                        "volume": {"z_outlet": 0.5, "z_rim": 3.0, "layers": 5}}}
     solutions, files = fem_hopper.run_scene(scene, out)
     return out, solutions["mn"], files
 
@@ -175,3 +176,36 @@ def test_drawing_frame_needs_a_drawing():
     with pytest.raises(fem_hopper.InputError, match="output.frame"):
         fem_hopper.run_scene({"hopper": {"shape": "cone"},
                               "output": {"wall": True, "frame": "drawing"}}, "/nonexistent/never")
+
+
+def test_volume_mesh_of_the_cone_follows_the_similarity_scaling(cone_run):
+    pyvista = pytest.importorskip("pyvista")
+    out, sol, files = cone_run
+    grid = pyvista.read(out / "volume_mn.vtu")
+    assert set(grid.celltypes) == {13}  # wedges
+    x, y, z = grid.points.T
+    assert np.allclose(sorted(set(np.round(z, 12))), np.linspace(0.5, 3.0, 6))
+    # the outer nodes lie on the cone's wall r = z tan(theta_w)
+    r = np.hypot(x, y)
+    wall = r > 0.99 * z * np.tan(np.radians(30.0))
+    assert wall.sum() == 6 * 64 and np.allclose(r[wall], z[wall] * np.tan(np.radians(30.0)))
+    # stress ~ r, velocity ~ r^-2 along each ray; kPa and m/s from rho_b g z and c / z^2
+    f = sol.evaluate(x / z, y / z)
+    P_bar = np.trace(f["T"], axis1=1, axis2=2) / 3
+    assert np.allclose(grid.point_data["P"], z * P_bar, rtol=1e-12)
+    assert np.allclose(grid.point_data["v"], f["v"] / z[:, None] ** 2, rtol=1e-12, atol=1e-15)
+    assert np.allclose(grid.point_data["P_kPa"], UNITS["bulk_density"] * 9.81 * z * P_bar / 1e3)
+    q = json.loads((out / "summary.json").read_text())["flow_rate"]
+    c = UNITS["discharge"] / (UNITS["bulk_density"] * q)  # m^3/s
+    assert np.allclose(grid.point_data["v_m_s"], c * f["v"] / z[:, None] ** 2)
+    cells = grid.compute_cell_sizes(length=False, area=False, volume=True)
+    assert cells.cell_data["Volume"].min() > 0  # no inverted wedge
+    # the mass discharge through the outlet and through the rim is the scene's
+    n, base = len(x) // 6, grid.cells.reshape(-1, 7)[:, 1:4]
+    base = base[: len(base) // 5]
+    for layer in (0, 5):
+        t = base + layer * n
+        p = grid.points
+        area = 0.5 * np.abs(np.cross(p[t[:, 1]] - p[t[:, 0]], p[t[:, 2]] - p[t[:, 0]])[:, 2])
+        flux = -np.sum(area * grid.point_data["v_m_s"][t, 2].mean(axis=1))
+        assert UNITS["bulk_density"] * flux == pytest.approx(UNITS["discharge"], rel=2e-2)

@@ -222,20 +222,39 @@ def write_results(scene, solutions, out_dir, seconds=None):
                          "max": float(w["normal_stress"].max())}
             if units is not None:
                 s["wall"]["max_kpa"] = float(units.stress_kpa(w["normal_stress"].max()))
-        if out["fields"] or out["figures"]:
+        volume = out["volume"] is not None
+        if out["fields"] or out["figures"] or volume:
             progress.report(f"{model}: sampling fields")
             polar = post.sample_polar(sol, shape, *out["grid"]) if star else None
-            mesh = _mesh_samples(sol, polar) if (out["fields"] or polar is None) else None
+            mesh = _mesh_samples(sol, polar) if (out["fields"] or volume or polar is None) else None
             if polar is None and mesh is None:
                 raise InputError("output: fields of a non-star-shaped outline need the fe method")
             samples[model] = polar if polar is not None else mesh
-            if out["fields"]:
+            if out["fields"] or volume:
                 meshes[model] = mesh if mesh is not None else polar
         summaries[model] = s
     lagrange = _lagrange_files(scene, solutions, summaries, out_dir) if out["fields"] else None
     if not _is_root():
         return []
     return _write(out_dir, scene, summaries, samples, walls, meshes, units, lagrange)
+
+
+def _write_volume(stage, scene, model, f, keep, tri, arrays, units, summary):
+    """``volume_<model>.vtu``: the hopper between two heights (hopper frame)."""
+    from .volume import volume_grid, write_volume
+
+    v = scene["output"]["volume"]
+    q = summary.get("flow_rate")
+    per_unit = units.velocity_scale(q, height=1.0) if (units is not None and q) else None
+    points, cells, data = volume_grid(np.ravel(f["X"])[keep], np.ravel(f["Y"])[keep], tri, arrays,
+                                      v["z_outlet"], v["z_rim"], v.get("layers", 24), units,
+                                      per_unit)
+    name = f"volume_{model}.vtu"
+    meta = _metadata(summary, model)
+    meta["coordinates"] = ("hopper frame: apex at the origin, e3 up the axis, heights "
+                           + ("in metres" if units is not None else "in units of the section's height"))
+    write_volume(os.path.join(stage, name), points, cells, data, meta)
+    return name
 
 
 def _frame(scene):
@@ -307,6 +326,11 @@ def _write(out_dir, scene, summaries, samples, walls, meshes, units, lagrange=No
         for model, f in meshes.items():
             keep, tri, kept = clean_triangulation(f["X"], f["Y"], f["triangles"])
             arrays = {k: v[keep] for k, v in field_arrays(f).items()}
+            if scene["output"]["volume"] is not None:
+                written.append(_write_volume(stage, scene, model, f, keep, tri, arrays, units,
+                                             summaries[model]))
+            if not scene["output"]["fields"]:
+                continue
             cells = {k: np.asarray(v)[kept] for k, v in f.get("cell_fields", {}).items()}
             if units is not None:
                 arrays.update(unit_arrays(arrays, units, _velocity_scale(summaries[model])))
