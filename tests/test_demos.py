@@ -37,7 +37,8 @@ def test_radial_profiles(tmp_path):
     ("flow_figure.py", "flow.png", ["--hopper", "nozzle"]),
     ("wall_stress.py", "fig4_wall_stress.png", []),
     ("tilted_cone.py", "fig6_tilted_cone.png", []),
-    ("python_api.py", "api_profile.png", [])])
+    ("python_api.py", "api_profile.png", []),
+    ("hopper_volume.py", "hopper_volume.png", [])])
 def test_flow_demos(tmp_path, script, figure, extra):
     run_demo(script, tmp_path, "--small", *extra)
     assert_figure(tmp_path / figure)
