@@ -86,3 +86,23 @@ def test_quiet_is_honoured_from_python(capfd):
         silent = capfd.readouterr()
     assert "[fem-hopper]" in loud.err and loud.out == ""
     assert silent.err == "" and silent.out == ""
+
+
+def test_missing_dependency_is_one_line(monkeypatch):
+    from fem_hopper import _dependencies
+
+    assert _dependencies.missing(["numpy", "no_such_module_xyz"]) == ["no_such_module_xyz"]
+    monkeypatch.setitem(_dependencies.REQUIRED, "no_such_module_xyz", "python3-xyz")
+    with pytest.raises(ImportError) as info:
+        _dependencies.check_dependencies()
+    assert "\n" not in str(info.value) and "python3-xyz" in str(info.value)
+
+
+def test_wall_extremes_in_kpa(tmp_path):
+    sol = fem_hopper.solve(CONE, overrides=["output.wall=true", "units.bulk_density=1600",
+                                            "units.height=2"])
+    sol.write(tmp_path)
+    wall = json.loads((tmp_path / "summary.json").read_text())["wall"]
+    kpa = 1600 * 9.81 * 2 / 1e3
+    for key in ("min", "max", "shear_max"):
+        assert wall[f"{key}_kpa"] == pytest.approx(wall[key] * kpa, rel=1e-12)

@@ -99,7 +99,10 @@ def _summary_text(summaries, units):
         if "wall" in s:
             w = s["wall"]
             lines.append(f"  wall normal stress: min {w['min']:.6g}, max {w['max']:.6g}"
-                         + (f" (max {w['max_kpa']:.4g} kPa)" if "max_kpa" in w else ""))
+                         + (f" ({w['min_kpa']:.4g} to {w['max_kpa']:.4g} kPa)"
+                            if "max_kpa" in w else ""))
+            lines.append(f"  wall shear stress: max {w['shear_max']:.6g}"
+                         + (f" ({w['shear_max_kpa']:.4g} kPa)" if "shear_max_kpa" in w else ""))
         lines.append("")
     return "\n".join(lines)
 
@@ -219,9 +222,11 @@ def write_results(scene, solutions, out_dir, seconds=None):
             w = post.sample_wall(sol, boundary, n=out["wall_points"])
             walls[model] = w
             s["wall"] = {"min": float(w["normal_stress"].min()),
-                         "max": float(w["normal_stress"].max())}
+                         "max": float(w["normal_stress"].max()),
+                         "shear_max": float(w["shear_stress"].max())}
             if units is not None:
-                s["wall"]["max_kpa"] = float(units.stress_kpa(w["normal_stress"].max()))
+                for key in ("min", "max", "shear_max"):
+                    s["wall"][f"{key}_kpa"] = float(units.stress_kpa(s["wall"][key]))
         volume = out["volume"] is not None
         if out["fields"] or out["figures"] or volume:
             progress.report(f"{model}: sampling fields")
