@@ -231,11 +231,13 @@ def write_results(scene, solutions, out_dir, seconds=None):
         if out["fields"] or out["figures"] or volume:
             progress.report(f"{model}: sampling fields")
             polar = post.sample_polar(sol, shape, *out["grid"]) if star else None
-            mesh = _mesh_samples(sol, polar) if (out["fields"] or volume or polar is None) else None
+            mesh = _mesh_samples(sol, polar) if (out["fields"] or polar is None) else None
             if polar is None and mesh is None:
                 raise InputError("output: fields of a non-star-shaped outline need the fe method")
+            # figures and the volume: the polar grid where there is one (smooth and
+            # compact), the FE sub-triangulation otherwise
             samples[model] = polar if polar is not None else mesh
-            if out["fields"] or volume:
+            if out["fields"]:
                 meshes[model] = mesh if mesh is not None else polar
         summaries[model] = s
     lagrange = _lagrange_files(scene, solutions, summaries, out_dir) if out["fields"] else None
@@ -328,14 +330,16 @@ def _write(out_dir, scene, summaries, samples, walls, meshes, units, lagrange=No
             write_wall_vtp(os.path.join(stage, name), frame.points(w["X"], w["Y"]), arrays,
                            _metadata(summaries[model], model, frame))
             written.append(name)
+        for model, f in samples.items():
+            if scene["output"]["volume"] is None:
+                break
+            keep, tri, _ = clean_triangulation(f["X"], f["Y"], f["triangles"])
+            arrays = {k: v[keep] for k, v in field_arrays(f).items()}
+            written.append(_write_volume(stage, scene, model, f, keep, tri, arrays, units,
+                                         summaries[model]))
         for model, f in meshes.items():
             keep, tri, kept = clean_triangulation(f["X"], f["Y"], f["triangles"])
             arrays = {k: v[keep] for k, v in field_arrays(f).items()}
-            if scene["output"]["volume"] is not None:
-                written.append(_write_volume(stage, scene, model, f, keep, tri, arrays, units,
-                                             summaries[model]))
-            if not scene["output"]["fields"]:
-                continue
             cells = {k: np.asarray(v)[kept] for k, v in f.get("cell_fields", {}).items()}
             if units is not None:
                 arrays.update(unit_arrays(arrays, units, _velocity_scale(summaries[model])))
