@@ -40,8 +40,24 @@ def test_parallel_run_matches_serial(tmp_path):
         assert b["v"] == pytest.approx(a["v"], abs=1e-10)
     assert p["flow_rate"] == pytest.approx(s["flow_rate"], abs=1e-10)
     assert p["wall"]["max"] == pytest.approx(s["wall"]["max"], abs=1e-10)
-    for name in ("fields_mn.xdmf", "fields_mn.h5", "flow.png", "wall.png", "wall_mn.csv"):
-        assert (tmp_path / "p" / name).exists()
+    for name in ("fields_mn.xdmf", "fields_mn.h5", "flow.png", "wall.png", "wall_mn.csv",
+                 "wall_mn.vtp", "fields_mn_P2.pvd", "fields_mn_P2_p1_000000.vtu"):
+        assert (tmp_path / "p" / name).exists(), name
+    # the checkpoint gathered from two ranks reloads into the serial run's solution
+    import numpy as np
+    from mpi4py import MPI
+
+    from fem_hopper import compat
+    from fem_hopper.fem.checkpoint import load_checkpoint
+
+    points = np.array([[0.02, 0.01, 0.0], [0.2, 0.1, 0.0], [0.35, 0.05, 0.0]])
+    values = []
+    for run in ("s", "p"):
+        u, _ = load_checkpoint(str(tmp_path / run / "solution_mn.npz"), MPI.COMM_SELF)
+        mesh = u.function_space.mesh
+        cells = compat.owned_colliding_cells(mesh, compat.bounding_box_tree(mesh), points)
+        values.append(compat.eval_function(u, points, cells))
+    assert np.max(np.abs(values[0] - values[1])) < 1e-9
 
 
 @pytest.mark.mpi
