@@ -84,6 +84,7 @@ def test_lagrange_vtk_keeps_degree_k_cells(fe_run):
     f = sol._evaluate_mesh(grid.points[:, 0], grid.points[:, 1])  # the solved sector
     assert np.allclose(grid.point_data["P"], np.trace(f["T"], axis1=1, axis2=2) / 3, atol=1e-12)
     assert np.allclose(grid.point_data["v3"], f["v"][:, 2], atol=1e-12)
+    assert json.loads(grid.field_data["fem_hopper"][0])["method"] == "fe"
 
 
 def test_checkpoint_reloads_into_an_equal_dolfinx_function(fe_run):

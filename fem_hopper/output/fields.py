@@ -106,12 +106,6 @@ def clean_triangulation(X, Y, triangles, tolerance=1e-12):
     return keep, tri, distinct
 
 
-def _points3(X, Y, Z=None):
-    X = np.asarray(X, dtype=float).ravel()
-    Z = np.ones_like(X) if Z is None else np.asarray(Z, dtype=float).ravel()
-    return np.column_stack([X, np.asarray(Y, dtype=float).ravel(), Z])
-
-
 def _kind(values):
     values = np.asarray(values)
     width = 1 if values.ndim == 1 else values.shape[1]

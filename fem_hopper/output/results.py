@@ -291,9 +291,22 @@ def _lagrange_files(scene, solutions, summaries, out_dir):
     comm.barrier()
     for model, sol in fe.items():
         degree = sol.info.get("degree")
-        write_lagrange_vtk(sol, os.path.join(folder, f"fields_{model}_P{degree}.pvd"))
-        save_checkpoint(sol, os.path.join(folder, f"solution_{model}.npz"),
-                        _metadata(summaries[model], model))
+        stem = f"fields_{model}_P{degree}"
+        meta = _metadata(summaries[model], model)
+        write_lagrange_vtk(sol, os.path.join(folder, stem + ".pvd"))
+        save_checkpoint(sol, os.path.join(folder, f"solution_{model}.npz"), meta)
+        comm.barrier()
+        if comm.rank == 0:  # dolfinx writes no field data: the metadata goes into each piece
+            import pyvista
+
+            from .fields import _set_metadata
+
+            meta["coordinates"] = "hopper frame, the solved (sector) mesh on the plane x3 = 1"
+            for name in sorted(os.listdir(folder)):
+                if name.startswith(stem + "_p") and name.endswith(".vtu"):
+                    piece = pyvista.read(os.path.join(folder, name))
+                    _set_metadata(piece, meta)
+                    piece.save(os.path.join(folder, name))
     return folder
 
 
