@@ -210,3 +210,23 @@ def test_volume_mesh_of_the_cone_follows_the_similarity_scaling(cone_run):
         area = 0.5 * np.abs(np.cross(p[t[:, 1]] - p[t[:, 0]], p[t[:, 2]] - p[t[:, 0]])[:, 2])
         flux = -np.sum(area * grid.point_data["v_m_s"][t, 2].mean(axis=1))
         assert UNITS["bulk_density"] * flux == pytest.approx(UNITS["discharge"], rel=2e-2)
+
+
+def test_drawing_frame_of_a_step_wall_lies_on_the_model(tmp_path):
+    """square_pyramid_wall.step: the pyramid's wall (400 mm side at z = 500 mm, apex at
+    the origin) is sliced and its apex recovered; in the drawing frame the wall points
+    lie on the model's wall, max(|x|, |y|) = 0.4 z, at the rim slice's elevation."""
+    import os
+
+    pyvista = pytest.importorskip("pyvista")
+    pytest.importorskip("gmsh")
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    scene = {"hopper": {"shape": "outline", "units": "mm",
+                        "file": os.path.join(root, "meshes", "square_pyramid_wall.step")},
+             "solver": {"quiet": True}, "fe": {"degree": 2, "mesh_size": 0.25, "target_error": 0},
+             "output": {"wall": True, "frame": "drawing", "wall_points": 32}}
+    fem_hopper.run_scene(scene, tmp_path)
+    wall = pyvista.read(tmp_path / "wall_mn.vtp")
+    x, y, z = wall.points.T
+    assert np.ptp(z) < 1e-9 and 100.0 < z[0] < 500.0
+    assert np.allclose(np.maximum(np.abs(x), np.abs(y)), 0.4 * z, rtol=1e-6)
