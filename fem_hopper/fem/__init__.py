@@ -3,7 +3,8 @@
 ``forms`` holds the UFL least-squares formulation, ``problem`` the bordered Newton
 system and its SNES, ``continuation`` the Newton attempts, ``solver`` the driver (mesh,
 guess, checks, the adaptive loop), ``estimate`` the P(k+1) error estimate, ``adapt`` the
-new mesh sizes, and ``solution`` the :class:`~fem_hopper.fem.solution.FESolution`.
+new mesh sizes, ``solution`` the :class:`~fem_hopper.fem.solution.FESolution`, and
+``checkpoint`` its degree-k VTK output and reloadable checkpoint.
 Importing this package is cheap; dolfinx is loaded when a solve starts.
 """
 
