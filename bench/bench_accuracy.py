@@ -84,16 +84,12 @@ def square(spectral_nm):
 
 
 def cone():
-    import sys
-
-    sys.path.insert(0, os.path.join(ROOT, "tests"))
-    from test_fe import _l2_errors
-
     mat = make_material("mn", 30.0)
     t0 = time.perf_counter()
     sol = solve_fe(Cone(30.0), mat, 0.3, degree=3, symmetry="auto", target_error=1e-6,
                    wall_target_error=1e-5)
-    eP, ev = _l2_errors(sol, solve_radial(mat, math.radians(30.0), 0.3))[:2]
+    exact = solve_radial(mat, math.radians(30.0), 0.3)
+    eP, ev = sol.errors_against(lambda X, Y: exact.evaluate(X, Y, clamp=True))
     return [_row("cone mn target 1e-6", sol, {"P_l2": float(eP), "v_l2": float(ev)},
                  time.perf_counter() - t0)]
 

@@ -21,21 +21,10 @@ import time
 
 import numpy as np
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
 from fem_hopper.geometry.mesh import build_mesh  # noqa: E402
 from fem_hopper.geometry.outline import outline_from_shape, polygon_outline  # noqa: E402
 from fem_hopper.geometry.shapes import Cone, PNorm  # noqa: E402
-
-
-def mesh_area(md):
-    import ufl
-    from dolfinx import fem
-    from mpi4py import MPI
-
-    form = fem.form(fem.Constant(md.mesh, 1.0) * ufl.dx(domain=md.mesh,
-                                                         metadata={"quadrature_degree": 8}))
-    return md.mesh.comm.allreduce(fem.assemble_scalar(form), op=MPI.SUM)
 
 
 def wall_error(md, shape):
@@ -77,7 +66,7 @@ def main():
                 md = build_mesh(outline, mesh_size=h, order=order,
                                 corner_size=None if ratio is None else ratio * h, **extra)
                 total = time.perf_counter() - t0
-                err = abs(mesh_area(md) - outline.area())
+                err = abs(md.area() - outline.area())
                 rows.append({"outline": name, "order": order, "mesh_size": h,
                              "cells": md.info["cells"], "h_min": md.info["h_min"],
                              "gmsh_seconds": md.info["mesh_seconds"], "total_seconds": total,

@@ -19,13 +19,11 @@ import math
 import os
 import platform
 import statistics
-import sys
 import time
 
 import numpy as np
 import scipy
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
 from fem_hopper.errors import HopperError  # noqa: E402
 from fem_hopper.materials import make_material  # noqa: E402

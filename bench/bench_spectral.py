@@ -31,12 +31,10 @@ import json
 import math
 import os
 import platform
-import sys
 import time
 
 import numpy as np
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
 from fem_hopper.frames import gravity_vector, plane_to_sphere, vector_to_spherical  # noqa: E402
 from fem_hopper.geometry.shapes import Cone, Nozzle, PNorm  # noqa: E402

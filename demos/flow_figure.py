@@ -21,9 +21,7 @@
 # %%
 import argparse
 import os
-import sys
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 from fem_hopper.run import run_scene  # noqa: E402
 from fem_hopper.scene import load_scene  # noqa: E402
 

@@ -20,7 +20,6 @@
 import argparse
 import math
 import os
-import sys
 
 import matplotlib
 
@@ -28,7 +27,6 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 from fem_hopper.frames import plane_to_sphere, vector_to_spherical  # noqa: E402
 from fem_hopper.scene import load_scene  # noqa: E402
 from fem_hopper.solve import solve  # noqa: E402

@@ -113,10 +113,17 @@ class Material:
         mu: coefficient of internal friction.
         delta: angle of internal friction in radians.
         lambda_power: similarity exponent of the plastic multiplier.
+        yield_degree: degree ``b`` of :meth:`yield_function`, ``f(c T) = c^b f(T)``.
+        flow_polynomial_degree: degree ``a`` of :meth:`flow_direction_polynomial`.
+
+    The two degrees let every solver make the yield and flow-rule residuals pure
+    numbers (divide by ``P^b`` and ``P^a``); ``tests/test_materials.py`` measures them.
     """
 
     name = ""
     lambda_power = 0
+    yield_degree = 0
+    flow_polynomial_degree = 0
 
     def __init__(self, delta_deg=None, mu=None):
         if (delta_deg is None) == (mu is None):
@@ -195,6 +202,8 @@ class VonMises(Material):
 
     name = "vm"
     lambda_power = -4
+    yield_degree = 2
+    flow_polynomial_degree = 1
 
     def __init__(self, delta_deg=None, mu=None):
         super().__init__(delta_deg=delta_deg, mu=mu)
@@ -225,6 +234,8 @@ class MatsuokaNakai(Material):
 
     name = "mn"
     lambda_power = -2
+    yield_degree = 3
+    flow_polynomial_degree = 2
 
     def __init__(self, delta_deg=None, mu=None, calibration="paper"):
         super().__init__(delta_deg=delta_deg, mu=mu)

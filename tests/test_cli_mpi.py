@@ -2,19 +2,12 @@
 
 import json
 import os
-import shutil
 import subprocess
 import sys
 
 import pytest
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-MPIRUN = shutil.which("mpirun.openmpi") or shutil.which("mpirun")
-def mpi_env():
-    # one BLAS thread per rank on 2 cores; Open MPI refuses root without the two flags
-    return dict(os.environ, PYTHONPATH=ROOT, OPENBLAS_NUM_THREADS="1",
-                OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
-                OMPI_MCA_rmaps_base_oversubscribe="1")
 
 
 ARGS = ["run", "demos/square_mn.toml", "--method", "fe", "--set", "fe.degree=2",
@@ -23,15 +16,11 @@ ARGS = ["run", "demos/square_mn.toml", "--method", "fe", "--set", "fe.degree=2",
 
 
 @pytest.mark.mpi
-@pytest.mark.skipif(MPIRUN is None, reason="no mpirun")
-def test_parallel_run_matches_serial(tmp_path):
-    env = mpi_env()
+def test_parallel_run_matches_serial(tmp_path, mpirun):
     serial = subprocess.run([sys.executable, "-m", "fem_hopper", *ARGS, "--out", str(tmp_path / "s")],
-                            cwd=ROOT, env=env, capture_output=True, text=True, timeout=600)
+                            cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert serial.returncode == 0, serial.stderr
-    par = subprocess.run([MPIRUN, "-n", "2", sys.executable, "-m", "fem_hopper", *ARGS, "--out",
-                          str(tmp_path / "p")], cwd=ROOT, env=env, capture_output=True, text=True,
-                         timeout=600)
+    par = mpirun(["-m", "fem_hopper", *ARGS, "--out", tmp_path / "p"])
     assert par.returncode == 0, par.stderr[-3000:]
     s = json.loads((tmp_path / "s" / "summary.json").read_text())
     p = json.loads((tmp_path / "p" / "summary.json").read_text())
@@ -45,16 +34,13 @@ def test_parallel_run_matches_serial(tmp_path):
 
 
 @pytest.mark.mpi
-@pytest.mark.skipif(MPIRUN is None, reason="no mpirun")
-def test_parallel_iterative_solver_matches_direct(tmp_path):
-    env = mpi_env()
+def test_parallel_iterative_solver_matches_direct(tmp_path, mpirun):
     base = ["run", "demos/cone_mn.toml", "--method", "fe", "--set", "fe.degree=2",
             "--set", "fe.mesh_size=0.1", "--quiet", "--set", "fe.target_error=0"]
     out = {}
     for solver in ("mumps", "iterative"):
-        proc = subprocess.run([MPIRUN, "-n", "2", sys.executable, "-m", "fem_hopper", *base,
-                               "--set", f'fe.linear_solver="{solver}"', "--out", str(tmp_path / solver)],
-                              cwd=ROOT, env=env, capture_output=True, text=True, timeout=600)
+        proc = mpirun(["-m", "fem_hopper", *base, "--set", f'fe.linear_solver="{solver}"',
+                       "--out", tmp_path / solver])
         assert proc.returncode == 0, proc.stderr[-3000:]
         out[solver] = json.loads((tmp_path / solver / "summary.json").read_text())
     for a, b in zip(out["mumps"]["probes"], out["iterative"]["probes"]):

@@ -35,37 +35,8 @@ def radial():
 
 
 def _l2_errors(sol, reference):
-    """Relative L2 errors of P and v against the radial solution (degree k+2 interpolant)."""
-    import dolfinx
-    import ufl
-    from fem_hopper import compat
-
-    mesh = sol.mesh
-    k = sol.info["degree"]
-    R = math.tan(reference.theta_w) * (1 - 1e-12)
-    S = compat.function_space(mesh, compat.lagrange_element(mesh, k + 2))
-    W = compat.function_space(mesh, compat.lagrange_element(mesh, k + 2, shape=(3,)))
-
-    def exact(x):
-        rho = np.hypot(x[0], x[1])
-        s = np.minimum(1.0, R / np.maximum(rho, 1e-300))
-        return reference.evaluate(x[0] * s, x[1] * s)
-
-    P_ex = dolfinx.fem.Function(S)
-    P_ex.interpolate(lambda x: np.trace(exact(x)["T"], axis1=-2, axis2=-1) / 3)
-    v_ex = dolfinx.fem.Function(W)
-    v_ex.interpolate(lambda x: exact(x)["v"].T)
-    u = sol.u
-    P_h = (u[0] + u[3] + u[5]) / 3
-    v_h = ufl.as_vector([u[6], u[7], u[8]])
-    dx = ufl.Measure("dx", domain=mesh, metadata={"quadrature_degree": 2 * k + 6})
-
-    def integral(e):
-        return compat.assemble_scalar(compat.form(e * dx), mesh.comm)
-
-    eP = math.sqrt(integral((P_h - P_ex) ** 2) / integral(P_ex ** 2))
-    ev = math.sqrt(integral(ufl.dot(v_h - v_ex, v_h - v_ex)) / integral(ufl.dot(v_ex, v_ex)))
-    return eP, ev
+    """Relative L2 errors of P and v against the radial solution of the cone."""
+    return sol.errors_against(lambda X, Y: reference.evaluate(X, Y, clamp=True))
 
 
 # ---------------------------------------------------------------------------------

@@ -91,18 +91,14 @@ def test_adaptive_run_meets_its_target_on_the_cone():
     """Cone, P3 from a coarse mesh (h = 0.2: errors 2e-4 to 4e-4), target 1e-4: the loop
     refines until the estimate is met, lists its cycles, and the true error against the
     radial solution is within 2x the target."""
-    import sys
-
-    sys.path.insert(0, __file__.rsplit("/", 1)[0])
-    from test_fe import _l2_errors
-
     mat = make_material("vm", DELTA)
     sol = solve_fe(Cone(THETA_W), mat, MU_W, degree=3, mesh_size=0.2, symmetry="auto",
                    target_error=1e-4, wall_target_error=1e-3)
     acc = sol.info["accuracy"]
     assert acc["resolved"] and len(sol.info["cycles"]) >= 2
     assert max(acc["P"], acc["v"]) <= 1e-4
-    eP, ev = _l2_errors(sol, solve_radial(mat, math.radians(THETA_W), MU_W))[:2]
+    exact = solve_radial(mat, math.radians(THETA_W), MU_W)
+    eP, ev = sol.errors_against(lambda X, Y: exact.evaluate(X, Y, clamp=True))
     assert max(eP, ev) <= 2e-4
     dofs = [c["dofs"] for c in sol.info["cycles"]]
     assert dofs == sorted(dofs)

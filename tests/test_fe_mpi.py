@@ -11,9 +11,6 @@ serial solve in this process must agree.
 import json
 import math
 import os
-import shutil
-import subprocess
-import sys
 import textwrap
 
 import numpy as np
@@ -32,28 +29,13 @@ PROBES = [[0.0, 0.0], [0.2, 0.1], [-0.3, 0.2], [0.1, -0.4], [0.5, 0.0],
 CASE = dict(degree=2, mesh_size=0.1)
 
 
-def _mpi_launcher():
-    from mpi4py import MPI
-
-    if "Open MPI" in MPI.Get_library_version():
-        exe = shutil.which("mpirun.openmpi") or shutil.which("mpirun")
-        return [exe, "-n", "2"], {"OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1",
-                                  "OMPI_MCA_rmaps_base_oversubscribe": "1"}
-    exe = shutil.which("mpiexec.mpich") or shutil.which("mpiexec") or shutil.which("mpirun")
-    return [exe, "-n", "2"], {}
-
-
 @pytest.mark.mpi
 @pytest.mark.parametrize("linear_solver", ["mumps"])
-def test_two_ranks_match_serial(tmp_path, linear_solver):
-    launcher, env_add = _mpi_launcher()
-    if launcher[0] is None:
-        pytest.skip("no mpirun")
+def test_two_ranks_match_serial(tmp_path, linear_solver, mpirun):
     script = tmp_path / "fe_par.py"
     script.write_text(textwrap.dedent(f"""
-        import json, logging, sys
+        import json, logging
         logging.disable(logging.INFO)
-        sys.path.insert(0, {ROOT!r})
         import numpy as np
         from fem_hopper.fem import solve_fe
         from fem_hopper.geometry.shapes import Cone
@@ -70,9 +52,7 @@ def test_two_ranks_match_serial(tmp_path, linear_solver):
                                             X=X.tolist(), Y=Y.tolist(), tri=tri.tolist(),
                                             P=P.tolist())))
     """))
-    env = dict(os.environ, OPENBLAS_NUM_THREADS="1", **env_add)
-    proc = subprocess.run(launcher + [sys.executable, str(script)], capture_output=True, text=True,
-                          timeout=300, env=env)
+    proc = mpirun([script], timeout=300)
     assert proc.returncode == 0, proc.stderr[-3000:]
     lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("RESULT")]
     assert len(lines) == 1, proc.stdout[-2000:]

@@ -15,7 +15,6 @@ pytest.importorskip("dolfinx")
 
 from fem_hopper.errors import ConvergenceError, NotPhysicalError  # noqa: E402
 from fem_hopper.fem import solve_fe, solve_scene  # noqa: E402
-from fem_hopper.geometry.cad import read_outline  # noqa: E402
 from fem_hopper.geometry.shapes import Cone  # noqa: E402
 from fem_hopper.materials import make_material  # noqa: E402
 from fem_hopper.radial import solve_radial  # noqa: E402

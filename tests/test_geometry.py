@@ -2,10 +2,6 @@
 
 import json
 import math
-import os
-import shutil
-import subprocess
-import sys
 import textwrap
 
 import numpy as np
@@ -28,17 +24,6 @@ pytest.importorskip("gmsh")
 
 SQUARE = [(-0.5, -0.5), (0.5, -0.5), (0.5, 0.5), (-0.5, 0.5)]
 L_SHAPE = [(-0.3, -0.3), (0.5, -0.3), (0.5, 0.1), (0.1, 0.1), (0.1, 0.5), (-0.3, 0.5)]
-
-
-def mesh_area(md):
-    """Area of the mesh: integral of 1 with the (curved) geometry map."""
-    import ufl
-    from dolfinx import fem
-    from mpi4py import MPI
-
-    form = fem.form(fem.Constant(md.mesh, 1.0) * ufl.dx(domain=md.mesh,
-                                                         metadata={"quadrature_degree": 8}))
-    return md.mesh.comm.allreduce(fem.assemble_scalar(form), op=MPI.SUM)
 
 
 def n_tagged(md, tag):
@@ -235,7 +220,7 @@ class AreaConvergence:
         for size in self.sizes:
             md = mesh_mod.build_mesh(o, mesh_size=size, order=self.order)
             h.append(o.perimeter() / n_tagged(md, md.wall_tag))
-            err.append(abs(mesh_area(md) - o.area()))
+            err.append(abs(md.area() - o.area()))
         fitted = np.polyfit(np.log(h), np.log(err), 1)[0]
         assert abs(fitted - self.rate) < 0.1, (h, err, fitted)
         assert err[-1] < self.finest_error
@@ -273,7 +258,7 @@ class TestNozzleP2(AreaConvergence):
 def test_square_mesh_is_exact(order):
     """Straight walls: every order meshes the square exactly, corners refined."""
     md = mesh_mod.build_mesh(polygon_outline(SQUARE), mesh_size=0.2, order=order, corner_size=0.02)
-    assert mesh_area(md) == pytest.approx(1.0, abs=1e-13)
+    assert md.area() == pytest.approx(1.0, abs=1e-13)
     assert md.info["corners"] == 4
     assert md.info["h_min"] < 0.04 and md.info["h_max"] < 0.25
 
@@ -304,7 +289,7 @@ def test_corner_and_wall_refinement():
     assert fine.info["h_min"] < 0.01 < coarse.info["h_min"]
     assert fine.info["cells"] > coarse.info["cells"]
     assert n_tagged(walls, 1) > 3 * n_tagged(coarse, 1)
-    assert mesh_area(fine) == pytest.approx(0.48, abs=1e-13)
+    assert fine.area() == pytest.approx(0.48, abs=1e-13)
 
 
 def test_sector_tags():
@@ -313,7 +298,7 @@ def test_sector_tags():
     md = mesh_mod.build_mesh(o, mesh_size=0.025, order=2, sector=(0.0, math.pi / 4))
     assert md.info["symmetry_tags"] == list(mesh_mod.SYMMETRY_TAGS)
     assert sorted(set(md.facet_tags.values)) == [1, 2, 3]
-    assert mesh_area(md) == pytest.approx(o.area() / 8, abs=1e-6)
+    assert md.area() == pytest.approx(o.area() / 8, abs=1e-6)
     from dolfinx.mesh import compute_midpoints
 
     for tag, phi in zip(mesh_mod.SYMMETRY_TAGS, (0.0, math.pi / 4)):
@@ -336,46 +321,29 @@ def test_bad_mesh_arguments():
 def test_repeated_sessions():
     """gmsh is initialised and finalised per call; many calls in one process are fine."""
     o = outline_from_shape(Cone(20.0))
-    areas = [mesh_area(mesh_mod.build_mesh(o, mesh_size=0.1, order=1)) for _ in range(3)]
+    areas = [mesh_mod.build_mesh(o, mesh_size=0.1, order=1).area() for _ in range(3)]
     assert areas[0] == areas[1] == areas[2]
 
 
-def _mpi_launcher():
-    from mpi4py import MPI
-
-    lib = MPI.Get_library_version()
-    if "Open MPI" in lib:
-        exe = shutil.which("mpirun.openmpi") or shutil.which("mpirun")
-        return [exe, "-n", "2"], {"OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1"}
-    exe = shutil.which("mpiexec.mpich") or shutil.which("mpiexec") or shutil.which("mpirun")
-    return [exe, "-n", "2"], {}
-
-
 @pytest.mark.mpi
-def test_mesh_in_parallel(tmp_path):
+def test_mesh_in_parallel(tmp_path, mpirun):
     """Two ranks: the disk is split, the area and global counts match serial."""
-    launcher, env_add = _mpi_launcher()
-    if launcher[0] is None:
-        pytest.skip("no mpirun")
     script = tmp_path / "par.py"
-    script.write_text(textwrap.dedent(f"""
-        import json, sys
-        sys.path.insert(0, {os.path.dirname(os.path.dirname(os.path.abspath(__file__)))!r})
-        sys.path.insert(0, {os.path.dirname(__file__)!r})
+    script.write_text(textwrap.dedent("""
+        import json
         from fem_hopper.geometry.shapes import Cone
         from fem_hopper.geometry.outline import outline_from_shape
         from fem_hopper.geometry.mesh import build_mesh
-        from test_geometry import mesh_area, n_tagged
         md = build_mesh(outline_from_shape(Cone(30.0)), mesh_size=0.1, order=2)
         local = md.mesh.topology.index_map(2).size_local
-        out = dict(area=mesh_area(md), walls=n_tagged(md, 1), ranks=md.info["ranks"],
+        walls = md.mesh.comm.allreduce(int(sum(
+            (md.facet_tags.values == 1) & (md.facet_tags.indices < md.mesh.topology.index_map(1).size_local))))
+        out = dict(area=md.area(), walls=walls, ranks=md.info["ranks"],
                    cells=md.info["cells"], local=md.mesh.comm.gather(local, root=0))
         if md.mesh.comm.rank == 0:
             print("RESULT", json.dumps(out))
     """))
-    env = dict(os.environ, **env_add)
-    proc = subprocess.run(launcher + [sys.executable, str(script)], capture_output=True, text=True,
-                          timeout=120, env=env)
+    proc = mpirun([script], timeout=120)
     assert proc.returncode == 0, proc.stderr[-2000:]
     lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("RESULT")]
     assert len(lines) == 1, proc.stdout[-2000:]
@@ -384,7 +352,7 @@ def test_mesh_in_parallel(tmp_path):
     assert par["ranks"] == 2 and len(par["local"]) == 2 and min(par["local"]) > 0
     assert sum(par["local"]) == par["cells"] == serial.info["cells"]
     assert par["walls"] == n_tagged(serial, 1)
-    assert par["area"] == pytest.approx(mesh_area(serial), rel=1e-12)
+    assert par["area"] == pytest.approx(serial.area(), rel=1e-12)
 
 
 def test_polar_shape_spline():
@@ -428,5 +396,5 @@ def test_sector_from_symmetry_meshes_one_eighth():
     o = polygon_outline(SQUARE)
     sym = detect_symmetry(o)
     md = mesh_mod.build_mesh(o, mesh_size=0.1, order=1, sector=sym.sector)
-    assert mesh_area(md) == pytest.approx(1.0 / 8, abs=1e-14)
+    assert md.area() == pytest.approx(1.0 / 8, abs=1e-14)
     assert sorted(set(md.facet_tags.values)) == [1, 2, 3]

@@ -195,3 +195,22 @@ def test_numpy_arrays_act_pointwise():
     assert f.shape == (7,)
     for k in range(7):
         assert math.isclose(f[k], m.yield_function(T[:, :, k]), rel_tol=1e-13)
+
+
+@pytest.mark.parametrize("material", [VonMises(delta_deg=40.0), MatsuokaNakai(delta_deg=40.0),
+                                      MatsuokaNakai(delta_deg=40.0, calibration="triaxial")],
+                         ids=["vm", "mn", "mn-triaxial"])
+def test_declared_degrees_are_the_laws_homogeneity(material):
+    """The solvers divide by P^yield_degree and P^flow_polynomial_degree: the declared
+    degrees must be the ones the arithmetic has, f(cT) = c^d f(T) for every c > 0."""
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        T = random_spd().tolist()
+        c = float(rng.uniform(0.2, 5.0))
+        cT = [[c * x for x in row] for row in T]
+        f, fc = material.yield_function(T), material.yield_function(cT)
+        assert fc == pytest.approx(c ** material.yield_degree * f, rel=1e-11)
+        A = np.array(material.flow_direction_polynomial(T), dtype=float)
+        Ac = np.array(material.flow_direction_polynomial(cT), dtype=float)
+        np.testing.assert_allclose(Ac, c ** material.flow_polynomial_degree * A, rtol=1e-11,
+                                   atol=1e-14 * np.abs(Ac).max())

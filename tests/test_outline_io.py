@@ -65,7 +65,7 @@ def test_square_every_format_same_outline_and_mesh():
 
 def test_square_dxf_csv_step_same_dolfinx_mesh():
     pytest.importorskip("dolfinx")
-    from test_geometry import mesh_area, n_tagged
+    from test_geometry import n_tagged
 
     from fem_hopper.geometry.mesh import build_mesh
 
@@ -73,7 +73,7 @@ def test_square_dxf_csv_step_same_dolfinx_mesh():
     for f, kw in (SQUARE_FILES[0], SQUARE_FILES[1], SQUARE_FILES[4]):
         md = build_mesh(read_outline(example(f), "mm", **kw), mesh_size=0.1, order=2,
                         corner_size=0.02)
-        got.append((md.info["cells"], n_tagged(md, md.wall_tag), mesh_area(md), md.info["corners"]))
+        got.append((md.info["cells"], n_tagged(md, md.wall_tag), md.area(), md.info["corners"]))
     assert got[0][:2] == got[1][:2] == got[2][:2]
     assert all(g[3] == 4 for g in got)
     assert all(g[2] == pytest.approx(0.64, abs=1e-12) for g in got)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from fem_hopper import frames
-from fem_hopper.errors import ConvergenceError, InputError, NoSolutionError
+from fem_hopper.errors import InputError, NoSolutionError
 from fem_hopper.materials import make_material
 from fem_hopper.radial import (
     mass_flow_limit,

@@ -82,13 +82,11 @@ degree ``2k + 2`` (option ``quadrature_degree``) costs 8x less with no loss of
 accuracy (feasibility trial).
 """
 
-import numpy as np
 import ufl
 
 __all__ = [
     "FIELDS",
     "N_FIELDS",
-    "homogeneity_degree",
     "split",
     "stress_tensor",
     "velocity_gradient",
@@ -117,26 +115,6 @@ SLIP_REGULARISATION = 1e-4
 FIELDS = ("T11", "T12", "T13", "T22", "T23", "T33", "v1", "v2", "v3", "Lhat")
 N_FIELDS = len(FIELDS)
 _T_INDEX = ((0, 1, 2), (1, 3, 4), (2, 4, 5))
-
-
-def homogeneity_degree(fun):
-    """Degree ``d`` with ``fun(c T) = c^d fun(T)``, measured on a generic stress.
-
-    Used so that the residual scalings follow whatever law :mod:`materials` defines
-    instead of restating its degrees here.
-    """
-    T0 = np.array([[1.3, 0.2, -0.1], [0.2, 0.9, 0.15], [-0.1, 0.15, 1.1]])
-
-    def norm(T):
-        out = fun(T.tolist())
-        if isinstance(out, (list, tuple)):
-            return float(np.sqrt(sum(float(out[i][j]) ** 2 for i in range(3) for j in range(3))))
-        return abs(float(out))
-
-    d = np.log(norm(2.0 * T0) / norm(T0)) / np.log(2.0)
-    if abs(d - round(d)) > 1e-8:
-        raise ValueError(f"{fun} is not homogeneous in T (measured degree {d})")
-    return int(round(d))
 
 
 def split(u):
@@ -175,14 +153,14 @@ def _mean_stress(T):
 def flow_rule_residual(T, v, Lhat, x, material):
     """``-(G + G^T)/2 - Lhat A_poly(T) / P^a`` (see the module docstring)."""
     G = velocity_gradient(v, x)
-    a = homogeneity_degree(material.flow_direction_polynomial)
+    a = material.flow_polynomial_degree
     A = ufl.as_matrix(material.flow_direction_polynomial(_nested(T)))
     return -(G + G.T) / 2 - Lhat * A / _mean_stress(T) ** a
 
 
 def yield_residual(T, material):
     """``f(T) / P^b``: the yield function made a pure number."""
-    b = homogeneity_degree(material.yield_function)
+    b = material.yield_degree
     return material.yield_function(_nested(T)) / _mean_stress(T) ** b
 
 
@@ -191,7 +169,7 @@ def multiplier_factor(material):
 
     ``Lhat A_poly / P^a = L A`` with ``A_poly = c(T) A`` (``c = polynomial_factor``).
     """
-    return material.polynomial_factor, homogeneity_degree(material.flow_direction_polynomial)
+    return material.polynomial_factor, material.flow_polynomial_degree
 
 
 def wall_frame(x, n):

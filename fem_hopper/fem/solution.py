@@ -119,6 +119,42 @@ class FESolution(Solution):
             "L": multiplier(self.material, T, values[:, 9]).reshape(shape),
         }
 
+    def errors_against(self, exact):
+        """Relative L2 errors of ``P`` and ``v`` over the meshed domain against a reference.
+
+        Args:
+            exact: ``exact(X, Y) -> {"T": (..., 3, 3), "v": (..., 3)}`` on the plane, e.g.
+                a radial or spectral solution's ``evaluate`` (wrapped to clamp points of
+                a curved cell that fall a rounding error outside the reference's domain).
+
+        Returns:
+            ``(e_P, e_v)``.  The reference is interpolated at degree ``k + 2`` and the
+            integrals use quadrature of degree ``2k + 6``, so the interpolation and
+            quadrature errors are of higher order than the error of a P_k solution.
+        """
+        import dolfinx
+        import ufl
+
+        mesh, k = self.mesh, int(self.info["degree"])
+        scalars = compat.function_space(mesh, compat.lagrange_element(mesh, k + 2))
+        vectors = compat.function_space(mesh, compat.lagrange_element(mesh, k + 2, shape=(3,)))
+        P_exact = dolfinx.fem.Function(scalars)
+        P_exact.interpolate(lambda x: np.trace(exact(x[0], x[1])["T"], axis1=-2, axis2=-1) / 3)
+        v_exact = dolfinx.fem.Function(vectors)
+        v_exact.interpolate(lambda x: exact(x[0], x[1])["v"].T)
+        u = self.u
+        P_h = (u[0] + u[3] + u[5]) / 3
+        v_h = ufl.as_vector([u[6], u[7], u[8]])
+        dx = ufl.Measure("dx", domain=mesh, metadata={"quadrature_degree": 2 * k + 6})
+
+        def integral(e):
+            return compat.assemble_scalar(compat.form(e * dx), mesh.comm)
+
+        e_P = np.sqrt(integral((P_h - P_exact) ** 2) / integral(P_exact ** 2))
+        dv = v_h - v_exact
+        e_v = np.sqrt(integral(ufl.dot(dv, dv)) / integral(ufl.dot(v_exact, v_exact)))
+        return float(e_P), float(e_v)
+
     def nodal_columns(self, points, tolerance=None):
         """The ten unknowns ``(T11 .. T33, v1, v2, v3, Lhat)`` at points ``(n, 2)`` of the
         meshed domain; collective (every rank passes the same points, gets all values).

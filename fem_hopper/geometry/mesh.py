@@ -52,6 +52,20 @@ class MeshData:
     seconds: float = 0.0
     info: dict = field(default_factory=dict)
 
+    def area(self, quadrature_degree=8):
+        """Area of the meshed domain through its (curved) geometry map, summed over ranks.
+
+        A sector mesh gives the sector's area.  Degree 8 integrates the Jacobian of a
+        cubic geometry exactly.
+        """
+        import ufl
+        from dolfinx import fem
+        from mpi4py import MPI
+
+        dx = ufl.dx(domain=self.mesh, metadata={"quadrature_degree": int(quadrature_degree)})
+        form = fem.form(fem.Constant(self.mesh, 1.0) * dx)
+        return self.mesh.comm.allreduce(fem.assemble_scalar(form), op=MPI.SUM)
+
 
 @contextlib.contextmanager
 def gmsh_session(verbose=False):

@@ -96,8 +96,8 @@ class RadialSolution(Solution):
         """Residuals of eqs. (12)-(16) of the interpolated solution at ``0 < theta <= theta_w``.
 
         Returns:
-            dict of arrays: ``flow``, ``yield`` (divided by ``P**2`` resp. ``P**3`` so that
-            they are relative), ``momentum_r`` (14), ``momentum_theta`` (15) and
+            dict of arrays: ``flow``, ``yield`` (divided by ``P`` to the law's
+            ``flow_polynomial_degree`` resp. ``yield_degree`` so that they are relative), ``momentum_r`` (14), ``momentum_theta`` (15) and
             ``velocity`` (16, divided by ``|V_r|``).
         """
         theta = self._check_theta(theta)
@@ -107,11 +107,10 @@ class RadialSolution(Solution):
         Trr, Trt, Ttt, Tpp, P = (f[k] for k in ("T_rr", "T_rt", "T_tt", "T_pp", "P"))
         cot = 1.0 / np.tan(theta)
         flow, yld = reduced_relations(self.material, Trr, Trt, Ttt, Tpp)
-        deg = 2 if self.material.name == "mn" else 1
         dlog = self.series("log_speed", theta, 1)
         return {
-            "flow": flow / P**deg,
-            "yield": yld / P ** (deg + 1),
+            "flow": flow / P ** self.material.flow_polynomial_degree,
+            "yield": yld / P ** self.material.yield_degree,
             "momentum_r": self.series("T_rt", theta, 1) + 3 * Trr + cot * Trt - Ttt - Tpp + np.cos(theta),
             "momentum_theta": self.series("T_tt", theta, 1) + 4 * Trt + cot * (Ttt - Tpp) - np.sin(theta),
             "velocity": dlog + 6 * Trt / (Trr - Ttt),
@@ -150,13 +149,23 @@ class RadialSolution(Solution):
         return e_P, e_v, abs(wa - wb) / abs(wb)
 
     # -- the Solution interface on the plane x3 = 1 -----------------------------------
-    def evaluate(self, X, Y):
-        """Cartesian ``T_bar = r R T~ R^T``, ``v_bar = r^-2 V_r e_r`` and ``L`` on x3 = 1."""
+    def evaluate(self, X, Y, clamp=False):
+        """Cartesian ``T_bar = r R T~ R^T``, ``v_bar = r^-2 V_r e_r`` and ``L`` on x3 = 1.
+
+        Args:
+            X, Y: points of the plane inside the cone.
+            clamp: evaluate a point outside the cone at the wall point of its ray
+                instead of refusing it (the interior of a curved finite element reaches
+                its geometric approximation error outside the exact circle).
+        """
         from ..frames import plane_to_sphere, tensor_to_cartesian, vector_to_cartesian
 
         X = np.asarray(X, dtype=float)
         Y = np.asarray(Y, dtype=float)
         X, Y = np.broadcast_arrays(X, Y)
+        if clamp:
+            s = np.minimum(1.0, math.tan(self.theta_w) / np.maximum(np.hypot(X, Y), 1e-300))
+            X, Y = X * s, Y * s
         r, theta, phi = plane_to_sphere(X, Y)
         if np.any(theta > self.theta_w * (1 + 1e-12)):
             bad = np.argmax(theta)

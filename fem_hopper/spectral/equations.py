@@ -56,8 +56,7 @@ reported: it vanishes with the discretisation error.
 import numpy as np
 
 __all__ = ["FIELDS", "EQUATIONS", "PARITY", "EQUATION_PARITY", "WALL_REPLACES",
-           "PointData", "pointwise_residual", "spherical_tensor", "wall_normal", "wall_traction",
-           "homogeneity_degree"]
+           "PointData", "pointwise_residual", "spherical_tensor", "wall_normal", "wall_traction"]
 
 FIELDS = ("Trr", "Trt", "Ttt", "Trp", "Ttp", "Tpp", "Vr", "Vt", "Vp", "L")
 EQUATIONS = ("mom_r", "mom_t", "mom_p", "flow_rr", "flow_rt", "flow_tt", "flow_rp",
@@ -136,14 +135,6 @@ def spherical_tensor(u):
     return [[Trr, Trt, Trp], [Trt, Ttt, Ttp], [Trp, Ttp, Tpp]]
 
 
-def homogeneity_degree(f):
-    """Degree ``d`` of ``f(a T) = a^d f(T)`` for a tensor function (checked numerically)."""
-    T = [[1.3, 0.1, 0.05], [0.1, 1.1, -0.02], [0.05, -0.02, 0.9]]
-    f1 = f(T)
-    f2 = f([[2.0 * x for x in row] for row in T])
-    return int(round(np.log2(f2 / f1)))
-
-
 def pointwise_residual(material, mu_w, pts, u, uT, uP, stress_scale, alpha=0.0):
     """Residuals of :data:`EQUATIONS` at every node.
 
@@ -184,7 +175,7 @@ def pointwise_residual(material, mu_w, pts, u, uT, uP, stress_scale, alpha=0.0):
     flow_rp = -(d_phi(6) - 3 * s * Vp) / 2 - s * L * A[0][2]
     flow_tp = -(s * d_theta(8) + d_phi(7) - cos * Vp) / 2 - s * L * A[1][2]
     flow_pp = -(d_phi(8) + s * Vr + cos * Vt) - s * L * A[2][2]
-    yld = material.yield_function(T) / P ** _yield_degree(material)
+    yld = material.yield_function(T) / P ** material.yield_degree
 
     # Wall conditions at Theta = theta_w.
     Nt, Np = pts.normal
@@ -200,13 +191,3 @@ def pointwise_residual(material, mu_w, pts, u, uT, uP, stress_scale, alpha=0.0):
     flow_tt = np.where(w, impenetrability, flow_tt)
     flow_rt = flow_rt + alpha * pts.pole_ring
     return [mom_r, mom_t, mom_p, flow_rr, flow_rt, flow_tt, flow_rp, flow_tp, flow_pp, yld]
-
-
-_DEGREES = {}
-
-
-def _yield_degree(material):
-    key = (type(material), getattr(material, "k", None))
-    if key not in _DEGREES:
-        _DEGREES[key] = homogeneity_degree(material.yield_function)
-    return _DEGREES[key]
