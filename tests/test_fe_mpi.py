@@ -10,7 +10,6 @@ serial solve in this process must agree.
 
 import json
 import math
-import os
 import textwrap
 
 import numpy as np
@@ -22,7 +21,6 @@ from fem_hopper.fem import solve_fe  # noqa: E402
 from fem_hopper.geometry.shapes import Cone  # noqa: E402
 from fem_hopper.materials import make_material  # noqa: E402
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 _R_OUT = math.tan(math.radians(30.0)) + 1e-3  # just outside the curved mesh: nearest-cell evaluation
 PROBES = [[0.0, 0.0], [0.2, 0.1], [-0.3, 0.2], [0.1, -0.4], [0.5, 0.0],
           [_R_OUT * math.cos(0.3), _R_OUT * math.sin(0.3)]]
