@@ -33,7 +33,6 @@ __all__ = [
     "polar_grid",
     "sample_polar",
     "sample_wall",
-    "flow_rate",
     "Units",
 ]
 
@@ -170,22 +169,6 @@ def sample_wall(solution, boundary, n=256, inset=1e-9):
         "N": N, "normal_stress": sN, "normal_stress_unit_r": sN / np.sqrt(1 + X**2 + Y**2),
         "shear_stress": np.linalg.norm(sT, axis=-1), "v": f["v"],
     }
-
-
-def flow_rate(solution, shape, n_rho=48, n_phi=256):
-    """Dimensionless discharge ``Q = -integral_Omega v3 dX dY`` (same at every height).
-
-    Gauss-Legendre in the radial fraction, trapezoid (spectral for periodic) in phi.
-    """
-    xg, wg = np.polynomial.legendre.leggauss(n_rho)
-    s = 0.5 * (xg + 1.0)
-    ws = 0.5 * wg
-    phi = np.linspace(-np.pi, np.pi, n_phi, endpoint=False)
-    rho_wall = shape.rho(phi)
-    R = np.outer(s, rho_wall)
-    v = solution.evaluate(R * np.cos(phi), R * np.sin(phi))["v"]
-    integrand = -v[..., 2] * np.outer(s, rho_wall**2)  # rho drho = s rho_w^2 ds
-    return float(np.sum(ws[:, None] * integrand) * (2 * np.pi / n_phi))
 
 
 @dataclass

@@ -29,9 +29,22 @@ def assert_clean_failure(proc, *words):
 def test_help():
     proc = run_cli("--help")
     assert proc.returncode == 0 and "radial" in proc.stdout and "run" in proc.stdout
-    for cmd in ("radial", "run", "compare"):
+    for cmd, options in (("radial", ("--model", "--delta", "--theta-w", "--mu-w", "--json")),
+                         ("compare", ("--methods", "SCENE.toml"))):
         proc = run_cli(cmd, "--help")
-        assert proc.returncode == 0 and "--" in proc.stdout
+        assert proc.returncode == 0
+        assert all(o in proc.stdout for o in options), proc.stdout
+
+
+def test_run_help_lists_every_scene_key():
+    """`run --help` is generated from the scene schema: every table.key is there."""
+    from fem_hopper.scene import schema
+
+    proc = run_cli("run", "--help")
+    assert proc.returncode == 0
+    text = " ".join(proc.stdout.split())  # argparse wraps the epilog
+    missing = [f"{t}.{k}" for t, opts in schema().items() for k in opts if f"{t}.{k} =" not in text]
+    assert not missing, missing
 
 
 def test_radial_json_shape():

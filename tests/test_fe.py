@@ -221,13 +221,14 @@ def test_points_just_outside_the_curved_mesh_are_extrapolated():
     """p = 20 square, P2, h = 0.12: Gauss points at s = 0.9994 fall outside the P2 cells
     near the rounded corners; they are evaluated in the nearest cell, consistently with
     the field just inside, and the flow rate integrates.  Far points still fail."""
-    from fem_hopper import compat, post
+    from fem_hopper import compat
     from fem_hopper.fem.solution import SNAP_FRACTION
+    from fem_hopper.solution import polar_flow_rate
     from fem_hopper.geometry.shapes import PNorm
 
     shape = PNorm(THETA_W, 20)
     sol = solve_fe(shape, make_material("mn", DELTA), MU_W, degree=2, mesh_size=0.12)
-    phi = np.linspace(-np.pi, np.pi, 256, endpoint=False)  # post.flow_rate's outer Gauss ring
+    phi = np.linspace(-np.pi, np.pi, 256, endpoint=False)  # polar_flow_rate's outer Gauss ring
     r = 0.5 * (np.polynomial.legendre.leggauss(48)[0][-1] + 1) * shape.rho(phi)
     pts = np.column_stack([r * np.cos(phi), r * np.sin(phi), np.zeros_like(phi)])
     outside = compat.owned_colliding_cells(sol.mesh, sol._tree, pts) < 0
@@ -241,9 +242,10 @@ def test_points_just_outside_the_curved_mesh_are_extrapolated():
     f_in = sol.evaluate(inner[:, 0], inner[:, 1])
     P_out, P_in = (np.trace(f["T"], axis1=-2, axis2=-1) / 3 for f in (f_out, f_in))
     assert np.all(np.isfinite(P_out)) and np.max(np.abs(P_out / P_in - 1)) < 1e-3
-    # the reported failure: flow_rate's Gauss points; Q = -int v3 against the FE flux
-    Q = post.flow_rate(sol, shape)
-    assert Q == pytest.approx(sol.info["flow_rate"], rel=2e-3)
+    # the reported failure: the polar quadrature's Gauss points; it agrees with the exact
+    # integral of the discrete field (itself the bordered system's flux constraint)
+    assert sol.flow_rate() == pytest.approx(sol.info["flow_rate"], rel=1e-10)
+    assert polar_flow_rate(sol, shape) == pytest.approx(sol.flow_rate(), rel=2e-3)
     with pytest.raises(InputError, match="output.probes"):
         sol.evaluate(np.array([0.0, 0.7]), np.array([0.0, 0.7]))
 
@@ -274,7 +276,8 @@ def test_output_mesh_subdivides_cells_and_xdmf_matches_evaluate(tmp_path):
     exact = math.pi * math.tan(math.radians(THETA_W)) ** 2
     x = sol.mesh.geometry.x
     v = compat.cell_geometry_nodes(sol.mesh)[:, :3]
-    coarse = 0.5 * np.abs(np.cross(x[v[:, 1], :2] - x[v[:, 0], :2], x[v[:, 2], :2] - x[v[:, 0], :2])).sum()
+    e1, e2 = x[v[:, 1], :2] - x[v[:, 0], :2], x[v[:, 2], :2] - x[v[:, 0], :2]
+    coarse = 0.5 * np.abs(e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]).sum()
     ratio = (exact - np.abs(area).sum()) / (exact - coarse)
     assert 0.2 < ratio < 0.3
     write_results(scene, {"mn": sol}, tmp_path / "out")

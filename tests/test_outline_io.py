@@ -445,8 +445,9 @@ def test_inputs_that_crashed(tmp_path, case):
     assert check is None or check(o)
     xy, tri, info = triangulate(o, mesh_size=o.size / 10)  # gmsh crashed on the splines
     a = xy[tri]
-    mesh_area = 0.5 * np.abs(np.cross(a[:, 1] - a[:, 0], a[:, 2] - a[:, 0])).sum()
-    assert mesh_area == pytest.approx(o.area(), rel=0.03)
+    e1, e2 = a[:, 1] - a[:, 0], a[:, 2] - a[:, 0]
+    triangulated_area = 0.5 * np.abs(e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]).sum()
+    assert triangulated_area == pytest.approx(o.area(), rel=0.03)
 
 
 # ---- outlines as common tools export them (meshes/make_examples.py) -----------------------

@@ -8,7 +8,7 @@ import pytest
 from fem_hopper import post
 from fem_hopper.geometry.shapes import Cone, PNorm
 from fem_hopper.materials import make_material
-from fem_hopper.solution import Solution
+from fem_hopper.solution import Solution, polar_flow_rate
 
 
 class Swirl(Solution):
@@ -22,6 +22,9 @@ class Swirl(Solution):
 
     def psi(self, X, Y):
         return self.c * (1 - (X**2 + Y**2) / self.R**2)
+
+    def flow_rate(self):  # v3 = -1 on the disc of radius R
+        return math.pi * self.R**2
 
     def evaluate(self, X, Y):
         X, Y = np.asarray(X, float), np.asarray(Y, float)
@@ -63,7 +66,8 @@ def test_wall_normal_stress_by_hand():
     assert np.allclose(w["normal_stress_unit_r"], expected * math.cos(tw), rtol=1e-13)
     # interior normal points inward (toward the axis) and up the wall
     assert np.all(np.sum(w["N"][:, :2] * np.column_stack([w["X"], w["Y"]]), axis=1) < 0)
-    assert math.isclose(w["perimeter"], 2 * math.pi * math.tan(tw), rel_tol=1e-2)
+    # 32 equally spaced wall points: the perimeter of the inscribed regular 32-gon
+    assert math.isclose(w["perimeter"], 64 * math.tan(tw) * math.sin(math.pi / 32), rel_tol=1e-13)
 
 
 def test_flow_rate_is_area_for_unit_downflow():
@@ -71,7 +75,7 @@ def test_flow_rate_is_area_for_unit_downflow():
     sol = Swirl(0.5)
     phi = np.linspace(-np.pi, np.pi, 4096, endpoint=False)
     area = 0.5 * np.mean(shape.rho(phi) ** 2) * 2 * np.pi
-    assert math.isclose(post.flow_rate(sol, shape), area, rel_tol=1e-10)
+    assert math.isclose(polar_flow_rate(sol, shape), area, rel_tol=1e-10)
 
 
 def test_units_by_hand():

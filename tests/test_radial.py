@@ -402,3 +402,15 @@ def test_mass_flow_limit_smooth_in_delta_and_agrees_with_shooting():
         start = float(solve_radial(m, TW30, lim - 0.01).at(0.0)["T_rr"])
         mu_shoot, _ = shooting_mass_flow_limit(m, TW30, start)
         assert abs(mu_shoot - lim) < 1e-5, (d, mu_shoot, lim)
+
+
+def test_flow_rate_one_dimensional_and_polar_quadratures_agree(fig1):
+    """Q = -2 pi int V_r sin(theta) (the radial solution's own integral) is the
+    section integral of -v3 on x3 = 1, evaluated independently on a polar grid."""
+    from fem_hopper.geometry.shapes import Cone
+    from fem_hopper.solution import polar_flow_rate
+
+    Q = fig1.flow_rate()
+    assert Q > 0
+    cone = Cone(math.degrees(fig1.theta_w))
+    assert polar_flow_rate(fig1, cone, n_rho=64) == pytest.approx(Q, rel=1e-12)

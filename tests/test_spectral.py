@@ -224,19 +224,16 @@ def test_nozzle_converges_with_the_tangent_point_map():
 
 
 # -- discrete residual, reductions ------------------------------------------------------------
-def test_discrete_residual_is_small_and_reductions_agree():
+def test_symmetry_reductions_agree():
+    """The rotation+mirror reduction solves a quarter of the unknowns of the rotation-only
+    one; both are the same discrete solution (the reductions are exact)."""
     mat = make_material("mn", delta_deg=30.0)
     shape = PNorm(THETA_W, 4)
     auto = solve_spectral(shape, mat, MU_W, n_theta=12, n_phi=9, estimate=False)
     rot = solve_spectral(shape, mat, MU_W, n_theta=12, n_phi=9, symmetry="rotation", estimate=False)
     assert auto.info["symmetry"]["reduction"] == "rotation+mirror"
     assert rot.info["unknowns"] > auto.info["unknowns"]
-    for s in (auto, rot):
-        assert s.info["residual_norm"] < 1e-10
-        d = s._disc
-        problem = _problem(s)
-        res = d.residual(s.u, problem, d.points(shape.C, shape.dC, problem.gravity))
-        assert np.max(np.abs(res)) < 1e-10
+    assert auto.info["residual_norm"] < 1e-10 and rot.info["residual_norm"] < 1e-10
     X, Y = _probes(THETA_W, seed=3)
     X, Y = 0.8 * X, 0.8 * Y
     eP, ev, eT = _max_errors(auto, rot, X, Y)

@@ -119,6 +119,18 @@ class FESolution(Solution):
             "L": multiplier(self.material, T, values[:, 9]).reshape(shape),
         }
 
+    def flow_rate(self):
+        """``-integral v3`` of the discrete field over the whole section (collective).
+
+        A symmetry sector's integral times the group order.  Equals the flux
+        constraint of the bordered system, ``-|Omega|`` times the velocity scale.
+        """
+        import ufl
+
+        dx = ufl.Measure("dx", domain=self.mesh)
+        q = -compat.assemble_scalar(compat.form(self.u[8] * dx), self.comm)
+        return float(q * (1 if self.reduction is None else self.reduction.order))
+
     def errors_against(self, exact):
         """Relative L2 errors of ``P`` and ``v`` over the meshed domain against a reference.
 

@@ -163,7 +163,7 @@ def write_results(scene, solutions, out_dir, seconds=None):
     for model, sol in solutions.items():
         s = summary_record(scene.with_material(model) if model != scene["material"]["model"]
                            else scene, sol, seconds)
-        s["flow_rate"] = post.flow_rate(sol, shape) if star else sol.info.get("flow_rate")
+        s["flow_rate"] = sol.flow_rate()
         if units is not None:
             s["units"] = {"bulk_density_kg_m3": units.bulk_density, "gravity_m_s2": units.gravity,
                           "height_m": units.height,

@@ -149,6 +149,17 @@ class RadialSolution(Solution):
         return e_P, e_v, abs(wa - wb) / abs(wb)
 
     # -- the Solution interface on the plane x3 = 1 -----------------------------------
+    def flow_rate(self, n=48):
+        """``Q = -integral v3 dA`` over the disc on x3 = 1: ``-2 pi int_0^theta_w V_r sin(theta)``.
+
+        (On x3 = 1, ``v3 = V_r cos^3 theta`` and ``dA = tan(theta) sec^2(theta) dtheta
+        dphi``.)  Gauss-Legendre with ``n`` points: exact to rounding for the series.
+        """
+        x, w = np.polynomial.legendre.leggauss(int(n))
+        theta = 0.5 * self.theta_w * (x + 1.0)
+        V_r = self.at(theta)["V_r"]
+        return float(-2 * math.pi * 0.5 * self.theta_w * np.sum(w * V_r * np.sin(theta)))
+
     def evaluate(self, X, Y, clamp=False):
         """Cartesian ``T_bar = r R T~ R^T``, ``v_bar = r^-2 V_r e_r`` and ``L`` on x3 = 1.
 

@@ -11,7 +11,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..frames import plane_to_sphere, tensor_to_cartesian, vector_to_cartesian
-from ..solution import Solution
+from ..solution import Solution, polar_flow_rate
 from . import collocation as col
 from .equations import FIELDS, spherical_tensor
 
@@ -51,6 +51,9 @@ class SpectralSolution(Solution):
         self.velocity_scale = 1.0
         v3 = self.evaluate(np.zeros(1), np.zeros(1))["v"][0, 2]
         self.velocity_scale = -1.0 / v3
+
+    def flow_rate(self):
+        return polar_flow_rate(self, self.shape)
 
     # -- interpolation in the mapped coordinates -----------------------------------------
     def _weights(self, theta, phi):
