@@ -21,7 +21,7 @@ except ModuleNotFoundError:  # pragma: no cover - Debian 12/13 ship 3.11+
 from .errors import InputError
 from .options import Option
 
-__all__ = ["Scene", "load_scene", "scene_from_dict", "SCHEMA", "METHODS"]
+__all__ = ["Scene", "load_scene", "scene_from_dict", "schema", "METHODS"]
 
 METHODS = ("auto", "radial", "spectral", "fe")
 
@@ -137,7 +137,6 @@ def schema():
     return s
 
 
-SCHEMA = schema
 
 
 def _coerce(key, opt, value):

@@ -272,7 +272,7 @@ class FluxConstrainedProblem:
         return self._hessians[kind]
 
     def setup(self, snes_type="newtonls", linear_solver="mumps", rtol=1e-10, atol=1e-12,
-              max_iterations=50, petsc_options="", hessian="exact", objective=False):
+              max_iterations=30, petsc_options="", hessian="exact", objective=False):
         """Create the SNES (options: defaults, then the user's pass-through string).
 
         Args:

@@ -322,21 +322,18 @@ class Spline:
         return 0.5 * float(np.sum(w * (p[:, 0] * d[:, 1] - p[:, 1] * d[:, 0])))
 
     def distance_range(self, q):
+        from scipy.optimize import minimize_scalar
+
         t = np.linspace(0.0, 1.0, max(64, 8 * len(self.points)) + 1)
         d = np.linalg.norm(self.point(t) - q, axis=-1)
         dmin, dmax = float(d.min()), float(d.max())
         for target, sign in ((int(np.argmin(d)), 1.0), (int(np.argmax(d)), -1.0)):
-            # refine the sampled extremum by golden-section search on its neighbourhood
+            # refine the sampled extremum on its neighbourhood (bounded Brent search)
             lo, hi = t[max(target - 1, 0)], t[min(target + 1, len(t) - 1)]
             f = lambda s: sign * float(np.linalg.norm(self.point(s) - q))  # noqa: E731
-            g = (math.sqrt(5) - 1) / 2
-            for _ in range(60):
-                m1, m2 = hi - g * (hi - lo), lo + g * (hi - lo)
-                if f(m1) < f(m2):
-                    hi = m2
-                else:
-                    lo = m1
-            val = abs(f(0.5 * (lo + hi)))
+            best = minimize_scalar(f, bounds=(lo, hi), method="bounded",
+                                   options={"xatol": 1e-14 * max(hi - lo, 1e-300) + 1e-15})
+            val = abs(float(best.fun))
             dmin, dmax = (min(dmin, val), dmax) if sign > 0 else (dmin, max(dmax, val))
         return dmin, dmax
 

@@ -75,6 +75,8 @@ class _WallDistance:
 def _critical_angles(outline):
     """Directions (from the axis) of the wall's distance extrema: every mirror line
     meets the wall at such points (or at corners, which are piece ends)."""
+    from scipy.optimize import minimize_scalar
+
     ax = np.asarray(outline.axis)
     cand = [p.start for p in outline.pieces]
     for p in outline.pieces:
@@ -96,13 +98,10 @@ def _critical_angles(outline):
             for k in np.nonzero(dr[:-1] * dr[1:] < 0)[0]:
                 lo, hi = t[k], t[k + 2]
                 sign = 1.0 if dr[k] < 0 else -1.0  # minimum: minimise r; maximum: maximise
-                g = (math.sqrt(5) - 1) / 2
-                for _ in range(50):
-                    m1, m2 = hi - g * (hi - lo), lo + g * (hi - lo)
-                    f1 = sign * np.linalg.norm(p.point(m1) - ax)
-                    f2 = sign * np.linalg.norm(p.point(m2) - ax)
-                    hi, lo = (m2, lo) if f1 < f2 else (hi, m1)
-                cand.append(p.point(0.5 * (lo + hi)))
+                best = minimize_scalar(lambda s: sign * np.linalg.norm(p.point(s) - ax),
+                                       bounds=(lo, hi), method="bounded",
+                                       options={"xatol": 1e-14})
+                cand.append(p.point(best.x))
     v = np.array(cand) - ax
     ang = np.mod(np.arctan2(v[:, 1], v[:, 0]), math.pi)
     ang = np.sort(ang)
