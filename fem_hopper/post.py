@@ -141,11 +141,11 @@ def sample_polar(solution, shape, n_rho=41, n_phi=128, inset=1e-9):
     }
 
 
-def sample_wall(solution, boundary, n=256, inset=1e-9):
+def sample_wall(solution, section, n=256, inset=1e-9):
     """Wall stresses along the circumference of the cross-section.
 
     Args:
-        boundary: a Shape, or a PlanarOutline (any outline, star-shaped or not).
+        section: the cross-section (a shape or any outline, star-shaped or not).
 
     Returns:
         dict with ``phi``, ``arclength`` (on the plane x3 = 1), ``X, Y``, ``N``
@@ -155,7 +155,7 @@ def sample_wall(solution, boundary, n=256, inset=1e-9):
     """
     from .geometry.outline_shape import wall_geometry
 
-    g = wall_geometry(boundary, n)
+    g = wall_geometry(section, n)
     X, Y = g["X"], g["Y"]
     N = interior_wall_normal(X, Y, g["nX"], g["nY"])
     # evaluate a hair inside: curved walls of a discrete mesh may not contain the exact curve

@@ -197,7 +197,7 @@ class Scene:
     def __init__(self, data, base_dir="."):
         self.data = data
         self.base_dir = base_dir
-        self._outline = None
+        self._section = None
 
     def __getitem__(self, table):
         return self.data[table]
@@ -227,32 +227,33 @@ class Scene:
         m = self.data["material"]
         return make_material(m["model"], delta_deg=m["delta_deg"], calibration=m["calibration"])
 
-    def outline(self):
-        """The cross-section on the plane x3 = 1 as a PlanarOutline (any shape kind)."""
-        if self._outline is None:
+    def section(self):
+        """The hopper's cross-section (cached): an analytic shape or a CAD outline.
+
+        Both follow the protocol of :mod:`fem_hopper.geometry.section`; consumers ask it
+        for ``planar_outline()`` (meshing, walls) or ``polar_shape()`` (polar methods).
+        """
+        if self._section is None:
             hopper = self.data["hopper"]
             if hopper["shape"] == "outline":
                 from .geometry.cad import outline_from_table
                 table = {k: v for k, v in hopper.items() if v is not None}
-                self._outline = outline_from_table(table, self.base_dir)
+                self._section = outline_from_table(table, self.base_dir)
             else:
-                from .geometry.outline import outline_from_shape
-                self._outline = outline_from_shape(self.shape())
-        return self._outline
+                from .geometry.shapes import make_shape
+                self._section = make_shape(hopper)
+        return self._section
+
+    def outline(self):
+        """The cross-section on the plane x3 = 1 as a PlanarOutline (any shape kind)."""
+        return self.section().planar_outline()
 
     def shape(self):
         """The cross-section as ``theta < C(phi)``; outlines must be star-shaped."""
-        if self.data["hopper"]["shape"] == "outline":
-            from .geometry.outline_shape import OutlineShape
-            return OutlineShape(self.outline())
-        from .geometry.shapes import make_shape
-        return make_shape(self.data["hopper"])
+        return self.section().polar_shape()
 
     def is_star_shaped(self):
-        if self.data["hopper"]["shape"] != "outline":
-            return True
-        from .geometry.describe import is_star_shaped
-        return is_star_shaped(self.outline())
+        return self.section().is_star_shaped()
 
     def gravity(self):
         from .frames import gravity_vector

@@ -398,3 +398,27 @@ def test_sector_from_symmetry_meshes_one_eighth():
     md = mesh_mod.build_mesh(o, mesh_size=0.1, order=1, sector=sym.sector)
     assert md.area() == pytest.approx(1.0 / 8, abs=1e-14)
     assert sorted(set(md.facet_tags.values)) == [1, 2, 3]
+
+
+def test_every_kind_of_section_follows_one_protocol():
+    """Shapes and outlines answer the same questions (geometry/section.py)."""
+    from fem_hopper.geometry.pieces import full_circle
+    from fem_hopper.geometry.section import is_section
+
+    circle = PlanarOutline([full_circle((0.0, 0.0), math.tan(math.radians(25.0)))])
+    square = polygon_outline([(-0.4, -0.4), (0.4, -0.4), (0.4, 0.4), (-0.4, 0.4)])
+    for section in (Cone(25.0), PNorm(25.0, 2), PNorm(25.0, 8), Nozzle(30.0), circle, square,
+                    square.polar_shape()):
+        assert is_section(section)
+        assert section.planar_outline().planar_outline() is section.planar_outline()
+        assert section.is_star_shaped()
+    # a circle about the axis is a cone, however it was made
+    for section in (Cone(25.0), PNorm(25.0, 2), circle):
+        assert section.cone_half_angle == pytest.approx(math.radians(25.0), abs=1e-14)
+    for section in (PNorm(25.0, 8), Nozzle(30.0), square, square.polar_shape()):
+        assert section.cone_half_angle is None
+    assert circle.mean_half_angle == pytest.approx(math.radians(25.0), abs=1e-14)
+    # the same wall from both sides
+    phi = np.linspace(-3.0, 3.0, 7)
+    np.testing.assert_allclose(square.polar_shape().rho(phi),
+                               0.4 / np.maximum(np.abs(np.cos(phi)), np.abs(np.sin(phi))), rtol=1e-12)

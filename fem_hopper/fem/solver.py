@@ -72,23 +72,6 @@ def snes_reason(reason):
 # ---------------------------------------------------------------------------------
 # Guesses
 # ---------------------------------------------------------------------------------
-def _guess_cone(domain, outline):
-    """Half-angle (radians) of the cone whose radial solution is the initial guess."""
-    if hasattr(domain, "mean_half_angle"):
-        return float(domain.mean_half_angle)
-    return math.atan(math.sqrt(outline.area() / math.pi))
-
-
-def _is_axis_circle(outline):
-    """A single full circle about the axis (a cone drawn in CAD): the guess is exact."""
-    pieces = getattr(outline, "pieces", ())
-    if len(pieces) != 1 or getattr(pieces[0], "kind", "") != "arc":
-        return False
-    arc = pieces[0]
-    return (abs(abs(arc.angle1 - arc.angle0) - 2 * math.pi) < 1e-12
-            and float(np.hypot(*arc.center)) <= 1e-12 * arc.radius)
-
-
 def _interpolate_radial(u, radial, material, axis=(0.0, 0.0)):
     R = math.tan(radial.theta_w) * (1.0 - 1e-12)
 
@@ -295,7 +278,6 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
     from mpi4py import MPI
 
     from ..geometry.mesh import build_mesh
-    from ..geometry.outline import PlanarOutline, outline_from_shape
     from ..radial import solve_radial
 
     comm = MPI.COMM_WORLD if comm is None else comm
@@ -307,7 +289,7 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
         raise InputError("fe.target_error needs the error estimate (estimate = False given)")
     q = int(quadrature_degree) or 2 * degree + 2
     t_start = time.perf_counter()
-    outline = domain if isinstance(domain, PlanarOutline) else outline_from_shape(domain)
+    outline = domain.planar_outline()
     if np.linalg.norm(np.asarray(outline.axis, dtype=float)) > 1e-12 * outline.size:
         raise InputError("hopper: the outline's axis point must be the origin (0, 0)")
     reduction = choose_reduction(outline, gravity, symmetry)
@@ -327,11 +309,11 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
     settings = dict(linear_solver=linear_solver, rtol=rtol, atol=atol,
                     max_iterations=max_iterations, petsc_options=petsc_options)
 
-    theta_g = _guess_cone(domain, outline)
+    theta_g = domain.mean_half_angle
     radial = solve_radial(material, theta_g, mu_w)
     fill_guess = lambda u: _interpolate_radial(u, radial, material)  # noqa: E731
     # a cone's guess is its radial solution: exact Newton converges from it directly
-    close = getattr(domain, "name", "") == "cone" or _is_axis_circle(outline)
+    close = domain.cone_half_angle is not None
     size_map, cycles, totals = None, [], {"mesh_seconds": 0.0, "compile_seconds": 0.0,
                                           "assemble_seconds": 0.0, "solve_seconds": 0.0,
                                           "estimate_seconds": 0.0}
@@ -463,7 +445,7 @@ def solve_scene(scene):
     opts = scene.data["fe"]
     # CAD outlines are meshed as drawn (star-shaped or not); analytic shapes keep their
     # name (the cone's radial guess is exact)
-    domain = scene.outline() if scene.data["hopper"]["shape"] == "outline" else scene.shape()
+    domain = scene.section()
     return solve_fe(
         domain, scene.material(), scene.mu_w, gravity=scene.gravity(),
         degree=opts["degree"], mesh_size=opts["mesh_size"], corner_size=opts["corner_size"],

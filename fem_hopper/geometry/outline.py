@@ -79,6 +79,39 @@ class PlanarOutline:
             self.pieces = [p.reversed() for p in reversed(self.pieces)]
         self.pieces = _canonical_circle(self.pieces)
 
+    # ---- the cross-section protocol (geometry/section.py) ----------------------------
+    @property
+    def cone_half_angle(self):
+        """Half-angle (radians) when the outline is one full circle about the axis."""
+        if len(self.pieces) != 1 or self.pieces[0].kind != "arc":
+            return None
+        arc = self.pieces[0]
+        full = abs(abs(arc.angle1 - arc.angle0) - 2 * math.pi) < 1e-12
+        centred = float(np.hypot(*(np.asarray(arc.center) - self.axis))) <= 1e-12 * arc.radius
+        return math.atan(arc.radius) if full and centred else None
+
+    @property
+    def mean_half_angle(self):
+        """Half-angle (radians) of the cone of equal cross-section area."""
+        return math.atan(math.sqrt(self.area() / math.pi))
+
+    def planar_outline(self):
+        return self
+
+    def polar_shape(self):
+        """The outline as ``theta < C(phi)`` (cached).
+
+        Raises:
+            InputError: the outline is not star-shaped about its axis point.
+        """
+        if "_polar_shape" not in self.__dict__:
+            from .outline_shape import OutlineShape
+            self._polar_shape = OutlineShape(self)
+        return self._polar_shape
+
+    def is_star_shaped(self):
+        return is_star_shaped(self)
+
     # ---- geometry ---------------------------------------------------------------
     @property
     def size(self):
@@ -433,32 +466,19 @@ def shape_spline_error(spline, shape, n_test=None):
 def outline_from_shape(shape, tol=1e-10, max_points=16384):
     """Exact planar outline of an analytic shape on ``x3 = 1``.
 
-    Cone -> one full circle of radius ``tan theta_w``; Nozzle -> two arcs and two
-    tangent lines (exact); PNorm (``p > 2``) and other star-shaped shapes -> a
+    The shape's :meth:`~fem_hopper.geometry.shapes.Shape.exact_pieces` when it has
+    them (cone: one full circle of radius ``tan theta_w``; nozzle: two arcs and two
+    tangent lines); otherwise (p-norm squares, any star-shaped ``C``) a
     periodic quintic spline through ``(rho cos phi, rho sin phi)`` at curvature-adapted
     azimuths, doubled until its measured radial error is below ``tol``.
 
     Raises:
         InputError: if ``tol`` cannot be reached with ``max_points`` points.
     """
-    from .shapes import Cone, Nozzle, PNorm
-
-    desc = shape.describe() if hasattr(shape, "describe") else {"shape": shape.name}
-    if isinstance(shape, Cone) or (isinstance(shape, PNorm) and shape.p == 2.0):
-        R = math.tan(shape.theta_w)
-        return PlanarOutline([full_circle((0.0, 0.0), R)], name=shape.name, source=desc)
-    if isinstance(shape, Nozzle):
-        a, R1, R2, d = shape.alpha, shape.R1, shape.R2, shape.d
-        n_up, n_lo = np.array([math.sin(a), math.cos(a)]), np.array([math.sin(a), -math.cos(a)])
-        c2 = np.array([d, 0.0])
-        beta = math.pi / 2 - a  # polar angle of the upper wall's normal
-        pieces = [
-            Arc(c2, R2, -beta, beta),
-            Line(c2 + R2 * n_up, R1 * n_up),
-            Arc((0.0, 0.0), R1, beta, 2 * math.pi - beta),
-            Line(R1 * n_lo, c2 + R2 * n_lo),
-        ]
-        return PlanarOutline(pieces, name="nozzle", source=desc)
+    desc = shape.describe()
+    pieces = shape.exact_pieces()
+    if pieces is not None:
+        return PlanarOutline(pieces, name=shape.name, source=desc)
     n = 256
     while True:
         phi = _curvature_adapted_angles(shape, n)

@@ -117,42 +117,40 @@ class OutlineShape(Shape):
     def describe(self):
         return {"shape": "outline", "name": self.outline.name}
 
+    cone_half_angle = property(lambda self: self.outline.cone_half_angle)
 
-def wall_geometry(boundary, n=256):
+    def planar_outline(self):
+        return self.outline
+
+
+def wall_geometry(section, n=256):
     """Points, outward unit normals, azimuth and arclength along a wall.
 
     Args:
-        boundary: a :class:`Shape` (analytic wall) or a PlanarOutline / OutlineShape
-            (pieces with exact points and tangents).
+        section: any cross-section (:mod:`fem_hopper.geometry.section`); its planar
+            outline's pieces give exact points and tangents.
 
     Returns:
-        dict of ``X, Y, nX, nY, phi, arclength`` (arrays of length ``n``) and
+        dict of ``X, Y, nX, nY, phi, arclength`` (arrays of length ``n``, at the
+        midpoints of ``n`` equal arclength steps, so no point falls on a corner) and
         ``perimeter``.
     """
-    outline = getattr(boundary, "outline", None)
-    if outline is None and hasattr(boundary, "pieces"):
-        outline = boundary
-    if outline is None:
-        phi = np.linspace(-np.pi, np.pi, n, endpoint=False)
-        rho, drho = boundary.rho(phi), boundary.drho(phi)
-        X, Y = rho * np.cos(phi), rho * np.sin(phi)
-        tx, ty = drho * np.cos(phi) - rho * np.sin(phi), drho * np.sin(phi) + rho * np.cos(phi)
-    else:
-        lengths = np.array([p.length for p in outline.pieces])
-        s = (np.arange(n) + 0.5) * lengths.sum() / n     # midpoints in arclength: no corner hit
-        edges = np.concatenate([[0.0], np.cumsum(lengths)])
-        k = np.minimum(np.searchsorted(edges, s, side="right") - 1, len(lengths) - 1)
-        X, Y, tx, ty = (np.empty(n) for _ in range(4))
-        for i, piece in enumerate(outline.pieces):
-            m = k == i
-            if not np.any(m):
-                continue
-            # arclength is proportional to the parameter for lines and arcs; close
-            # enough for splines at sampling density
-            t = (s[m] - edges[i]) / lengths[i]
-            pt, tg = piece.point(t), piece.tangent(t)
-            X[m], Y[m], tx[m], ty[m] = pt[:, 0], pt[:, 1], tg[:, 0], tg[:, 1]
-        phi = np.arctan2(Y, X)
+    outline = section.planar_outline()
+    lengths = np.array([p.length for p in outline.pieces])
+    s = (np.arange(n) + 0.5) * lengths.sum() / n
+    edges = np.concatenate([[0.0], np.cumsum(lengths)])
+    k = np.minimum(np.searchsorted(edges, s, side="right") - 1, len(lengths) - 1)
+    X, Y, tx, ty = (np.empty(n) for _ in range(4))
+    for i, piece in enumerate(outline.pieces):
+        m = k == i
+        if not np.any(m):
+            continue
+        # arclength is proportional to the parameter for lines and arcs; close enough
+        # for splines at sampling density
+        t = (s[m] - edges[i]) / lengths[i]
+        pt, tg = piece.point(t), piece.tangent(t)
+        X[m], Y[m], tx[m], ty[m] = pt[:, 0], pt[:, 1], tg[:, 0], tg[:, 1]
+    phi = np.arctan2(Y, X)
     tn = np.hypot(tx, ty)
     nX, nY = ty / tn, -tx / tn  # outward for a counter-clockwise curve
     closed = np.append(np.column_stack([X, Y]), [[X[0], Y[0]]], axis=0)

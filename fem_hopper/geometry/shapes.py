@@ -8,6 +8,9 @@ spectral solver uses ``C``, ``dC``, the FE mesher uses the planar curve.
 Symmetry is described by ``rotation_order`` (the shape is invariant under rotations by
 ``2 pi / rotation_order`` about the axis) and ``mirror`` (invariant under
 ``phi -> -phi``, i.e. the mirror plane x2 = 0).  Solvers use it to shrink the domain.
+
+Every shape follows the cross-section protocol of :mod:`fem_hopper.geometry.section`,
+as planar outlines do: solvers ask a section for what they need and never for its type.
 """
 
 import math
@@ -36,6 +39,8 @@ class Shape:
     name = "shape"
     rotation_order = 1
     mirror = False
+    #: how sharply the wall turns (0 smooth); the spectral grid clusters nodes for it
+    corner_sharpness = 0.0
 
     def C(self, phi):
         raise NotImplementedError
@@ -61,8 +66,55 @@ class Shape:
         phi = np.linspace(-np.pi, np.pi, 4096, endpoint=False)
         return float(np.max(self.C(phi)))
 
+    @property
+    def nominal_half_angle(self):
+        """The half-angle that names the shape (``theta_w``); the mean without one."""
+        return self.mean_half_angle
+
     def describe(self):
         return {"shape": self.name}
+
+    # ---- the cross-section protocol (geometry/section.py) ----------------------------
+    @property
+    def cone_half_angle(self):
+        """Half-angle (radians) when the section is a circle about the axis, else None."""
+        return None
+
+    def planar_outline(self):
+        """The wall as a :class:`~fem_hopper.geometry.outline.PlanarOutline` (cached)."""
+        if "_planar_outline" not in self.__dict__:
+            from .outline import outline_from_shape
+            self._planar_outline = outline_from_shape(self)
+        return self._planar_outline
+
+    def polar_shape(self):
+        return self
+
+    def is_star_shaped(self):
+        return True
+
+    def exact_pieces(self):
+        """The wall as exact lines and arcs when it has such a form, else None (spline)."""
+        return None
+
+    def azimuth_breaks(self):
+        """Azimuths where ``C`` is not analytic (curvature jumps), or None."""
+        return None
+
+    def deformation_from_cone(self):
+        """How continuation deforms the cone of mean half-angle into this wall.
+
+        Returns:
+            ``(parameter, final value, value(s), walls(s))`` with ``walls(s) = (C, dC)``
+            at the continuation fraction ``s`` in ``[0, 1]``, or None for a cone.  The
+            default blends ``C`` linearly from the mean half-angle.
+        """
+        theta_m = self.mean_half_angle
+
+        def walls(s):
+            return (lambda phi: theta_m + s * (self.C(phi) - theta_m),
+                    lambda phi: s * self.dC(phi))
+        return ("shape_blend", 1.0, lambda s: s, walls)
 
 
 class Cone(Shape):
@@ -84,6 +136,16 @@ class Cone(Shape):
 
     def describe(self):
         return {"shape": "cone", "theta_w_deg": self.theta_w_deg}
+
+    nominal_half_angle = property(lambda self: self.theta_w)
+    cone_half_angle = property(lambda self: self.theta_w)
+
+    def exact_pieces(self):
+        from .pieces import full_circle
+        return [full_circle((0.0, 0.0), math.tan(self.theta_w))]
+
+    def deformation_from_cone(self):
+        return None
 
 
 class PNorm(Shape):
@@ -129,6 +191,28 @@ class PNorm(Shape):
 
     def describe(self):
         return {"shape": "pnorm", "theta_w_deg": self.theta_w_deg, "p": self.p}
+
+    nominal_half_angle = property(lambda self: self.theta_w)
+    cone_half_angle = property(lambda self: self.theta_w if self.p == 2.0 else None)
+
+    @property
+    def corner_sharpness(self):
+        """0 up to p = 4 (the corners are round), then growing linearly to 1 at p = 20."""
+        return max(0.0, (self.p - 4.0) / 16.0)
+
+    def exact_pieces(self):
+        return Cone.exact_pieces(self) if self.p == 2.0 else None
+
+    def deformation_from_cone(self):
+        """Continuation in ``p`` from 2 (the cone): the paper's path to the square."""
+        if self.p == 2.0:
+            return None
+        p, theta_w_deg = self.p, self.theta_w_deg
+
+        def walls(s):
+            shape = PNorm(theta_w_deg, 2.0 + s * (p - 2.0))
+            return shape.C, shape.dC
+        return ("p", p, lambda s: 2.0 + s * (p - 2.0), walls)
 
 
 class Nozzle(Shape):
@@ -210,6 +294,24 @@ class Nozzle(Shape):
     def describe(self):
         return {"shape": "nozzle", "theta_w_deg": self.theta_w_deg, "ratio": self.ratio,
                 "offset": self.offset}
+
+    nominal_half_angle = property(lambda self: self.theta_w)
+
+    def azimuth_breaks(self):
+        """The tangent points ``+-phi_1`` (large circle / flat wall) and ``+-phi_2``
+        (flat wall / small circle)."""
+        return [-self.phi_1, -self.phi_2, self.phi_2, self.phi_1]
+
+    def exact_pieces(self):
+        """Two arcs and the two tangent lines."""
+        from .pieces import Arc, Line
+
+        a, R1, R2, d = self.alpha, self.R1, self.R2, self.d
+        n_up, n_lo = np.array([math.sin(a), math.cos(a)]), np.array([math.sin(a), -math.cos(a)])
+        c2 = np.array([d, 0.0])
+        beta = math.pi / 2 - a  # polar angle of the upper wall's normal
+        return [Arc(c2, R2, -beta, beta), Line(c2 + R2 * n_up, R1 * n_up),
+                Arc((0.0, 0.0), R1, beta, 2 * math.pi - beta), Line(R1 * n_lo, c2 + R2 * n_lo)]
 
 
 class PolarShape(Shape):

@@ -157,8 +157,8 @@ def write_results(scene, solutions, out_dir, seconds=None):
     # Polar sampling (grids, psi, the discharge quadrature) needs theta < C(phi); other
     # outlines are sampled on the FE mesh and along the outline itself.
     star = scene.is_star_shaped()
-    shape = scene.shape() if star else None
-    boundary = shape if star else scene.outline()
+    section = scene.section()
+    shape = section.polar_shape() if star else None
     summaries, samples, walls, meshes = {}, {}, {}, {}
     for model, sol in solutions.items():
         s = summary_record(scene.with_material(model) if model != scene["material"]["model"]
@@ -173,7 +173,7 @@ def write_results(scene, solutions, out_dir, seconds=None):
                 s["units"]["velocity_scale_m_s"] = vs
         if out["wall"] or out["figures"]:
             progress.report(f"{model}: sampling wall stresses")
-            w = post.sample_wall(sol, boundary, n=out["wall_points"])
+            w = post.sample_wall(sol, section, n=out["wall_points"])
             walls[model] = w
             s["wall"] = {"min": float(w["normal_stress"].min()),
                          "max": float(w["normal_stress"].max())}

@@ -46,9 +46,9 @@ def solve_scene(scene):
     Raises:
         InputError: the scene's hopper is not a cone, or is tilted.
     """
-    shape = scene.shape()
-    if getattr(shape, "name", None) != "cone":
+    theta_w = scene.section().cone_half_angle
+    if theta_w is None:
         raise InputError(f"hopper.shape = {scene['hopper']['shape']!r}: the radial method needs a cone")
     if scene.tilt_deg != 0.0:
         raise InputError(f"hopper.tilt_deg = {scene.tilt_deg:g}: the radial method needs a vertical cone")
-    return solve_radial(scene.material(), shape.theta_w, scene.mu_w)
+    return solve_radial(scene.material(), theta_w, scene.mu_w)

@@ -38,7 +38,7 @@ from .newton import newton
 from .options import DEFAULT_MAX_UNKNOWNS, DEFAULT_TARGET_ERROR, GUESSES
 
 __all__ = ["Problem", "solve_spectral", "check_physical", "check_shape", "default_stretch",
-           "azimuth_breaks", "minimum_grid", "richer_grid"]
+           "minimum_grid", "richer_grid"]
 
 #: Start grid of an adaptive run (raised to the scene's minimum).
 START_GRID = (12, 17)
@@ -79,31 +79,14 @@ def check_shape(shape, n=2048):
                          "must be star-shaped about the axis and below 80 degrees")
 
 
-def azimuth_breaks(shape):
-    """Azimuths where the wall ``C(phi)`` is not analytic (curvature jumps), or None.
-
-    The nozzle's tangent points ``+-phi_1`` (large circle / flat wall) and ``+-phi_2``
-    (flat wall / small circle); there the solver uses a :class:`~.collocation.SegmentMap`.
-    """
-    if getattr(shape, "name", "") == "nozzle" and hasattr(shape, "phi_1") and hasattr(shape, "phi_2"):
-        return [-shape.phi_1, -shape.phi_2, shape.phi_2, shape.phi_1]
-    return None
-
-
 def default_stretch(shape):
-    """Corner clustering for the p-norm family: none for the cone, growing with ``p``."""
-    p = getattr(shape, "p", None)
-    if shape.name != "pnorm" or p is None or p <= 4.0:
-        return 1.0
-    return float(min(3.0, 1.0 + 1.5 * (p - 4.0) / 16.0))
+    """Corner clustering of the polar nodes: none for smooth walls, growing with sharpness."""
+    return float(min(3.0, 1.0 + 1.5 * shape.corner_sharpness))
 
 
 def default_wall_stretch(shape):
-    """Wall clustering of the polar nodes: only for the sharp-cornered p-norm squares."""
-    p = getattr(shape, "p", None)
-    if shape.name != "pnorm" or p is None or p <= 4.0:
-        return 0.0
-    return DEFAULT_WALL_STRETCH
+    """Wall clustering of the polar nodes: only for sharp-cornered walls."""
+    return DEFAULT_WALL_STRETCH if shape.corner_sharpness > 0 else 0.0
 
 
 DEFAULT_WALL_STRETCH = 2.0
@@ -119,11 +102,11 @@ class _Scene:
         self.shape, self.material, self.mu_w, self.g = shape, material, mu_w, gravity
         self.symmetry, self.phi_stretch, self.guess = symmetry, phi_stretch, guess
         self.reduction = Reduction.for_scene(shape, gravity, symmetry)
-        self.theta_ref = float(getattr(shape, "theta_w", shape.mean_half_angle))
+        self.theta_ref = float(shape.nominal_half_angle)
         self.kappa = default_stretch(shape) if phi_stretch == 0 else float(phi_stretch)
         if not (self.kappa >= 1.0 and math.isfinite(self.kappa)):
             raise InputError(f"spectral.phi_stretch = {phi_stretch}: must be 0 (auto) or >= 1")
-        self.breaks = azimuth_breaks(shape) if phi_stretch != 1.0 else None
+        self.breaks = shape.azimuth_breaks() if phi_stretch != 1.0 else None
         self.gamma = default_wall_stretch(shape) if theta_stretch < 0 else float(theta_stretch)
         if not math.isfinite(self.gamma):
             raise InputError(f"spectral.theta_stretch = {theta_stretch}: must be a finite number")
@@ -319,23 +302,12 @@ def _homotopy(shape, gravity):
 
     ``make`` is None for the tilt, the last stage (its wall is the scene's).
     """
-    theta_m = shape.mean_half_angle
     g = np.asarray(gravity, dtype=float)
     tilt = math.atan2(-g[0], -g[2])
     stages = []
-    p = getattr(shape, "p", None)
-    if p is not None and p != 2.0 and shape.name == "pnorm":
-        from ..geometry.shapes import PNorm
-
-        def make_p(s):
-            sh = PNorm(shape.theta_w_deg, 2.0 + s * (p - 2.0))
-            return sh.C, sh.dC
-        stages.append(("p", p, lambda s: 2.0 + s * (p - 2.0), make_p))
-    elif not getattr(shape, "name", "") == "cone":
-        def make_blend(s):
-            return (lambda phi: theta_m + s * (shape.C(phi) - theta_m),
-                    lambda phi: s * shape.dC(phi))
-        stages.append(("shape_blend", 1.0, lambda s: s, make_blend))
+    deformation = shape.deformation_from_cone()
+    if deformation is not None:
+        stages.append(deformation)
     stages.append(("tilt_deg", math.degrees(tilt), lambda s: math.degrees(s * tilt), None))
     return stages, tilt
 
@@ -587,7 +559,7 @@ def solve_spectral(shape, material, mu_w, gravity=(0.0, 0.0, -1.0), n_theta=None
         phi_stretch: node clustering ``kappa >= 1`` at the corners of shapes with a
             rotation order ``q >= 2`` (:class:`~.collocation.AzimuthMap`); ``0`` picks
             :func:`default_stretch`, ``1`` is plain equispaced Fourier.  For shapes
-            with :func:`azimuth_breaks` (the nozzle) any value but ``1`` selects the
+            with the shape's ``azimuth_breaks()`` (the nozzle) any value but ``1`` selects the
             :class:`~.collocation.SegmentMap` flat at the breaks.
         theta_stretch: wall clustering ``gamma >= 0`` of the polar nodes
             (:class:`~.collocation.WallMap`); negative picks :func:`default_wall_stretch`,
