@@ -21,7 +21,7 @@ except ModuleNotFoundError:  # pragma: no cover - Debian 12/13 ship 3.11+
 from .errors import InputError
 from .options import Option
 
-__all__ = ["Scene", "load_scene", "scene_from_dict", "SCHEMA", "METHODS"]
+__all__ = ["Scene", "load_scene", "scene_from_dict", "schema", "METHODS"]
 
 METHODS = ("auto", "radial", "spectral", "fe")
 
@@ -155,7 +155,6 @@ def schema():
     return s
 
 
-SCHEMA = schema
 
 
 def _coerce(key, opt, value):
@@ -216,7 +215,7 @@ class Scene:
     def __init__(self, data, base_dir="."):
         self.data = data
         self.base_dir = base_dir
-        self._outline = None
+        self._section = None
 
     def __getitem__(self, table):
         return self.data[table]
@@ -246,32 +245,33 @@ class Scene:
         m = self.data["material"]
         return make_material(m["model"], delta_deg=m["delta_deg"], calibration=m["calibration"])
 
-    def outline(self):
-        """The cross-section on the plane x3 = 1 as a PlanarOutline (any shape kind)."""
-        if self._outline is None:
+    def section(self):
+        """The hopper's cross-section (cached): an analytic shape or a CAD outline.
+
+        Both follow the protocol of :mod:`fem_hopper.geometry.section`; consumers ask it
+        for ``planar_outline()`` (meshing, walls) or ``polar_shape()`` (polar methods).
+        """
+        if self._section is None:
             hopper = self.data["hopper"]
             if hopper["shape"] == "outline":
                 from .geometry.cad import outline_from_table
                 table = {k: v for k, v in hopper.items() if v is not None}
-                self._outline = outline_from_table(table, self.base_dir)
+                self._section = outline_from_table(table, self.base_dir)
             else:
-                from .geometry.outline import outline_from_shape
-                self._outline = outline_from_shape(self.shape())
-        return self._outline
+                from .geometry.shapes import make_shape
+                self._section = make_shape(hopper)
+        return self._section
+
+    def outline(self):
+        """The cross-section on the plane x3 = 1 as a PlanarOutline (any shape kind)."""
+        return self.section().planar_outline()
 
     def shape(self):
         """The cross-section as ``theta < C(phi)``; outlines must be star-shaped."""
-        if self.data["hopper"]["shape"] == "outline":
-            from .geometry.outline_shape import OutlineShape
-            return OutlineShape(self.outline())
-        from .geometry.shapes import make_shape
-        return make_shape(self.data["hopper"])
+        return self.section().polar_shape()
 
     def is_star_shaped(self):
-        if self.data["hopper"]["shape"] != "outline":
-            return True
-        from .geometry.describe import is_star_shaped
-        return is_star_shaped(self.outline())
+        return self.section().is_star_shaped()
 
     def gravity(self):
         from .frames import gravity_vector

@@ -8,7 +8,7 @@ only this interface, never a solver's internals.
 
 import numpy as np
 
-__all__ = ["Solution"]
+__all__ = ["Solution", "polar_flow_rate"]
 
 
 class Solution:
@@ -41,6 +41,16 @@ class Solution:
             dict with ``"T"`` of shape ``S + (3, 3)``, ``"v"`` of shape ``S + (3,)`` and
             ``"L"`` of shape ``S`` (the similarity multiplier at the ray, scaled with
             the velocity).
+        """
+        raise NotImplementedError
+
+    def flow_rate(self):
+        """Dimensionless discharge ``Q = -integral_Omega v_bar3 dX dY`` over the section.
+
+        The same through every horizontal section (similarity), so it sets the
+        velocity scale of physical units.  Each method integrates its own
+        discretisation (the FE field exactly, polar fields by :func:`polar_flow_rate`);
+        collective under MPI.
         """
         raise NotImplementedError
 
@@ -86,9 +96,7 @@ class Solution:
         """
         from .post import sample_wall
 
-        scene = self._scene("wall")
-        boundary = scene.shape() if scene.is_star_shaped() else scene.outline()
-        return sample_wall(self, boundary, n=n)
+        return sample_wall(self, self._scene("wall").section(), n=n)
 
     def write(self, out_dir, seconds=None):
         """Write the results folder of this solution (as ``fem-hopper run``, one law).
@@ -107,3 +115,21 @@ class Solution:
                                  seconds if seconds is not None else self.info.get("solve_seconds"))
         finally:
             progress.set_quiet(before)
+
+
+def polar_flow_rate(solution, shape, n_rho=48, n_phi=256):
+    """``-integral v3`` over a star-shaped section ``rho < rho_w(phi)`` by quadrature.
+
+    Gauss-Legendre in the radial fraction, the trapezoid rule (spectral for periodic
+    integrands) in ``phi``: for the smooth radial and spectral fields the error is at
+    rounding level.
+    """
+    xg, wg = np.polynomial.legendre.leggauss(n_rho)
+    s = 0.5 * (xg + 1.0)
+    ws = 0.5 * wg
+    phi = np.linspace(-np.pi, np.pi, n_phi, endpoint=False)
+    rho_wall = shape.rho(phi)
+    R = np.outer(s, rho_wall)
+    v = solution.evaluate(R * np.cos(phi), R * np.sin(phi))["v"]
+    integrand = -v[..., 2] * np.outer(s, rho_wall**2)  # rho drho = s rho_w^2 ds
+    return float(np.sum(ws[:, None] * integrand) * (2 * np.pi / n_phi))

@@ -65,7 +65,7 @@ def test_square_every_format_same_outline_and_mesh():
 
 def test_square_dxf_csv_step_same_dolfinx_mesh():
     pytest.importorskip("dolfinx")
-    from test_geometry import mesh_area, n_tagged
+    from test_geometry import n_tagged
 
     from fem_hopper.geometry.mesh import build_mesh
 
@@ -73,7 +73,7 @@ def test_square_dxf_csv_step_same_dolfinx_mesh():
     for f, kw in (SQUARE_FILES[0], SQUARE_FILES[1], SQUARE_FILES[4]):
         md = build_mesh(read_outline(example(f), "mm", **kw), mesh_size=0.1, order=2,
                         corner_size=0.02)
-        got.append((md.info["cells"], n_tagged(md, md.wall_tag), mesh_area(md), md.info["corners"]))
+        got.append((md.info["cells"], n_tagged(md, md.wall_tag), md.area(), md.info["corners"]))
     assert got[0][:2] == got[1][:2] == got[2][:2]
     assert all(g[3] == 4 for g in got)
     assert all(g[2] == pytest.approx(0.64, abs=1e-12) for g in got)
@@ -445,8 +445,9 @@ def test_inputs_that_crashed(tmp_path, case):
     assert check is None or check(o)
     xy, tri, info = triangulate(o, mesh_size=o.size / 10)  # gmsh crashed on the splines
     a = xy[tri]
-    mesh_area = 0.5 * np.abs(np.cross(a[:, 1] - a[:, 0], a[:, 2] - a[:, 0])).sum()
-    assert mesh_area == pytest.approx(o.area(), rel=0.03)
+    e1, e2 = a[:, 1] - a[:, 0], a[:, 2] - a[:, 0]
+    triangulated_area = 0.5 * np.abs(e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]).sum()
+    assert triangulated_area == pytest.approx(o.area(), rel=0.03)
 
 
 # ---- outlines as common tools export them (meshes/make_examples.py) -----------------------
