@@ -32,7 +32,9 @@ class _Parser(argparse.ArgumentParser):
     """argparse with one-line errors (no usage dump) and exit status 2."""
 
     def error(self, message):
-        raise InputError(f"{self.prog}: {message}")
+        # main() prints "fem-hopper: error: ..."; name only the sub-command here
+        command = self.prog.split(" ", 1)[1] if " " in self.prog else ""
+        raise InputError(f"{command}: {message}" if command else message)
 
 
 def _finite_float(text):

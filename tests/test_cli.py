@@ -161,3 +161,12 @@ def test_run_json_to_stdout_is_the_summary(tmp_path):
     printed = json.loads(proc.stdout)
     assert printed == json.loads((tmp_path / "summary.json").read_text())
     assert printed["schema_version"] == 1 and printed["method"] == "radial"
+
+
+def test_usage_errors_name_the_command_once():
+    proc = run_cli("run", "demos/cone_mn.toml")
+    assert_clean_failure(proc, "run:", "--out")
+    assert proc.stderr.count("fem-hopper") == 1
+    proc = run_cli("--no-such-option")
+    assert_clean_failure(proc, "--no-such-option")
+    assert proc.stderr.count("fem-hopper") == 1
