@@ -78,3 +78,17 @@ files = solution.write(args.out)
 path = os.path.join(args.out, "api_profile.png")
 fig.savefig(path, dpi=200)
 print("wrote", path, "and", ", ".join(files))
+
+# %% [markdown]
+# The checkpoint `solution_mn.npz` reloads into a dolfinx Function of the same P_k
+# space (the solved sector of the symmetric square); it equals the solution.
+
+# %%
+from mpi4py import MPI  # noqa: E402
+
+u, meta = fem_hopper.load_checkpoint(os.path.join(args.out, "solution_mn.npz"), MPI.COMM_WORLD)
+X, Y = np.array([0.1, 0.3, 0.45]), np.array([0.05, 0.1, 0.2])  # inside the solved sector
+reloaded = fem_hopper.evaluate_function(u, X, Y)[:, 8]  # fields T11..T33, v1, v2, v3, Lhat
+direct = solution.evaluate(X, Y)["v"][:, 2]
+print(f"reloaded P{meta['degree']} checkpoint: v3 differs from the solution by "
+      f"{np.max(np.abs(reloaded - direct)):.1e} at {len(X)} points")

@@ -22,7 +22,8 @@ from ._dependencies import check_dependencies
 __version__ = "0.1.0"  # the one definition: pyproject.toml and --version read it
 
 __all__ = ["__version__", "solve", "load_scene", "scene_from_dict", "run_scene", "Scene",
-           "Solution", "HopperError", "InputError"]
+           "Solution", "load_checkpoint", "evaluate_function", "HopperError",
+           "InputError"]
 
 check_dependencies()
 
@@ -37,6 +38,8 @@ from .scene import Scene, scene_from_dict  # noqa: E402
 # public name -> (module, attribute), imported on first access (PEP 562): needs numpy
 _LAZY = {
     "Solution": ("fem_hopper.solution", "Solution"),
+    "load_checkpoint": ("fem_hopper.fem.checkpoint", "load_checkpoint"),  # need dolfinx
+    "evaluate_function": ("fem_hopper.fem.checkpoint", "evaluate_function"),
 }
 
 

@@ -14,6 +14,7 @@ Reload (documented in docs/formats.md)::
     from fem_hopper.fem.checkpoint import load_checkpoint
     u, meta = load_checkpoint("results/square/solution_mn.npz", MPI.COMM_WORLD)
     # u: dolfinx Function, 10 components T11 T12 T13 T22 T23 T33 v1 v2 v3 Lhat
+    values = evaluate_function(u, [0.1, 0.2], [0.05, 0.1])   # (2, 10)
 
 With a symmetry reduction the files hold the solved sector (``meta["symmetry"]``).
 """
@@ -25,7 +26,8 @@ import numpy as np
 from .. import compat
 from . import forms
 
-__all__ = ["write_lagrange_vtk", "save_checkpoint", "load_checkpoint", "CHECKPOINT_VERSION"]
+__all__ = ["write_lagrange_vtk", "save_checkpoint", "load_checkpoint", "evaluate_function",
+           "CHECKPOINT_VERSION"]
 
 CHECKPOINT_VERSION = 1
 
@@ -125,3 +127,20 @@ def load_checkpoint(path, comm):
     _nodal(u)[:] = data["dof_values"][index]
     u.x.scatter_forward()
     return u, meta
+
+
+def evaluate_function(u, X, Y):
+    """Values of a Function of the section at points ``(X, Y)`` (serial).
+
+    Returns:
+        ``(n, value_size)``; rows of points in no cell of this rank are NaN.
+    """
+    mesh = u.function_space.mesh
+    X = np.asarray(X, dtype=float).ravel()
+    points = np.column_stack([X, np.asarray(Y, dtype=float).ravel(), np.zeros_like(X)])
+    cells = compat.owned_colliding_cells(mesh, compat.bounding_box_tree(mesh), points)
+    found = cells >= 0
+    out = np.full((len(points), int(np.prod(u.ufl_shape)) or 1), np.nan)
+    if found.any():
+        out[found] = compat.eval_function(u, points[found], cells[found])
+    return out
