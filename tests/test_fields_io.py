@@ -230,3 +230,15 @@ def test_drawing_frame_of_a_step_wall_lies_on_the_model(tmp_path):
     x, y, z = wall.points.T
     assert np.ptp(z) < 1e-9 and 100.0 < z[0] < 500.0
     assert np.allclose(np.maximum(np.abs(x), np.abs(y)), 0.4 * z, rtol=1e-6)
+
+
+def test_spectral_results_have_polar_fields_and_no_fe_files(tmp_path):
+    meshio = pytest.importorskip("meshio")
+    scene = {"hopper": {"shape": "pnorm", "p": 4}, "solver": {"method": "spectral", "quiet": True},
+             "spectral": {"n_theta": 10, "n_phi": 17},
+             "output": {"fields": True, "grid": [9, 32], "volume": {"z_outlet": 0.5, "z_rim": 1.0}}}
+    solutions, files = fem_hopper.run_scene(scene, tmp_path)
+    assert "volume_mn.vtu" in files and not [f for f in files if f.endswith((".npz", ".pvd"))]
+    mesh = meshio.read(tmp_path / "fields_mn.xdmf")
+    assert len(mesh.points) == 8 * 32 + 1  # the axis once
+    assert np.all(_areas(mesh.points, mesh.cells_dict["triangle"]) > 0)

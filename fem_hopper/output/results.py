@@ -278,7 +278,7 @@ def _lagrange_files(scene, solutions, summaries, out_dir):
     Returns:
         the folder, or None without FE solutions.
     """
-    fe = {m: sol for m, sol in solutions.items() if hasattr(sol, "u")}
+    fe = {m: sol for m, sol in solutions.items() if sol.method == "fe"}
     if not fe:
         return None
     from ..fem.checkpoint import save_checkpoint, write_lagrange_vtk
