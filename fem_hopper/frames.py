@@ -33,7 +33,7 @@ def spherical_basis(theta, phi):
     return e_r, e_t, e_p
 
 
-def _rotation(theta, phi):
+def _spherical_frame(theta, phi):
     """Matrix whose columns are ``e_r, e_theta, e_phi``: ``x_cart = R x_sph``."""
     e_r, e_t, e_p = spherical_basis(theta, phi)
     return np.stack([e_r, e_t, e_p], axis=-1)
@@ -49,22 +49,22 @@ def plane_to_sphere(X, Y):
 
 def tensor_to_cartesian(T_sph, theta, phi):
     """Spherical components ``(..., 3, 3)`` (order r, theta, phi) to Cartesian."""
-    R = _rotation(theta, phi)
+    R = _spherical_frame(theta, phi)
     return np.einsum("...ia,...ab,...jb->...ij", R, np.asarray(T_sph), R)
 
 
 def vector_to_cartesian(v_sph, theta, phi):
-    R = _rotation(theta, phi)
+    R = _spherical_frame(theta, phi)
     return np.einsum("...ia,...a->...i", R, np.asarray(v_sph))
 
 
 def tensor_to_spherical(T_cart, theta, phi):
-    R = _rotation(theta, phi)
+    R = _spherical_frame(theta, phi)
     return np.einsum("...ai,...ab,...bj->...ij", R, np.asarray(T_cart), R)
 
 
 def vector_to_spherical(v_cart, theta, phi):
-    R = _rotation(theta, phi)
+    R = _spherical_frame(theta, phi)
     return np.einsum("...ai,...a->...i", R, np.asarray(v_cart))
 
 

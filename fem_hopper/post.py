@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import wall
 from .errors import InputError
 
 __all__ = [
@@ -29,7 +30,6 @@ __all__ = [
     "secondary_speed",
     "ray_velocity",
     "interior_wall_normal",
-    "wall_normal_stress",
     "polar_grid",
     "sample_polar",
     "sample_wall",
@@ -76,11 +76,6 @@ def interior_wall_normal(X, Y, nX, nY):
     """
     Nt = np.stack([nX, nY, -(X * nX + Y * nY)], axis=-1)
     return -Nt / np.linalg.norm(Nt, axis=-1, keepdims=True)
-
-
-def wall_normal_stress(T, N):
-    """``N . T N`` (compression positive)."""
-    return np.einsum("...i,...ij,...j->...", N, T, N)
 
 
 # ---------------------------------------------------------------------------------
@@ -161,9 +156,9 @@ def sample_wall(solution, section, n=256, inset=1e-9):
     # evaluate a hair inside: curved walls of a discrete mesh may not contain the exact curve
     f = solution.evaluate(X - inset * g["nX"], Y - inset * g["nY"])
     T = f["T"]
-    s = np.einsum("...ij,...j->...i", T, N)
-    sN = np.sum(s * N, axis=-1)
-    sT = s - sN[..., None] * N
+    Ns = [N[..., i] for i in range(3)]
+    _, sN, sT = wall.traction([[T[..., i, j] for j in range(3)] for i in range(3)], Ns)
+    sT = np.stack(sT, axis=-1)
     return {
         "phi": g["phi"], "arclength": g["arclength"], "perimeter": g["perimeter"], "X": X, "Y": Y,
         "N": N, "normal_stress": sN, "normal_stress_unit_r": sN / np.sqrt(1 + X**2 + Y**2),

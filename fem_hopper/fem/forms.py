@@ -84,6 +84,8 @@ accuracy (feasibility trial).
 
 import ufl
 
+from .. import wall
+
 __all__ = [
     "FIELDS",
     "N_FIELDS",
@@ -187,9 +189,10 @@ def slip_direction(vT, eps=None):
 def wall_traction(T, v, x, n):
     """``(N, s_N, s_T, v_T)`` on the wall: interior normal, normal and tangential traction, slip."""
     N = wall_frame(x, n)
-    s = T * N
-    sN = ufl.dot(s, N)
-    return N, sN, s - sN * N, v - ufl.dot(v, N) * N
+    Ns = [N[i] for i in range(3)]
+    _, sN, sT = wall.traction([[T[i, j] for j in range(3)] for i in range(3)], Ns)
+    vT = wall.slip([v[i] for i in range(3)], Ns)
+    return N, sN, ufl.as_vector(sT), ufl.as_vector(vT)
 
 
 def wall_residuals(T, v, x, n, mu_w, eps=None):

@@ -211,10 +211,10 @@ def _solve_on_mesh(mesh_data, material, mu_w, gravity, degree, quadrature, setti
 
 def _normalise(u, mesh):
     """Scale ``(v, Lhat)`` so that ``v3(0, 0) = -1``; returns the factor."""
-    alpha = _velocity_scale(u, mesh)
-    u.x.array.reshape(-1, forms.N_FIELDS)[:, 6:10] *= alpha  # homogeneous of degree 1 in (v, Lhat)
+    velocity_scale = _velocity_scale(u, mesh)
+    u.x.array.reshape(-1, forms.N_FIELDS)[:, 6:10] *= velocity_scale  # degree 1 in (v, Lhat)
     u.x.scatter_forward()
-    return alpha
+    return velocity_scale
 
 
 def _miss(estimate, accuracy):
@@ -341,7 +341,7 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
         path += attempts.path if len(attempts.path) > 1 else []
         dx, ds_wall, _ = problem.measures
         flux_target = problem.flux_target
-        alpha = _normalise(u, mesh)
+        velocity_scale = _normalise(u, mesh)
         checks = _physical_check(material, u, dx, ds_wall)
         dofs = int(u.function_space.dofmap.index_map.size_global * forms.N_FIELDS + 1)
         solution = FESolution(material, u, mesh_data, outline, {}, reduction)
@@ -353,7 +353,7 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
             t_est = time.perf_counter()
             progress.report(f"fe: error estimate (P{degree + 1} on the same mesh)")
             u1, est = enriched_solution(u, mesh_data, material, gravity, mu_w, settings,
-                                        jit_options, velocity_scale=1.0 / alpha)
+                                        jit_options, velocity_scale=1.0 / velocity_scale)
             if not est["converged"]:
                 raise ConvergenceError(
                     f"fe: the P{degree + 1} solve of the error estimate did not converge "
@@ -421,9 +421,9 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
         "residual_history": history,
         "continuation": path,
         "guess_half_angle_deg": math.degrees(theta_g),
-        "velocity_scale": alpha,
+        "velocity_scale": velocity_scale,
         # Q = -int v3 dX dY over the whole cross-section (the constraint: exact on the mesh)
-        "flow_rate": -alpha * flux_target * (1 if reduction is None else reduction.order),
+        "flow_rate": -velocity_scale * flux_target * (1 if reduction is None else reduction.order),
         "symmetry": None if reduction is None else {"sector": list(reduction.sector),
                                                      "order": reduction.order},
         **totals,

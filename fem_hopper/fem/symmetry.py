@@ -20,7 +20,7 @@ import numpy as np
 
 from ..errors import InputError
 
-__all__ = ["Reduction", "choose_reduction", "reflection"]
+__all__ = ["SectorReduction", "choose_reduction", "reflection"]
 
 _ANGLE_TOL = 1e-7
 # An axisymmetric problem allows any sector, but a sector's corner at the axis costs
@@ -40,7 +40,7 @@ def _rotation(angle):
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
-class Reduction:
+class SectorReduction:
     """The sector ``(phi0, phi1)`` bounded by mirror lines and its symmetry group.
 
     Attributes:
@@ -112,17 +112,17 @@ def choose_reduction(outline, gravity, mode="auto"):
 
     if sym.rotation_order == 0:  # a circle about the axis: every line is a mirror line
         if tilted:
-            return Reduction(g_angle, g_angle + math.pi)
-        return Reduction(0.0, math.pi / _CONE_ORDER)
+            return SectorReduction(g_angle, g_angle + math.pi)
+        return SectorReduction(0.0, math.pi / _CONE_ORDER)
     if not sym.mirror_angles:
         return None
     if not tilted:
         if sym.sector is None:
             a = sym.mirror_angles[0]
-            return Reduction(a, a + math.pi)
-        return Reduction(*sym.sector)
+            return SectorReduction(a, a + math.pi)
+        return SectorReduction(*sym.sector)
     for a in sym.mirror_angles:
         d = (a - g_angle) % math.pi
         if min(d, math.pi - d) < _ANGLE_TOL:
-            return Reduction(g_angle, g_angle + math.pi)
+            return SectorReduction(g_angle, g_angle + math.pi)
     return None

@@ -244,12 +244,12 @@ class Nozzle(Shape):
             )
         R1 = math.tan(self.theta_w)
         self.R1, self.R2, self.d = R1, self.ratio * R1, self.offset * R1
-        # Common external tangent: unit normal n = (sin a, cos a) with
+        # Common external tangent: unit normal n = (sin a, cos a), a = flat_wall_angle, with
         # n . c1 - R1 = n . c2 - R2  (same signed distance offset) -> sin a = (R1-R2)/d.
-        self.alpha = math.asin((self.R1 - self.R2) / self.d)
+        self.flat_wall_angle = math.asin((self.R1 - self.R2) / self.d)
         # tangent points on the upper wall (mirror for the lower)
-        self.phi_1 = math.pi / 2 - self.alpha  # on the large circle (polar angle of normal)
-        t2 = np.array([self.d, 0.0]) + self.R2 * np.array([math.sin(self.alpha), math.cos(self.alpha)])
+        self.phi_1 = math.pi / 2 - self.flat_wall_angle  # on the large circle (polar angle of normal)
+        t2 = np.array([self.d, 0.0]) + self.R2 * np.array([math.sin(self.flat_wall_angle), math.cos(self.flat_wall_angle)])
         self.phi_2 = math.atan2(t2[1], t2[0])  # tangent point on the small circle
         if self.max_half_angle >= math.radians(80.0):
             raise InputError("hopper: nozzle reaches a wall half-angle of 80 degrees or more")
@@ -266,7 +266,7 @@ class Nozzle(Shape):
         c = np.cos(ap[small])
         out[small] = self.d * c + np.sqrt(self.R2**2 - self.d**2 * (1 - c**2))
         # line n . x = R1 with n = (sin a, cos a): rho (sin a cos phi + cos a sin phi) = R1
-        out[flat] = self.R1 / np.sin(ap[flat] + self.alpha)
+        out[flat] = self.R1 / np.sin(ap[flat] + self.flat_wall_angle)
         return out
 
     def C(self, phi):
@@ -283,7 +283,7 @@ class Nozzle(Shape):
         c, s = np.cos(ap[small]), np.sin(ap[small])
         root = np.sqrt(self.R2**2 - self.d**2 * s**2)
         out[small] = -self.d * s - self.d**2 * s * c / root
-        a = ap[flat] + self.alpha
+        a = ap[flat] + self.flat_wall_angle
         out[flat] = -self.R1 * np.cos(a) / np.sin(a) ** 2
         return sgn * out
 
@@ -306,7 +306,7 @@ class Nozzle(Shape):
         """Two arcs and the two tangent lines."""
         from .pieces import Arc, Line
 
-        a, R1, R2, d = self.alpha, self.R1, self.R2, self.d
+        a, R1, R2, d = self.flat_wall_angle, self.R1, self.R2, self.d
         n_up, n_lo = np.array([math.sin(a), math.cos(a)]), np.array([math.sin(a), -math.cos(a)])
         c2 = np.array([d, 0.0])
         beta = math.pi / 2 - a  # polar angle of the upper wall's normal

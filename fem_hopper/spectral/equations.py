@@ -55,6 +55,8 @@ reported: it vanishes with the discretisation error.
 
 import numpy as np
 
+from .. import wall
+
 __all__ = ["FIELDS", "EQUATIONS", "PARITY", "EQUATION_PARITY", "WALL_REPLACES",
            "PointData", "pointwise_residual", "spherical_tensor", "wall_normal", "wall_traction"]
 
@@ -122,11 +124,10 @@ def wall_traction(u, Nt, Np):
         ``(s_r, s_N, s_t, v_t)``: radial and normal traction, tangential traction
         along ``t = (0, -Np, Nt)`` (the tangent of the cross-section), and ``t . V``.
     """
-    Trr, Trt, Ttt, Trp, Ttp, Tpp, Vr, Vt, Vp = u[:9]
-    s_r = Trt * Nt + Trp * Np
-    s_th = Ttt * Nt + Ttp * Np
-    s_ph = Ttp * Nt + Tpp * Np
-    return s_r, s_th * Nt + s_ph * Np, -Np * s_th + Nt * s_ph, -Np * Vt + Nt * Vp
+    N = (0.0, Nt, Np)
+    s, s_N, _ = wall.traction(spherical_tensor(u), N)
+    # t is orthogonal to N, so t . s_T = t . s; likewise for the slip
+    return s[0], s_N, -Np * s[1] + Nt * s[2], -Np * u[7] + Nt * u[8]
 
 
 def spherical_tensor(u):
