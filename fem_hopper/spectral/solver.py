@@ -10,16 +10,13 @@ solution, until the estimate meets the target or the next grid would exceed
 cycle is recorded in ``info["cycles"]``.  Grids too coarse to represent the scene
 (:func:`minimum_grid`) are refused.
 
-Initial guess (``guess``).  ``"radial"``: the radial solution (:mod:`fem_hopper.radial`)
-of the cone with the shape's mean half-angle, placed at the same relative position
-``theta / C(phi)``.  ``"generic"``: a state built from the material alone (a uniform
-stress at yield, a parabolic velocity), so that on a cone the solve is an independent
-check of the radial solver rather than a confirmation of its own start.
+Initial guess (``guess``, :mod:`.guesses`): the radial solution of the cone of the
+shape's mean half-angle, or a state built from the material alone (``"generic"``), so
+that on a cone the solve is an independent check of the radial solver.
 
-Continuation.  When Newton fails from the guess the solve follows a homotopy from the
-cone to the scene: the exponent ``p`` from 2 for the p-norm family, a blend
-``C_mean + s (C - C_mean)`` for other shapes, then the tilt from 0; steps grow on
-success and halve on failure.  The path is reported in ``info["continuation"]``.
+Continuation (:mod:`.continuation`): when Newton fails from the guess, the solve
+follows a homotopy from the cone to the scene; the path is reported in
+``info["continuation"]``.
 """
 
 import math
@@ -33,8 +30,9 @@ from . import collocation as col
 from .collocation import AzimuthMap, SegmentMap, WallMap
 from .accuracy import accuracy_record, direction_tails
 from .discretization import Discretization, Reduction
-from .equations import FIELDS, PARITY, spherical_tensor, wall_traction
-from .newton import newton
+from .equations import FIELDS, PARITY
+from .continuation import check_physical, continue_to_scene, far_from_cone, homotopy, newton_at
+from .guesses import generic_guess, interpolated_guess, radial_guess
 from .options import DEFAULT_MAX_UNKNOWNS, DEFAULT_TARGET_ERROR, GUESSES
 
 __all__ = ["Problem", "solve_spectral", "check_physical", "check_shape", "default_stretch",
@@ -42,8 +40,8 @@ __all__ = ["Problem", "solve_spectral", "check_physical", "check_shape", "defaul
 
 #: Start grid of an adaptive run (raised to the scene's minimum).
 START_GRID = (12, 17)
-#: Newton steps of the direct attempt before continuation, and of each continuation step.
-DIRECT_STEPS, CONTINUATION_STEPS = 12, 10
+#: Newton steps of the direct attempt before continuation.
+DIRECT_STEPS = 12
 #: A grid must represent the scene's data to this fraction of their variation.
 REPRESENTATION_TOL = 0.01
 #: An adaptive run stops when a cycle reduces the worst estimate by less than this factor.
@@ -216,184 +214,6 @@ def richer_grid(n_theta, n_phi, reduction):
     return n_theta + 3, m
 
 
-# -- initial guesses ---------------------------------------------------------------------
-def _radial_guess(disc, material, radial, theta_mean):
-    f = radial.at(np.clip(disc.Theta_pts * theta_mean / disc.theta_ref, 0.0, theta_mean))
-    zero = np.zeros(disc.npts)
-    T = [[f["T_rr"], f["T_rt"], zero], [f["T_rt"], f["T_tt"], zero], [zero, zero, f["T_pp"]]]
-    A_rr = material.flow_direction_polynomial(T)[0][0]
-    Vr = f["V_r"] / -f["V_r"][disc.norm_point][0]
-    fields = {"Trr": f["T_rr"], "Trt": f["T_rt"], "Ttt": f["T_tt"], "Trp": zero, "Ttp": zero,
-              "Tpp": f["T_pp"], "Vr": Vr, "Vt": zero, "Vp": zero, "L": 2.0 * Vr / A_rr}
-    return disc.join(fields)
-
-
-def _yield_amplitude(material):
-    """``a`` with ``diag(1 - a, 1 + a/2, 1 + a/2)`` on the yield surface (bisection)."""
-    def f(a):
-        return float(material.yield_function([[1.0 - a, 0.0, 0.0], [0.0, 1.0 + 0.5 * a, 0.0],
-                                              [0.0, 0.0, 1.0 + 0.5 * a]]))
-    lo, hi = 0.0, 0.999
-    if f(lo) * f(hi) > 0:
-        return 0.5
-    for _ in range(60):
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if f(lo) * f(mid) > 0 else (lo, mid)
-    return 0.5 * (lo + hi)
-
-
-def _generic_guess(disc, problem):
-    """A guess from the material alone: uniform stress at yield, parabolic ``V_r``.
-
-    ``T = P0 diag(1 - a, 1 + a/2, 1 + a/2)`` (radial stress the minor one) with the
-    Coulomb shear ``T_rt = -mu_w T_tt Theta/theta_w`` growing to the wall,
-    ``V_r = -(1 - Theta^2 / (2 theta_w^2))``, no secondary flow, and ``L`` from
-    ``V_rr = L A_rr``; the level ``P0`` is the one of a geometric sequence from 0.03 to
-    3 (units ``rho g r``) with the smallest discrete residual.
-    """
-    material = problem.material
-    s = disc.Theta_pts / disc.theta_ref
-    a = _yield_amplitude(material)
-    zero = np.zeros(disc.npts)
-    pts = disc.points(problem.C, problem.dC, problem.gravity)
-    best = None
-    for P0 in np.geomspace(0.03, 3.0, 21):
-        Ttt = np.full(disc.npts, P0 * (1.0 + 0.5 * a))
-        Trr = np.full(disc.npts, P0 * (1.0 - a))
-        Trt = -problem.mu_w * Ttt * s
-        T = [[Trr, Trt, zero], [Trt, Ttt, zero], [zero, zero, Ttt]]
-        Vr = -(1.0 - 0.5 * s * s)
-        Vr = Vr / -Vr[disc.norm_point][0]
-        A_rr = material.flow_direction_polynomial(T)[0][0]
-        u = disc.join({"Trr": Trr, "Trt": Trt, "Ttt": Ttt, "Trp": zero, "Ttp": zero, "Tpp": Ttt.copy(),
-                       "Vr": Vr, "Vt": zero, "Vp": zero, "L": 2.0 * Vr / A_rr})
-        norm = np.linalg.norm(disc.residual(u, problem, pts))
-        if best is None or norm < best[0]:
-            best = (norm, u)
-    return best[1]
-
-
-def _interpolated_guess(disc, material, sol):
-    """Unknowns on ``disc`` from another (coarser) solution of the same scene."""
-    theta = sol.shape.C(disc.Phi_pts) * disc.Theta_pts / disc.theta_ref
-    f = sol.spherical_fields(theta, disc.Phi_pts)
-    T = spherical_tensor([f[k] for k in FIELDS])
-    scale = sol.velocity_scale
-    fields = {k: f[k] for k in FIELDS}
-    for k in ("Vr", "Vt", "Vp"):
-        fields[k] = f[k] / scale
-    fields["L"] = f["L"] / scale / material.polynomial_factor(T)
-    norm = -fields["Vr"][disc.norm_point][0]
-    for k in ("Vr", "Vt", "Vp", "L"):
-        fields[k] = fields[k] / norm
-    return disc.join(fields)
-
-
-# -- Newton and continuation -----------------------------------------------------------------
-def _newton_at(disc, problem, u0, tol, max_iterations, factor=None, min_step=1.0 / 256):
-    pts = disc.points(problem.C, problem.dC, problem.gravity)
-    return newton(lambda u: disc.residual(u, problem, pts),
-                  lambda u: disc.jacobian(u, problem, pts), u0, tol=tol,
-                  max_iterations=max_iterations, factor=factor, min_step=min_step)
-
-
-def _homotopy(shape, gravity):
-    """Stages ``(parameter name, target value, value(s), make(s) -> (C, dC))`` from the cone.
-
-    ``make`` is None for the tilt, the last stage (its wall is the scene's).
-    """
-    g = np.asarray(gravity, dtype=float)
-    tilt = math.atan2(-g[0], -g[2])
-    stages = []
-    deformation = shape.deformation_from_cone()
-    if deformation is not None:
-        stages.append(deformation)
-    stages.append(("tilt_deg", math.degrees(tilt), lambda s: math.degrees(s * tilt), None))
-    return stages, tilt
-
-
-def _continue(disc, scene, start, tol, max_iterations, stages, tilt):
-    """Adaptive continuation from the converged ``start`` through ``stages``.
-
-    Returns ``(result, path, iterations)``.
-    """
-    path = []
-    total = 0
-    geometry = None
-    res = start
-    u, factor = start.u, start.factor
-    for name, target, value, make in stages:
-        if name == "tilt_deg" and abs(tilt) == 0.0:
-            continue
-        s, ds, values = 0.0, 0.125, []
-        u_prev, s_prev = None, None
-        while s < 1.0:
-            s_new = min(1.0, s + ds)
-            # Secant predictor from the last two points of the path.
-            guess = u if u_prev is None else u + (s_new - s) / (s - s_prev) * (u - u_prev)
-            if name == "tilt_deg":
-                C, dC = geometry if geometry else (None, None)
-                prob = scene.problem(C, dC, s_new * tilt)
-            else:
-                C, dC = make(s_new)
-                prob = scene.problem(C, dC, 0.0)
-            try:
-                res = _newton_at(disc, prob, guess, tol, min(max_iterations, CONTINUATION_STEPS),
-                                 factor)
-                if check_physical(disc, prob, res.u, prob.material.polynomial_factor):
-                    raise ConvergenceError("left the physical branch")
-            except ConvergenceError:
-                ds *= 0.5
-                if ds < 1.0 / 64:
-                    raise ConvergenceError(
-                        f"spectral: continuation in {name} stalled at {value(s):.6g} "
-                        f"(target {target:.6g}); try more nodes or a smaller step") from None
-                continue
-            u_prev, s_prev = u, s
-            u, s = res.u, s_new
-            factor = res.factor
-            total += res.iterations
-            values.append(round(float(value(s)), 10))
-            progress.report(f"spectral: continuation {name} = {values[-1]:.6g} (target {target:.6g})")
-            ds = min(1.0 - s, 1.5 * ds) if s < 1.0 else ds
-        if name != "tilt_deg":
-            geometry = make(1.0)
-        path.append({"parameter": name, "values": values})
-    return res, path, total
-
-
-def check_physical(disc, problem, u, factor_fn):
-    """Reason string if the discrete solution is not physical, else ``""``."""
-    vals = disc.split(u)
-    T = spherical_tensor(vals)
-    Tarr = np.moveaxis(np.array(T, dtype=float), (0, 1), (-2, -1))
-    L = vals[9] * factor_fn(T)
-    ok, reason = problem.material.admissibility(Tarr, L)
-    if not ok:
-        return reason
-    pts = disc.points(problem.C, problem.dC, problem.gravity)
-    w = pts.wall
-    s_r, s_N, s_t, v_t = wall_traction([v[w] for v in vals], pts.normal[0][w], pts.normal[1][w])
-    if np.any(s_N <= 0):
-        return "wall normal stress not compressive"
-    slip = s_r * vals[6][w] + s_t * v_t
-    if problem.mu_w > 0 and np.any(slip >= 0):
-        return "wall friction does not oppose the slip (sign of eq. 9)"
-    if np.any(vals[6] >= 0):
-        return "flow is not toward the apex (V_r >= 0 somewhere)"
-    return ""
-
-
-def _far_from_cone(shape, gravity):
-    """Heuristic: a direct Newton solve from the radial guess is worth trying only near
-    the cone (wall within 15% of its mean, tilt below 15 degrees)."""
-    phi = np.linspace(-math.pi, math.pi, 1024, endpoint=False)
-    C = shape.C(phi)
-    theta_m = shape.mean_half_angle
-    tilt = math.degrees(math.atan2(math.hypot(gravity[0], gravity[1]), -gravity[2]))
-    return np.max(np.abs(C - theta_m)) > 0.15 * theta_m or tilt > 15.0
-
-
 # -- one grid ------------------------------------------------------------------------------------
 def _solve_grid(scene, n_theta, n_phi, tol, max_iterations, continuation, initial=None,
                 coarse_grid=True):
@@ -412,13 +232,13 @@ def _solve_grid(scene, n_theta, n_phi, tol, max_iterations, continuation, initia
     except ValueError as exc:
         raise InputError(f"spectral.n_phi = {n_phi}: {exc}") from None
     if scene.guess == "generic":
-        u_start = _generic_guess(disc, scene.problem(lambda phi: np.full_like(
+        u_start = generic_guess(disc, scene.problem(lambda phi: np.full_like(
             np.asarray(phi, float), shape.mean_half_angle), lambda phi: np.zeros_like(
             np.asarray(phi, float)), 0.0))
     else:
-        u_start = _radial_guess(disc, material, scene.radial, shape.mean_half_angle)
+        u_start = radial_guess(disc, material, scene.radial, shape.mean_half_angle)
     u0 = u_start
-    stages, tilt = _homotopy(shape, g)
+    stages, tilt = homotopy(shape, g)
     target = scene.problem()
     path = []
     coarse_iterations = 0
@@ -433,13 +253,13 @@ def _solve_grid(scene, n_theta, n_phi, tol, max_iterations, continuation, initia
         path.append({"parameter": "grid", "values": [[initial.info["n_theta"], initial.info["n_phi"]],
                                                      [disc.N, disc.M]]})
     if initial is not None:
-        u0 = _interpolated_guess(disc, material, initial)
+        u0 = interpolated_guess(disc, material, initial)
     try:
-        if continuation and initial is None and _far_from_cone(shape, g):
+        if continuation and initial is None and far_from_cone(shape, g):
             raise ConvergenceError("far from the cone: continuation first")
         # Direct attempt: short, and strict about the line search, since continuation
         # is the fallback.
-        res = _newton_at(disc, target, u0, tol, min(max_iterations, DIRECT_STEPS) if continuation
+        res = newton_at(disc, target, u0, tol, min(max_iterations, DIRECT_STEPS) if continuation
                          else max_iterations, min_step=1.0 / 32 if continuation else 1.0 / 256)
         iterations = res.iterations
         reason = check_physical(disc, target, res.u, factor_fn)
@@ -453,8 +273,8 @@ def _solve_grid(scene, n_theta, n_phi, tol, max_iterations, continuation, initia
                               lambda phi: np.zeros_like(np.asarray(phi, float)), 0.0)
         # The homotopy starts at the cone, so from the cone's guess, also when the
         # direct attempt started from an interpolated solution.
-        res0 = _newton_at(disc, start, u_start, tol, max_iterations)
-        res, steps, iterations = _continue(disc, scene, res0, tol, max_iterations, stages, tilt)
+        res0 = newton_at(disc, start, u_start, tol, max_iterations)
+        res, steps, iterations = continue_to_scene(disc, scene, res0, tol, max_iterations, stages, tilt)
         iterations += res0.iterations
         path.append({"parameter": "start", "values": ["cone of mean half-angle"]})
         path.extend(steps)
@@ -553,7 +373,7 @@ def solve_spectral(shape, material, mu_w, gravity=(0.0, 0.0, -1.0), n_theta=None
         tol: Newton tolerance on the max-norm of the scaled residual.
         max_iterations: Newton steps per solve (the direct attempt before continuation
             stops at :data:`DIRECT_STEPS`, each continuation step at
-            :data:`CONTINUATION_STEPS`).
+            :data:`.continuation.CONTINUATION_STEPS`).
         continuation: follow a homotopy from the cone when the direct solve fails.
         symmetry: ``auto | rotation | mirror | none`` (see :class:`Reduction`).
         phi_stretch: node clustering ``kappa >= 1`` at the corners of shapes with a
