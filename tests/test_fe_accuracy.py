@@ -111,3 +111,21 @@ def test_budget_stop_is_reported(capfd):
     acc = sol.info["accuracy"]
     assert acc["resolved"] is False and "fe.max_dofs" in acc["stopped"]
     assert "accuracy target 1e-06 not met" in capfd.readouterr().err
+
+
+def test_coarse_slot_says_it_is_not_resolved(capfd):
+    """The 4:1 slot (meshes/slot.csv, 600 x 150 mm at 500 mm) on one coarse mesh: the
+    result says it misses the default targets (once silently 1.9 % off in P)."""
+    import os
+
+    from fem_hopper.fem.solver import solve_scene
+    from fem_hopper.scene import scene_from_dict
+
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    scene = scene_from_dict({
+        "hopper": {"shape": "outline", "file": "meshes/slot.csv", "units": "mm", "height": 500},
+        "solver": {"method": "fe"}, "fe": {"degree": 2, "mesh_size": 0.1, "target_error": 0}},
+        base_dir=root)
+    acc = solve_scene(scene).info["accuracy"]
+    assert acc["resolved"] is False and max(acc["P"], acc["v"]) > 1e-4
+    assert "accuracy target 0.0001 not met" in capfd.readouterr().err
