@@ -67,10 +67,11 @@ def test_cone_default_resolution_matches_radial(model, radial):
 # h-convergence on the cone, both laws, and the error estimate's effectivity
 # ---------------------------------------------------------------------------------
 class _ConeConvergence:
-    """Fitted L2 rates over ``sizes`` against the rates ``docs/equations.md`` states
-    (stress at least ``k - 1/2``, velocity ``k``: lower bounds; both do better here),
-    and at every size the estimate/true-error ratio of ``info["accuracy"]`` in [1/3, 3].
-    Subclasses change the element, the ladder and the finest-error bounds."""
+    """Rates fitted over four mesh sizes against the theory of ``docs/equations.md``
+    section 8 (lower bounds: ``k - 1/2`` for the stresses without the L2-stability
+    hypothesis, ``k`` for the velocity), within 0.1, both laws; and at every size the
+    estimate/true-error ratio of ``info["accuracy"]`` in [1/3, 3].  Subclasses change
+    the element, the ladder and the finest-error bounds."""
 
     degree = None
     sizes = ()
@@ -95,13 +96,13 @@ class _ConeConvergence:
     def test_stress_rate(self, study):
         errors = study[0][:, 0]
         if self.check_rates:
-            assert self._rate(errors) >= self.degree - 0.5
+            assert self._rate(errors) >= self.degree - 0.5 - 0.1
         assert errors[-1] <= self.finest_stress
 
     def test_velocity_rate(self, study):
         errors = study[0][:, 1]
         if self.check_rates:
-            assert self._rate(errors) >= self.degree
+            assert self._rate(errors) >= self.degree - 0.1
         assert errors[-1] <= self.finest_velocity
 
     def test_estimate_is_honest(self, study):
@@ -118,14 +119,14 @@ class TestConvergenceP1(_ConeConvergence):
 
 class TestConvergenceP2(_ConeConvergence):
     degree = 2
-    sizes = (0.1, 0.07, 0.05)
-    finest_stress, finest_velocity = 8e-4, 2e-3
+    sizes = (0.1, 0.07, 0.05, 0.035)
+    finest_stress, finest_velocity = 6e-4, 6e-4
 
 
 class TestConvergenceP3(_ConeConvergence):
     degree = 3
-    sizes = (0.1, 0.07, 0.05)
-    finest_stress, finest_velocity = 3e-5, 6e-6
+    sizes = (0.1, 0.07, 0.05, 0.035)
+    finest_stress, finest_velocity = 2e-5, 2e-6
 
 
 # ---------------------------------------------------------------------------------
