@@ -5,7 +5,8 @@ Sub-commands:
 * ``radial``: the right-cone (Jenike-type) solution as JSON;
 * ``run``: a scene file to a results folder with ``summary.json``;
 * ``compare``: the same scene by two methods, their differences and timings;
-* ``outline``: what was understood from a CAD outline (figure and summary).
+* ``outline``: what was understood from a CAD outline (figure and summary);
+* ``converge``: a convergence study of FE and spectral ladders (``fem_hopper.study``).
 
 Every failure the user can cause or meet (bad input, no solution, no convergence, a
 non-physical result) ends with one line ``fem-hopper: error: ...`` on stderr and exit
@@ -149,6 +150,9 @@ def build_parser():
                          help="mesh size on the plane x3 = 1 (default: 1/15 of the outline size)")
     outline.add_argument("--png", default="outline.png", metavar="FILE", help="figure (default outline.png)")
     _add_json(outline, "the summary")
+
+    from .study.cli import add_converge_parser
+    add_converge_parser(sub, _finite_float)
     return parser
 
 
@@ -243,8 +247,13 @@ def _is_root():
     return mpi is None or mpi.COMM_WORLD.rank == 0
 
 
+def _cmd_converge(args):
+    from .study.cli import run_converge
+    return run_converge(args)
+
+
 COMMANDS = {"radial": _cmd_radial, "run": _cmd_run, "compare": _cmd_compare,
-            "outline": _cmd_outline}
+            "outline": _cmd_outline, "converge": _cmd_converge}
 
 
 def main(argv=None):

@@ -7,7 +7,7 @@ scene's ``solver.quiet``).  Only MPI rank 0 prints.
 import os
 import sys
 
-__all__ = ["report", "warn", "set_quiet", "is_quiet"]
+__all__ = ["report", "warn", "set_quiet", "is_quiet", "collected_warnings"]
 
 _state = {"quiet": os.environ.get("FEM_HOPPER_QUIET", "") not in ("", "0")}
 
@@ -37,5 +37,25 @@ def warn(message):
     For results that are complete but less trustworthy than asked (an accuracy target
     not met, a solution near the mass-flow limit).
     """
-    if _rank() == 0:
+    if _state.get("collect") is not None:
+        _state["collect"].append(message)
+    elif _rank() == 0:
         print(f"fem-hopper: warning: {message}", file=sys.stderr, flush=True)
+
+
+class collected_warnings:
+    """Context manager: :func:`warn` lines are collected into a list instead of printed.
+
+    For studies that run many solves and report each solve's warnings with its result
+    (``fem-hopper converge``).  Nested use collects into the innermost list.
+    """
+
+    def __enter__(self):
+        self.lines = []
+        self._outer = _state.get("collect")
+        _state["collect"] = self.lines
+        return self.lines
+
+    def __exit__(self, *exc):
+        _state["collect"] = self._outer
+        return False

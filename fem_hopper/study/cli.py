@@ -1,0 +1,76 @@
+"""The ``fem-hopper converge`` sub-command: its options and what it runs."""
+
+from .measure import QUANTITIES
+
+__all__ = ["add_converge_parser", "run_converge"]
+
+
+def add_converge_parser(sub, finite_float):
+    """Register ``converge`` on the command line's sub-parsers."""
+    p = sub.add_parser(
+        "converge",
+        help="convergence study: FE and spectral ladders against a reference",
+        description="Solve the scene on ladders of resolutions (FE: one mesh per level and degree, "
+        "mesh size halved per level; spectral: fixed grids, Newton from the generic guess) and "
+        "measure each level against the most accurate solution the scene admits (radial for a "
+        "vertical cone, spectral beyond the finest level for analytic sections, else a finer "
+        "adaptive FE solution), printed with its own estimated error. Writes DIR/convergence.json, "
+        ".csv, .md and .png with fitted rates.",
+    )
+    p.add_argument("scene", metavar="SCENE.toml", help="scene file")
+    p.add_argument("--out", required=True, metavar="DIR", help="folder for the convergence files")
+    p.add_argument("--methods", nargs="+", choices=("fe", "spectral"),
+                   help="ladder methods (default: every method the scene admits)")
+    p.add_argument("--degrees", nargs="+", type=int, default=[1, 2, 3], metavar="K",
+                   help="FE degrees, one ladder each (default 1 2 3)")
+    p.add_argument("--levels", type=int, default=4, metavar="N", help="levels per ladder (default 4)")
+    p.add_argument("--budget", type=finite_float, metavar="SECONDS",
+                   help="stop a ladder when its next level would take the study past SECONDS")
+    p.add_argument("--quantities", nargs="+", choices=QUANTITIES, default=list(QUANTITIES),
+                   help="measured quantities (default: all)")
+    p.add_argument("--coarsest", type=finite_float, default=0.2, metavar="H",
+                   help="FE mesh size of the coarsest level (default 0.2)")
+    p.add_argument("--ratio", type=finite_float, default=2.0, metavar="R",
+                   help="FE mesh size ratio between levels (default 2)")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a scene key (repeatable)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
+    return p
+
+
+def run_converge(args):
+    """Run the study of ``args`` and write its files; prints the table's reference line."""
+    import sys
+
+    from .. import progress
+    from ..errors import InputError
+    from ..scene import load_scene
+    from .converge import converge_scene
+    from .files import write_study
+
+    if args.budget is not None and args.budget <= 0:
+        raise InputError(f"--budget = {args.budget:g}: must be positive")
+    if not 0 < args.coarsest <= 1:
+        raise InputError(f"--coarsest = {args.coarsest:g}: must lie in (0, 1]")
+    if args.ratio <= 1:
+        raise InputError(f"--ratio = {args.ratio:g}: must be greater than 1")
+    scene = load_scene(args.scene, args.overrides)
+    quiet = args.quiet or scene.quiet or progress.is_quiet()
+    study = converge_scene(scene, methods=args.methods, degrees=tuple(args.degrees),
+                           levels=args.levels, budget=args.budget, quantities=args.quantities,
+                           quiet=quiet, fe_coarsest=args.coarsest, fe_ratio=args.ratio)
+    paths = write_study(study, args.out)
+    ref = study["reference"]
+    est = ", ".join(f"{k} {v:.1e}" for k, v in ref["estimate"].items() if v is not None)
+    if not quiet:
+        print(f"[fem-hopper] converge: reference {ref['description']}, estimated error {est}",
+              file=sys.stderr)
+    for q, d in ref["doubtful"].items():
+        progress.warn(f"converge: the reference ({ref['description']}) is not clearly more accurate "
+                      f"than the finest level in {q}: its estimate {d['reference_estimate']:.2e}, "
+                      f"smallest error {d['smallest_error']:.2e}")
+    for s in study["skipped"]:
+        progress.warn(f"converge: {s['level']} not solved: {s['reason']}")
+    if not quiet:
+        print(f"[fem-hopper] wrote {', '.join(paths.values())}", file=sys.stderr)
+    return 0

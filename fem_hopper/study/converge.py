@@ -1,0 +1,179 @@
+"""Run a convergence study of one scene: the ladders, the reference, the errors and rates.
+
+:func:`converge_scene` is what ``fem-hopper converge`` and the benchmarks call.  The
+levels are run level by level across the ladders (every method's coarsest first), so a
+``budget`` that cuts the study keeps a balanced one: a ladder stops when its next
+level's predicted time would take the study past the budget.
+"""
+
+import time
+
+from .. import progress
+from ..errors import HopperError, InputError
+from ..solve import solve
+from . import plan, reference
+from .bar import StudyProgress
+from .measure import QUANTITIES, Sampler, fit_rates
+
+__all__ = ["converge_scene", "admitted_methods"]
+
+METHODS = ("fe", "spectral")
+
+
+def admitted_methods(scene):
+    """The ladder methods ``scene`` admits: FE always, spectral on star-shaped sections."""
+    return ("fe", "spectral") if scene.is_star_shaped() else ("fe",)
+
+
+def _check(scene, methods, degrees, levels, quantities):
+    if not scene.is_star_shaped():
+        raise InputError("converge: the section is not star-shaped; the study's norms integrate "
+                         "over theta < C(phi) (use fem-hopper run with its error estimate)")
+    for m in methods:
+        if m not in METHODS:
+            raise InputError(f"--methods: {m!r}: expected fe or spectral")
+        if m not in admitted_methods(scene):
+            raise InputError(f"--methods: {m} does not apply to this scene")
+    for k in degrees:
+        if k not in (1, 2, 3):
+            raise InputError(f"--degrees: {k}: FE degrees are 1, 2 or 3")
+    if levels < 2:
+        raise InputError(f"--levels = {levels}: a ladder needs at least 2 levels")
+    for q in quantities:
+        if q not in QUANTITIES:
+            raise InputError(f"--quantities: {q!r}: expected some of {', '.join(QUANTITIES)}")
+
+
+def _row(level, sol, seconds, warnings):
+    info = sol.info
+    acc = info.get("accuracy") or {}
+    return {
+        "method": level.method, "degree": level.degree, "level": level.level,
+        "resolution": level.resolution, "size": level.size, "dofs": int(info["dofs"]),
+        "mesh_seconds": info.get("mesh_seconds"), "compile_seconds": info.get("compile_seconds"),
+        "solve_seconds": info.get("solve_seconds"), "seconds": seconds,
+        "newton_iterations": info.get("newton_iterations"),
+        "estimate": {q: (float(acc[q]) if q in acc else None) for q in QUANTITIES},
+        "warnings": warnings,
+    }
+
+
+def converge_scene(scene, methods=None, degrees=(1, 2, 3), levels=4, budget=None,
+                   quantities=QUANTITIES, quiet=False, fe_coarsest=plan.FE_COARSEST,
+                   fe_ratio=plan.FE_RATIO, spectral_start=None, spectral_step=None):
+    """Convergence study of ``scene``.
+
+    Args:
+        methods: ladder methods (default :func:`admitted_methods`).
+        degrees: FE degrees, one ladder each.
+        levels: length of every ladder.
+        budget: seconds; a ladder stops before a level predicted to exceed it.
+        quantities: subset of :data:`~.measure.QUANTITIES`.
+        quiet: no progress bar.
+        fe_coarsest, fe_ratio: the FE ladder ``h = fe_coarsest * fe_ratio**-level``.
+        spectral_start, spectral_step: the spectral ladder's first grid and step.
+
+    Returns:
+        dict: ``scene`` (the resolved scene), ``reference`` (kind, description, estimate,
+        seconds, ``doubtful``), ``rows`` (one per level solved, with ``errors``),
+        ``skipped``, ``rates`` (:func:`~.measure.fit_rates`), ``seconds``.
+    """
+    t_start = time.perf_counter()
+    methods = tuple(methods or admitted_methods(scene))
+    quantities = tuple(quantities)
+    _check(scene, methods, degrees, levels, quantities)
+    ladders = []
+    if "fe" in methods:
+        ladders += [plan.fe_ladder(k, levels, fe_coarsest, fe_ratio) for k in degrees]
+    spectral = plan.spectral_ladder(scene, levels, spectral_start, spectral_step) \
+        if ("spectral" in methods or reference.reference_kind(scene) == "spectral") else None
+    if "spectral" in methods:
+        ladders.append(spectral)
+    sampler = Sampler(scene.shape(), scene.data["output"]["wall_points"])
+    bar = StudyProgress(quiet)
+    was_quiet = progress.is_quiet()
+    progress.set_quiet(True)  # the solvers' own lines would break the bar
+    rows, samples, skipped, stopped = [], [], [], set()
+    finest_spectral = None
+    try:
+        for l in range(levels):
+            for j, ladder in enumerate(ladders):
+                level = ladder[l]
+                if level.ladder in stopped:
+                    continue
+                guess = plan.predicted_seconds(level, rows)
+                elapsed = time.perf_counter() - t_start
+                if budget is not None and guess is not None and elapsed + guess > budget:
+                    stopped.add(level.ladder)
+                    skipped.append({"level": level.label(), "reason":
+                                    f"predicted {guess:.1f} s would exceed --budget {budget:g} s"})
+                    continue
+                bar.start(level.label(), _remaining(ladders, l, j, rows, stopped))
+                t0 = time.perf_counter()
+                try:
+                    with progress.collected_warnings() as warnings:
+                        sol = solve(level.scene(scene))
+                except HopperError as exc:
+                    # a coarse level that does not converge ends its ladder, not the study
+                    stopped.add(level.ladder)
+                    skipped.append({"level": level.label(), "reason": " ".join(str(exc).split())})
+                    bar.finish(time.perf_counter() - t0)
+                    continue
+                seconds = time.perf_counter() - t0
+                rows.append(_row(level, sol, seconds, list(warnings)))
+                samples.append(sampler.samples(sol))
+                if level.method == "spectral":
+                    finest_spectral = sol
+                del sol
+                bar.finish(seconds)
+        if not rows:
+            raise InputError("converge: no level was solved: " + "; ".join(
+                f"{s['level']}: {s['reason']}" for s in skipped))
+        kind = reference.reference_kind(scene)
+        bar.start(f"reference ({kind})", None)
+        t0 = time.perf_counter()
+        fe_estimates = [min(r["estimate"]["P"], r["estimate"]["v"]) for r in rows
+                        if r["estimate"]["P"] is not None]
+        if finest_spectral is not None:
+            finest_grid = [finest_spectral.info["n_theta"], finest_spectral.info["n_phi"]]
+        else:
+            finest_grid = spectral[-1].resolution if spectral else None
+        with progress.collected_warnings() as ref_warnings:
+            ref, description, ref_estimate = reference.solve_reference(
+                scene, kind, finest_grid=finest_grid, start=finest_spectral,
+                fe_target=max(0.1 * min(fe_estimates), 1e-8) if fe_estimates else 1e-5,
+                degree=max(degrees) if degrees else 3)
+        ref_seconds = time.perf_counter() - t0
+        bar.finish(ref_seconds)
+        ref_samples = sampler.samples(ref)
+        del ref, finest_spectral
+    finally:
+        progress.set_quiet(was_quiet)
+        bar.close()
+    for row, s in zip(rows, samples):
+        row["errors"] = {q: v for q, v in sampler.errors(s, ref_samples).items() if q in quantities}
+    doubtful = reference.clearly_better(ref_estimate, rows, quantities)
+    return {
+        "scene": scene.data, "methods": list(methods), "degrees": list(degrees), "levels": levels,
+        "budget": budget, "quantities": list(quantities),
+        "reference": {"kind": kind, "description": description, "estimate": ref_estimate,
+                      "seconds": ref_seconds, "warnings": list(ref_warnings),
+                      "doubtful": {q: {"reference_estimate": e, "smallest_error": s}
+                                   for q, (e, s) in doubtful.items()}},
+        "rows": rows, "skipped": skipped, "rates": fit_rates(rows, quantities),
+        "seconds": time.perf_counter() - t_start,
+    }
+
+
+def _remaining(ladders, l, current, rows, stopped):
+    """Predicted seconds of the level ``(l, ladders[current])`` and of every later one."""
+    total = 0.0
+    for j, ladder in enumerate(ladders):
+        if ladder[0].ladder in stopped:
+            continue
+        for lev in ladder[l if j >= current else l + 1:]:
+            guess = plan.predicted_seconds(lev, rows)
+            if guess is None:
+                return None
+            total += guess
+    return total

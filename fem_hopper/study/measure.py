@@ -1,0 +1,111 @@
+"""Errors of a solution against a reference, and the rates fitted to a ladder.
+
+Every quantity is measured as the solvers' own error estimates measure it
+(:func:`fem_hopper.spectral.accuracy.relative_differences`), so the study's error and a
+result's ``accuracy`` record are directly comparable:
+
+* ``P``: relative L2 difference of the mean stress over the cross-section on x3 = 1;
+* ``v``: relative L2 difference of the velocity (each normalised by ``v3(0, 0) = -1``);
+* ``wall_max``: relative difference of the peak wall normal stress;
+* ``flow_rate``: relative difference of ``Q = -int v3 dX dY`` (the canonical flux
+  makes it a check of the normalisation and of the velocity near the wall).
+
+A solution is reduced to its :func:`samples` once, so a ladder never holds more than one
+solution in memory.
+"""
+
+import math
+
+import numpy as np
+
+from .. import post
+
+__all__ = ["QUANTITIES", "Sampler", "errors", "fit_rates"]
+
+QUANTITIES = ("P", "v", "wall_max", "flow_rate")
+
+
+class Sampler:
+    """The quadrature of the cross-section and the wall samples, fixed for a study.
+
+    Args:
+        shape: the star-shaped section ``theta < C(phi)`` (:meth:`Scene.shape`).
+        wall_points: samples of the wall normal stress for its peak.
+    """
+
+    def __init__(self, shape, wall_points=512):
+        from ..spectral.accuracy import cross_section_quadrature
+
+        self.shape = shape
+        self.wall_points = int(wall_points)
+        self.X, self.Y, self.w = cross_section_quadrature(shape)[:3]
+
+    def samples(self, solution):
+        """What the errors need of ``solution``: ``P``, ``v`` at the quadrature points,
+        the peak wall normal stress and the flow rate."""
+        f = solution.evaluate(self.X, self.Y)
+        wall = post.sample_wall(solution, self.shape, n=self.wall_points)["normal_stress"]
+        return {"P": post.mean_stress(f["T"]), "v": f["v"], "wall_max": float(np.max(wall)),
+                "flow_rate": float(-np.sum(self.w * f["v"][..., 2]))}
+
+    def errors(self, samples, reference):
+        """Relative errors per quantity of ``samples`` against ``reference`` samples."""
+        w = self.w
+        dP = samples["P"] - reference["P"]
+        dv = samples["v"] - reference["v"]
+        return {
+            "P": math.sqrt(np.sum(w * dP**2) / np.sum(w * reference["P"]**2)),
+            "v": math.sqrt(np.sum(w[..., None] * dv**2) / np.sum(w[..., None] * reference["v"]**2)),
+            "wall_max": abs(samples["wall_max"] - reference["wall_max"]) / abs(reference["wall_max"]),
+            "flow_rate": abs(samples["flow_rate"] - reference["flow_rate"]) / abs(reference["flow_rate"]),
+        }
+
+
+def errors(sampler, solution, reference_samples):
+    """Shortcut: :meth:`Sampler.errors` of ``solution``."""
+    return sampler.errors(sampler.samples(solution), reference_samples)
+
+
+def _slope(x, y):
+    return float(np.polyfit(np.asarray(x, float), np.asarray(y, float), 1)[0])
+
+
+def fit_rates(rows, quantities, last=3):
+    """Rates of every ladder (method, degree) and quantity, over its ``last`` finest levels.
+
+    FE (algebraic): ``rate_h``, the slope of ``log error`` against ``log h`` (the ladder's
+    mesh size ``fe.mesh_size``, as in the measurements of docs/equations.md section 8.2,
+    which predicts ``k`` for P and v), with the local rates between successive levels,
+    and ``slope_dofs`` against ``log dofs`` (the curvature sizing makes coarse meshes
+    finer than ``h``, so dofs do not scale as ``h^-2`` there).  Spectral (geometric): ``slope_level`` of
+    ``log10 error`` per ladder level and ``factor`` = the error's reduction per level.
+
+    Returns:
+        list of dicts ``{method, degree, quantity, levels, ...}``; a quantity with fewer
+        than two levels, or errors at round-off (< 1e-13), gets no rate.
+    """
+    out = []
+    ladders = {}
+    for r in rows:
+        if r.get("errors"):
+            ladders.setdefault((r["method"], r["degree"]), []).append(r)
+    for (method, degree), ladder in ladders.items():
+        ladder = sorted(ladder, key=lambda r: r["dofs"])
+        for q in quantities:
+            pts = [(r["dofs"], r["level"], r["resolution"] if method == "fe" else 0.0,
+                    r["errors"][q]) for r in ladder if r["errors"][q] > 1e-13]
+            pts = pts[-last:]
+            rec = {"method": method, "degree": degree, "quantity": q, "levels": len(pts)}
+            if len(pts) >= 2:
+                dofs, level, h, err = (np.array(c, dtype=float) for c in zip(*pts))
+                if method == "fe":
+                    rec.update(rate_h=_slope(np.log(h), np.log(err)),
+                               slope_dofs=_slope(np.log(dofs), np.log(err)),
+                               local_rate_h=[float(math.log(err[i + 1] / err[i]) / math.log(h[i + 1] / h[i]))
+                                             for i in range(len(err) - 1)])
+                else:
+                    s = _slope(level, np.log10(err))
+                    rec.update(slope_level=s, factor=float(10.0 ** -s),
+                               slope_dofs=_slope(dofs, np.log10(err)))
+            out.append(rec)
+    return out

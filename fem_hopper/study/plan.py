@@ -1,0 +1,105 @@
+"""The resolution ladders of a study: what each level solves, and what it should cost.
+
+* FE, one ladder per degree: ``mesh_size = coarsest * ratio**-level`` on one mesh
+  (``fe.target_error = 0``: no adaptation, the P(k+1) estimate still reported).
+* Spectral: fixed grids ``(N0 + 4 l, M0 + 8 l)`` (``(N0 + 3 l, 1)`` when the section is
+  axisymmetric), so the adaptive choice is off and ``info["accuracy"]`` is the estimate
+  on the given grid; Newton starts from the generic guess (``spectral.guess =
+  "generic"``), so that on a cone the spectral solver really solves instead of taking
+  the radial solution as its answer.
+"""
+
+import copy
+
+from ..scene import Scene
+
+__all__ = ["Level", "fe_ladder", "spectral_ladder", "variant", "predicted_seconds"]
+
+FE_COARSEST = 0.2
+FE_RATIO = 2.0
+SPECTRAL_START = (14, 21)
+SPECTRAL_STEP = (4, 8)
+AXISYMMETRIC_START, AXISYMMETRIC_STEP = 8, 3
+
+
+def variant(scene, **tables):
+    """A copy of ``scene`` with keys replaced, e.g. ``variant(s, fe={"degree": 2})``."""
+    data = copy.deepcopy(scene.data)
+    for table, keys in tables.items():
+        data[table].update(keys)
+    return Scene(data, scene.base_dir)
+
+
+class Level:
+    """One solve of a ladder.
+
+    Attributes:
+        method, degree: ``"fe"`` with its degree, or ``"spectral"`` (degree None).
+        level: index in its ladder (0 = coarsest).
+        resolution: ``mesh_size`` (FE) or ``[n_theta, n_phi]`` (spectral).
+        size: a cost measure (``h^-2`` or ``N M``) to extrapolate run times.
+    """
+
+    def __init__(self, method, degree, level, resolution, size):
+        self.method, self.degree, self.level = method, degree, level
+        self.resolution, self.size = resolution, size
+
+    @property
+    def ladder(self):
+        return (self.method, self.degree)
+
+    def label(self):
+        if self.method == "fe":
+            return f"fe P{self.degree} h={self.resolution:.3g}"
+        return "spectral ({}, {})".format(*self.resolution)
+
+    def scene(self, scene):
+        """The scene of this level."""
+        if self.method == "fe":
+            return variant(scene, solver={"method": "fe"},
+                           fe={"degree": self.degree, "mesh_size": self.resolution, "target_error": 0.0})
+        N, M = self.resolution
+        return variant(scene, solver={"method": "spectral"},
+                       spectral={"n_theta": N, "n_phi": M, "guess": "generic"})
+
+
+def fe_ladder(degree, levels, coarsest=FE_COARSEST, ratio=FE_RATIO):
+    return [Level("fe", degree, l, coarsest * ratio**-l, (coarsest * ratio**-l) ** -2)
+            for l in range(levels)]
+
+
+def spectral_ladder(scene, levels, start=None, step=None):
+    """Grids above the solver's minimum grid for the scene (:func:`minimum_grid`)."""
+    from ..spectral.solver import minimum_grid
+
+    s = scene.data["spectral"]
+    n_min, m_min = minimum_grid(scene.shape(), scene.material(), scene.mu_w, scene.gravity(),
+                                s["symmetry"], s["phi_stretch"], s["theta_stretch"])
+    if m_min == 1:  # axisymmetric: one Fourier node
+        N0 = max(n_min, start[0] if start else AXISYMMETRIC_START)
+        dN = step[0] if step else AXISYMMETRIC_STEP
+        return [Level("spectral", None, l, [N0 + dN * l, 1], N0 + dN * l) for l in range(levels)]
+    N0, M0 = start or SPECTRAL_START
+    N0, M0 = max(N0, n_min), max(M0, m_min)
+    M0 += 1 - M0 % 2
+    dN, dM = step or SPECTRAL_STEP
+    return [Level("spectral", None, l, [N0 + dN * l, M0 + dM * l], (N0 + dN * l) * (M0 + dM * l))
+            for l in range(levels)]
+
+
+def predicted_seconds(level, done):
+    """Seconds the solve of ``level`` should take, from the ladders solved so far.
+
+    Same ladder: the previous level's time scaled with the cost measure (``h^-2.5``-like
+    growth for FE with a direct solver, ``(N M)^1.5`` for the spectral LU); an unstarted
+    ladder: the mean of the first levels of the others (None when nothing is known).
+    """
+    same = [r for r in done if (r["method"], r["degree"]) == level.ladder and "seconds" in r]
+    if same:
+        last = same[-1]
+        # compilation is once per degree and law: it does not grow with the level
+        seconds = last["seconds"] - (last.get("compile_seconds") or 0.0)
+        return seconds * (level.size / last["size"]) ** (1.25 if level.method == "fe" else 1.5)
+    firsts = [r["seconds"] for r in done if r["level"] == 0 and "seconds" in r]
+    return sum(firsts) / len(firsts) if firsts else None
+
