@@ -14,7 +14,8 @@ PY := $(VENV)/bin/python
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 DEBIAN_PACKAGES := python3-dolfinx python3-gmsh python3-scipy python3-matplotlib \
 	python3-venv python3-pip python3-pytest python3-mpi4py python3-petsc4py \
-	openmpi-bin libopenblas0-pthread python3-h5py libgl1 libxrender1
+	openmpi-bin libopenblas0-pthread python3-h5py libgl1 libxrender1 \
+	python3-tqdm
 PIP_PACKAGES := pyvista ezdxf svgelements
 # OpenMPI refuses root without these; CI runs as root.
 export OMPI_ALLOW_RUN_AS_ROOT := 1

@@ -32,6 +32,10 @@ def add_converge_parser(sub, finite_float):
                    help="FE mesh size of the coarsest level (default 0.2)")
     p.add_argument("--ratio", type=finite_float, default=2.0, metavar="R",
                    help="FE mesh size ratio between levels (default 2)")
+    p.add_argument("--spectral-start", type=int, nargs=2, metavar=("N", "M"),
+                   help="spectral grid of the coarsest level (default 14 21; 8 1 on cones)")
+    p.add_argument("--spectral-step", type=int, nargs=2, metavar=("DN", "DM"),
+                   help="spectral grid step per level (default 4 8; 3 on cones; DM even)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override a scene key (repeatable)")
     p.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
@@ -54,11 +58,17 @@ def run_converge(args):
         raise InputError(f"--coarsest = {args.coarsest:g}: must lie in (0, 1]")
     if args.ratio <= 1:
         raise InputError(f"--ratio = {args.ratio:g}: must be greater than 1")
+    if args.spectral_start and (min(args.spectral_start) < 1 or args.spectral_start[1] % 2 == 0):
+        raise InputError("--spectral-start: need N >= 1 and an odd M")
+    if args.spectral_step and (min(args.spectral_step) < 0 or args.spectral_step[1] % 2 == 1
+                               or max(args.spectral_step) == 0):
+        raise InputError("--spectral-step: need steps >= 0, not both 0, and an even DM")
     scene = load_scene(args.scene, args.overrides)
     quiet = args.quiet or scene.quiet or progress.is_quiet()
     study = converge_scene(scene, methods=args.methods, degrees=tuple(args.degrees),
                            levels=args.levels, budget=args.budget, quantities=args.quantities,
-                           quiet=quiet, fe_coarsest=args.coarsest, fe_ratio=args.ratio)
+                           quiet=quiet, fe_coarsest=args.coarsest, fe_ratio=args.ratio,
+                           spectral_start=args.spectral_start, spectral_step=args.spectral_step)
     paths = write_study(study, args.out)
     ref = study["reference"]
     est = ", ".join(f"{k} {v:.1e}" for k, v in ref["estimate"].items() if v is not None)

@@ -1,7 +1,10 @@
 """The resolution ladders of a study: what each level solves, and what it should cost.
 
 * FE, one ladder per degree: ``mesh_size = coarsest * ratio**-level`` on one mesh
-  (``fe.target_error = 0``: no adaptation, the P(k+1) estimate still reported).
+  (``fe.target_error = 0``: no adaptation, the P(k+1) estimate still reported), and
+  ``fe.curvature_points`` grows by the same factor: otherwise the curvature sizing keeps
+  the corners of a rounded section (the p = 20 square) at one size while ``h`` falls, and
+  the error there stops the ladder's convergence.
 * Spectral: fixed grids ``(N0 + 4 l, M0 + 8 l)`` (``(N0 + 3 l, 1)`` when the section is
   axisymmetric), so the adaptive choice is off and ``info["accuracy"]`` is the estimate
   on the given grid; Newton starts from the generic guess (``spectral.guess =
@@ -38,11 +41,12 @@ class Level:
         level: index in its ladder (0 = coarsest).
         resolution: ``mesh_size`` (FE) or ``[n_theta, n_phi]`` (spectral).
         size: a cost measure (``h^-2`` or ``N M``) to extrapolate run times.
+        refinement: FE only, ``coarsest / h`` (scales ``fe.curvature_points``).
     """
 
-    def __init__(self, method, degree, level, resolution, size):
+    def __init__(self, method, degree, level, resolution, size, refinement=None):
         self.method, self.degree, self.level = method, degree, level
-        self.resolution, self.size = resolution, size
+        self.resolution, self.size, self.refinement = resolution, size, refinement
 
     @property
     def ladder(self):
@@ -56,15 +60,18 @@ class Level:
     def scene(self, scene):
         """The scene of this level."""
         if self.method == "fe":
+            fe = scene.data["fe"]
+            refinement = 1.0 if self.refinement is None else self.refinement
             return variant(scene, solver={"method": "fe"},
-                           fe={"degree": self.degree, "mesh_size": self.resolution, "target_error": 0.0})
+                           fe={"degree": self.degree, "mesh_size": self.resolution, "target_error": 0.0,
+                               "curvature_points": int(round(fe["curvature_points"] * refinement))})
         N, M = self.resolution
         return variant(scene, solver={"method": "spectral"},
                        spectral={"n_theta": N, "n_phi": M, "guess": "generic"})
 
 
 def fe_ladder(degree, levels, coarsest=FE_COARSEST, ratio=FE_RATIO):
-    return [Level("fe", degree, l, coarsest * ratio**-l, (coarsest * ratio**-l) ** -2)
+    return [Level("fe", degree, l, coarsest * ratio**-l, (coarsest * ratio**-l) ** -2, ratio**l)
             for l in range(levels)]
 
 

@@ -1,0 +1,108 @@
+"""``fem-hopper converge``: the study's rates against theory, its reference, its files.
+
+The cone (CI size): the FE P2 ladder's stress rate is the ``k = 2`` of
+docs/equations.md section 8.2 within 0.2, the spectral ladder (from the generic guess,
+so it really solves) decays geometrically, and the radial reference is more accurate
+than every level.  The square: both methods run and every file is written.
+"""
+
+import csv
+import json
+import os
+
+import pytest
+
+from fem_hopper import progress
+from fem_hopper.scene import scene_from_dict
+from fem_hopper.study import converge_scene
+from fem_hopper.study.files import write_study
+
+from test_cli import ROOT, assert_clean_failure, run_cli
+
+CONE = {"hopper": {"shape": "cone", "theta_w_deg": 30.0},
+        "material": {"model": "mn", "delta_deg": 30.0, "mu_w": 0.3},
+        "output": {"probes": [[0.0, 0.0]]}}
+
+
+@pytest.fixture(scope="module")
+def cone_study():
+    progress.set_quiet(True)
+    return converge_scene(scene_from_dict(CONE), degrees=(2,), levels=3, fe_coarsest=0.1, quiet=True)
+
+
+def _rate(study, method, quantity, degree=None):
+    return next(r for r in study["rates"]
+                if (r["method"], r["degree"], r["quantity"]) == (method, degree, quantity))
+
+
+def test_cone_reference_is_radial_and_more_accurate_than_every_level(cone_study):
+    ref = cone_study["reference"]
+    assert ref["kind"] == "radial"
+    assert max(ref["estimate"][q] for q in ("P", "v", "wall_max")) < 1e-10
+    assert ref["doubtful"] == {}
+    for r in cone_study["rows"]:
+        for q in ("P", "v", "wall_max"):
+            assert ref["estimate"][q] < 0.3 * r["errors"][q]
+
+
+def test_cone_fe_stress_rate_matches_theory(cone_study):
+    rows = [r for r in cone_study["rows"] if r["method"] == "fe"]
+    assert [r["resolution"] for r in rows] == pytest.approx([0.1, 0.05, 0.025])
+    rate = _rate(cone_study, "fe", "P", degree=2)
+    # docs/equations.md 8.2: L2 rate k of the stresses; the finest pair is asymptotic
+    assert rate["local_rate_h"][-1] == pytest.approx(2.0, abs=0.2)
+    # the solver's own estimate is the study's error (effectivity near one on the cone)
+    for r in rows:
+        for q in ("P", "v"):
+            assert 1 / 3 < r["estimate"][q] / r["errors"][q] < 3
+
+
+def test_cone_spectral_decay_is_geometric(cone_study):
+    rows = sorted((r for r in cone_study["rows"] if r["method"] == "spectral"),
+                  key=lambda r: r["level"])
+    assert len(rows) == 3 and all(r["newton_iterations"] > 0 for r in rows)  # really solved
+    for q in ("P", "v", "wall_max"):
+        errs = [r["errors"][q] for r in rows]
+        # a fixed factor per level (3 more Chebyshev nodes): at least 10 each, within 10x
+        factors = [a / b for a, b in zip(errs, errs[1:])]
+        assert min(factors) > 10 and max(factors) / min(factors) < 10, (q, errs)
+    assert _rate(cone_study, "spectral", "P")["factor"] > 10
+
+
+def test_cone_files(cone_study, tmp_path):
+    paths = write_study(cone_study, str(tmp_path), figure=False)
+    md = open(paths["md"]).read()
+    assert "radial collocation" in md and "fe P2" in md and "h^" in md
+    rows = list(csv.DictReader(open(paths["csv"])))
+    assert len(rows) == len(cone_study["rows"]) and float(rows[0]["error_P"]) > 0
+
+
+def test_square_command_writes_every_file(tmp_path):
+    out = tmp_path / "study"
+    proc = run_cli("converge", "demos/square_mn.toml", "--out", str(out), "--degrees", "1",
+                   "--levels", "2", "--coarsest", "0.3", "--spectral-start", "10", "13",
+                   "--spectral-step", "2", "4", "--quiet")
+    assert proc.returncode == 0, proc.stderr
+    for ext in ("json", "csv", "md", "png"):
+        assert (out / f"convergence.{ext}").stat().st_size > 0
+    study = json.loads((out / "convergence.json").read_text())
+    assert {r["method"] for r in study["rows"]} == {"fe", "spectral"}
+    assert study["reference"]["kind"] == "spectral"
+    for r in study["rows"]:
+        assert r["dofs"] > 0 and r["seconds"] > 0 and r["newton_iterations"] is not None
+        assert set(r["errors"]) == {"P", "v", "wall_max", "flow_rate"}
+        assert r["estimate"]["P"] is not None
+    # the spectral reference is more accurate than both levels
+    assert study["reference"]["estimate"]["P"] < min(r["errors"]["P"] for r in study["rows"])
+
+
+@pytest.mark.parametrize("args, words", [
+    (["--levels", "1"], ["--levels"]),
+    (["--degrees", "4"], ["--degrees"]),
+    (["--methods", "radial"], ["--methods"]),
+    (["--budget", "-1"], ["--budget"]),
+    (["--spectral-start", "10", "12"], ["--spectral-start"]),
+])
+def test_bad_options(args, words):
+    proc = run_cli("converge", os.path.join(ROOT, "demos", "cone_mn.toml"), "--out", "/tmp/x", *args)
+    assert_clean_failure(proc, *words)
