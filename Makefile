@@ -2,7 +2,8 @@
 #
 #   make demo   install what is missing, then run the paper's square p = 20 MN hopper
 #   make test   install what is missing, then run the test suite (CI calls this)
-#   make bench  performance studies (error against wall time), results in bench/results/
+#   make bench  performance studies (error against wall time), results in bench/results/,
+#               and the README's accuracy block from the convergence studies
 #
 # Debian's python3-dolfinx only imports under the system interpreter, so the project's
 # .venv is made from /usr/bin/python3 with --system-site-packages and numpy is pinned to
@@ -67,6 +68,7 @@ demo: setup
 
 bench: setup
 	for b in bench/bench_*.py; do $(PY) $$b || exit 1; done
+	$(PY) tools/readme_accuracy.py   # the README's accuracy block from bench/results/converge.json
 
 clean:
 	rm -rf $(VENV) results .pytest_cache

@@ -1,13 +1,13 @@
 """Benchmark of the finite-element solver: error against wall time, P1/P2/P3.
 
-Run from the project root:  ``python3 bench/bench_fe.py [--quick] [--square]``
+Run from the project root:  ``python3 bench/bench_fe.py [--quick]``
 (``mpirun -n 2 python3 bench/bench_fe.py`` runs the same on two ranks).
 
 * Cone (theta_w = 30, delta = 30, mu_w = 0.3, both laws): errors against the exact
   radial solution, max over interior probes of ``|P/P_radial - 1|`` and of
   ``|v - v_radial|`` (``|v3(0,0)| = 1``), for P1, P2, P3 and a sequence of mesh sizes.
-* Square p = 20 (Matsuoka-Nakai, the paper's Fig. 3 case), with ``--square``: the same
-  errors against the spectral solver at ``--spectral N,M``.
+* The p = 20 square against the spectral solver is a convergence study of
+  ``fem-hopper converge`` (``bench/bench_converge.py``), not repeated here.
 
 Every row gives the dofs and the time split (mesh, form compilation, assembly, solve
 and total wall time).  Form compilation is JIT-cached: a first run of each degree pays
@@ -30,23 +30,13 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
 logging.disable(logging.INFO)  # ffcx build chatter
 
 from fem_hopper.fem import solve_fe  # noqa: E402
-from fem_hopper.geometry.shapes import Cone, PNorm  # noqa: E402
+from fem_hopper.geometry.shapes import Cone  # noqa: E402
 from fem_hopper.materials import make_material  # noqa: E402
 from fem_hopper.radial import solve_radial  # noqa: E402
 
 CONE_PROBES = np.array([[0.0, 0.0], [0.2, 0.1], [-0.3, 0.2], [0.1, -0.4], [0.45, 0.0], [0.0, 0.5]])
 CONE_LEVELS = {1: (0.1, 0.05, 0.025), 2: (0.2, 0.1, 0.05, 0.035), 3: (0.2, 0.1, 0.08, 0.06, 0.04)}
 QUICK_LEVELS = {1: (0.1, 0.05), 2: (0.1, 0.05), 3: (0.1, 0.06)}
-SQUARE_LEVELS = {2: (0.1, 0.06), 3: (0.1, 0.06)}
-
-
-def _square_probes(shape):
-    phi = np.linspace(0.0, 2 * np.pi, 24, endpoint=False)
-    pts = [(0.0, 0.0)]
-    for frac in (0.3, 0.6, 0.8):
-        r = frac * shape.rho(phi)
-        pts += list(zip(r * np.cos(phi), r * np.sin(phi)))
-    return np.array(pts)
 
 
 def _errors(sol, ref_T, ref_v, pts):
@@ -84,26 +74,6 @@ def bench_cone(levels, laws):
     return rows
 
 
-def bench_square(levels, spectral_resolution):
-    from fem_hopper.spectral import solve_spectral
-
-    shape, mat = PNorm(30.0, 20), make_material("mn", 30.0)
-    pts = _square_probes(shape)
-    n, m = spectral_resolution
-    t0 = time.perf_counter()
-    spec = solve_spectral(shape, mat, 0.3, np.array([0.0, 0.0, -1.0]), n_theta=n, n_phi=m)
-    spec_seconds = time.perf_counter() - t0
-    ref = spec.evaluate(pts[:, 0], pts[:, 1])
-    rows = []
-    for degree, sizes in levels.items():
-        for h in sizes:
-            t0 = time.perf_counter()
-            sol = solve_fe(shape, mat, 0.3, degree=degree, mesh_size=h, curvature_points=24)
-            wall = time.perf_counter() - t0
-            rows.append(_row("square", "mn", degree, h, sol, wall, *_errors(sol, ref["T"], ref["v"], pts)))
-    return rows, {"n_theta": n, "n_phi": m, "seconds": spec_seconds}
-
-
 def _machine():
     import dolfinx
     from mpi4py import MPI
@@ -131,10 +101,6 @@ def _markdown(result):
                    f"{r['newton_iterations']} | {r['error_P']:.2e} | {r['error_v']:.2e} | {r['mesh']:.2f} | "
                    f"{r['compile']:.2f} | {r['assemble']:.2f} | {r['solve']:.2f} | {r['wall']:.2f} | "
                    f"{r['wall_without_compile']:.2f} |")
-    if result.get("spectral"):
-        s = result["spectral"]
-        out += ["", f"Square reference: spectral solver at N = {s['n_theta']}, M = {s['n_phi']} "
-                f"({s['seconds']:.1f} s)."]
     goal = [r for r in result["rows"] if r["case"] == "cone" and r["degree"] >= 2 and r["error_P"] <= 1e-4]
     if goal:
         best = min(goal, key=lambda r: r["wall_without_compile"])
@@ -149,18 +115,11 @@ def main():
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="two meshes per degree")
-    ap.add_argument("--square", action="store_true", help="also the p = 20 square against the spectral solver")
-    ap.add_argument("--spectral", default="20,57", help="spectral reference resolution N,M")
     ap.add_argument("--laws", default="vm,mn")
     args = ap.parse_args()
     levels = QUICK_LEVELS if args.quick else CONE_LEVELS
     rows = bench_cone(levels, args.laws.split(","))
     result = {"machine": _machine(), "rows": rows}
-    if args.square:
-        n, m = (int(x) for x in args.spectral.split(","))
-        square_rows, spec = bench_square(SQUARE_LEVELS, (n, m))
-        result["rows"] += square_rows
-        result["spectral"] = spec
     if MPI.COMM_WORLD.rank == 0:
         here = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results")
         os.makedirs(here, exist_ok=True)

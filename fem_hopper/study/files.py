@@ -1,5 +1,5 @@
-"""The files of a study: ``convergence.json``, ``convergence.csv``, ``convergence.md``
-and ``convergence.png`` (:mod:`.plot`), written atomically into one folder."""
+"""The files of a study: ``convergence`` + ``.json``, ``.csv``, ``.md`` (the table) and
+``.png`` (:mod:`.plot`), written atomically into one folder."""
 
 import csv
 import io
