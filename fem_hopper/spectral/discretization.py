@@ -251,46 +251,95 @@ class Discretization:
         """The normalisation shift ``alpha`` (a discretisation-error indicator)."""
         return float(u[-1])
 
-    def jacobian(self, u, problem, pts):
-        """Exact sparse Jacobian (complex-step partials times collocation matrices)."""
+    def _partials(self, u, problem, pts):
+        """Pointwise partials ``dR_e/d(u_f, u_f,Theta, u_f,Phi)`` on each equation's rows.
+
+        One complex-step residual evaluation per field and kind (value, d/dTheta,
+        d/dPhi): the material functions are differentiated exactly, pointwise.
+
+        Returns:
+            dict ``(ie, jf, kind) -> partials on the rows of equation ie``, only the
+            combinations that are not identically zero at ``u``.
+        """
         vals, uT, uP = self._pieces(u)
         base = ([v.astype(complex) for v in vals], [v.astype(complex) for v in uT],
                 [v.astype(complex) for v in uP])
         kinds = (0, 1) if self.M == 1 else (0, 1, 2)
-        blocks = [[None] * len(self.fields) for _ in self.equations]
+        out = {}
         for jf, f in enumerate(self.fields):
             k = FIELDS.index(f)
-            ops = self._ops[PARITY[f]]
             for kind in kinds:
                 args = [list(a) for a in base]
                 args[kind][k] = args[kind][k] + 1j * _STEP
                 res = pointwise_residual(problem.material, problem.mu_w, pts, *args,
                                          problem.stress_scale, alpha=u[-1])
                 for ie, e in enumerate(self.equations):
-                    d = np.imag(res[EQUATIONS.index(e)]) / _STEP
-                    rows = self._rows[e]
-                    d = d[rows]
-                    if not np.any(d):
-                        continue
-                    term = sp.diags(d) @ ops[kind][rows]
-                    blocks[ie][jf] = term if blocks[ie][jf] is None else blocks[ie][jf] + term
-        for ie, e in enumerate(self.equations):
-            for jf, f in enumerate(self.fields):
-                if blocks[ie][jf] is None and ie == jf:
-                    blocks[ie][jf] = sp.csr_matrix((self._rows[e].size, self._size[f]))
-        # Border: d(flow_rt)/d(alpha) on the pole ring, and the normalisation row.
-        col_alpha = [sp.csr_matrix(pts.pole_ring[self._rows[e]][:, None]) if e == "flow_rt"
-                     else None for e in self.equations]
-        col_alpha[0] = col_alpha[0] if col_alpha[0] is not None else \
-            sp.csr_matrix((self._rows[self.equations[0]].size, 1))
-        row = [None] * len(self.fields)
+                    d = (np.imag(res[EQUATIONS.index(e)]) / _STEP)[self._rows[e]]
+                    if np.any(d):
+                        out[(ie, jf, kind)] = d
+        return out
+
+    def _pattern(self, active):
+        """The fixed sparsity of the Jacobian for a set of active ``(ie, jf, kind)`` terms.
+
+        Every term ``diag(d) op[kind][rows_e]`` contributes ``d[r] * a`` at the entries
+        ``(r, c, a)`` of its (fixed) collocation matrix; the map ``slot`` sends each of
+        them to its place in the CSC arrays, so a Jacobian is one ``bincount`` instead
+        of a hundred sparse products and a ``bmat`` (bench/results/spectral_profile.txt).
+        """
+        row_off = np.cumsum([0] + [self._rows[e].size for e in self.equations])
+        col_off = np.cumsum([0] + [self._size[f] for f in self.fields])
+        rows, cols, coef, terms = [], [], [], []
+        for key in sorted(active):
+            ie, jf, kind = key
+            op = self._ops[PARITY[self.fields[jf]]][kind][self._rows[self.equations[ie]]].tocoo()
+            rows.append(op.row + row_off[ie])
+            cols.append(op.col + col_off[jf])
+            coef.append(op.data)
+            terms.append((key, op.row))
+        n = self.unknowns
+        # the border: alpha in flow_rt on the pole ring, and the normalisation row
+        ie = self.equations.index("flow_rt")
+        ring = np.arange(self._rows["flow_rt"].size)
+        rows.append(ring + row_off[ie])
+        cols.append(np.full(ring.size, n - 1))
+        coef.append(np.ones(ring.size))
+        pick = self._ops[1][0][self.norm_point].tocoo()
         jv = self.fields.index("Vr")
-        pick = self._ops[1][0][self.norm_point]  # Vr on G at the node, from its unknowns
-        row[jv] = sp.csr_matrix(pick)
-        for jf, f in enumerate(self.fields):
-            if row[jf] is None:
-                row[jf] = sp.csr_matrix((1, self._size[f])) if jf == 0 else None
-        full = [blocks[ie] + [col_alpha[ie]] for ie in range(len(self.equations))]
-        full.append(row + [sp.csr_matrix((1, 1))])
-        J = sp.bmat(full, format="csc")
-        return J if self._row_weight is None else (sp.diags(self._row_weight) @ J).tocsc()
+        rows.append(np.full(pick.nnz, n - 1))
+        cols.append(pick.col + col_off[jv])
+        coef.append(pick.data)
+        rows, cols = np.concatenate(rows), np.concatenate(cols)
+        linear = cols.astype(np.int64) * n + rows
+        keys, slot = np.unique(linear, return_inverse=True)
+        indptr = np.searchsorted(keys // n, np.arange(n + 1)).astype(np.int32)
+        return {"terms": terms, "coef": np.concatenate(coef), "slot": slot, "nnz": keys.size,
+                "indices": (keys % n).astype(np.int32), "indptr": indptr, "rows": rows,
+                "border": (ring, pick.nnz)}
+
+    def jacobian(self, u, problem, pts):
+        """Exact sparse Jacobian (complex-step partials times collocation matrices).
+
+        Assembled into a sparsity pattern computed once per set of active terms
+        (:meth:`_pattern`); exact zeros are dropped, so the matrix (and SuperLU's
+        column ordering of it) is the one of the plain sparse-product assembly.
+        """
+        partials = self._partials(u, problem, pts)
+        key = frozenset(partials)
+        cache = self.__dict__.setdefault("_patterns", {})
+        if key not in cache:
+            cache.clear()  # the active set changes rarely (first step, continuation)
+            cache[key] = self._pattern(key)
+        pat = cache[key]
+        scale = [partials[k][r] for k, r in pat["terms"]]
+        ring, n_pick = pat["border"]
+        scale.append(pts.pole_ring[self._rows["flow_rt"]][ring])
+        scale.append(np.ones(n_pick))
+        data = np.concatenate(scale) * pat["coef"]
+        if self._row_weight is not None:
+            data = data * self._row_weight[pat["rows"]]
+        values = np.bincount(pat["slot"], weights=data, minlength=pat["nnz"])
+        J = sp.csc_matrix((values, pat["indices"].copy(), pat["indptr"].copy()),
+                          shape=(self.unknowns, self.unknowns))
+        J.eliminate_zeros()
+        return J

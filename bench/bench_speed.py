@@ -1,0 +1,136 @@
+"""Benchmark: speed of the reference solvers (the issue's speed table), with profiles.
+
+Run from the project root:  ``.venv/bin/python bench/bench_speed.py [--repeat 3]``
+
+* spectral, square p = 20 at the default grid (26, 45), both laws: median wall time of
+  the solve (``estimate=False``, radial guess), Newton steps, LU factorisations, and the
+  median time of one Jacobian assembly at the solution;
+* radial, both laws (delta = theta_w = 30, mu_w = 0.3): median and slowest of 50 solves
+  after a warm-up (import and first call excluded);
+* ``fem-hopper converge`` on the square demo: the total of ``bench/results/converge.json``
+  (``bench/bench_converge.py``), when present.
+
+cProfile listings (cumulative time, 30 lines) of one spectral square solve and of 20
+radial solves go to ``bench/results/spectral_profile.txt`` and
+``radial_profile.txt``; the table to ``bench/results/speed.md`` and ``speed.json`` with
+the machine, the versions and the load average (the machine may be shared: the load is
+recorded because it inflates every time here).
+"""
+
+import argparse
+import cProfile
+import io
+import json
+import math
+import os
+import platform
+import pstats
+import statistics
+import time
+
+import numpy as np
+
+from fem_hopper import progress
+from fem_hopper.geometry.shapes import PNorm
+from fem_hopper.materials import make_material
+from fem_hopper.radial import solve_radial
+from fem_hopper.spectral.solver import _Scene, solve_spectral
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+RESULTS = os.path.join(ROOT, "bench", "results")
+GRID = (26, 45)
+
+
+def _profile(fn, path):
+    pr = cProfile.Profile()
+    pr.enable()
+    fn()
+    pr.disable()
+    out = io.StringIO()
+    pstats.Stats(pr, stream=out).sort_stats("cumulative").print_stats(30)
+    with open(path, "w") as f:
+        f.write(f"# {os.path.basename(path)}: {platform.platform()}, load {os.getloadavg()[0]:.1f}\n")
+        f.write(out.getvalue())
+
+
+def spectral_square(law, repeat):
+    shape, mat = PNorm(30.0, 20), make_material(law, 30.0)
+    seconds, sol = [], None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        sol = solve_spectral(shape, mat, 0.3, n_theta=GRID[0], n_phi=GRID[1], estimate=False)
+        seconds.append(time.perf_counter() - t0)
+    scene = _Scene(shape, mat, 0.3, np.array([0.0, 0.0, -1.0]), "auto", 0.0, -1.0, "radial")
+    problem = scene.problem()
+    pts = sol._disc.points(problem.C, problem.dC, problem.gravity)
+    jac = []
+    for _ in range(5):
+        t0 = time.perf_counter()
+        sol._disc.jacobian(sol.u, problem, pts)
+        jac.append(time.perf_counter() - t0)
+    return {"case": f"spectral square p=20 {law} {GRID}", "median_s": statistics.median(seconds),
+            "all_s": seconds, "newton_iterations": sol.info["newton_iterations"],
+            "unknowns": sol.info["unknowns"], "jacobian_s": statistics.median(jac)}
+
+
+def radial(law, n=50):
+    mat = make_material(law, 30.0)
+    solve_radial(mat, math.radians(30.0), 0.3)
+    seconds = []
+    for _ in range(n):
+        t0 = time.perf_counter()
+        solve_radial(mat, math.radians(30.0), 0.3)
+        seconds.append(time.perf_counter() - t0)
+    return {"case": f"radial {law}", "median_s": statistics.median(seconds), "slowest_s": max(seconds)}
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=3)
+    args = ap.parse_args()
+    progress.set_quiet(True)
+    import scipy
+
+    meta = {"machine": platform.platform(), "cpus": os.cpu_count(), "python": platform.python_version(),
+            "numpy": np.__version__, "scipy": scipy.__version__, "date": time.strftime("%Y-%m-%d %H:%M"),
+            "load_average_start": os.getloadavg()[0]}
+    rows = [radial("vm"), radial("mn")]
+    rows += [spectral_square(law, args.repeat) for law in ("mn", "vm")]
+    meta["load_average_end"] = os.getloadavg()[0]
+    mat = make_material("mn", 30.0)
+    _profile(lambda: solve_spectral(PNorm(30.0, 20), mat, 0.3, n_theta=GRID[0], n_phi=GRID[1],
+                                    estimate=False), os.path.join(RESULTS, "spectral_profile.txt"))
+    _profile(lambda: [solve_radial(mat, math.radians(30.0), 0.3) for _ in range(20)],
+             os.path.join(RESULTS, "radial_profile.txt"))
+    converge = None
+    path = os.path.join(RESULTS, "converge.json")
+    if os.path.exists(path):
+        with open(path) as f:
+            square = json.load(f)["studies"].get("square")
+        if square:
+            converge = {"seconds": square["seconds"], "load_average": square["machine"]["load_average"]}
+    with open(os.path.join(RESULTS, "speed.json"), "w") as f:
+        json.dump({"meta": meta, "rows": rows, "converge_square": converge}, f, indent=1)
+    lines = ["# Speed of the reference solvers", "",
+             f"Machine: {meta['machine']}, {meta['cpus']} cores, load average {meta['load_average_start']:.1f} "
+             f"at start, {meta['load_average_end']:.1f} at end (the machine was shared: times are inflated "
+             f"by the load); numpy {meta['numpy']}, scipy {meta['scipy']}; {meta['date']}.", "",
+             "| case | median s | other | target |", "|---|---|---|---|"]
+    for r in rows:
+        if r["case"].startswith("radial"):
+            lines.append(f"| {r['case']} | {r['median_s'] * 1e3:.2f} ms | slowest {r['slowest_s'] * 1e3:.2f} ms "
+                         "| <= 2 ms |")
+        else:
+            lines.append(f"| {r['case']} | {r['median_s']:.2f} | {r['unknowns']} unknowns, "
+                         f"{r['newton_iterations']} Newton steps, Jacobian {r['jacobian_s']:.3f} s | <= 3 s |")
+    if converge:
+        lines.append(f"| fem-hopper converge, square demo, FE P1-P3 + spectral, 4 levels | "
+                     f"{converge['seconds']:.0f} | load {converge['load_average']:.1f} | <= 60 s |")
+    lines += ["", "Profiles: `bench/results/spectral_profile.txt`, `bench/results/radial_profile.txt`."]
+    with open(os.path.join(RESULTS, "speed.md"), "w") as f:
+        f.write("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()
