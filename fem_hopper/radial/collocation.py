@@ -88,10 +88,13 @@ class _ParityGrid:
         Vinv = 2.0 / M * np.cos(np.pi * np.outer(j, j) / M) / np.outer(w, w)
         self.C_even = Vinv[:, half] + Vinv[:, M - half]
         self.C_odd = Vinv[:, half] - Vinv[:, M - half]
+        # integration from 0 of the odd interpolant, at the half grid: a fixed matrix
+        # (once per grid instead of a chebint and chebval per solve)
+        self.I_odd = cheb.chebval(self.x, cheb.chebint(self.C_odd, lbnd=0.0, axis=0)).T
 
     def integrate_odd(self, values):
         """Exact integral from 0 of the odd interpolant of half-grid ``values``, at the half grid."""
-        return cheb.chebval(self.x, cheb.chebint(self.C_odd @ values, lbnd=0.0))
+        return self.I_odd @ values
 
 
 @functools.lru_cache(maxsize=32)

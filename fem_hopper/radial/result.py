@@ -9,6 +9,7 @@ accuracy estimate's norms) and answers the common
 (``docs/equations.md``, "Relations to the sphere").
 """
 
+import functools
 import math
 
 import numpy as np
@@ -22,6 +23,17 @@ __all__ = ["RadialSolution", "FIELDS"]
 
 #: The stress components, in the order of the collocation unknowns.
 FIELDS = ("T_rr", "T_rt", "T_tt", "T_pp")
+
+
+@functools.lru_cache(maxsize=8)
+def _gauss_legendre(q):
+    """Gauss-Legendre nodes and weights, cached: numpy's ``leggauss`` (an eigenvalue
+    problem and a Newton polish) took a quarter of a radial solve with its estimate
+    (bench/results/radial_profile.txt)."""
+    xg, wg = np.polynomial.legendre.leggauss(q)
+    xg.flags.writeable = False
+    wg.flags.writeable = False
+    return xg, wg
 
 
 class RadialSolution(Solution):
@@ -135,7 +147,7 @@ class RadialSolution(Solution):
         """
         tw = self.theta_w
         q = 2 * max(self.info["n"], ref.info["n"]) + 16  # Gauss-Legendre: exact to degree 2q - 1
-        xg, wg = np.polynomial.legendre.leggauss(q)
+        xg, wg = _gauss_legendre(q)
         theta = 0.5 * tw * (xg + 1.0)
         w = 0.5 * tw * wg * np.tan(theta) / np.cos(theta) ** 2
         r = 1.0 / np.cos(theta)
