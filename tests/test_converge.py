@@ -106,3 +106,12 @@ def test_square_command_writes_every_file(tmp_path):
 def test_bad_options(args, words):
     proc = run_cli("converge", os.path.join(ROOT, "demos", "cone_mn.toml"), "--out", "/tmp/x", *args)
     assert_clean_failure(proc, *words)
+
+
+def test_budget_stops_a_ladder_before_the_next_level():
+    progress.set_quiet(True)
+    study = converge_scene(scene_from_dict(CONE), methods=("spectral",), levels=3, budget=1e-6,
+                           quiet=True)
+    # the first level has no prediction and runs; the others are predicted past the budget
+    assert len(study["rows"]) == 1
+    assert len(study["skipped"]) == 1 and "--budget" in study["skipped"][0]["reason"]

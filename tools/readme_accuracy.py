@@ -24,11 +24,11 @@ def block(data):
     lines = []
     for case, s in data["studies"].items():
         ref = s["reference"]
-        est = max(v for v in ref["estimate"].values() if v is not None)
+        est = ", ".join(f"{q} {v:.1e}" for q, v in ref["estimate"].items() if v is not None)
         lines.append(f"- **{case}** (`fem-hopper converge`, {s['levels']} levels, "
                      f"{s['seconds']:.0f} s on {s['machine']['cpus']} shared cores, load "
                      f"{s['machine']['load_average']:.1f}): reference {ref['description']}, "
-                     f"its estimated error {est:.1e}"
+                     f"its own estimated errors {est}"
                      + (f"; **not clearly more accurate than the finest level in "
                         f"{', '.join(ref['doubtful'])}**" if ref["doubtful"] else "") + ".")
         rates = {}
@@ -38,7 +38,7 @@ def block(data):
             rows = [r for r in s["rows"] if (r["method"], r["degree"]) == (method, degree)]
             finest = max(rows, key=lambda r: r["dofs"])
             parts = []
-            for q in ("P", "v"):
+            for q in ("P", "v", "wall_max"):
                 r = qs.get(q, {})
                 rate = (f"h^{r['rate_h']:.1f}" if "rate_h" in r
                         else f"x{r['factor']:.0f}/level" if "factor" in r else "-")
