@@ -55,11 +55,12 @@ def _profile(fn, path):
 
 def spectral_square(law, repeat):
     shape, mat = PNorm(30.0, 20), make_material(law, 30.0)
-    seconds, sol = [], None
+    seconds, cpu, sol = [], [], None
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         sol = solve_spectral(shape, mat, 0.3, n_theta=GRID[0], n_phi=GRID[1], estimate=False)
         seconds.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
     scene = _Scene(shape, mat, 0.3, np.array([0.0, 0.0, -1.0]), "auto", 0.0, -1.0, "radial")
     problem = scene.problem()
     pts = sol._disc.points(problem.C, problem.dC, problem.gravity)
@@ -69,19 +70,21 @@ def spectral_square(law, repeat):
         sol._disc.jacobian(sol.u, problem, pts)
         jac.append(time.perf_counter() - t0)
     return {"case": f"spectral square p=20 {law} {GRID}", "median_s": statistics.median(seconds),
-            "all_s": seconds, "newton_iterations": sol.info["newton_iterations"],
+            "all_s": seconds, "cpu_s": statistics.median(cpu), "newton_iterations": sol.info["newton_iterations"],
             "unknowns": sol.info["unknowns"], "jacobian_s": statistics.median(jac)}
 
 
 def radial(law, n=50):
     mat = make_material(law, 30.0)
     solve_radial(mat, math.radians(30.0), 0.3)
-    seconds = []
+    seconds, cpu = [], []
     for _ in range(n):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         solve_radial(mat, math.radians(30.0), 0.3)
         seconds.append(time.perf_counter() - t0)
-    return {"case": f"radial {law}", "median_s": statistics.median(seconds), "slowest_s": max(seconds)}
+        cpu.append(time.process_time() - c0)
+    return {"case": f"radial {law}", "median_s": statistics.median(seconds), "slowest_s": max(seconds),
+            "cpu_s": statistics.median(cpu)}
 
 
 def main():
@@ -115,17 +118,19 @@ def main():
              f"Machine: {meta['machine']}, {meta['cpus']} cores, load average {meta['load_average_start']:.1f} "
              f"at start, {meta['load_average_end']:.1f} at end (the machine was shared: times are inflated "
              f"by the load); numpy {meta['numpy']}, scipy {meta['scipy']}; {meta['date']}.", "",
-             "| case | median s | other | target |", "|---|---|---|---|"]
+             "CPU: median process CPU time, what a quiet machine would take (roughly: the load "
+             "also costs cache).", "",
+             "| case | median wall | CPU | other | target |", "|---|---|---|---|---|"]
     for r in rows:
         if r["case"].startswith("radial"):
-            lines.append(f"| {r['case']} | {r['median_s'] * 1e3:.2f} ms | slowest {r['slowest_s'] * 1e3:.2f} ms "
-                         "| <= 2 ms |")
+            lines.append(f"| {r['case']} | {r['median_s'] * 1e3:.2f} ms | {r['cpu_s'] * 1e3:.2f} ms | "
+                         f"slowest {r['slowest_s'] * 1e3:.2f} ms | <= 2 ms |")
         else:
-            lines.append(f"| {r['case']} | {r['median_s']:.2f} | {r['unknowns']} unknowns, "
+            lines.append(f"| {r['case']} | {r['median_s']:.2f} s | {r['cpu_s']:.2f} s | {r['unknowns']} unknowns, "
                          f"{r['newton_iterations']} Newton steps, Jacobian {r['jacobian_s']:.3f} s | <= 3 s |")
     if converge:
         lines.append(f"| fem-hopper converge, square demo, FE P1-P3 + spectral, 4 levels | "
-                     f"{converge['seconds']:.0f} | load {converge['load_average']:.1f} | <= 60 s |")
+                     f"{converge['seconds']:.0f} s | | load {converge['load_average']:.1f} | <= 60 s |")
     lines += ["", "Profiles: `bench/results/spectral_profile.txt`, `bench/results/radial_profile.txt`."]
     with open(os.path.join(RESULTS, "speed.md"), "w") as f:
         f.write("\n".join(lines) + "\n")
