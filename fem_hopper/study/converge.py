@@ -142,7 +142,7 @@ def converge_scene(scene, methods=None, degrees=(1, 2, 3), levels=4, budget=None
             ref, description, ref_estimate = reference.solve_reference(
                 scene, kind, finest_grid=finest_grid, start=finest_spectral,
                 fe_target=max(0.1 * min(fe_estimates), 1e-8) if fe_estimates else 1e-5,
-                degree=max(degrees) if degrees else 3)
+                degree=3)
         ref_seconds = time.perf_counter() - t0
         bar.finish(ref_seconds)
         ref_samples = sampler.samples(ref)

@@ -6,7 +6,7 @@
   finest (:func:`~fem_hopper.spectral.solver.richer_grid`), started from the finest
   spectral level, where the convergence is geometric (docs/equations.md section 8.1);
 * otherwise (the C1 nozzle, CAD outlines with corners): an adaptive FE solution of the
-  highest degree with a target ten times below the smallest estimate of the ladder.
+  highest degree (P3) with a target ten times below the smallest estimate of the ladder.
 
 Each reference brings its own error estimate (its ``info["accuracy"]``), which the
 study prints beside it and compares with the errors of the finest level:
