@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import wall
 from .errors import InputError
 
 __all__ = [
@@ -29,11 +30,9 @@ __all__ = [
     "secondary_speed",
     "ray_velocity",
     "interior_wall_normal",
-    "wall_normal_stress",
     "polar_grid",
     "sample_polar",
     "sample_wall",
-    "flow_rate",
     "Units",
 ]
 
@@ -77,11 +76,6 @@ def interior_wall_normal(X, Y, nX, nY):
     """
     Nt = np.stack([nX, nY, -(X * nX + Y * nY)], axis=-1)
     return -Nt / np.linalg.norm(Nt, axis=-1, keepdims=True)
-
-
-def wall_normal_stress(T, N):
-    """``N . T N`` (compression positive)."""
-    return np.einsum("...i,...ij,...j->...", N, T, N)
 
 
 # ---------------------------------------------------------------------------------
@@ -142,11 +136,11 @@ def sample_polar(solution, shape, n_rho=41, n_phi=128, inset=1e-9):
     }
 
 
-def sample_wall(solution, boundary, n=256, inset=1e-9):
+def sample_wall(solution, section, n=256, inset=1e-9):
     """Wall stresses along the circumference of the cross-section.
 
     Args:
-        boundary: a Shape, or a PlanarOutline (any outline, star-shaped or not).
+        section: the cross-section (a shape or any outline, star-shaped or not).
 
     Returns:
         dict with ``phi``, ``arclength`` (on the plane x3 = 1), ``X, Y``, ``N``
@@ -156,36 +150,20 @@ def sample_wall(solution, boundary, n=256, inset=1e-9):
     """
     from .geometry.outline_shape import wall_geometry
 
-    g = wall_geometry(boundary, n)
+    g = wall_geometry(section, n)
     X, Y = g["X"], g["Y"]
     N = interior_wall_normal(X, Y, g["nX"], g["nY"])
     # evaluate a hair inside: curved walls of a discrete mesh may not contain the exact curve
     f = solution.evaluate(X - inset * g["nX"], Y - inset * g["nY"])
     T = f["T"]
-    s = np.einsum("...ij,...j->...i", T, N)
-    sN = np.sum(s * N, axis=-1)
-    sT = s - sN[..., None] * N
+    Ns = [N[..., i] for i in range(3)]
+    _, sN, sT = wall.traction([[T[..., i, j] for j in range(3)] for i in range(3)], Ns)
+    sT = np.stack(sT, axis=-1)
     return {
         "phi": g["phi"], "arclength": g["arclength"], "perimeter": g["perimeter"], "X": X, "Y": Y,
         "N": N, "normal_stress": sN, "normal_stress_unit_r": sN / np.sqrt(1 + X**2 + Y**2),
         "shear_stress": np.linalg.norm(sT, axis=-1), "v": f["v"],
     }
-
-
-def flow_rate(solution, shape, n_rho=48, n_phi=256):
-    """Dimensionless discharge ``Q = -integral_Omega v3 dX dY`` (same at every height).
-
-    Gauss-Legendre in the radial fraction, trapezoid (spectral for periodic) in phi.
-    """
-    xg, wg = np.polynomial.legendre.leggauss(n_rho)
-    s = 0.5 * (xg + 1.0)
-    ws = 0.5 * wg
-    phi = np.linspace(-np.pi, np.pi, n_phi, endpoint=False)
-    rho_wall = shape.rho(phi)
-    R = np.outer(s, rho_wall)
-    v = solution.evaluate(R * np.cos(phi), R * np.sin(phi))["v"]
-    integrand = -v[..., 2] * np.outer(s, rho_wall**2)  # rho drho = s rho_w^2 ds
-    return float(np.sum(ws[:, None] * integrand) * (2 * np.pi / n_phi))
 
 
 @dataclass

@@ -82,13 +82,13 @@ degree ``2k + 2`` (option ``quadrature_degree``) costs 8x less with no loss of
 accuracy (feasibility trial).
 """
 
-import numpy as np
 import ufl
+
+from .. import wall
 
 __all__ = [
     "FIELDS",
     "N_FIELDS",
-    "homogeneity_degree",
     "split",
     "stress_tensor",
     "velocity_gradient",
@@ -117,26 +117,6 @@ SLIP_REGULARISATION = 1e-4
 FIELDS = ("T11", "T12", "T13", "T22", "T23", "T33", "v1", "v2", "v3", "Lhat")
 N_FIELDS = len(FIELDS)
 _T_INDEX = ((0, 1, 2), (1, 3, 4), (2, 4, 5))
-
-
-def homogeneity_degree(fun):
-    """Degree ``d`` with ``fun(c T) = c^d fun(T)``, measured on a generic stress.
-
-    Used so that the residual scalings follow whatever law :mod:`materials` defines
-    instead of restating its degrees here.
-    """
-    T0 = np.array([[1.3, 0.2, -0.1], [0.2, 0.9, 0.15], [-0.1, 0.15, 1.1]])
-
-    def norm(T):
-        out = fun(T.tolist())
-        if isinstance(out, (list, tuple)):
-            return float(np.sqrt(sum(float(out[i][j]) ** 2 for i in range(3) for j in range(3))))
-        return abs(float(out))
-
-    d = np.log(norm(2.0 * T0) / norm(T0)) / np.log(2.0)
-    if abs(d - round(d)) > 1e-8:
-        raise ValueError(f"{fun} is not homogeneous in T (measured degree {d})")
-    return int(round(d))
 
 
 def split(u):
@@ -175,14 +155,14 @@ def _mean_stress(T):
 def flow_rule_residual(T, v, Lhat, x, material):
     """``-(G + G^T)/2 - Lhat A_poly(T) / P^a`` (see the module docstring)."""
     G = velocity_gradient(v, x)
-    a = homogeneity_degree(material.flow_direction_polynomial)
+    a = material.flow_polynomial_degree
     A = ufl.as_matrix(material.flow_direction_polynomial(_nested(T)))
     return -(G + G.T) / 2 - Lhat * A / _mean_stress(T) ** a
 
 
 def yield_residual(T, material):
     """``f(T) / P^b``: the yield function made a pure number."""
-    b = homogeneity_degree(material.yield_function)
+    b = material.yield_degree
     return material.yield_function(_nested(T)) / _mean_stress(T) ** b
 
 
@@ -191,7 +171,7 @@ def multiplier_factor(material):
 
     ``Lhat A_poly / P^a = L A`` with ``A_poly = c(T) A`` (``c = polynomial_factor``).
     """
-    return material.polynomial_factor, homogeneity_degree(material.flow_direction_polynomial)
+    return material.polynomial_factor, material.flow_polynomial_degree
 
 
 def wall_frame(x, n):
@@ -209,9 +189,10 @@ def slip_direction(vT, eps=None):
 def wall_traction(T, v, x, n):
     """``(N, s_N, s_T, v_T)`` on the wall: interior normal, normal and tangential traction, slip."""
     N = wall_frame(x, n)
-    s = T * N
-    sN = ufl.dot(s, N)
-    return N, sN, s - sN * N, v - ufl.dot(v, N) * N
+    Ns = [N[i] for i in range(3)]
+    _, sN, sT = wall.traction([[T[i, j] for j in range(3)] for i in range(3)], Ns)
+    vT = wall.slip([v[i] for i in range(3)], Ns)
+    return N, sN, ufl.as_vector(sT), ufl.as_vector(vT)
 
 
 def wall_residuals(T, v, x, n, mu_w, eps=None):
