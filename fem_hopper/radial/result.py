@@ -167,7 +167,7 @@ class RadialSolution(Solution):
         (On x3 = 1, ``v3 = V_r cos^3 theta`` and ``dA = tan(theta) sec^2(theta) dtheta
         dphi``.)  Gauss-Legendre with ``n`` points: exact to rounding for the series.
         """
-        x, w = np.polynomial.legendre.leggauss(int(n))
+        x, w = _gauss_legendre(int(n))
         theta = 0.5 * self.theta_w * (x + 1.0)
         V_r = self.at(theta)["V_r"]
         return float(-2 * math.pi * 0.5 * self.theta_w * np.sum(w * V_r * np.sin(theta)))

@@ -7,8 +7,9 @@ result's ``accuracy`` record are directly comparable:
 * ``P``: relative L2 difference of the mean stress over the cross-section on x3 = 1;
 * ``v``: relative L2 difference of the velocity (each normalised by ``v3(0, 0) = -1``);
 * ``wall_max``: relative difference of the peak wall normal stress;
-* ``flow_rate``: relative difference of ``Q = -int v3 dX dY`` (the canonical flux
-  makes it a check of the normalisation and of the velocity near the wall).
+* ``flow_rate``: relative difference of ``Q = -int v3 dX dY``
+  (:meth:`~fem_hopper.solution.Solution.flow_rate`, each method integrating its own
+  discretisation), the discharge that sets physical velocities.
 
 A solution is reduced to its :func:`samples` once, so a ladder never holds more than one
 solution in memory.
@@ -46,7 +47,7 @@ class Sampler:
         f = solution.evaluate(self.X, self.Y)
         wall = post.sample_wall(solution, self.shape, n=self.wall_points)["normal_stress"]
         return {"P": post.mean_stress(f["T"]), "v": f["v"], "wall_max": float(np.max(wall)),
-                "flow_rate": float(-np.sum(self.w * f["v"][..., 2]))}
+                "flow_rate": float(solution.flow_rate())}
 
     def errors(self, samples, reference):
         """Relative errors per quantity of ``samples`` against ``reference`` samples."""
