@@ -123,7 +123,7 @@ def test_pnorm2_through_full_2d_machinery_reproduces_radial(law):
     eP, ev, eT = _max_errors(sol, ref, *_probes(THETA_W))
     assert eP < 1e-9 and ev < 1e-9 and eT < 1e-9
     th, ph = np.meshgrid(np.linspace(0, math.radians(THETA_W), 9), np.linspace(-np.pi, np.pi, 13))
-    assert np.max(np.abs(sol.spherical_fields(th, ph)["Vp"])) < 1e-9
+    assert np.max(np.abs(sol.spherical_fields(th, ph)["V_p"])) < 1e-9
     assert np.max(np.abs(post.sample_polar(sol, PNorm(THETA_W, 2), n_rho=9, n_phi=13)["psi"])) < 1e-9
 
 
@@ -188,7 +188,7 @@ def test_square_p20_rotation_and_mirror_reductions_agree(law):
     # Fields off the mirror line: the rotation-only grid carries the odd fields freely,
     # and still finds them odd.
     s_, ph = np.meshgrid(np.linspace(0, 1, 7), np.linspace(-np.pi, np.pi, 33), indexing="ij")
-    vp = rot.spherical_fields(s_ * shape.C(ph), ph)["Vp"].reshape(s_.shape)
+    vp = rot.spherical_fields(s_ * shape.C(ph), ph)["V_p"].reshape(s_.shape)
     assert np.max(np.abs(vp + vp[:, ::-1])) < 1e-10
 
 
@@ -263,14 +263,14 @@ def test_tilted_cone_breaks_axisymmetry(law):
     phi = np.array([0.0, math.pi / 2, math.pi - 1e-12, -math.pi / 2])
     w = mirror.spherical_fields(np.full(4, th), phi)
     # The wall at phi = 0 is 8 degrees steeper than the one at phi = pi: it flows faster.
-    assert w["Vr"][0] < w["Vr"][2] < 0
+    assert w["V_r"][0] < w["V_r"][2] < 0
     # Secondary flow: V_phi odd in phi, clearly nonzero at the side walls.
-    assert abs(w["Vp"][1]) > 1e-4 and abs(w["Vp"][1] + w["Vp"][3]) < 1e-10
+    assert abs(w["V_p"][1]) > 1e-4 and abs(w["V_p"][1] + w["V_p"][3]) < 1e-10
     # Untilted, the same solver returns an axisymmetric flow.
     straight = solve_spectral(Cone(24.0), mat, 0.34, gravity_vector(0.0), n_theta=14, n_phi=9,
                               symmetry="mirror", estimate=False)
     th, ph = np.meshgrid(np.linspace(0, math.radians(24.0), 7), np.linspace(-np.pi, np.pi, 9))
-    assert np.max(np.abs(straight.spherical_fields(th, ph)["Vp"])) < 1e-10
+    assert np.max(np.abs(straight.spherical_fields(th, ph)["V_p"])) < 1e-10
 
 
 def test_tilted_cone_secondary_cell_is_linear_in_tilt_with_law_dependent_sense():
@@ -296,8 +296,8 @@ def test_tilted_cone_secondary_cell_is_linear_in_tilt_with_law_dependent_sense()
                              estimate=False)
         two = solve_spectral(Cone(24.0), mat, 0.34, gravity_vector(2.0), n_theta=12, n_phi=9,
                              initial=one, estimate=False)
-        v1 = one.spherical_fields(theta, phi)["Vp"]
-        v2 = two.spherical_fields(theta, phi)["Vp"]
+        v1 = one.spherical_fields(theta, phi)["V_p"]
+        v2 = two.spherical_fields(theta, phi)["V_p"]
         # Stream function (41) at the axis = the net flux through the meridian phi = 90
         # (post integrates it along the rays from the wall; column 12 of 16 is phi = 90).
         psi = post.sample_polar(one, Cone(24.0), n_rho=201, n_phi=16)["psi"][:, 12]
@@ -309,11 +309,11 @@ def test_tilted_cone_secondary_cell_is_linear_in_tilt_with_law_dependent_sense()
         # eq. (26) at the wall point, with the material's flow direction
         h = 1e-5
         f = one.spherical_fields(theta[-1:], phi[-1:])
-        dVr = (one.spherical_fields(theta[-1:], phi[-1:] + h)["Vr"]
-               - one.spherical_fields(theta[-1:], phi[-1:] - h)["Vr"]) / (2 * h)
+        dVr = (one.spherical_fields(theta[-1:], phi[-1:] + h)["V_r"]
+               - one.spherical_fields(theta[-1:], phi[-1:] - h)["V_r"]) / (2 * h)
         A_rp = mat.flow_direction(spherical_tensor([f[k] for k in FIELDS]))[0][2]
         descent, shear = dVr / math.sin(th_w), 2.0 * f["L"] * A_rp
-        assert abs(3.0 * f["Vp"] - descent - shear) < 1e-6 * abs(descent)
+        assert abs(3.0 * f["V_p"] - descent - shear) < 1e-6 * abs(descent)
         assert descent > 0 > shear
     assert wall["vm"] < 0 < wall["mn"]
 
@@ -340,7 +340,7 @@ def test_post_fields_and_stream_function_of_a_spectral_solution():
         th0, phi = math.atan(math.hypot(g["X"][i, j], g["Y"][i, j])), -np.pi + j * np.pi / 20
         C = float(shape.C(np.array([phi]))[0])
         th = th0 + (C - th0) * 0.5 * (xg + 1)
-        psi41 = 0.5 * (C - th0) * np.sum(wg * sol.spherical_fields(th, np.full(40, phi))["Vp"])
+        psi41 = 0.5 * (C - th0) * np.sum(wg * sol.spherical_fields(th, np.full(40, phi))["V_p"])
         assert abs(g["psi"][i, j] - psi41) < 1e-3 * np.max(np.abs(g["psi"])), (g["psi"][i, j], psi41)
 
 
@@ -400,7 +400,7 @@ def test_physical_checks_reject_unphysical_states():
     u[blocks["L"]] *= -1.0
     assert "multiplier" in check_physical(d, problem, u, factor)
     u = sol.u.copy()
-    u[blocks["Trt"]] *= -1.0  # wall shear along the slip instead of against it
+    u[blocks["T_rt"]] *= -1.0  # wall shear along the slip instead of against it
     assert "friction" in check_physical(d, problem, u, factor)
 
 

@@ -16,7 +16,7 @@ from fem_hopper.materials import make_material
 from fem_hopper.radial import solve_radial
 from fem_hopper.spectral import solve_spectral
 from fem_hopper.spectral.accuracy import ESTIMATOR, relative_differences
-from fem_hopper.spectral.discretization import Discretization, Reduction
+from fem_hopper.spectral.discretization import Discretization, PeriodReduction
 
 LAWS = ("vm", "mn")
 THETA_W, MU_W = 30.0, 0.3
@@ -116,5 +116,5 @@ def test_unknown_count_of_the_budget(shape, gravity, symmetry):
     scene = _Scene(shape, make_material("mn", delta_deg=30.0), MU_W, gravity, symmetry, 0.0, -1.0,
                    "radial")
     for n, m in ((8, 11), (13, 25)):
-        disc = Discretization(n, m, Reduction.for_scene(shape, gravity, symmetry), scene.theta_ref)
+        disc = Discretization(n, m, PeriodReduction.for_scene(shape, gravity, symmetry), scene.theta_ref)
         assert _unknowns(scene, n, m) == disc.unknowns

@@ -142,7 +142,7 @@ def mode_contributions(sol):
         B[..., 0] *= 0.5
         return B
 
-    P_nodes = (nodes["Trr"] + nodes["Ttt"] + nodes["Tpp"]) / 3.0
+    P_nodes = (nodes["T_rr"] + nodes["T_tt"] + nodes["T_pp"]) / 3.0
     norm_P = math.sqrt(np.sum(w * (r * np.sum((Wt @ P_nodes) * Wp, axis=1)) ** 2))
     out = {"theta": {"P": np.sqrt(w @ (r[:, None] * Tq * (Wp @ (Vinv @ P_nodes).T)) ** 2) / norm_P}}
     if M > 1:
@@ -168,7 +168,7 @@ def mode_contributions(sol):
     return out
 
 
-FIELDS6 = ("Trr", "Trt", "Ttt", "Trp", "Ttp", "Tpp")
+FIELDS6 = ("T_rr", "T_rt", "T_tt", "T_rp", "T_tp", "T_pp")
 
 
 def _fit_tail(c, skip=2):

@@ -1,7 +1,7 @@
 """The collocation grid of one scene and the discrete system on it (residual, sparse Jacobian).
 
 The grid is ``N`` Chebyshev-Gauss-Radau nodes in ``Theta`` times the azimuth nodes of
-the reduction chosen by :class:`Reduction`.  Unknowns are stored field-major, each field
+the reduction chosen by :class:`PeriodReduction`.  Unknowns are stored field-major, each field
 as its node values (``Theta`` index major).
 
 The residual is a pointwise function of the fields and of their ``d/dTheta`` and
@@ -22,12 +22,12 @@ import scipy.sparse as sp
 from . import collocation as col
 from .equations import EQUATION_PARITY, EQUATIONS, FIELDS, PARITY, PointData, pointwise_residual
 
-__all__ = ["Reduction", "Discretization"]
+__all__ = ["PeriodReduction", "Discretization"]
 
 _STEP = 1e-30  # complex step: no subtractive cancellation, any tiny value works
 
 
-class Reduction:
+class PeriodReduction:
     """Which symmetry of the scene shrinks the azimuthal grid.
 
     Attributes:
@@ -93,7 +93,7 @@ class Discretization:
         n_theta: Chebyshev-Gauss-Radau nodes ``N`` in ``Theta``.
         n_phi: Fourier nodes ``M`` (odd) over the reduction's period (ignored when
             axisymmetric, where ``M = 1``).
-        reduction: a :class:`Reduction`.
+        reduction: a :class:`PeriodReduction`.
         theta_ref: ``theta_w`` of the mapped coordinate ``Theta``.
         phi_map: optional :class:`~.collocation.AzimuthMap`; the Fourier nodes are
             equispaced in its variable ``tau`` and ``d/dPhi = (1/phi'(tau)) d/dtau``.
@@ -305,7 +305,7 @@ class Discretization:
         cols.append(np.full(ring.size, n - 1))
         coef.append(np.ones(ring.size))
         pick = self._ops[1][0][self.norm_point].tocoo()
-        jv = self.fields.index("Vr")
+        jv = self.fields.index("V_r")
         rows.append(np.full(pick.nnz, n - 1))
         cols.append(pick.col + col_off[jv])
         coef.append(pick.data)

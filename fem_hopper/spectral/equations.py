@@ -60,12 +60,12 @@ from .. import wall
 __all__ = ["FIELDS", "EQUATIONS", "PARITY", "EQUATION_PARITY", "WALL_REPLACES",
            "PointData", "pointwise_residual", "spherical_tensor", "wall_normal", "wall_traction"]
 
-FIELDS = ("Trr", "Trt", "Ttt", "Trp", "Ttp", "Tpp", "Vr", "Vt", "Vp", "L")
+FIELDS = ("T_rr", "T_rt", "T_tt", "T_rp", "T_tp", "T_pp", "V_r", "V_t", "V_p", "L")
 EQUATIONS = ("mom_r", "mom_t", "mom_p", "flow_rr", "flow_rt", "flow_tt", "flow_rp",
              "flow_tp", "flow_pp", "yield")
 #: Parity of each field under the mirror ``phi -> -phi`` (spherical components).
-PARITY = {"Trr": 1, "Trt": 1, "Ttt": 1, "Trp": -1, "Ttp": -1, "Tpp": 1,
-          "Vr": 1, "Vt": 1, "Vp": -1, "L": 1}
+PARITY = {"T_rr": 1, "T_rt": 1, "T_tt": 1, "T_rp": -1, "T_tp": -1, "T_pp": 1,
+          "V_r": 1, "V_t": 1, "V_p": -1, "L": 1}
 #: Parity of each equation (the residual of a mirror-symmetric state).
 EQUATION_PARITY = {"mom_r": 1, "mom_t": 1, "mom_p": -1, "flow_rr": 1, "flow_rt": 1,
                    "flow_tt": 1, "flow_rp": -1, "flow_tp": -1, "flow_pp": 1, "yield": 1}

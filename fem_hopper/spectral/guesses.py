@@ -20,8 +20,8 @@ def radial_guess(disc, material, radial, theta_mean):
     T = [[f["T_rr"], f["T_rt"], zero], [f["T_rt"], f["T_tt"], zero], [zero, zero, f["T_pp"]]]
     A_rr = material.flow_direction_polynomial(T)[0][0]
     Vr = f["V_r"] / -f["V_r"][disc.norm_point][0]
-    fields = {"Trr": f["T_rr"], "Trt": f["T_rt"], "Ttt": f["T_tt"], "Trp": zero, "Ttp": zero,
-              "Tpp": f["T_pp"], "Vr": Vr, "Vt": zero, "Vp": zero, "L": 2.0 * Vr / A_rr}
+    fields = {"T_rr": f["T_rr"], "T_rt": f["T_rt"], "T_tt": f["T_tt"], "T_rp": zero, "T_tp": zero,
+              "T_pp": f["T_pp"], "V_r": Vr, "V_t": zero, "V_p": zero, "L": 2.0 * Vr / A_rr}
     return disc.join(fields)
 
 
@@ -58,8 +58,8 @@ def generic_guess(disc, problem):
         Vr = -(1.0 - 0.5 * s * s)
         Vr = Vr / -Vr[disc.norm_point][0]
         A_rr = material.flow_direction_polynomial(T)[0][0]
-        u = disc.join({"Trr": Trr, "Trt": Trt, "Ttt": Ttt, "Trp": zero, "Ttp": zero, "Tpp": Ttt.copy(),
-                       "Vr": Vr, "Vt": zero, "Vp": zero, "L": 2.0 * Vr / A_rr})
+        u = disc.join({"T_rr": Trr, "T_rt": Trt, "T_tt": Ttt, "T_rp": zero, "T_tp": zero, "T_pp": Ttt.copy(),
+                       "V_r": Vr, "V_t": zero, "V_p": zero, "L": 2.0 * Vr / A_rr})
         norm = np.linalg.norm(disc.residual(u, problem, pts))
         if best is None or norm < best[0]:
             best = (norm, u)
@@ -73,10 +73,10 @@ def interpolated_guess(disc, material, sol):
     T = spherical_tensor([f[k] for k in FIELDS])
     scale = sol.velocity_scale
     fields = {k: f[k] for k in FIELDS}
-    for k in ("Vr", "Vt", "Vp"):
+    for k in ("V_r", "V_t", "V_p"):
         fields[k] = f[k] / scale
     fields["L"] = f["L"] / scale / material.polynomial_factor(T)
-    norm = -fields["Vr"][disc.norm_point][0]
-    for k in ("Vr", "Vt", "Vp", "L"):
+    norm = -fields["V_r"][disc.norm_point][0]
+    for k in ("V_r", "V_t", "V_p", "L"):
         fields[k] = fields[k] / norm
     return disc.join(fields)

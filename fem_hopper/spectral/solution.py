@@ -76,7 +76,7 @@ class SpectralSolution(Solution):
         phi = np.asarray(phi, dtype=float).ravel()
         Wt, Wp = self._weights(theta, phi)
         out = {f: self._interp(f, Wt, Wp) for f in FIELDS}
-        for f in ("Vr", "Vt", "Vp", "L"):
+        for f in ("V_r", "V_t", "V_p", "L"):
             out[f] = out[f] * self.velocity_scale
         return out
 
@@ -94,7 +94,7 @@ class SpectralSolution(Solution):
         f = self.spherical_fields(theta, phi)
         T_sph = np.moveaxis(np.array(spherical_tensor([f[k] for k in FIELDS]), dtype=float),
                             (0, 1), (-2, -1))
-        v_sph = np.stack([f["Vr"], f["Vt"], f["Vp"]], axis=-1)
+        v_sph = np.stack([f["V_r"], f["V_t"], f["V_p"]], axis=-1)
         return {
             "T": (r[:, None, None] * tensor_to_cartesian(T_sph, theta, phi)).reshape(shape + (3, 3)),
             "v": (r[:, None] ** -2 * vector_to_cartesian(v_sph, theta, phi)).reshape(shape + (3,)),

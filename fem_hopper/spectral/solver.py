@@ -29,7 +29,7 @@ from ..errors import ConvergenceError, InputError, NotPhysicalError
 from . import collocation as col
 from .collocation import AzimuthMap, SegmentMap, WallMap
 from .accuracy import accuracy_record, direction_tails
-from .discretization import Discretization, Reduction
+from .discretization import Discretization, PeriodReduction
 from .equations import FIELDS, PARITY
 from .continuation import check_physical, continue_to_scene, far_from_cone, homotopy, newton_at
 from .guesses import generic_guess, interpolated_guess, radial_guess
@@ -92,14 +92,14 @@ DEFAULT_WALL_STRETCH = 2.0
 
 # -- the scene, independent of the grid -----------------------------------------------------
 class _Scene:
-    """Reduction, coordinate maps, reference solution and grid limits of one solve."""
+    """Symmetry reduction, coordinate maps, reference solution and grid limits of one solve."""
 
     def __init__(self, shape, material, mu_w, gravity, symmetry, phi_stretch, theta_stretch, guess):
         from ..radial import solve_radial
 
         self.shape, self.material, self.mu_w, self.g = shape, material, mu_w, gravity
         self.symmetry, self.phi_stretch, self.guess = symmetry, phi_stretch, guess
-        self.reduction = Reduction.for_scene(shape, gravity, symmetry)
+        self.reduction = PeriodReduction.for_scene(shape, gravity, symmetry)
         self.theta_ref = float(shape.nominal_half_angle)
         self.kappa = default_stretch(shape) if phi_stretch == 0 else float(phi_stretch)
         if not (self.kappa >= 1.0 and math.isfinite(self.kappa)):
@@ -375,7 +375,7 @@ def solve_spectral(shape, material, mu_w, gravity=(0.0, 0.0, -1.0), n_theta=None
             stops at :data:`DIRECT_STEPS`, each continuation step at
             :data:`.continuation.CONTINUATION_STEPS`).
         continuation: follow a homotopy from the cone when the direct solve fails.
-        symmetry: ``auto | rotation | mirror | none`` (see :class:`Reduction`).
+        symmetry: ``auto | rotation | mirror | none`` (see :class:`.discretization.PeriodReduction`).
         phi_stretch: node clustering ``kappa >= 1`` at the corners of shapes with a
             rotation order ``q >= 2`` (:class:`~.collocation.AzimuthMap`); ``0`` picks
             :func:`default_stretch`, ``1`` is plain equispaced Fourier.  For shapes
