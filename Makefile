@@ -2,7 +2,8 @@
 #
 #   make demo   install what is missing, then run the paper's square p = 20 MN hopper
 #   make test   install what is missing, then run the test suite (CI calls this)
-#   make bench  performance studies (error against wall time), results in bench/results/
+#   make bench  performance studies (error against wall time), results in bench/results/,
+#               and the README's accuracy block from the convergence studies
 #
 # Debian's python3-dolfinx only imports under the system interpreter, so the project's
 # .venv is made from /usr/bin/python3 with --system-site-packages and numpy is pinned to
@@ -15,7 +16,7 @@ SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 DEBIAN_PACKAGES := python3-dolfinx python3-gmsh python3-scipy python3-matplotlib \
 	python3-venv python3-pip python3-pytest python3-mpi4py python3-petsc4py \
 	openmpi-bin libopenblas0-pthread python3-h5py libgl1 libxrender1 \
-	python3-meshio
+	python3-tqdm python3-meshio
 PIP_PACKAGES := pyvista ezdxf svgelements
 # OpenMPI refuses root without these; CI runs as root.
 export OMPI_ALLOW_RUN_AS_ROOT := 1
@@ -67,6 +68,7 @@ demo: setup
 
 bench: setup
 	for b in bench/bench_*.py; do $(PY) $$b || exit 1; done
+	$(PY) tools/readme_accuracy.py   # the README's accuracy block from bench/results/converge.json
 
 clean:
 	rm -rf $(VENV) results .pytest_cache

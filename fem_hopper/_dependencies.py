@@ -25,6 +25,7 @@ OPTIONAL = {
     "ezdxf": "ezdxf from PyPI (DXF outlines)",
     "svgelements": "svgelements from PyPI (SVG outlines)",
     "meshio": "python3-meshio (optional: reading the XDMF files back)",
+    "tqdm": "python3-tqdm (optional: progress bars)",
 }
 
 
