@@ -21,7 +21,9 @@ import sys
 import tempfile
 import time
 
+from . import limits
 from .errors import HopperError, InputError
+from .parallel import is_root
 
 __all__ = ["main", "build_parser"]
 
@@ -60,10 +62,13 @@ def _scene_keys_help():
     """The scene's tables and keys with defaults, from the one schema (scene.py)."""
     from .scene import schema
 
-    lines = ["scene keys (table.key = default: meaning):"]
+    lines = ["scene keys (table.key = default: meaning [accepted values]):"]
     for table, options in schema().items():
         for key, opt in options.items():
-            lines.append(f"  {table}.{key} = {opt.default!r}: {opt.doc}")
+            accepted = (" | ".join(map(str, opt.choices)) if opt.choices
+                        else opt.requirement.replace("must ", "", 1))
+            lines.append(f"  {table}.{key} = {opt.default!r}: {opt.doc}"
+                         + (f" [{accepted}]" if accepted else ""))
     return "\n".join(lines)
 
 
@@ -84,11 +89,14 @@ def build_parser():
     radial.add_argument("--model", choices=("vm", "mn"), required=True,
                         help="von Mises (vm) or Matsuoka-Nakai (mn)")
     radial.add_argument("--delta", type=_finite_float, required=True, metavar="DEG",
-                        help="angle of internal friction in degrees (mu = tan delta)")
+                        help="angle of internal friction in degrees (mu = tan delta): von Mises "
+                        f"below {limits.VM_DELTA_MAX_DEG:g}, Matsuoka-Nakai up to "
+                        f"{limits.MN_DELTA_MAX_DEG:g}")
     radial.add_argument("--theta-w", type=_finite_float, required=True, metavar="DEG",
-                        help="wall half-angle of the cone in degrees")
+                        help="wall half-angle of the cone in degrees, in "
+                        f"(0, {limits.THETA_W_MAX_DEG:g})")
     radial.add_argument("--mu-w", type=_finite_float, required=True, metavar="MU",
-                        help="coefficient of wall friction")
+                        help="coefficient of wall friction, >= 0 and below the mass-flow limit")
     radial.add_argument("--calibration", choices=("paper", "triaxial"), default="paper",
                         help="Matsuoka-Nakai constant: paper 9(1+mu^2) (default) or triaxial 9+8mu^2")
     radial.add_argument("--points", type=int, default=101, metavar="N",
@@ -159,12 +167,32 @@ def _write_json(data, path):
     if path == "-":
         sys.stdout.write(text + "\n")
         return
-    directory = os.path.dirname(os.path.abspath(path))
-    os.makedirs(directory, exist_ok=True)
+    directory = _check_json_path(path)
     fd, tmp = tempfile.mkstemp(dir=directory, prefix=".tmp-", suffix=".json")
-    with os.fdopen(fd, "w") as f:
-        f.write(text + "\n")
-    os.replace(tmp, path)
+    try:
+        with os.fdopen(fd, "w") as f:
+            f.write(text + "\n")
+        os.replace(tmp, path)
+    except OSError as exc:
+        raise InputError(f"--json {path}: cannot be written ({exc.strerror})") from None
+    finally:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+
+
+def _check_json_path(path):
+    """The folder of a ``--json`` file (created); InputError if it cannot be written there.
+
+    Called before any solve as well, so a bad path costs nothing.
+    """
+    if path == "-":
+        return None
+    if not path:
+        raise InputError("--json: empty path (give a file, or '-' for stdout)")
+    if os.path.isdir(path):
+        raise InputError(f"--json {path}: is a folder; give a file name such as {path}/result.json")
+    from .output.folder import check_out_dir
+    return check_out_dir(os.path.dirname(os.path.abspath(path)), option=f"--json {path}:")
 
 
 def _cmd_radial(args):
@@ -173,10 +201,13 @@ def _cmd_radial(args):
 
     if args.points < 2:
         raise InputError(f"--points = {args.points}: need at least 2")
-    if not (0.0 < args.theta_w < 90.0):
-        raise InputError(f"--theta-w = {args.theta_w:g}: wall half-angle must lie in (0, 90) degrees")
+    limits.check_theta_w(args.theta_w, key="--theta-w")
+    limits.check_delta(args.model, args.delta, key="--delta")
     if args.mu_w < 0.0:
         raise InputError(f"--mu-w = {args.mu_w:g}: wall friction must not be negative")
+    if args.model == "vm" and args.calibration != "paper":
+        raise InputError("--calibration applies to Matsuoka-Nakai (--model mn) only")
+    _check_json_path(args.json)
     material = make_material(args.model, delta_deg=args.delta,
                              calibration=args.calibration if args.model == "mn" else None)
     t0 = time.perf_counter()
@@ -194,38 +225,61 @@ def _cmd_radial(args):
 
 def _cmd_run(args):
     from . import progress
+    from .output.folder import check_out_dir, clear_results
     from .run import run_scene
-    from .scene import load_scene
 
     overrides = list(args.overrides)
     if args.method:
         overrides.append(f"solver.method=\"{args.method}\"")
     if args.petsc:
         overrides.append("fe.petsc_options=" + json.dumps(args.petsc))
-    scene = load_scene(args.scene, overrides)
+    if is_root():
+        # before the scene is read: an invalid scene must not leave an older result
+        # looking like its own
+        clear_results(check_out_dir(args.out))
+    scene = _load_scene(args.scene, overrides)
     progress.set_quiet(args.quiet or scene.quiet or progress.is_quiet())
-    run_scene(scene, args.out)
+    try:
+        run_scene(scene, args.out)
+    except KeyboardInterrupt:
+        raise _Interrupted(f"interrupted: no results written to {args.out}") from None
     return 0
+
+
+def _load_scene(path, overrides):
+    """Read and validate a scene; print the warnings of keys that do not apply."""
+    from . import progress
+    from .scene import load_scene
+
+    scene = load_scene(path, overrides)
+    for note in scene.warnings:
+        progress.warn(note)
+    return scene
 
 
 def _cmd_compare(args):
     from . import progress
     from .compare import compare_scene
-    from .scene import load_scene
 
-    scene = load_scene(args.scene, args.overrides)
+    _check_json_path(args.json)
+    scene = _load_scene(args.scene, args.overrides)
     progress.set_quiet(args.quiet or scene.quiet or progress.is_quiet())
     result = compare_scene(scene, tuple(args.methods) if args.methods else None)
-    if _is_root():
+    if is_root():
         from .output.results import _jsonable
         _write_json(_jsonable(result), args.json)
     return 0
 
 
 def _cmd_outline(args):
-    from .geometry.describe import describe_outline
-    from .geometry.symmetry import detect_symmetry
-    from .geometry.cad import read_outline
+    try:
+        from .geometry.describe import describe_outline
+        from .geometry.symmetry import detect_symmetry
+        from .geometry.cad import read_outline
+    except ModuleNotFoundError as exc:
+        raise InputError(f"outline: needs the Python module {exc.name!r}, which is not installed "
+                         "(run 'make setup')") from None
+    _check_json_path(args.json)
 
     outline = read_outline(args.file, args.units, height=args.height,
                            apex=tuple(args.apex) if args.apex else (0.0, 0.0), outlet=args.outlet,
@@ -238,13 +292,39 @@ def _cmd_outline(args):
     return 0
 
 
-def _is_root():
-    mpi = sys.modules.get("mpi4py.MPI")
-    return mpi is None or mpi.COMM_WORLD.rank == 0
-
-
 COMMANDS = {"radial": _cmd_radial, "run": _cmd_run, "compare": _cmd_compare,
             "outline": _cmd_outline}
+
+
+EXIT_INTERRUPTED = 130  # 128 + SIGINT, as a shell reports Ctrl-C
+
+
+class _Interrupted(HopperError):
+    """Ctrl-C: reported in one line with exit status 130."""
+
+
+def _join_option_values(argv, options=("--petsc",)):
+    """``--petsc "-snes_monitor"`` as ``--petsc=-snes_monitor``.
+
+    argparse takes a value starting with ``-`` for an option of its own; PETSc
+    options always start with one.
+    """
+    out, argv = [], list(argv)
+    i = 0
+    while i < len(argv):
+        if argv[i] in options and i + 1 < len(argv):
+            out.append(f"{argv[i]}={argv[i + 1]}")
+            i += 2
+        else:
+            out.append(argv[i])
+            i += 1
+    return out
+
+
+def _print_error(message):
+    """One line on stderr, from rank 0 only (every rank meets the same error)."""
+    if is_root():
+        print(f"fem-hopper: error: {' '.join(str(message).split())}", file=sys.stderr, flush=True)
 
 
 def main(argv=None):
@@ -254,14 +334,19 @@ def main(argv=None):
     # INFO on the root logger; a command line shows only our own progress lines.
     logging.getLogger().addFilter(lambda record: record.levelno >= logging.WARNING)
     try:
-        args = parser.parse_args(argv)
+        args = parser.parse_args(_join_option_values(sys.argv[1:] if argv is None else argv))
         if args.command is None:
             parser.print_help()
             return EXIT_FAILURE
         return COMMANDS[args.command](args)
+    except _Interrupted as exc:
+        _print_error(exc)
+        return EXIT_INTERRUPTED
+    except KeyboardInterrupt:
+        _print_error("interrupted")
+        return EXIT_INTERRUPTED
     except HopperError as exc:
-        message = " ".join(str(exc).split())
-        print(f"fem-hopper: error: {message}", file=sys.stderr)
+        _print_error(exc)
         return EXIT_FAILURE
 
 

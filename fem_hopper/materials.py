@@ -198,11 +198,8 @@ class VonMises(Material):
 
     def __init__(self, delta_deg=None, mu=None):
         super().__init__(delta_deg=delta_deg, mu=mu)
-        if self.delta_deg >= 60.0:
-            raise InputError(
-                f"material.delta_deg = {self.delta_deg:.6g}: von Mises needs delta < 60 degrees "
-                "(its yield cone leaves the positive octant)"
-            )
+        from .limits import check_delta
+        check_delta("vm", self.delta_deg)
 
     def yield_function(self, T):
         p = trace(T) / 3

@@ -7,6 +7,8 @@ scene's ``solver.quiet``).  Only MPI rank 0 prints.
 import os
 import sys
 
+from .parallel import is_root
+
 __all__ = ["report", "warn", "set_quiet", "is_quiet"]
 
 _state = {"quiet": os.environ.get("FEM_HOPPER_QUIET", "") not in ("", "0")}
@@ -20,14 +22,9 @@ def is_quiet():
     return _state["quiet"]
 
 
-def _rank():
-    mpi = sys.modules.get("mpi4py.MPI")
-    return mpi.COMM_WORLD.rank if mpi is not None else 0
-
-
 def report(message):
     """Write one progress line to stderr (rank 0 only, unless quiet)."""
-    if not _state["quiet"] and _rank() == 0:
+    if not _state["quiet"] and is_root():
         print(f"[fem-hopper] {message}", file=sys.stderr, flush=True)
 
 
@@ -37,5 +34,5 @@ def warn(message):
     For results that are complete but less trustworthy than asked (an accuracy target
     not met, a solution near the mass-flow limit).
     """
-    if _rank() == 0:
+    if is_root():
         print(f"fem-hopper: warning: {message}", file=sys.stderr, flush=True)

@@ -5,41 +5,74 @@ what a user gets from the command line.
 """
 
 import os
-import sys
 import time
 
 from . import progress
+from .parallel import is_root
 from .solve import solve
 
 __all__ = ["run_scene"]
 
 
-def _is_root():
-    mpi = sys.modules.get("mpi4py.MPI")
-    return mpi is None or mpi.COMM_WORLD.rank == 0
-
-
 def run_scene(scene, out_dir):
     """Solve ``scene`` (both laws when ``output.compare_models``) and write ``out_dir``.
+
+    Everything that can be checked without solving is checked first (the second law's
+    scene, the probes against the section, the output folder), so an input error
+    never costs a solve.
 
     Returns:
         ``(solutions, files)``: dict model -> Solution, and the files written (rank 0).
     """
+    from .output.folder import check_out_dir, clear_results
     from .output.results import write_results
 
     summary_path = os.path.join(out_dir, "summary.json")
-    # A failed run must not leave an older summary looking like its result.
-    if _is_root() and os.path.exists(summary_path):
-        os.remove(summary_path)
-    t0 = time.perf_counter()
     model = scene["material"]["model"]
-    models = [model]
+    scenes = {model: scene}
     if scene["output"]["compare_models"]:
-        models += [m for m in ("vm", "mn") if m != model]
+        for m in ("vm", "mn"):
+            if m != model:
+                scenes[m] = scene.with_material(m)
+    check_probes(scene)
+    if is_root():
+        # a failed or interrupted run must leave no older result looking like its own
+        clear_results(check_out_dir(out_dir))
+    t0 = time.perf_counter()
     solutions = {}
-    for m in models:
+    for m, s in scenes.items():
         progress.report(f"solving {m} ({scene['hopper']['shape']})")
-        solutions[m] = solve(scene if m == model else scene.with_material(m))
+        solutions[m] = solve(s)
     files = write_results(scene, solutions, out_dir, time.perf_counter() - t0)
     progress.report(f"wrote {summary_path}")
     return solutions, files
+
+
+def check_probes(scene):
+    """InputError for a probe outside the cross-section (found before any solve)."""
+    import numpy as np
+
+    from .errors import InputError
+
+    probes = scene.probes()
+    if not probes:
+        return
+    outline = scene.outline()
+    poly = outline.polygon()
+    X, Y = (np.array([p[i] for p in probes], dtype=float) for i in (0, 1))
+    outside = ~np.asarray(outline.contains(X, Y), dtype=bool)
+    # contains() may misclassify points on the wall; only clearly outside ones are refused
+    # (the solvers evaluate within a fraction of a cell of the boundary)
+    seg0, seg1 = poly, np.roll(poly, -1, axis=0)
+    for i in np.flatnonzero(outside):
+        q = np.array([X[i], Y[i]])
+        d = seg1 - seg0
+        t = np.clip(np.einsum("ij,ij->i", q - seg0, d) / np.maximum(np.einsum("ij,ij->i", d, d),
+                                                                    1e-300), 0.0, 1.0)
+        distance = np.min(np.linalg.norm(seg0 + t[:, None] * d - q, axis=1))
+        if distance > 1e-3 * outline.size:
+            lo, hi = poly.min(axis=0), poly.max(axis=0)
+            raise InputError(
+                f"output.probes: [{X[i]:g}, {Y[i]:g}] lies outside the cross-section on the plane "
+                f"x3 = 1 (distance {distance:.3g}; the section spans X {lo[0]:.4g}..{hi[0]:.4g}, "
+                f"Y {lo[1]:.4g}..{hi[1]:.4g})")

@@ -19,9 +19,11 @@ except ModuleNotFoundError:  # pragma: no cover - Debian 12/13 ship 3.11+
     import tomli as tomllib
 
 from .errors import InputError
+from .limits import (MN_DELTA_MAX_DEG, P_MAX, P_MIN, THETA_W_MAX_DEG, TILT_MAX_DEG,
+                     VM_DELTA_MAX_DEG, check_delta)
 from .options import Option
 
-__all__ = ["Scene", "load_scene", "scene_from_dict", "SCHEMA", "METHODS"]
+__all__ = ["Scene", "load_scene", "read_scene_file", "scene_from_dict", "SCHEMA", "METHODS"]
 
 METHODS = ("auto", "radial", "spectral", "fe")
 
@@ -37,9 +39,10 @@ def _probes_ok(v):
 _HOPPER = {
     "shape": Option(str, "cone", "cross-section family", choices=("cone", "pnorm", "nozzle", "outline")),
     "theta_w_deg": Option(float, 30.0, "wall half-angle (cone), or mid-wall half-angle (pnorm)",
-                          check=lambda x: 0 < x < 80, requirement="must lie in (0, 80) degrees"),
+                          check=lambda x: 0 < x < THETA_W_MAX_DEG,
+                          requirement=f"must lie in (0, {THETA_W_MAX_DEG:g}) degrees"),
     "p": Option(float, 20.0, "exponent of the p-norm family (eq. 43)",
-                check=lambda x: 2 <= x <= 50, requirement="must lie in [2, 50]"),
+                check=lambda x: P_MIN <= x <= P_MAX, requirement=f"must lie in [{P_MIN:g}, {P_MAX:g}]"),
     "ratio": Option(float, 0.5, "nozzle: small/large end radius ratio",
                     check=lambda x: 0 < x < 1, requirement="must lie in (0, 1)"),
     "offset": Option(float, 1.0, "nozzle: centre distance of the small end / large radius",
@@ -60,12 +63,14 @@ _HOPPER = {
     "similarity_tol": Option(float, 1e-3, "outline: relative tolerance of the self-similarity check",
                              check=lambda x: 0 < x < 1, requirement="must lie in (0, 1)"),
     "tilt_deg": Option(float, 0.0, "tilt of the hopper axis from vertical, about e2",
-                       check=lambda x: -90 < x < 90, requirement="must lie in (-90, 90) degrees"),
+                       check=lambda x: -TILT_MAX_DEG < x < TILT_MAX_DEG,
+                       requirement=f"must lie in (-{TILT_MAX_DEG:g}, {TILT_MAX_DEG:g}) degrees"),
 }
 
 _MATERIAL = {
     "model": Option(str, "mn", "plasticity law: Matsuoka-Nakai or von Mises", choices=("mn", "vm")),
-    "delta_deg": Option(float, 30.0, "angle of internal friction (mu = tan delta)",
+    "delta_deg": Option(float, 30.0, "angle of internal friction (mu = tan delta); von Mises below "
+                        f"{VM_DELTA_MAX_DEG:g}, Matsuoka-Nakai up to {MN_DELTA_MAX_DEG:g} degrees",
                         check=lambda x: 0 < x < 90, requirement="must lie in (0, 90) degrees"),
     "mu": Option(float, None, "coefficient of internal friction tan(delta), instead of delta_deg",
                  check=lambda x: x > 0, requirement="internal friction must be positive"),
@@ -195,9 +200,11 @@ class Scene:
         data: the resolved scene (every table and key, defaults filled in).
     """
 
-    def __init__(self, data, base_dir="."):
+    def __init__(self, data, base_dir=".", warnings=()):
         self.data = data
         self.base_dir = base_dir
+        #: keys given that do not apply to this scene (printed by the command line)
+        self.warnings = list(warnings)
         self._outline = None
 
     def __getitem__(self, table):
@@ -226,7 +233,9 @@ class Scene:
     def material(self):
         from .materials import make_material
         m = self.data["material"]
-        return make_material(m["model"], delta_deg=m["delta_deg"], calibration=m["calibration"])
+        # the calibration is Matsuoka-Nakai's constant (kept for compare_models' MN copy)
+        return make_material(m["model"], delta_deg=m["delta_deg"],
+                             calibration=m["calibration"] if m["model"] == "mn" else None)
 
     def outline(self):
         """The cross-section on the plane x3 = 1 as a PlanarOutline (any shape kind)."""
@@ -274,9 +283,11 @@ class Scene:
         """A copy of this scene for another plasticity law (model comparisons)."""
         data = copy.deepcopy(self.data)
         data["material"]["model"] = model
-        if model == "vm" and data["material"]["delta_deg"] >= 60.0:
-            raise InputError("material.delta_deg: von Mises needs delta < 60 degrees")
-        return Scene(data, self.base_dir)
+        try:
+            check_delta(model, data["material"]["delta_deg"])
+        except InputError as exc:
+            raise InputError(f"output.compare_models: {exc}") from None
+        return Scene(data, self.base_dir, self.warnings)
 
 
 def scene_from_dict(raw, overrides=(), base_dir="."):
@@ -318,24 +329,51 @@ def scene_from_dict(raw, overrides=(), base_dir="."):
     if "output" not in raw:
         for key in ("fields", "figures", "wall"):
             out["output"][key] = True
-    if out["material"]["model"] == "vm" and out["material"]["delta_deg"] >= 60.0:
-        raise InputError(
-            f"material.delta_deg = {out['material']['delta_deg']:g}: von Mises needs delta < 60 degrees")
+    check_delta(mat["model"], mat["delta_deg"])
+    if mat["model"] == "vm" and mat["calibration"] != "paper" and not out["output"]["compare_models"]:
+        raise InputError(f"material.calibration = {mat['calibration']!r} applies to Matsuoka-Nakai "
+                         "only (model = 'vm')")
     if out["hopper"]["shape"] == "outline":
         for key in ("file", "units"):
             if out["hopper"][key] is None:
                 raise InputError(f"hopper.{key} missing: shape = 'outline' needs a drawing and its units")
-    return Scene(out, base_dir)
+    from .scene_checks import unused_keys
+    return Scene(out, base_dir, unused_keys(raw, out))
+
+
+def read_scene_file(path):
+    """The raw table of a scene file; InputError naming why it cannot be read."""
+    try:
+        with open(path, "rb") as f:
+            data = f.read()
+    except FileNotFoundError:
+        raise InputError(f"scene file {path}: not found") from None
+    except IsADirectoryError:
+        raise InputError(f"scene file {path}: is a folder, not a TOML file") from None
+    except OSError as exc:
+        raise InputError(f"scene file {path}: cannot be read ({exc.strerror})") from None
+    if data.startswith(b"\xef\xbb\xbf"):
+        raise InputError(f"scene file {path}: starts with a UTF-8 byte-order mark (BOM), which "
+                         "TOML does not allow; save it as UTF-8 without BOM")
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data[:exc.start].count(b"\n") + 1
+        raise InputError(f"scene file {path}: not UTF-8 text (byte {data[exc.start]:#04x} on line "
+                         f"{line}); TOML files must be UTF-8") from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"scene file {path}: not valid TOML ({exc})") from None
 
 
 def load_scene(path, overrides=()):
     """Read and validate a scene file."""
-    try:
-        with open(path, "rb") as f:
-            raw = tomllib.load(f)
-    except FileNotFoundError:
-        raise InputError(f"scene file {path}: not found") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"scene file {path}: not valid TOML ({exc})") from None
     import os
-    return scene_from_dict(raw, overrides, base_dir=os.path.dirname(os.path.abspath(path)))
+
+    raw = read_scene_file(path)
+    scene = scene_from_dict(raw, overrides, base_dir=os.path.dirname(os.path.abspath(path)))
+    if not raw and not overrides:
+        scene.warnings.insert(0, f"scene file {path} is empty: solving the default scene "
+                              "(a 30 degree Matsuoka-Nakai cone)")
+    return scene

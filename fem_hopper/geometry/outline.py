@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import InputError
+from ..limits import THETA_W_MAX_DEG
 from .pieces import Arc, Line, Spline, diameter, fmt_point, full_circle
 
 __all__ = [
@@ -37,7 +38,7 @@ __all__ = [
     "MAX_HALF_ANGLE_DEG",
 ]
 
-MAX_HALF_ANGLE_DEG = 80.0
+MAX_HALF_ANGLE_DEG = THETA_W_MAX_DEG
 # A corner (refined by the mesher, listed by `fem-hopper outline`) is a junction whose
 # tangent turns by at least this much.  A smooth wall given as points turns at each
 # point by its curvature times the spacing: by 360/n degrees on a circle of n points,

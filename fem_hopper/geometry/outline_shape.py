@@ -14,6 +14,7 @@ import math
 import numpy as np
 
 from ..errors import InputError
+from ..limits import THETA_W_MAX_DEG
 from .outline import is_star_shaped
 from .shapes import Shape
 
@@ -59,8 +60,9 @@ class OutlineShape(Shape):
         self.mirror = self.rotation_order == 0 or any(
             min(abs(m), abs(m - math.pi)) < 1e-9 for m in sym.mirror_angles)
         lo, hi = outline.wall_half_angles()
-        if not (0.0 < lo and hi < 80.0):
-            raise InputError(f"{outline.name}: wall half-angles {lo:.3g}..{hi:.3g} deg leave (0, 80)")
+        if not (0.0 < lo and hi < THETA_W_MAX_DEG):
+            raise InputError(f"{outline.name}: wall half-angles {lo:.3g}..{hi:.3g} deg leave "
+                             f"(0, {THETA_W_MAX_DEG:g})")
 
     def _hit(self, phi):
         """``rho`` and ``drho/dphi`` of the wall along the rays ``phi``."""

@@ -15,15 +15,13 @@ import math
 import numpy as np
 
 from ..errors import InputError
+from ..limits import P_MAX, P_MIN, THETA_W_MAX_DEG, check_theta_w
 
 __all__ = ["Shape", "Cone", "PNorm", "Nozzle", "PolarShape", "make_shape"]
 
 
 def _check_half_angle(theta_w_deg, key="hopper.theta_w_deg"):
-    theta_w_deg = float(theta_w_deg)
-    if not math.isfinite(theta_w_deg) or not (0.0 < theta_w_deg < 80.0):
-        raise InputError(f"{key} = {theta_w_deg}: wall half-angle must lie in (0, 80) degrees")
-    return theta_w_deg
+    return check_theta_w(theta_w_deg, key)
 
 
 class Shape:
@@ -101,14 +99,15 @@ class PNorm(Shape):
         self.theta_w_deg = _check_half_angle(theta_w_deg)
         self.theta_w = math.radians(self.theta_w_deg)
         p = float(p)
-        if not math.isfinite(p) or not (2.0 <= p <= 50.0):
-            raise InputError(f"hopper.p = {p}: the p-norm family is supported for 2 <= p <= 50")
+        if not math.isfinite(p) or not (P_MIN <= p <= P_MAX):
+            raise InputError(f"hopper.p = {p}: the p-norm family is supported for "
+                             f"{P_MIN:g} <= p <= {P_MAX:g}")
         self.p = p
         self.rotation_order = 0 if p == 2.0 else 4
-        if self.max_half_angle >= math.radians(80.0):
+        if self.max_half_angle >= math.radians(THETA_W_MAX_DEG):
             raise InputError(
                 f"hopper: corner half-angle {math.degrees(self.max_half_angle):.3g} deg "
-                "is not below 80 degrees"
+                f"is not below {THETA_W_MAX_DEG:g} degrees"
             )
 
     def _s(self, phi):
@@ -167,8 +166,9 @@ class Nozzle(Shape):
         self.phi_1 = math.pi / 2 - self.alpha  # on the large circle (polar angle of normal)
         t2 = np.array([self.d, 0.0]) + self.R2 * np.array([math.sin(self.alpha), math.cos(self.alpha)])
         self.phi_2 = math.atan2(t2[1], t2[0])  # tangent point on the small circle
-        if self.max_half_angle >= math.radians(80.0):
-            raise InputError("hopper: nozzle reaches a wall half-angle of 80 degrees or more")
+        if self.max_half_angle >= math.radians(THETA_W_MAX_DEG):
+            raise InputError(f"hopper: nozzle reaches a wall half-angle of {THETA_W_MAX_DEG:g} "
+                             "degrees or more")
 
     def rho(self, phi):
         phi = np.asarray(phi, dtype=float)
@@ -233,8 +233,8 @@ class PolarShape(Shape):
             self._C = self._dC = None
         if samples.ndim != 1 or samples.size < 8:
             raise InputError("hopper: C(phi) sample needs at least 8 values")
-        if not np.all(np.isfinite(samples)) or samples.min() <= 0 or samples.max() >= math.radians(80):
-            raise InputError("hopper: C(phi) must lie in (0, 80) degrees everywhere")
+        if not np.all(np.isfinite(samples)) or samples.min() <= 0 or samples.max() >= math.radians(THETA_W_MAX_DEG):
+            raise InputError(f"hopper: C(phi) must lie in (0, {THETA_W_MAX_DEG:g}) degrees everywhere")
         self._coef = np.fft.rfft(samples) / samples.size
         self._n = samples.size
 

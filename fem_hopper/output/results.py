@@ -15,6 +15,7 @@ import numpy as np
 
 from .. import post, progress
 from ..errors import InputError
+from ..parallel import is_root
 
 __all__ = ["write_results", "summary_record"]
 
@@ -131,12 +132,6 @@ def _mesh_samples(solution, polar_samples=None):
     return samples
 
 
-def _is_root():
-    import sys
-    mpi = sys.modules.get("mpi4py.MPI")
-    return mpi is None or mpi.COMM_WORLD.rank == 0
-
-
 def write_results(scene, solutions, out_dir, seconds=None):
     """Write the results folder.
 
@@ -189,7 +184,7 @@ def write_results(scene, solutions, out_dir, seconds=None):
             if out["fields"]:
                 meshes[model] = mesh if mesh is not None else polar
         summaries[model] = s
-    if not _is_root():
+    if not is_root():
         return []
     return _write(out_dir, scene, summaries, samples, walls, meshes, units)
 

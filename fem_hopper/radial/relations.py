@@ -17,6 +17,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from ..errors import InputError, NoSolutionError
+from ..limits import MN_DELTA_MAX_DEG, check_delta
 
 __all__ = [
     "reduced_tensor",
@@ -34,9 +35,8 @@ __all__ = [
 ]
 
 #: Largest Matsuoka-Nakai friction angle (degrees) for which the radial solver is
-#: verified (solutions resolved and checked against shooting, mass-flow limit smooth in
-#: delta); von Mises is limited to delta < 60 by the law itself.
-DELTA_MAX_DEG = 88.0
+#: verified; defined in :mod:`fem_hopper.limits` (von Mises: delta < 60 by the law).
+DELTA_MAX_DEG = MN_DELTA_MAX_DEG
 
 #: The smallest relative tolerance :func:`scipy.optimize.brentq` accepts.
 BRENTQ_RTOL = 4 * np.finfo(float).eps
@@ -307,8 +307,5 @@ def check_inputs(material, theta_w, mu_w):
         raise InputError(f"material.mu_w = {mu_w:g}: wall friction must be a non-negative number")
     if getattr(material, "name", None) not in ("vm", "mn"):
         raise InputError(f"material = {material!r}: expected a fem_hopper.materials material")
-    if material.delta_deg > DELTA_MAX_DEG:
-        raise InputError(
-            f"material.delta_deg = {material.delta_deg:.6g}: the radial solver is verified for "
-            f"friction angles up to {DELTA_MAX_DEG:g} deg only")
+    check_delta(material.name, material.delta_deg)
     return theta_w, mu_w
