@@ -17,7 +17,7 @@ pytest.importorskip("dolfinx")
 from fem_hopper.errors import ConvergenceError, InputError  # noqa: E402
 from fem_hopper.fem import solve_fe  # noqa: E402
 from fem_hopper.fem.options import DEFAULT_DEGREE, DEFAULT_MESH_SIZE  # noqa: E402
-from fem_hopper.fem.problem import parse_petsc_options  # noqa: E402
+from fem_hopper.fem.petsc_options import parse_petsc_options  # noqa: E402
 from fem_hopper.geometry.shapes import Cone  # noqa: E402
 from fem_hopper.materials import make_material  # noqa: E402
 from fem_hopper.radial import solve_radial  # noqa: E402

@@ -20,7 +20,7 @@ import numpy as np
 
 from .. import compat
 
-__all__ = ["cell_geometry", "refined_sizes", "size_map", "predicted_cells"]
+__all__ = ["cell_geometry", "refined_sizes", "size_map", "predicted_cells", "uniform_mesh_estimate"]
 
 _SAFETY = 0.7
 _MAX_REFINE = 4.0
@@ -84,3 +84,16 @@ def size_map(points, sizes, neighbours=4):
         return float(np.min(sizes[np.atleast_1d(idx)]))
 
     return f
+
+
+def uniform_mesh_estimate(area, mesh_size, degree, n_fields=10):
+    """``(cells, dofs)`` of a mesh of edge length ``mesh_size`` over ``area``, before meshing.
+
+    Equilateral cells of area ``sqrt(3)/4 h^2``; a P``k`` triangulation carries about
+    ``k^2 / 2`` nodes per cell.  Refinement at corners and walls only adds cells, so
+    this is a lower bound: a mesh it already puts beyond the budget is refused
+    without asking gmsh to build it (``fe.mesh_size = 1e-6`` meshed for minutes).
+    """
+    cells = float(area) / (0.25 * np.sqrt(3.0) * float(mesh_size) ** 2)
+    return cells, n_fields * 0.5 * degree ** 2 * cells
+

@@ -28,7 +28,6 @@ Any PETSc option can be passed through (``petsc_options``: e.g.
 options prefix, after the defaults, so they override them.
 """
 
-import shlex
 import time
 from itertools import count
 
@@ -39,6 +38,7 @@ from petsc4py import PETSc
 from .. import compat, progress
 from ..errors import InputError
 from . import forms
+from .petsc_options import parse_petsc_options, petsc_errors, report_unused
 
 __all__ = ["FluxConstrainedProblem", "build_problem", "measures", "parse_petsc_options",
            "DEFAULT_PETSC_OPTIONS"]
@@ -77,40 +77,6 @@ DEFAULT_PETSC_OPTIONS = {
         "fieldsplit_flux_pc_type": "jacobi",
     },
 }
-
-
-def parse_petsc_options(text):
-    """``"-snes_monitor -ksp_type gmres"`` -> ``{"snes_monitor": "", "ksp_type": "gmres"}``.
-
-    Raises:
-        InputError: a token that is neither an option (``-name``) nor its value.
-    """
-    if not text:
-        return {}
-    try:
-        tokens = shlex.split(text)
-    except ValueError as exc:
-        raise InputError(f"fe.petsc_options = {text!r}: {exc}") from None
-    out, key = {}, None
-    for tok in tokens:
-        if tok.startswith("-") and not _is_number(tok):
-            key = tok.lstrip("-")
-            if not key:
-                raise InputError(f"fe.petsc_options = {text!r}: empty option name")
-            out[key] = ""
-        elif key is not None and out[key] == "":
-            out[key] = tok
-        else:
-            raise InputError(f"fe.petsc_options = {text!r}: value {tok!r} without an option")
-    return out
-
-
-def _is_number(tok):
-    try:
-        float(tok)
-        return True
-    except ValueError:
-        return False
 
 
 class FluxConstrainedProblem:
@@ -307,12 +273,15 @@ class FluxConstrainedProblem:
         snes.setTolerances(rtol=rtol, atol=atol, max_it=max_iterations)
         snes.setConvergenceHistory()
         snes.setMonitor(lambda _snes, it, norm: progress.report(f"fe: Newton {it}: residual {norm:.3e}"))
-        snes.setFromOptions()
-        ksp = snes.getKSP()
-        if ksp.getPC().getType() == "fieldsplit":
-            self._set_fieldsplit(ksp.getPC())
         self.snes = snes
         self.settings = settings
+        self._prefix, self._user_options = prefix, petsc_options
+        self._user_keys = list(parse_petsc_options(petsc_options))
+        with petsc_errors(petsc_options):
+            snes.setFromOptions()
+            ksp = snes.getKSP()
+            if ksp.getPC().getType() == "fieldsplit":
+                self._set_fieldsplit(ksp.getPC())
         return snes
 
     def _set_fieldsplit(self, pc):
@@ -329,7 +298,9 @@ class FluxConstrainedProblem:
         """
         t0 = time.perf_counter()
         z = self.initial_vector()
-        self.snes.solve(None, z)
+        with petsc_errors(self._user_options):
+            self.snes.solve(None, z)
+        report_unused(self._prefix, self._user_keys)
         seconds = time.perf_counter() - t0
         self._unpack(z)
         reason = self.snes.getConvergedReason()

@@ -42,6 +42,7 @@ import numpy as np
 
 from .. import compat, progress
 from ..errors import ConvergenceError, InputError, NotPhysicalError
+from ..friction_limit import explained
 from . import adapt, forms
 from .continuation import Attempts, solve_with_continuation
 from .estimate import accuracy_record, enriched_solution
@@ -218,11 +219,14 @@ def _solve_on_mesh(mesh_data, material, mu_w, gravity, degree, quadrature, setti
     finally:
         problem.destroy()
     if not ok:
+        given = settings.get("petsc_options")
         raise ConvergenceError(
             f"fe: Newton did not converge ({snes_reason(reason)}) after "
             f"{len(attempts.path)} attempt(s) on {mesh_data.info.get('cells', '?')} cells; "
-            "check fe.petsc_options, or try fe.snes_type or a finer fe.mesh_size"
-            + ("" if continuation else " or fe.continuation = true"))
+            + (f"the PETSc options given (fe.petsc_options = {given!r}) are a likely cause; "
+               if given else "")
+            + "try another fe.snes_type, fe.linear_solver or a finer fe.mesh_size"
+            + ("" if continuation else ", or fe.continuation = true"))
     return u, problem, attempts
 
 
@@ -321,6 +325,13 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
         wall_target_error = judge if adaptive else DEFAULT_WALL_TARGET_ERROR
     if sharp_corners:
         wall_target_error = math.inf
+    cells, dofs = adapt.uniform_mesh_estimate(
+        outline.area() / (1 if reduction is None else reduction.order), mesh_size, degree)
+    if dofs > max_dofs:
+        raise InputError(
+            f"fe.mesh_size = {mesh_size:g}: the first mesh would have at least {cells:.2g} cells "
+            f"({dofs:.2g} unknowns at degree {degree}), beyond fe.max_dofs = {max_dofs}; use a "
+            "larger fe.mesh_size (the adaptive run refines where needed) or raise fe.max_dofs")
     mesh_options = dict(order=degree, corner_size=corner_size, wall_size=wall_size, comm=comm,
                         curvature_points=curvature_points or None,
                         sector=None if reduction is None else reduction.sector)
@@ -464,6 +475,11 @@ def solve_scene(scene):
     # CAD outlines are meshed as drawn (star-shaped or not); analytic shapes keep their
     # name (the cone's radial guess is exact)
     domain = scene.outline() if scene.data["hopper"]["shape"] == "outline" else scene.shape()
+    with explained(scene.material(), scene.mu_w, scene.outline().wall_half_angles()):
+        return _solve_scene_fe(scene, domain, opts)
+
+
+def _solve_scene_fe(scene, domain, opts):
     return solve_fe(
         domain, scene.material(), scene.mu_w, gravity=scene.gravity(),
         degree=opts["degree"], mesh_size=opts["mesh_size"], corner_size=opts["corner_size"],

@@ -45,17 +45,12 @@ def solve_scene(scene, initial=None):
         initial: optional solution of a nearby scene (e.g. the previous point of a sweep
             in tilt) to start Newton from; continuation from the cone remains the fallback.
     """
+    from ..friction_limit import explained
     from .solver import solve_spectral
 
     opts = scene.data["spectral"]
-    sol = solve_spectral(
-        scene.shape(), scene.material(), scene.mu_w, scene.gravity(),
-        n_theta=opts["n_theta"], n_phi=opts["n_phi"], tol=opts["tol"],
-        max_iterations=opts["max_iterations"], continuation=opts["continuation"],
-        symmetry=opts["symmetry"], phi_stretch=opts["phi_stretch"],
-        theta_stretch=opts["theta_stretch"], initial=initial, guess=opts["guess"],
-        target_error=opts["target_error"], max_unknowns=opts["max_unknowns"],
-        wall_points=scene.data["output"]["wall_points"])
+    with explained(scene.material(), scene.mu_w, scene.outline().wall_half_angles()):
+        sol = _solve(scene, opts, initial, solve_spectral)
     # Probes outside the hopper are an input error, not an extrapolation.
     probes = scene.probes()
     if probes:
@@ -66,3 +61,14 @@ def solve_scene(scene, initial=None):
         except InputError as exc:
             raise InputError(f"output.probes: {exc}") from None
     return sol
+
+
+def _solve(scene, opts, initial, solve_spectral):
+    return solve_spectral(
+        scene.shape(), scene.material(), scene.mu_w, scene.gravity(),
+        n_theta=opts["n_theta"], n_phi=opts["n_phi"], tol=opts["tol"],
+        max_iterations=opts["max_iterations"], continuation=opts["continuation"],
+        symmetry=opts["symmetry"], phi_stretch=opts["phi_stretch"],
+        theta_stretch=opts["theta_stretch"], initial=initial, guess=opts["guess"],
+        target_error=opts["target_error"], max_unknowns=opts["max_unknowns"],
+        wall_points=scene.data["output"]["wall_points"])

@@ -375,7 +375,7 @@ def _continue(disc, scene, start, tol, max_iterations, stages, tilt):
                 if ds < 1.0 / 64:
                     raise ConvergenceError(
                         f"spectral: continuation in {name} stalled at {value(s):.6g} "
-                        f"(target {target:.6g}); try more nodes or a smaller step") from None
+                        f"(target {target:.6g}); try more nodes (spectral.n_theta, spectral.n_phi)") from None
                 continue
             u_prev, s_prev = u, s
             u, s = res.u, s_new

@@ -1,0 +1,82 @@
+"""The wall-friction limit of a pyramidal hopper, for the messages of a failed solve.
+
+No closed form is known for a non-circular section.  Two facts bound it:
+
+* the algebraic bound of the material (:func:`~fem_hopper.radial.relations.wall_friction_bound`:
+  von Mises ``sin delta``): no wall anywhere carries a larger friction ratio in a
+  passive state, so beyond it no section has a solution;
+* the mass-flow limits of the right cones with the section's smallest and largest
+  wall half-angles (:func:`~fem_hopper.radial.mass_flow_limit`): a pyramidal hopper's
+  limit is of the same size (the walls meet the cone's local state).
+
+A failed FE or spectral solve near these values is then reported as what it most
+probably is, naming ``mu_w`` and the limit, rather than as a numerical accident.
+"""
+
+import contextlib
+import math
+
+__all__ = ["section_limits", "limit_hint", "explained"]
+
+
+def section_limits(material, half_angles_deg, resolution=1e-4):
+    """``{"bound": b, "cones": (mu_lo, mu_hi), "half_angles_deg": (lo, hi)}``.
+
+    ``cones`` are the mass-flow limits of the cones with the largest and the smallest
+    wall half-angle (``None`` where the radial continuation gives no answer).
+    """
+    from .errors import HopperError
+    from .radial import mass_flow_limit
+    from .radial.relations import wall_friction_bound
+
+    lo, hi = (float(a) for a in half_angles_deg)
+    cones = []
+    for angle in (hi, lo):
+        try:
+            cones.append(mass_flow_limit(material, math.radians(angle), resolution=resolution))
+        except HopperError:
+            cones.append(None)
+    return {"bound": wall_friction_bound(material), "cones": tuple(cones),
+            "half_angles_deg": (lo, hi)}
+
+
+def limit_hint(material, mu_w, half_angles_deg):
+    """One clause naming ``mu_w`` and the limit, to append to a failure message ('' if far)."""
+    try:
+        limits = section_limits(material, half_angles_deg)
+    except Exception:  # noqa: BLE001 - a hint must never hide the original error
+        return ""
+    lo, hi = limits["half_angles_deg"]
+    at_hi, at_lo = limits["cones"]
+    known = [c for c in (at_hi, at_lo) if c is not None]
+    if not known:
+        return ""
+    smallest = min(known)
+    if mu_w < 0.8 * smallest:
+        return ""
+    cones = [f"{angle:.3g} deg only for mu_w below {c:.4g}"
+             for angle, c in ((lo, at_lo), (hi, at_hi)) if c is not None]
+    if abs(hi - lo) < 0.05:
+        cones = cones[:1]
+    return (f"; material.mu_w = {mu_w:g} is {'beyond' if mu_w >= smallest else 'near'} the "
+            "wall-friction limit: right cones of this section's wall half-angles flow at "
+            + " and at ".join(cones) + f" (law bound {limits['bound']:.4g}); try a smaller mu_w")
+
+@contextlib.contextmanager
+def explained(material, mu_w, half_angles_deg):
+    """Append :func:`limit_hint` to a no-solution, non-physical or convergence failure."""
+    from .errors import ConvergenceError, NoSolutionError, NotPhysicalError
+
+    try:
+        yield
+    except (ConvergenceError, NoSolutionError, NotPhysicalError) as exc:
+        hint = limit_hint(material, mu_w, half_angles_deg)
+        if not hint:
+            raise
+        message = str(exc)
+        if isinstance(exc, NoSolutionError) and "radial solution" in message:
+            # the cone of the initial guess, not the section, is what the radial
+            # solver spoke about
+            message = (f"material.mu_w = {mu_w:g}: no solution: the solve starts from the radial "
+                       "solution of a cone of the section's mean half-angle, which does not exist")
+        raise type(exc)(message + hint) from None
