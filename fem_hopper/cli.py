@@ -272,13 +272,10 @@ def _cmd_compare(args):
 
 
 def _cmd_outline(args):
-    try:
-        from .geometry.describe import describe_outline
-        from .geometry.symmetry import detect_symmetry
-        from .geometry.cad import read_outline
-    except ModuleNotFoundError as exc:
-        raise InputError(f"outline: needs the Python module {exc.name!r}, which is not installed "
-                         "(run 'make setup')") from None
+    from .geometry.describe import describe_outline
+    from .geometry.symmetry import detect_symmetry
+    from .geometry.cad import read_outline
+
     _check_json_path(args.json)
 
     outline = read_outline(args.file, args.units, height=args.height,
@@ -348,6 +345,31 @@ def main(argv=None):
     except HopperError as exc:
         _print_error(exc)
         return EXIT_FAILURE
+    except ModuleNotFoundError as exc:
+        if not _is_dependency(exc.name):
+            raise  # one of ours: a bug, keep its traceback
+        _print_error(_missing_module(exc.name))
+        return EXIT_FAILURE
+
+
+# optional dependencies and what needs them (imported lazily, where used)
+_DEPENDENCIES = {
+    "dolfinx": "the fe method", "ufl": "the fe method", "basix": "the fe method",
+    "ffcx": "the fe method", "petsc4py": "the fe method", "mpi4py": "the fe method",
+    "gmsh": "meshing (the fe method, fem-hopper outline)", "ezdxf": "reading DXF drawings",
+    "svgelements": "reading SVG drawings", "OCC": "reading STEP/IGES/BREP models",
+    "matplotlib": "figures", "h5py": "field files", "pyvista": "reading field files",
+}
+
+
+def _is_dependency(name):
+    return bool(name) and name.split(".")[0] in _DEPENDENCIES
+
+
+def _missing_module(name):
+    top = name.split(".")[0]
+    return (f"{_DEPENDENCIES[top]} needs the Python module {top!r}, which is not installed "
+            "(run 'make setup')")
 
 
 if __name__ == "__main__":  # pragma: no cover
