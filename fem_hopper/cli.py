@@ -65,8 +65,7 @@ def _scene_keys_help():
     lines = ["scene keys (table.key = default: meaning [accepted values]):"]
     for table, options in schema().items():
         for key, opt in options.items():
-            accepted = (" | ".join(map(str, opt.choices)) if opt.choices
-                        else opt.requirement.replace("must ", "", 1))
+            accepted = " | ".join(map(str, opt.choices)) if opt.choices else opt.requirement
             lines.append(f"  {table}.{key} = {opt.default!r}: {opt.doc}"
                          + (f" [{accepted}]" if accepted else ""))
     return "\n".join(lines)

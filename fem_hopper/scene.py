@@ -95,9 +95,12 @@ _OUTPUT = {
                      check=_probes_ok, requirement="must be a list of [X, Y] pairs of numbers"),
     # The next three default to false when the scene has an [output] table (compute only
     # what is asked) and to true when it has none (a complete result by default).
-    "fields": Option(bool, False, "write fields for ParaView/pyvista (XDMF+HDF5, VTU)"),
-    "figures": Option(bool, False, "write PNG figures (paper Fig. 3/5 layout, Fig. 4 wall stress)"),
-    "wall": Option(bool, False, "sample the wall stresses along the circumference (wall.csv)"),
+    "fields": Option(bool, False, "write fields for ParaView/pyvista (XDMF+HDF5, VTU); "
+                     "default true when the scene has no [output] table"),
+    "figures": Option(bool, False, "write PNG figures (paper Fig. 3/5 layout, Fig. 4 wall stress); "
+                      "default true when the scene has no [output] table"),
+    "wall": Option(bool, False, "sample the wall stresses along the circumference (wall_*.csv); "
+                   "default true when the scene has no [output] table"),
     "compare_models": Option(bool, False, "solve both von Mises and Matsuoka-Nakai, side by side"),
     "grid": Option(list, [41, 128], "polar sampling grid [n_rho, n_phi] for fields and figures",
                    check=lambda v: len(v) == 2 and all(isinstance(n, int) and n >= 4 for n in v),

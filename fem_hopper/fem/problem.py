@@ -18,10 +18,10 @@ Linear solvers (option ``linear_solver``):
 * ``"mumps"``: ``preonly`` + symmetric-indefinite ``LDL^T`` (MUMPS ``cholesky`` on the
   symmetric bordered matrix), the default; its pivoting copes with the zero diagonal
   entry of the border.
-* ``"iterative"``: GMRES with a Schur-complement field split between the FE block
-  (additive Schwarz with overlap 2 and LU on the subdomains) and the multiplier; for
-  meshes too large for one direct factorisation, under MPI (iteration counts grow
-  with the number of subdomains: a domain-decomposition, not an optimal, method).
+* ``"iterative"``: right-preconditioned GMRES with additive Schwarz (overlap 2) on the
+  bordered matrix and MUMPS LU on each subdomain (see ``DEFAULT_PETSC_OPTIONS`` for why
+  not a field split); under MPI it needs 2-4 iterations on the p = 20 square.  The
+  border couples every ``v3`` dof, so the subdomains are large: robust, not scalable.
 
 Any PETSc option can be passed through (``petsc_options``: e.g.
 ``"-snes_monitor -ksp_type gmres"``); they are applied under this problem's own
@@ -63,18 +63,19 @@ DEFAULT_PETSC_OPTIONS = {
         # and the line search failed on the von Mises cone, P1, h = 0.1)
         "ksp_pc_side": "right",
         "ksp_max_it": "2000",
-        "pc_type": "fieldsplit",
-        "pc_fieldsplit_type": "schur",
-        "pc_fieldsplit_schur_fact_type": "full",
-        "pc_fieldsplit_schur_precondition": "selfp",
-        "fieldsplit_fe_ksp_type": "preonly",
-        "fieldsplit_fe_pc_type": "asm",
-        "fieldsplit_fe_pc_asm_overlap": "2",
-        # exact subdomain solves: ILU(2) on the least-squares Hessian failed under
-        # mpirun -n 2 (GMRES stagnates); LU subdomains converge in ~200 iterations
-        "fieldsplit_fe_sub_pc_type": "lu",
-        "fieldsplit_flux_ksp_type": "preonly",
-        "fieldsplit_flux_pc_type": "jacobi",
+        # Additive Schwarz on the whole bordered matrix, each subdomain factorised by
+        # MUMPS (pivoting copes with the border's zero diagonal).  Not a field split: the
+        # FE block H alone is nearly singular (the equations are homogeneous in (v, L):
+        # scaling them changes J only by the small residual of the discrete solution),
+        # so the split's H solves were unstable (true residual growing while GMRES's
+        # estimate fell; SNES "linear solve failed" on the p = 20 square).  Overlap 2:
+        # with overlap 1 GMRES broke down on the adapted MN square under mpirun -n 2.
+        # The border couples every v3 dof, so the overlapping subdomains are large: a
+        # robust method for meshes MUMPS handles in pieces, not a scalable one.
+        "pc_type": "asm",
+        "pc_asm_overlap": "2",
+        "sub_pc_type": "lu",
+        "sub_pc_factor_mat_solver_type": "mumps",
     },
 }
 

@@ -1,0 +1,303 @@
+"""Hard and malformed inputs of issue 10: each case a row (input, expected outcome, words).
+
+Every row runs ``fem-hopper`` as a user would (a subprocess) at CI size and checks the
+exit status, that a failure is exactly one line ``fem-hopper: error: ...`` without a
+traceback, and the words the message (or a warning) must contain.  The CAD inputs that
+crashed are rows of ``tests/test_outline_io.py`` (``CRASH_CASES``); one is repeated here
+through the command line.
+"""
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from typing import Callable, Optional
+
+import pytest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+MESHES = os.path.join(ROOT, "meshes")
+MPIRUN = shutil.which("mpirun.openmpi") or shutil.which("mpirun")
+
+CONE = '[hopper]\nshape = "cone"\n[output]\nprobes = [[0.0, 0.0]]\n'
+# one coarse P1 mesh, no adaptation: the cheapest FE run (the forms are cached after the first)
+FE_CONE = ('[hopper]\nshape = "cone"\n[solver]\nmethod = "fe"\n'
+           '[fe]\ndegree = 1\nmesh_size = 0.2\ntarget_error = 0\n[output]\nprobes = [[0.0, 0.0]]\n')
+SQUARE = ('[hopper]\nshape = "pnorm"\np = 20\n[material]\nmodel = "vm"\nmu_w = 0.7\n'
+          '[fe]\ndegree = 1\nmesh_size = 0.15\ntarget_error = 0\n[output]\nprobes = [[0.0, 0.0]]\n')
+
+
+def run_cli(args, cwd, quiet=True, prefix=None, timeout=600):
+    # one BLAS thread per process on 2 cores; Open MPI refuses root without the two flags
+    env = dict(os.environ, PYTHONPATH=ROOT, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1",
+               OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
+               OMPI_MCA_rmaps_base_oversubscribe="1")
+    if quiet:
+        env["FEM_HOPPER_QUIET"] = "1"
+    else:
+        env.pop("FEM_HOPPER_QUIET", None)
+    cmd = (prefix or [sys.executable, "-m", "fem_hopper"]) + list(args)
+    return subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout)
+
+
+def without_modules(*names):
+    """A ``python -c`` prefix that makes ``names`` unimportable (a venv without them)."""
+    block = "; ".join(f"sys.modules[{n!r}] = None" for n in names)
+    return [sys.executable, "-c",
+            f"import sys; {block}; from fem_hopper.cli import main; sys.exit(main(sys.argv[1:]))"]
+
+
+@dataclass
+class Case:
+    """One row: files to write, the command line, the outcome and its words."""
+
+    files: dict
+    args: list
+    status: int
+    words: tuple = ()
+    warnings: tuple = ()  # words of a warning line (status 0 rows)
+    quiet: bool = True
+    prefix: Optional[list] = None
+    check: Optional[Callable] = None  # check(tmp_path, proc)
+    marks: tuple = field(default_factory=tuple)
+
+
+def _no_stray_tmp(tmp, proc):
+    assert not [n for n in os.listdir(tmp / "dir") if n.startswith(".tmp-")]
+
+
+def _no_solve(tmp, proc):
+    assert "solving" not in proc.stderr, proc.stderr
+
+
+def _no_results(tmp, proc):
+    assert not (tmp / "out" / "summary.json").exists()
+    assert not (tmp / "out" / "summary.txt").exists()
+
+
+def _two_models(tmp, proc):
+    summary = json.loads((tmp / "out" / "summary.json").read_text())
+    assert set(summary["models"]) == {"vm", "mn"}
+
+
+def _bom(text):
+    return b"\xef\xbb\xbf" + text.encode()
+
+
+RADIAL = ["radial", "--theta-w", "30", "--mu-w", "0.3", "--points", "5"]
+
+CASES = {
+    # -- existence: the verified friction-angle range ----------------------------------
+    "mn_delta_88_solved": Case({}, RADIAL + ["--model", "mn", "--delta", "88"], 0),
+    "mn_delta_89_refused": Case({}, RADIAL + ["--model", "mn", "--delta", "89"], 2,
+                                ("--delta", "88")),
+    "vm_delta_60_refused": Case({}, RADIAL + ["--model", "vm", "--delta", "60"], 2, ("60",)),
+    "radial_theta_w_85_refused": Case(
+        {}, ["radial", "--model", "mn", "--delta", "30", "--theta-w", "85", "--mu-w", "0.3"], 2,
+        ("--theta-w", "80")),
+    # -- pyramidal hoppers at the wall-friction limit ----------------------------------
+    "square_mu_w_0.7_fe": Case({"s.toml": SQUARE}, ["run", "s.toml", "--out", "out"], 2,
+                               ("mu_w = 0.7", "wall-friction limit", "0.5")),
+    "square_mu_w_0.7_spectral": Case(
+        {"s.toml": SQUARE}, ["run", "s.toml", "--out", "out", "--method", "spectral"], 2,
+        ("mu_w = 0.7", "wall-friction limit")),
+    # -- the output folder, checked before the solve ----------------------------------
+    "out_is_a_file": Case({"c.toml": CONE, "out": "x"}, ["run", "c.toml", "--out", "out"], 2,
+                          ("--out", "existing file")),
+    "out_under_a_file": Case({"c.toml": CONE, "f": "x"}, ["run", "c.toml", "--out", "f/out"], 2,
+                             ("--out", "is a file")),
+    "out_empty": Case({"c.toml": CONE}, ["run", "c.toml", "--out", ""], 2, ("--out", "empty")),
+    # -- PETSc options ----------------------------------------------------------------
+    "petsc_unknown_ksp_type": Case({"c.toml": FE_CONE},
+                                   ["run", "c.toml", "--out", "out", "--petsc",
+                                    "-ksp_type notakrylov"], 2, ("notakrylov", "fe.petsc_options")),
+    "petsc_ilu_with_mumps": Case({"c.toml": FE_CONE},
+                                 ["run", "c.toml", "--out", "out", "--petsc", "-pc_type ilu"], 2,
+                                 ("ILU", "mumps", "-pc_factor_mat_solver_type")),
+    "petsc_single_option": Case({"c.toml": FE_CONE},
+                                ["run", "c.toml", "--out", "out", "--petsc", "-snes_monitor"], 0),
+    "petsc_misspelled_reported": Case({"c.toml": FE_CONE},
+                                      ["run", "c.toml", "--out", "out", "--petsc", "-snes_monitr"],
+                                      0, warnings=("-snes_monitr", "not used")),
+    "petsc_word_without_dash": Case({"c.toml": FE_CONE},
+                                    ["run", "c.toml", "--out", "out", "--petsc", "gmres"], 2,
+                                    ("fe.petsc_options", "'-'")),
+    "newton_failure_advice": Case(
+        {"c.toml": FE_CONE}, ["run", "c.toml", "--out", "out", "--petsc", "-snes_max_it 1"], 2,
+        ("Newton did not converge", "fe.petsc_options", "likely cause"),
+        check=lambda tmp, proc: "fe.continuation" not in proc.stderr),
+    # -- scene files ------------------------------------------------------------------
+    "scene_is_a_folder": Case({"d/x": ""}, ["run", "d", "--out", "out"], 2, ("d", "folder")),
+    "scene_not_utf8": Case({"l.toml": b'[hopper]\nshape = "c\xf4ne"\n'},
+                           ["run", "l.toml", "--out", "out"], 2, ("UTF-8", "line 2")),
+    "scene_utf8_bom": Case({"b.toml": _bom(CONE)}, ["run", "b.toml", "--out", "out"], 2,
+                           ("byte-order mark",)),
+    "fine_mesh_refused_before_meshing": Case(
+        {"c.toml": FE_CONE}, ["run", "c.toml", "--out", "out", "--set", "fe.mesh_size=1e-6"], 2,
+        ("fe.mesh_size", "cells", "fe.max_dofs")),
+    "radial_json_is_a_folder": Case({"dir/keep": ""}, RADIAL + ["--model", "mn", "--delta", "30",
+                                                                 "--json", "dir"], 2,
+                                    ("--json", "folder"), check=_no_stray_tmp),
+    # -- missing optional modules -----------------------------------------------------
+    "fe_without_dolfinx": Case({"c.toml": FE_CONE}, ["run", "c.toml", "--out", "out"], 2,
+                               ("dolfinx", "make setup"),
+                               prefix=without_modules("dolfinx", "ufl", "petsc4py")),
+    "outline_without_gmsh": Case(
+        {}, ["outline", os.path.join(MESHES, "square.csv"), "--units", "mm", "--height", "500",
+             "--png", "o.png", "--json", "o.json"], 2, ("gmsh", "make setup"),
+        prefix=without_modules("gmsh")),
+    # -- compare_models ---------------------------------------------------------------
+    "compare_models_triaxial": Case(
+        {"c.toml": CONE + 'compare_models = true\n[material]\nmodel = "mn"\n'
+                          'calibration = "triaxial"\n'}, ["run", "c.toml", "--out", "out"], 0,
+        check=_two_models),
+    "compare_models_vm_with_triaxial": Case(
+        {"c.toml": CONE + 'compare_models = true\n[material]\nmodel = "vm"\n'
+                          'calibration = "triaxial"\n'}, ["run", "c.toml", "--out", "out"], 0,
+        check=_two_models),
+    "compare_models_second_law_first": Case(
+        {"c.toml": CONE + 'compare_models = true\n[material]\nmodel = "mn"\ndelta_deg = 65\n'},
+        ["run", "c.toml", "--out", "out"], 2, ("compare_models", "von Mises", "60"),
+        quiet=False, check=_no_solve),
+    "probe_outside_before_solve": Case(
+        {"c.toml": CONE.replace("[[0.0, 0.0]]", "[[0.0, 0.0], [0.9, 0.0]]")},
+        ["run", "c.toml", "--out", "out"], 2, ("output.probes", "0.9", "outside"),
+        quiet=False, check=_no_solve),
+    # -- keys that do not apply: warnings, and the run goes on ---------------------------
+    "p_on_a_cone": Case({"c.toml": CONE.replace('shape = "cone"', 'shape = "cone"\np = 4')},
+                        ["run", "c.toml", "--out", "out"], 0, warnings=("hopper.p", "cone")),
+    "discharge_without_density": Case({"c.toml": CONE + "[units]\ndischarge = 5.0\n"},
+                                      ["run", "c.toml", "--out", "out"], 0,
+                                      warnings=("units.discharge", "bulk_density")),
+    "fe_table_on_radial_run": Case({"c.toml": CONE + "[fe]\ndegree = 2\n"},
+                                   ["run", "c.toml", "--out", "out"], 0,
+                                   warnings=("[fe]", "radial")),
+    "empty_scene": Case({"e.toml": ""}, ["run", "e.toml", "--out", "out"], 0,
+                        warnings=("empty", "default")),
+    "height_and_apex_with_outlet": Case(
+        {"o.toml": '[hopper]\nshape = "outline"\nunits = "mm"\n'
+                   f'file = "{os.path.join(MESHES, "offset_pyramid_rim.dxf")}"\n'
+                   f'outlet_file = "{os.path.join(MESHES, "offset_pyramid_outlet.dxf")}"\n'
+                   'z_rim = 500\nz_outlet = 150\nheight = 500\napex = [30.0, -20.0]\n'
+                   '[solver]\nmethod = "fe"\n[fe]\ndegree = 1\nmesh_size = 0.2\n'
+                   'target_error = 0\n[output]\nprobes = []\n'},
+        ["run", "o.toml", "--out", "out"], 0, warnings=("hopper.height", "hopper.apex",
+                                                        "outlet_file")),
+    # -- CAD (the rows of tests/test_outline_io.py CRASH_CASES, one through the CLI) -----
+    "csv_spline_outline": Case({}, ["outline", os.path.join(MESHES, "square.csv"), "--units", "mm",
+                                    "--height", "500", "--spline", "--png", "o.png",
+                                    "--json", "o.json"], 0),
+}
+
+
+def _write(tmp, files):
+    for name, content in files.items():
+        path = tmp / name
+        path.parent.mkdir(parents=True, exist_ok=True)
+        if isinstance(content, bytes):
+            path.write_bytes(content)
+        else:
+            path.write_text(content)
+
+
+def assert_outcome(proc, case):
+    assert "Traceback" not in proc.stderr, proc.stderr
+    assert proc.returncode == case.status, proc.stderr
+    lines = [ln for ln in proc.stderr.strip().splitlines() if ln.startswith("fem-hopper: error:")]
+    if case.status == 0:
+        assert not lines, proc.stderr
+        warnings = [ln for ln in proc.stderr.splitlines() if ln.startswith("fem-hopper: warning:")]
+        for word in case.warnings:
+            assert any(word in ln for ln in warnings), (word, proc.stderr)
+        return
+    errors = [ln for ln in proc.stderr.strip().splitlines() if not ln.startswith("[fem-hopper]")
+              and not ln.startswith("fem-hopper: warning:")]
+    assert len(errors) == 1 and len(lines) == 1, proc.stderr
+    for word in case.words:
+        assert word in lines[0], (word, lines[0])
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_hard_case(tmp_path, name):
+    case = CASES[name]
+    _write(tmp_path, case.files)
+    proc = run_cli(case.args, tmp_path, quiet=case.quiet, prefix=case.prefix)
+    assert_outcome(proc, case)
+    if case.check is not None:
+        assert case.check(tmp_path, proc) is not False, proc.stderr
+
+
+def test_unwritable_out_folder(tmp_path, monkeypatch):
+    """(As root every folder is writable: the permission answer is simulated.)"""
+    from fem_hopper.errors import InputError
+    from fem_hopper.output.folder import check_out_dir
+
+    monkeypatch.setattr(os, "access", lambda path, mode: False)
+    with pytest.raises(InputError, match="not writable"):
+        check_out_dir(str(tmp_path / "out"))
+
+
+def test_stale_results_never_mix(tmp_path):
+    """A failed run leaves no result; a successful one leaves only its own files."""
+    full = tmp_path / "full.toml"
+    full.write_text('[hopper]\nshape = "cone"\n')  # no [output]: figures and wall written too
+    assert run_cli(["run", "full.toml", "--out", "out"], tmp_path).returncode == 0
+    assert (tmp_path / "out" / "flow.png").exists() and (tmp_path / "out" / "wall_mn.csv").exists()
+    (tmp_path / "out" / "notes.txt").write_text("the user's own file")
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[hopper]\nshape = "cone"\ntheta_w_deg = 95\n')
+    assert_outcome(run_cli(["run", "bad.toml", "--out", "out"], tmp_path),
+                   Case({}, [], 2, ("theta_w_deg",)))
+    left = sorted(os.listdir(tmp_path / "out"))
+    assert left == ["notes.txt"], left  # only what the user put there
+    small = tmp_path / "small.toml"
+    small.write_text(CONE)
+    assert run_cli(["run", "small.toml", "--out", "out"], tmp_path).returncode == 0
+    assert sorted(os.listdir(tmp_path / "out")) == ["notes.txt", "summary.json", "summary.txt"]
+
+
+def test_ctrl_c_exit_130(tmp_path):
+    """Ctrl-C during a solve: one line, exit 130, and no result in the folder."""
+    scene = tmp_path / "s.toml"
+    scene.write_text('[hopper]\nshape = "pnorm"\np = 20\n[solver]\nmethod = "spectral"\n'
+                     '[spectral]\nn_theta = 30\nn_phi = 57\n')
+    env = dict(os.environ, PYTHONPATH=ROOT, OMP_NUM_THREADS="1")
+    proc = subprocess.Popen([sys.executable, "-m", "fem_hopper", "run", str(scene), "--out", "out"],
+                            cwd=tmp_path, env=env, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    # wait until the solve has started (its first progress line), then interrupt
+    line = proc.stderr.readline()
+    assert "solving" in line or line.startswith("[fem-hopper]"), line
+    time.sleep(1.0)
+    proc.send_signal(signal.SIGINT)
+    rest = proc.communicate(timeout=120)[1]
+    assert proc.returncode == 130, rest
+    errors = [ln for ln in rest.splitlines() if ln.startswith("fem-hopper: error:")]
+    assert len(errors) == 1 and "interrupted" in errors[0], rest
+    assert "Traceback" not in rest
+    assert not (tmp_path / "out" / "summary.json").exists()
+
+
+def test_help_states_ranges_and_defaults():
+    proc = run_cli(["run", "--help"], ROOT)
+    assert proc.returncode == 0
+    for words in ("[must lie in [2, 50]]", "(0, 80) degrees", "Matsuoka-Nakai up to 88",
+                  "default true when the scene has no [output] table"):
+        assert words in proc.stdout, words
+    proc = run_cli(["radial", "--help"], ROOT)
+    assert "88" in proc.stdout and "80" in proc.stdout
+
+
+@pytest.mark.mpi
+@pytest.mark.skipif(MPIRUN is None, reason="no mpirun")
+def test_error_printed_once_under_mpi(tmp_path):
+    (tmp_path / "c.toml").write_text(FE_CONE)
+    proc = run_cli(["-n", "2", sys.executable, "-m", "fem_hopper", "run", "c.toml", "--out", "out",
+                    "--petsc", "-ksp_type notakrylov"], tmp_path, prefix=[MPIRUN])
+    errors = [ln for ln in proc.stderr.splitlines() if ln.startswith("fem-hopper: error:")]
+    assert len(errors) == 1 and "notakrylov" in errors[0], proc.stderr
+    assert "Traceback" not in proc.stderr
