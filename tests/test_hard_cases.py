@@ -301,3 +301,43 @@ def test_error_printed_once_under_mpi(tmp_path):
     errors = [ln for ln in proc.stderr.splitlines() if ln.startswith("fem-hopper: error:")]
     assert len(errors) == 1 and "notakrylov" in errors[0], proc.stderr
     assert "Traceback" not in proc.stderr
+
+
+ITERATIVE = ["--set", "fe.degree=2", "--set", "fe.mesh_size=0.15", "--set", "fe.target_error=0",
+             "--set", "output.compare_models=false", "--set", "output.fields=false",
+             "--set", "output.figures=false"]
+
+
+def _probes(folder):
+    return json.loads((folder / "summary.json").read_text())["probes"]
+
+
+@pytest.mark.mpi
+@pytest.mark.skipif(MPIRUN is None, reason="no mpirun")
+def test_iterative_linear_solver_square_serial_and_mpi(tmp_path):
+    """fe.linear_solver = "iterative" gives the direct solver's answer, serial and on 2 ranks."""
+    scene = os.path.join(ROOT, "demos", "square_mn.toml")
+    runs = {"direct": ([], "mumps"), "iterative": ([], "iterative"),
+            "iterative_mpi": ([MPIRUN, "-n", "2", sys.executable, "-m", "fem_hopper"], "iterative")}
+    for name, (prefix, solver) in runs.items():
+        proc = run_cli(["run", scene, "--out", str(tmp_path / name), *ITERATIVE,
+                        "--set", f'fe.linear_solver="{solver}"'], ROOT, prefix=prefix or None)
+        assert proc.returncode == 0, proc.stderr[-2000:]
+    direct = _probes(tmp_path / "direct")
+    for name in ("iterative", "iterative_mpi"):
+        for a, b in zip(direct, _probes(tmp_path / name)):
+            assert b["P"] == pytest.approx(a["P"], abs=1e-9), name
+            assert b["v"] == pytest.approx(a["v"], abs=1e-9), name
+
+
+def test_iterative_linear_solver_rounded_rectangle(tmp_path):
+    (tmp_path / "r.toml").write_text(
+        '[hopper]\nshape = "outline"\nunits = "mm"\nheight = 500\n'
+        f'file = "{os.path.join(MESHES, "rounded_square.dxf")}"\n[solver]\nmethod = "fe"\n'
+        '[output]\nprobes = [[0.0, 0.0], [0.2, 0.1]]\n')
+    for solver in ("mumps", "iterative"):
+        proc = run_cli(["run", "r.toml", "--out", solver, *ITERATIVE,
+                        "--set", f'fe.linear_solver="{solver}"'], tmp_path)
+        assert proc.returncode == 0, proc.stderr[-2000:]
+    for a, b in zip(_probes(tmp_path / "mumps"), _probes(tmp_path / "iterative")):
+        assert b["P"] == pytest.approx(a["P"], abs=1e-9)
