@@ -14,7 +14,7 @@ classified:
 * ``refused``: exit 2 with one line naming a parameter (``mu_w``, ``delta``, ...) and a
   number (the limit);
 * ``FAILED``: anything else (a traceback, another exit status, a refusal that names no
-  parameter).
+  parameter); ``TIMEOUT``: stopped after ``--timeout`` seconds.
 
 The default grid is reduced (FE at degree 2 with ``fe.target_error = 1e-3``, a few
 points per axis) so that it runs in minutes on 2 shared cores; ``--full`` runs the grid
@@ -88,6 +88,8 @@ def section_cases(full):
 
 
 def classify(proc, summary):
+    if proc is None:
+        return "TIMEOUT", "stopped by the benchmark's --timeout"
     err = [ln for ln in proc.stderr.splitlines() if ln.startswith("fem-hopper: error:")]
     if proc.returncode == 0:
         acc = (summary or {}).get("accuracy")
@@ -100,7 +102,7 @@ def classify(proc, summary):
     return "FAILED", (err[0] if err else proc.stderr.strip().splitlines()[-1:] or [""])[0][:300]
 
 
-def run_case(args, scene_text, work):
+def run_case(args, scene_text, work, timeout):
     env = dict(os.environ, PYTHONPATH=ROOT, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1")
     summary = None
     if scene_text is not None:
@@ -110,8 +112,11 @@ def run_case(args, scene_text, work):
         out = os.path.join(work, "out")
         args = ["run", path, "--out", out, "--quiet"]
     t0 = time.perf_counter()
-    proc = subprocess.run([sys.executable, "-m", "fem_hopper", *args], env=env, cwd=work,
-                          capture_output=True, text=True, timeout=3600)
+    try:
+        proc = subprocess.run([sys.executable, "-m", "fem_hopper", *args], env=env, cwd=work,
+                              capture_output=True, text=True, timeout=timeout)
+    except subprocess.TimeoutExpired:
+        return None, None, time.perf_counter() - t0
     seconds = time.perf_counter() - t0
     if scene_text is not None and proc.returncode == 0:
         with open(os.path.join(work, "out", "summary.json")) as f:
@@ -137,6 +142,7 @@ def main():
     parser.add_argument("--full", action="store_true", help="the whole grid of issue 10")
     parser.add_argument("--out", default=os.path.join(ROOT, "bench", "results"))
     parser.add_argument("--only", choices=("radial", "sections"), help="one part of the grid")
+    parser.add_argument("--timeout", type=float, default=3600.0, help="seconds per case")
     args = parser.parse_args()
     cases = []
     if args.only in (None, "radial"):
@@ -146,7 +152,7 @@ def main():
     rows = []
     for name, cli_args, scene_text in cases:
         with tempfile.TemporaryDirectory() as work:
-            proc, summary, seconds = run_case(cli_args, scene_text, work)
+            proc, summary, seconds = run_case(cli_args, scene_text, work, args.timeout)
         outcome, detail = classify(proc, summary)
         rows.append({"case": name, "outcome": outcome, "detail": detail, "seconds": seconds})
         print(f"{name:45s} {outcome:26s} {seconds:7.2f} s  {detail[:110]}", flush=True)
@@ -170,7 +176,7 @@ def main():
                      f"{r['detail'].replace('|', '/')} |")
     with open(os.path.join(args.out, "hard_cases.md"), "w") as f:
         f.write("\n".join(lines) + "\n")
-    return 1 if counts.get("FAILED") else 0
+    return 1 if counts.get("FAILED") or counts.get("TIMEOUT") else 0
 
 
 if __name__ == "__main__":
