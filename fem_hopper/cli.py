@@ -191,7 +191,7 @@ def _check_json_path(path):
     if os.path.isdir(path):
         raise InputError(f"--json {path}: is a folder; give a file name such as {path}/result.json")
     from .output.folder import check_out_dir
-    return check_out_dir(os.path.dirname(os.path.abspath(path)), option=f"--json {path}:")
+    return check_out_dir(os.path.dirname(os.path.abspath(path)), option=f"--json {path}: folder")
 
 
 def _cmd_radial(args):
