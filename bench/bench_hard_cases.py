@@ -99,7 +99,8 @@ def classify(proc, summary):
     if (proc.returncode == 2 and len(err) == 1 and "Traceback" not in proc.stderr
             and any(p in err[0] for p in PARAMETERS) and re.search(r"\d", err[0])):
         return "refused", err[0][len("fem-hopper: error: "):]
-    return "FAILED", (err[0] if err else proc.stderr.strip().splitlines()[-1:] or [""])[0][:300]
+    last = err[0] if err else (proc.stderr.strip().splitlines() or [f"exit {proc.returncode}"])[-1]
+    return "FAILED", last[:300]
 
 
 def run_case(args, scene_text, work, timeout):

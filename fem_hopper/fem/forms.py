@@ -292,13 +292,17 @@ def canonical_flux(dx):
 
 
 def friction_sign_functionals(u, dx, ds_wall):
-    """``(int_wall max(s_T . t, 0), int_wall |s_T|)`` with ``t = v_T/|v_T|``.
+    """``(int_wall max(s_T . t, 0), int_wall |s_N|)`` with ``t = v_T/|v_T|``.
 
     Coulomb friction acts against the slip: ``s_T . t <= 0`` everywhere on the wall.
-    The first integral measures violations, the second is its scale.
+    The first integral measures violations, the second is its scale: the normal
+    traction, whose relative error (``accuracy["wall_l2"]``) is the tolerance the
+    violation is judged against.  (Scaled by ``|s_T|`` instead, the ratio had no meaning
+    on a frictionless wall, where ``s_T`` is discretisation error only: 0.3 on the
+    ``mu_w = 0`` square.)
     """
     mesh = _domain(u)
     T, v, _ = split(u)
-    _, _, sT, vT = wall_traction(T, v, ufl.SpatialCoordinate(mesh), ufl.FacetNormal(mesh))
+    _, sN, sT, vT = wall_traction(T, v, ufl.SpatialCoordinate(mesh), ufl.FacetNormal(mesh))
     along = ufl.dot(sT, slip_direction(vT))
-    return (ufl.max_value(along, 0.0) * ds_wall, ufl.sqrt(ufl.dot(sT, sT) + 1e-300) * ds_wall)
+    return (ufl.max_value(along, 0.0) * ds_wall, abs(sN) * ds_wall)
