@@ -139,6 +139,9 @@ CASES = {
     "fine_mesh_refused_before_meshing": Case(
         {"c.toml": FE_CONE}, ["run", "c.toml", "--out", "out", "--set", "fe.mesh_size=1e-6"], 2,
         ("fe.mesh_size", "cells", "fe.max_dofs")),
+    "coarse_mesh_flagged": Case(
+        {"c.toml": FE_CONE}, ["run", "c.toml", "--out", "out", "--set", "fe.mesh_size=1"], 0,
+        warnings=("accuracy target", "not met")),
     "radial_json_is_a_folder": Case({"dir/keep": ""}, RADIAL + ["--model", "mn", "--delta", "30",
                                                                  "--json", "dir"], 2,
                                     ("--json", "folder"), check=_no_stray_tmp),

@@ -25,6 +25,7 @@ def check_out_dir(path, option="--out"):
     Raises:
         InputError: empty path, an existing file, a file on the way, no permission.
     """
+    path = os.fspath(path)  # demos and tests pass pathlib paths
     if not path or not path.strip():
         raise InputError(f"{option}: empty path (give the results folder)")
     full = os.path.abspath(path)
