@@ -20,7 +20,8 @@ The default grid is reduced (FE at degree 2 with ``fe.target_error = 1e-3``, a f
 points per axis) so that it runs in minutes on 2 shared cores; ``--full`` runs the grid
 of issue 10 (VM delta to 59, MN delta to 88, theta_w 5..60, mu_w 0..limit, p 2..50,
 tilt to 20, aspect ratios to 6, every shipped outline) at the default FE accuracy.
-Writes ``hard_cases.md`` and ``hard_cases.json`` with the machine and versions.
+Writes ``hard_cases.md`` and ``hard_cases.json`` (``hard_cases_<part>.*`` with
+``--only``) with the machine and versions.
 """
 
 import argparse
@@ -62,7 +63,8 @@ def _scene(hopper, model="mn", delta=30.0, mu_w=0.3, method="fe", fe=None):
 
 
 def section_cases(full):
-    fe = None if full else {"degree": 2, "target_error": 1e-3, "wall_target_error": 1e-2}
+    fe = None if full else {"degree": 2, "target_error": 1e-3, "wall_target_error": 1e-2,
+                            "max_dofs": 60000}
     square = {"shape": "pnorm", "p": 20, "theta_w_deg": 30.0}
     ps = (2, 20, 50) if not full else (2, 4, 8, 20, 35, 50)
     for p in ps:
@@ -162,20 +164,21 @@ def main():
         counts[r["outcome"]] = counts.get(r["outcome"], 0) + 1
     info = machine()
     os.makedirs(args.out, exist_ok=True)
-    with open(os.path.join(args.out, "hard_cases.json"), "w") as f:
+    stem = "hard_cases" + (f"_{args.only}" if args.only else "")
+    with open(os.path.join(args.out, stem + ".json"), "w") as f:
         json.dump({"machine": info, "full": args.full, "rows": rows, "counts": counts}, f, indent=1)
     lines = ["# Hard cases benchmark", "",
              "Machine: " + ", ".join(f"{k} {v}" for k, v in info.items()), "",
              ("Grid: full (issue 10)." if args.full else
               "Grid: REDUCED (default; `--full` for the grid of issue 10): FE at degree 2, "
-              "fe.target_error = 1e-3, fe.wall_target_error = 1e-2."),
+              "fe.target_error = 1e-3, fe.wall_target_error = 1e-2, fe.max_dofs = 60000."),
              "Times are wall clock of the whole command on 2 cores shared with other work.", "",
              "Outcomes: " + ", ".join(f"{k}: {v}" for k, v in sorted(counts.items())), "",
              "| case | outcome | seconds | message / estimate |", "|---|---|---|---|"]
     for r in rows:
         lines.append(f"| {r['case']} | {r['outcome']} | {r['seconds']:.2f} | "
                      f"{r['detail'].replace('|', '/')} |")
-    with open(os.path.join(args.out, "hard_cases.md"), "w") as f:
+    with open(os.path.join(args.out, stem + ".md"), "w") as f:
         f.write("\n".join(lines) + "\n")
     return 1 if counts.get("FAILED") or counts.get("TIMEOUT") else 0
 
