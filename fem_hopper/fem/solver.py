@@ -153,7 +153,11 @@ def _physical_check(material, u, dx, ds_wall):
     if eig_min <= 0:
         raise NotPhysicalError(f"fe: stress not positive definite (smallest eigenvalue {eig_min:.3g})")
     if L_min <= 0:
-        raise NotPhysicalError(f"fe: plastic multiplier L not positive (min {L_min:.3g})")
+        raise NotPhysicalError(
+            f"fe: plastic multiplier L not positive (min {L_min:.3g}, mean {L_mean:.3g}): part of "
+            "the section stops deforming (a dead zone), so no fully plastic similarity flow "
+            "exists here; this happens near the mass-flow limit: a smaller material.mu_w or "
+            "wall half-angle moves away from it")
     wrong, scale = forms.friction_sign_functionals(u, dx, ds_wall)
     wrong = compat.assemble_scalar(compat.form(wrong), comm)
     scale = compat.assemble_scalar(compat.form(scale), comm)
