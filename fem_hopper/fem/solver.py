@@ -155,9 +155,9 @@ def _physical_check(material, u, dx, ds_wall):
     if L_min <= 0:
         raise NotPhysicalError(
             f"fe: plastic multiplier L not positive (min {L_min:.3g}, mean {L_mean:.3g}): part of "
-            "the section stops deforming (a dead zone), so no fully plastic similarity flow "
-            "exists here; this happens near the mass-flow limit: a smaller material.mu_w or "
-            "wall half-angle moves away from it")
+            "the section stops deforming (a dead zone): not a fully plastic similarity flow; this "
+            "happens near the mass-flow limit, which a smaller material.mu_w or wall half-angle "
+            "moves away from")
     wrong, scale = forms.friction_sign_functionals(u, dx, ds_wall)
     wrong = compat.assemble_scalar(compat.form(wrong), comm)
     scale = compat.assemble_scalar(compat.form(scale), comm)
