@@ -32,6 +32,7 @@ import math
 import numpy as np
 
 from .errors import InputError
+from .limits import check_delta
 
 __all__ = [
     "as_nested",
@@ -198,8 +199,7 @@ class VonMises(Material):
 
     def __init__(self, delta_deg=None, mu=None):
         super().__init__(delta_deg=delta_deg, mu=mu)
-        from .limits import check_delta
-        check_delta("vm", self.delta_deg)
+        check_delta("vm", self.delta_deg)  # the yield cone leaves the positive octant at 60
 
     def yield_function(self, T):
         p = trace(T) / 3
