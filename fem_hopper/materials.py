@@ -32,6 +32,7 @@ import math
 import numpy as np
 
 from .errors import InputError
+from .limits import check_delta
 
 __all__ = [
     "as_nested",
@@ -207,11 +208,7 @@ class VonMises(Material):
 
     def __init__(self, delta_deg=None, mu=None):
         super().__init__(delta_deg=delta_deg, mu=mu)
-        if self.delta_deg >= 60.0:
-            raise InputError(
-                f"material.delta_deg = {self.delta_deg:.6g}: von Mises needs delta < 60 degrees "
-                "(its yield cone leaves the positive octant)"
-            )
+        check_delta("vm", self.delta_deg)  # the yield cone leaves the positive octant at 60
 
     def yield_function(self, T):
         p = trace(T) / 3

@@ -242,3 +242,23 @@ def test_spectral_results_have_polar_fields_and_no_fe_files(tmp_path):
     mesh = meshio.read(tmp_path / "fields_mn.xdmf")
     assert len(mesh.points) == 8 * 32 + 1  # the axis once
     assert np.all(_areas(mesh.points, mesh.cells_dict["triangle"]) > 0)
+
+
+@pytest.mark.parametrize("run", ["fe_run", "cone_run"])
+def test_every_written_file_is_one_a_rerun_clears(run, request):
+    """A rerun removes what the previous run wrote (output/folder.py): every file of a
+    results folder matches RESULT_PATTERNS, and clear_results leaves the folder empty."""
+    import fnmatch
+    import shutil
+
+    from fem_hopper.output.folder import RESULT_PATTERNS, clear_results
+
+    out, _, files = request.getfixturevalue(run)
+    present = sorted(p.name for p in out.iterdir())
+    assert set(files) <= set(present)
+    unknown = [n for n in present if not any(fnmatch.fnmatch(n, p) for p in RESULT_PATTERNS)]
+    assert not unknown, unknown
+    copy = out.parent / (out.name + "-copy")
+    shutil.copytree(out, copy)
+    clear_results(copy)
+    assert not list(copy.iterdir())

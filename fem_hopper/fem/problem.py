@@ -18,17 +18,16 @@ Linear solvers (option ``linear_solver``):
 * ``"mumps"``: ``preonly`` + symmetric-indefinite ``LDL^T`` (MUMPS ``cholesky`` on the
   symmetric bordered matrix), the default; its pivoting copes with the zero diagonal
   entry of the border.
-* ``"iterative"``: GMRES with a Schur-complement field split between the FE block
-  (additive Schwarz with overlap 2 and LU on the subdomains) and the multiplier; for
-  meshes too large for one direct factorisation, under MPI (iteration counts grow
-  with the number of subdomains: a domain-decomposition, not an optimal, method).
+* ``"iterative"``: right-preconditioned GMRES with additive Schwarz (overlap 2) on the
+  bordered matrix and MUMPS LU on each subdomain (see ``DEFAULT_PETSC_OPTIONS`` for why
+  not a field split); under MPI it needs 2-4 iterations on the p = 20 square.  The
+  border couples every ``v3`` dof, so the subdomains are large: robust, not scalable.
 
 Any PETSc option can be passed through (``petsc_options``: e.g.
 ``"-snes_monitor -ksp_type gmres"``); they are applied under this problem's own
 options prefix, after the defaults, so they override them.
 """
 
-import shlex
 import time
 from itertools import count
 
@@ -39,6 +38,7 @@ from petsc4py import PETSc
 from .. import compat, progress
 from ..errors import InputError
 from . import forms
+from .petsc_options import parse_petsc_options, petsc_errors, report_unused
 
 __all__ = ["FluxConstrainedProblem", "build_problem", "measures", "parse_petsc_options",
            "DEFAULT_PETSC_OPTIONS"]
@@ -63,54 +63,21 @@ DEFAULT_PETSC_OPTIONS = {
         # and the line search failed on the von Mises cone, P1, h = 0.1)
         "ksp_pc_side": "right",
         "ksp_max_it": "2000",
-        "pc_type": "fieldsplit",
-        "pc_fieldsplit_type": "schur",
-        "pc_fieldsplit_schur_fact_type": "full",
-        "pc_fieldsplit_schur_precondition": "selfp",
-        "fieldsplit_fe_ksp_type": "preonly",
-        "fieldsplit_fe_pc_type": "asm",
-        "fieldsplit_fe_pc_asm_overlap": "2",
-        # exact subdomain solves: ILU(2) on the least-squares Hessian failed under
-        # mpirun -n 2 (GMRES stagnates); LU subdomains converge in ~200 iterations
-        "fieldsplit_fe_sub_pc_type": "lu",
-        "fieldsplit_flux_ksp_type": "preonly",
-        "fieldsplit_flux_pc_type": "jacobi",
+        # Additive Schwarz on the whole bordered matrix, each subdomain factorised by
+        # MUMPS (pivoting copes with the border's zero diagonal).  Not a field split: the
+        # FE block H alone is nearly singular (the equations are homogeneous in (v, L):
+        # scaling them changes J only by the small residual of the discrete solution),
+        # so the split's H solves were unstable (true residual growing while GMRES's
+        # estimate fell; SNES "linear solve failed" on the p = 20 square).  Overlap 2:
+        # with overlap 1 GMRES broke down on the adapted MN square under mpirun -n 2.
+        # The border couples every v3 dof, so the overlapping subdomains are large: a
+        # robust method for meshes MUMPS handles in pieces, not a scalable one.
+        "pc_type": "asm",
+        "pc_asm_overlap": "2",
+        "sub_pc_type": "lu",
+        "sub_pc_factor_mat_solver_type": "mumps",
     },
 }
-
-
-def parse_petsc_options(text):
-    """``"-snes_monitor -ksp_type gmres"`` -> ``{"snes_monitor": "", "ksp_type": "gmres"}``.
-
-    Raises:
-        InputError: a token that is neither an option (``-name``) nor its value.
-    """
-    if not text:
-        return {}
-    try:
-        tokens = shlex.split(text)
-    except ValueError as exc:
-        raise InputError(f"fe.petsc_options = {text!r}: {exc}") from None
-    out, key = {}, None
-    for tok in tokens:
-        if tok.startswith("-") and not _is_number(tok):
-            key = tok.lstrip("-")
-            if not key:
-                raise InputError(f"fe.petsc_options = {text!r}: empty option name")
-            out[key] = ""
-        elif key is not None and out[key] == "":
-            out[key] = tok
-        else:
-            raise InputError(f"fe.petsc_options = {text!r}: value {tok!r} without an option")
-    return out
-
-
-def _is_number(tok):
-    try:
-        float(tok)
-        return True
-    except ValueError:
-        return False
 
 
 class FluxConstrainedProblem:
@@ -307,12 +274,15 @@ class FluxConstrainedProblem:
         snes.setTolerances(rtol=rtol, atol=atol, max_it=max_iterations)
         snes.setConvergenceHistory()
         snes.setMonitor(lambda _snes, it, norm: progress.report(f"fe: Newton {it}: residual {norm:.3e}"))
-        snes.setFromOptions()
-        ksp = snes.getKSP()
-        if ksp.getPC().getType() == "fieldsplit":
-            self._set_fieldsplit(ksp.getPC())
         self.snes = snes
         self.settings = settings
+        self._prefix, self._user_options = prefix, petsc_options
+        self._user_keys = list(parse_petsc_options(petsc_options))
+        with petsc_errors(petsc_options):
+            snes.setFromOptions()
+            ksp = snes.getKSP()
+            if ksp.getPC().getType() == "fieldsplit":
+                self._set_fieldsplit(ksp.getPC())
         return snes
 
     def _set_fieldsplit(self, pc):
@@ -329,7 +299,9 @@ class FluxConstrainedProblem:
         """
         t0 = time.perf_counter()
         z = self.initial_vector()
-        self.snes.solve(None, z)
+        with petsc_errors(self._user_options):
+            self.snes.solve(None, z)
+        report_unused(self._prefix, self._user_keys)
         seconds = time.perf_counter() - t0
         self._unpack(z)
         reason = self.snes.getConvergedReason()
