@@ -1,0 +1,160 @@
+"""One solver seen as a branch of solutions in ``(theta_w, mu_w)``: solve from a guess.
+
+:mod:`.limit` walks along ``mu_w`` (and from one ``theta_w`` to the next) by calling
+:meth:`solve` with the previous unknowns as the guess.  Both branches keep one fixed
+set of unknowns in a mapped polar variable (``theta / theta_w`` for the cone,
+``Theta = theta_ref theta / C(phi)`` on the spectral grid), so the unknowns of one
+point are a good guess for a neighbouring point, also in ``theta_w``.
+
+* :class:`RadialBranch`: the cone, by the radial collocation (one Newton solve per
+  point, a few milliseconds); the grid is refined by the Chebyshev tail as in
+  :mod:`fem_hopper.radial.existence`.
+* :class:`SpectralBranch`: any star-shaped section, by the Chebyshev-Fourier solver on
+  one fixed grid (the limit of the discrete branch converges with the grid; pick the
+  grid with ``n_theta, n_phi``).  The first point comes from
+  :func:`~fem_hopper.spectral.solve_spectral` (with its homotopy from the cone); the
+  others are single Newton solves from the predicted unknowns.
+"""
+
+import math
+
+import numpy as np
+
+from .. import progress
+from ..errors import ConvergenceError, NotPhysicalError
+from .criterion import flow_margin, rigidity_ratio
+
+__all__ = ["FAILURES", "State", "RadialBranch", "SpectralBranch"]
+
+FAILURES = (ConvergenceError, NotPhysicalError, FloatingPointError, np.linalg.LinAlgError)
+
+
+class State:
+    """One converged point: parameters, unknowns, margin, rigidity ratio, solution."""
+
+    def __init__(self, theta_w, mu_w, u, margin, ratio, solution):
+        self.theta_w, self.mu_w, self.u = float(theta_w), float(mu_w), u
+        self.margin, self.ratio, self.solution = float(margin), float(ratio), solution
+
+
+class RadialBranch:
+    """Radial solutions of a right cone (``shape(theta_w)`` is ignored: a cone)."""
+
+    method = "radial"
+    #: Largest step in ``mu_w`` of a walk (one Newton solve from the secant prediction).
+    max_step = 0.15
+    #: The radial solver follows the branch to within the tolerance of the limit.
+    extrapolate = False
+
+    def __init__(self, material, tol=1e-12, samples=201):
+        self.material, self.tol, self.samples = material, tol, samples
+        self.solves = 0
+
+    def _state(self, sol, u):
+        from ..radial.relations import reduced_tensor
+
+        f = sol.at(np.linspace(0.0, sol.theta_w, self.samples))
+        T = reduced_tensor(f["T_rr"], f["T_rt"], f["T_tt"], f["T_pp"])
+        return State(sol.theta_w, sol.mu_w, (u, sol.info["n"]), flow_margin(self.material, T),
+                     rigidity_ratio(f["L"]), sol)
+
+    def start(self, theta_w, mu_w=0.0):
+        """The solution from the radial solver's own guess (continuation if needed)."""
+        from ..radial.collocation import nodal_values, starting_n
+        from ..radial.existence import solve_path
+
+        n = starting_n(theta_w)
+        sol, _ = solve_path(self.material, theta_w, mu_w, n, self.tol)
+        self.solves += 1
+        n = sol.info["n"]
+        return self._state(sol, nodal_values(sol, n))
+
+    def solve(self, theta_w, mu_w, guess):
+        """Newton from ``guess`` (unknowns, grid); refine once if the tail asks for it."""
+        from ..radial.collocation import MAX_N, next_n, nodal_values, solve_at, stress_tail
+        from ..radial.existence import PATH_TAIL
+
+        u, n = guess
+        self.solves += 1
+        with np.errstate(all="ignore"):
+            sol, u = solve_at(self.material, theta_w, mu_w, n, self.tol, u0=u, maxit=10)
+            tail = stress_tail(sol.coefficients)
+            if tail > PATH_TAIL and n < MAX_N:
+                m = next_n(n, tail, 0.01 * PATH_TAIL)
+                sol, u = solve_at(self.material, theta_w, mu_w, m, self.tol, u0=nodal_values(sol, m),
+                                  maxit=10)
+                n = m
+        return self._state(sol, u)
+
+    @staticmethod
+    def predict(a, b, frac):
+        """Secant predictor ``b + frac (b - a)`` of the unknowns (same grid only)."""
+        (ua, na), (ub, nb) = a.u, b.u
+        return b.u if na != nb else (ub + frac * (ub - ua), nb)
+
+
+class SpectralBranch:
+    """Spectral solutions of a section family ``shape(theta_w)`` on a fixed grid."""
+
+    method = "spectral"
+    #: Largest step in ``mu_w``: the coupled stress-velocity system needs shorter steps.
+    max_step = 0.05
+    #: Near the limit the wall velocity falls steeply to zero and fixed-grid solves fail
+    #: before the gap closes: stop on a converged extrapolation of the margin.
+    extrapolate = True
+
+    def __init__(self, shape, material, n_theta=14, n_phi=21, tol=1e-9):
+        self.shape, self.material = shape, material
+        self.n_theta, self.n_phi, self.tol = n_theta, n_phi, tol
+        self.solves = 0
+        self._scene = None
+
+    def _state(self, theta_w, mu_w, u, shape):
+        from ..spectral.equations import spherical_tensor
+        from ..spectral.solution import SpectralSolution
+
+        disc = self._disc
+        vals = disc.split(u)
+        T = spherical_tensor(vals)
+        L = vals[9] * self.material.polynomial_factor(T)
+        sol = SpectralSolution(self.material, shape, disc, u, self._scene.g, mu_w,
+                               {"n_theta": disc.N, "n_phi": disc.M, "unknowns": disc.unknowns})
+        return State(theta_w, mu_w, u, flow_margin(self.material, T), rigidity_ratio(L), sol)
+
+    def start(self, theta_w, mu_w=0.0):
+        """The first point: the spectral solver's own solve, homotopy from the cone included."""
+        from ..spectral.solver import _Scene, _solve_grid
+
+        shape = self.shape(theta_w)
+        self._scene = _Scene(shape, self.material, mu_w, np.array([0.0, 0.0, -1.0]), "auto", 0.0, -1.0,
+                             "radial")
+        n_theta = max(self.n_theta, self._scene.n_min)
+        n_phi = self.n_phi if self._scene.reduction.axisymmetric else max(self.n_phi, self._scene.m_min)
+        sol = _solve_grid(self._scene, n_theta, n_phi, self.tol, 30, True)
+        self._disc = sol._disc
+        self.solves += 1
+        return self._state(theta_w, mu_w, sol.u, shape)
+
+    def solve(self, theta_w, mu_w, guess):
+        """Newton on the fixed grid from ``guess``; the wall is ``shape(theta_w)``."""
+        from ..spectral.solver import Problem, _newton_at, check_physical
+
+        shape = self.shape(theta_w)
+        problem = Problem(self.material, mu_w, shape.C, shape.dC, self._scene.g, self._scene.stress_scale)
+        self.solves += 1
+        quiet = progress.is_quiet()
+        progress.set_quiet(True)  # one line per point from the chart, not per Newton step
+        try:
+            with np.errstate(all="ignore"):
+                res = _newton_at(self._disc, problem, guess, self.tol, 12)
+        finally:
+            progress.set_quiet(quiet)
+        reason = check_physical(self._disc, problem, res.u, self.material.polynomial_factor)
+        if reason:
+            raise NotPhysicalError(f"spectral: {reason}")
+        return self._state(theta_w, mu_w, res.u, shape)
+
+    @staticmethod
+    def predict(a, b, frac):
+        """Secant predictor ``b + frac (b - a)`` of the unknowns."""
+        return b.u + frac * (b.u - a.u)
