@@ -136,11 +136,10 @@ def walk_to_limit(branch, start, parameter, tol=1e-4, step=0.05, max_step=0.15, 
             except FAILURES:
                 continue
         if new is not None and len(states) > 1:
-            # A Newton solve from far may land on another discrete branch: the margin
-            # must continue the trend of the walk (it is smooth along the branch).
+            # A Newton solve from far may land on another discrete branch, one whose wall
+            # sits at A_rr = 0 (margin ~1e-8): the margin must not collapse below the trend.
             predicted = b.margin + (target - pb) * (b.margin - states[-2].margin) / (pb - pa)
-            if (abs(new.margin - predicted) > 0.5 * abs(predicted - b.margin) + 0.05 * b.margin
-                    or new.margin < 0.2 * predicted):
+            if new.margin < 0.25 * predicted:
                 new = None
         if new is None or not new.margin > 0:
             # A failure is no proof of the end (Newton may fail far from it): shorten the
@@ -163,15 +162,18 @@ def walk_to_limit(branch, start, parameter, tol=1e-4, step=0.05, max_step=0.15, 
     # branch whose wall sits at A_rr = 0) below the limit.
     value = pb if root is None else max(pb, root)
     stalled = root is not None and root - pb >= 0.5 * tol  # extrapolated beyond the last point
-    return Limit(parameter, value, b, above, branch.solves - used0, path, stalled)
+    limit = Limit(parameter, value, b, above, branch.solves - used0, path, stalled)
+    limit.states = states  # the accepted states: starts for a neighbouring limit
+    return limit
 
 
-def mu_w_limit(branch, theta_w, tol=1e-4, start=None):
+def mu_w_limit(branch, theta_w, tol=1e-4, start=None, step=None):
     """Limiting wall friction ``mu_w*`` at the half-angle ``theta_w`` (radians).
 
     Args:
         start: optional mass-flow state to walk from (default: the branch's solve at
             ``mu_w = 0``).
+        step: first step in ``mu_w`` (default 0.05, at most the branch's ``max_step``).
 
     Raises:
         NoSolutionError: not even the frictionless wall gives mass flow.
@@ -182,7 +184,8 @@ def mu_w_limit(branch, theta_w, tol=1e-4, start=None):
         except FAILURES as exc:
             raise NoSolutionError(f"hopper.theta_w_deg = {math.degrees(theta_w):.6g}: no mass-flow "
                                   f"solution even for a frictionless wall ({exc})") from None
-    return walk_to_limit(branch, start, "mu_w", tol=tol, step=min(0.05, branch.max_step),
+    step = min(0.05 if step is None else step, branch.max_step)
+    return walk_to_limit(branch, start, "mu_w", tol=tol, step=step,
                          max_step=branch.max_step)
 
 

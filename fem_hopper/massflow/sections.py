@@ -1,0 +1,91 @@
+"""The chart's section families ``theta_w -> shape``: cone, p-norm square, rectangle.
+
+A chart curve varies the half-angle ``theta_w`` of one family of sections:
+
+* ``cone``: the right circular cone (radial solver);
+* ``square:P``: the paper's p-norm "square" (eq. 43) with exponent ``P`` (``theta_w``
+  at mid-wall);
+* ``rect:A`` (optionally ``rect:A:P``): a rectangular pyramid of aspect ratio ``A``,
+  rounded as a superellipse of exponent ``P`` (default 20) *on the plane* ``x3 = 1``:
+  ``(|X| / (A t))^P + (|Y| / t)^P = 1`` with ``t = tan theta_w``.  Its long walls are
+  (nearly) the planes at ``theta_w`` from the axis, so as ``A`` grows it tends to the
+  plane wedge of half-angle ``theta_w``.
+"""
+
+import math
+
+import numpy as np
+
+from ..errors import InputError
+from ..geometry.shapes import Cone, PNorm, Shape
+
+__all__ = ["Rectangle", "parse_section", "Section"]
+
+
+class Rectangle(Shape):
+    """Superellipse rectangle on ``x3 = 1``: half-widths ``A tan theta_w`` (x1), ``tan theta_w`` (x2)."""
+
+    name = "rectangle"
+    mirror = True
+    rotation_order = 2
+
+    def __init__(self, theta_w_deg, aspect, p=20.0):
+        self.theta_w_deg, self.aspect, self.p = float(theta_w_deg), float(aspect), float(p)
+        self.theta_w = math.radians(self.theta_w_deg)
+        self.t = math.tan(self.theta_w)
+
+    def _s(self, phi):
+        c, s = np.abs(np.cos(phi)) / self.aspect, np.abs(np.sin(phi))
+        return c ** self.p + s ** self.p
+
+    def rho(self, phi):
+        return self.t * self._s(np.asarray(phi, dtype=float)) ** (-1.0 / self.p)
+
+    def drho(self, phi):
+        phi = np.asarray(phi, dtype=float)
+        c, s, p, a = np.cos(phi), np.sin(phi), self.p, self.aspect
+        dS = p * (np.abs(s) ** (p - 1) * np.sign(s) * c - np.abs(c / a) ** (p - 1) * np.sign(c) * s / a)
+        return -self.t / p * self._s(phi) ** (-1.0 / p - 1.0) * dS
+
+    def C(self, phi):
+        return np.arctan(self.rho(phi))
+
+    def dC(self, phi):
+        r = self.rho(phi)
+        return self.drho(phi) / (1.0 + r * r)
+
+    def describe(self):
+        return {"shape": "rectangle", "theta_w_deg": self.theta_w_deg, "aspect": self.aspect, "p": self.p}
+
+
+class Section:
+    """A family of sections: ``label``, ``kind`` and ``make(theta_w radians) -> shape``."""
+
+    def __init__(self, label, kind, make, params):
+        self.label, self.kind, self.make, self.params = label, kind, make, params
+
+    def __call__(self, theta_w):
+        return self.make(math.degrees(theta_w))
+
+
+def parse_section(text):
+    """``cone``, ``square:P`` (or ``pnorm:P``), ``rect:A[:P]`` -> :class:`Section`."""
+    parts = str(text).strip().lower().split(":")
+    try:
+        nums = [float(x) for x in parts[1:]]
+    except ValueError:
+        raise InputError(f"chart.shapes: {text!r}: numbers expected after ':'") from None
+    kind = parts[0]
+    if kind == "cone" and not nums:
+        return Section("cone", "cone", Cone, {})
+    if kind in ("square", "pnorm") and len(nums) <= 1:
+        p = nums[0] if nums else 20.0
+        if not 2.0 <= p <= 50.0:
+            raise InputError(f"chart.shapes: {text!r}: the p-norm exponent must lie in [2, 50]")
+        return Section(f"square p={p:g}", "pnorm", lambda d: PNorm(d, p), {"p": p})
+    if kind in ("rect", "rectangle") and 1 <= len(nums) <= 2:
+        a, p = nums[0], (nums[1] if len(nums) > 1 else 20.0)
+        if not (1.0 <= a <= 8.0 and 2.0 <= p <= 50.0):
+            raise InputError(f"chart.shapes: {text!r}: aspect ratio in [1, 8] and exponent in [2, 50]")
+        return Section(f"rect {a:g}:1", "rectangle", lambda d: Rectangle(d, a, p), {"aspect": a, "p": p})
+    raise InputError(f"chart.shapes: {text!r}: expected cone, square:P or rect:A[:P]")
