@@ -5,7 +5,8 @@ Sub-commands:
 * ``radial``: the right-cone (Jenike-type) solution as JSON;
 * ``run``: a scene file to a results folder with ``summary.json``;
 * ``compare``: the same scene by two methods, their differences and timings;
-* ``outline``: what was understood from a CAD outline (figure and summary).
+* ``outline``: what was understood from a CAD outline (figure and summary);
+* ``chart``: mass-flow design charts (:mod:`fem_hopper.massflow`).
 
 Every failure the user can cause or meet (bad input, no solution, no convergence, a
 non-physical result) ends with one line ``fem-hopper: error: ...`` on stderr and exit
@@ -149,6 +150,8 @@ def build_parser():
                          help="mesh size on the plane x3 = 1 (default: 1/15 of the outline size)")
     outline.add_argument("--png", default="outline.png", metavar="FILE", help="figure (default outline.png)")
     _add_json(outline, "the summary")
+    from .massflow.command import add_chart_parser  # the chart command lives with its package
+    add_chart_parser(sub, _add_overrides)
     return parser
 
 
@@ -243,8 +246,13 @@ def _is_root():
     return mpi is None or mpi.COMM_WORLD.rank == 0
 
 
+def _cmd_chart(args):
+    from .massflow.command import run_chart
+    return run_chart(args)
+
+
 COMMANDS = {"radial": _cmd_radial, "run": _cmd_run, "compare": _cmd_compare,
-            "outline": _cmd_outline}
+            "outline": _cmd_outline, "chart": _cmd_chart}
 
 
 def main(argv=None):

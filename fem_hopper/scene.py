@@ -99,6 +99,7 @@ _OUTPUT = {
                    requirement="must be [n_rho, n_phi], integers >= 4"),
     "wall_points": Option(int, 256, "points along the circumference for wall stresses",
                           check=lambda n: n >= 8, requirement="must be at least 8"),
+    "mass_flow": Option(bool, False, "add the mass-flow limit and margin to summary.json"),
 }
 
 _UNITS = {
@@ -134,6 +135,8 @@ def schema():
     s = {"hopper": _HOPPER, "material": _MATERIAL, "solver": _SOLVER, "radial": _RADIAL,
          "output": _OUTPUT, "units": _UNITS}
     s.update(_method_schemas())
+    from .massflow.options import OPTIONS as chart  # light: no solver imported
+    s["chart"] = chart
     return s
 
 

@@ -17,6 +17,7 @@ import os
 import time
 
 from .. import progress
+from ..output.results import _jsonable
 from ..errors import HopperError
 from ..materials import make_material
 from .branch import FAILURES, RadialBranch, SpectralBranch
@@ -119,7 +120,7 @@ def write_chart(chart, out_dir, figure=True):
     os.makedirs(out_dir, exist_ok=True)
     paths = [os.path.join(out_dir, "chart.json"), os.path.join(out_dir, "chart.csv")]
     with open(paths[0], "w") as fh:
-        json.dump(chart, fh, indent=1)
+        json.dump(_jsonable(chart), fh, indent=1)
     with open(paths[1], "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=CSV_COLUMNS)
         w.writeheader()

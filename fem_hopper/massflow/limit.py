@@ -161,7 +161,7 @@ def walk_to_limit(branch, start, parameter, tol=1e-4, step=0.05, max_step=0.15, 
     # Failures do not clip the answer: a fixed-grid solve can fail (or land on the
     # branch whose wall sits at A_rr = 0) below the limit.
     value = pb if root is None else max(pb, root)
-    stalled = root is not None and root - pb >= 0.5 * tol  # extrapolated beyond the last point
+    stalled = bool(root is not None and root - pb >= 0.5 * tol)  # extrapolated beyond the last point
     limit = Limit(parameter, value, b, above, branch.solves - used0, path, stalled)
     limit.states = states  # the accepted states: starts for a neighbouring limit
     return limit
