@@ -8,7 +8,7 @@ at the limit, so its secant root predicts where the branch ends; the walk steps 
 fixed fraction (:data:`APPROACH`) of the way to that root, which shrinks the gap
 geometrically while every accepted point stays a mass-flow solution, until the gap is
 below the requested tolerance, or until the predicted root stops moving (changes by
-less than a quarter of the tolerance within 2 % of the last point: near the limit the
+less than a quarter of the tolerance within 50 tolerances of the last point: near the limit the
 velocity falls steeply to zero at the wall and the discrete solve may fail before the
 gap closes, while the margin's extrapolation is already converged).  A solve that fails (no convergence from the secant
 prediction nor from the last solution, non-physical, or a negative margin) halves the
@@ -117,7 +117,7 @@ def walk_to_limit(branch, start, parameter, tol=1e-4, step=0.05, max_step=0.15, 
         if root is not None and root - pb < 0.5 * tol:
             break
         if (extrapolate and root is not None and previous is not None and abs(root - previous) < 0.25 * tol
-                and root - pb < 0.02 * max(abs(root), 1.0)):
+                and root - pb < 50.0 * tol):
             break  # the extrapolated root no longer moves: located
         if step < 0.25 * tol:
             break  # stalled: the discrete branch ends before the margin vanishes

@@ -46,6 +46,8 @@ def summary_record(scene, solution, seconds=None):
     }
     if seconds is not None:
         record["total_seconds"] = seconds
+    from ..massflow.summary import mass_flow_fields  # min L / mean L; the limit if asked
+    record.update(mass_flow_fields(scene, solution))
     record["info"] = info
     return _jsonable(record)
 

@@ -1,0 +1,81 @@
+"""What a ``run`` summary says about mass flow: ``min L / mean L`` always, the limit on request.
+
+``summary.json`` gets ``min_L_over_mean_L`` for every method (radial: on 201 angles of
+the profile; spectral: on its collocation nodes; FE: on the mesh nodes, from the
+solver's own check), and with ``output.mass_flow = true``
+
+    "mass_flow": {"mu_w_limit": ..., "margin": mu_w_limit - mu_w, "criterion": "...", ...}
+
+located at the scene's half-angle and material by :mod:`.limit` (radial branch for a
+vertical cone, spectral branch on the scene's section otherwise, on the scene's
+``spectral.n_theta``, ``n_phi`` or the chart's default grid).
+"""
+
+import math
+
+import numpy as np
+
+from .. import progress
+from ..errors import HopperError
+from .branch import RadialBranch, SpectralBranch
+from .criterion import CRITERION, rigidity_ratio
+from .limit import mu_w_limit
+
+__all__ = ["mass_flow_fields", "min_L_over_mean_L", "mass_flow_record"]
+
+#: The spectral grid of a summary's limit when the scene gives none.
+DEFAULT_GRID = (14, 21)
+
+
+def min_L_over_mean_L(solution):
+    """The rigidity ratio of a solution of any method (None if it cannot be evaluated)."""
+    checks = (solution.info or {}).get("checks") or {}
+    if "min_L_over_mean_L" in checks:  # FE: measured by the solver on its nodes
+        return float(checks["min_L_over_mean_L"])
+    if solution.method == "radial":
+        return rigidity_ratio(solution.at(np.linspace(0.0, solution.theta_w, 201))["L"])
+    nodes = getattr(solution, "_nodes", None)
+    if nodes is not None and "L" in nodes:  # spectral: the multiplier at its nodes
+        return rigidity_ratio(nodes["L"])
+    return None
+
+
+def mass_flow_record(scene, material):
+    """The ``mass_flow`` table for ``scene`` solved with ``material``."""
+    mu_w = scene.mu_w
+    record = {"mu_w_limit": None, "margin": None, "criterion": CRITERION}
+    if scene.tilt_deg != 0.0:
+        record["note"] = "not computed: the limit is located for vertical hoppers only"
+        return record
+    if not scene.is_star_shaped():
+        record["note"] = "not computed: the section is not star-shaped (no spectral branch)"
+        return record
+    shape = scene.shape()
+    theta = float(getattr(shape, "theta_w", shape.mean_half_angle))
+    if getattr(shape, "name", "") == "cone":
+        branch = RadialBranch(material)
+    else:
+        opts = scene.data["spectral"]
+        grid = (opts["n_theta"] or DEFAULT_GRID[0], opts["n_phi"] or DEFAULT_GRID[1])
+        branch = SpectralBranch(lambda _theta: shape, material, *grid)
+        record["grid"] = list(grid)
+    progress.report(f"mass flow: locating the limit mu_w* ({branch.method}, {material.name})")
+    try:
+        limit = mu_w_limit(branch, theta)
+    except HopperError as exc:
+        record["note"] = f"not located: {' '.join(str(exc).split())}"
+        return record
+    record.update({"mu_w_limit": limit.value, "margin": limit.value - mu_w, "method": branch.method,
+                   "phi_w_limit_deg": math.degrees(math.atan(limit.value)),
+                   "extrapolated": limit.stalled, "solves": limit.solves})
+    if limit.value < mu_w:
+        progress.warn(f"material.mu_w = {mu_w:g} is beyond the mass-flow limit mu_w* = {limit.value:.4g}")
+    return record
+
+
+def mass_flow_fields(scene, solution):
+    """Entries added to a summary record: ``min_L_over_mean_L`` and, when asked, ``mass_flow``."""
+    out = {"min_L_over_mean_L": min_L_over_mean_L(solution)}
+    if scene["output"].get("mass_flow"):
+        out["mass_flow"] = mass_flow_record(scene, solution.material)
+    return out
