@@ -135,7 +135,7 @@ class SpectralBranch:
         self.solves += 1
         return self._state(theta_w, mu_w, sol.u, shape)
 
-    def solve(self, theta_w, mu_w, guess):
+    def solve(self, theta_w, mu_w, guess, max_iterations=12):
         """Newton on the fixed grid from ``guess``; the wall is ``shape(theta_w)``."""
         from ..spectral.solver import Problem, _newton_at, check_physical
 
@@ -146,7 +146,7 @@ class SpectralBranch:
         progress.set_quiet(True)  # one line per point from the chart, not per Newton step
         try:
             with np.errstate(all="ignore"):
-                res = _newton_at(self._disc, problem, guess, self.tol, 12)
+                res = _newton_at(self._disc, problem, guess, self.tol, max_iterations)
         finally:
             progress.set_quiet(quiet)
         reason = check_physical(self._disc, problem, res.u, self.material.polynomial_factor)

@@ -1,0 +1,161 @@
+"""Mass-flow limits (fem_hopper.massflow): cones against the radial solver's own limit and
+shooting, the p = 2 pyramid against the cone, bracketing of the 2-D limit, chart files."""
+
+import csv
+import json
+import math
+
+import numpy as np
+import pytest
+
+from fem_hopper.cli import main
+from fem_hopper.geometry.shapes import PNorm
+from fem_hopper.massflow import flow_margin, mu_w_limit, theta_w_limit
+from fem_hopper.massflow.branch import FAILURES, RadialBranch, SpectralBranch
+from fem_hopper.massflow.sections import Rectangle, parse_section
+from fem_hopper.materials import make_material
+from fem_hopper.radial import mass_flow_limit, shooting_mass_flow_limit, solve_radial
+from fem_hopper.scene import scene_from_dict
+
+TW30 = math.radians(30.0)
+
+
+@pytest.mark.parametrize("model, delta, theta_w_deg", [
+    ("vm", 30.0, 20.0), ("vm", 30.0, 45.0), ("vm", 30.0, 55.0), ("mn", 30.0, 50.0), ("mn", 40.0, 35.0)])
+def test_cone_limit_agrees_with_radial_continuation(model, delta, theta_w_deg):
+    # Two different algorithms: the end of the radial continuation (a lower bound within
+    # 1e-6) and the secant root of the flow margin.
+    m = make_material(model, delta_deg=delta)
+    tw = math.radians(theta_w_deg)
+    limit = mu_w_limit(RadialBranch(m), tw)
+    assert not limit.stalled
+    assert abs(limit.value - mass_flow_limit(m, tw)) < 2e-5
+    assert limit.below.margin > 0 and limit.below.margin < 1e-3
+
+
+def test_cone_limit_agrees_with_shooting():
+    # Shooting finds where T_rr first touches T_tt (for a radial state A_rr = 0 there,
+    # for both laws): the same criterion reached from the axis by integration.
+    vm = make_material("vm", delta_deg=30.0)
+    tw = math.radians(45.0)
+    start = float(solve_radial(vm, tw, 0.45, n=200).at(0.0)["T_rr"])
+    assert abs(mu_w_limit(RadialBranch(vm), tw).value - shooting_mass_flow_limit(vm, tw, start)[0]) < 1e-5
+
+
+def test_margin_vanishes_linearly_at_the_cone_limit():
+    mn = make_material("mn", delta_deg=30.0)
+    lim = mu_w_limit(RadialBranch(mn), TW30).value
+    margins = []
+    for gap in (1e-2, 1e-3):
+        sol = solve_radial(mn, TW30, lim * (1 - gap))
+        f = sol.at(np.linspace(0.0, TW30, 201))
+        T = [[f["T_rr"], f["T_rt"], 0 * f["T_rr"]], [f["T_rt"], f["T_tt"], 0 * f["T_rr"]],
+             [0 * f["T_rr"], 0 * f["T_rr"], f["T_pp"]]]
+        margins.append(flow_margin(mn, T))
+    assert 8.0 < margins[0] / margins[1] < 12.0  # ten times closer, ten times smaller
+
+
+def test_theta_w_limit_inverts_mu_w_limit():
+    vm = make_material("vm", delta_deg=30.0)
+    theta = theta_w_limit(RadialBranch(vm), 0.4)
+    assert math.radians(49) < theta.value < math.radians(51)  # the curve: 0.4078 at 49.2, 0.3928 at 50.4
+    assert abs(mu_w_limit(RadialBranch(vm), theta.value).value - 0.4) < 2e-4
+
+
+@pytest.fixture(scope="module")
+def pyramid_p2():
+    """Spectral limits of the p = 2 pyramid (the cone, by the 2-D solver), both laws."""
+    out = {}
+    for model in ("vm", "mn"):
+        m = make_material(model, delta_deg=30.0)
+        branch = SpectralBranch(lambda t: PNorm(math.degrees(t), 2.0), m, 12, 1)
+        out[model] = (m, branch, mu_w_limit(branch, TW30))
+    return out
+
+
+@pytest.mark.parametrize("model", ["vm", "mn"])
+def test_p2_pyramid_limit_equals_the_cone(pyramid_p2, model):
+    m, _, limit = pyramid_p2[model]
+    assert abs(limit.value - mu_w_limit(RadialBranch(m), TW30).value) < 1e-4
+
+
+@pytest.mark.parametrize("model", ["vm", "mn"])
+def test_spectral_limit_is_bracketed(pyramid_p2, model):
+    m, branch, limit = pyramid_p2[model]
+    k = max(i for i, s in enumerate(limit.states) if s.mu_w <= 0.99 * limit.value)
+    a, b = limit.states[k - 1], limit.states[k]
+    guess = branch.predict(a, b, (0.99 * limit.value - b.mu_w) / (b.mu_w - a.mu_w))
+    ok = branch.solve(TW30, 0.99 * limit.value, guess, max_iterations=40)
+    assert ok.margin > 0 and ok.ratio > 0  # converged, physical, deforming everywhere
+    beyond = 1.01 * limit.value
+    for start in limit.states[::-1][:3]:
+        try:
+            s = branch.solve(TW30, beyond, start.u, max_iterations=40)
+        except FAILURES:
+            continue
+        assert s.margin <= 0, f"a mass-flow solution beyond the limit ({s.margin})"
+
+
+def test_rectangle_is_the_p_norm_of_the_plane():
+    r = Rectangle(30.0, 2.0)
+    phi = np.linspace(-math.pi, math.pi, 64)
+    assert np.allclose(r.rho(0.0), 2 * math.tan(TW30), rtol=1e-12)
+    assert np.allclose(r.C(math.pi / 2), TW30, rtol=1e-12)
+    h = 1e-6
+    assert np.allclose(r.dC(phi), (r.C(phi + h) - r.C(phi - h)) / (2 * h), atol=1e-6)
+    assert parse_section("rect:4").params["aspect"] == 4.0
+
+
+def test_chart_writes_files_and_csv_matches_json(tmp_path):
+    assert main(["chart", "--out", str(tmp_path), "--shapes", "cone", "--models", "vm", "mn",
+                 "--theta-w", "20", "45", "--quiet"]) == 0
+    chart = json.loads((tmp_path / "chart.json").read_text())
+    rows = list(csv.DictReader((tmp_path / "chart.csv").open()))
+    points = [(c, p) for c in chart["curves"] for p in c["points"]]
+    assert len(rows) == len(points) == 4
+    for row, (c, p) in zip(rows, points):
+        assert row["shape"] == c["shape"] and row["model"] == c["model"]
+        assert float(row["theta_w_deg"]) == p["theta_w_deg"]
+        assert float(row["mu_w_limit"]) == p["mu_w_limit"]
+        assert float(row["phi_w_deg"]) == pytest.approx(math.degrees(math.atan(p["mu_w_limit"])), abs=1e-12)
+    assert (tmp_path / "chart.png").stat().st_size > 10_000
+    vm45 = [p for c, p in points if c["model"] == "vm" and p["theta_w_deg"] == 45.0][0]
+    assert abs(vm45["mu_w_limit"] - mass_flow_limit(make_material("vm", delta_deg=30.0),
+                                                    math.radians(45.0))) < 2e-5
+
+
+def test_chart_scene_table(tmp_path):
+    scene = tmp_path / "chart.toml"
+    scene.write_text('[chart]\nshapes = ["cone"]\nmodels = ["mn"]\ntheta_w_deg = [30.0]\n')
+    assert main(["chart", str(scene), "--out", str(tmp_path / "o"), "--no-figure", "--quiet"]) == 0
+    chart = json.loads((tmp_path / "o" / "chart.json").read_text())
+    assert chart["settings"]["models"] == ["mn"] and len(chart["curves"]) == 1
+    assert not (tmp_path / "o" / "chart.png").exists()
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["--shapes", "blob"], "chart.shapes"),
+    (["--theta-w", "95"], "--theta-w"),
+    (["--models", "vm", "--deltas", "70"], "von Mises"),
+])
+def test_chart_bad_input_is_one_line(tmp_path, capsys, argv, words):
+    assert main(["chart", "--out", str(tmp_path), *argv]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("fem-hopper: error:") and words in err[0]
+
+
+def test_run_summary_reports_mass_flow(tmp_path):
+    from fem_hopper.output.results import summary_record
+    from fem_hopper.solve import solve
+
+    scene = scene_from_dict({"hopper": {"shape": "cone", "theta_w_deg": 30.0},
+                             "material": {"model": "vm", "mu_w": 0.3},
+                             "output": {"mass_flow": True}})
+    record = summary_record(scene, solve(scene))
+    mf = record["mass_flow"]
+    assert abs(mf["mu_w_limit"] - 0.5) < 1e-6  # von Mises, theta_w = 30: the wall bound sin(delta)
+    assert mf["margin"] == pytest.approx(mf["mu_w_limit"] - 0.3, abs=1e-15)
+    assert "A_rr" in mf["criterion"]
+    assert 0 < record["min_L_over_mean_L"] < 1
+    plain = summary_record(scene_from_dict({"hopper": {"shape": "cone"}}), solve(scene))
+    assert "mass_flow" not in plain and plain["min_L_over_mean_L"] > 0
