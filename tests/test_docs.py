@@ -79,7 +79,7 @@ def _subcommands():
 def test_every_command_line_option_is_documented():
     text = _read(FORMATS)
     commands = _subcommands()
-    assert set(commands) == {"radial", "run", "compare", "outline"}
+    assert set(commands) == {"radial", "run", "compare", "outline", "chart"}
     missing = []
     for name, parser in commands.items():
         if f"`fem-hopper {name}`" not in text:

@@ -1,0 +1,172 @@
+"""Benchmark of the mass-flow limits (issue 13's targets), writing bench/results/mass_flow.md.
+
+Run from the project root:  ``python bench/bench_mass_flow.py [--sections cone,square,trend,full]``
+
+* ``cone``: the cone curve, 40 points (theta_w 10..55 deg), von Mises, delta = 30 deg,
+  radial branch (target <= 2 s).
+* ``square``: the square p = 20 curve, 15 points (theta_w 15..43 deg), von Mises,
+  spectral branch on the chart's default grid (14, 21) (target <= 120 s), and the limit
+  at theta_w = 30 deg on (14, 21), (18, 29), (22, 37): how well the grid locates it.
+* ``trend``: at theta_w = 30 deg, delta = 30 deg, both laws: the p-norm square for
+  p = 2, 4, 8, 20 (p = 2 against the radial cone) and rectangles of aspect ratio 1, 2, 4.
+* ``full``: the full chart (cone, square p = 20, 2:1 and 4:1 rectangles, both laws,
+  delta = 30 deg, 8 half-angles) (target <= 15 min).
+
+Timings are wall time on a shared, loaded machine (recorded with the versions).
+"""
+
+import argparse
+import json
+import math
+import os
+import platform
+import time
+
+import numpy as np
+import scipy
+
+from fem_hopper import progress
+from fem_hopper.geometry.shapes import PNorm
+from fem_hopper.massflow.branch import RadialBranch, SpectralBranch
+from fem_hopper.massflow.chart import compute_chart, curve
+from fem_hopper.massflow.limit import mu_w_limit
+from fem_hopper.massflow.sections import Rectangle, parse_section
+from fem_hopper.materials import make_material
+
+OUT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results")
+TW30 = math.radians(30.0)
+
+
+_CPU = {}
+
+
+def _timed(fn, *args, **kw):
+    """``(result, wall seconds)``; the process CPU seconds of the call go to ``_CPU[fn]``."""
+    t0, c0 = time.perf_counter(), time.process_time()
+    out = fn(*args, **kw)
+    _CPU[fn.__name__] = time.process_time() - c0
+    return out, time.perf_counter() - t0
+
+
+def bench_cone():
+    vm = make_material("vm", delta_deg=30.0)
+    thetas = list(np.linspace(10.0, 55.0, 40))
+    c, seconds = _timed(curve, parse_section("cone"), vm, thetas)
+    return {"points": len(thetas), "seconds": seconds, "cpu_seconds": _CPU["curve"],
+            "solves": sum(p["solves"] for p in c["points"]), "curve": c}
+
+
+def bench_square():
+    vm = make_material("vm", delta_deg=30.0)
+    thetas = list(np.linspace(15.0, 43.0, 15))
+    c, seconds = _timed(curve, parse_section("square:20"), vm, thetas)
+    cpu = _CPU["curve"]
+    grids = []
+    for grid in ((14, 21), (18, 29), (22, 37)):
+        branch = SpectralBranch(lambda t: PNorm(math.degrees(t), 20.0), vm, *grid)
+        lim, s = _timed(mu_w_limit, branch, TW30)
+        grids.append({"grid": list(grid), "mu_w_limit": lim.value, "extrapolated": lim.stalled,
+                      "last_accepted": lim.below.mu_w, "margin_at_last": lim.below.margin,
+                      "solves": lim.solves, "seconds": s})
+        progress.report(f"bench: square grid {grid}: {lim.value:.5f}")
+    return {"points": len(thetas), "seconds": seconds, "cpu_seconds": cpu,
+            "solves": sum(p["solves"] or 0 for p in c["points"]), "curve": c, "grids": grids}
+
+
+def bench_trend():
+    rows = []
+    for model in ("vm", "mn"):
+        m = make_material(model, delta_deg=30.0)
+        cone = mu_w_limit(RadialBranch(m), TW30).value
+        rows.append({"model": model, "shape": "cone (radial)", "mu_w_limit": cone})
+        cases = [(f"square p={p:g}", lambda t, p=p: PNorm(math.degrees(t), p), (12, 1) if p == 2 else (14, 21))
+                 for p in (2.0, 4.0, 8.0, 20.0)]
+        cases += [(f"rect {a:g}:1", lambda t, a=a: Rectangle(math.degrees(t), a), (14, 21))
+                  for a in (1.0, 2.0, 4.0)]
+        for label, make, grid in cases:
+            try:
+                lim, s = _timed(mu_w_limit, SpectralBranch(make, m, *grid), TW30)
+                rows.append({"model": model, "shape": label, "grid": list(grid), "mu_w_limit": lim.value,
+                             "extrapolated": lim.stalled, "seconds": s})
+            except Exception as exc:  # a failed case is a row, not the end of the study
+                rows.append({"model": model, "shape": label, "grid": list(grid), "mu_w_limit": None,
+                             "error": " ".join(str(exc).split())[:160]})
+            progress.report(f"bench: trend {model} {label}: {rows[-1]['mu_w_limit']}")
+    return {"rows": rows}
+
+
+def bench_full():
+    chart, seconds = _timed(compute_chart, ["cone", "square:20", "rect:2", "rect:4"], ["vm", "mn"], [30.0],
+                            [10.0, 15.0, 20.0, 25.0, 30.0, 35.0, 40.0, 45.0])
+    return {"seconds": seconds, "cpu_seconds": _CPU["compute_chart"], "chart": chart}
+
+
+def _fmt(x, f="{:.5f}"):
+    return "-" if x is None else f.format(x)
+
+
+def write_markdown(res, path):
+    meta = res["meta"]
+    lines = ["# Mass-flow limits: benchmark (`bench/bench_mass_flow.py`)", "",
+             f"Machine: {meta['machine']}, {meta['cpus']} CPUs (shared with other jobs: wall times "
+             f"are upper bounds); Python {meta['python']}, numpy {meta['numpy']}, scipy {meta['scipy']}.",
+             "", "| case | target | measured |", "|---|---|---|"]
+    if "cone" in res:
+        c = res["cone"]
+        lines.append(f"| cone curve, {c['points']} points, VM, delta 30 | <= 2 s | {c['seconds']:.2f} s wall, "
+                     f"{c['cpu_seconds']:.2f} s CPU ({c['solves']} solves) |")
+    if "square" in res:
+        c = res["square"]
+        lines.append(f"| square p = 20 curve, {c['points']} points, VM, spectral (14, 21) | <= 120 s | "
+                     f"{c['seconds']:.0f} s wall, {c['cpu_seconds']:.0f} s CPU ({c['solves']} solves) |")
+    if "full" in res:
+        lines.append(f"| full chart (cone, square p=20, 2:1, 4:1; both laws; delta 30; 8 points) | <= 15 min | "
+                     f"{res['full']['seconds'] / 60:.1f} min wall, {res['full']['cpu_seconds'] / 60:.1f} min CPU |")
+    if "square" in res:
+        lines += ["", "Square p = 20, VM, delta = theta_w = 30 deg: the limit against the spectral grid", "",
+                  "| grid | mu_w* | extrapolated | last accepted mu_w | margin there | solves | s |",
+                  "|---|---|---|---|---|---|---|"]
+        for g in res["square"]["grids"]:
+            lines.append(f"| {tuple(g['grid'])} | {g['mu_w_limit']:.5f} | {g['extrapolated']} | "
+                         f"{g['last_accepted']:.5f} | {g['margin_at_last']:.3g} | {g['solves']} | "
+                         f"{g['seconds']:.0f} |")
+        lines += ["", "Square p = 20 curve (VM, delta 30): theta_w -> mu_w*", "",
+                  "| theta_w [deg] | mu_w* | phi_w* [deg] | extrapolated |", "|---|---|---|---|"]
+        for p in res["square"]["curve"]["points"]:
+            lines.append(f"| {p['theta_w_deg']:.1f} | {_fmt(p['mu_w_limit'])} | {_fmt(p['phi_w_deg'], '{:.2f}')} | "
+                         f"{p['extrapolated']} |")
+    if "trend" in res:
+        lines += ["", "Trend at theta_w = 30 deg, delta = 30 deg (spectral grid in brackets)", "",
+                  "| law | section | mu_w* | extrapolated |", "|---|---|---|---|"]
+        for r in res["trend"]["rows"]:
+            lines.append(f"| {r['model']} | {r['shape']}{' ' + str(tuple(r['grid'])) if 'grid' in r else ''} | "
+                         f"{_fmt(r['mu_w_limit'])} | {r.get('extrapolated', '-')}"
+                         f"{(' (' + r['error'] + ')') if r.get('error') else ''} |")
+    if "cone" in res:
+        lines += ["", "Cone curve (VM, delta 30), every 4th point", "", "| theta_w [deg] | mu_w* |", "|---|---|"]
+        for p in res["cone"]["curve"]["points"][::4]:
+            lines.append(f"| {p['theta_w_deg']:.2f} | {_fmt(p['mu_w_limit'])} |")
+    with open(path, "w") as fh:
+        fh.write("\n".join(lines) + "\n")
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--sections", default="cone,square,trend", help="comma-separated: cone,square,trend,full")
+    args = ap.parse_args()
+    os.makedirs(OUT, exist_ok=True)
+    jpath = os.path.join(OUT, "mass_flow.json")
+    res = json.load(open(jpath)) if os.path.exists(jpath) else {}
+    res["meta"] = {"machine": platform.platform(), "cpus": os.cpu_count(), "python": platform.python_version(),
+                   "numpy": np.__version__, "scipy": scipy.__version__}
+    for name in args.sections.split(","):
+        res[name] = {"cone": bench_cone, "square": bench_square, "trend": bench_trend, "full": bench_full}[name]()
+        from fem_hopper.output.results import _jsonable
+        with open(jpath, "w") as fh:
+            json.dump(_jsonable(res), fh, indent=1)
+        write_markdown(res, os.path.join(OUT, "mass_flow.md"))
+        progress.report(f"bench: {name} done")
+
+
+if __name__ == "__main__":
+    main()
