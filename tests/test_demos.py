@@ -42,6 +42,13 @@ def test_flow_demos(tmp_path, script, figure, extra):
     assert_figure(tmp_path / figure)
 
 
+def test_mass_flow_chart(tmp_path):
+    out = run_demo("mass_flow_chart.py", tmp_path, "--small")
+    assert_figure(tmp_path / "chart.png")
+    assert (tmp_path / "chart.csv").exists() and (tmp_path / "chart.json").exists()
+    assert "0.50000" in out and "0.57735" in out  # von Mises sin(delta), Matsuoka-Nakai tan(delta)
+
+
 def test_open_with_pyvista(tmp_path):
     env = dict(os.environ, FEM_HOPPER_QUIET="1", PYTHONPATH=ROOT)
     proc = subprocess.run([sys.executable, "-m", "fem_hopper", "run", "demos/cone_mn.toml", "--out",

@@ -27,6 +27,9 @@ from .sections import parse_section
 
 __all__ = ["curve", "compute_chart", "write_chart", "CSV_COLUMNS"]
 
+#: A continuation start must keep at least this flow margin (see :func:`curve`).
+MIN_START_MARGIN = 1e-4
+
 CSV_COLUMNS = ("shape", "model", "delta_deg", "theta_w_deg", "mu_w_limit", "phi_w_deg", "method",
                "extrapolated", "solves")
 
@@ -64,12 +67,20 @@ def curve(section, material, thetas_deg, tol=1e-4, n_theta=14, n_phi=21):
                     s = branch.solve(theta, mu, c.u)
                 except (ValueError, *FAILURES):
                     continue
-                if s.margin > 0:
+                # Not the discrete branch whose wall sits at A_rr = 0 (margin ~1e-9, L ~ 0
+                # at the wall: a stopped zone), which a solve from a state near the
+                # previous limit can land on.
+                if s.margin > MIN_START_MARGIN:
                     start, step = s, max(0.5 * (guess - s.mu_w), 0.5 * tol)
                     break
         t0 = time.perf_counter()
         try:
-            limit = mu_w_limit(branch, theta, tol=tol, start=start, step=step)
+            try:
+                limit = mu_w_limit(branch, theta, tol=tol, start=start, step=step)
+            except HopperError:
+                if start is None:
+                    raise
+                limit = mu_w_limit(branch, theta, tol=tol)  # afresh from a frictionless wall
         except HopperError as exc:
             progress.report(f"chart: {section.label} {material.name}: no limit at theta_w = "
                             f"{theta_deg:g} deg ({exc})")

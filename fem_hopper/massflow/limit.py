@@ -8,7 +8,8 @@ at the limit, so its secant root predicts where the branch ends; the walk steps 
 fixed fraction (:data:`APPROACH`) of the way to that root, which shrinks the gap
 geometrically while every accepted point stays a mass-flow solution, until the gap is
 below the requested tolerance, or until the predicted root stops moving (changes by
-less than a quarter of the tolerance within 50 tolerances of the last point: near the limit the
+less than a quarter of the tolerance, within 50 tolerances of the last point or after
+three failures in a row: near the limit the
 velocity falls steeply to zero at the wall and the discrete solve may fail before the
 gap closes, while the margin's extrapolation is already converged).  A solve that fails (no convergence from the secant
 prediction nor from the last solution, non-physical, or a negative margin) halves the
@@ -106,19 +107,20 @@ def walk_to_limit(branch, start, parameter, tol=1e-4, step=0.05, max_step=0.15, 
     def at(value):
         return (start.theta_w, value) if parameter == "mu_w" else (value, start.mu_w)
 
-    states, failed, used0, root = [start], None, branch.solves, None
+    states, failed, used0, roots, failures = [start], None, branch.solves, [None], 0
     if extrapolate is None:
         extrapolate = branch.extrapolate
     path = [(getattr(start, parameter), start.margin, start.ratio)]
     while branch.solves - used0 < max_solves:
         b = states[-1]
         pb = getattr(b, parameter)
-        root, previous = _root(states, parameter), root
+        root = roots[-1]
         if root is not None and root - pb < 0.5 * tol:
             break
+        previous = roots[-2] if len(roots) > 1 else None  # the prediction one accepted state back
         if (extrapolate and root is not None and previous is not None and abs(root - previous) < 0.25 * tol
-                and root - pb < 50.0 * tol):
-            break  # the extrapolated root no longer moves: located
+                and (root - pb < 50.0 * tol or failures >= 3)):
+            break  # the extrapolated root no longer moves (and the walk cannot get closer)
         if step < 0.25 * tol:
             break  # stalled: the discrete branch ends before the margin vanishes
         target = pb + (min(APPROACH * (root - pb), step) if root is not None else step)
@@ -146,12 +148,16 @@ def walk_to_limit(branch, start, parameter, tol=1e-4, step=0.05, max_step=0.15, 
             # step and walk on; it does bound the limit from above when the walk stalls.
             failed = target if failed is None else min(failed, target)
             step = 0.5 * (target - pb)
+            failures += 1
             continue
+        failures = 0
         states.append(new)
+        roots.append(_root(states, parameter))
         path.append((target, new.margin, new.ratio))
         step = min(max_step, 1.5 * step)
     else:
-        if len(states) < 3:
+        settled = len(roots) > 2 and None not in roots[-2:] and abs(roots[-1] - roots[-2]) < tol
+        if not settled:
             raise ConvergenceError(f"mass-flow limit in {parameter}: not located within {max_solves} "
                                    f"solves (last accepted {getattr(states[-1], parameter):.6g})")
     b = states[-1]
