@@ -9,6 +9,8 @@ Run from the project root:  ``python bench/bench_mass_flow.py [--sections cone,s
   at theta_w = 30 deg on (14, 21), (18, 29), (22, 37): how well the grid locates it.
 * ``trend``: at theta_w = 30 deg, delta = 30 deg, both laws: the p-norm square for
   p = 2, 4, 8, 20 (p = 2 against the radial cone) and rectangles of aspect ratio 1, 2, 4.
+* ``bracket``: the square's limit (theta_w = 30 deg, (14, 21), both laws) bracketed by
+  solves at 0.99 and 1.01 of it.
 * ``full``: the full chart (cone, square p = 20, 2:1 and 4:1 rectangles, both laws,
   delta = 30 deg, 8 half-angles) (target <= 15 min).
 
@@ -95,6 +97,36 @@ def bench_trend():
     return {"rows": rows}
 
 
+def bench_bracket():
+    """The square's limit bracketed: solves at 0.99 and 1.01 mu_w* (both laws, (14, 21))."""
+    from fem_hopper.massflow.branch import FAILURES
+
+    rows = []
+    for model in ("vm", "mn"):
+        m = make_material(model, delta_deg=30.0)
+        branch = SpectralBranch(lambda t: PNorm(math.degrees(t), 20.0), m, 14, 21)
+        lim = mu_w_limit(branch, TW30)
+        k = max(i for i, s in enumerate(lim.states) if s.mu_w <= 0.99 * lim.value)
+        a, b = lim.states[k - 1], lim.states[k]
+        row = {"model": model, "mu_w_limit": lim.value, "extrapolated": lim.stalled}
+        try:
+            guess = branch.predict(a, b, (0.99 * lim.value - b.mu_w) / (b.mu_w - a.mu_w))
+            s = branch.solve(TW30, 0.99 * lim.value, guess, max_iterations=40)
+            row["below"] = {"margin": s.margin, "min_L_over_mean_L": s.ratio}
+        except FAILURES as exc:
+            row["below"] = {"failed": " ".join(str(exc).split())[:120]}
+        beyond = []
+        for start in lim.states[::-1][:3]:
+            try:
+                beyond.append(branch.solve(TW30, 1.01 * lim.value, start.u, max_iterations=40).margin)
+            except FAILURES:
+                beyond.append(None)
+        row["above_margins"] = beyond
+        rows.append(row)
+        progress.report(f"bench: bracket {model}: {row}")
+    return {"rows": rows}
+
+
 def bench_full():
     chart, seconds = _timed(compute_chart, ["cone", "square:20", "rect:2", "rect:4"], ["vm", "mn"], [30.0],
                             [10.0, 15.0, 20.0, 25.0, 30.0, 35.0, 40.0, 45.0])
@@ -142,6 +174,17 @@ def write_markdown(res, path):
             lines.append(f"| {r['model']} | {r['shape']}{' ' + str(tuple(r['grid'])) if 'grid' in r else ''} | "
                          f"{_fmt(r['mu_w_limit'])} | {r.get('extrapolated', '-')}"
                          f"{(' (' + r['error'] + ')') if r.get('error') else ''} |")
+    if "bracket" in res:
+        lines += ["", "Bracketing on the square p = 20, theta_w = 30 deg, grid (14, 21): a solve at 0.99 mu_w* "
+                  "(from the walk's states) and at 1.01 mu_w* (from the last three)", "",
+                  "| law | mu_w* | extrapolated | at 0.99: margin, min L / mean L | at 1.01: margins (None = no convergence) |",
+                  "|---|---|---|---|---|"]
+        for r in res["bracket"]["rows"]:
+            below = r["below"]
+            b = (f"{below['margin']:.3g}, {below['min_L_over_mean_L']:.3g}" if "margin" in below
+                 else f"failed: {below['failed']}")
+            a = ", ".join("None" if m is None else f"{m:.3g}" for m in r["above_margins"])
+            lines.append(f"| {r['model']} | {r['mu_w_limit']:.5f} | {r['extrapolated']} | {b} | {a} |")
     if "cone" in res:
         lines += ["", "Cone curve (VM, delta 30), every 4th point", "", "| theta_w [deg] | mu_w* |", "|---|---|"]
         for p in res["cone"]["curve"]["points"][::4]:
@@ -152,7 +195,7 @@ def write_markdown(res, path):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--sections", default="cone,square,trend", help="comma-separated: cone,square,trend,full")
+    ap.add_argument("--sections", default="cone,square,trend", help="comma-separated: cone,square,trend,bracket,full")
     args = ap.parse_args()
     os.makedirs(OUT, exist_ok=True)
     jpath = os.path.join(OUT, "mass_flow.json")
@@ -160,7 +203,8 @@ def main():
     res["meta"] = {"machine": platform.platform(), "cpus": os.cpu_count(), "python": platform.python_version(),
                    "numpy": np.__version__, "scipy": scipy.__version__}
     for name in args.sections.split(","):
-        res[name] = {"cone": bench_cone, "square": bench_square, "trend": bench_trend, "full": bench_full}[name]()
+        res[name] = {"cone": bench_cone, "square": bench_square, "trend": bench_trend, "full": bench_full,
+                     "bracket": bench_bracket}[name]()
         from fem_hopper.output.results import _jsonable
         with open(jpath, "w") as fh:
             json.dump(_jsonable(res), fh, indent=1)
