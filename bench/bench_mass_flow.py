@@ -5,10 +5,11 @@ Run from the project root:  ``python bench/bench_mass_flow.py [--sections cone,s
 * ``cone``: the cone curve, 40 points (theta_w 10..55 deg), von Mises, delta = 30 deg,
   radial branch (target <= 2 s).
 * ``square``: the square p = 20 curve, 15 points (theta_w 15..43 deg), von Mises,
-  spectral branch on the chart's default grid (14, 21) (target <= 120 s), and the limit
-  at theta_w = 30 deg on (14, 21), (18, 29), (22, 37): how well the grid locates it.
+  spectral branch on the chart's default grid (14, 21) (target <= 120 s).
+* ``grids``: the square's limit at theta_w = 30 deg on (14, 21), (18, 29), (22, 37): how
+  well the grid locates it.
 * ``trend``: at theta_w = 30 deg, delta = 30 deg, both laws: the p-norm square for
-  p = 2, 4, 8, 20 (p = 2 against the radial cone) and rectangles of aspect ratio 1, 2, 4.
+  p = 2, 8, 20 (p = 2 against the radial cone) and rectangles of aspect ratio 2, 4.
 * ``bracket``: the square's limit (theta_w = 30 deg, (14, 21), both laws) bracketed by
   solves at 0.99 and 1.01 of it.
 * ``full``: the full chart (cone, square p = 20, 2:1 and 4:1 rectangles, both laws,
@@ -62,7 +63,12 @@ def bench_square():
     vm = make_material("vm", delta_deg=30.0)
     thetas = list(np.linspace(15.0, 43.0, 15))
     c, seconds = _timed(curve, parse_section("square:20"), vm, thetas)
-    cpu = _CPU["curve"]
+    return {"points": len(thetas), "seconds": seconds, "cpu_seconds": _CPU["curve"],
+            "solves": sum(p["solves"] or 0 for p in c["points"]), "curve": c}
+
+
+def bench_grids():
+    vm = make_material("vm", delta_deg=30.0)
     grids = []
     for grid in ((14, 21), (18, 29), (22, 37)):
         branch = SpectralBranch(lambda t: PNorm(math.degrees(t), 20.0), vm, *grid)
@@ -71,8 +77,7 @@ def bench_square():
                       "last_accepted": lim.below.mu_w, "margin_at_last": lim.below.margin,
                       "solves": lim.solves, "seconds": s})
         progress.report(f"bench: square grid {grid}: {lim.value:.5f}")
-    return {"points": len(thetas), "seconds": seconds, "cpu_seconds": cpu,
-            "solves": sum(p["solves"] or 0 for p in c["points"]), "curve": c, "grids": grids}
+        yield {"grids": grids}
 
 
 def bench_trend():
@@ -82,9 +87,9 @@ def bench_trend():
         cone = mu_w_limit(RadialBranch(m), TW30).value
         rows.append({"model": model, "shape": "cone (radial)", "mu_w_limit": cone})
         cases = [(f"square p={p:g}", lambda t, p=p: PNorm(math.degrees(t), p), (12, 1) if p == 2 else (14, 21))
-                 for p in (2.0, 4.0, 8.0, 20.0)]
+                 for p in (2.0, 8.0, 20.0)]
         cases += [(f"rect {a:g}:1", lambda t, a=a: Rectangle(math.degrees(t), a), (14, 21))
-                  for a in (1.0, 2.0, 4.0)]
+                  for a in (2.0, 4.0)]
         for label, make, grid in cases:
             try:
                 lim, s = _timed(mu_w_limit, SpectralBranch(make, m, *grid), TW30)
@@ -94,7 +99,7 @@ def bench_trend():
                 rows.append({"model": model, "shape": label, "grid": list(grid), "mu_w_limit": None,
                              "error": " ".join(str(exc).split())[:160]})
             progress.report(f"bench: trend {model} {label}: {rows[-1]['mu_w_limit']}")
-    return {"rows": rows}
+            yield {"rows": rows}
 
 
 def bench_bracket():
@@ -124,7 +129,7 @@ def bench_bracket():
         row["above_margins"] = beyond
         rows.append(row)
         progress.report(f"bench: bracket {model}: {row}")
-    return {"rows": rows}
+        yield {"rows": rows}
 
 
 def bench_full():
@@ -154,14 +159,15 @@ def write_markdown(res, path):
     if "full" in res:
         lines.append(f"| full chart (cone, square p=20, 2:1, 4:1; both laws; delta 30; 8 points) | <= 15 min | "
                      f"{res['full']['seconds'] / 60:.1f} min wall, {res['full']['cpu_seconds'] / 60:.1f} min CPU |")
-    if "square" in res:
+    if "grids" in res:
         lines += ["", "Square p = 20, VM, delta = theta_w = 30 deg: the limit against the spectral grid", "",
                   "| grid | mu_w* | extrapolated | last accepted mu_w | margin there | solves | s |",
                   "|---|---|---|---|---|---|---|"]
-        for g in res["square"]["grids"]:
+        for g in res["grids"]["grids"]:
             lines.append(f"| {tuple(g['grid'])} | {g['mu_w_limit']:.5f} | {g['extrapolated']} | "
                          f"{g['last_accepted']:.5f} | {g['margin_at_last']:.3g} | {g['solves']} | "
                          f"{g['seconds']:.0f} |")
+    if "square" in res:
         lines += ["", "Square p = 20 curve (VM, delta 30): theta_w -> mu_w*", "",
                   "| theta_w [deg] | mu_w* | phi_w* [deg] | extrapolated |", "|---|---|---|---|"]
         for p in res["square"]["curve"]["points"]:
@@ -195,20 +201,27 @@ def write_markdown(res, path):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--sections", default="cone,square,trend", help="comma-separated: cone,square,trend,bracket,full")
+    ap.add_argument("--sections", default="cone,square,trend", help="comma-separated: cone,square,grids,trend,bracket,full")
     args = ap.parse_args()
     os.makedirs(OUT, exist_ok=True)
     jpath = os.path.join(OUT, "mass_flow.json")
     res = json.load(open(jpath)) if os.path.exists(jpath) else {}
-    res["meta"] = {"machine": platform.platform(), "cpus": os.cpu_count(), "python": platform.python_version(),
+    meta = res["meta"] = {"machine": platform.platform(), "cpus": os.cpu_count(), "python": platform.python_version(),
                    "numpy": np.__version__, "scipy": scipy.__version__}
+    from fem_hopper.output.results import _jsonable
+
+    sections = {"cone": bench_cone, "square": bench_square, "grids": bench_grids, "trend": bench_trend,
+                "full": bench_full, "bracket": bench_bracket}
     for name in args.sections.split(","):
-        res[name] = {"cone": bench_cone, "square": bench_square, "trend": bench_trend, "full": bench_full,
-                     "bracket": bench_bracket}[name]()
-        from fem_hopper.output.results import _jsonable
-        with open(jpath, "w") as fh:
-            json.dump(_jsonable(res), fh, indent=1)
-        write_markdown(res, os.path.join(OUT, "mass_flow.md"))
+        out = sections[name]()
+        for partial in (out if hasattr(out, "__next__") else [out]):  # generators: save every step
+            # Several runs may share the file (sections run in parallel): merge into the latest.
+            res = json.load(open(jpath)) if os.path.exists(jpath) else res
+            res["meta"] = meta
+            res[name] = partial
+            with open(jpath, "w") as fh:
+                json.dump(_jsonable(res), fh, indent=1)
+            write_markdown(res, os.path.join(OUT, "mass_flow.md"))
         progress.report(f"bench: {name} done")
 
 
