@@ -1,22 +1,30 @@
 """Locate the mass-flow limit on a branch: the root of the flow margin along a path.
 
-A path is a straight walk in one parameter, ``mu_w`` at fixed ``theta_w`` (the limiting
+A path is a straight walk in one parameter: ``mu_w`` at fixed ``theta_w`` (the limiting
 wall friction ``mu_w*``) or ``theta_w`` at fixed ``mu_w`` (the limiting half-angle
 ``theta_w*``).  Each step is one Newton solve from the secant prediction of the
-unknowns.  The flow margin (:mod:`.criterion`) is smooth and falls linearly to zero
-at the limit, so its secant root predicts where the branch ends; the walk steps a
-fixed fraction (:data:`APPROACH`) of the way to that root, which shrinks the gap
-geometrically while every accepted point stays a mass-flow solution, until the gap is
-below the requested tolerance, or until the predicted root stops moving (changes by
-less than a quarter of the tolerance, within 50 tolerances of the last point or after
-three failures in a row: near the limit the
-velocity falls steeply to zero at the wall and the discrete solve may fail before the
-gap closes, while the margin's extrapolation is already converged).  A solve that fails (no convergence from the secant
-prediction nor from the last solution, non-physical, or a negative margin) halves the
-step; a failure alone is not taken as the end (Newton can fail far from it).  The
-answer is the predicted root of the last accepted points (never below the last
-accepted one; failures are reported, not used to clip it); if the steps shrink below the tolerance first
-(the discrete branch ends before its margin vanishes), the limit is the stall point.
+unknowns.
+
+Stepping.  The flow margin (:mod:`.criterion`) is smooth and falls linearly to zero at
+the limit, so its predicted root (secant through the last two accepted points, or a
+quadratic through three) says where the branch ends.  Each step covers the fraction
+:data:`APPROACH` of the gap to that root, so the gap shrinks geometrically while every
+accepted point remains a mass-flow solution.
+
+Failures.  A step that fails (no convergence from the secant prediction nor from the
+last solution, not physical, a margin that is not positive or that collapses far below
+the trend, i.e. a solve that landed on the discrete branch whose wall sits at
+``A_rr = 0``) halves the step.  A failure alone is not taken as the end: Newton can
+fail far from it.
+
+Stopping.  When the gap is below half the tolerance; or, on branches that may
+extrapolate (the spectral one), when the predicted root has stopped moving (by less
+than a quarter of the tolerance between two accepted points) within 50 tolerances of
+the last point or after three failures in a row: near the limit the wall velocity
+falls steeply to zero, a fixed grid does not resolve it and the solves fail before
+the gap closes, while the margin's extrapolation has already converged; or when the
+step falls below a quarter of the tolerance (a stall).  The answer is the predicted
+root (never below the last accepted point; failures are reported, not used to clip it).
 """
 
 import math
