@@ -12,6 +12,8 @@ Run from the project root:  ``python bench/bench_mass_flow.py [--sections cone,s
   p = 2, 8, 20 (p = 2 against the radial cone) and rectangles of aspect ratio 2, 4.
 * ``bracket``: the square's limit (theta_w = 30 deg, (14, 21), both laws) bracketed by
   solves at 0.99 and 1.01 of it.
+* ``figure``: ``docs/fig_mass_flow.png`` (README) from the cone curves and the square
+  curve measured by ``square``.
 * ``full``: the full chart (cone, square p = 20, 2:1 and 4:1 rectangles, both laws,
   delta = 30 deg, 8 half-angles) (target <= 15 min).
 
@@ -132,6 +134,19 @@ def bench_bracket():
         yield {"rows": rows}
 
 
+def bench_figure():
+    """``docs/fig_mass_flow.png``: the cone curves of both laws and the measured square curve(s)."""
+    from fem_hopper.massflow.plot import plot_chart
+
+    res = json.load(open(os.path.join(OUT, "mass_flow.json")))
+    thetas = list(np.linspace(10.0, 55.0, 19))
+    curves = [curve(parse_section("cone"), make_material(m, delta_deg=30.0), thetas) for m in ("vm", "mn")]
+    curves += [res[k]["curve"] for k in ("square", "square_mn") if k in res]
+    path = os.path.join(os.path.dirname(OUT), "..", "docs", "fig_mass_flow.png")
+    plot_chart({"curves": curves}, os.path.normpath(path))
+    return {"path": "docs/fig_mass_flow.png", "curves": [(c["shape"], c["model"]) for c in curves]}
+
+
 def bench_full():
     chart, seconds = _timed(compute_chart, ["cone", "square:20", "rect:2", "rect:4"], ["vm", "mn"], [30.0],
                             [10.0, 15.0, 20.0, 25.0, 30.0, 35.0, 40.0, 45.0])
@@ -201,7 +216,7 @@ def write_markdown(res, path):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--sections", default="cone,square,trend", help="comma-separated: cone,square,grids,trend,bracket,full")
+    ap.add_argument("--sections", default="cone,square,trend", help="comma-separated: cone,square,grids,trend,bracket,figure,full")
     args = ap.parse_args()
     os.makedirs(OUT, exist_ok=True)
     jpath = os.path.join(OUT, "mass_flow.json")
@@ -211,7 +226,7 @@ def main():
     from fem_hopper.output.results import _jsonable
 
     sections = {"cone": bench_cone, "square": bench_square, "grids": bench_grids, "trend": bench_trend,
-                "full": bench_full, "bracket": bench_bracket}
+                "full": bench_full, "bracket": bench_bracket, "figure": bench_figure}
     for name in args.sections.split(","):
         out = sections[name]()
         for partial in (out if hasattr(out, "__next__") else [out]):  # generators: save every step
