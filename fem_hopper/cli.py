@@ -7,6 +7,7 @@ Sub-commands:
 * ``compare``: the same scene by two methods, their differences and timings;
 * ``outline``: what was understood from a CAD outline (figure and summary);
 * ``converge``: a convergence study of FE and spectral ladders (``fem_hopper.study``).
+* ``chart``: mass-flow design charts (:mod:`fem_hopper.massflow`).
 
 Every failure the user can cause or meet (bad input, no solution, no convergence, a
 non-physical result) ends with one line ``fem-hopper: error: ...`` on stderr and exit
@@ -167,6 +168,9 @@ def build_parser():
 
     from .study.cli import add_converge_parser
     add_converge_parser(sub, _finite_float)
+
+    from .massflow.command import add_chart_parser  # the chart command lives with its package
+    add_chart_parser(sub, _add_overrides)
     return parser
 
 
@@ -307,8 +311,14 @@ def _cmd_converge(args):
     return run_converge(args)
 
 
+def _cmd_chart(args):
+    from .massflow.command import run_chart
+    return run_chart(args)
+
+
 COMMANDS = {"radial": _cmd_radial, "run": _cmd_run, "compare": _cmd_compare,
-            "outline": _cmd_outline, "converge": _cmd_converge}
+            "outline": _cmd_outline, "converge": _cmd_converge,
+            "chart": _cmd_chart}
 
 
 EXIT_INTERRUPTED = 130  # 128 + SIGINT, as a shell reports Ctrl-C

@@ -116,6 +116,7 @@ _OUTPUT = {
                      check=lambda v: _volume_ok(v),
                      requirement="must be {z_outlet, z_rim[, layers]} with 0 < z_outlet < z_rim "
                      "and layers an integer >= 1"),
+    "mass_flow": Option(bool, False, "add the mass-flow limit and margin to summary.json"),
 }
 
 
@@ -160,6 +161,8 @@ def schema():
     s = {"hopper": _HOPPER, "material": _MATERIAL, "solver": _SOLVER, "radial": _RADIAL,
          "output": _OUTPUT, "units": _UNITS}
     s.update(_method_schemas())
+    from .massflow.options import OPTIONS as chart  # light: no solver imported
+    s["chart"] = chart
     return s
 
 
