@@ -26,8 +26,8 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-__all__ = ["write_xdmf", "write_vtu", "write_wall_vtp", "field_arrays", "unit_arrays",
-           "clean_triangulation", "METADATA_KEY"]
+__all__ = ["write_xdmf", "write_vtu", "write_wall_vtp", "save_dataset", "field_arrays",
+           "unit_arrays", "clean_triangulation", "METADATA_KEY"]
 
 _COMPONENTS = ("1", "2", "3")
 METADATA_KEY = "fem_hopper"  # name of the JSON metadata in every file
@@ -186,17 +186,9 @@ def write_vtu(path, points, triangles, fields, cell_fields=None, metadata=None):
     cells = np.hstack([np.full((len(tri), 1), 3, dtype=np.int64), tri]).ravel()
     grid = pyvista.UnstructuredGrid(cells, np.full(len(tri), 5, dtype=np.uint8),
                                     np.asarray(points, dtype=float))
-    for name, values in fields.items():
-        grid.point_data[name] = np.asarray(values, dtype=float)
     for name, values in (cell_fields or {}).items():
         grid.cell_data[name] = np.asarray(values)
-    if "v" in fields:
-        grid.point_data.active_vectors_name = "v"
-    if "P" in fields:
-        grid.point_data.active_scalars_name = "P"
-    _set_metadata(grid, metadata)
-    grid.save(path)
-    return path
+    return save_dataset(grid, path, fields, "P", metadata)
 
 
 def write_wall_vtp(path, points, fields, metadata=None):
@@ -212,12 +204,18 @@ def write_wall_vtp(path, points, fields, metadata=None):
     n = len(pts)
     line = np.concatenate([[n + 1], np.arange(n), [0]])
     wall = pyvista.PolyData(pts, lines=line)
-    for name, values in fields.items():
-        wall.point_data[name] = np.asarray(values, dtype=float)
-    if "v" in fields:
-        wall.point_data.active_vectors_name = "v"
-    if "normal_stress" in fields:
-        wall.point_data.active_scalars_name = "normal_stress"
-    _set_metadata(wall, metadata)
-    wall.save(path)
+    return save_dataset(wall, path, fields, "normal_stress", metadata)
+
+
+def save_dataset(dataset, path, point_fields, scalars, metadata=None):
+    """Attach point fields (``v`` the active vector, ``scalars`` the active scalar when
+    present) and the metadata to a pyvista dataset, and write it to ``path``."""
+    for name, values in point_fields.items():
+        dataset.point_data[name] = np.asarray(values, dtype=float)
+    if "v" in point_fields:
+        dataset.point_data.active_vectors_name = "v"
+    if scalars in point_fields:
+        dataset.point_data.active_scalars_name = scalars
+    _set_metadata(dataset, metadata)
+    dataset.save(path)
     return path

@@ -76,18 +76,10 @@ def write_volume(path, points, cells, point_data, metadata=None):
     """Write the swept hopper as a VTK unstructured grid of wedges (``.vtu``)."""
     import pyvista
 
-    from .fields import _set_metadata
+    from .fields import save_dataset
 
     cells = np.asarray(cells, dtype=np.int64)
     vtk_cells = np.hstack([np.full((len(cells), 1), 6, dtype=np.int64), cells]).ravel()
     grid = pyvista.UnstructuredGrid(vtk_cells, np.full(len(cells), VTK_WEDGE, dtype=np.uint8),
                                     np.asarray(points, dtype=float))
-    for name, values in point_data.items():
-        grid.point_data[name] = values
-    if "v" in point_data:
-        grid.point_data.active_vectors_name = "v"
-    if "P" in point_data:
-        grid.point_data.active_scalars_name = "P"
-    _set_metadata(grid, metadata)
-    grid.save(path)
-    return path
+    return save_dataset(grid, path, point_data, "P", metadata)
