@@ -10,14 +10,15 @@ import math
 
 import numpy as np
 
-from .outline import PlanarOutline, is_star_shaped
+from .outline import is_star_shaped
+from .section import is_section
 
 __all__ = ["describe_outline"]
 
 
 def describe_outline(source, png_path=None, mesh_size=None, corner_size=None, units=None,
                      **read_kwargs):
-    """Summarise (and draw) an outline, from a file or a :class:`PlanarOutline`.
+    """Summarise (and draw) an outline, from a file or any cross-section (its planar outline).
 
     Args:
         source: a path (read with :func:`fem_hopper.geometry.cad.read_outline`, with
@@ -33,8 +34,8 @@ def describe_outline(source, png_path=None, mesh_size=None, corner_size=None, un
     """
     from .mesh import triangulate
 
-    if isinstance(source, PlanarOutline):
-        outline = source.validate()
+    if is_section(source):
+        outline = source.planar_outline().validate()
     else:
         from .cad import read_outline
 

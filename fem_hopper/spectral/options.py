@@ -41,7 +41,7 @@ OPTIONS = {
                       "for the nozzle 0 = map flat at the tangent points, 1 = plain Fourier",
                           check=lambda x: x == 0 or x >= 1, requirement="must be 0 (auto) or >= 1"),
     "theta_stretch": Option(float, -1.0, "wall clustering gamma of the polar nodes (negative = auto, 0 = none)",
-                            check=lambda x: x < 0 or x <= 10, requirement="must be negative (auto) or in [0, 10]"),
+                            check=lambda x: x <= 10, requirement="must be negative (auto) or in [0, 10]"),
     "symmetry": Option(str, "auto", "symmetry reduction: auto (all of the scene's), rotation, mirror, none",
                        choices=("auto", "rotation", "mirror", "none")),
 }
