@@ -54,6 +54,14 @@ class Solution:
         """
         raise NotImplementedError
 
+    def min_L_over_mean_L(self):
+        """Smallest plastic multiplier over its mean, on the method's own nodes.
+
+        1 in a uniformly deforming section; near 0 where part of the material barely
+        deforms (the mass-flow limit, ``docs/equations.md`` section 9).
+        """
+        raise NotImplementedError
+
     def mean_stress(self, X, Y):
         """Mean stress ``P = tr T / 3`` at points ``(X, Y)`` of the plane (shape of X)."""
         T = self.evaluate(X, Y)["T"]

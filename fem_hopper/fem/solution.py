@@ -119,6 +119,9 @@ class FESolution(Solution):
             "L": multiplier(self.material, T, values[:, 9]).reshape(shape),
         }
 
+    def min_L_over_mean_L(self):
+        return float(self.info["checks"]["min_L_over_mean_L"])  # measured by the solver
+
     def flow_rate(self):
         """``-integral v3`` of the discrete field over the whole section (collective).
 

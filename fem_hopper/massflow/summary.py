@@ -13,12 +13,11 @@ vertical cone, spectral branch on the scene's section otherwise, on the scene's
 
 import math
 
-import numpy as np
 
 from .. import progress
 from ..errors import HopperError
 from .branch import RadialBranch, SpectralBranch
-from .criterion import CRITERION, rigidity_ratio
+from .criterion import CRITERION
 from .limit import mu_w_limit
 
 __all__ = ["mass_flow_fields", "min_L_over_mean_L", "mass_flow_record"]
@@ -29,15 +28,10 @@ DEFAULT_GRID = (14, 21)
 
 def min_L_over_mean_L(solution):
     """The rigidity ratio of a solution of any method (None if it cannot be evaluated)."""
-    checks = (solution.info or {}).get("checks") or {}
-    if "min_L_over_mean_L" in checks:  # FE: measured by the solver on its nodes
-        return float(checks["min_L_over_mean_L"])
-    if solution.method == "radial":
-        return rigidity_ratio(solution.at(np.linspace(0.0, solution.theta_w, 201))["L"])
-    nodes = getattr(solution, "_nodes", None)
-    if nodes is not None and "L" in nodes:  # spectral: the multiplier at its nodes
-        return rigidity_ratio(nodes["L"])
-    return None
+    try:
+        return solution.min_L_over_mean_L()
+    except (NotImplementedError, KeyError):  # e.g. a synthetic Solution without one
+        return None
 
 
 def mass_flow_record(scene, material):

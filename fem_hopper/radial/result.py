@@ -161,6 +161,10 @@ class RadialSolution(Solution):
         return e_P, e_v, abs(wa - wb) / abs(wb)
 
     # -- the Solution interface on the plane x3 = 1 -----------------------------------
+    def min_L_over_mean_L(self, n=201):
+        L = self.at(np.linspace(0.0, self.theta_w, n))["L"]
+        return float(L.min() / L.mean())
+
     def flow_rate(self, n=48):
         """``Q = -integral v3 dA`` over the disc on x3 = 1: ``-2 pi int_0^theta_w V_r sin(theta)``.
 

@@ -55,6 +55,10 @@ class SpectralSolution(Solution):
     def flow_rate(self):
         return polar_flow_rate(self, self.shape)
 
+    def min_L_over_mean_L(self):
+        L = np.asarray(self._nodes["L"], dtype=float)
+        return float(L.min() / L.mean())
+
     # -- interpolation in the mapped coordinates -----------------------------------------
     def _weights(self, theta, phi):
         d = self._disc
