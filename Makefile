@@ -7,7 +7,8 @@
 #
 # Debian's python3-dolfinx only imports under the system interpreter, so the project's
 # .venv is made from /usr/bin/python3 with --system-site-packages and numpy is pinned to
-# Debian's version (a pip numpy 2.x breaks Debian's petsc4py).
+# Debian's version (a pip numpy 2.x breaks Debian's petsc4py).  libegl1 and libegl-mesa0
+# let pyvista's VTK render off screen without an X server (the demos' 3-D figures).
 
 SHELL := /bin/bash
 VENV := .venv
@@ -16,7 +17,7 @@ SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 DEBIAN_PACKAGES := python3-dolfinx python3-gmsh python3-scipy python3-matplotlib \
 	python3-venv python3-pip python3-pytest python3-mpi4py python3-petsc4py \
 	openmpi-bin libopenblas0-pthread python3-h5py libgl1 libxrender1 \
-	python3-tqdm python3-meshio
+	libegl1 libegl-mesa0 python3-tqdm python3-meshio
 PIP_PACKAGES := pyvista ezdxf svgelements
 # OpenMPI refuses root without these; CI runs as root.
 export OMPI_ALLOW_RUN_AS_ROOT := 1
