@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+from scipy.integrate import trapezoid  # np.trapz is deprecated in numpy 2, trapezoid absent in 1.24
 
 from fem_hopper import frames
 from fem_hopper.errors import InputError, NoSolutionError
@@ -98,7 +99,7 @@ def _true_errors(sol, ref):
     out = []
     for fa, fb in ((a["P"] / np.cos(theta), b["P"] / np.cos(theta)),
                    (a["V_r"] * np.cos(theta) ** 2, b["V_r"] * np.cos(theta) ** 2)):
-        out.append(math.sqrt(np.trapz((fa - fb) ** 2 * rho, rho) / np.trapz(fb**2 * rho, rho)))
+        out.append(math.sqrt(trapezoid((fa - fb) ** 2 * rho, rho) / trapezoid(fb**2 * rho, rho)))
     wa, wb = float(sol.at(sol.theta_w)["T_tt"]), float(ref.at(ref.theta_w)["T_tt"])
     out.append(abs(wa - wb) / abs(wb))
     return out
