@@ -127,8 +127,10 @@ def test_pnorm2_through_full_2d_machinery_reproduces_radial(law):
     assert np.max(np.abs(post.sample_polar(sol, PNorm(THETA_W, 2), n_rho=9, n_phi=13)["psi"])) < 1e-9
 
 
-def test_chebyshev_convergence_in_the_cone_is_geometric():
-    mat = make_material("mn", delta_deg=30.0)
+@pytest.mark.parametrize("law", LAWS)
+def test_chebyshev_convergence_in_the_cone_is_geometric(law):
+    """Theory (docs/equations.md 8.1): geometric decay in N, fitted over four levels."""
+    mat = make_material(law, delta_deg=30.0)
     ref = solve_radial(mat, math.radians(THETA_W), MU_W)
     ns = np.array([6, 9, 12, 15])
     err = np.array([_max_errors(solve_spectral(Cone(THETA_W), mat, MU_W, n_theta=n, estimate=False), ref,
