@@ -67,8 +67,8 @@ def test_square_pyramid_in_three_formats():
     (``fe.corner_size``); the velocity there runs along the corner's ray (zero
     secondary speed, it is tangent to both walls) while the mean stress grows toward
     the corner as the corner mesh is refined (a weak stress singularity); the interior
-    probes converge: P2 (h = 0.1, corner 0.02) is within 5e-3 of P3 (h = 0.06,
-    corner 0.01): measured 3.3e-3 in P (the probe 0.05 from the wall), 1e-3 in v.
+    probes converge: P2 (h = 0.1, corner 0.02) is within its own error estimate of
+    P3 (h = 0.06, corner 0.01) at the interior probes.
     Unreduced (symmetry = "none"): the P2 eighth sector is 1% off at the axis, the
     sector's corner (``test_fe.py`` covers the reduction).
     """
@@ -83,8 +83,11 @@ def test_square_pyramid_in_three_formats():
     fine = solve_scene(_outline_scene("square.dxf", degree=3, mesh_size=0.06, corner_size=0.01,
                                       symmetry="none"))
     f = fine.evaluate(PROBES[:, 0], PROBES[:, 1])
-    assert np.max(np.abs(_P(vals["dxf"]) / _P(f) - 1)) <= 5e-3  # measured 3.3e-3, 0.05 from the wall
-    assert np.max(np.abs(vals["dxf"]["v"] - f["v"])) <= 3e-3
+    # the interior probes of the coarse solution are within its own estimated (relative L2)
+    # error of the fine one: the estimate is not optimistic there
+    acc = sols["dxf"].info["accuracy"]
+    assert np.max(np.abs(_P(vals["dxf"]) / _P(f) - 1)) <= acc["P"]
+    assert np.max(np.abs(vals["dxf"]["v"] - f["v"])) <= acc["v"] * np.max(np.abs(f["v"]))
     # at the corner (0.4, 0.4): flow along the corner ray, stress rising toward it
     d = np.array([0.05, 0.01, 0.002])
     X = Y = 0.4 - d / math.sqrt(2)
