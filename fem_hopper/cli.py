@@ -23,7 +23,7 @@ import sys
 import tempfile
 import time
 
-from . import limits
+from . import limits, progress
 from .errors import HopperError, InputError
 from .parallel import is_root
 
@@ -238,7 +238,6 @@ def _cmd_radial(args):
 
 
 def _cmd_run(args):
-    from . import progress
     from .output.folder import check_out_dir, clear_results
     from .run import run_scene
 
@@ -265,7 +264,6 @@ def _cmd_run(args):
 
 def _load_scene(path, overrides):
     """Read and validate a scene; print the warnings of keys that do not apply."""
-    from . import progress
     from .scene import load_scene
 
     scene = load_scene(path, overrides)
@@ -275,7 +273,6 @@ def _load_scene(path, overrides):
 
 
 def _cmd_compare(args):
-    from . import progress
     from .compare import compare_scene
 
     _check_json_path(args.json)
@@ -357,7 +354,10 @@ def main(argv=None):
     parser = build_parser()
     # The JIT compiler chain (ffcx -> cffi -> distutils) logs every compiler command at
     # INFO on the root logger; a command line shows only our own progress lines.
-    logging.getLogger().addFilter(lambda record: record.levelno >= logging.WARNING)
+    root = logging.getLogger()
+    if _warnings_only not in root.filters:  # main() may run many times in one process
+        root.addFilter(_warnings_only)
+    quiet = progress.is_quiet()  # commands set it from --quiet and the scene: restored
     try:
         args = parser.parse_args(_join_option_values(sys.argv[1:] if argv is None else argv))
         if args.command is None:
@@ -378,6 +378,12 @@ def main(argv=None):
             raise  # one of ours: a bug, keep its traceback
         _print_error(_missing_module(exc.name))
         return EXIT_FAILURE
+    finally:
+        progress.set_quiet(quiet)
+
+
+def _warnings_only(record):
+    return record.levelno >= logging.WARNING
 
 
 # optional dependencies and what needs them (imported lazily, where used)

@@ -30,12 +30,15 @@ def section_limits(material, half_angles_deg, resolution=1e-4):
     from .radial.relations import wall_friction_bound
 
     lo, hi = (float(a) for a in half_angles_deg)
-    cones = []
-    for angle in (hi, lo):
+    def limit(angle):
         try:
-            cones.append(mass_flow_limit(material, math.radians(angle), resolution=resolution))
+            return mass_flow_limit(material, math.radians(angle), resolution=resolution)
         except HopperError:
-            cones.append(None)
+            return None
+
+    at_hi = limit(hi)
+    # a cone (or a near-circular section): one continuation serves both ends
+    cones = [at_hi, at_hi if hi - lo < 1e-9 * max(hi, 1.0) else limit(lo)]
     return {"bound": wall_friction_bound(material), "cones": tuple(cones),
             "half_angles_deg": (lo, hi)}
 

@@ -24,7 +24,6 @@ class Solution:
     """
 
     method = ""
-    scene = None
 
     def __init__(self, material, info=None):
         self.material = material

@@ -19,6 +19,7 @@ on the true curves (``fem_hopper.geometry.mesh``).
 import numpy as np
 
 from .. import compat
+from .forms import N_FIELDS
 
 __all__ = ["cell_geometry", "refined_sizes", "size_map", "predicted_cells", "uniform_mesh_estimate"]
 
@@ -86,13 +87,14 @@ def size_map(points, sizes, neighbours=4):
     return f
 
 
-def uniform_mesh_estimate(area, mesh_size, degree, n_fields=10):
+def uniform_mesh_estimate(area, mesh_size, degree, n_fields=N_FIELDS):
     """``(cells, dofs)`` of a mesh of edge length ``mesh_size`` over ``area``, before meshing.
 
     Equilateral cells of area ``sqrt(3)/4 h^2``; a P``k`` triangulation carries about
     ``k^2 / 2`` nodes per cell.  Refinement at corners and walls only adds cells, so
     this is a lower bound: a mesh it already puts beyond the budget is refused
-    without asking gmsh to build it (``fe.mesh_size = 1e-6`` meshed for minutes).
+    without asking gmsh to build it (``fe.mesh_size = 1e-6`` on a section of area 0.5
+    is about 1e12 cells).
     """
     cells = float(area) / (0.25 * np.sqrt(3.0) * float(mesh_size) ** 2)
     return cells, n_fields * 0.5 * degree ** 2 * cells

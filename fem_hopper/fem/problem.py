@@ -263,7 +263,8 @@ class FluxConstrainedProblem:
         opts = PETSc.Options()
         settings = {"snes_type": snes_type, "snes_linesearch_type": "bt"}
         settings.update(DEFAULT_PETSC_OPTIONS[linear_solver])
-        settings.update(parse_petsc_options(petsc_options))
+        user = parse_petsc_options(petsc_options)
+        settings.update(user)
         for key, value in settings.items():
             opts[prefix + key] = value
         self._option_keys = [prefix + k for k in settings]
@@ -277,7 +278,7 @@ class FluxConstrainedProblem:
         self.snes = snes
         self.settings = settings
         self._prefix, self._user_options = prefix, petsc_options
-        self._user_keys = list(parse_petsc_options(petsc_options))
+        self._user_keys = list(user)
         with petsc_errors(petsc_options):
             snes.setFromOptions()
             ksp = snes.getKSP()

@@ -2,8 +2,9 @@
 
 One curve per (section family, law, delta).  Its points are the limits ``mu_w*`` at
 the requested half-angles, computed in increasing ``theta_w`` with continuation along
-the curve: each point starts from the previous point's accepted solution at about
-0.97 of its limit (re-solved at the new half-angle), so a point costs a few solves
+the curve: each point starts from the previous point's last solution at 0.98 of the
+extrapolated limit (then from its accepted solutions below 0.97 of its limit, if that
+fails), re-solved at the new half-angle, so a point costs a few solves
 instead of a walk from ``mu_w = 0``.  Read as a chart, a point ``(mu_w*, theta_w)``
 says: a hopper of this section, half-angle and material discharges in mass flow when
 its wall friction is below ``mu_w*``; equivalently, at wall friction ``mu_w*`` the

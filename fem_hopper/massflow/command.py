@@ -7,6 +7,7 @@ option overrides the scene.
 
 
 from ..errors import InputError
+from ..limits import check_delta
 from .options import OPTIONS
 
 __all__ = ["add_chart_parser", "run_chart"]
@@ -73,8 +74,8 @@ def run_chart(args):
     for text in s["shapes"]:
         parse_section(text)  # every shape checked before any solve
     for delta in s["deltas_deg"]:
-        if "vm" in s["models"] and not delta < 60.0:
-            raise InputError(f"--deltas {delta:g}: von Mises needs delta < 60 degrees")
+        for model in s["models"]:  # every law's range, before any solve
+            check_delta(model, delta, key="--deltas")
     chart = compute_chart(s["shapes"], s["models"], s["deltas_deg"], s["theta_w_deg"], tol=s["tol"],
                           n_theta=s["n_theta"], n_phi=s["n_phi"],
                           calibration=scene.data["material"]["calibration"])

@@ -1,5 +1,6 @@
 """Scene options of the ``[chart]`` table (light: imported by the scene validator)."""
 
+from ..limits import THETA_W_MAX_DEG
 from ..options import Option
 
 __all__ = ["OPTIONS"]
@@ -21,8 +22,8 @@ OPTIONS = {
                          check=lambda v: _numbers(v) and all(0 < x < 90 for x in v),
                          requirement="must be a list of angles in (0, 90) degrees"),
     "theta_w_deg": Option(list, [10.0, 20.0, 30.0, 40.0], "wall half-angles of the curve points",
-                          check=lambda v: _numbers(v) and all(0 < x < 80 for x in v),
-                          requirement="must be a list of angles in (0, 80) degrees"),
+                          check=lambda v: _numbers(v) and all(0 < x < THETA_W_MAX_DEG for x in v),
+                          requirement=f"must be a list of angles in (0, {THETA_W_MAX_DEG:g}) degrees"),
     "tol": Option(float, 1e-4, "the limit mu_w* is located to this width",
                   check=lambda x: 0 < x < 0.1, requirement="must lie in (0, 0.1)"),
     "n_theta": Option(int, 14, "spectral grid of the 2-D sections: polar nodes",

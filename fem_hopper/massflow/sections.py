@@ -18,6 +18,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..geometry.shapes import Cone, PNorm, Shape
+from ..limits import P_MAX, P_MIN
 
 __all__ = ["Rectangle", "parse_section", "Section"]
 
@@ -80,12 +81,14 @@ def parse_section(text):
         return Section("cone", "cone", Cone, {})
     if kind in ("square", "pnorm") and len(nums) <= 1:
         p = nums[0] if nums else 20.0
-        if not 2.0 <= p <= 50.0:
-            raise InputError(f"chart.shapes: {text!r}: the p-norm exponent must lie in [2, 50]")
+        if not P_MIN <= p <= P_MAX:
+            raise InputError(f"chart.shapes: {text!r}: the p-norm exponent must lie in "
+                             f"[{P_MIN:g}, {P_MAX:g}]")
         return Section(f"square p={p:g}", "pnorm", lambda d: PNorm(d, p), {"p": p})
     if kind in ("rect", "rectangle") and 1 <= len(nums) <= 2:
         a, p = nums[0], (nums[1] if len(nums) > 1 else 20.0)
-        if not (1.0 <= a <= 8.0 and 2.0 <= p <= 50.0):
-            raise InputError(f"chart.shapes: {text!r}: aspect ratio in [1, 8] and exponent in [2, 50]")
+        if not (1.0 <= a <= 8.0 and P_MIN <= p <= P_MAX):
+            raise InputError(f"chart.shapes: {text!r}: aspect ratio in [1, 8] and exponent in "
+                             f"[{P_MIN:g}, {P_MAX:g}]")
         return Section(f"rect {a:g}:1", "rectangle", lambda d: Rectangle(d, a, p), {"aspect": a, "p": p})
     raise InputError(f"chart.shapes: {text!r}: expected cone, square:P or rect:A[:P]")

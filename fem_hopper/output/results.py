@@ -316,9 +316,7 @@ def _write(out_dir, scene, summaries, samples, walls, meshes, units, lagrange=No
     stage = tempfile.mkdtemp(prefix=".partial-", dir=out_dir)
     written = []
     try:
-        for model, w in walls.items():
-            if not scene["output"]["wall"]:
-                break
+        for model, w in (walls.items() if scene["output"]["wall"] else ()):
             name = f"wall_{model}.csv"
             cols = [w["phi"], w["arclength"], w["X"], w["Y"], w["normal_stress"],
                     w["normal_stress_unit_r"], w["shear_stress"]]
@@ -328,21 +326,14 @@ def _write(out_dir, scene, summaries, samples, walls, meshes, units, lagrange=No
                 header += ",normal_stress_kPa"
             np.savetxt(os.path.join(stage, name), np.column_stack(cols), delimiter=",",
                        header=header, comments="")
-            written.append(name)
-        for model, w in walls.items():
-            if not scene["output"]["wall"]:
-                break
-            name = f"wall_{model}.vtp"
             arrays = {k: w[k] for k in ("normal_stress", "shear_stress", "normal_stress_unit_r",
                                         "v", "N", "phi", "arclength")}
             if units is not None:
                 arrays.update(unit_arrays(arrays, units, _velocity_scale(summaries[model])))
-            write_wall_vtp(os.path.join(stage, name), frame.points(w["X"], w["Y"]), arrays,
-                           _metadata(summaries[model], model, frame))
-            written.append(name)
-        for model, f in samples.items():
-            if scene["output"]["volume"] is None:
-                break
+            write_wall_vtp(os.path.join(stage, f"wall_{model}.vtp"), frame.points(w["X"], w["Y"]),
+                           arrays, _metadata(summaries[model], model, frame))
+            written += [name, f"wall_{model}.vtp"]
+        for model, f in (samples.items() if scene["output"]["volume"] is not None else ()):
             keep, tri, _ = clean_triangulation(f["X"], f["Y"], f["triangles"])
             arrays = {k: v[keep] for k, v in field_arrays(f).items()}
             written.append(_write_volume(stage, scene, model, f, keep, tri, arrays, units,

@@ -28,8 +28,8 @@ FIELDS = ("T_rr", "T_rt", "T_tt", "T_pp")
 @functools.lru_cache(maxsize=8)
 def _gauss_legendre(q):
     """Gauss-Legendre nodes and weights, cached: numpy's ``leggauss`` (an eigenvalue
-    problem and a Newton polish) took a quarter of a radial solve with its estimate
-    (bench/results/radial_profile.txt)."""
+    problem and a Newton polish) is needed for a handful of orders only and would
+    otherwise be recomputed by every radial solve's estimate."""
     xg, wg = np.polynomial.legendre.leggauss(q)
     xg.flags.writeable = False
     wg.flags.writeable = False

@@ -285,7 +285,8 @@ class Discretization:
         Every term ``diag(d) op[kind][rows_e]`` contributes ``d[r] * a`` at the entries
         ``(r, c, a)`` of its (fixed) collocation matrix; the map ``slot`` sends each of
         them to its place in the CSC arrays, so a Jacobian is one ``bincount`` instead
-        of a hundred sparse products and a ``bmat`` (bench/results/spectral_profile.txt).
+        of one sparse product per term and a ``bmat`` (the assembly this replaced; the
+        time per Jacobian now is in ``bench/results/speed.md``).
         """
         row_off = np.cumsum([0] + [self._rows[e].size for e in self.equations])
         col_off = np.cumsum([0] + [self._size[f] for f in self.fields])

@@ -202,7 +202,7 @@ def minimum_grid(shape, material, mu_w, gravity=(0.0, 0.0, -1.0), symmetry="auto
     return s.n_min, s.m_min
 
 
-def richer_grid(n_theta, n_phi, reduction):
+def richer_grid(n_theta, n_phi, axisymmetric):
     """The grid of the error estimate: 3 more Chebyshev modes, 6 more Fourier pairs
     (or a quarter more, if that is more).
 
@@ -210,7 +210,7 @@ def richer_grid(n_theta, n_phi, reduction):
     the richer solution's error a fixed fraction (0.1-0.5 on the p = 20 square) of the
     estimated one (see :mod:`.accuracy`).
     """
-    m = 1 if reduction.axisymmetric else n_phi + max(12, 2 * math.ceil(n_phi / 8))
+    m = 1 if axisymmetric else n_phi + max(12, 2 * math.ceil(n_phi / 8))
     return n_theta + 3, m
 
 
@@ -447,7 +447,7 @@ def solve_spectral(shape, material, mu_w, gravity=(0.0, 0.0, -1.0), n_theta=None
             cycle["seconds"] = time.perf_counter() - t_cycle
             cycles.append(cycle)
             break
-        Nr, Mr = richer_grid(N, M, scene.reduction)
+        Nr, Mr = richer_grid(N, M, scene.reduction.axisymmetric)
         progress.report(f"spectral: error estimate on the grid ({Nr}, {Mr})")
         richer = _solve_grid(scene, Nr, Mr, initial=sol, coarse_grid=False, **kw)
         iterations += richer.info["newton_iterations"]
@@ -477,7 +477,7 @@ def solve_spectral(shape, material, mu_w, gravity=(0.0, 0.0, -1.0), n_theta=None
         # Every cycle grows at least to the estimate's grid, whose solution is at hand.
         nxt = (nxt[0] if n_theta is not None else max(nxt[0], Nr),
                nxt[1] if (n_phi is not None or scene.reduction.axisymmetric) else max(nxt[1], Mr))
-        if _unknowns(scene, *richer_grid(*nxt, scene.reduction)) > max_unknowns:
+        if _unknowns(scene, *richer_grid(*nxt, scene.reduction.axisymmetric)) > max_unknowns:
             stopped = (f"the next grid {nxt} would need more than spectral.max_unknowns = "
                        f"{max_unknowns} unknowns (with the estimate's grid)")
             break

@@ -1,6 +1,7 @@
 """The reference of a study: the most accurate solution the scene admits.
 
-* a vertical right cone: the radial solution (exact to ~1e-10);
+* a vertical right cone: the radial solution (its own doubled-grid estimate is ~1e-13,
+  ``bench/results/converge.json``);
 * a smooth star-shaped section (``pnorm`` with an even integer ``p``, whose wall is
   analytic; a tilted cone): the spectral solution on the grid beyond the ladder's
   finest (:func:`~fem_hopper.spectral.solver.richer_grid`), started from the finest
@@ -53,15 +54,13 @@ def solve_reference(scene, kind, finest_grid=None, start=None, fe_target=None, d
         sol = solve(scene, "radial")
         description = f"radial collocation, n = {sol.info['n']}"
     elif kind == "spectral":
-        from types import SimpleNamespace
-
         from ..spectral import solve_scene as solve_spectral_scene
         from ..spectral.solver import richer_grid
 
         if finest_grid is None:
             raise InputError("converge: a spectral reference needs the spectral ladder's grids")
         # the estimate's step beyond the finest level: a fixed factor more accurate
-        N, M = richer_grid(*finest_grid, SimpleNamespace(axisymmetric=finest_grid[1] == 1))
+        N, M = richer_grid(*finest_grid, finest_grid[1] == 1)
         sol = solve_spectral_scene(variant(scene, spectral={"n_theta": N, "n_phi": M}), initial=start)
         description = f"spectral ({N}, {M})"
     elif kind == "fe":
