@@ -33,6 +33,7 @@ __all__ = [
     "polar_grid",
     "sample_polar",
     "sample_wall",
+    "peak_wall_normal_stress",
     "Units",
 ]
 
@@ -136,6 +137,17 @@ def sample_polar(solution, shape, n_rho=41, n_phi=128, inset=1e-9):
     }
 
 
+def _wall_tractions(solution, X, Y, nX, nY, inset):
+    """``(N, s_N, s_T)`` at wall points with outward normals ``(nX, nY)``."""
+    N = interior_wall_normal(X, Y, nX, nY)
+    # evaluate a hair inside: curved walls of a discrete mesh may not contain the exact curve
+    f = solution.evaluate(X - inset * nX, Y - inset * nY)
+    T = f["T"]
+    _, sN, sT = wall.traction([[T[..., i, j] for j in range(3)] for i in range(3)],
+                              [N[..., i] for i in range(3)])
+    return N, sN, np.stack(sT, axis=-1), f
+
+
 def sample_wall(solution, section, n=256, inset=1e-9):
     """Wall stresses along the circumference of the cross-section.
 
@@ -152,18 +164,82 @@ def sample_wall(solution, section, n=256, inset=1e-9):
 
     g = wall_geometry(section, n)
     X, Y = g["X"], g["Y"]
-    N = interior_wall_normal(X, Y, g["nX"], g["nY"])
-    # evaluate a hair inside: curved walls of a discrete mesh may not contain the exact curve
-    f = solution.evaluate(X - inset * g["nX"], Y - inset * g["nY"])
-    T = f["T"]
-    Ns = [N[..., i] for i in range(3)]
-    _, sN, sT = wall.traction([[T[..., i, j] for j in range(3)] for i in range(3)], Ns)
-    sT = np.stack(sT, axis=-1)
+    N, sN, sT, f = _wall_tractions(solution, X, Y, g["nX"], g["nY"], inset)
     return {
         "phi": g["phi"], "arclength": g["arclength"], "perimeter": g["perimeter"], "X": X, "Y": Y,
         "N": N, "normal_stress": sN, "normal_stress_unit_r": sN / np.sqrt(1 + X**2 + Y**2),
         "shear_stress": np.linalg.norm(sT, axis=-1), "v": f["v"],
     }
+
+
+# Located peak: after the even samples, each candidate is bracketed by its neighbours and
+# resampled PEAK_POINTS times per round, then moved to the vertex of the parabola through
+# its best three samples; PEAK_ROUNDS rounds shrink the bracket by (PEAK_POINTS - 1) / 2
+# each, far below any field's scale of variation.
+PEAK_CANDIDATES = 4
+PEAK_POINTS = 33
+PEAK_ROUNDS = 3
+
+
+def peak_wall_normal_stress(solution, section, n=512, inset=1e-9):
+    """The maximum of the wall normal stress ``s_N`` along the wall, located.
+
+    The even samples of :func:`sample_wall` miss a narrow peak (a rounded corner of a
+    p = 20 square: 512 samples read it 0.6 % low), and two solutions compared on the
+    same samples can agree there while their true peaks differ.  So the
+    ``PEAK_CANDIDATES`` largest local maxima of ``n`` even samples are each refined by
+    nested resampling within their bracket; a bracket never crosses from one outline
+    piece into the next, where a sharp corner makes ``s_N`` singular.  Collective under
+    MPI (every rank evaluates the same points).
+
+    Returns:
+        dict ``value`` (the peak ``s_N`` on x3 = 1), ``arclength``, ``X``, ``Y``, ``phi``.
+    """
+    from .geometry.outline_shape import piece_edges, wall_points_at
+
+    edges = piece_edges(section)
+    perimeter = edges[-1]
+    step = perimeter / n
+    s = (np.arange(n) + 0.5) * step
+
+    def normal_stress(s):
+        X, Y, nX, nY, piece = wall_points_at(section, s)
+        return _wall_tractions(solution, X, Y, nX, nY, inset)[1], piece
+
+    values, piece = normal_stress(s)
+    local = np.flatnonzero((values >= np.roll(values, 1)) & (values >= np.roll(values, -1)))
+    chosen = local[np.argsort(values[local])[::-1][:PEAK_CANDIDATES]]
+    centres, pieces = s[chosen], piece[chosen]
+    periodic = len(edges) == 2
+    # a bracket stays on its piece, half a sample step from the piece's ends
+    low, high = edges[pieces] + 0.5 * step, edges[pieces + 1] - 0.5 * step
+    offsets = np.linspace(-1.0, 1.0, PEAK_POINTS)
+    half = step
+    for _ in range(PEAK_ROUNDS):
+        trial = centres[:, None] + half * offsets[None, :]
+        if not periodic:
+            trial = np.clip(trial, low[:, None], high[:, None])
+        sN, _ = normal_stress(trial.ravel())
+        sN = sN.reshape(trial.shape)
+        rows = np.arange(len(centres))
+        j = np.clip(np.argmax(sN, axis=1), 1, PEAK_POINTS - 2)
+        centres, best = trial[rows, j], sN[rows, j]
+        # the parabola through the best sample and its neighbours: its vertex
+        below, above = sN[rows, j - 1], sN[rows, j + 1]
+        curvature = below - 2.0 * best + above
+        spacing = 2.0 * half / (PEAK_POINTS - 1)
+        shift = np.where(curvature < 0, 0.5 * (below - above) / np.where(curvature < 0, curvature, -1.0), 0.0)
+        vertex = centres + np.clip(shift, -1.0, 1.0) * spacing
+        if not periodic:
+            vertex = np.clip(vertex, low, high)
+        at_vertex, _ = normal_stress(vertex)
+        better = at_vertex > best
+        centres, best = np.where(better, vertex, centres), np.where(better, at_vertex, best)
+        half = spacing
+    k = int(np.argmax(best))
+    X, Y, _, _, _ = wall_points_at(section, centres[k:k + 1])
+    return {"value": float(best[k]), "arclength": float(np.mod(centres[k], perimeter)),
+            "X": float(X[0]), "Y": float(Y[0]), "phi": float(np.arctan2(Y[0], X[0]))}
 
 
 @dataclass

@@ -70,6 +70,40 @@ def test_wall_normal_stress_by_hand():
     assert math.isclose(w["perimeter"], 64 * math.tan(tw) * math.sin(math.pi / 32), rel_tol=1e-13)
 
 
+class NarrowPeaks(Solution):
+    """Isotropic stress ``T = p I`` (so ``s_N = p`` on any wall) with two azimuthal bumps:
+    a wide one of height 0.9 and a narrow one of height 1 between even wall samples."""
+
+    method = "synthetic"
+    narrow_at, wide_at = 0.1234, -2.0
+
+    def __init__(self):
+        super().__init__(make_material("mn", delta_deg=30))
+
+    def mean_stress(self, X, Y):
+        phi = np.arctan2(Y, X)
+        bump = lambda centre, width: np.exp(-(np.angle(np.exp(1j * (phi - centre))) / width) ** 2)  # noqa: E731
+        return 1.0 + 0.9 * bump(self.wide_at, 0.3) + bump(self.narrow_at, 0.003)
+
+    def evaluate(self, X, Y):
+        X, Y = np.asarray(X, float), np.asarray(Y, float)
+        T = self.mean_stress(X, Y)[..., None, None] * np.eye(3)
+        v = np.stack([-X, -Y, -np.ones_like(X)], axis=-1)
+        return {"T": T, "v": v, "L": np.ones_like(X)}
+
+
+@pytest.mark.parametrize("section", [Cone(30), PNorm(30, 20)], ids=["cone", "square"])
+def test_peak_wall_stress_is_located_between_samples(section):
+    sol = NarrowPeaks()
+    sampled = post.sample_wall(sol, section, n=512)["normal_stress"].max()
+    peak = post.peak_wall_normal_stress(sol, section, n=512)
+    # the even samples read the wide bump; the narrow, higher one lies between them
+    assert sampled < 1.95
+    assert abs(peak["value"] - 2.0) < 1e-9
+    assert abs(peak["phi"] - sol.narrow_at) < 1e-5
+    assert math.isclose(math.hypot(peak["X"], peak["Y"]), section.rho(peak["phi"]), rel_tol=1e-6)
+
+
 def test_flow_rate_is_area_for_unit_downflow():
     shape = PNorm(30, 8)
     sol = Swirl(0.5)

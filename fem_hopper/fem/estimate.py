@@ -134,9 +134,8 @@ def accuracy_record(solution_k, solution_1, mesh_data, boundary, quadrature_degr
     sN_1 = forms.wall_traction(forms.stress_tensor(u1), _velocity(u1), x, n)[1]
     dw, nw = _l2_pair(sN_k, sN_1, ds_wall, comm)
 
-    w_k = post.sample_wall(solution_k, boundary, n=wall_points)["normal_stress"]
-    w_1 = post.sample_wall(solution_1, boundary, n=wall_points)["normal_stress"]
-    peak_k, peak_1 = float(np.max(w_k)), float(np.max(w_1))
+    peak_k, peak_1 = (post.peak_wall_normal_stress(s, boundary, n=wall_points)["value"]
+                      for s in (solution_k, solution_1))
 
     DG0 = compat.function_space(mesh, compat.dg0_element(mesh))
     w = ufl.TestFunction(DG0)

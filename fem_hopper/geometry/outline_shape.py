@@ -18,7 +18,7 @@ from ..limits import THETA_W_MAX_DEG
 from .outline import is_star_shaped
 from .shapes import Shape
 
-__all__ = ["OutlineShape", "wall_geometry"]
+__all__ = ["OutlineShape", "wall_geometry", "wall_points_at", "piece_edges"]
 
 
 def _cross(a, b):
@@ -125,6 +125,42 @@ class OutlineShape(Shape):
         return self.outline
 
 
+def wall_points_at(section, s):
+    """Points and outward unit normals of a wall at arclength parameters ``s``.
+
+    Args:
+        section: any cross-section (:mod:`fem_hopper.geometry.section`).
+        s: arclength positions along the outline's pieces, taken modulo the perimeter
+            (arclength is proportional to each piece's parameter for lines and arcs, and
+            close to it for splines).
+
+    Returns:
+        ``(X, Y, nX, nY, piece)``: arrays shaped like ``s``; ``piece`` the index of the
+        outline piece each point lies on.
+    """
+    outline = section.planar_outline()
+    lengths = np.array([p.length for p in outline.pieces])
+    edges = np.concatenate([[0.0], np.cumsum(lengths)])
+    s = np.mod(np.asarray(s, dtype=float), edges[-1])
+    k = np.minimum(np.searchsorted(edges, s, side="right") - 1, len(lengths) - 1)
+    X, Y, tx, ty = (np.empty(s.shape) for _ in range(4))
+    for i, piece in enumerate(outline.pieces):
+        m = k == i
+        if not np.any(m):
+            continue
+        t = (s[m] - edges[i]) / lengths[i]
+        pt, tg = piece.point(t), piece.tangent(t)
+        X[m], Y[m], tx[m], ty[m] = pt[:, 0], pt[:, 1], tg[:, 0], tg[:, 1]
+    tn = np.hypot(tx, ty)
+    return X, Y, ty / tn, -tx / tn, k  # outward for a counter-clockwise curve
+
+
+def piece_edges(section):
+    """Arclength positions where the outline's pieces start, and the perimeter last."""
+    lengths = [p.length for p in section.planar_outline().pieces]
+    return np.concatenate([[0.0], np.cumsum(lengths)])
+
+
 def wall_geometry(section, n=256):
     """Points, outward unit normals, azimuth and arclength along a wall.
 
@@ -137,24 +173,9 @@ def wall_geometry(section, n=256):
         midpoints of ``n`` equal arclength steps, so no point falls on a corner) and
         ``perimeter``.
     """
-    outline = section.planar_outline()
-    lengths = np.array([p.length for p in outline.pieces])
-    s = (np.arange(n) + 0.5) * lengths.sum() / n
-    edges = np.concatenate([[0.0], np.cumsum(lengths)])
-    k = np.minimum(np.searchsorted(edges, s, side="right") - 1, len(lengths) - 1)
-    X, Y, tx, ty = (np.empty(n) for _ in range(4))
-    for i, piece in enumerate(outline.pieces):
-        m = k == i
-        if not np.any(m):
-            continue
-        # arclength is proportional to the parameter for lines and arcs; close enough
-        # for splines at sampling density
-        t = (s[m] - edges[i]) / lengths[i]
-        pt, tg = piece.point(t), piece.tangent(t)
-        X[m], Y[m], tx[m], ty[m] = pt[:, 0], pt[:, 1], tg[:, 0], tg[:, 1]
+    s = (np.arange(n) + 0.5) * piece_edges(section)[-1] / n
+    X, Y, nX, nY, _ = wall_points_at(section, s)
     phi = np.arctan2(Y, X)
-    tn = np.hypot(tx, ty)
-    nX, nY = ty / tn, -tx / tn  # outward for a counter-clockwise curve
     closed = np.append(np.column_stack([X, Y]), [[X[0], Y[0]]], axis=0)
     arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(closed, axis=0), axis=1))])
     return {"X": X, "Y": Y, "nX": nX, "nY": nY, "phi": phi, "arclength": arc[:-1],

@@ -103,7 +103,8 @@ def _summary_text(summaries, units):
             w = s["wall"]
             lines.append(f"  wall normal stress: min {w['min']:.6g}, max {w['max']:.6g}"
                          + (f" ({w['min_kpa']:.4g} to {w['max_kpa']:.4g} kPa)"
-                            if "max_kpa" in w else ""))
+                            if "max_kpa" in w else "")
+                         + " at (X, Y) = ({:.4g}, {:.4g})".format(*w["max_at"]))
             lines.append(f"  wall shear stress: max {w['shear_max']:.6g}"
                          + (f" ({w['shear_max_kpa']:.4g} kPa)" if "shear_max_kpa" in w else ""))
         lines.append("")
@@ -218,8 +219,9 @@ def write_results(scene, solutions, out_dir, seconds=None):
             progress.report(f"{model}: sampling wall stresses")
             w = post.sample_wall(sol, section, n=out["wall_points"])
             walls[model] = w
-            s["wall"] = {"min": float(w["normal_stress"].min()),
-                         "max": float(w["normal_stress"].max()),
+            peak = post.peak_wall_normal_stress(sol, section, n=out["wall_points"])
+            s["wall"] = {"min": float(w["normal_stress"].min()), "max": peak["value"],
+                         "max_at": [peak["X"], peak["Y"]],
                          "shear_max": float(w["shear_stress"].max())}
             if units is not None:
                 for key in ("min", "max", "shear_max"):

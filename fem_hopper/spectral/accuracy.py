@@ -81,8 +81,7 @@ def relative_differences(sol, ref, wall_points=512, shape=None):
     dP = post.mean_stress(a["T"]) - post.mean_stress(b["T"])
     e_P = math.sqrt(np.sum(w * dP ** 2) / np.sum(w * post.mean_stress(b["T"]) ** 2))
     e_v = math.sqrt(np.sum(w[..., None] * (a["v"] - b["v"]) ** 2) / np.sum(w[..., None] * b["v"] ** 2))
-    peak = [float(np.max(post.sample_wall(s, shape, n=wall_points)["normal_stress"]))
-            for s in (sol, ref)]
+    peak = [post.peak_wall_normal_stress(s, shape, n=wall_points)["value"] for s in (sol, ref)]
     return e_P, e_v, abs(peak[0] - peak[1]) / abs(peak[1])
 
 

@@ -45,8 +45,8 @@ class Sampler:
         """What the errors need of ``solution``: ``P``, ``v`` at the quadrature points,
         the peak wall normal stress and the flow rate."""
         f = solution.evaluate(self.X, self.Y)
-        wall = post.sample_wall(solution, self.shape, n=self.wall_points)["normal_stress"]
-        return {"P": post.mean_stress(f["T"]), "v": f["v"], "wall_max": float(np.max(wall)),
+        peak = post.peak_wall_normal_stress(solution, self.shape, n=self.wall_points)["value"]
+        return {"P": post.mean_stress(f["T"]), "v": f["v"], "wall_max": peak,
                 "flow_rate": float(solution.flow_rate())}
 
     def errors(self, samples, reference):
