@@ -5,8 +5,8 @@ decrease by the Armijo factor the step is halved (down to ``min_step``).  Near t
 solution the exact Jacobian gives quadratic convergence, so the stopping test is on
 the max-norm of the (already scaled, dimensionless) residual.
 
-Linear solves: the sparse LU factorisation dominates the cost, so a factorisation is
-kept and reused as the preconditioner of GMRES on the *current* exact Jacobian (also
+Linear solves: the sparse LU factorisation (:mod:`.linear`: MUMPS through petsc4py for
+large systems, else SuperLU) dominates the cost, so a factorisation is kept and reused as the preconditioner of GMRES on the *current* exact Jacobian (also
 across the steps of a continuation).  The Newton step is solved to a relative
 tolerance of 1e-9, so convergence stays (nearly) quadratic; the matrix is refactored only
 when the stale factor no longer makes GMRES converge within a few dozen iterations.
@@ -20,6 +20,7 @@ import scipy.sparse.linalg as spla
 
 from .. import progress
 from ..errors import ConvergenceError
+from .linear import factorize
 
 __all__ = ["NewtonResult", "newton"]
 
@@ -43,11 +44,7 @@ _GMRES_RTOL = "rtol" if "rtol" in inspect.signature(spla.gmres).parameters else 
 
 
 def _factorize(J, it, label):
-    try:
-        with np.errstate(all="ignore"):
-            return spla.splu(J, permc_spec="COLAMD")
-    except RuntimeError as exc:  # "Factor is exactly singular"
-        raise ConvergenceError(f"{label}: singular Jacobian at Newton step {it} ({exc})") from None
+    return factorize(J, label=label, step=it)
 
 
 def _preconditioned_step(J, R, factor, maxiter=60, rtol=1e-9):
@@ -55,7 +52,7 @@ def _preconditioned_step(J, R, factor, maxiter=60, rtol=1e-9):
 
     Acceptance is decided on the true linear residual ``|J delta + R| <= 10 rtol |R|``.
     """
-    pre = spla.LinearOperator(J.shape, matvec=factor.solve, dtype=float)
+    pre = spla.LinearOperator(J.shape, matvec=lambda b: factor.solve(b, refine=False), dtype=float)
     kwargs = {_GMRES_RTOL: rtol, "atol": 0.0}
     with np.errstate(all="ignore"):
         delta, _ = spla.gmres(J, -R, M=pre, restart=maxiter, maxiter=1, **kwargs)

@@ -1,0 +1,167 @@
+"""Sparse direct factorisation of the spectral Jacobian: PETSc's MUMPS, else SciPy's SuperLU.
+
+The LU factorisation of the final Newton Jacobian dominates a spectral solve.  On the
+square p = 20 at (26, 45) (5903 unknowns, 2.8e5 nonzeros, 1.4e7 in the factors) one
+SuperLU factorisation (COLAMD) takes 3.2 s of CPU and one MUMPS factorisation through
+petsc4py 0.94 s (``bench/results/speed.md``).  MUMPS's ordering and pivot threshold
+were chosen by measurement on that matrix (Debian's MUMPS has neither METIS nor
+SCOTCH, so ``ICNTL(7)`` 3 and 5 fall back to PORD):
+
+=====================  ==========  ==============  =========================
+ICNTL(7) ordering      CPU (s)     flops           relative residual
+=====================  ==========  ==============  =========================
+7 (auto: PORD)         1.18        3.3e10          1e-7
+0 (AMD), 6 (QAMD)      1.05        3.0e10          8e-7
+2 (AMF)                0.94        2.7e10          3e-7
+2, CNTL(1) = 0.1       0.94        2.7e10          3e-8
+2, CNTL(1) = 1.0       1.38        3.2e10          2e-9
+=====================  ==========  ==============  =========================
+
+so AMF with the relative pivot threshold 0.1 (MUMPS's default is 0.01).  The Jacobian's
+condition number is about 1e11, so the backward error of a threshold-pivoting LU is
+larger than SuperLU's partial pivoting (6e-10); :meth:`MumpsFactor.solve` therefore
+applies one step of iterative refinement against the factored matrix (one more
+triangular solve, a few per cent of the factorisation), which brings it below 1e-9.
+
+The MUMPS object is private to the solve: it lives on ``PETSc.COMM_SELF`` (the spectral
+solver is serial, also under ``mpirun``), and its options are set under the private
+prefix :data:`OPTIONS_PREFIX` only while it is set up, then removed, so neither the
+options of the FE solver (``fe.petsc_options``, ``--petsc``) reach it nor do its own
+remain in PETSc's options database.
+
+Below :data:`MUMPS_MIN_UNKNOWNS`, and when petsc4py or its MUMPS is missing, SciPy's
+SuperLU is used: small systems factor in milliseconds either way, less than importing
+petsc4py costs (0.5 s).
+"""
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from ..errors import ConvergenceError
+
+__all__ = ["factorize", "mumps_available", "MumpsFactor", "SuperLUFactor", "MUMPS_MIN_UNKNOWNS",
+           "OPTIONS_PREFIX"]
+
+#: Systems smaller than this are factored by SuperLU (faster than importing petsc4py).
+MUMPS_MIN_UNKNOWNS = 2000
+#: PETSc options prefix of the spectral LU (set only during the factorisation).
+OPTIONS_PREFIX = "fem_hopper_spectral_lu_"
+#: MUMPS controls, chosen by measurement (module docstring).
+MUMPS_OPTIONS = {"mat_mumps_icntl_7": 2, "mat_mumps_cntl_1": 0.1}
+
+_available = None
+
+
+def mumps_available():
+    """True when petsc4py imports and its PETSc was built with MUMPS (checked once)."""
+    global _available
+    if _available is None:
+        try:
+            from petsc4py import PETSc
+        except ImportError:
+            _available = False
+        else:
+            _available = bool(PETSc.Sys.hasExternalPackage("mumps"))
+    return _available
+
+
+class SuperLUFactor:
+    """SciPy's SuperLU (COLAMD ordering, partial pivoting) of a sparse matrix."""
+
+    backend = "superlu"
+
+    def __init__(self, J):
+        with np.errstate(all="ignore"):
+            self._lu = spla.splu(sp.csc_matrix(J), permc_spec="COLAMD")
+
+    def solve(self, b, refine=True):
+        """``J^-1 b`` (``refine`` is accepted for the interface: partial pivoting needs none)."""
+        return self._lu.solve(np.asarray(b, dtype=float))
+
+
+class MumpsFactor:
+    """MUMPS LU of a sparse matrix through petsc4py (``KSPPREONLY`` + ``PCLU``), serial.
+
+    Raises:
+        ArithmeticError: MUMPS reports a failure (``INFOG(1) < 0``: singular matrix,
+            structurally singular, out of memory), with MUMPS's error code.
+    """
+
+    backend = "mumps"
+
+    def __init__(self, J):
+        from petsc4py import PETSc
+
+        J = sp.csr_matrix(J)
+        self._J = J
+        self._A = PETSc.Mat().createAIJ(size=J.shape, csr=(J.indptr, J.indices, J.data),
+                                        comm=PETSc.COMM_SELF)
+        self._ksp = ksp = PETSc.KSP().create(PETSc.COMM_SELF)
+        ksp.setOptionsPrefix(OPTIONS_PREFIX)
+        ksp.setOperators(self._A)
+        ksp.setType("preonly")
+        pc = ksp.getPC()
+        pc.setType("lu")
+        pc.setFactorSolverType("mumps")
+        pc.setFactorSetUpSolverType()
+        # MUMPS reads its options under the factor's prefix, which PETSc 3.18 leaves
+        # empty at the first factorisation of a matrix (the global options would apply).
+        pc.getFactorMatrix().setOptionsPrefix(OPTIONS_PREFIX)
+        # petsc4py 3.18's Mat.setMumpsIcntl before the analysis is overwritten by the
+        # defaults, so the controls go through the options database, under the prefix.
+        opts = PETSc.Options()
+        for key, value in MUMPS_OPTIONS.items():
+            opts.setValue(OPTIONS_PREFIX + key, value)
+        try:
+            ksp.setUp()
+        finally:
+            for key in MUMPS_OPTIONS:
+                opts.delValue(OPTIONS_PREFIX + key)
+        info = pc.getFactorMatrix().getMumpsInfog(1)
+        if info < 0:
+            raise ArithmeticError(f"MUMPS error INFOG(1) = {info}"
+                                  + (", numerically singular" if info == -10 else ""))
+        self._b, self._x = self._A.createVecs()
+
+    def _apply(self, b):
+        self._b.setArray(b)
+        self._ksp.solve(self._b, self._x)
+        return self._x.getArray().copy()
+
+    def solve(self, b, refine=True):
+        """``J^-1 b``, with one step of iterative refinement unless ``refine`` is False
+        (a preconditioner of another matrix gains nothing from it)."""
+        b = np.asarray(b, dtype=float)
+        x = self._apply(b)
+        return x + self._apply(b - self._J @ x) if refine else x
+
+
+def factorize(J, label="spectral", step=None, backend="auto"):
+    """LU factorisation of the sparse square ``J``: an object with ``.solve(b, refine=True)``.
+
+    Args:
+        J: scipy sparse matrix.
+        label: names the solve in error messages.
+        step: Newton step, for error messages.
+        backend: ``"auto"`` (MUMPS from :data:`MUMPS_MIN_UNKNOWNS` unknowns when
+            available), ``"mumps"`` or ``"superlu"``.
+
+    Raises:
+        ConvergenceError: the matrix is singular (one line, naming the solve and step).
+    """
+    if backend == "auto":
+        big = J.shape[0] >= MUMPS_MIN_UNKNOWNS
+        backend = "mumps" if big and mumps_available() else "superlu"
+    where = f" at Newton step {step}" if step is not None else ""
+    try:
+        if backend == "mumps":
+            from petsc4py import PETSc
+
+            try:
+                return MumpsFactor(J)
+            except PETSc.Error as exc:
+                raise ArithmeticError(f"PETSc error {exc.ierr}") from None
+        return SuperLUFactor(J)
+    except (RuntimeError, ArithmeticError) as exc:  # SuperLU: "Factor is exactly singular"
+        raise ConvergenceError(f"{label}: singular Jacobian{where} ({exc})") from None
