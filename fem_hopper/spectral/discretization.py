@@ -254,29 +254,33 @@ class Discretization:
     def _partials(self, u, problem, pts):
         """Pointwise partials ``dR_e/d(u_f, u_f,Theta, u_f,Phi)`` on each equation's rows.
 
-        One complex-step residual evaluation per field and kind (value, d/dTheta,
-        d/dPhi): the material functions are differentiated exactly, pointwise.
+        One complex-step perturbation per field and kind (value, d/dTheta, d/dPhi): the
+        material functions are differentiated exactly, pointwise.  The residual is
+        pointwise, so all perturbations go through it in one batched call (arrays of
+        shape ``(perturbations, nodes)``): the grids are small enough that the cost of a
+        call is Python's, not the arithmetic's.
 
         Returns:
             dict ``(ie, jf, kind) -> partials on the rows of equation ie``, only the
             combinations that are not identically zero at ``u``.
         """
         vals, uT, uP = self._pieces(u)
-        base = ([v.astype(complex) for v in vals], [v.astype(complex) for v in uT],
-                [v.astype(complex) for v in uP])
         kinds = (0, 1) if self.M == 1 else (0, 1, 2)
+        batch = [(jf, FIELDS.index(f), kind) for jf, f in enumerate(self.fields) for kind in kinds]
+        args = []
+        for kind, arrays in enumerate((vals, uT, uP)):
+            args.append([])
+            for k, v in enumerate(arrays):
+                hit = np.array([kk == k and kd == kind for _, kk, kd in batch])
+                args[-1].append(v[None, :] + (1j * _STEP) * hit[:, None] if hit.any() else v)
+        res = pointwise_residual(problem.material, problem.mu_w, pts, *args,
+                                 problem.stress_scale, alpha=u[-1])
         out = {}
-        for jf, f in enumerate(self.fields):
-            k = FIELDS.index(f)
-            for kind in kinds:
-                args = [list(a) for a in base]
-                args[kind][k] = args[kind][k] + 1j * _STEP
-                res = pointwise_residual(problem.material, problem.mu_w, pts, *args,
-                                         problem.stress_scale, alpha=u[-1])
-                for ie, e in enumerate(self.equations):
-                    d = (np.imag(res[EQUATIONS.index(e)]) / _STEP)[self._rows[e]]
-                    if np.any(d):
-                        out[(ie, jf, kind)] = d
+        for ie, e in enumerate(self.equations):
+            d = np.imag(np.broadcast_to(res[EQUATIONS.index(e)], (len(batch), self.npts)))
+            d = d[:, self._rows[e]] / _STEP
+            for b in np.flatnonzero(np.any(d != 0.0, axis=1)):
+                out[(ie, batch[b][0], batch[b][2])] = d[b]
         return out
 
     def _pattern(self, active):
