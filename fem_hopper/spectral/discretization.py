@@ -221,22 +221,26 @@ class Discretization:
 
     # -- the discrete system -------------------------------------------------------------
     def _pieces(self, u):
-        vals, uT, uP, k = [], [], [], 0
+        """Values, ``d/dTheta`` and ``d/dPhi`` of the ten fields on ``G`` (zeros if absent).
+
+        One sparse product with the stacked operators of every field (the grids are small:
+        thirty separate products cost more in Python than in arithmetic).
+        """
+        stack = self.__dict__.get("_stack")
+        if stack is None:
+            blocks = [sp.block_diag([self._ops[PARITY[f]][kind] for f in self.fields])
+                      for kind in range(3)]
+            stack = self._stack = sp.hstack([sp.vstack(blocks), sp.csr_matrix((3 * len(self.fields)
+                                                                                 * self.npts, 1))],
+                                            format="csr")
+        y = (stack @ u).reshape(3, len(self.fields), self.npts)
+        zero = np.zeros(self.npts)
+        out = ([], [], [])
         for f in FIELDS:
-            if f in self.fields:
-                n = self._size[f]
-                S, KT, KP = self._ops[PARITY[f]]
-                x = u[k:k + n]
-                vals.append(S @ x)
-                uT.append(KT @ x)
-                uP.append(KP @ x)
-                k += n
-            else:
-                z = np.zeros(self.npts)
-                vals.append(z)
-                uT.append(z)
-                uP.append(z)
-        return vals, uT, uP
+            j = self.fields.index(f) if f in self.fields else None
+            for kind in range(3):
+                out[kind].append(zero if j is None else y[kind, j])
+        return out
 
     def residual(self, u, problem, pts):
         vals, uT, uP = self._pieces(u)
