@@ -1,20 +1,35 @@
 """Benchmark: speed of the reference solvers (the issue's speed table), with profiles.
 
-Run from the project root:  ``.venv/bin/python bench/bench_speed.py [--repeat 3]``
+Run from the project root:  ``.venv/bin/python bench/bench_speed.py [--repeat 3] [--skip-fe]``
 
-* spectral, square p = 20 at the default grid (26, 45), both laws: median wall time of
-  the solve (``estimate=False``, radial guess), Newton steps, LU factorisations, and the
-  median time of one Jacobian assembly at the solution;
+* spectral, at a grid within 1e-6 of a richer one, both laws (``estimate=False``, radial
+  guess, grid sequencing as the solver does it): median wall and CPU time of the
+  solve, Newton steps, and for the square the median time of one Jacobian assembly;
+
+  - square p = 20 (theta_w = delta = 30, mu_w = 0.3) at (26, 45);
+  - the tilted cone of Fig. 6 (theta_w = 24, mu = 0.42, mu_w = 0.34, tilt 8 deg) at
+    (24, 39) (VM) and (18, 25) (MN);
+  - the nozzle (theta_w = delta = 30, mu_w = 0.3) at (22, 57): it does not reach
+    1e-6 (``docs/equations.md``, section 7.2, and the row's check say by how much).
+
+  The check: one solve on a richer grid (square (32, 57), tilted (30, 53), nozzle
+  (30, 81)) and the worst relative difference over the probes of
+  ``bench/bench_spectral.py`` of P and of |v| (vector difference over the reference's
+  |v| at that probe);
 * radial, both laws (delta = theta_w = 30, mu_w = 0.3): median and slowest of 50 solves
   after a warm-up (import and first call excluded);
 * ``fem-hopper converge`` on the square demo: the total of ``bench/results/converge.json``
-  (``bench/bench_converge.py``), when present.
+  (``bench/bench_converge.py``), when present;
+* PETSc's ``-log_view`` of the FE solve of the square demo at CI size
+  (``fe.mesh_size = 0.1``, one mesh) to ``bench/results/fe_log_view.txt``, its top events
+  in the table.
 
-cProfile listings (cumulative time, 30 lines) of one spectral square solve and of 20
-radial solves go to ``bench/results/spectral_profile.txt`` and
-``radial_profile.txt``; the table to ``bench/results/speed.md`` and ``speed.json`` with
-the machine, the versions and the load average (the machine may be shared: the load is
-recorded because it inflates every time here).
+Every solve is timed after a warm-up solve (imports, petsc4py's initialisation).
+cProfile listings (CPU time) of one solve of each spectral case (MN) go to
+``bench/results/spectral_profile.txt``, of 20 radial solves to ``radial_profile.txt``;
+the table to ``bench/results/speed.md`` and ``speed.json`` with the machine, the versions
+and the load average (the machine may be shared: the load is recorded because it
+inflates every time here; the CPU time is the better proxy for a quiet machine).
 """
 
 import argparse
@@ -25,53 +40,101 @@ import math
 import os
 import platform
 import pstats
+import re
 import statistics
 import time
 
 import numpy as np
 
+from bench_spectral import CONE_PROBES, NOZZLE_PROBES, PROBES
 from fem_hopper import progress
-from fem_hopper.geometry.shapes import PNorm
+from fem_hopper.frames import gravity_vector
+from fem_hopper.geometry.shapes import Cone, Nozzle, PNorm
 from fem_hopper.materials import make_material
 from fem_hopper.radial import solve_radial
+from fem_hopper.spectral import linear
 from fem_hopper.spectral.solver import _Scene, solve_spectral
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 RESULTS = os.path.join(ROOT, "bench", "results")
-GRID = (26, 45)
+TARGET = 1e-6
+_T24 = math.tan(math.radians(24.0)) / math.tan(math.radians(30.0))
+#: name -> scene, probes (plane x3 = 1), grid per law, the richer grid of the check
+CASES = {
+    "square p=20": dict(shape=PNorm(30.0, 20), material=lambda law: make_material(law, 30.0),
+                        mu_w=0.3, gravity=(0.0, 0.0, -1.0), probes=PROBES,
+                        grid={"mn": (26, 45), "vm": (26, 45)}, richer=(32, 57)),
+    "tilted cone (Fig. 6, 8 deg)": dict(shape=Cone(24.0), material=lambda law: make_material(law, mu=0.42),
+                                        mu_w=0.34, gravity=tuple(gravity_vector(8.0)), probes=CONE_PROBES * _T24,
+                                        grid={"mn": (18, 25), "vm": (24, 39)}, richer=(30, 53)),
+    "nozzle": dict(shape=Nozzle(30.0), material=lambda law: make_material(law, 30.0), mu_w=0.3,
+                   gravity=(0.0, 0.0, -1.0), probes=NOZZLE_PROBES * math.tan(math.radians(30.0)),
+                   grid={"mn": (22, 57), "vm": (22, 57)}, richer=(30, 81)),
+}
 
 
-def _profile(fn, path):
-    pr = cProfile.Profile()
+def _profile_text(fn, title):
+    pr = cProfile.Profile(time.process_time)
     pr.enable()
     fn()
     pr.disable()
     out = io.StringIO()
-    pstats.Stats(pr, stream=out).sort_stats("cumulative").print_stats(30)
+    stats = pstats.Stats(pr, stream=out)
+    stats.sort_stats("cumulative").print_stats(25)
+    stats.sort_stats("tottime").print_stats(12)
+    return f"## {title} (CPU time)\n" + out.getvalue()
+
+
+def _write_profiles(path, sections):
     with open(path, "w") as f:
-        f.write(f"# {os.path.basename(path)}: {platform.platform()}, load {os.getloadavg()[0]:.1f}\n")
-        f.write(out.getvalue())
+        f.write(f"# {os.path.basename(path)}: {platform.platform()}, load {os.getloadavg()[0]:.1f}\n\n")
+        f.write("\n".join(sections))
 
 
-def spectral_square(law, repeat):
-    shape, mat = PNorm(30.0, 20), make_material(law, 30.0)
+def _solve(case, law, grid):
+    c = CASES[case]
+    return solve_spectral(c["shape"], c["material"](law), c["mu_w"], c["gravity"], n_theta=grid[0],
+                          n_phi=grid[1], estimate=False)
+
+
+def _probe_values(sol, probes):
+    f = sol.evaluate(probes[:, 0], probes[:, 1])
+    return np.trace(f["T"], axis1=-2, axis2=-1) / 3.0, f["v"]
+
+
+def spectral_case(case, law, repeat):
+    """Timings of one case and law at its grid, and the check against the richer grid."""
+    c = CASES[case]
+    grid = c["grid"][law]
     seconds, cpu, sol = [], [], None
     for _ in range(repeat):
         t0, c0 = time.perf_counter(), time.process_time()
-        sol = solve_spectral(shape, mat, 0.3, n_theta=GRID[0], n_phi=GRID[1], estimate=False)
+        sol = _solve(case, law, grid)
         seconds.append(time.perf_counter() - t0)
         cpu.append(time.process_time() - c0)
-    scene = _Scene(shape, mat, 0.3, np.array([0.0, 0.0, -1.0]), "auto", 0.0, -1.0, "radial")
-    problem = scene.problem()
-    pts = sol._disc.points(problem.C, problem.dC, problem.gravity)
-    jac = []
-    for _ in range(5):
-        t0 = time.perf_counter()
-        sol._disc.jacobian(sol.u, problem, pts)
-        jac.append(time.perf_counter() - t0)
-    return {"case": f"spectral square p=20 {law} {GRID}", "median_s": statistics.median(seconds),
-            "all_s": seconds, "cpu_s": statistics.median(cpu), "newton_iterations": sol.info["newton_iterations"],
-            "unknowns": sol.info["unknowns"], "jacobian_s": statistics.median(jac)}
+    richer = _solve(case, law, c["richer"])
+    P, v = _probe_values(sol, c["probes"])
+    P_ref, v_ref = _probe_values(richer, c["probes"])
+    error_P = float(np.max(np.abs(P / P_ref - 1.0)))
+    error_v = float(np.max(np.linalg.norm(v - v_ref, axis=-1) / np.linalg.norm(v_ref, axis=-1)))
+    row = {"case": f"spectral {case} {law} {grid}", "median_s": statistics.median(seconds),
+           "all_s": seconds, "cpu_s": statistics.median(cpu),
+           "newton_iterations": sol.info["newton_iterations"], "unknowns": sol.info["unknowns"],
+           "richer_grid": list(c["richer"]), "error_P": error_P, "error_v": error_v,
+           "within_target": max(error_P, error_v) <= TARGET}
+    if case.startswith("square"):
+        scene = _Scene(c["shape"], c["material"](law), c["mu_w"], np.array(c["gravity"]), "auto", 0.0, -1.0,
+                       "radial")
+        problem = scene.problem()
+        pts = sol._disc.points(problem.C, problem.dC, problem.gravity)
+        jac = []
+        for _ in range(5):
+            t0 = time.perf_counter()
+            sol._disc.jacobian(sol.u, problem, pts)
+            jac.append(time.perf_counter() - t0)
+        row["jacobian_s"] = statistics.median(jac)
+    print(json.dumps(row), flush=True)
+    return row
 
 
 def radial(law, n=50):
@@ -87,24 +150,116 @@ def radial(law, n=50):
             "cpu_s": statistics.median(cpu)}
 
 
+FE_OVERRIDES = ["fe.mesh_size=0.1", "fe.target_error=0"]
+
+
+def fe_log_view(path, top=12):
+    """PETSc's -log_view of the FE solve of the square demo at CI size; its top events.
+
+    Logging starts before the solve (``PETSc.Log.begin``; ``--petsc "-log_view"`` would
+    come too late, the log is set up when PETSc starts) and the ASCII report goes to
+    ``path``.  Returns the events of the main stage by time, with their share.
+    """
+    from petsc4py import PETSc
+
+    import fem_hopper
+
+    PETSc.Log.begin()
+    t0 = time.perf_counter()
+    sol = fem_hopper.solve(os.path.join(ROOT, "demos", "square_mn.toml"), overrides=FE_OVERRIDES, quiet=True)
+    seconds = time.perf_counter() - t0
+    viewer = PETSc.Viewer().createASCII(path, comm=PETSc.COMM_WORLD)
+    PETSc.Log.view(viewer)
+    viewer.destroy()
+    with open(path) as f:
+        text = f.read()
+    with open(path, "w") as f:
+        f.write(f"# PETSc -log_view of fem_hopper.solve('demos/square_mn.toml', overrides={FE_OVERRIDES}): "
+                f"{seconds:.1f} s wall, {sol.info.get('dofs', '?')} dofs, load {os.getloadavg()[0]:.1f}\n"
+                + text)
+    events = []
+    stage = text.split("Event Stage 0", 1)[-1].split("Event Stage 1", 1)[0]
+    for line in stage.splitlines():
+        # "Name  count ratio  time ratio  flop ratio  mess avglen reduct  %T %F ..."
+        m = re.match(r"^(\w+)\s+(\d+)\s+[\d.]+\s+([\d.eE+-]+)\s+[\d.]+\s+[\d.eE+-]+\s+[\d.]+\s+"
+                     r"[\d.eE+-]+\s+[\d.eE+-]+\s+[\d.eE+-]+\s+(\d+)", line)
+        if m:
+            events.append({"event": m.group(1), "count": int(m.group(2)), "seconds": float(m.group(3)),
+                           "percent": int(m.group(4))})
+    events.sort(key=lambda e: -e["seconds"])
+    m = re.search(r"0:\s+Main Stage:\s+([\d.eE+-]+)", text)
+    return {"seconds": seconds, "dofs": sol.info.get("dofs"), "events": events[:top],
+            "logged_seconds": float(m.group(1)) if m else None}
+
+
+def _table(meta, rows, converge, fe):
+    lines = ["# Speed of the reference solvers", "",
+             f"Machine: {meta['machine']}, {meta['cpus']} cores, load average {meta['load_average_start']:.1f} "
+             f"at start, {meta['load_average_end']:.1f} at end (the machine was shared: wall times are "
+             f"inflated by the load); numpy {meta['numpy']}, scipy {meta['scipy']}, PETSc {meta['petsc']} "
+             f"(spectral LU: {meta['spectral_lu']}); {meta['date']}.", "",
+             "CPU: median process CPU time, what a quiet machine would take (roughly: the load "
+             "also costs cache).  Spectral rows: the solve at the grid shown (grid sequencing "
+             "and continuation included), and the worst relative difference over the probes "
+             "of P and |v| to the solve on the richer grid (the check that the grid is within "
+             "1e-6).", "",
+             "| case | median wall | CPU | other | target |", "|---|---|---|---|---|"]
+    for r in rows:
+        if r["case"].startswith("radial"):
+            lines.append(f"| {r['case']} | {r['median_s'] * 1e3:.2f} ms | {r['cpu_s'] * 1e3:.2f} ms | "
+                         f"slowest {r['slowest_s'] * 1e3:.2f} ms | <= 2 ms |")
+        else:
+            jac = f", Jacobian {r['jacobian_s']:.3f} s" if "jacobian_s" in r else ""
+            lines.append(f"| {r['case']} | {r['median_s']:.2f} s | {r['cpu_s']:.2f} s | {r['unknowns']} "
+                         f"unknowns, {r['newton_iterations']} Newton steps{jac}; vs {tuple(r['richer_grid'])}: "
+                         f"P {r['error_P']:.1e}, v {r['error_v']:.1e} "
+                         f"({'within' if r['within_target'] else 'NOT within'} 1e-6) | <= 3 s at 1e-6 |")
+    if converge:
+        lines.append(f"| fem-hopper converge, square demo, FE P1-P3 + spectral, 4 levels | "
+                     f"{converge['seconds']:.0f} s | | load {converge['load_average']:.1f} (from "
+                     "bench/results/converge.json) | <= 60 s |")
+    if fe:
+        lines += ["", f"## PETSc -log_view: FE solve of the square demo at CI size ({', '.join(FE_OVERRIDES)})",
+                  "", f"{fe['seconds']:.1f} s wall, {fe['dofs']} dofs; the full report is "
+                  "`bench/results/fe_log_view.txt`.  Top events of the main stage (nested events "
+                  "overlap: SNESSolve contains SNESJacobianEval, KSPSolve, ...; % of the "
+                  f"{fe['logged_seconds'] or 0:.1f} s logged, the time outside the events is meshing, form "
+                  "compilation and Python):", "",
+                  "| event | count | seconds | % of time |", "|---|---|---|---|"]
+        lines += [f"| {e['event']} | {e['count']} | {e['seconds']:.3f} | {e['percent']} |" for e in fe["events"]]
+    lines += ["", "Profiles: `bench/results/spectral_profile.txt`, `bench/results/radial_profile.txt`."]
+    return lines
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--skip-fe", action="store_true", help="no FE -log_view (keeps the old report)")
     args = ap.parse_args()
     progress.set_quiet(True)
     import scipy
 
     meta = {"machine": platform.platform(), "cpus": os.cpu_count(), "python": platform.python_version(),
             "numpy": np.__version__, "scipy": scipy.__version__, "date": time.strftime("%Y-%m-%d %H:%M"),
-            "load_average_start": os.getloadavg()[0]}
+            "load_average_start": os.getloadavg()[0], "petsc": "absent",
+            "spectral_lu": f"MUMPS from {linear.MUMPS_MIN_UNKNOWNS} unknowns, else SuperLU"
+            if linear.mumps_available() else "SuperLU (no petsc4py/MUMPS)"}
+    if linear.mumps_available():
+        from petsc4py import PETSc
+
+        meta["petsc"] = ".".join(map(str, PETSc.Sys.getVersion()))
     rows = [radial("vm"), radial("mn")]
-    rows += [spectral_square(law, args.repeat) for law in ("mn", "vm")]
+    _solve("square p=20", "mn", (12, 17))  # warm-up: imports, petsc4py's initialisation
+    rows += [spectral_case(case, law, args.repeat) for case in CASES for law in ("mn", "vm")]
     meta["load_average_end"] = os.getloadavg()[0]
+    _write_profiles(os.path.join(RESULTS, "spectral_profile.txt"),
+                    [_profile_text(lambda c=case: _solve(c, "mn", CASES[c]["grid"]["mn"]),
+                                   f"spectral {case} mn {CASES[case]['grid']['mn']}") for case in CASES])
     mat = make_material("mn", 30.0)
-    _profile(lambda: solve_spectral(PNorm(30.0, 20), mat, 0.3, n_theta=GRID[0], n_phi=GRID[1],
-                                    estimate=False), os.path.join(RESULTS, "spectral_profile.txt"))
-    _profile(lambda: [solve_radial(mat, math.radians(30.0), 0.3) for _ in range(20)],
-             os.path.join(RESULTS, "radial_profile.txt"))
+    _write_profiles(os.path.join(RESULTS, "radial_profile.txt"),
+                    [_profile_text(lambda: [solve_radial(mat, math.radians(30.0), 0.3) for _ in range(20)],
+                                   "20 radial solves, mn")])
+    fe = None if args.skip_fe else fe_log_view(os.path.join(RESULTS, "fe_log_view.txt"))
     converge = None
     path = os.path.join(RESULTS, "converge.json")
     if os.path.exists(path):
@@ -113,25 +268,8 @@ def main():
         if square:
             converge = {"seconds": square["seconds"], "load_average": square["machine"]["load_average"]}
     with open(os.path.join(RESULTS, "speed.json"), "w") as f:
-        json.dump({"meta": meta, "rows": rows, "converge_square": converge}, f, indent=1)
-    lines = ["# Speed of the reference solvers", "",
-             f"Machine: {meta['machine']}, {meta['cpus']} cores, load average {meta['load_average_start']:.1f} "
-             f"at start, {meta['load_average_end']:.1f} at end (the machine was shared: times are inflated "
-             f"by the load); numpy {meta['numpy']}, scipy {meta['scipy']}; {meta['date']}.", "",
-             "CPU: median process CPU time, what a quiet machine would take (roughly: the load "
-             "also costs cache).", "",
-             "| case | median wall | CPU | other | target |", "|---|---|---|---|---|"]
-    for r in rows:
-        if r["case"].startswith("radial"):
-            lines.append(f"| {r['case']} | {r['median_s'] * 1e3:.2f} ms | {r['cpu_s'] * 1e3:.2f} ms | "
-                         f"slowest {r['slowest_s'] * 1e3:.2f} ms | <= 2 ms |")
-        else:
-            lines.append(f"| {r['case']} | {r['median_s']:.2f} s | {r['cpu_s']:.2f} s | {r['unknowns']} unknowns, "
-                         f"{r['newton_iterations']} Newton steps, Jacobian {r['jacobian_s']:.3f} s | <= 3 s |")
-    if converge:
-        lines.append(f"| fem-hopper converge, square demo, FE P1-P3 + spectral, 4 levels | "
-                     f"{converge['seconds']:.0f} s | | load {converge['load_average']:.1f} | <= 60 s |")
-    lines += ["", "Profiles: `bench/results/spectral_profile.txt`, `bench/results/radial_profile.txt`."]
+        json.dump({"meta": meta, "rows": rows, "converge_square": converge, "fe_log_view": fe}, f, indent=1)
+    lines = _table(meta, rows, converge, fe)
     with open(os.path.join(RESULTS, "speed.md"), "w") as f:
         f.write("\n".join(lines) + "\n")
     print("\n".join(lines))
