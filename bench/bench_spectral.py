@@ -236,6 +236,10 @@ def _machine():
     info = {"python": platform.python_version(), "numpy": np.__version__, "scipy": scipy.__version__,
             "platform": platform.platform(), "processor": platform.processor() or platform.machine(),
             "cpus": os.cpu_count()}
+    from fem_hopper.spectral import linear
+
+    info["lu"] = (f"MUMPS from {linear.MUMPS_MIN_UNKNOWNS} unknowns, else SuperLU" if linear.mumps_available()
+                  else "SuperLU")
     # Debian's numpy links the generic libblas.so.3; the alternatives system says which.
     import glob
     links = sorted(glob.glob("/etc/alternatives/libblas.so.3*"))
@@ -269,7 +273,8 @@ LEVEL_TAIL = ["Newton", "residual", "alpha", "seconds", "cumulative"]
 
 def _machine_line(m, load):
     return (f"Machine: {m.get('cpu', m['processor'])}, {m['cpus']} cores, {m['platform']}; "
-            f"Python {m['python']}, numpy {m['numpy']}, scipy {m['scipy']} (SuperLU; numpy BLAS: "
+            f"Python {m['python']}, numpy {m['numpy']}, scipy {m['scipy']} ({m.get('lu', 'SuperLU')}; "
+            "numpy BLAS: "
             f"{m.get('blas', '?')}); load {load} at the start (shared machine: times are upper "
             "bounds).")
 

@@ -180,16 +180,14 @@ def fe_log_view(path, top=12):
     events = []
     stage = text.split("Event Stage 0", 1)[-1].split("Event Stage 1", 1)[0]
     for line in stage.splitlines():
-        # "Name  count ratio  time ratio  flop ratio  mess avglen reduct  %T %F ..."
-        m = re.match(r"^(\w+)\s+(\d+)\s+[\d.]+\s+([\d.eE+-]+)\s+[\d.]+\s+[\d.eE+-]+\s+[\d.]+\s+"
-                     r"[\d.eE+-]+\s+[\d.eE+-]+\s+[\d.eE+-]+\s+(\d+)", line)
+        # "Name  count ratio  time ratio  flop ratio ..."; PETSc's %T is of the time since
+        # PETSc started (the whole benchmark here), so the share is of the FE solve.
+        m = re.match(r"^(\w+)\s+(\d+)\s+[\d.]+\s+([\d.eE+-]+)\s+[\d.]+\s+([\d.eE+-]+)\s", line)
         if m:
             events.append({"event": m.group(1), "count": int(m.group(2)), "seconds": float(m.group(3)),
-                           "percent": int(m.group(4))})
+                           "flop": float(m.group(4)), "share": float(m.group(3)) / seconds})
     events.sort(key=lambda e: -e["seconds"])
-    m = re.search(r"0:\s+Main Stage:\s+([\d.eE+-]+)", text)
-    return {"seconds": seconds, "dofs": sol.info.get("dofs"), "events": events[:top],
-            "logged_seconds": float(m.group(1)) if m else None}
+    return {"seconds": seconds, "dofs": sol.info.get("dofs"), "events": events[:top]}
 
 
 def _table(meta, rows, converge, fe):
@@ -222,11 +220,12 @@ def _table(meta, rows, converge, fe):
         lines += ["", f"## PETSc -log_view: FE solve of the square demo at CI size ({', '.join(FE_OVERRIDES)})",
                   "", f"{fe['seconds']:.1f} s wall, {fe['dofs']} dofs; the full report is "
                   "`bench/results/fe_log_view.txt`.  Top events of the main stage (nested events "
-                  "overlap: SNESSolve contains SNESJacobianEval, KSPSolve, ...; % of the "
-                  f"{fe['logged_seconds'] or 0:.1f} s logged, the time outside the events is meshing, form "
-                  "compilation and Python):", "",
-                  "| event | count | seconds | % of time |", "|---|---|---|---|"]
-        lines += [f"| {e['event']} | {e['count']} | {e['seconds']:.3f} | {e['percent']} |" for e in fe["events"]]
+                  "overlap: SNESSolve contains SNESJacobianEval, KSPSolve, ...; share of the solve's "
+                  "wall time, the rest is meshing, form compilation, assembly of the estimate and "
+                  "Python):", "",
+                  "| event | count | seconds | share of the solve | flop |", "|---|---|---|---|---|"]
+        lines += [f"| {e['event']} | {e['count']} | {e['seconds']:.3f} | {100 * e['share']:.0f} % | "
+                  f"{e['flop']:.2e} |" for e in fe["events"]]
     lines += ["", "Profiles: `bench/results/spectral_profile.txt`, `bench/results/radial_profile.txt`."]
     return lines
 

@@ -299,9 +299,13 @@ class Discretization:
         row_off = np.cumsum([0] + [self._rows[e].size for e in self.equations])
         col_off = np.cumsum([0] + [self._size[f] for f in self.fields])
         rows, cols, coef, terms = [], [], [], []
+        sliced = {}  # the rows of an operator, shared by the fields of one parity
         for key in sorted(active):
             ie, jf, kind = key
-            op = self._ops[PARITY[self.fields[jf]]][kind][self._rows[self.equations[ie]]].tocoo()
+            parity = PARITY[self.fields[jf]]
+            if (parity, kind, ie) not in sliced:
+                sliced[parity, kind, ie] = self._ops[parity][kind][self._rows[self.equations[ie]]].tocoo()
+            op = sliced[parity, kind, ie]
             rows.append(op.row + row_off[ie])
             cols.append(op.col + col_off[jf])
             coef.append(op.data)

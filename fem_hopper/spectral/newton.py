@@ -6,8 +6,9 @@ solution the exact Jacobian gives quadratic convergence, so the stopping test is
 the max-norm of the (already scaled, dimensionless) residual.
 
 Linear solves: the sparse LU factorisation (:mod:`.linear`: MUMPS through petsc4py for
-large systems, else SuperLU) dominates the cost, so a factorisation is kept and reused as the preconditioner of GMRES on the *current* exact Jacobian (also
-across the steps of a continuation).  The Newton step is solved to a relative
+large systems, else SuperLU) dominates the cost, so a factorisation is kept and reused
+as the preconditioner of GMRES on the *current* exact Jacobian (also across the steps
+of a continuation).  The Newton step is solved to a relative
 tolerance of 1e-9, so convergence stays (nearly) quadratic; the matrix is refactored only
 when the stale factor no longer makes GMRES converge within a few dozen iterations.
 """
