@@ -1,6 +1,7 @@
-"""The spectral solver's sparse direct factorisation (fem_hopper.spectral.linear).
+"""The spectral solver's linear algebra: the assembled Jacobian and its factorisation.
 
-MUMPS (through petsc4py) and SuperLU solve the same Jacobians to the same answer, a
+The Jacobian (batched complex-step partials times the collocation operators) matches
+central differences of the residual on every kind of grid.  MUMPS (through petsc4py) and SuperLU solve the same Jacobians to the same answer, a
 whole solve does not depend on which one factors, singular matrices become one-line
 ConvergenceErrors with either, a missing MUMPS degrades to SuperLU, and the PETSc
 options of the FE solver neither reach the spectral factorisation nor are changed by it.
@@ -13,7 +14,8 @@ import pytest
 import scipy.sparse as sp
 
 from fem_hopper.errors import ConvergenceError
-from fem_hopper.geometry.shapes import PNorm
+from fem_hopper.frames import gravity_vector
+from fem_hopper.geometry.shapes import Cone, Nozzle, PNorm
 from fem_hopper.materials import make_material
 from fem_hopper.spectral import linear, solve_spectral
 from fem_hopper.spectral.solver import _Scene
@@ -32,6 +34,38 @@ def _jacobian(law="mn"):
     problem = scene.problem()
     disc = sol._disc
     return disc.jacobian(sol.u, problem, disc.points(problem.C, problem.dC, problem.gravity)), sol
+
+
+@pytest.mark.parametrize("case", ["square", "tilted", "nozzle", "cone"])
+def test_jacobian_matches_central_differences_of_the_residual(case):
+    """``J w`` against ``(R(u + h w) - R(u - h w)) / 2h`` away from the solution.
+
+    Covers the rotation+mirror reduction (square), the full period with a tilted
+    gravity (no parity), the segment map with its row weights (nozzle) and the
+    axisymmetric grid.
+    """
+    shape, law, gravity, grid = {
+        "square": (PNorm(30.0, 20), "mn", (0.0, 0.0, -1.0), (8, 11)),
+        "tilted": (Cone(24.0), "vm", tuple(gravity_vector(8.0)), (6, 7)),
+        "nozzle": (Nozzle(30.0), "vm", (0.0, 0.0, -1.0), (6, 21)),
+        "cone": (Cone(30.0), "mn", (0.0, 0.0, -1.0), (8, 1)),
+    }[case]
+    mat = make_material(law, delta_deg=30.0)
+    scene = _Scene(shape, mat, 0.3, np.array(gravity), "auto", 0.0, -1.0, "radial")
+    disc = scene.discretization(*grid)
+    problem = scene.problem()
+    pts = disc.points(problem.C, problem.dC, problem.gravity)
+    from fem_hopper.spectral.guesses import radial_guess
+
+    rng = np.random.default_rng(3)
+    u = radial_guess(disc, mat, scene.radial, shape.mean_half_angle)
+    u = u * (1.0 + 0.05 * rng.standard_normal(u.size))  # off the solution, no symmetry
+    J = disc.jacobian(u, problem, pts)
+    for _ in range(3):
+        w = rng.standard_normal(u.size) * np.maximum(np.abs(u), 1e-3)
+        h = 1e-6
+        fd = (disc.residual(u + h * w, problem, pts) - disc.residual(u - h * w, problem, pts)) / (2 * h)
+        assert np.linalg.norm(J @ w - fd) <= 1e-6 * np.linalg.norm(fd)
 
 
 @needs_mumps
