@@ -2,26 +2,19 @@
 
 The LU factorisation of the final Newton Jacobian dominates a spectral solve.  On the
 square p = 20 at (26, 45) (5903 unknowns, 2.8e5 nonzeros, 1.4e7 in the factors) one
-SuperLU factorisation (COLAMD) takes 3.2 s of CPU and one MUMPS factorisation through
-petsc4py 0.94 s (``bench/results/speed.md``).  MUMPS's ordering and pivot threshold
-were chosen by measurement on that matrix (Debian's MUMPS has neither METIS nor
-SCOTCH, so ``ICNTL(7)`` 3 and 5 fall back to PORD):
-
-=====================  ==========  ==============  =========================
-ICNTL(7) ordering      CPU (s)     flops           relative residual
-=====================  ==========  ==============  =========================
-7 (auto: PORD)         1.18        3.3e10          1e-7
-0 (AMD), 6 (QAMD)      1.05        3.0e10          8e-7
-2 (AMF)                0.94        2.7e10          3e-7
-2, CNTL(1) = 0.1       0.94        2.7e10          3e-8
-2, CNTL(1) = 1.0       1.38        3.2e10          2e-9
-=====================  ==========  ==============  =========================
-
-so AMF with the relative pivot threshold 0.1 (MUMPS's default is 0.01).  The Jacobian's
-condition number is about 1e11, so the backward error of a threshold-pivoting LU is
-larger than SuperLU's partial pivoting (6e-10); :meth:`MumpsFactor.solve` therefore
-applies one step of iterative refinement against the factored matrix (one more
-triangular solve, a few per cent of the factorisation), which brings it below 1e-9.
+SuperLU factorisation (COLAMD) takes 3.2-4.0 s of CPU and one MUMPS factorisation
+through petsc4py 0.9-1.1 s.  MUMPS's ordering and pivot threshold were chosen by
+measurement on that matrix (``bench/bench_spectral_lu.py``, table in
+``bench/results/spectral_lu.md``; Debian's MUMPS has neither METIS nor SCOTCH, so
+``ICNTL(7)`` 3 and 5 fall back to PORD): AMF (``ICNTL(7) = 2``) needs the fewest flops
+(2.7e10, against 3.0e10 for AMD/QAMD and 3.3e10 for the automatic choice, PORD) and is
+the fastest; the relative pivot threshold ``CNTL(1) = 0.1`` (MUMPS's default is 0.01)
+costs nothing more and brings the relative residual of a solve from ~1e-7 to ~2e-8,
+while ``1.0`` (partial pivoting) costs 60 % more.  The Jacobian's condition number is
+about 1e11, so a threshold-pivoting LU has a larger backward error than SuperLU's
+partial pivoting (6e-10); :meth:`MumpsFactor.solve` therefore applies one step of
+iterative refinement against the factored matrix (one more triangular solve, about
+1.5 % of the factorisation), which brings it to ~2e-10.
 
 The MUMPS object is private to the solve: it lives on ``PETSc.COMM_SELF`` (the spectral
 solver is serial, also under ``mpirun``), and its options are set under the private
@@ -30,8 +23,8 @@ options of the FE solver (``fe.petsc_options``, ``--petsc``) reach it nor do its
 remain in PETSc's options database.
 
 Below :data:`MUMPS_MIN_UNKNOWNS`, and when petsc4py or its MUMPS is missing, SciPy's
-SuperLU is used: small systems factor in milliseconds either way, less than importing
-petsc4py costs (0.5 s).
+SuperLU is used: small systems factor in tens of milliseconds either way, less than
+importing petsc4py costs (0.5 s on a quiet machine).
 """
 
 import numpy as np
