@@ -133,6 +133,16 @@ def test_without_mumps_large_systems_use_superlu(monkeypatch):
     assert np.allclose(f.solve(np.ones(J.shape[0])), 0.5)
 
 
+def test_a_failing_mumps_degrades_to_superlu(monkeypatch):
+    def out_of_memory(self, J):
+        raise RuntimeError("MUMPS error INFOG(1) = -9")
+
+    monkeypatch.setattr(linear.MumpsFactor, "__init__", out_of_memory)
+    J = sp.identity(50, format="csr") * 4.0
+    f = linear.factorize(J, backend="mumps")
+    assert f.backend == "superlu" and np.allclose(f.solve(np.ones(50)), 0.25)
+
+
 @needs_mumps
 def test_fe_petsc_options_do_not_reach_the_spectral_factorisation():
     from petsc4py import PETSc

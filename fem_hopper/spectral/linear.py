@@ -31,15 +31,18 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from .. import progress
 from ..errors import ConvergenceError
 
 __all__ = ["factorize", "mumps_available", "MumpsFactor", "SuperLUFactor", "MUMPS_MIN_UNKNOWNS",
-           "OPTIONS_PREFIX"]
+           "MUMPS_SINGULAR", "OPTIONS_PREFIX"]
 
 #: Systems smaller than this are factored by SuperLU (faster than importing petsc4py).
 MUMPS_MIN_UNKNOWNS = 2000
 #: PETSc options prefix of the spectral LU (set only during the factorisation).
 OPTIONS_PREFIX = "fem_hopper_spectral_lu_"
+#: MUMPS's ``INFOG(1)`` for a singular matrix: structurally (-6), numerically (-10).
+MUMPS_SINGULAR = (-6, -10)
 #: MUMPS controls, chosen by measurement (module docstring).
 MUMPS_OPTIONS = {"mat_mumps_icntl_7": 2, "mat_mumps_cntl_1": 0.1}
 
@@ -77,8 +80,9 @@ class MumpsFactor:
     """MUMPS LU of a sparse matrix through petsc4py (``KSPPREONLY`` + ``PCLU``), serial.
 
     Raises:
-        ArithmeticError: MUMPS reports a failure (``INFOG(1) < 0``: singular matrix,
-            structurally singular, out of memory), with MUMPS's error code.
+        ZeroDivisionError: the matrix is singular (``INFOG(1)`` in :data:`MUMPS_SINGULAR`).
+        RuntimeError: any other failure of MUMPS (``INFOG(1) < 0``: memory, workspace)
+            or of PETSc (``PETSc.Error``).
     """
 
     backend = "mumps"
@@ -112,9 +116,11 @@ class MumpsFactor:
             for key in MUMPS_OPTIONS:
                 opts.delValue(OPTIONS_PREFIX + key)
         info = pc.getFactorMatrix().getMumpsInfog(1)
+        if info in MUMPS_SINGULAR:
+            kind = "structurally" if info == -6 else "numerically"
+            raise ZeroDivisionError(f"MUMPS INFOG(1) = {info}: {kind} singular")
         if info < 0:
-            raise ArithmeticError(f"MUMPS error INFOG(1) = {info}"
-                                  + (", numerically singular" if info == -10 else ""))
+            raise RuntimeError(f"MUMPS error INFOG(1) = {info}")
         self._b, self._x = self._A.createVecs()
 
     def _apply(self, b):
@@ -142,19 +148,21 @@ def factorize(J, label="spectral", step=None, backend="auto"):
 
     Raises:
         ConvergenceError: the matrix is singular (one line, naming the solve and step).
+        Any other failure of MUMPS falls back to SuperLU (with a progress line).
     """
     if backend == "auto":
         big = J.shape[0] >= MUMPS_MIN_UNKNOWNS
         backend = "mumps" if big and mumps_available() else "superlu"
     where = f" at Newton step {step}" if step is not None else ""
+    if backend == "mumps":
+        try:
+            return MumpsFactor(J)
+        except ZeroDivisionError as exc:
+            raise ConvergenceError(f"{label}: singular Jacobian{where} ({exc})") from None
+        except RuntimeError as exc:  # PETSc.Error is a RuntimeError too
+            message = str(exc).strip().splitlines()[-1] if str(exc).strip() else type(exc).__name__
+            progress.report(f"{label}: MUMPS failed ({message}); factoring with SuperLU")
     try:
-        if backend == "mumps":
-            from petsc4py import PETSc
-
-            try:
-                return MumpsFactor(J)
-            except PETSc.Error as exc:
-                raise ArithmeticError(f"PETSc error {exc.ierr}") from None
         return SuperLUFactor(J)
-    except (RuntimeError, ArithmeticError) as exc:  # SuperLU: "Factor is exactly singular"
+    except RuntimeError as exc:  # "Factor is exactly singular"
         raise ConvergenceError(f"{label}: singular Jacobian{where} ({exc})") from None
