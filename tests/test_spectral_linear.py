@@ -1,10 +1,11 @@
 """The spectral solver's linear algebra: the assembled Jacobian and its factorisation.
 
 The Jacobian (batched complex-step partials times the collocation operators) matches
-central differences of the residual on every kind of grid.  MUMPS (through petsc4py) and SuperLU solve the same Jacobians to the same answer, a
-whole solve does not depend on which one factors, singular matrices become one-line
-ConvergenceErrors with either, a missing MUMPS degrades to SuperLU, and the PETSc
-options of the FE solver neither reach the spectral factorisation nor are changed by it.
+central differences of the residual on every kind of grid.  MUMPS (through petsc4py)
+and SuperLU solve the same Jacobians to the same answer, a whole solve does not depend
+on which one factors, singular matrices become one-line ConvergenceErrors with either,
+a missing or failing MUMPS degrades to SuperLU, and the PETSc options of the FE solver
+neither reach the spectral factorisation nor are changed by it.
 """
 
 import sys
@@ -18,6 +19,7 @@ from fem_hopper.frames import gravity_vector
 from fem_hopper.geometry.shapes import Cone, Nozzle, PNorm
 from fem_hopper.materials import make_material
 from fem_hopper.spectral import linear, solve_spectral
+from fem_hopper.spectral.guesses import radial_guess
 from fem_hopper.spectral.solver import _Scene
 
 needs_mumps = pytest.mark.skipif(not linear.mumps_available(), reason="petsc4py without MUMPS")
@@ -55,8 +57,6 @@ def test_jacobian_matches_central_differences_of_the_residual(case):
     disc = scene.discretization(*grid)
     problem = scene.problem()
     pts = disc.points(problem.C, problem.dC, problem.gravity)
-    from fem_hopper.spectral.guesses import radial_guess
-
     rng = np.random.default_rng(3)
     u = radial_guess(disc, mat, scene.radial, shape.mean_half_angle)
     u = u * (1.0 + 0.05 * rng.standard_normal(u.size))  # off the solution, no symmetry
