@@ -221,22 +221,26 @@ class Discretization:
 
     # -- the discrete system -------------------------------------------------------------
     def _pieces(self, u):
-        vals, uT, uP, k = [], [], [], 0
+        """Values, ``d/dTheta`` and ``d/dPhi`` of the ten fields on ``G`` (zeros if absent).
+
+        One sparse product with the stacked operators of every field (the grids are small:
+        thirty separate products cost more in Python than in arithmetic).
+        """
+        stack = self.__dict__.get("_stack")
+        if stack is None:
+            blocks = [sp.block_diag([self._ops[PARITY[f]][kind] for f in self.fields])
+                      for kind in range(3)]
+            stack = self._stack = sp.hstack([sp.vstack(blocks), sp.csr_matrix((3 * len(self.fields)
+                                                                                 * self.npts, 1))],
+                                            format="csr")
+        y = (stack @ u).reshape(3, len(self.fields), self.npts)
+        zero = np.zeros(self.npts)
+        out = ([], [], [])
         for f in FIELDS:
-            if f in self.fields:
-                n = self._size[f]
-                S, KT, KP = self._ops[PARITY[f]]
-                x = u[k:k + n]
-                vals.append(S @ x)
-                uT.append(KT @ x)
-                uP.append(KP @ x)
-                k += n
-            else:
-                z = np.zeros(self.npts)
-                vals.append(z)
-                uT.append(z)
-                uP.append(z)
-        return vals, uT, uP
+            j = self.fields.index(f) if f in self.fields else None
+            for kind in range(3):
+                out[kind].append(zero if j is None else y[kind, j])
+        return out
 
     def residual(self, u, problem, pts):
         vals, uT, uP = self._pieces(u)
@@ -254,29 +258,33 @@ class Discretization:
     def _partials(self, u, problem, pts):
         """Pointwise partials ``dR_e/d(u_f, u_f,Theta, u_f,Phi)`` on each equation's rows.
 
-        One complex-step residual evaluation per field and kind (value, d/dTheta,
-        d/dPhi): the material functions are differentiated exactly, pointwise.
+        One complex-step perturbation per field and kind (value, d/dTheta, d/dPhi): the
+        material functions are differentiated exactly, pointwise.  The residual is
+        pointwise, so all perturbations go through it in one batched call (arrays of
+        shape ``(perturbations, nodes)``): the grids are small enough that the cost of a
+        call is Python's, not the arithmetic's.
 
         Returns:
             dict ``(ie, jf, kind) -> partials on the rows of equation ie``, only the
             combinations that are not identically zero at ``u``.
         """
         vals, uT, uP = self._pieces(u)
-        base = ([v.astype(complex) for v in vals], [v.astype(complex) for v in uT],
-                [v.astype(complex) for v in uP])
         kinds = (0, 1) if self.M == 1 else (0, 1, 2)
+        batch = [(jf, FIELDS.index(f), kind) for jf, f in enumerate(self.fields) for kind in kinds]
+        args = []
+        for kind, arrays in enumerate((vals, uT, uP)):
+            args.append([])
+            for k, v in enumerate(arrays):
+                hit = np.array([kk == k and kd == kind for _, kk, kd in batch])
+                args[-1].append(v[None, :] + (1j * _STEP) * hit[:, None] if hit.any() else v)
+        res = pointwise_residual(problem.material, problem.mu_w, pts, *args,
+                                 problem.stress_scale, alpha=u[-1])
         out = {}
-        for jf, f in enumerate(self.fields):
-            k = FIELDS.index(f)
-            for kind in kinds:
-                args = [list(a) for a in base]
-                args[kind][k] = args[kind][k] + 1j * _STEP
-                res = pointwise_residual(problem.material, problem.mu_w, pts, *args,
-                                         problem.stress_scale, alpha=u[-1])
-                for ie, e in enumerate(self.equations):
-                    d = (np.imag(res[EQUATIONS.index(e)]) / _STEP)[self._rows[e]]
-                    if np.any(d):
-                        out[(ie, jf, kind)] = d
+        for ie, e in enumerate(self.equations):
+            d = np.imag(np.broadcast_to(res[EQUATIONS.index(e)], (len(batch), self.npts)))
+            d = d[:, self._rows[e]] / _STEP
+            for b in np.flatnonzero(np.any(d != 0.0, axis=1)):
+                out[(ie, batch[b][0], batch[b][2])] = d[b]
         return out
 
     def _pattern(self, active):
@@ -291,9 +299,13 @@ class Discretization:
         row_off = np.cumsum([0] + [self._rows[e].size for e in self.equations])
         col_off = np.cumsum([0] + [self._size[f] for f in self.fields])
         rows, cols, coef, terms = [], [], [], []
+        sliced = {}  # the rows of an operator, shared by the fields of one parity
         for key in sorted(active):
             ie, jf, kind = key
-            op = self._ops[PARITY[self.fields[jf]]][kind][self._rows[self.equations[ie]]].tocoo()
+            parity = PARITY[self.fields[jf]]
+            if (parity, kind, ie) not in sliced:
+                sliced[parity, kind, ie] = self._ops[parity][kind][self._rows[self.equations[ie]]].tocoo()
+            op = sliced[parity, kind, ie]
             rows.append(op.row + row_off[ie])
             cols.append(op.col + col_off[jf])
             coef.append(op.data)
