@@ -50,6 +50,7 @@ from .options import (DEFAULT_DEGREE, DEFAULT_MAX_DOFS, DEFAULT_MESH_SIZE, DEFAU
                       DEFAULT_WALL_TARGET_ERROR)
 from .problem import build_problem
 from .solution import FESolution, columns_from_fields, multiplier, tensor_from_columns
+from .shared_mesh import check_given_mesh
 from .symmetry import choose_reduction
 
 __all__ = ["solve_fe", "solve_scene", "NEAR_RIGID"]
@@ -243,7 +244,7 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
              quadrature_degree=0, snes_type="newtonls", linear_solver="mumps", petsc_options="",
              rtol=1e-10, atol=1e-12, max_iterations=30, continuation=True, symmetry="none",
              target_error=None, wall_target_error=None, max_dofs=DEFAULT_MAX_DOFS, estimate=True,
-             wall_points=512,
+             wall_points=512, mesh_data=None, enriched=None,
              guess_scale=1.0, comm=None, jit_options=None):
     """Solve the similarity equations by finite elements on the cross-section.
 
@@ -273,6 +274,13 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
         max_dofs: budget of an adaptive run.
         estimate: compute ``info["accuracy"]`` (one P(k+1) solve per mesh).
         wall_points: wall samples for the peak wall stress of the estimate.
+        mesh_data: a mesh of the domain made by :func:`~.shared_mesh.fixed_mesh` (one mesh, no
+            adaptivity), shared by several degrees (convergence studies); its geometry
+            order may exceed ``degree``.  None: meshed here with the mesh options.
+        enriched: the P(k+1) :class:`FESolution` on that same ``mesh_data`` (another
+            solve of this function), used as the estimate's companion instead of
+            solving it again: the P(k+1) discrete problem is the same, solved to the
+            tighter tolerance of a full solve.
         guess_scale: multiplies the guess's velocity and multiplier (the result must
             not change: tests of the guess invariance).
         comm: MPI communicator (default COMM_WORLD).
@@ -295,6 +303,8 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
         raise InputError(f"fe.target_error = {target_error}: must lie in (0, 1)")
     if target_error is not None and not estimate:
         raise InputError("fe.target_error needs the error estimate (estimate = False given)")
+    if mesh_data is not None and target_error is not None:
+        raise InputError("fe: a given mesh is one mesh: no fe.target_error (adaptivity)")
     q = int(quadrature_degree) or 2 * degree + 2
     t_start = time.perf_counter()
     outline = domain.planar_outline()
@@ -313,7 +323,9 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
         wall_target_error = math.inf
     cells, dofs = adapt.uniform_mesh_estimate(
         outline.area() / (1 if reduction is None else reduction.order), mesh_size, degree)
-    if dofs > max_dofs:
+    if mesh_data is not None:
+        check_given_mesh(mesh_data, reduction, enriched, degree)
+    elif dofs > max_dofs:
         raise InputError(
             f"fe.mesh_size = {mesh_size:g}: the first mesh would have at least {cells:.2g} cells "
             f"({dofs:.2g} unknowns at degree {degree}), beyond fe.max_dofs = {max_dofs}; use a "
@@ -334,13 +346,15 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
                                           "estimate_seconds": 0.0}
     iterations, history, path = 0, [], []
     stop_reason = None
+    given_mesh = mesh_data
     while True:
         t_cycle = time.perf_counter()
         progress.report(f"fe: meshing (P{degree}, h = {mesh_size:g}"
                         + (", adapted" if size_map is not None else "")
                         + (", symmetry sector {:g}..{:g} deg".format(*np.degrees(reduction.sector))
                            if reduction is not None else "") + ")")
-        mesh_data = build_mesh(outline, mesh_size=mesh_size, size_map=size_map, **mesh_options)
+        if given_mesh is None:
+            mesh_data = build_mesh(outline, mesh_size=mesh_size, size_map=size_map, **mesh_options)
         mesh_seconds = time.perf_counter() - t_cycle
         totals["mesh_seconds"] += mesh_seconds
         mesh = mesh_data.mesh
@@ -359,6 +373,8 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
         velocity_scale = _normalise(u, mesh)
         checks = _physical_check(material, u, dx, ds_wall)
         dofs = int(u.function_space.dofmap.index_map.size_global * forms.N_FIELDS + 1)
+        # Q = -int v3 dX dY over the whole cross-section (the constraint: exact on the mesh)
+        flow_rate = -velocity_scale * flux_target * (1 if reduction is None else reduction.order)
         solution = FESolution(material, u, mesh_data, outline, {}, reduction)
         cycle = {"cells": int(mesh_data.info.get("cells", 0)), "dofs": dofs,
                  "h_min": float(mesh_data.info.get("h_min", 0.0)),
@@ -366,20 +382,27 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
         accuracy = indicator = None
         if estimate:
             t_est = time.perf_counter()
-            progress.report(f"fe: error estimate (P{degree + 1} on the same mesh)")
-            u1, est = enriched_solution(u, mesh_data, material, gravity, mu_w, settings,
-                                        jit_options, velocity_scale=1.0 / velocity_scale)
-            if not est["converged"]:
-                raise ConvergenceError(
-                    f"fe: the P{degree + 1} solve of the error estimate did not converge "
-                    f"({snes_reason(est['reason'])}): the P{degree} solution is not trustworthy; "
-                    "try a finer fe.mesh_size")
-            _normalise(u1, mesh)
-            enriched = FESolution(material, u1, mesh_data, outline, {}, reduction)
+            if enriched is None:
+                progress.report(f"fe: error estimate (P{degree + 1} on the same mesh)")
+                u1, est = enriched_solution(u, mesh_data, material, gravity, mu_w, settings,
+                                            jit_options, velocity_scale=1.0 / velocity_scale)
+                if not est["converged"]:
+                    raise ConvergenceError(
+                        f"fe: the P{degree + 1} solve of the error estimate did not converge "
+                        f"({snes_reason(est['reason'])}): the P{degree} solution is not "
+                        "trustworthy; try a finer fe.mesh_size")
+                scale_1 = _normalise(u1, mesh)
+                companion = FESolution(material, u1, mesh_data, outline, {}, reduction)
+                flow_rate_1 = -scale_1 * flux_target * (1 if reduction is None else reduction.order)
+                totals["compile_seconds"] += est["compile_seconds"]
+            else:  # the P(k+1) solve of this mesh, done by the caller
+                companion, flow_rate_1 = enriched, enriched.info["flow_rate"]
             accuracy, indicator, wall_indicator = accuracy_record(
-                solution, enriched, mesh_data, outline, 2 * (degree + 1) + 2, judge,
+                solution, companion, mesh_data, outline, 2 * (degree + 1) + 2, judge,
                 wall_target_error, wall_points)
-            totals["compile_seconds"] += est["compile_seconds"]
+            accuracy["flow_rate"] = abs(flow_rate - flow_rate_1) / abs(flow_rate_1)
+            accuracy["companion"] = "given" if enriched is not None else "solved"
+            del companion
             totals["estimate_seconds"] += time.perf_counter() - t_est
             cycle["estimate"] = {k: accuracy[k] for k in ("P", "v", "wall_max")}
             progress.report("fe: estimated relative errors P {P:.2e}, v {v:.2e}, wall max "
@@ -437,8 +460,7 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
         "continuation": path,
         "guess_half_angle_deg": math.degrees(theta_g),
         "velocity_scale": velocity_scale,
-        # Q = -int v3 dX dY over the whole cross-section (the constraint: exact on the mesh)
-        "flow_rate": -velocity_scale * flux_target * (1 if reduction is None else reduction.order),
+        "flow_rate": flow_rate,
         "symmetry": None if reduction is None else {"sector": list(reduction.sector),
                                                      "order": reduction.order},
         **totals,
@@ -455,15 +477,16 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
     return solution
 
 
-def solve_scene(scene):
-    """Solve a validated scene with the ``[fe]`` options."""
+def solve_scene(scene, mesh_data=None, enriched=None):
+    """Solve a validated scene with the ``[fe]`` options (``mesh_data``, ``enriched``: see
+    :func:`solve_fe`)."""
     opts = scene.data["fe"]
     domain = scene.section()
     with explained(scene.material(), scene.mu_w, scene.outline().wall_half_angles()):
-        return _solve_scene_fe(scene, domain, opts)
+        return _solve_scene_fe(scene, domain, opts, mesh_data=mesh_data, enriched=enriched)
 
 
-def _solve_scene_fe(scene, domain, opts):
+def _solve_scene_fe(scene, domain, opts, **given):
     return solve_fe(
         domain, scene.material(), scene.mu_w, gravity=scene.gravity(),
         degree=opts["degree"], mesh_size=opts["mesh_size"], corner_size=opts["corner_size"],
@@ -473,4 +496,4 @@ def _solve_scene_fe(scene, domain, opts):
         rtol=opts["rtol"], atol=opts["atol"], max_iterations=opts["max_iterations"],
         continuation=opts["continuation"], symmetry=opts["symmetry"],
         target_error=opts["target_error"] or None, wall_target_error=opts["wall_target_error"],
-        max_dofs=opts["max_dofs"])
+        max_dofs=opts["max_dofs"], **given)

@@ -37,20 +37,23 @@ def __getattr__(name):
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
-def solve_scene(scene, initial=None):
+def solve_scene(scene, initial=None, estimate=True, coarse_grid=True):
     """Solve a validated :class:`~fem_hopper.scene.Scene` with its ``[spectral]`` options.
 
     Args:
         scene: the scene.
         initial: optional solution of a nearby scene (e.g. the previous point of a sweep
             in tilt) to start Newton from; continuation from the cone remains the fallback.
+        estimate, coarse_grid: as in :func:`~.solver.solve_spectral` (a study that solves
+            the estimate's richer grid itself turns the estimate off).
     """
     from ..friction_limit import explained
     from .solver import solve_spectral
 
     opts = scene.data["spectral"]
     with explained(scene.material(), scene.mu_w, scene.outline().wall_half_angles()):
-        sol = _solve(scene, opts, initial, solve_spectral)
+        sol = _solve(scene, opts, initial, solve_spectral, estimate=estimate,
+                     coarse_grid=coarse_grid)
     # Probes outside the hopper are an input error, not an extrapolation.
     probes = scene.probes()
     if probes:
@@ -63,7 +66,7 @@ def solve_scene(scene, initial=None):
     return sol
 
 
-def _solve(scene, opts, initial, solve_spectral):
+def _solve(scene, opts, initial, solve_spectral, **given):
     return solve_spectral(
         scene.shape(), scene.material(), scene.mu_w, scene.gravity(),
         n_theta=opts["n_theta"], n_phi=opts["n_phi"], tol=opts["tol"],
@@ -71,4 +74,4 @@ def _solve(scene, opts, initial, solve_spectral):
         symmetry=opts["symmetry"], phi_stretch=opts["phi_stretch"],
         theta_stretch=opts["theta_stretch"], initial=initial, guess=opts["guess"],
         target_error=opts["target_error"], max_unknowns=opts["max_unknowns"],
-        wall_points=scene.data["output"]["wall_points"])
+        wall_points=scene.data["output"]["wall_points"], **given)

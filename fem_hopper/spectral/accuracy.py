@@ -44,7 +44,8 @@ from .. import post
 from . import collocation as col
 from .equations import wall_normal, wall_traction
 
-__all__ = ["ESTIMATOR", "cross_section_quadrature", "relative_differences", "accuracy_record",
+__all__ = ["ESTIMATOR", "cross_section_quadrature", "field_samples", "sample_differences",
+           "relative_differences", "all_differences", "accuracy_record",
            "mode_contributions", "direction_tails"]
 
 ESTIMATOR = "difference to the solution on a richer grid (spectral.solver.richer_grid)"
@@ -67,6 +68,32 @@ def cross_section_quadrature(shape, n_s=32, n_phi=256):
     return rho * np.cos(PHI), rho * np.sin(PHI), w, theta, PHI
 
 
+def field_samples(sol, shape, wall_points=512, quadrature=None):
+    """What the relative differences need of one solution: ``P`` and ``v`` at the points of
+    ``quadrature`` (default :func:`cross_section_quadrature` of ``shape``), the peak wall
+    normal stress and the flow rate.  Reducing a solution to these lets a study compare
+    solutions it no longer holds."""
+    X, Y = (cross_section_quadrature(shape) if quadrature is None else quadrature)[:2]
+    f = sol.evaluate(X, Y)
+    wall = post.sample_wall(sol, shape, n=wall_points)["normal_stress"]
+    return {"P": post.mean_stress(f["T"]), "v": f["v"], "wall_max": float(np.max(wall)),
+            "flow_rate": float(sol.flow_rate())}
+
+
+def sample_differences(a, b, w):
+    """Relative differences per quantity of the :func:`field_samples` ``a`` against ``b``:
+    L2 (weights ``w``) for ``P`` and ``v``, of the peak for ``wall_max`` and of ``Q`` for
+    ``flow_rate``."""
+    dP = a["P"] - b["P"]
+    dv = a["v"] - b["v"]
+    return {
+        "P": math.sqrt(np.sum(w * dP ** 2) / np.sum(w * b["P"] ** 2)),
+        "v": math.sqrt(np.sum(w[..., None] * dv ** 2) / np.sum(w[..., None] * b["v"] ** 2)),
+        "wall_max": abs(a["wall_max"] - b["wall_max"]) / abs(b["wall_max"]),
+        "flow_rate": abs(a["flow_rate"] - b["flow_rate"]) / abs(b["flow_rate"]),
+    }
+
+
 def relative_differences(sol, ref, wall_points=512, shape=None):
     """``(e_P, e_v, e_w)`` of ``sol`` against ``ref`` (any two solutions of one scene).
 
@@ -75,26 +102,28 @@ def relative_differences(sol, ref, wall_points=512, shape=None):
     estimate (``ref`` = the richer solution) and by the tests (``ref`` = a converged or
     the exact radial one).  ``shape`` defaults to ``sol.shape``.
     """
+    d = all_differences(sol, ref, wall_points, shape)
+    return d["P"], d["v"], d["wall_max"]
+
+
+def all_differences(sol, ref, wall_points=512, shape=None):
+    """:func:`sample_differences` of two solutions (``P, v, wall_max, flow_rate``)."""
     shape = sol.shape if shape is None else shape
-    X, Y, w = cross_section_quadrature(shape)[:3]
-    a, b = sol.evaluate(X, Y), ref.evaluate(X, Y)
-    dP = post.mean_stress(a["T"]) - post.mean_stress(b["T"])
-    e_P = math.sqrt(np.sum(w * dP ** 2) / np.sum(w * post.mean_stress(b["T"]) ** 2))
-    e_v = math.sqrt(np.sum(w[..., None] * (a["v"] - b["v"]) ** 2) / np.sum(w[..., None] * b["v"] ** 2))
-    peak = [float(np.max(post.sample_wall(s, shape, n=wall_points)["normal_stress"]))
-            for s in (sol, ref)]
-    return e_P, e_v, abs(peak[0] - peak[1]) / abs(peak[1])
+    quadrature = cross_section_quadrature(shape)
+    a, b = (field_samples(s, shape, wall_points, quadrature) for s in (sol, ref))
+    return sample_differences(a, b, quadrature[2])
 
 
 def accuracy_record(sol, richer, target, wall_points=512):
     """The ``info["accuracy"]`` record of ``sol`` from its ``richer`` companion.
 
-    ``resolved`` is ``max(e_P, e_v, e_w) <= target``.
+    ``resolved`` is ``max(e_P, e_v, e_w) <= target``; ``flow_rate`` (the relative
+    difference of ``Q``) is reported, not targeted.
     """
-    e_P, e_v, e_w = relative_differences(sol, richer, wall_points)
-    record = {"P": e_P, "v": e_v, "wall_max": e_w, "method": ESTIMATOR, "target": target,
+    d = all_differences(sol, richer, wall_points)
+    record = {**d, "method": ESTIMATOR, "target": target,
               "richer_grid": [richer.info["n_theta"], richer.info["n_phi"]]}
-    record["resolved"] = bool(max(e_P, e_v, e_w) <= target)
+    record["resolved"] = bool(max(d["P"], d["v"], d["wall_max"]) <= target)
     return record
 
 

@@ -10,8 +10,7 @@ import time
 
 from .. import progress
 from ..errors import HopperError, InputError
-from ..solve import solve
-from . import plan, reference
+from . import plan, reference, runs
 from .bar import StudyProgress
 from .measure import QUANTITIES, Sampler, fit_rates
 
@@ -78,23 +77,26 @@ def converge_scene(scene, methods=None, degrees=(1, 2, 3), levels=4, budget=None
         seconds, ``doubtful``), ``rows`` (one per level solved, with ``errors``),
         ``skipped``, ``rates`` (:func:`~.measure.fit_rates`), ``seconds``.
     """
-    t_start = time.perf_counter()
+    t_start, cpu_start = time.perf_counter(), time.process_time()
     methods = tuple(methods or admitted_methods(scene))
     quantities = tuple(quantities)
     _check(scene, methods, degrees, levels, quantities)
     ladders = []
     if "fe" in methods:
-        ladders += [plan.fe_ladder(k, levels, fe_coarsest, fe_ratio) for k in degrees]
+        # highest degree first: its solution is the next (lower) degree's estimate companion
+        ladders += [plan.fe_ladder(k, levels, fe_coarsest, fe_ratio)
+                    for k in sorted(set(degrees), reverse=True)]
     spectral = plan.spectral_ladder(scene, levels, spectral_start, spectral_step) \
         if ("spectral" in methods or reference.reference_kind(scene) == "spectral") else None
     if "spectral" in methods:
         ladders.append(spectral)
     sampler = Sampler(scene.shape(), scene.data["output"]["wall_points"])
+    fe_runs = runs.FELevels(degrees) if "fe" in methods else None
+    chain = runs.SpectralChain(scene, sampler)
     bar = StudyProgress(quiet)
     was_quiet = progress.is_quiet()
     progress.set_quiet(True)  # the solvers' own lines would break the bar
     rows, samples, skipped, stopped = [], [], [], set()
-    finest_spectral = None
     try:
         for l in range(levels):
             for j, ladder in enumerate(ladders):
@@ -109,59 +111,66 @@ def converge_scene(scene, methods=None, degrees=(1, 2, 3), levels=4, budget=None
                                     f"predicted {guess:.1f} s would exceed --budget {budget:g} s"})
                     continue
                 bar.start(level.label(), _remaining(ladders, l, j, rows, stopped))
-                t0 = time.perf_counter()
+                t0, c0 = time.perf_counter(), time.process_time()
                 try:
                     with progress.collected_warnings() as warnings:
-                        sol = solve(level.scene(scene))
+                        if level.method == "fe":
+                            sol = fe_runs.solve(level, scene)[0]
+                        else:
+                            sol = chain.solve_level(level)
                 except HopperError as exc:
                     # a coarse level that does not converge ends its ladder, not the study
                     stopped.add(level.ladder)
                     skipped.append({"level": level.label(), "reason": " ".join(str(exc).split())})
                     bar.finish(time.perf_counter() - t0)
                     continue
-                seconds = time.perf_counter() - t0
-                rows.append(_row(level, sol, seconds, list(warnings)))
+                rows.append(_row(level, sol, time.perf_counter() - t0, list(warnings)))
+                rows[-1]["cpu_seconds"] = time.process_time() - c0
                 samples.append(sampler.samples(sol))
                 if level.method == "spectral":
-                    finest_spectral = sol
+                    chain.keep(rows[-1], sol)
                 del sol
-                bar.finish(seconds)
+                bar.finish(rows[-1]["seconds"])
+            if fe_runs is not None:
+                fe_runs.release()
         if not rows:
             raise InputError("converge: no level was solved: " + "; ".join(
                 f"{s['level']}: {s['reason']}" for s in skipped))
         kind = reference.reference_kind(scene)
         bar.start(f"reference ({kind})", None)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         fe_estimates = [min(r["estimate"]["P"], r["estimate"]["v"]) for r in rows
-                        if r["estimate"]["P"] is not None]
-        if finest_spectral is not None:
-            finest_grid = [finest_spectral.info["n_theta"], finest_spectral.info["n_phi"]]
-        else:
-            finest_grid = spectral[-1].resolution if spectral else None
+                        if r["method"] == "fe" and r["estimate"]["P"] is not None]
         with progress.collected_warnings() as ref_warnings:
-            ref, description, ref_estimate = reference.solve_reference(
-                scene, kind, finest_grid=finest_grid, start=finest_spectral,
-                fe_target=max(0.1 * min(fe_estimates), 1e-8) if fe_estimates else 1e-5,
-                degree=3)
-        ref_seconds = time.perf_counter() - t0
+            if kind == "spectral" and chain.finest is not None:
+                # the finest level's estimate grid: solved once, as its companion and as the reference
+                ref, description, ref_estimate = chain.reference()
+            else:
+                ref, description, ref_estimate = reference.solve_reference(
+                    scene, kind, finest_grid=spectral[-1].resolution if spectral else None,
+                    fe_target=max(0.1 * min(fe_estimates), 1e-8) if fe_estimates else 1e-5,
+                    degree=3)
+        ref_seconds, ref_cpu = time.perf_counter() - t0, time.process_time() - c0
         bar.finish(ref_seconds)
         ref_samples = sampler.samples(ref)
-        del ref, finest_spectral
+        del ref, chain
     finally:
         progress.set_quiet(was_quiet)
         bar.close()
     for row, s in zip(rows, samples):
         row["errors"] = {q: v for q, v in sampler.errors(s, ref_samples).items() if q in quantities}
+    # the table's order: level by level, FE degrees upward, spectral last
+    rows.sort(key=lambda r: (r["level"], r["method"] != "fe", r["degree"] or 0))
     doubtful = reference.clearly_better(ref_estimate, rows, quantities)
     return {
         "scene": scene.data, "methods": list(methods), "degrees": list(degrees), "levels": levels,
         "budget": budget, "quantities": list(quantities),
         "reference": {"kind": kind, "description": description, "estimate": ref_estimate,
-                      "seconds": ref_seconds, "warnings": list(ref_warnings),
+                      "seconds": ref_seconds, "cpu_seconds": ref_cpu, "warnings": list(ref_warnings),
                       "doubtful": {q: {"reference_estimate": e, "smallest_error": s}
                                    for q, (e, s) in doubtful.items()}},
         "rows": rows, "skipped": skipped, "rates": fit_rates(rows, quantities),
-        "seconds": time.perf_counter() - t_start,
+        "seconds": time.perf_counter() - t_start, "cpu_seconds": time.process_time() - cpu_start,
     }
 
 

@@ -7,6 +7,8 @@ import json
 import os
 import tempfile
 
+from .plan import by_ladder, ladder_name, resolution_text
+
 __all__ = ["write_study", "markdown", "CSV_COLUMNS"]
 
 CSV_COLUMNS = ("method", "degree", "level", "resolution", "dofs", "mesh_seconds",
@@ -21,7 +23,7 @@ def _atomic(path, text):
 
 
 def _res(r):
-    return f"h={r['resolution']:.4g}" if r["method"] == "fe" else "N={}, M={}".format(*r["resolution"])
+    return resolution_text(r["method"], r["resolution"])
 
 
 def _g(x, fmt=".2e"):
@@ -67,18 +69,15 @@ def markdown(study):
               + " | ".join(f"error {k} (estimate)" for k in q) + " |",
               "|---|---|---|---|---|" + "---|" * len(q)]
     for r in study["rows"]:
-        name = f"fe P{r['degree']}" if r["method"] == "fe" else "spectral"
+        name = ladder_name(r["method"], r["degree"])
         cells = " | ".join(f"{_g(r['errors'][k])} ({_g(r['estimate'][k]) or '-'})" for k in q)
         lines.append(f"| {name} | {_res(r)} | {r['dofs']} | {r['seconds']:.2f} | "
                      f"{r['newton_iterations']} | {cells} |")
     lines += ["", "Fitted rates (finest levels; FE: error ~ h^rate, spectral: error factor per level):", "",
               "| method | " + " | ".join(q) + " |", "|---|" + "---|" * len(q)]
-    by_ladder = {}
-    for rate in study["rates"]:
-        by_ladder.setdefault((rate["method"], rate["degree"]), {})[rate["quantity"]] = rate
-    for (m, k), rates in by_ladder.items():
-        name = f"fe P{k}" if m == "fe" else m
-        lines.append(f"| {name} | " + " | ".join(_rate_text(rates[x]) if x in rates else "-" for x in q) + " |")
+    for (m, k), ladder_rates in by_ladder(study["rates"]).items():
+        rates = {rate["quantity"]: rate for rate in ladder_rates}
+        lines.append(f"| {ladder_name(m, k)} | " + " | ".join(_rate_text(rates[x]) if x in rates else "-" for x in q) + " |")
     for s in study["skipped"]:
         lines.append(f"\nNot solved: {s['level']}: {s['reason']}.")
     return "\n".join(lines) + "\n"

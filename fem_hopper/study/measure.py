@@ -1,7 +1,7 @@
 """Errors of a solution against a reference, and the rates fitted to a ladder.
 
 Every quantity is measured as the solvers' own error estimates measure it
-(:func:`fem_hopper.spectral.accuracy.relative_differences`), so the study's error and a
+(:func:`fem_hopper.spectral.accuracy.sample_differences`, the one definition), so the study's error and a
 result's ``accuracy`` record are directly comparable:
 
 * ``P``: relative L2 difference of the mean stress over the cross-section on x3 = 1;
@@ -19,7 +19,7 @@ import math
 
 import numpy as np
 
-from .. import post
+from .plan import by_ladder
 
 __all__ = ["QUANTITIES", "Sampler", "errors", "fit_rates"]
 
@@ -27,7 +27,9 @@ QUANTITIES = ("P", "v", "wall_max", "flow_rate")
 
 
 class Sampler:
-    """The quadrature of the cross-section and the wall samples, fixed for a study.
+    """The quadrature of the cross-section and the wall samples, fixed for a study: the
+    solvers' own measure (:func:`~fem_hopper.spectral.accuracy.field_samples` and
+    :func:`~fem_hopper.spectral.accuracy.sample_differences`), applied once per solution.
 
     Args:
         shape: the star-shaped section ``theta < C(phi)`` (:meth:`Scene.shape`).
@@ -39,27 +41,20 @@ class Sampler:
 
         self.shape = shape
         self.wall_points = int(wall_points)
-        self.X, self.Y, self.w = cross_section_quadrature(shape)[:3]
+        self.quadrature = cross_section_quadrature(shape)
 
     def samples(self, solution):
         """What the errors need of ``solution``: ``P``, ``v`` at the quadrature points,
         the peak wall normal stress and the flow rate."""
-        f = solution.evaluate(self.X, self.Y)
-        wall = post.sample_wall(solution, self.shape, n=self.wall_points)["normal_stress"]
-        return {"P": post.mean_stress(f["T"]), "v": f["v"], "wall_max": float(np.max(wall)),
-                "flow_rate": float(solution.flow_rate())}
+        from ..spectral.accuracy import field_samples
+
+        return field_samples(solution, self.shape, self.wall_points, self.quadrature)
 
     def errors(self, samples, reference):
         """Relative errors per quantity of ``samples`` against ``reference`` samples."""
-        w = self.w
-        dP = samples["P"] - reference["P"]
-        dv = samples["v"] - reference["v"]
-        return {
-            "P": math.sqrt(np.sum(w * dP**2) / np.sum(w * reference["P"]**2)),
-            "v": math.sqrt(np.sum(w[..., None] * dv**2) / np.sum(w[..., None] * reference["v"]**2)),
-            "wall_max": abs(samples["wall_max"] - reference["wall_max"]) / abs(reference["wall_max"]),
-            "flow_rate": abs(samples["flow_rate"] - reference["flow_rate"]) / abs(reference["flow_rate"]),
-        }
+        from ..spectral.accuracy import sample_differences
+
+        return sample_differences(samples, reference, self.quadrature[2])
 
 
 def errors(sampler, solution, reference_samples):
@@ -86,11 +81,7 @@ def fit_rates(rows, quantities, last=3):
         than two levels, or errors at round-off (< 1e-13), gets no rate.
     """
     out = []
-    ladders = {}
-    for r in rows:
-        if r.get("errors"):
-            ladders.setdefault((r["method"], r["degree"]), []).append(r)
-    for (method, degree), ladder in ladders.items():
+    for (method, degree), ladder in by_ladder([r for r in rows if r.get("errors")]).items():
         ladder = sorted(ladder, key=lambda r: r["dofs"])
         for q in quantities:
             pts = [(r["dofs"], r["level"], r["resolution"] if method == "fe" else 0.0,

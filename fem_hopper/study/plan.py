@@ -5,24 +5,48 @@
   ``fe.curvature_points`` grows by the same factor: otherwise the curvature sizing keeps
   the corners of a rounded section (the p = 20 square) at one size while ``h`` falls, and
   the error there stops the ladder's convergence.
-* Spectral: fixed grids ``(N0 + 4 l, M0 + 8 l)`` (``(N0 + 3 l, 1)`` when the section is
-  axisymmetric), so the adaptive choice is off and ``info["accuracy"]`` is the estimate
-  on the given grid; Newton starts from the generic guess (``spectral.guess =
+  All degrees of a level share one mesh (geometry of the highest degree), so the P(k+1)
+  level is the companion of the P(k) level's error estimate (:mod:`.runs`).
+* Spectral: fixed grids, each the estimate's richer grid of the one before
+  (:func:`~fem_hopper.spectral.solver.richer_grid`: 3 more Chebyshev nodes, 6 or more
+  Fourier pairs; ``(N0 + 3 l, 1)`` when the section is axisymmetric), so every level's
+  estimate is the next level's solve and the finest level's is the reference; or, with
+  an explicit step, ``(N0 + dN l, M0 + dM l)``.  The adaptive choice is off.  The
+  coarsest level's Newton starts from the generic guess (``spectral.guess =
   "generic"``), so that on a cone the spectral solver really solves instead of taking
-  the radial solution as its answer.
+  the radial solution as its answer; every finer level starts from the one before,
+  exactly as the solver's estimate starts its richer grid.
 """
 
 import copy
 
 from ..scene import Scene
 
-__all__ = ["Level", "fe_ladder", "spectral_ladder", "variant", "predicted_seconds"]
+__all__ = ["Level", "fe_ladder", "spectral_ladder", "variant", "predicted_seconds", "ladder_name",
+           "resolution_text", "by_ladder"]
 
 FE_COARSEST = 0.2
 FE_RATIO = 2.0
 SPECTRAL_START = (14, 21)
-SPECTRAL_STEP = (4, 8)
-AXISYMMETRIC_START, AXISYMMETRIC_STEP = 8, 3
+AXISYMMETRIC_START = 8
+
+
+def ladder_name(method, degree):
+    """``"fe P2"`` or ``"spectral"``: the one name of a ladder in tables, plots and logs."""
+    return f"fe P{degree}" if method == "fe" else method
+
+
+def resolution_text(method, resolution):
+    """``"h=0.05"`` or ``"N=14, M=21"``."""
+    return f"h={resolution:.4g}" if method == "fe" else "N={}, M={}".format(*resolution)
+
+
+def by_ladder(rows):
+    """Rows (or rates) grouped by ladder ``(method, degree)``, in order of appearance."""
+    out = {}
+    for r in rows:
+        out.setdefault((r["method"], r["degree"]), []).append(r)
+    return out
 
 
 def variant(scene, **tables):
@@ -53,9 +77,7 @@ class Level:
         return (self.method, self.degree)
 
     def label(self):
-        if self.method == "fe":
-            return f"fe P{self.degree} h={self.resolution:.3g}"
-        return "spectral ({}, {})".format(*self.resolution)
+        return f"{ladder_name(self.method, self.degree)} {resolution_text(self.method, self.resolution)}"
 
     def scene(self, scene):
         """The scene of this level."""
@@ -76,22 +98,28 @@ def fe_ladder(degree, levels, coarsest=FE_COARSEST, ratio=FE_RATIO):
 
 
 def spectral_ladder(scene, levels, start=None, step=None):
-    """Grids above the solver's minimum grid for the scene (:func:`minimum_grid`)."""
-    from ..spectral.solver import minimum_grid
+    """Grids above the solver's minimum grid for the scene (:func:`minimum_grid`): each
+    the :func:`richer_grid` of the one before, or with ``step`` a fixed step."""
+    from ..spectral.solver import minimum_grid, richer_grid
 
     s = scene.data["spectral"]
     n_min, m_min = minimum_grid(scene.shape(), scene.material(), scene.mu_w, scene.gravity(),
                                 s["symmetry"], s["phi_stretch"], s["theta_stretch"])
-    if m_min == 1:  # axisymmetric: one Fourier node
-        N0 = max(n_min, start[0] if start else AXISYMMETRIC_START)
-        dN = step[0] if step else AXISYMMETRIC_STEP
-        return [Level("spectral", None, l, [N0 + dN * l, 1], N0 + dN * l) for l in range(levels)]
-    N0, M0 = start or SPECTRAL_START
-    N0, M0 = max(N0, n_min), max(M0, m_min)
-    M0 += 1 - M0 % 2
-    dN, dM = step or SPECTRAL_STEP
-    return [Level("spectral", None, l, [N0 + dN * l, M0 + dM * l], (N0 + dN * l) * (M0 + dM * l))
-            for l in range(levels)]
+    axisymmetric = m_min == 1  # one Fourier node
+    if axisymmetric:
+        grid = [max(n_min, start[0] if start else AXISYMMETRIC_START), 1]
+    else:
+        N0, M0 = start or SPECTRAL_START
+        grid = [max(N0, n_min), max(M0, m_min)]
+        grid[1] += 1 - grid[1] % 2
+    out = []
+    for l in range(levels):
+        out.append(Level("spectral", None, l, list(grid), grid[0] * grid[1]))
+        if step:
+            grid = [grid[0] + step[0], 1 if axisymmetric else grid[1] + step[1]]
+        else:
+            grid = list(richer_grid(*grid, axisymmetric))
+    return out
 
 
 def predicted_seconds(level, done):

@@ -12,18 +12,13 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+from .plan import by_ladder, ladder_name  # noqa: E402
+
 __all__ = ["plot_study"]
 
 
-def _ladders(study):
-    out = {}
-    for r in study["rows"]:
-        out.setdefault((r["method"], r["degree"]), []).append(r)
-    return out
-
-
 def _label(method, degree, rate):
-    name = f"fe P{degree}" if method == "fe" else "spectral"
+    name = ladder_name(method, degree)
     if rate and "rate_h" in rate:
         return f"{name} (h^{rate['rate_h']:.2f})"
     if rate and "factor" in rate:
@@ -41,7 +36,7 @@ def plot_study(study, path):
                              squeeze=False)
     markers = {1: "o", 2: "s", 3: "^", None: "D"}
     for j, q in enumerate(quantities):
-        for (method, degree), rows in _ladders(study).items():
+        for (method, degree), rows in by_ladder(study["rows"]).items():
             rows = sorted(rows, key=lambda r: r["dofs"])
             err = [max(r["errors"][q], 1e-16) for r in rows]
             label = _label(method, degree, rates.get((method, degree, q)))
