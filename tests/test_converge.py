@@ -27,7 +27,8 @@ CONE = {"hopper": {"shape": "cone", "theta_w_deg": 30.0},
 @pytest.fixture(scope="module")
 def cone_study():
     progress.set_quiet(True)
-    return converge_scene(scene_from_dict(CONE), degrees=(2,), levels=3, fe_coarsest=0.1, quiet=True)
+    return converge_scene(scene_from_dict(CONE), degrees=(2,), levels=3, fe_coarsest=0.1,
+                          fe_ratio=2.0, quiet=True)
 
 
 def _rate(study, method, quantity, degree=None):

@@ -2,9 +2,12 @@
 
 The bar counts predicted seconds (each level's cost is extrapolated from the ladder
 solved so far, :func:`~.plan.predicted_seconds`), so its time left follows the
-growing cost of fine levels rather than an average per level.  Silent under
-``--quiet`` and when stderr is not a terminal; without tqdm (Debian's python3-tqdm)
-it prints one line per level with the time left instead.
+growing cost of fine levels rather than an average per level.  It is the study's one
+progress channel: the command's closing lines (the reference, the files written) go
+through :meth:`StudyProgress.note` too, and the solvers' own progress lines are off
+while it runs.  Silent under ``--quiet`` and when stderr is not a terminal; without
+tqdm (Debian's python3-tqdm) it prints one line per level with the time left instead.
+Warnings (``fem-hopper: warning:``) are not progress and are not silenced.
 """
 
 import sys
@@ -53,6 +56,17 @@ class StudyProgress:
             self._bar.n = min(self._done, self._bar.total)
             self._bar.refresh()
 
+    def note(self, message):
+        """One line of the study's progress (below the bar, if any)."""
+        if not self.enabled:
+            return
+        line = f"[fem-hopper] converge: {message}"
+        if self._bar is not None:
+            self._bar.write(line, file=sys.stderr)
+        else:
+            print(line, file=sys.stderr, flush=True)
+
     def close(self):
         if self._bar is not None:
             self._bar.close()
+            self._bar = None

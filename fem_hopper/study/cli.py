@@ -1,6 +1,7 @@
 """The ``fem-hopper converge`` sub-command: its options and what it runs."""
 
 from .measure import QUANTITIES
+from .plan import FE_COARSEST, FE_RATIO
 
 __all__ = ["add_converge_parser", "run_converge"]
 
@@ -10,8 +11,10 @@ def add_converge_parser(sub, finite_float):
     p = sub.add_parser(
         "converge",
         help="convergence study: FE and spectral ladders against a reference",
-        description="Solve the scene on ladders of resolutions (FE: one mesh per level and degree, "
-        "mesh size halved per level; spectral: fixed grids, Newton from the generic guess) and "
+        description="Solve the scene on ladders of resolutions (FE: one mesh per level shared by "
+        "every degree, mesh size divided by --ratio per level, the P(k+1) solve serving as the "
+        "P(k) error estimate; spectral: each grid the previous one's estimate grid, the first "
+        "from the generic guess) and "
         "measure each level against the most accurate solution the scene admits (radial for a "
         "vertical cone, spectral beyond the finest level for analytic sections, else a finer "
         "adaptive FE solution), printed with its own estimated error. Writes DIR/convergence.json, "
@@ -28,14 +31,16 @@ def add_converge_parser(sub, finite_float):
                    help="stop a ladder when its next level would take the study past SECONDS")
     p.add_argument("--quantities", nargs="+", choices=QUANTITIES, default=list(QUANTITIES),
                    help="measured quantities (default: all)")
-    p.add_argument("--coarsest", type=finite_float, default=0.2, metavar="H",
-                   help="FE mesh size of the coarsest level (default 0.2)")
-    p.add_argument("--ratio", type=finite_float, default=2.0, metavar="R",
-                   help="FE mesh size ratio between levels (default 2)")
+    p.add_argument("--coarsest", type=finite_float, default=FE_COARSEST, metavar="H",
+                   help=f"FE mesh size of the coarsest level (default {FE_COARSEST:.4g})")
+    p.add_argument("--ratio", type=finite_float, default=FE_RATIO, metavar="R",
+                   help=f"FE mesh size ratio between levels (default sqrt 2 = {FE_RATIO:.4g})")
     p.add_argument("--spectral-start", type=int, nargs=2, metavar=("N", "M"),
                    help="spectral grid of the coarsest level (default 14 21; 8 1 on cones)")
     p.add_argument("--spectral-step", type=int, nargs=2, metavar=("DN", "DM"),
-                   help="spectral grid step per level (default 4 8; 3 on cones; DM even)")
+                   help="spectral grid step per level (default: each level the error estimate's "
+                        "richer grid of the one before, 3 more nodes in theta, 12 or more in phi; "
+                        "DM even)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override a scene key (repeatable)")
     p.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
@@ -44,11 +49,10 @@ def add_converge_parser(sub, finite_float):
 
 def run_converge(args):
     """Run the study of ``args`` and write its files; prints the table's reference line."""
-    import sys
-
     from .. import progress
     from ..errors import InputError
     from ..scene import load_scene
+    from .bar import StudyProgress
     from .converge import converge_scene
     from .files import write_study
 
@@ -65,22 +69,24 @@ def run_converge(args):
         raise InputError("--spectral-step: need steps >= 0, not both 0, and an even DM")
     scene = load_scene(args.scene, args.overrides)
     quiet = args.quiet or scene.quiet or progress.is_quiet()
-    study = converge_scene(scene, methods=args.methods, degrees=tuple(args.degrees),
-                           levels=args.levels, budget=args.budget, quantities=args.quantities,
-                           quiet=quiet, fe_coarsest=args.coarsest, fe_ratio=args.ratio,
-                           spectral_start=args.spectral_start, spectral_step=args.spectral_step)
-    paths = write_study(study, args.out)
-    ref = study["reference"]
-    est = ", ".join(f"{k} {v:.1e}" for k, v in ref["estimate"].items() if v is not None)
-    if not quiet:
-        print(f"[fem-hopper] converge: reference {ref['description']}, estimated error {est}",
-              file=sys.stderr)
+    bar = StudyProgress(quiet)
+    try:
+        study = converge_scene(scene, methods=args.methods, degrees=tuple(args.degrees),
+                               levels=args.levels, budget=args.budget, quantities=args.quantities,
+                               quiet=quiet, fe_coarsest=args.coarsest, fe_ratio=args.ratio,
+                               spectral_start=args.spectral_start,
+                               spectral_step=args.spectral_step, bar=bar)
+        paths = write_study(study, args.out)
+        ref = study["reference"]
+        est = ", ".join(f"{k} {v:.1e}" for k, v in ref["estimate"].items() if v is not None)
+        bar.note(f"reference {ref['description']}, estimated error {est}")
+        bar.note(f"wrote {', '.join(paths.values())}")
+    finally:
+        bar.close()
     for q, d in ref["doubtful"].items():
         progress.warn(f"converge: the reference ({ref['description']}) is not clearly more accurate "
                       f"than the finest level in {q}: its estimate {d['reference_estimate']:.2e}, "
                       f"smallest error {d['smallest_error']:.2e}")
     for s in study["skipped"]:
         progress.warn(f"converge: {s['level']} not solved: {s['reason']}")
-    if not quiet:
-        print(f"[fem-hopper] wrote {', '.join(paths.values())}", file=sys.stderr)
     return 0

@@ -59,7 +59,7 @@ def _row(level, sol, seconds, warnings):
 
 def converge_scene(scene, methods=None, degrees=(1, 2, 3), levels=4, budget=None,
                    quantities=QUANTITIES, quiet=False, fe_coarsest=plan.FE_COARSEST,
-                   fe_ratio=plan.FE_RATIO, spectral_start=None, spectral_step=None):
+                   fe_ratio=plan.FE_RATIO, spectral_start=None, spectral_step=None, bar=None):
     """Convergence study of ``scene``.
 
     Args:
@@ -71,6 +71,8 @@ def converge_scene(scene, methods=None, degrees=(1, 2, 3), levels=4, budget=None
         quiet: no progress bar.
         fe_coarsest, fe_ratio: the FE ladder ``h = fe_coarsest * fe_ratio**-level``.
         spectral_start, spectral_step: the spectral ladder's first grid and step.
+        bar: the :class:`~.bar.StudyProgress` to report to (default: a new one, closed
+            at the end; a given one is left open for the caller's closing lines).
 
     Returns:
         dict: ``scene`` (the resolved scene), ``reference`` (kind, description, estimate,
@@ -93,7 +95,8 @@ def converge_scene(scene, methods=None, degrees=(1, 2, 3), levels=4, budget=None
     sampler = Sampler(scene.shape(), scene.data["output"]["wall_points"])
     fe_runs = runs.FELevels(degrees) if "fe" in methods else None
     chain = runs.SpectralChain(scene, sampler)
-    bar = StudyProgress(quiet)
+    own_bar = bar is None
+    bar = StudyProgress(quiet) if own_bar else bar
     was_quiet = progress.is_quiet()
     progress.set_quiet(True)  # the solvers' own lines would break the bar
     rows, samples, skipped, stopped = [], [], [], set()
@@ -156,7 +159,8 @@ def converge_scene(scene, methods=None, degrees=(1, 2, 3), levels=4, budget=None
         del ref, chain
     finally:
         progress.set_quiet(was_quiet)
-        bar.close()
+        if own_bar:
+            bar.close()
     for row, s in zip(rows, samples):
         row["errors"] = {q: v for q, v in sampler.errors(s, ref_samples).items() if q in quantities}
     # the table's order: level by level, FE degrees upward, spectral last

@@ -25,8 +25,12 @@ from ..scene import Scene
 __all__ = ["Level", "fe_ladder", "spectral_ladder", "variant", "predicted_seconds", "ladder_name",
            "resolution_text", "by_ladder"]
 
-FE_COARSEST = 0.2
-FE_RATIO = 2.0
+# h = 0.0707, 0.05, 0.0354, 0.025: on the p = 20 square every level is a real refinement
+# (cells x1.7-1.9 per level); h = 0.2 and 0.1 gave almost the same mesh there (83 and 106
+# cells of the symmetry sector: the wall pieces and the curvature sizing set the size,
+# not h), so the old coarse levels measured nothing
+FE_RATIO = 2.0 ** 0.5
+FE_COARSEST = 0.05 * FE_RATIO
 SPECTRAL_START = (14, 21)
 AXISYMMETRIC_START = 8
 

@@ -18,7 +18,6 @@ richer solve.  Each estimate record is the solver's own
 
 import time
 
-from .. import progress
 from .plan import variant
 
 __all__ = ["FELevels", "SpectralChain"]
@@ -111,7 +110,6 @@ class SpectralChain:
         if self._last is not None:
             initial = self._last[1]
             if self._richer() != list(level.resolution):  # an explicit step: its own estimate
-                progress.report("converge: spectral estimate on the grid ({}, {})".format(*self._richer()))
                 self._estimate(self._solve(self._richer(), initial))
         sol = self._solve(level.resolution, initial)
         if self._pending:
