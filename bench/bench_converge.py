@@ -63,7 +63,7 @@ def main():
         write_study(study, os.path.join(RESULTS, f"converge_{case}"))
         with open(os.path.join(RESULTS, f"converge_{case}", "convergence.json")) as f:
             studies[case] = json.load(f)
-        print(f"{case}: {study['seconds']:.1f} s")
+        print(f"{case}: {study['seconds']:.1f} s, {study['cpu_seconds']:.1f} s CPU")
     with open(path, "w") as f:
         json.dump({"studies": studies}, f, indent=1)
     lines = ["# Convergence studies (fem-hopper converge)", ""]

@@ -111,7 +111,8 @@ def main():
         with open(path) as f:
             square = json.load(f)["studies"].get("square")
         if square:
-            converge = {"seconds": square["seconds"], "load_average": square["machine"]["load_average"]}
+            converge = {"seconds": square["seconds"], "cpu_seconds": square.get("cpu_seconds"),
+                        "load_average": square["machine"]["load_average"]}
     with open(os.path.join(RESULTS, "speed.json"), "w") as f:
         json.dump({"meta": meta, "rows": rows, "converge_square": converge}, f, indent=1)
     lines = ["# Speed of the reference solvers", "",
@@ -130,7 +131,9 @@ def main():
                          f"{r['newton_iterations']} Newton steps, Jacobian {r['jacobian_s']:.3f} s | <= 3 s |")
     if converge:
         lines.append(f"| fem-hopper converge, square demo, FE P1-P3 + spectral, 4 levels | "
-                     f"{converge['seconds']:.0f} s | | load {converge['load_average']:.1f} | <= 60 s |")
+                     f"{converge['seconds']:.0f} s | "
+                     + ("" if converge["cpu_seconds"] is None else f"{converge['cpu_seconds']:.0f} s")
+                     + f" | load {converge['load_average']:.1f} (bench/bench_converge.py) | <= 60 s |")
     lines += ["", "Profiles: `bench/results/spectral_profile.txt`, `bench/results/radial_profile.txt`."]
     with open(os.path.join(RESULTS, "speed.md"), "w") as f:
         f.write("\n".join(lines) + "\n")

@@ -11,12 +11,10 @@ import json
 import os
 import sys
 
+from fem_hopper.study.plan import by_ladder, ladder_name
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 BEGIN, END = "<!-- converge:begin -->", "<!-- converge:end -->"
-
-
-def _ladder(method, degree):
-    return f"FE P{degree}" if method == "fe" else "spectral"
 
 
 def block(data):
@@ -26,16 +24,17 @@ def block(data):
         ref = s["reference"]
         est = ", ".join(f"{q} {v:.1e}" for q, v in ref["estimate"].items() if v is not None)
         lines.append(f"- **{case}** (`fem-hopper converge`, {s['levels']} levels, "
-                     f"{s['seconds']:.0f} s on {s['machine']['cpus']} shared cores, load "
+                     f"{s['seconds']:.0f} s"
+                     + (f" ({s['cpu_seconds']:.0f} s CPU)" if s.get("cpu_seconds") else "")
+                     + f" on {s['machine']['cpus']} shared cores, load "
                      f"{s['machine']['load_average']:.1f}): reference {ref['description']}, "
                      f"its own estimated errors {est}"
                      + (f"; **not clearly more accurate than the finest level in "
                         f"{', '.join(ref['doubtful'])}**" if ref["doubtful"] else "") + ".")
-        rates = {}
-        for r in s["rates"]:
-            rates.setdefault((r["method"], r["degree"]), {})[r["quantity"]] = r
-        for (method, degree), qs in rates.items():
-            rows = [r for r in s["rows"] if (r["method"], r["degree"]) == (method, degree)]
+        ladders = by_ladder(s["rows"])
+        for (method, degree), ladder_rates in by_ladder(s["rates"]).items():
+            qs = {r["quantity"]: r for r in ladder_rates}
+            rows = ladders[(method, degree)]
             finest = max(rows, key=lambda r: r["dofs"])
             parts = []
             for q in ("P", "v", "wall_max"):
@@ -43,7 +42,7 @@ def block(data):
                 rate = (f"h^{r['rate_h']:.1f}" if "rate_h" in r
                         else f"x{r['factor']:.0f}/level" if "factor" in r else "-")
                 parts.append(f"{q} {finest['errors'][q]:.1e} ({rate})")
-            lines.append(f"  - {_ladder(method, degree)}: finest {finest['dofs']} dofs, "
+            lines.append(f"  - {ladder_name(method, degree)}: finest {finest['dofs']} dofs, "
                          f"{finest['seconds']:.1f} s: " + ", ".join(parts))
     lines.append("  (tables and figures: `bench/results/converge_<case>/`, from `bench/bench_converge.py`)")
     return "\n".join(lines)

@@ -109,8 +109,15 @@ def _critical_angles(outline):
     return ang[keep]
 
 
+_known = {}  # fingerprint of an outline -> its Symmetry (a study solves one outline many times)
+
+
 def detect_symmetry(outline, rel_tol=1e-6, max_order=24, n_samples=3000):
     """Rotations and mirror lines through the axis that map the outline onto itself.
+
+    The answer is remembered for outlines with the same wall (the fingerprint is the
+    exact wall samples and the axis): each test costs a fraction of a second, and a
+    convergence study builds the same outline for every solve.
 
     Args:
         outline: a :class:`~fem_hopper.geometry.outline.PlanarOutline`.
@@ -118,8 +125,19 @@ def detect_symmetry(outline, rel_tol=1e-6, max_order=24, n_samples=3000):
         max_order: largest rotation order tried.
 
     Returns:
-        :class:`Symmetry`.
+        :class:`Symmetry` (a copy: callers may keep it).
     """
+    key = (np.asarray(outline.boundary_points(n_samples), dtype=float).tobytes(),
+           tuple(np.asarray(outline.axis, dtype=float)), rel_tol, max_order)
+    if key not in _known:
+        if len(_known) > 16:
+            _known.clear()
+        _known[key] = _detect_symmetry(outline, rel_tol, max_order, n_samples)
+    known = _known[key]
+    return Symmetry(known.rotation_order, list(known.mirror_angles), known.sector)
+
+
+def _detect_symmetry(outline, rel_tol, max_order, n_samples):
     ax = np.asarray(outline.axis, dtype=float)
     size = outline.size
     tol = rel_tol * size

@@ -44,6 +44,11 @@ def csv_text(study):
     return out.getvalue()
 
 
+def _cpu(record):
+    cpu = record.get("cpu_seconds")
+    return "" if cpu is None else f", {cpu:.1f} s CPU"
+
+
 def _rate_text(rate):
     if "rate_h" in rate:
         return f"h^{rate['rate_h']:.2f}"
@@ -59,8 +64,9 @@ def markdown(study):
     est = ", ".join(f"{k} {_g(v)}" for k, v in ref["estimate"].items() if v is not None and k in q)
     lines = ["# Convergence study", "",
              f"Scene: `{study['scene']['hopper']['shape']}`, model `{study['scene']['material']['model']}`; "
-             f"{study['seconds']:.1f} s in all.", "",
-             f"Reference: {ref['description']} ({ref['seconds']:.1f} s); its own estimated error: {est or 'none'}."]
+             f"{study['seconds']:.1f} s in all{_cpu(study)}.", "",
+             f"Reference: {ref['description']} ({ref['seconds']:.1f} s{_cpu(ref)}); "
+             f"its own estimated error: {est or 'none'}."]
     for k, d in ref["doubtful"].items():
         lines.append(f"**Warning:** the reference is not clearly more accurate than the finest level in {k} "
                      f"(its estimate {d['reference_estimate']:.2e} against a smallest error of "

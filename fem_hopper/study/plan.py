@@ -2,9 +2,14 @@
 
 * FE, one ladder per degree: ``mesh_size = coarsest * ratio**-level`` on one mesh
   (``fe.target_error = 0``: no adaptation, the P(k+1) estimate still reported), and
-  ``fe.curvature_points`` grows by the same factor: otherwise the curvature sizing keeps
-  the corners of a rounded section (the p = 20 square) at one size while ``h`` falls, and
-  the error there stops the ladder's convergence.
+  ``fe.curvature_points`` scaled as ``CURVATURE_H / h``: the wall's curvature sizing
+  follows ``h``, otherwise it keeps the corners of a rounded section (the p = 20 square)
+  at one size while ``h`` falls, and the error there stops the ladder's convergence.
+  The scale is absolute (the scene's ``curvature_points`` at ``h = CURVATURE_H``), not
+  relative to the coarsest level, so a ladder's corner resolution does not depend on
+  where it starts: with the scale tied to the coarsest level, the ladder from
+  ``h = 0.0707`` left the square's corners 2.8 times coarser than the one from 0.2 did
+  and its P3 stress error stalled at 1e-3.
   All degrees of a level share one mesh (geometry of the highest degree), so the P(k+1)
   level is the companion of the P(k) level's error estimate (:mod:`.runs`).
 * Spectral: fixed grids, each the estimate's richer grid of the one before
@@ -31,7 +36,10 @@ __all__ = ["Level", "fe_ladder", "spectral_ladder", "variant", "predicted_second
 # not h), so the old coarse levels measured nothing
 FE_RATIO = 2.0 ** 0.5
 FE_COARSEST = 0.05 * FE_RATIO
-SPECTRAL_START = (14, 21)
+CURVATURE_H = 0.2
+# the chain (11, 13), (14, 25), (17, 37), (20, 49), reference (23, 61), its estimate (26, 77):
+# from (14, 21) the reference's own estimate on (29, 93) alone cost 40 s of SuperLU
+SPECTRAL_START = (11, 13)
 AXISYMMETRIC_START = 8
 
 
@@ -69,7 +77,7 @@ class Level:
         level: index in its ladder (0 = coarsest).
         resolution: ``mesh_size`` (FE) or ``[n_theta, n_phi]`` (spectral).
         size: a cost measure (``h^-2`` or ``N M``) to extrapolate run times.
-        refinement: FE only, ``coarsest / h`` (scales ``fe.curvature_points``).
+        refinement: FE only, ``CURVATURE_H / h`` (scales ``fe.curvature_points``).
     """
 
     def __init__(self, method, degree, level, resolution, size, refinement=None):
@@ -97,8 +105,8 @@ class Level:
 
 
 def fe_ladder(degree, levels, coarsest=FE_COARSEST, ratio=FE_RATIO):
-    return [Level("fe", degree, l, coarsest * ratio**-l, (coarsest * ratio**-l) ** -2, ratio**l)
-            for l in range(levels)]
+    sizes = [coarsest * ratio**-l for l in range(levels)]
+    return [Level("fe", degree, l, h, h ** -2, CURVATURE_H / h) for l, h in enumerate(sizes)]
 
 
 def spectral_ladder(scene, levels, start=None, step=None):
