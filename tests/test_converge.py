@@ -27,8 +27,10 @@ CONE = {"hopper": {"shape": "cone", "theta_w_deg": 30.0},
 @pytest.fixture(scope="module")
 def cone_study():
     progress.set_quiet(True)
+    # the meshes of docs/equations.md section 8.2's cone table: h halved from 0.1, the
+    # curvature sizing (24 points at h = 0.1) with it
     return converge_scene(scene_from_dict(CONE), degrees=(2,), levels=3, fe_coarsest=0.1,
-                          fe_ratio=2.0, quiet=True)
+                          fe_ratio=2.0, fe_curvature_h=0.1, quiet=True)
 
 
 def _rate(study, method, quantity, degree=None):

@@ -140,12 +140,13 @@ def accuracy_record(solution_k, solution_1, mesh_data, boundary, quadrature_degr
 
     DG0 = compat.function_space(mesh, compat.dg0_element(mesh))
     w = ufl.TestFunction(DG0)
-    eta = (ufl.inner(_mean_stress(uk) - _mean_stress(u1), _mean_stress(uk) - _mean_stress(u1)) / nP
-           + ufl.inner(_velocity(uk) - _velocity(u1), _velocity(uk) - _velocity(u1)) / nv) * w * dx
-    eta = eta + (sN_k - sN_1) ** 2 / nw * w * ds_wall
-    indicator = _per_cell(eta, DG0)
-    # pointwise wall error: mean squared s_N difference on the cell's wall facets
+    dPk, dvk = _mean_stress(uk) - _mean_stress(u1), _velocity(uk) - _velocity(u1)
+    # the three parts assembled apart and normalised here: the norms baked into one form
+    # made a new form, compiled anew (about 1 s), at every estimate
     wall_sq = _per_cell((sN_k - sN_1) ** 2 * w * ds_wall, DG0)
+    indicator = (_per_cell(ufl.inner(dPk, dPk) * w * dx, DG0) / nP
+                 + _per_cell(ufl.inner(dvk, dvk) * w * dx, DG0) / nv + wall_sq / nw)
+    # pointwise wall error: mean squared s_N difference on the cell's wall facets
     wall_len = _per_cell(w * ds_wall, DG0)
     on_wall = wall_len > 0
     wall_indicator = np.zeros_like(indicator)

@@ -1,7 +1,7 @@
 """The ``fem-hopper converge`` sub-command: its options and what it runs."""
 
 from .measure import QUANTITIES
-from .plan import FE_COARSEST, FE_RATIO
+from .plan import CURVATURE_H, FE_COARSEST, FE_RATIO
 
 __all__ = ["add_converge_parser", "run_converge"]
 
@@ -35,6 +35,9 @@ def add_converge_parser(sub, finite_float):
                    help=f"FE mesh size of the coarsest level (default {FE_COARSEST:.4g})")
     p.add_argument("--ratio", type=finite_float, default=FE_RATIO, metavar="R",
                    help=f"FE mesh size ratio between levels (default sqrt 2 = {FE_RATIO:.4g})")
+    p.add_argument("--curvature-h", type=finite_float, default=CURVATURE_H, metavar="H0",
+                   help="fe.curvature_points holds at mesh size H0 and scales as H0/h on the "
+                        f"ladder, so the walls' curvature sizing follows h (default {CURVATURE_H:g})")
     p.add_argument("--spectral-start", type=int, nargs=2, metavar=("N", "M"),
                    help="spectral grid of the coarsest level (default 14 21; 8 1 on cones)")
     p.add_argument("--spectral-step", type=int, nargs=2, metavar=("DN", "DM"),
@@ -60,6 +63,8 @@ def run_converge(args):
         raise InputError(f"--budget = {args.budget:g}: must be positive")
     if not 0 < args.coarsest <= 1:
         raise InputError(f"--coarsest = {args.coarsest:g}: must lie in (0, 1]")
+    if not 0 < args.curvature_h <= 1:
+        raise InputError(f"--curvature-h = {args.curvature_h:g}: must lie in (0, 1]")
     if args.ratio <= 1:
         raise InputError(f"--ratio = {args.ratio:g}: must be greater than 1")
     if args.spectral_start and (min(args.spectral_start) < 1 or args.spectral_start[1] % 2 == 0):
@@ -74,6 +79,7 @@ def run_converge(args):
         study = converge_scene(scene, methods=args.methods, degrees=tuple(args.degrees),
                                levels=args.levels, budget=args.budget, quantities=args.quantities,
                                quiet=quiet, fe_coarsest=args.coarsest, fe_ratio=args.ratio,
+                               fe_curvature_h=args.curvature_h,
                                spectral_start=args.spectral_start,
                                spectral_step=args.spectral_step, bar=bar)
         paths = write_study(study, args.out)

@@ -59,7 +59,8 @@ def _row(level, sol, seconds, warnings):
 
 def converge_scene(scene, methods=None, degrees=(1, 2, 3), levels=4, budget=None,
                    quantities=QUANTITIES, quiet=False, fe_coarsest=plan.FE_COARSEST,
-                   fe_ratio=plan.FE_RATIO, spectral_start=None, spectral_step=None, bar=None):
+                   fe_ratio=plan.FE_RATIO, spectral_start=None, spectral_step=None, bar=None,
+                   fe_curvature_h=plan.CURVATURE_H):
     """Convergence study of ``scene``.
 
     Args:
@@ -70,6 +71,8 @@ def converge_scene(scene, methods=None, degrees=(1, 2, 3), levels=4, budget=None
         quantities: subset of :data:`~.measure.QUANTITIES`.
         quiet: no progress bar.
         fe_coarsest, fe_ratio: the FE ladder ``h = fe_coarsest * fe_ratio**-level``.
+        fe_curvature_h: the mesh size at which ``fe.curvature_points`` applies as given;
+            a level of size ``h`` uses it times ``fe_curvature_h / h``.
         spectral_start, spectral_step: the spectral ladder's first grid and step.
         bar: the :class:`~.bar.StudyProgress` to report to (default: a new one, closed
             at the end; a given one is left open for the caller's closing lines).
@@ -86,7 +89,7 @@ def converge_scene(scene, methods=None, degrees=(1, 2, 3), levels=4, budget=None
     ladders = []
     if "fe" in methods:
         # highest degree first: its solution is the next (lower) degree's estimate companion
-        ladders += [plan.fe_ladder(k, levels, fe_coarsest, fe_ratio)
+        ladders += [plan.fe_ladder(k, levels, fe_coarsest, fe_ratio, fe_curvature_h)
                     for k in sorted(set(degrees), reverse=True)]
     spectral = plan.spectral_ladder(scene, levels, spectral_start, spectral_step) \
         if ("spectral" in methods or reference.reference_kind(scene) == "spectral") else None

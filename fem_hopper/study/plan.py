@@ -5,7 +5,8 @@
   ``fe.curvature_points`` scaled as ``CURVATURE_H / h``: the wall's curvature sizing
   follows ``h``, otherwise it keeps the corners of a rounded section (the p = 20 square)
   at one size while ``h`` falls, and the error there stops the ladder's convergence.
-  The scale is absolute (the scene's ``curvature_points`` at ``h = CURVATURE_H``), not
+  The scale is absolute (the scene's ``curvature_points`` at ``h = CURVATURE_H = 0.2``,
+  so the square's meshes at h = 0.05 and 0.025 are those of the earlier ladder from 0.2), not
   relative to the coarsest level, so a ladder's corner resolution does not depend on
   where it starts: with the scale tied to the coarsest level, the ladder from
   ``h = 0.0707`` left the square's corners 2.8 times coarser than the one from 0.2 did
@@ -104,9 +105,10 @@ class Level:
                        spectral={"n_theta": N, "n_phi": M, "guess": "generic"})
 
 
-def fe_ladder(degree, levels, coarsest=FE_COARSEST, ratio=FE_RATIO):
+def fe_ladder(degree, levels, coarsest=FE_COARSEST, ratio=FE_RATIO, curvature_h=CURVATURE_H):
+    """``h = coarsest ratio^-l``, ``fe.curvature_points`` times ``curvature_h / h``."""
     sizes = [coarsest * ratio**-l for l in range(levels)]
-    return [Level("fe", degree, l, h, h ** -2, CURVATURE_H / h) for l, h in enumerate(sizes)]
+    return [Level("fe", degree, l, h, h ** -2, curvature_h / h) for l, h in enumerate(sizes)]
 
 
 def spectral_ladder(scene, levels, start=None, step=None):

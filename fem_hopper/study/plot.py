@@ -58,6 +58,7 @@ def plot_study(study, path):
             axes[2, j].set_xlabel("spectral level")
             axes[2, j].legend(fontsize=7)
     fig.suptitle(f"Convergence against {study['reference']['description']}", fontsize=10)
-    fig.tight_layout()
+    # fixed margins: tight_layout measured every label of the 12 panels (8 s of the study)
+    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.08, top=0.9, wspace=0.3, hspace=0.4)
     fig.savefig(path, dpi=110)
     plt.close(fig)
