@@ -7,8 +7,10 @@ than every level.  The square: both methods run and every file is written.
 """
 
 import csv
+import io
 import json
 import os
+import sys
 
 import pytest
 
@@ -41,7 +43,7 @@ def _rate(study, method, quantity, degree=None):
 def test_cone_reference_is_radial_and_more_accurate_than_every_level(cone_study):
     ref = cone_study["reference"]
     assert ref["kind"] == "radial"
-    assert max(ref["estimate"][q] for q in ("P", "v", "wall_max")) < 1e-10
+    assert max(ref["estimate"][q] for q in ("P", "v", "wall_max", "flow_rate")) < 1e-10
     assert ref["doubtful"] == {}
     for r in cone_study["rows"]:
         for q in ("P", "v", "wall_max"):
@@ -118,3 +120,24 @@ def test_budget_stops_a_ladder_before_the_next_level():
     # the first level has no prediction and runs; the others are predicted past the budget
     assert len(study["rows"]) == 1
     assert len(study["skipped"]) == 1 and "--budget" in study["skipped"][0]["reason"]
+
+
+class _Terminal(io.StringIO):
+    def isatty(self):
+        return True
+
+
+@pytest.mark.parametrize("tty, quiet, shown", [(False, False, False), (True, True, False),
+                                               (True, False, True)])
+def test_progress_has_one_channel_silent_off_a_terminal(monkeypatch, tty, quiet, shown):
+    from fem_hopper.study.bar import StudyProgress
+
+    err = _Terminal() if tty else io.StringIO()
+    monkeypatch.setattr(sys, "stderr", err)
+    bar = StudyProgress(quiet)
+    bar.start("fe P1 h=0.1", 3.0)
+    bar.finish(1.0)
+    bar.note("reference spectral (13, 25)")
+    bar.close()
+    assert ("reference spectral (13, 25)" in err.getvalue()) == shown, err.getvalue()
+    assert (err.getvalue() != "") == shown

@@ -2,6 +2,8 @@
 
 * a vertical right cone: the radial solution (its own doubled-grid estimate is ~1e-13,
   ``bench/results/converge.json``);
+* a smooth star-shaped section with a spectral ladder: the finest level's estimate grid
+  (:meth:`~.runs.SpectralChain.reference`, solved once for both);
 * a smooth star-shaped section (``pnorm`` with an even integer ``p``, whose wall is
   analytic; a tilted cone): the spectral solution on the grid beyond the ladder's
   finest (:func:`~fem_hopper.spectral.solver.richer_grid`), started from the finest
@@ -48,11 +50,19 @@ def solve_reference(scene, kind, finest_grid=None, start=None, fe_target=None, d
 
     Returns:
         ``(solution, description, estimate)``: ``estimate`` the reference's own relative
-        error estimate per quantity (``P, v, wall_max``; None where it has none).
+        error estimate per quantity (``P, v, wall_max, flow_rate``; the radial one's flow
+        rate against the radial solution on twice its grid, as its estimate does the rest).
     """
+    flow_rate = None
     if kind == "radial":
+        from ..radial import solve_radial
+
         sol = solve(scene, "radial")
         description = f"radial collocation, n = {sol.info['n']}"
+        # the radial estimate (twice the grid) has no flow rate: the same comparison here
+        twice = solve_radial(scene.material(), scene.section().cone_half_angle, scene.mu_w,
+                             n=2 * sol.info["n"])
+        flow_rate = abs(sol.flow_rate() - twice.flow_rate()) / abs(twice.flow_rate())
     elif kind == "spectral":
         from ..spectral import solve_scene as solve_spectral_scene
         from ..spectral.solver import richer_grid
@@ -71,6 +81,8 @@ def solve_reference(scene, kind, finest_grid=None, start=None, fe_target=None, d
         raise ValueError(kind)
     acc = sol.info.get("accuracy") or {}
     estimate = {q: (float(acc[q]) if q in acc else None) for q in ("P", "v", "wall_max", "flow_rate")}
+    if flow_rate is not None:
+        estimate["flow_rate"] = flow_rate
     return sol, description, estimate
 
 
