@@ -66,6 +66,7 @@ def test_cone_spectral_decay_is_geometric(cone_study):
     rows = sorted((r for r in cone_study["rows"] if r["method"] == "spectral"),
                   key=lambda r: r["level"])
     assert len(rows) == 3 and all(r["newton_iterations"] > 0 for r in rows)  # really solved
+    assert all(r["estimate"]["P"] is not None for r in rows)  # the finest one's too
     for q in ("P", "v", "wall_max"):
         errs = [r["errors"][q] for r in rows]
         # a fixed factor per level (3 more Chebyshev nodes): at least 10 each, within 10x

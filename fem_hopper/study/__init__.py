@@ -2,6 +2,8 @@
 
 * :mod:`.plan`: the resolution ladders (FE mesh sizes per degree, spectral grids);
 * :mod:`.measure`: errors of a solution against a reference, fitted rates;
+* :mod:`.runs`: every mesh and grid solved once (shared FE meshes whose P(k+1) level is
+  the P(k) estimate's companion, the spectral grids chained on the estimate's grid);
 * :mod:`.reference`: the most accurate solution the scene admits, with its own estimate;
 * :mod:`.converge`: running the ladders under a time budget, with progress;
 * :mod:`.files`: ``convergence.json``, ``.csv``, ``.md``; :mod:`.plot`: ``convergence.png``.

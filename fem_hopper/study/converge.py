@@ -152,6 +152,7 @@ def converge_scene(scene, methods=None, degrees=(1, 2, 3), levels=4, budget=None
                 # the finest level's estimate grid: solved once, as its companion and as the reference
                 ref, description, ref_estimate = chain.reference()
             else:
+                chain.complete()
                 ref, description, ref_estimate = reference.solve_reference(
                     scene, kind, finest_grid=spectral[-1].resolution if spectral else None,
                     fe_target=max(0.1 * min(fe_estimates), 1e-8) if fe_estimates else 1e-5,

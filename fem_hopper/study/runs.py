@@ -120,6 +120,16 @@ class SpectralChain:
         """``sol`` (of ``row``) is the finest grid solved so far."""
         self._last, self._pending = (row, sol), True
 
+    def complete(self):
+        """Solve the finest level's estimate grid if its estimate is still open (a study
+        whose reference is not spectral)."""
+        if self._pending:
+            t0, c0 = time.perf_counter(), time.process_time()
+            self._estimate(self._solve(self._richer(), self._last[1]))
+            row = self._last[0]  # the estimate is part of that level's run
+            row["seconds"] += time.perf_counter() - t0
+            row["cpu_seconds"] = row.get("cpu_seconds", 0.0) + time.process_time() - c0
+
     @property
     def finest(self):
         return None if self._last is None else self._last[1]
