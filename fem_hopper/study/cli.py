@@ -1,7 +1,7 @@
 """The ``fem-hopper converge`` sub-command: its options and what it runs."""
 
 from .measure import QUANTITIES
-from .plan import CURVATURE_H, FE_COARSEST, FE_RATIO
+from .plan import CURVATURE_H, FE_COARSEST, FE_RATIO, SPECTRAL_START
 
 __all__ = ["add_converge_parser", "run_converge"]
 
@@ -38,8 +38,14 @@ def add_converge_parser(sub, finite_float):
     p.add_argument("--curvature-h", type=finite_float, default=CURVATURE_H, metavar="H0",
                    help="fe.curvature_points holds at mesh size H0 and scales as H0/h on the "
                         f"ladder, so the walls' curvature sizing follows h (default {CURVATURE_H:g})")
+    p.add_argument("--isoparametric", action="store_true",
+                   help="FE: one mesh per level and degree with geometry of that degree (as run "
+                        "meshes), each degree with its own P(k+1) estimate, instead of one mesh "
+                        "per level with the highest degree's geometry whose P(k+1) level is the "
+                        "P(k) estimate")
     p.add_argument("--spectral-start", type=int, nargs=2, metavar=("N", "M"),
-                   help="spectral grid of the coarsest level (default 14 21; 8 1 on cones)")
+                   help="spectral grid of the coarsest level (default {} {}; 8 1 on cones)".format(
+                       *SPECTRAL_START))
     p.add_argument("--spectral-step", type=int, nargs=2, metavar=("DN", "DM"),
                    help="spectral grid step per level (default: each level the error estimate's "
                         "richer grid of the one before, 3 more nodes in theta, 12 or more in phi; "
@@ -80,6 +86,7 @@ def run_converge(args):
                                levels=args.levels, budget=args.budget, quantities=args.quantities,
                                quiet=quiet, fe_coarsest=args.coarsest, fe_ratio=args.ratio,
                                fe_curvature_h=args.curvature_h,
+                               fe_isoparametric=args.isoparametric,
                                spectral_start=args.spectral_start,
                                spectral_step=args.spectral_step, bar=bar)
         paths = write_study(study, args.out)

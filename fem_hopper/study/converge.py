@@ -60,7 +60,7 @@ def _row(level, sol, seconds, warnings):
 def converge_scene(scene, methods=None, degrees=(1, 2, 3), levels=4, budget=None,
                    quantities=QUANTITIES, quiet=False, fe_coarsest=plan.FE_COARSEST,
                    fe_ratio=plan.FE_RATIO, spectral_start=None, spectral_step=None, bar=None,
-                   fe_curvature_h=plan.CURVATURE_H):
+                   fe_curvature_h=plan.CURVATURE_H, fe_isoparametric=False):
     """Convergence study of ``scene``.
 
     Args:
@@ -73,6 +73,8 @@ def converge_scene(scene, methods=None, degrees=(1, 2, 3), levels=4, budget=None
         fe_coarsest, fe_ratio: the FE ladder ``h = fe_coarsest * fe_ratio**-level``.
         fe_curvature_h: the mesh size at which ``fe.curvature_points`` applies as given;
             a level of size ``h`` uses it times ``fe_curvature_h / h``.
+        fe_isoparametric: every degree on its own mesh of its own geometry order, with
+            its own estimate solve (:class:`~.runs.FELevels`), instead of one shared mesh.
         spectral_start, spectral_step: the spectral ladder's first grid and step.
         bar: the :class:`~.bar.StudyProgress` to report to (default: a new one, closed
             at the end; a given one is left open for the caller's closing lines).
@@ -96,7 +98,7 @@ def converge_scene(scene, methods=None, degrees=(1, 2, 3), levels=4, budget=None
     if "spectral" in methods:
         ladders.append(spectral)
     sampler = Sampler(scene.shape(), scene.data["output"]["wall_points"])
-    fe_runs = runs.FELevels(degrees) if "fe" in methods else None
+    fe_runs = runs.FELevels(degrees, fe_isoparametric) if "fe" in methods else None
     chain = runs.SpectralChain(scene, sampler)
     own_bar = bar is None
     bar = StudyProgress(quiet) if own_bar else bar
@@ -173,6 +175,7 @@ def converge_scene(scene, methods=None, degrees=(1, 2, 3), levels=4, budget=None
     return {
         "scene": scene.data, "methods": list(methods), "degrees": list(degrees), "levels": levels,
         "budget": budget, "quantities": list(quantities),
+        "fe_geometry": "isoparametric" if fe_isoparametric else f"shared, order {max(degrees)}",
         "reference": {"kind": kind, "description": description, "estimate": ref_estimate,
                       "seconds": ref_seconds, "cpu_seconds": ref_cpu, "warnings": list(ref_warnings),
                       "doubtful": {q: {"reference_estimate": e, "smallest_error": s}

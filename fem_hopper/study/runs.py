@@ -28,10 +28,13 @@ class FELevels:
 
     Args:
         degrees: the study's FE degrees (the mesh's geometry order is their maximum).
+        isoparametric: instead, one mesh per level and degree with geometry of that degree
+            (as ``fem-hopper run`` meshes), each degree with its own P(k+1) estimate solve.
     """
 
-    def __init__(self, degrees):
+    def __init__(self, degrees, isoparametric=False):
         self.order = max(degrees)
+        self.isoparametric = bool(isoparametric)
         self._level = None      # (level index, MeshData)
         self._previous = None   # the last FE solution of the current level (its companion)
 
@@ -42,10 +45,12 @@ class FELevels:
 
         level_scene = level.scene(scene)
         mesh_seconds = 0.0
-        if self._level is None or self._level[0] != level.level:
+        key = (level.level, level.degree if self.isoparametric else None)
+        if self._level is None or self._level[0] != key:
             self.release()
             t0 = time.perf_counter()
-            self._level = (level.level, fixed_mesh(level_scene, self.order))
+            order = level.degree if self.isoparametric else self.order
+            self._level = (key, fixed_mesh(level_scene, order))
             mesh_seconds = time.perf_counter() - t0
         mesh_data = self._level[1]
         prev = self._previous
