@@ -40,7 +40,7 @@ def block(data):
             for q in ("P", "v", "wall_max"):
                 r = qs.get(q, {})
                 rate = (f"h^{r['rate_h']:.1f}" if "rate_h" in r
-                        else f"x{r['factor']:.0f}/level" if "factor" in r else "-")
+                        else f"x{r['factor']:.2g}/level" if "factor" in r else "-")
                 parts.append(f"{q} {finest['errors'][q]:.1e} ({rate})")
             lines.append(f"  - {ladder_name(method, degree)}: finest {finest['dofs']} dofs, "
                          f"{finest['seconds']:.1f} s: " + ", ".join(parts))

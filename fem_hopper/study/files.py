@@ -17,6 +17,9 @@ CSV_COLUMNS = ("method", "degree", "level", "resolution", "dofs", "mesh_seconds"
 
 def _atomic(path, text):
     fd, tmp = tempfile.mkstemp(dir=os.path.dirname(os.path.abspath(path)), prefix=".tmp-")
+    mask = os.umask(0)
+    os.umask(mask)
+    os.fchmod(fd, 0o666 & ~mask)  # mkstemp's 0600 is for secrets, not for result files
     with os.fdopen(fd, "w") as f:
         f.write(text)
     os.replace(tmp, path)
