@@ -214,7 +214,9 @@ def _table(meta, rows, converge, fe):
                          f"({'within' if r['within_target'] else 'NOT within'} 1e-6) | <= 3 s at 1e-6 |")
     if converge:
         lines.append(f"| fem-hopper converge, square demo, FE P1-P3 + spectral, 4 levels | "
-                     f"{converge['seconds']:.0f} s | | load {converge['load_average']:.1f} (from "
+                     f"{converge['seconds']:.0f} s | "
+                     + ("" if converge.get("cpu_seconds") is None else f"{converge['cpu_seconds']:.0f} s")
+                     + f" | load {converge['load_average']:.1f} (from "
                      "bench/results/converge.json) | <= 60 s |")
     if fe:
         lines += ["", f"## PETSc -log_view: FE solve of the square demo at CI size ({', '.join(FE_OVERRIDES)})",
@@ -265,7 +267,8 @@ def main():
         with open(path) as f:
             square = json.load(f)["studies"].get("square")
         if square:
-            converge = {"seconds": square["seconds"], "load_average": square["machine"]["load_average"]}
+            converge = {"seconds": square["seconds"], "cpu_seconds": square.get("cpu_seconds"),
+                        "load_average": square["machine"]["load_average"]}
     with open(os.path.join(RESULTS, "speed.json"), "w") as f:
         json.dump({"meta": meta, "rows": rows, "converge_square": converge, "fe_log_view": fe}, f, indent=1)
     lines = _table(meta, rows, converge, fe)

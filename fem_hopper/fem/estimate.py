@@ -8,8 +8,10 @@ P_(k+1) solution is accurate to ``O(|u_k - u_(k+1)|^2)`` and two steps are typic
 
 * ``e_P = |P_k - P_(k+1)|_L2 / |P_(k+1)|_L2`` and ``e_v`` likewise for the velocity
   (both fields normalised by their own ``v3(0, 0) = -1``, as results are reported);
-* ``e_w = |max s_N,k - max s_N,(k+1)| / max s_N,(k+1)``, the peak wall normal stress on
-  the same wall samples as the results;
+* ``e_w = |max s_N,k - max s_N,(k+1)| / max s_N,(k+1)``, the peak wall normal stress of
+  each solution located between wall samples (:func:`fem_hopper.post.peak_wall_normal_stress`:
+  compared on even samples alone, two solutions can agree there while their narrow
+  corner peaks differ 20 times more, as measured on the p = 20 square);
 * per cell ``eta_K^2 = |P_k - P_(k+1)|^2_K / |P_(k+1)|^2 + |v_k - v_(k+1)|^2_K /
   |v_(k+1)|^2 + |s_N,k - s_N,(k+1)|^2_(dK on the wall) / |s_N,(k+1)|^2_wall``, the
   indicator that drives adaptive refinement (:mod:`.adapt`).
@@ -139,12 +141,13 @@ def accuracy_record(solution_k, solution_1, mesh_data, boundary, quadrature_degr
 
     DG0 = compat.function_space(mesh, compat.dg0_element(mesh))
     w = ufl.TestFunction(DG0)
-    eta = (ufl.inner(_mean_stress(uk) - _mean_stress(u1), _mean_stress(uk) - _mean_stress(u1)) / nP
-           + ufl.inner(_velocity(uk) - _velocity(u1), _velocity(uk) - _velocity(u1)) / nv) * w * dx
-    eta = eta + (sN_k - sN_1) ** 2 / nw * w * ds_wall
-    indicator = _per_cell(eta, DG0)
-    # pointwise wall error: mean squared s_N difference on the cell's wall facets
+    dPk, dvk = _mean_stress(uk) - _mean_stress(u1), _velocity(uk) - _velocity(u1)
+    # the three parts assembled apart and normalised here: the norms baked into one form
+    # made a new form, compiled anew (about 1 s), at every estimate
     wall_sq = _per_cell((sN_k - sN_1) ** 2 * w * ds_wall, DG0)
+    indicator = (_per_cell(ufl.inner(dPk, dPk) * w * dx, DG0) / nP
+                 + _per_cell(ufl.inner(dvk, dvk) * w * dx, DG0) / nv + wall_sq / nw)
+    # pointwise wall error: mean squared s_N difference on the cell's wall facets
     wall_len = _per_cell(w * ds_wall, DG0)
     on_wall = wall_len > 0
     wall_indicator = np.zeros_like(indicator)

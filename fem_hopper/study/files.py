@@ -7,6 +7,8 @@ import json
 import os
 import tempfile
 
+from .plan import by_ladder, ladder_name, resolution_text
+
 __all__ = ["write_study", "markdown", "CSV_COLUMNS"]
 
 CSV_COLUMNS = ("method", "degree", "level", "resolution", "dofs", "mesh_seconds",
@@ -15,13 +17,16 @@ CSV_COLUMNS = ("method", "degree", "level", "resolution", "dofs", "mesh_seconds"
 
 def _atomic(path, text):
     fd, tmp = tempfile.mkstemp(dir=os.path.dirname(os.path.abspath(path)), prefix=".tmp-")
+    mask = os.umask(0)
+    os.umask(mask)
+    os.fchmod(fd, 0o666 & ~mask)  # mkstemp's 0600 is for secrets, not for result files
     with os.fdopen(fd, "w") as f:
         f.write(text)
     os.replace(tmp, path)
 
 
 def _res(r):
-    return f"h={r['resolution']:.4g}" if r["method"] == "fe" else "N={}, M={}".format(*r["resolution"])
+    return resolution_text(r["method"], r["resolution"])
 
 
 def _g(x, fmt=".2e"):
@@ -42,6 +47,11 @@ def csv_text(study):
     return out.getvalue()
 
 
+def _cpu(record):
+    cpu = record.get("cpu_seconds")
+    return "" if cpu is None else f", {cpu:.1f} s CPU"
+
+
 def _rate_text(rate):
     if "rate_h" in rate:
         return f"h^{rate['rate_h']:.2f}"
@@ -57,8 +67,9 @@ def markdown(study):
     est = ", ".join(f"{k} {_g(v)}" for k, v in ref["estimate"].items() if v is not None and k in q)
     lines = ["# Convergence study", "",
              f"Scene: `{study['scene']['hopper']['shape']}`, model `{study['scene']['material']['model']}`; "
-             f"{study['seconds']:.1f} s in all.", "",
-             f"Reference: {ref['description']} ({ref['seconds']:.1f} s); its own estimated error: {est or 'none'}."]
+             f"{study['seconds']:.1f} s in all{_cpu(study)}.", "",
+             f"Reference: {ref['description']} ({ref['seconds']:.1f} s{_cpu(ref)}); "
+             f"its own estimated error: {est or 'none'}."]
     for k, d in ref["doubtful"].items():
         lines.append(f"**Warning:** the reference is not clearly more accurate than the finest level in {k} "
                      f"(its estimate {d['reference_estimate']:.2e} against a smallest error of "
@@ -67,18 +78,15 @@ def markdown(study):
               + " | ".join(f"error {k} (estimate)" for k in q) + " |",
               "|---|---|---|---|---|" + "---|" * len(q)]
     for r in study["rows"]:
-        name = f"fe P{r['degree']}" if r["method"] == "fe" else "spectral"
+        name = ladder_name(r["method"], r["degree"])
         cells = " | ".join(f"{_g(r['errors'][k])} ({_g(r['estimate'][k]) or '-'})" for k in q)
         lines.append(f"| {name} | {_res(r)} | {r['dofs']} | {r['seconds']:.2f} | "
                      f"{r['newton_iterations']} | {cells} |")
     lines += ["", "Fitted rates (finest levels; FE: error ~ h^rate, spectral: error factor per level):", "",
               "| method | " + " | ".join(q) + " |", "|---|" + "---|" * len(q)]
-    by_ladder = {}
-    for rate in study["rates"]:
-        by_ladder.setdefault((rate["method"], rate["degree"]), {})[rate["quantity"]] = rate
-    for (m, k), rates in by_ladder.items():
-        name = f"fe P{k}" if m == "fe" else m
-        lines.append(f"| {name} | " + " | ".join(_rate_text(rates[x]) if x in rates else "-" for x in q) + " |")
+    for (m, k), ladder_rates in by_ladder(study["rates"]).items():
+        rates = {rate["quantity"]: rate for rate in ladder_rates}
+        lines.append(f"| {ladder_name(m, k)} | " + " | ".join(_rate_text(rates[x]) if x in rates else "-" for x in q) + " |")
     for s in study["skipped"]:
         lines.append(f"\nNot solved: {s['level']}: {s['reason']}.")
     return "\n".join(lines) + "\n"
