@@ -5,7 +5,8 @@ Run from the project root:  ``.venv/bin/python bench/bench_accuracy.py [--cases 
 * ``square``: the paper's p = 20 square (theta_w = 30, delta = 30, mu_w = 0.3), both
   laws, default adaptive run (``fe.target_error = 1e-4``, ``fe.wall_target_error =
   1e-3``) against the spectral solution at ``--spectral N,M``: worst relative P and
-  worst v difference over 73 probes, relative difference of the peak wall stress.
+  worst v difference over 73 probes, relative difference of the peak wall stress
+  (each located between wall samples, ``post.peak_wall_normal_stress``).
 * ``cone``: MN cone, P3, ``target_error = 1e-6``: true relative L2 errors against the
   radial solution beside the estimate.
 * ``slot``: the 4:1 slot outline (``meshes/slot.csv``, 600 x 150 mm at 500 mm), default
@@ -51,8 +52,7 @@ def _probes(boundary, rho):
 def _compare(sol, ref, pts, boundary):
     f, e = sol.evaluate(pts[:, 0], pts[:, 1]), ref.evaluate(pts[:, 0], pts[:, 1])
     P, P_ref = (np.trace(a["T"], axis1=-2, axis2=-1) / 3 for a in (f, e))
-    w = post.sample_wall(sol, boundary, n=512)["normal_stress"].max()
-    w_ref = post.sample_wall(ref, boundary, n=512)["normal_stress"].max()
+    w, w_ref = (post.peak_wall_normal_stress(s, boundary)["value"] for s in (sol, ref))
     return {"P_rel": float(np.max(np.abs(P / P_ref - 1))),
             "v_diff": float(np.max(np.abs(f["v"] - e["v"]))),
             "wall_max_rel": float(abs(w / w_ref - 1))}
