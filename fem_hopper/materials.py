@@ -93,9 +93,13 @@ def cofactor(T):
     return c
 
 
-def det(T):
-    """Determinant by expansion along the first row."""
-    c = cofactor(T)
+def det(T, cof=None):
+    """Determinant by expansion along the first row.
+
+    Args:
+        cof: ``cofactor(T)`` if the caller has it already (saves recomputing it).
+    """
+    c = cofactor(T) if cof is None else cof
     return T[0][0] * c[0][0] + T[0][1] * c[0][1] + T[0][2] * c[0][2]
 
 
@@ -164,6 +168,14 @@ class Material:
         """Factor ``c(T) > 0`` with ``flow_direction_polynomial = c * flow_direction``."""
         return 1.0
 
+    def plastic_functions(self, T):
+        """``(flow_direction_polynomial, yield_function, polynomial_factor)`` of ``T`` at once.
+
+        The same values as the three methods; a law overrides it to share their common
+        intermediate results (the solvers' inner loops evaluate all three together).
+        """
+        return self.flow_direction_polynomial(T), self.yield_function(T), self.polynomial_factor(T)
+
     # -- admissibility (numpy only) ---------------------------------------------
     def admissibility(self, T, L, tol=0.0):
         """Check physical admissibility of stresses and multiplier.
@@ -211,11 +223,18 @@ class VonMises(Material):
         check_delta("vm", self.delta_deg)  # the yield cone leaves the positive octant at 60
 
     def yield_function(self, T):
+        return self._yield(T, dev(T))
+
+    def _yield(self, T, dev_T):
         p = trace(T) / 3
-        return frobenius_squared(dev(T)) - 2 * self.s**2 * p * p
+        return frobenius_squared(dev_T) - 2 * self.s**2 * p * p
 
     def flow_direction(self, T):
         return dev(T)
+
+    def plastic_functions(self, T):
+        dev_T = dev(T)
+        return dev_T, self._yield(T, dev_T), 1.0
 
 
 class MatsuokaNakai(Material):
@@ -248,7 +267,11 @@ class MatsuokaNakai(Material):
 
     def yield_function(self, T):
         """``tr T tr cof(T) - k det T`` (the inverse-free form of eq. 7)."""
-        return trace(T) * trace(cofactor(T)) - self.k * det(T)
+        cof = cofactor(T)
+        return self._yield(T, cof, det(T, cof))
+
+    def _yield(self, T, cof, det_T):
+        return trace(T) * trace(cof) - self.k * det_T
 
     def yield_function_inverse(self, T):
         """``tr T tr(T^-1) - k`` (eq. 7 as printed)."""
@@ -264,6 +287,11 @@ class MatsuokaNakai(Material):
 
     def polynomial_factor(self, T):
         return det(T)
+
+    def plastic_functions(self, T):
+        cof = cofactor(T)
+        det_T = det(T, cof)
+        return _scale(-1, dev(cof)), self._yield(T, cof, det_T), det_T
 
     def describe(self):
         d = super().describe()

@@ -66,6 +66,15 @@ class TestIdentities:
         assert c > 0
         assert np.allclose(B, c * A, rtol=1e-12, atol=1e-14)
 
+    def test_plastic_functions_are_the_three_methods(self, material):
+        # The shared evaluation of the solvers' inner loops returns exactly what the
+        # three separate methods do, on arrays and on complex input.
+        T = random_spd(7) + 1e-3j * random_spd(7)
+        A, yld, factor = material.plastic_functions(T)
+        assert np.array_equal(np.array(A), np.array(material.flow_direction_polynomial(T)))
+        assert np.array_equal(yld, material.yield_function(T))
+        assert np.array_equal(np.asarray(factor), np.asarray(material.polynomial_factor(T)))
+
     def test_yield_is_homogeneous(self, material):
         T = random_spd()
         degree = 2 if material.name == "vm" else 3

@@ -38,7 +38,7 @@ from scipy.optimize import minimize_scalar
 from ..errors import ConvergenceError, InputError, NotPhysicalError
 from .relations import (check_inputs, passive_closure, passive_ratio, physical_reason, solver_relations,
                         track_closure)
-from .result import FIELDS, RadialSolution
+from .result import FIELDS, RadialSolution, chebyshev_vandermonde
 
 __all__ = ["RadialSolution", "solve_radial", "estimate_accuracy", "DEFAULT_N", "MAX_N",
            "DEFAULT_TARGET_ERROR"]
@@ -106,6 +106,16 @@ def grid(n):
 # ---------------------------------------------------------------------------------
 # The collocated system and Newton
 # ---------------------------------------------------------------------------------
+@functools.lru_cache(maxsize=32)
+def _perturbations(n, h):
+    """``1j h`` on field ``k`` of the ``k``-th of four side-by-side copies of ``(4, n)`` nodal values."""
+    P = np.zeros((4, 4 * n), dtype=complex)
+    for k in range(4):
+        P[k, k * n:(k + 1) * n] = 1j * h
+    P.flags.writeable = False
+    return P
+
+
 def _relations_and_gradients(material, U):
     """Relations and their pointwise derivatives in the four fields (complex step).
 
@@ -118,13 +128,8 @@ def _relations_and_gradients(material, U):
     h = 1e-30
     n = U.shape[1]
     # The four perturbations side by side: one evaluation of the material functions.
-    Uc = np.tile(U.astype(complex), (1, 4))
-    for k in range(4):
-        Uc[k, k * n:(k + 1) * n] += 1j * h
-    Fc = np.array(solver_relations(material, *Uc))
-    F = Fc[:, :n].real
-    G = np.stack([Fc[:, k * n:(k + 1) * n].imag / h for k in range(4)], axis=1)
-    return F, G
+    Fc = np.array(solver_relations(material, *(np.tile(U, (1, 4)) + _perturbations(n, h))))
+    return Fc[:, :n].real, Fc.imag.reshape(2, 4, n) / h
 
 
 class _System:
@@ -138,15 +143,28 @@ class _System:
         self.n = n
         th = theta_w * g.x
         cot = 1.0 / np.tan(th)
-        I = np.eye(n)
-        Z = np.zeros((n, n))
-        # Momentum (14) on all nodes; (15) on the interior nodes, the wall condition at j = 0.
-        mom_r = np.hstack([3 * I, g.D_odd / theta_w + np.diag(cot), -I, -I])
-        mom_t = np.hstack([Z, 4 * I, g.D_even / theta_w + np.diag(cot), -np.diag(cot)])
-        mom_t[0] = 0.0
-        mom_t[0, n + 0] = 1.0
-        mom_t[0, 2 * n + 0] = mu_w
-        self.linear = np.vstack([mom_r, mom_t])
+        j = np.arange(n)
+        # Momentum (14) on all nodes (rows :n); (15) on the interior nodes, the wall
+        # condition at j = 0 (row n); columns: the blocks of Trr, Trt, Ttt, Tpp.
+        L = np.zeros((2 * n, 4 * n))
+        L[j, j] = 3.0
+        L[:n, n:2 * n] = g.D_odd / theta_w
+        L[j, n + j] += cot
+        L[j, 2 * n + j] = -1.0
+        L[j, 3 * n + j] = -1.0
+        L[n + j, n + j] = 4.0
+        L[n:, 2 * n:3 * n] = g.D_even / theta_w
+        L[n + j, 2 * n + j] += cot
+        L[n + j, 3 * n + j] = -cot
+        L[n] = 0.0
+        L[n, n] = 1.0
+        L[n, 2 * n] = mu_w
+        self.linear = L
+        # The blocks the Schur complement of newton_step combines (Trr and Tpp twice:
+        # they multiply the eliminated derivatives in Trt and in Ttt).
+        self._L_mid = L[:, n:3 * n]
+        self._L_rr, self._L_pp = L[:, :n], L[:, 3 * n:]
+        self._L_rr2, self._L_pp2 = np.hstack([self._L_rr] * 2), np.hstack([self._L_pp] * 2)
         rhs_t = np.sin(th)
         rhs_t[0] = 0.0
         self.rhs = np.concatenate([-np.cos(th), rhs_t])
@@ -164,26 +182,23 @@ class _System:
         # Node-wise: A d(rr, pp) + B d(rt, tt) = -F  ->  d(rr, pp) = c + E d(rt, tt).
         a11, a12, a21, a22 = G[0, 0], G[0, 3], G[1, 0], G[1, 3]
         det_a = a11 * a22 - a12 * a21
-        if np.any(det_a == 0.0) or not np.all(np.isfinite(det_a)):
+        if not (np.all(np.isfinite(det_a)) and np.all(det_a)):
             raise ConvergenceError("radial Newton: singular algebraic block")
-
-        def solve_a(r1, r2):
-            return (a22 * r1 - a12 * r2) / det_a, (a11 * r2 - a21 * r1) / det_a
-
-        c = solve_a(-F[0], -F[1])
-        e_rt = solve_a(-G[0, 1], -G[1, 1])
-        e_tt = solve_a(-G[0, 2], -G[1, 2])
-        L_rr, L_rt, L_tt, L_pp = (self.linear[:, k * n:(k + 1) * n] for k in range(4))
-        S = np.hstack([L_rt + L_rr * e_rt[0] + L_pp * e_rt[1],
-                       L_tt + L_rr * e_tt[0] + L_pp * e_tt[1]])
+        # Right-hand sides -F, -B_rt, -B_tt of both rows, solved together by Cramer:
+        # X_rr[0] = c_rr, X_rr[1:] = E_rr (in Trt, Ttt); likewise X_pp.
+        R = -np.stack([F, G[:, 1], G[:, 2]], axis=1)
+        inv = 1.0 / det_a
+        X_rr = (a22 * R[0] - a12 * R[1]) * inv
+        X_pp = (a11 * R[1] - a21 * R[0]) * inv
+        S = self._L_mid + self._L_rr2 * X_rr[1:].ravel() + self._L_pp2 * X_pp[1:].ravel()
         try:
-            d = np.linalg.solve(S, -R_lin - L_rr @ c[0] - L_pp @ c[1])
+            d = np.linalg.solve(S, -R_lin - self._L_rr @ X_rr[0] - self._L_pp @ X_pp[0])
         except np.linalg.LinAlgError:
             raise ConvergenceError("radial Newton: singular Jacobian") from None
-        d_rt, d_tt = d[:n], d[n:]
-        d_rr = c[0] + e_rt[0] * d_rt + e_tt[0] * d_tt
-        d_pp = c[1] + e_rt[1] * d_rt + e_tt[1] * d_tt
-        return np.concatenate([d_rr, d_rt, d_tt, d_pp])
+        d2 = d.reshape(2, n)
+        d_rr = X_rr[0] + (X_rr[1:] * d2).sum(axis=0)
+        d_pp = X_pp[0] + (X_pp[1:] * d2).sum(axis=0)
+        return np.concatenate([d_rr, d, d_pp])
 
 
 def _initial_guess(material, theta_w, mu_w, x):
@@ -216,6 +231,16 @@ def project(material, u, n):
     return np.concatenate([Trr, U[1], U[2], Tpp])
 
 
+#: Relative size below which a Newton update is taken without re-solving the relations.
+_UNPROJECTED_STEP = 1e-4
+
+
+def _on_passive_branch(u, n):
+    """``Trr > 0``, ``Tpp > 0`` and ``Ttt > Trr`` at every node of the unknowns ``u``."""
+    U = u.reshape(4, n)
+    return bool(np.all(U[0] > 0) and np.all(U[3] > 0) and np.all(U[2] > U[0]))
+
+
 def _newton(system, u, tol, maxit=25):
     """Newton with nonlinear elimination of the algebraic relations.
 
@@ -225,6 +250,11 @@ def _newton(system, u, tol, maxit=25):
     stays on the physical branch.  The line search then only measures the momentum and
     wall rows, which all have the units of stress and need no weighting.  Near the
     root this is Newton on the reduced system ``(Trt, Ttt)``: quadratic convergence.
+    Once the update is below :data:`_UNPROJECTED_STEP` of the stresses (the quadratic
+    regime) it is taken as it is, without the re-solve, if it stays on the passive
+    branch and decreases the merit: the relations are then violated by the square of
+    the update only (1e-16 after an update of 1e-8), which the next step removes as
+    it removes the momentum residual; the re-solves there would only cost time.
 
     Returns ``(u, iterations)`` or raises ConvergenceError.
     """
@@ -243,19 +273,28 @@ def _newton(system, u, tol, maxit=25):
         if not np.all(np.isfinite(du)):
             raise ConvergenceError("radial Newton: non-finite update")
         scale = np.abs(u).max()
+        du_max = np.abs(du).max()
         # Small updates are taken whole: near the root the residual sits at rounding level
         # and a decrease test would reject exact Newton steps.
-        small = np.abs(du).max() <= 1e-8 * scale
+        small = du_max <= 1e-8 * scale
         step = 1.0
-        for _ in range(20):
-            v = project(material, u + step * du, n)
-            if v is not None:
-                rt = merit(v)
-                if small or rt < (1 - 1e-4 * step) * rnorm:
-                    break
-            step *= 0.5
-        else:
-            raise ConvergenceError("radial Newton: line search failed")
+        v = u + du if du_max <= _UNPROJECTED_STEP * scale else None
+        if v is not None:
+            # Quadratic regime: the update leaves the relations violated by its square
+            # only, which the next Newton step removes; no re-solve (see the docstring).
+            rt = merit(v)
+            if not (_on_passive_branch(v, n) and (small or rt < (1 - 1e-4) * rnorm)):
+                v = None
+        if v is None:
+            for _ in range(20):
+                v = project(material, u + step * du, n)
+                if v is not None:
+                    rt = merit(v)
+                    if small or rt < (1 - 1e-4 * step) * rnorm:
+                        break
+                step *= 0.5
+            else:
+                raise ConvergenceError("radial Newton: line search failed")
         size = np.abs(v - u).max()
         u, rnorm = v, rt
         if step == 1.0 and (size <= tol * scale or
@@ -292,21 +331,52 @@ def _build_solution(material, theta_w, mu_w, system, u, info):
     return RadialSolution(material, theta_w, mu_w, coef, info)
 
 
+@functools.lru_cache(maxsize=64)
+def _vandermonde(points, degree, n):
+    """Fixed Chebyshev Vandermonde matrices of the solver (cached by size only).
+
+    ``points == "nodes"``: at the ``n`` nodes of :func:`grid`; ``"samples"``: at the
+    ``2n + 1`` equispaced samples of :func:`_check_physical`.
+    """
+    x = grid(n).x if points == "nodes" else np.linspace(0.0, 1.0, 2 * n + 1)
+    V = chebyshev_vandermonde(x, degree)
+    V.flags.writeable = False
+    return V
+
+
+def _no_sign_change(coef, samples, spacing):
+    """True if the series ``coef`` in ``x`` is positive on all of ``[0, 1]``.
+
+    Its sampled values (``spacing`` apart, both ends included) exceed the most it can
+    change within half a spacing: ``|T_k'| <= k^2`` on ``[-1, 1]`` (Markov) bounds the
+    slope by ``sum k^2 |c_k|``.  A sufficient test only.
+    """
+    k = np.arange(coef.size)
+    return bool(samples.min() > 0.5 * spacing * np.dot(k * k, np.abs(coef)))
+
+
 def _check_physical(sol):
     """:func:`~.relations.physical_reason` on ``2n + 1`` angles and at the smallest ``Ttt - Trr``.
 
     Near the mass-flow limit ``Trr`` approaches ``Ttt`` at one interior angle; a shallow
     dip past ``Ttt`` can lie between samples, so the smallest ``(Ttt - Trr) / Ttt`` is
     located on the series by :func:`scipy.optimize.minimize_scalar` (bounded, between
-    the neighbours of the smallest sample) and checked too.
+    the neighbours of the smallest sample) and checked too, unless the series of
+    ``Ttt - Trr`` and ``Ttt`` are proved positive between the samples
+    (:func:`_no_sign_change`), as they are away from the limit.
     """
-    theta = np.linspace(0.0, sol.theta_w, 2 * sol.info["n"] + 1)
-    f = {k: sol.series(k, theta) for k in FIELDS}
-    reason = physical_reason(sol.material, sol.mu_w, f["T_rr"], f["T_rt"], f["T_tt"], f["T_pp"])
+    n = sol.info["n"]
+    theta = np.linspace(0.0, sol.theta_w, 2 * n + 1)
+    c = sol.coefficient_matrix
+    f = sol.series_matrix(_vandermonde("samples", c.shape[1] - 1, n))
+    reason = physical_reason(sol.material, sol.mu_w, f[0], f[1], f[2], f[3])
     if reason:
         return reason
-    i = int(np.argmin((f["T_tt"] - f["T_rr"]) / f["T_tt"]))
-    if 0 < i < theta.size - 1:
+    gap = f[2] - f[0]
+    i = int(np.argmin(gap / f[2]))
+    spacing = 1.0 / (2 * n)
+    if 0 < i < theta.size - 1 and not (_no_sign_change(c[2] - c[0], gap, spacing)
+                                       and _no_sign_change(c[2], f[2], spacing)):
         def margin(t):
             return float((sol.series("T_tt", t) - sol.series("T_rr", t)) / sol.series("T_tt", t))
 
@@ -319,8 +389,8 @@ def _check_physical(sol):
 
 def nodal_values(sol, n):
     """The unknowns of the ``n``-node grid interpolated from ``sol`` (a guess on that grid)."""
-    theta = sol.theta_w * grid(n).x
-    return np.concatenate([sol.series(k, theta) for k in FIELDS])
+    c = sol.coefficient_matrix
+    return (c[:4] @ _vandermonde("nodes", c.shape[1] - 1, n).T).ravel()
 
 
 def solve_at(material, theta_w, mu_w, n, tol, u0=None, maxit=25):

@@ -61,9 +61,8 @@ def reduced_relations(material, Trr, Trt, Ttt, Tpp):
         (zero when the strain rates ``V_tt`` and ``V_pp`` are equal, as radial flow
         requires) and the polynomial yield function.
     """
-    T = reduced_tensor(Trr, Trt, Ttt, Tpp)
-    A = material.flow_direction_polynomial(T)
-    return A[1][1] - A[2][2], material.yield_function(T)
+    A, yld, _ = material.plastic_functions(reduced_tensor(Trr, Trt, Ttt, Tpp))
+    return A[1][1] - A[2][2], yld
 
 
 def solver_relations(material, Trr, Trt, Ttt, Tpp):
@@ -74,8 +73,10 @@ def solver_relations(material, Trr, Trt, Ttt, Tpp):
     ``Tpp = 0`` that otherwise attracts Newton from crude guesses (and, in the steep
     layer of large friction angles, from good ones).
     """
-    flow, yld = reduced_relations(material, Trr, Trt, Ttt, Tpp)
-    return flow, yld / material.polynomial_factor(reduced_tensor(Trr, Trt, Ttt, Tpp))
+    # Plain zeros (not arrays of them): products of two zero entries then cost nothing.
+    T = [[Trr, Trt, 0.0], [Trt, Ttt, 0.0], [0.0, 0.0, Tpp]]
+    A, yld, factor = material.plastic_functions(T)
+    return A[1][1] - A[2][2], yld / factor
 
 
 def _axis_yield(material, K):
@@ -128,12 +129,11 @@ def closure_step(material, Trr, Trt, Ttt, Tpp, h=1e-30):
     if np.ndim(Trr):
         m = np.size(Trr)
         two = (lambda a: np.concatenate([np.broadcast_to(a, (m,))] * 2))
-        a = solver_relations(material, np.concatenate([Trr + 1j * h, Trr + 0j]), two(Trt) + 0j,
-                             two(Ttt) + 0j, np.concatenate([Tpp + 0j, Tpp + 1j * h]))
-        fa, fb = (a[0][:m], a[1][:m]), (a[0][m:], a[1][m:])
-    else:
-        fa = solver_relations(material, Trr + 1j * h, Trt, Ttt, Tpp)
-        fb = solver_relations(material, Trr, Trt, Ttt, Tpp + 1j * h)
+        a = solver_relations(material, np.concatenate([Trr + 1j * h, Trr]), two(Trt), two(Ttt),
+                             np.concatenate([Tpp, Tpp + 1j * h]))
+        return _newton_2x2(a[0][:m], a[1][:m], a[0][m:].imag, a[1][m:].imag, h)
+    fa = solver_relations(material, Trr + 1j * h, Trt, Ttt, Tpp)
+    fb = solver_relations(material, Trr, Trt, Ttt, Tpp + 1j * h)
     f0, f1 = fa[0].real, fa[1].real
     j11, j21, j12, j22 = fa[0].imag / h, fa[1].imag / h, fb[0].imag / h, fb[1].imag / h
     det_j = j11 * j22 - j12 * j21
@@ -147,8 +147,10 @@ def passive_closure(material, Trt, Ttt, Trr, Tpp, maxit=30, passive=True):
     (the relations have other roots; at large friction angles they lie close).  Works
     element by element on arrays or on floats.  An element stops when its update is at
     1e-15 of the size of its stress state (``|Trr| + |Trt| + |Ttt| + |Tpp|``: at large
-    friction angles ``Trr`` and ``Tpp`` are orders of magnitude below ``Ttt``) or no
-    longer shrinks below 1e-12 of it (the rounding floor).  It fails when an update
+    friction angles ``Trr`` and ``Tpp`` are orders of magnitude below ``Ttt``), no
+    longer shrinks below 1e-12 of it (the rounding floor) or, converging quadratically,
+    the next update predicted from the last two is at 1e-15 of it
+    (:func:`_closure_converged`).  It fails when an update
     grows and exceeds a tenth of that size (Newton has left the root's basin; smaller
     updates of a converging element need not shrink monotonically at first), when it
     has not converged in ``maxit`` steps, or when it lands off the passive branch
@@ -165,30 +167,73 @@ def passive_closure(material, Trt, Ttt, Trr, Tpp, maxit=30, passive=True):
         return _passive_closure_scalar(material, Trt, Ttt, Trr, Tpp, maxit, passive)
     Trr0 = np.array(Trr, dtype=float)
     Tpp0 = np.array(Tpp, dtype=float)
-    rr, pp = Trr0.copy(), Tpp0.copy()
-    Trt = np.broadcast_to(Trt, rr.shape)
-    Ttt = np.broadcast_to(Ttt, rr.shape)
-    active = np.ones(rr.shape, dtype=bool)
-    done = np.zeros(rr.shape, dtype=bool)
-    prev = np.full(rr.shape, np.inf)
+    shape = Trr0.shape
+    m = Trr0.size
+    X0 = np.stack([Trr0.ravel(), Tpp0.ravel()])  # (Trr, Tpp) of every element
+    X = X0.copy()
+    Trt = np.broadcast_to(Trt, shape).ravel()
+    Ttt = np.broadcast_to(Ttt, shape).ravel()
+    # Both complex-step directions side by side (closure_step's layout): the Trr-perturbed
+    # copy of every element, then the Tpp-perturbed one.  Every element is stepped each
+    # iteration (the arrays are small: the cost is per operation, not per element) and an
+    # element's values freeze once it has converged or failed.
+    rt2, tt2 = np.concatenate([Trt, Trt]), np.concatenate([Ttt, Ttt])
+    h = 1e-30
+    perturb = np.zeros((2, 2 * m), dtype=complex)
+    perturb[0, :m] = perturb[1, m:] = 1j * h
+    fixed_scale = np.abs(Ttt) + np.abs(Trt)
+    active = np.ones(m, dtype=bool)
+    done = np.zeros(m, dtype=bool)
+    prev = np.full(m, np.inf)
     with np.errstate(all="ignore"):
         for _ in range(maxit):
-            idx = np.flatnonzero(active)
-            if idx.size == 0:
+            Z = np.concatenate([X, X], axis=1) + perturb
+            F = np.array(solver_relations(material, Z[0], rt2, tt2, Z[1]))
+            d = np.stack(_newton_2x2(F[0, :m], F[1, :m], F[0, m:].imag, F[1, m:].imag, h))
+            # Keep positive: Trr and Tpp lose at most 90 % in one update (see _keep_positive).
+            d *= np.where(d < -0.9 * X, -0.9 * X / d, 1.0).min(axis=0)
+            X = np.where(active, X + d, X)
+            size = np.abs(d).sum(axis=0)
+            scale = np.abs(X).sum(axis=0) + fixed_scale
+            bad = ~np.isfinite(size) | ((size > prev) & (size > 1e-1 * scale))
+            conv = ~bad & _closure_converged(size, prev, scale)
+            prev = np.where(active, size, prev)
+            done |= active & conv
+            active &= ~(conv | bad)
+            if not active.any():
                 break
-            d0, d1 = closure_step(material, rr[idx], Trt[idx], Ttt[idx], pp[idx])
-            d0, d1 = _keep_positive(rr[idx], pp[idx], d0, d1)
-            rr[idx] += d0
-            pp[idx] += d1
-            size = np.abs(d0) + np.abs(d1)
-            scale = np.abs(rr[idx]) + np.abs(pp[idx]) + np.abs(Ttt[idx]) + np.abs(Trt[idx])
-            bad = ~np.isfinite(size) | ((size > prev[idx]) & (size > 1e-1 * scale))
-            conv = ~bad & ((size <= 1e-15 * scale) | ((size <= 1e-12 * scale) & (size > 0.25 * prev[idx])))
-            prev[idx] = size
-            done[idx[conv]] = True
-            active[idx[conv | bad]] = False
+    rr, pp = X
     ok = done & (rr > 0) & (pp > 0) & ((Ttt > rr) | (not passive))
-    return np.where(ok, rr, Trr0), np.where(ok, pp, Tpp0), ok
+    X = np.where(ok, X, X0)
+    return X[0].reshape(shape), X[1].reshape(shape), ok.reshape(shape)
+
+
+def _closure_converged(size, prev, scale):
+    """The stopping test of :func:`passive_closure` for update ``size`` after ``prev``.
+
+    Converged: the update is at 1e-15 of ``scale``; or it no longer shrinks below 1e-12
+    of it (the rounding floor), or is the first update and that small (the next is
+    then about its square); or, in the quadratic regime, the next update predicted
+    from the last two (``size^3 / prev^2``, since ``size ~ C prev^2``) is at 1e-15 of
+    ``scale`` (it saves the evaluation that would only confirm convergence).  Works on
+    floats and on arrays (``prev`` is infinite before the first update).
+    """
+    return ((size <= 1e-15 * scale) | ((size <= 1e-12 * scale) & ((size > 0.25 * prev) | (prev == math.inf)))
+            | ((size <= 1e-8 * scale) & (prev < math.inf) & (size * size * size <= 1e-15 * scale * prev * prev)))
+
+
+def _newton_2x2(fa0, fa1, j12h, j22h, h):
+    """Newton update ``(dTrr, dTpp)`` from complex-step values.
+
+    ``fa0, fa1``: the two relations evaluated with ``Trr + ih`` (real parts: the values,
+    imaginary parts: ``h`` times the ``Trr`` derivatives); ``j12h, j22h``: ``h`` times the
+    ``Tpp`` derivatives.
+    """
+    f0, f1 = fa0.real, fa1.real
+    j11h, j21h = fa0.imag, fa1.imag
+    # The factors h cancel between the numerators (one) and the determinant (two).
+    w = h / (j11h * j22h - j12h * j21h)
+    return (f1 * j12h - f0 * j22h) * w, (f0 * j21h - f1 * j11h) * w
 
 
 def _keep_positive(rr, pp, d0, d1):
@@ -221,7 +266,7 @@ def _passive_closure_scalar(material, Trt, Ttt, Trr, Tpp, maxit, passive):
         size, scale = abs(d0) + abs(d1), abs(rr) + abs(pp) + abs(Ttt) + abs(Trt)
         if not math.isfinite(size) or (size > prev and size > 0.1 * scale):
             return Trr, Tpp, False
-        if size <= 1e-15 * scale or (size <= 1e-12 * scale and size > 0.25 * prev):
+        if _closure_converged(size, prev, scale):
             ok = 0.0 < rr and (rr < Ttt or not passive) and pp > 0.0
             return (rr, pp, True) if ok else (Trr, Tpp, False)
         prev = size

@@ -23,6 +23,30 @@ __all__ = ["RadialSolution", "FIELDS"]
 
 #: The stress components, in the order of the collocation unknowns.
 FIELDS = ("T_rr", "T_rt", "T_tt", "T_pp")
+#: Largest Vandermonde matrix built at once by :meth:`RadialSolution.at` (entries).
+_VANDERMONDE_ENTRIES = 1 << 16
+
+
+def chebyshev_vandermonde(x, degree):
+    """``V[i, k] = T_k(x_i)`` for ``k <= degree`` and ``|x_i| <= 1``, as ``cos(k arccos x)``.
+
+    One matrix product then evaluates every field's series at all points (numpy's
+    ``chebval`` runs a Python loop over the degree, per field and call).
+    """
+    x = np.clip(np.asarray(x, dtype=float), -1.0, 1.0)
+    return np.cos(np.multiply.outer(np.arccos(x), np.arange(degree + 1)))
+
+
+@functools.lru_cache(maxsize=64)
+def gauss_vandermonde(q, degree):
+    """Gauss-Legendre nodes and weights of order ``q`` mapped to ``x in [0, 1]`` and the
+    :func:`chebyshev_vandermonde` there (fixed matrices of the accuracy estimate's norms)."""
+    xg, wg = _gauss_legendre(q)
+    x = 0.5 * (xg + 1.0)
+    V = chebyshev_vandermonde(x, degree)
+    for a in (x, V):
+        a.flags.writeable = False
+    return x, wg, V
 
 
 @functools.lru_cache(maxsize=8)
@@ -59,6 +83,9 @@ class RadialSolution(Solution):
         self.theta_w = float(theta_w)
         self.mu_w = float(mu_w)
         self.coefficients = coefficients
+        # All series have the same length: the rows of one matrix (FIELDS, then log_speed)
+        # evaluate together by one product with a Chebyshev Vandermonde matrix.
+        self.coefficient_matrix = np.array([coefficients[k] for k in FIELDS + ("log_speed",)])
 
     # -- fields in the spherical frame ---------------------------------------------
     def series(self, name, theta, deriv=0):
@@ -66,7 +93,16 @@ class RadialSolution(Solution):
         c = self.coefficients[name]
         if deriv:
             c = cheb.chebder(c, deriv) / self.theta_w**deriv
-        return cheb.chebval(np.asarray(theta, dtype=float) / self.theta_w, c)
+        theta = np.asarray(theta, dtype=float)
+        return chebyshev_vandermonde(theta / self.theta_w, c.size - 1) @ c
+
+    def series_matrix(self, V):
+        """All five series at the points of the Vandermonde matrix ``V`` (rows: points).
+
+        Returns:
+            array ``(5, points)``: ``T_rr, T_rt, T_tt, T_pp, log_speed``.
+        """
+        return self.coefficient_matrix @ V.T
 
     def _check_theta(self, theta):
         theta = np.asarray(theta, dtype=float)
@@ -84,9 +120,15 @@ class RadialSolution(Solution):
             ``L`` (similarity multiplier of ``2 V_r = L A_rr``).
         """
         theta = self._check_theta(theta)
-        out = {name: self.series(name, theta) for name in FIELDS}
+        x = theta.ravel() / self.theta_w
+        degree = self.coefficient_matrix.shape[1] - 1
+        # Blocks of points keep the Vandermonde matrices small for large point sets.
+        block = max(1, _VANDERMONDE_ENTRIES // (degree + 1))
+        f = np.concatenate([self.series_matrix(chebyshev_vandermonde(x[i:i + block], degree))
+                            for i in range(0, max(x.size, 1), block)], axis=1).reshape((5,) + theta.shape)
+        out = dict(zip(FIELDS, f[:4]))
         out["P"] = (out["T_rr"] + out["T_tt"] + out["T_pp"]) / 3.0
-        out["V_r"] = -np.exp(self.series("log_speed", theta))
+        out["V_r"] = -np.exp(f[4])
         T = reduced_tensor(out["T_rr"], out["T_rt"], out["T_tt"], out["T_pp"])
         out["L"] = 2.0 * out["V_r"] / self.material.flow_direction(T)[0][0]
         return out
@@ -146,18 +188,25 @@ class RadialSolution(Solution):
         """
         tw = self.theta_w
         q = 2 * max(self.info["n"], ref.info["n"]) + 16  # Gauss-Legendre: exact to degree 2q - 1
-        xg, wg = _gauss_legendre(q)
-        theta = 0.5 * tw * (xg + 1.0)
-        w = 0.5 * tw * wg * np.tan(theta) / np.cos(theta) ** 2
-        r = 1.0 / np.cos(theta)
-        a, b = self.at(theta), ref.at(theta)
+        x, wg, _ = gauss_vandermonde(q, 0)
+        theta = tw * x
+        cos = np.cos(theta)
+        w = 0.5 * tw * wg * np.tan(theta) / cos**2
+        r = 1.0 / cos
+
+        def mean_stress_and_speed(sol):
+            f = sol.series_matrix(gauss_vandermonde(q, sol.coefficient_matrix.shape[1] - 1)[2])
+            return (f[0] + f[2] + f[3]) / 3.0, np.exp(f[4])
+
+        (Pa, va), (Pb, vb) = mean_stress_and_speed(self), mean_stress_and_speed(ref)
 
         def rel_l2(da, norm):
             return math.sqrt(np.sum(w * da**2) / np.sum(w * norm**2))
 
-        e_P = rel_l2(r * (a["P"] - b["P"]), r * b["P"])
-        e_v = rel_l2(r**-2 * (a["V_r"] - b["V_r"]), r**-2 * b["V_r"])
-        wa, wb = float(self.series("T_tt", tw)), float(ref.series("T_tt", tw))
+        e_P = rel_l2(r * (Pa - Pb), r * Pb)
+        e_v = rel_l2(r**-2 * (va - vb), r**-2 * vb)
+        # T_k(1) = 1: the wall value is the sum of the coefficients.
+        wa, wb = math.fsum(self.coefficients["T_tt"]), math.fsum(ref.coefficients["T_tt"])
         return e_P, e_v, abs(wa - wb) / abs(wb)
 
     # -- the Solution interface on the plane x3 = 1 -----------------------------------
