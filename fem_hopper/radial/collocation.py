@@ -218,7 +218,7 @@ def _initial_guess(material, theta_w, mu_w, x):
     if mu_w == 0.0:
         return np.concatenate([Trr0 * np.ones_like(x), 0 * x, Ttt, Ttt])
     Trr, Tpp, reached = track_closure(material, (0 * x, Ttt, Trr0 + 0 * x, Ttt), -mu_w * x * Ttt, Ttt,
-                                      first_step=0.25, min_step=1e-4)
+                                      first_step=0.25, min_step=1e-4, predict=True, loose=True)
     return np.concatenate([Trr, -reached * mu_w * x * Ttt, Ttt, Tpp])
 
 

@@ -11,6 +11,7 @@ condition (eq. 13).  This module holds those relations, taken from
 knows nothing of either method.
 """
 
+import functools
 import math
 
 import numpy as np
@@ -140,7 +141,7 @@ def closure_step(material, Trr, Trt, Ttt, Tpp, h=1e-30):
     return (-f0 * j22 + f1 * j12) / det_j, (f0 * j21 - f1 * j11) / det_j
 
 
-def passive_closure(material, Trt, Ttt, Trr, Tpp, maxit=30, passive=True):
+def passive_closure(material, Trt, Ttt, Trr, Tpp, maxit=30, passive=True, rtol=1e-15):
     """``(Trr, Tpp)`` solving both relations for given ``(Trt, Ttt)``, on the passive branch.
 
     Newton (:func:`closure_step`) from ``(Trr, Tpp)``, which must be near the wanted root
@@ -159,12 +160,15 @@ def passive_closure(material, Trt, Ttt, Trr, Tpp, maxit=30, passive=True):
     Args:
         passive: require ``Trr < Ttt``; without it the root is followed on past
             ``Trr = Ttt`` (where the branch of radial solutions ends).
+        rtol: the predicted next update at which the quadratic regime stops, relative
+            to the stress state (a float, or an array like ``Trr``): looser for the
+            intermediate points of :func:`track_closure`, which only start the next.
 
     Returns:
         ``(Trr, Tpp, ok)``: the solved values where ``ok``, the starting values elsewhere.
     """
     if not np.ndim(Trr):
-        return _passive_closure_scalar(material, Trt, Ttt, Trr, Tpp, maxit, passive)
+        return _passive_closure_scalar(material, Trt, Ttt, Trr, Tpp, maxit, passive, rtol)
     Trr0 = np.array(Trr, dtype=float)
     Tpp0 = np.array(Tpp, dtype=float)
     shape = Trr0.shape
@@ -179,14 +183,15 @@ def passive_closure(material, Trt, Ttt, Trr, Tpp, maxit=30, passive=True):
     # element's values freeze once it has converged or failed.
     rt2, tt2 = np.concatenate([Trt, Trt]), np.concatenate([Ttt, Ttt])
     h = 1e-30
-    perturb = np.zeros((2, 2 * m), dtype=complex)
-    perturb[0, :m] = perturb[1, m:] = 1j * h
+    perturb = _closure_perturbations(m, h)
     fixed_scale = np.abs(Ttt) + np.abs(Trt)
+    if np.ndim(rtol):
+        rtol = np.broadcast_to(rtol, shape).ravel()
     active = np.ones(m, dtype=bool)
     done = np.zeros(m, dtype=bool)
-    prev = np.full(m, np.inf)
+    prev = np.inf
     with np.errstate(all="ignore"):
-        for _ in range(maxit):
+        for it in range(maxit):
             Z = np.concatenate([X, X], axis=1) + perturb
             F = np.array(solver_relations(material, Z[0], rt2, tt2, Z[1]))
             d = np.stack(_newton_2x2(F[0, :m], F[1, :m], F[0, m:].imag, F[1, m:].imag, h))
@@ -194,10 +199,10 @@ def passive_closure(material, Trt, Ttt, Trr, Tpp, maxit=30, passive=True):
             d *= np.where(d < -0.9 * X, -0.9 * X / d, 1.0).min(axis=0)
             X = np.where(active, X + d, X)
             size = np.abs(d).sum(axis=0)
-            scale = np.abs(X).sum(axis=0) + fixed_scale
-            bad = ~np.isfinite(size) | ((size > prev) & (size > 1e-1 * scale))
-            conv = ~bad & _closure_converged(size, prev, scale)
-            prev = np.where(active, size, prev)
+            r = size / (np.abs(X).sum(axis=0) + fixed_scale)
+            bad = ~np.isfinite(size) | ((size > prev) & (r > 1e-1))
+            conv = ~bad & _closure_converged(r, size / prev, it == 0, rtol)
+            prev = size  # frozen elements' entries are never read again
             done |= active & conv
             active &= ~(conv | bad)
             if not active.any():
@@ -208,18 +213,35 @@ def passive_closure(material, Trt, Ttt, Trr, Tpp, maxit=30, passive=True):
     return X[0].reshape(shape), X[1].reshape(shape), ok.reshape(shape)
 
 
-def _closure_converged(size, prev, scale):
-    """The stopping test of :func:`passive_closure` for update ``size`` after ``prev``.
+def _closure_converged(r, rho, first, rtol=1e-15):
+    """The stopping test of :func:`passive_closure` (floats or arrays).
 
-    Converged: the update is at 1e-15 of ``scale``; or it no longer shrinks below 1e-12
-    of it (the rounding floor), or is the first update and that small (the next is
-    then about its square); or, in the quadratic regime, the next update predicted
-    from the last two (``size^3 / prev^2``, since ``size ~ C prev^2``) is at 1e-15 of
-    ``scale`` (it saves the evaluation that would only confirm convergence).  Works on
-    floats and on arrays (``prev`` is infinite before the first update).
+    Args:
+        r: the update relative to the size of the stress state.
+        rho: the update relative to the previous one.
+        first: whether it is the first update.
+        rtol: see :func:`passive_closure`.
+
+    Converged: the update is at 1e-15 of the stress state; or it no longer shrinks
+    below 1e-12 of it (the rounding floor), or is the first update and that small (the
+    next is then about its square); or, in the quadratic regime (an update below
+    ``1e-8 sqrt(rtol / 1e-15)``), the next update predicted from the last two
+    (``size^3 / prev^2``, since ``size ~ C prev^2``) is at ``rtol`` of the state (it
+    saves the evaluation that would only confirm convergence).
     """
-    return ((size <= 1e-15 * scale) | ((size <= 1e-12 * scale) & ((size > 0.25 * prev) | (prev == math.inf)))
-            | ((size <= 1e-8 * scale) & (prev < math.inf) & (size * size * size <= 1e-15 * scale * prev * prev)))
+    if first:
+        return r <= np.maximum(1e-12, rtol)
+    return ((r <= 1e-15) | ((r <= 1e-12) & (rho > 0.25))
+            | ((r <= 1e-8 * np.sqrt(rtol * 1e15)) & (r * rho * rho <= rtol)))
+
+
+@functools.lru_cache(maxsize=64)
+def _closure_perturbations(m, h):
+    """``1j h`` on ``Trr`` of the first and on ``Tpp`` of the second copy of ``m`` elements."""
+    P = np.zeros((2, 2 * m), dtype=complex)
+    P[0, :m] = P[1, m:] = 1j * h
+    P.flags.writeable = False
+    return P
 
 
 def _newton_2x2(fa0, fa1, j12h, j22h, h):
@@ -252,7 +274,7 @@ def _keep_positive(rr, pp, d0, d1):
     return a * d0, a * d1
 
 
-def _passive_closure_scalar(material, Trt, Ttt, Trr, Tpp, maxit, passive):
+def _passive_closure_scalar(material, Trt, Ttt, Trr, Tpp, maxit, passive, rtol):
     # Plain floats: the shooting right-hand side calls this thousands of times, and
     # Python arithmetic on floats is many times faster than on 0-d arrays.
     rr, pp, prev = float(Trr), float(Tpp), math.inf
@@ -266,15 +288,19 @@ def _passive_closure_scalar(material, Trt, Ttt, Trr, Tpp, maxit, passive):
         size, scale = abs(d0) + abs(d1), abs(rr) + abs(pp) + abs(Ttt) + abs(Trt)
         if not math.isfinite(size) or (size > prev and size > 0.1 * scale):
             return Trr, Tpp, False
-        if _closure_converged(size, prev, scale):
+        if _closure_converged(size / scale, size / prev, prev == math.inf, rtol):
             ok = 0.0 < rr and (rr < Ttt or not passive) and pp > 0.0
             return (rr, pp, True) if ok else (Trr, Tpp, False)
         prev = size
     return Trr, Tpp, False
 
 
+#: ``rtol`` of the intermediate closures of :func:`track_closure` with ``loose=True``.
+_LOOSE_RTOL = 1e-8
+
+
 def track_closure(material, start, Trt, Ttt, first_step=1.0, min_step=1e-4, max_steps=200,
-                  passive=True):
+                  passive=True, predict=False, loose=False):
     """:func:`passive_closure` followed along the straight path from a solved state.
 
     The target ``(Trt, Ttt)`` is approached from ``start = (Trt0, Ttt0, Trr0, Tpp0)``
@@ -289,6 +315,11 @@ def track_closure(material, start, Trt, Ttt, first_step=1.0, min_step=1e-4, max_
         first_step, min_step: first and smallest step, as fractions of the path.
         max_steps: cap on the closures per element.
         passive: as for :func:`passive_closure`.
+        predict: start each closure from the secant through the last two accepted
+            states (where both exist and it keeps ``Trr, Tpp > 0``) instead of the last
+            one: fewer Newton steps per point.
+        loose: solve the points before the target only to ``rtol = 1e-8`` (they only
+            start the next point); the target is always solved to the full accuracy.
 
     Returns:
         ``(Trr, Tpp, reached)``: the closure at the fraction ``reached`` of the path
@@ -301,13 +332,27 @@ def track_closure(material, start, Trt, Ttt, first_step=1.0, min_step=1e-4, max_
     reached = np.zeros(shape)
     step = np.full(shape, float(first_step))
     active = np.ones(shape, dtype=bool)
+    slope_rr, slope_pp, have_slope = np.zeros(shape), np.zeros(shape), np.zeros(shape, dtype=bool)
     for _ in range(max_steps):
         if not np.any(active):
             break
         s = np.where(active, np.minimum(1.0, reached + step), reached)
-        r1, p1, ok = passive_closure(material, Trt0 + s * (Trt - Trt0), Ttt0 + s * (Ttt - Ttt0), rr, pp,
-                                     passive=passive)
+        start_rr, start_pp = rr, pp
+        if predict:
+            ds = s - reached
+            guess_rr, guess_pp = rr + ds * slope_rr, pp + ds * slope_pp
+            use = have_slope & (guess_rr > 0) & (guess_pp > 0)
+            start_rr, start_pp = np.where(use, guess_rr, rr), np.where(use, guess_pp, pp)
+        rtol = np.where(s < 1.0, _LOOSE_RTOL, 1e-15) if loose else 1e-15
+        r1, p1, ok = passive_closure(material, Trt0 + s * (Trt - Trt0), Ttt0 + s * (Ttt - Ttt0),
+                                     start_rr, start_pp, passive=passive, rtol=rtol)
         ok = ok & active
+        if predict:
+            with np.errstate(divide="ignore", invalid="ignore"):
+                ds = s - reached  # positive where ok
+                slope_rr = np.where(ok, (r1 - rr) / ds, slope_rr)
+                slope_pp = np.where(ok, (p1 - pp) / ds, slope_pp)
+            have_slope |= ok
         rr, pp = np.where(ok, r1, rr), np.where(ok, p1, pp)
         reached = np.where(ok, s, reached)
         step = np.where(ok, np.minimum(2 * step, 0.5), np.where(active, 0.5 * step, step))
