@@ -415,3 +415,45 @@ def test_flow_rate_one_dimensional_and_polar_quadratures_agree(fig1):
     assert Q > 0
     cone = Cone(math.degrees(fig1.theta_w))
     assert polar_flow_rate(fig1, cone, n_rho=64) == pytest.approx(Q, rel=1e-12)
+
+
+def _synthetic_solution(D_coef, n=20):
+    """A von Mises 'solution' with ``T_rr = 1``, ``T_tt = T_pp = 1 + D(x)``, no shear."""
+    from fem_hopper.radial import RadialSolution
+
+    size = 2 * n
+    pad = (lambda c: np.pad(np.asarray(c, dtype=float), (0, size - len(c))))
+    coef = {"T_rr": pad([1.0]), "T_rt": pad([0.0]), "T_tt": pad([1.0]) + pad(D_coef),
+            "T_pp": pad([1.0]) + pad(D_coef), "log_speed": pad([0.0])}
+    return RadialSolution(make_material("vm", delta_deg=30.0), TW30, 0.0, coef, {"n": n})
+
+
+def test_physical_check_finds_a_dip_between_samples():
+    # T_tt - T_rr = (x - x*)^2 - 1e-4 with x* halfway between two of the 2n + 1 samples:
+    # positive at every sample, negative around x*.  The Markov bound cannot prove it
+    # positive, so the check must locate the dip on the series.
+    from numpy.polynomial import chebyshev as cheb
+
+    from fem_hopper.radial.collocation import _check_physical, _no_sign_change
+
+    n = 20
+    x_star = (13 + 0.5) / (2 * n)
+    D = cheb.poly2cheb([x_star**2 - 1e-4, -2 * x_star, 1.0])
+    samples = np.linspace(0.0, 1.0, 2 * n + 1)
+    assert np.all(cheb.chebval(samples, D) > 0)
+    assert not _no_sign_change(D, cheb.chebval(samples, D), 1.0 / (2 * n))
+    assert _check_physical(_synthetic_solution(D, n)) == "not the passive branch (T_tt <= T_rr between samples)"
+    # Lifted clear of zero, the same profile is proved positive without the search.
+    D_up = cheb.poly2cheb([x_star**2 + 0.1, -2 * x_star, 1.0])
+    assert _no_sign_change(D_up, cheb.chebval(samples, D_up), 1.0 / (2 * n))
+    assert _check_physical(_synthetic_solution(D_up, n)) == ""
+
+
+def test_physical_check_proves_the_fig1_profile_between_samples(fig1):
+    from fem_hopper.radial.collocation import _no_sign_change
+
+    n = fig1.info["n"]
+    x = np.linspace(0.0, 1.0, 2 * n + 1)
+    f = fig1.at(x * fig1.theta_w)
+    c = fig1.coefficients
+    assert _no_sign_change(c["T_tt"] - c["T_rr"], f["T_tt"] - f["T_rr"], 1.0 / (2 * n))

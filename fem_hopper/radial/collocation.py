@@ -169,15 +169,19 @@ class _System:
         rhs_t[0] = 0.0
         self.rhs = np.concatenate([-np.cos(th), rhs_t])
 
-    def newton_step(self, u):
+    def newton_step(self, u, relations=None):
         """The Newton update ``du`` solving ``J du = -R(u)``.
 
         The algebraic rows are pointwise, so their 2x2 blocks in ``(Trr, Tpp)`` are
         eliminated node by node (exactly: a Schur complement) and only a ``2n x 2n``
         system in ``(Trt, Ttt)`` is factorised.
+
+        Args:
+            relations: ``(F, G)`` of :func:`_relations_and_gradients` at ``u`` if known
+                (from the closure that produced ``u``, :func:`project`).
         """
         n = self.n
-        F, G = _relations_and_gradients(self.material, u.reshape(4, n))
+        F, G = _relations_and_gradients(self.material, u.reshape(4, n)) if relations is None else relations
         R_lin = self.linear @ u - self.rhs
         # Node-wise: A d(rr, pp) + B d(rt, tt) = -F  ->  d(rr, pp) = c + E d(rt, tt).
         a11, a12, a21, a22 = G[0, 0], G[0, 3], G[1, 0], G[1, 3]
@@ -222,13 +226,21 @@ def _initial_guess(material, theta_w, mu_w, x):
     return np.concatenate([Trr, -reached * mu_w * x * Ttt, Ttt, Tpp])
 
 
-def project(material, u, n):
-    """``u`` with ``Trr, Tpp`` re-solved from ``Trt, Ttt`` on the passive branch, or ``None``."""
+def project(material, u, n, relations=False):
+    """``u`` with ``Trr, Tpp`` re-solved from ``Trt, Ttt`` on the passive branch, or ``None``.
+
+    With ``relations``: ``(v, (F, G))``, the relations and their derivatives at ``v``
+    (:func:`_relations_and_gradients`, from the closure's last evaluation), or
+    ``(None, None)``.
+    """
     U = u.reshape(4, n)
-    Trr, Tpp, ok = passive_closure(material, U[1], U[2], U[0], U[3])
+    if not relations:
+        Trr, Tpp, ok = passive_closure(material, U[1], U[2], U[0], U[3])
+        return np.concatenate([Trr, U[1], U[2], Tpp]) if np.all(ok) else None
+    Trr, Tpp, ok, FG = passive_closure(material, U[1], U[2], U[0], U[3], jacobian=True)
     if not np.all(ok):
-        return None
-    return np.concatenate([Trr, U[1], U[2], Tpp])
+        return None, None
+    return np.concatenate([Trr, U[1], U[2], Tpp]), FG
 
 
 #: Relative size below which a Newton update is taken without re-solving the relations.
@@ -259,7 +271,7 @@ def _newton(system, u, tol, maxit=25):
     Returns ``(u, iterations)`` or raises ConvergenceError.
     """
     material, n = system.material, system.n
-    u = project(material, u, n)
+    u, relations = project(material, u, n, relations=True)
     if u is None:
         raise ConvergenceError("radial Newton: the initial guess has no passive closure")
 
@@ -269,7 +281,7 @@ def _newton(system, u, tol, maxit=25):
     rnorm = merit(u)
     prev_step = np.inf
     for it in range(1, maxit + 1):
-        du = system.newton_step(u)
+        du = system.newton_step(u, relations)
         if not np.all(np.isfinite(du)):
             raise ConvergenceError("radial Newton: non-finite update")
         scale = np.abs(u).max()
@@ -285,9 +297,10 @@ def _newton(system, u, tol, maxit=25):
             rt = merit(v)
             if not (_on_passive_branch(v, n) and (small or rt < (1 - 1e-4) * rnorm)):
                 v = None
+        relations = None  # unknown at an unprojected v: the next step evaluates them
         if v is None:
             for _ in range(20):
-                v = project(material, u + step * du, n)
+                v, relations = project(material, u + step * du, n, relations=True)
                 if v is not None:
                     rt = merit(v)
                     if small or rt < (1 - 1e-4 * step) * rnorm:

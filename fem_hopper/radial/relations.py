@@ -141,7 +141,7 @@ def closure_step(material, Trr, Trt, Ttt, Tpp, h=1e-30):
     return (-f0 * j22 + f1 * j12) / det_j, (f0 * j21 - f1 * j11) / det_j
 
 
-def passive_closure(material, Trt, Ttt, Trr, Tpp, maxit=30, passive=True, rtol=1e-15):
+def passive_closure(material, Trt, Ttt, Trr, Tpp, maxit=30, passive=True, rtol=1e-15, jacobian=False):
     """``(Trr, Tpp)`` solving both relations for given ``(Trt, Ttt)``, on the passive branch.
 
     Newton (:func:`closure_step`) from ``(Trr, Tpp)``, which must be near the wanted root
@@ -163,9 +163,17 @@ def passive_closure(material, Trt, Ttt, Trr, Tpp, maxit=30, passive=True, rtol=1
         rtol: the predicted next update at which the quadratic regime stops, relative
             to the stress state (a float, or an array like ``Trr``): looser for the
             intermediate points of :func:`track_closure`, which only start the next.
+        jacobian: (arrays only) every evaluation also carries the derivatives in
+            ``Trt`` and ``Ttt``, and the relations and all four derivatives at the result
+            are returned too (what a Newton step of the collocation needs next).
 
     Returns:
-        ``(Trr, Tpp, ok)``: the solved values where ``ok``, the starting values elsewhere.
+        ``(Trr, Tpp, ok)``: the solved values where ``ok``, the starting values elsewhere;
+        with ``jacobian`` also ``(F, G)``: the relations ``F`` (shape ``(2, m)``) and
+        their derivatives ``G[:, k]`` in ``Trr, Trt, Ttt, Tpp`` (shape ``(2, 4, m)``) of
+        the last evaluation, ``F`` carried to the result by the last update (its exact
+        linearisation there: the update is below 1e-8 of the state, so ``G`` is exact to
+        that order).
     """
     if not np.ndim(Trr):
         return _passive_closure_scalar(material, Trt, Ttt, Trr, Tpp, maxit, passive, rtol)
@@ -174,32 +182,58 @@ def passive_closure(material, Trt, Ttt, Trr, Tpp, maxit=30, passive=True, rtol=1
     shape = Trr0.shape
     m = Trr0.size
     X0 = np.stack([Trr0.ravel(), Tpp0.ravel()])  # (Trr, Tpp) of every element
-    X = X0.copy()
     Trt = np.broadcast_to(Trt, shape).ravel()
     Ttt = np.broadcast_to(Ttt, shape).ravel()
-    # Both complex-step directions side by side (closure_step's layout): the Trr-perturbed
-    # copy of every element, then the Tpp-perturbed one.  Every element is stepped each
-    # iteration (the arrays are small: the cost is per operation, not per element) and an
-    # element's values freeze once it has converged or failed.
-    rt2, tt2 = np.concatenate([Trt, Trt]), np.concatenate([Ttt, Ttt])
-    h = 1e-30
-    perturb = _closure_perturbations(m, h)
-    fixed_scale = np.abs(Ttt) + np.abs(Trt)
     if np.ndim(rtol):
         rtol = np.broadcast_to(rtol, shape).ravel()
+    X, done, F, X_prev = _closure_iterations(material, Trt, Ttt, X0, maxit, rtol, 4 if jacobian else 2)
+    rr, pp = X
+    ok = done & (rr > 0) & (pp > 0) & ((Ttt > rr) | (not passive))
+    X = np.where(ok, X, X0)
+    out = X[0].reshape(shape), X[1].reshape(shape), ok.reshape(shape)
+    if not jacobian:
+        return out
+    G = F.imag.reshape(2, 4, m) / 1e-30
+    dX = X - X_prev
+    return out + ((F[:, :m].real + G[:, 0] * dX[0] + G[:, 3] * dX[1], G),)
+
+
+def _closure_iterations(material, Trt, Ttt, X0, maxit, rtol, blocks):
+    """The Newton iterations of :func:`passive_closure` on flat arrays.
+
+    The complex-step directions lie side by side in ``blocks`` copies of the ``m``
+    elements: ``Trr`` in the first, ``Tpp`` in the last and (``blocks = 4``) ``Trt``,
+    ``Ttt`` in the two between, as :func:`~.collocation._relations_and_gradients`
+    orders them.  Every element is stepped each iteration (the arrays are small: the
+    cost is per operation, not per element) and an element's values freeze once it
+    has converged or failed.
+
+    Returns:
+        ``(X, done, F, X_prev)``: the final ``(Trr, Tpp)`` of shape ``(2, m)``, the
+        converged elements, the last evaluation and the state it was made at.
+    """
+    m = X0.shape[1]
+    h = 1e-30
+    P = _closure_perturbations(m, h, blocks)
+    rt_b = np.concatenate([Trt] * blocks) + P[1]
+    tt_b = np.concatenate([Ttt] * blocks) + P[2]
+    P_rp = P[0::3]
+    last = (blocks - 1) * m
+    fixed_scale = np.abs(Ttt) + np.abs(Trt)
     active = np.ones(m, dtype=bool)
     done = np.zeros(m, dtype=bool)
     prev = np.inf
+    X = X0
     with np.errstate(all="ignore"):
         for it in range(maxit):
-            Z = np.concatenate([X, X], axis=1) + perturb
-            F = np.array(solver_relations(material, Z[0], rt2, tt2, Z[1]))
-            d = np.stack(_newton_2x2(F[0, :m], F[1, :m], F[0, m:].imag, F[1, m:].imag, h))
+            Z = np.concatenate([X] * blocks, axis=1) + P_rp
+            F = np.array(solver_relations(material, Z[0], rt_b, tt_b, Z[1]))
+            d = _newton_2x2(F[0, :m], F[1, :m], F[0, last:].imag, F[1, last:].imag, h)
             # Keep positive: Trr and Tpp lose at most 90 % in one update (see _keep_positive).
-            d *= np.where(d < -0.9 * X, -0.9 * X / d, 1.0).min(axis=0)
-            X = np.where(active, X + d, X)
-            size = np.abs(d).sum(axis=0)
-            r = size / (np.abs(X).sum(axis=0) + fixed_scale)
+            d *= np.minimum(*np.where(d < -0.9 * X, -0.9 * X / d, 1.0))
+            X_prev, X = X, np.where(active, X + d, X)
+            size = np.abs(d[0]) + np.abs(d[1])
+            r = size / (np.abs(X[0]) + np.abs(X[1]) + fixed_scale)
             bad = ~np.isfinite(size) | ((size > prev) & (r > 1e-1))
             conv = ~bad & _closure_converged(r, size / prev, it == 0, rtol)
             prev = size  # frozen elements' entries are never read again
@@ -207,10 +241,7 @@ def passive_closure(material, Trt, Ttt, Trr, Tpp, maxit=30, passive=True, rtol=1
             active &= ~(conv | bad)
             if not active.any():
                 break
-    rr, pp = X
-    ok = done & (rr > 0) & (pp > 0) & ((Ttt > rr) | (not passive))
-    X = np.where(ok, X, X0)
-    return X[0].reshape(shape), X[1].reshape(shape), ok.reshape(shape)
+    return X, done, F, X_prev
 
 
 def _closure_converged(r, rho, first, rtol=1e-15):
@@ -236,16 +267,22 @@ def _closure_converged(r, rho, first, rtol=1e-15):
 
 
 @functools.lru_cache(maxsize=64)
-def _closure_perturbations(m, h):
-    """``1j h`` on ``Trr`` of the first and on ``Tpp`` of the second copy of ``m`` elements."""
-    P = np.zeros((2, 2 * m), dtype=complex)
-    P[0, :m] = P[1, m:] = 1j * h
+def _closure_perturbations(m, h, blocks):
+    """``1j h`` on field ``k`` (rows ``Trr, Trt, Ttt, Tpp``) of its block of ``m`` elements.
+
+    ``Trr`` in the first block, ``Tpp`` in the last, ``Trt`` and ``Ttt`` in the second
+    and third of four (with two blocks their rows stay zero).
+    """
+    P = np.zeros((4, blocks * m), dtype=complex)
+    P[0, :m] = P[3, (blocks - 1) * m:] = 1j * h
+    if blocks == 4:
+        P[1, m:2 * m] = P[2, 2 * m:3 * m] = 1j * h
     P.flags.writeable = False
     return P
 
 
 def _newton_2x2(fa0, fa1, j12h, j22h, h):
-    """Newton update ``(dTrr, dTpp)`` from complex-step values.
+    """Newton update ``(dTrr, dTpp)`` (one array, shape ``(2, ...)``) from complex-step values.
 
     ``fa0, fa1``: the two relations evaluated with ``Trr + ih`` (real parts: the values,
     imaginary parts: ``h`` times the ``Trr`` derivatives); ``j12h, j22h``: ``h`` times the
@@ -253,9 +290,12 @@ def _newton_2x2(fa0, fa1, j12h, j22h, h):
     """
     f0, f1 = fa0.real, fa1.real
     j11h, j21h = fa0.imag, fa1.imag
+    d = np.empty((2,) + np.shape(f0))
+    d[0] = f1 * j12h - f0 * j22h
+    d[1] = f0 * j21h - f1 * j11h
     # The factors h cancel between the numerators (one) and the determinant (two).
-    w = h / (j11h * j22h - j12h * j21h)
-    return (f1 * j12h - f0 * j22h) * w, (f0 * j21h - f1 * j11h) * w
+    d *= h / (j11h * j22h - j12h * j21h)
+    return d
 
 
 def _keep_positive(rr, pp, d0, d1):
