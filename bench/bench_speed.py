@@ -1,6 +1,10 @@
 """Benchmark: speed of the reference solvers (the issue's speed table), with profiles.
 
-Run from the project root:  ``.venv/bin/python bench/bench_speed.py [--repeat 3]``
+Run from the project root:  ``.venv/bin/python bench/bench_speed.py [--repeat 3] [--only radial]``
+
+``--only radial`` measures the radial rows and profile only and replaces just those rows
+of ``speed.md`` / ``speed.json`` (the spectral rows and their machine line stay as they
+were measured).
 
 * spectral, square p = 20 at the default grid (26, 45), both laws: median wall time of
   the solve (``estimate=False``, radial guess), Newton steps, LU factorisations, and the
@@ -84,14 +88,56 @@ def radial(law, n=50):
         seconds.append(time.perf_counter() - t0)
         cpu.append(time.process_time() - c0)
     return {"case": f"radial {law}", "median_s": statistics.median(seconds), "slowest_s": max(seconds),
-            "cpu_s": statistics.median(cpu)}
+            "cpu_s": statistics.median(cpu), "cpu_min_s": min(cpu), "load_average": os.getloadavg()[0]}
+
+
+def _radial_line(r):
+    fastest = f", CPU fastest {r['cpu_min_s'] * 1e3:.2f} ms" if "cpu_min_s" in r else ""
+    load = f", load {r['load_average']:.1f}" if "load_average" in r else ""
+    return (f"| {r['case']} | {r['median_s'] * 1e3:.2f} ms | {r['cpu_s'] * 1e3:.2f} ms | "
+            f"slowest {r['slowest_s'] * 1e3:.2f} ms{fastest}{load} | <= 2 ms |")
+
+
+def radial_only():
+    """Measure the radial rows and profile; replace only those rows of speed.md / speed.json."""
+    rows = [radial("vm"), radial("mn")]
+    mat = make_material("mn", 30.0)
+    _profile(lambda: [solve_radial(mat, math.radians(30.0), 0.3) for _ in range(20)],
+             os.path.join(RESULTS, "radial_profile.txt"))
+    path = os.path.join(RESULTS, "speed.json")
+    with open(path) as f:
+        data = json.load(f)
+    data["rows"] = rows + [r for r in data["rows"] if not r["case"].startswith("radial")]
+    data["radial_meta"] = {"machine": platform.platform(), "numpy": np.__version__,
+                           "date": time.strftime("%Y-%m-%d %H:%M"), "load_average": os.getloadavg()[0]}
+    with open(path, "w") as f:
+        json.dump(data, f, indent=1)
+    md = os.path.join(RESULTS, "speed.md")
+    with open(md) as f:
+        lines = f.read().splitlines()
+    new = {r["case"]: _radial_line(r) for r in rows}
+    lines = [new.get(line.split("|")[1].strip(), line) if line.startswith("| radial ") else line
+             for line in lines]
+    meta = data["radial_meta"]
+    note = (f"Radial rows: {meta['date']}, numpy {meta['numpy']}, load average {meta['load_average']:.1f} "
+            f"(`bench/bench_speed.py --only radial`; CPU fastest: the least loaded of the 50 solves).")
+    lines = [line for line in lines if not line.startswith("Radial rows:")]
+    lines.insert(lines.index("| case | median wall | CPU | other | target |"), note)
+    lines.insert(lines.index(note) + 1, "")
+    with open(md, "w") as f:
+        f.write("\n".join(lines) + "\n")
+    print("\n".join(lines))
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--only", choices=["all", "radial"], default="all")
     args = ap.parse_args()
     progress.set_quiet(True)
+    if args.only == "radial":
+        radial_only()
+        return
     import scipy
 
     meta = {"machine": platform.platform(), "cpus": os.cpu_count(), "python": platform.python_version(),
@@ -123,8 +169,7 @@ def main():
              "| case | median wall | CPU | other | target |", "|---|---|---|---|---|"]
     for r in rows:
         if r["case"].startswith("radial"):
-            lines.append(f"| {r['case']} | {r['median_s'] * 1e3:.2f} ms | {r['cpu_s'] * 1e3:.2f} ms | "
-                         f"slowest {r['slowest_s'] * 1e3:.2f} ms | <= 2 ms |")
+            lines.append(_radial_line(r))
         else:
             lines.append(f"| {r['case']} | {r['median_s']:.2f} s | {r['cpu_s']:.2f} s | {r['unknowns']} unknowns, "
                          f"{r['newton_iterations']} Newton steps, Jacobian {r['jacobian_s']:.3f} s | <= 3 s |")

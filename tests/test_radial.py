@@ -457,3 +457,23 @@ def test_physical_check_proves_the_fig1_profile_between_samples(fig1):
     f = fig1.at(x * fig1.theta_w)
     c = fig1.coefficients
     assert _no_sign_change(c["T_tt"] - c["T_rr"], f["T_tt"] - f["T_rr"], 1.0 / (2 * n))
+
+
+@pytest.mark.parametrize("model", ["vm", "mn"])
+def test_structural_zero_gives_the_relations_of_real_zeros(model):
+    # The solver evaluates the laws with an exact structural zero in the four vanishing
+    # entries (fewer array operations); the values must be those of real zeros, on
+    # complex arrays (the complex step) and on floats (shooting).
+    from fem_hopper.radial.relations import ZERO, reduced_tensor, solver_relations
+
+    m = make_material(model, delta_deg=40.0)
+    rng = np.random.default_rng(3)
+    Trr, Ttt, Tpp = (1.0 + rng.random(9) + 1e-3j * rng.random(9) for _ in range(3))
+    Trt = -0.3 * rng.random(9) + 0j
+    for args in ((Trr, Trt, Ttt, Tpp), (1.0, -0.2, 2.0, 1.5)):
+        flow, yld = reduced_relations(m, *args)
+        factor = m.polynomial_factor(reduced_tensor(*args))
+        flow_z, yld_z = solver_relations(m, *args)
+        assert np.allclose(flow_z, flow, rtol=1e-15, atol=0)
+        assert np.allclose(yld_z, yld / factor, rtol=1e-14, atol=0)
+    assert 2.0 * ZERO is ZERO and ZERO + Trr is Trr and np.array_equal(ZERO - Trr, -Trr)

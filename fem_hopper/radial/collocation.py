@@ -33,6 +33,7 @@ import time
 
 import numpy as np
 from numpy.polynomial import chebyshev as cheb
+from scipy.linalg.lapack import dgesv
 from scipy.optimize import minimize_scalar
 
 from ..errors import ConvergenceError, InputError, NotPhysicalError
@@ -186,19 +187,19 @@ class _System:
         # Node-wise: A d(rr, pp) + B d(rt, tt) = -F  ->  d(rr, pp) = c + E d(rt, tt).
         a11, a12, a21, a22 = G[0, 0], G[0, 3], G[1, 0], G[1, 3]
         det_a = a11 * a22 - a12 * a21
-        if not (np.all(np.isfinite(det_a)) and np.all(det_a)):
+        if not (np.isfinite(det_a).all() and det_a.all()):
             raise ConvergenceError("radial Newton: singular algebraic block")
         # Right-hand sides -F, -B_rt, -B_tt of both rows, solved together by Cramer:
         # X_rr[0] = c_rr, X_rr[1:] = E_rr (in Trt, Ttt); likewise X_pp.
-        R = -np.stack([F, G[:, 1], G[:, 2]], axis=1)
+        R = -np.array([F, G[:, 1], G[:, 2]]).swapaxes(0, 1)
         inv = 1.0 / det_a
         X_rr = (a22 * R[0] - a12 * R[1]) * inv
         X_pp = (a11 * R[1] - a21 * R[0]) * inv
         S = self._L_mid + self._L_rr2 * X_rr[1:].ravel() + self._L_pp2 * X_pp[1:].ravel()
-        try:
-            d = np.linalg.solve(S, -R_lin - self._L_rr @ X_rr[0] - self._L_pp @ X_pp[0])
-        except np.linalg.LinAlgError:
-            raise ConvergenceError("radial Newton: singular Jacobian") from None
+        # LAPACK directly: numpy's solve wrapper costs more than this small solve.
+        _, _, d, info = dgesv(S, -R_lin - self._L_rr @ X_rr[0] - self._L_pp @ X_pp[0])
+        if info != 0:
+            raise ConvergenceError("radial Newton: singular Jacobian")
         d2 = d.reshape(2, n)
         d_rr = X_rr[0] + (X_rr[1:] * d2).sum(axis=0)
         d_pp = X_pp[0] + (X_pp[1:] * d2).sum(axis=0)
@@ -236,9 +237,9 @@ def project(material, u, n, relations=False):
     U = u.reshape(4, n)
     if not relations:
         Trr, Tpp, ok = passive_closure(material, U[1], U[2], U[0], U[3])
-        return np.concatenate([Trr, U[1], U[2], Tpp]) if np.all(ok) else None
+        return np.concatenate([Trr, U[1], U[2], Tpp]) if ok.all() else None
     Trr, Tpp, ok, FG = passive_closure(material, U[1], U[2], U[0], U[3], jacobian=True)
-    if not np.all(ok):
+    if not ok.all():
         return None, None
     return np.concatenate([Trr, U[1], U[2], Tpp]), FG
 
@@ -250,7 +251,7 @@ _UNPROJECTED_STEP = 1e-4
 def _on_passive_branch(u, n):
     """``Trr > 0``, ``Tpp > 0`` and ``Ttt > Trr`` at every node of the unknowns ``u``."""
     U = u.reshape(4, n)
-    return bool(np.all(U[0] > 0) and np.all(U[3] > 0) and np.all(U[2] > U[0]))
+    return bool((U[0] > 0).all() and (U[3] > 0).all() and (U[2] > U[0]).all())
 
 
 def _newton(system, u, tol, maxit=25):
@@ -276,13 +277,14 @@ def _newton(system, u, tol, maxit=25):
         raise ConvergenceError("radial Newton: the initial guess has no passive closure")
 
     def merit(v):
-        return np.linalg.norm(system.linear @ v - system.rhs)
+        r = system.linear @ v - system.rhs
+        return math.sqrt(r @ r)
 
     rnorm = merit(u)
     prev_step = np.inf
     for it in range(1, maxit + 1):
         du = system.newton_step(u, relations)
-        if not np.all(np.isfinite(du)):
+        if not np.isfinite(du).all():
             raise ConvergenceError("radial Newton: non-finite update")
         scale = np.abs(u).max()
         du_max = np.abs(du).max()
@@ -379,7 +381,6 @@ def _check_physical(sol):
     (:func:`_no_sign_change`), as they are away from the limit.
     """
     n = sol.info["n"]
-    theta = np.linspace(0.0, sol.theta_w, 2 * n + 1)
     c = sol.coefficient_matrix
     f = sol.series_matrix(_vandermonde("samples", c.shape[1] - 1, n))
     reason = physical_reason(sol.material, sol.mu_w, f[0], f[1], f[2], f[3])
@@ -388,12 +389,13 @@ def _check_physical(sol):
     gap = f[2] - f[0]
     i = int(np.argmin(gap / f[2]))
     spacing = 1.0 / (2 * n)
-    if 0 < i < theta.size - 1 and not (_no_sign_change(c[2] - c[0], gap, spacing)
+    if 0 < i < 2 * n and not (_no_sign_change(c[2] - c[0], gap, spacing)
                                        and _no_sign_change(c[2], f[2], spacing)):
         def margin(t):
             return float((sol.series("T_tt", t) - sol.series("T_rr", t)) / sol.series("T_tt", t))
 
-        res = minimize_scalar(margin, bounds=(theta[i - 1], theta[i + 1]), method="bounded",
+        res = minimize_scalar(margin, bounds=((i - 1) * spacing * sol.theta_w, (i + 1) * spacing * sol.theta_w),
+                              method="bounded",
                               options={"xatol": 1e-12 * sol.theta_w})
         if not res.fun > 0.0:
             return "not the passive branch (T_tt <= T_rr between samples)"

@@ -43,6 +43,56 @@ DELTA_MAX_DEG = MN_DELTA_MAX_DEG
 BRENTQ_RTOL = 4 * np.finfo(float).eps
 
 
+class _StructuralZero:
+    """An exact zero for the entries of a tensor that vanish by symmetry.
+
+    The laws of :mod:`fem_hopper.materials` are plain arithmetic on the entries; with
+    this zero in the four vanishing entries of the reduced tensor every product with
+    it is skipped instead of being an array operation on zeros (``0 x = 0``,
+    ``x + 0 = x``, ``0 - x = -x``, ``0 / x = 0``), which makes the evaluation of the
+    relations about half as many array operations.  ``__array_ufunc__ = None`` makes
+    numpy hand the mixed operations to these methods.
+    """
+
+    __array_ufunc__ = None
+    __slots__ = ()
+
+    def __mul__(self, other):
+        return self
+
+    __rmul__ = __truediv__ = __mul__
+
+    def __pow__(self, other):
+        return self
+
+    def __add__(self, other):
+        return other
+
+    __radd__ = __add__
+
+    def __sub__(self, other):
+        return -other
+
+    def __rsub__(self, other):
+        return other
+
+    def __neg__(self):
+        return self
+
+    def __repr__(self):
+        return "ZERO"
+
+
+#: The structural zero of :class:`_StructuralZero`.
+ZERO = _StructuralZero()
+
+
+def _structured_tensor(Trr, Trt, Ttt, Tpp):
+    """:func:`reduced_tensor` with :data:`ZERO` in the vanishing entries (internal use:
+    the laws' results then hold ``ZERO`` in those entries too, not arrays)."""
+    return [[Trr, Trt, ZERO], [Trt, Ttt, ZERO], [ZERO, ZERO, Tpp]]
+
+
 def reduced_tensor(Trr, Trt, Ttt, Tpp):
     """Nested 3x3 axisymmetric stress ``[[Trr, Trt, 0], [Trt, Ttt, 0], [0, 0, Tpp]]``."""
     zero = 0 * Trr
@@ -74,10 +124,10 @@ def solver_relations(material, Trr, Trt, Ttt, Tpp):
     ``Tpp = 0`` that otherwise attracts Newton from crude guesses (and, in the steep
     layer of large friction angles, from good ones).
     """
-    # Plain zeros (not arrays of them): products of two zero entries then cost nothing.
-    T = [[Trr, Trt, 0.0], [Trt, Ttt, 0.0], [0.0, 0.0, Tpp]]
-    A, yld, factor = material.plastic_functions(T)
-    return A[1][1] - A[2][2], yld / factor
+    A, yld, factor = material.plastic_functions(_structured_tensor(Trr, Trt, Ttt, Tpp))
+    if not (isinstance(factor, float) and factor == 1.0):  # von Mises: nothing to divide
+        yld = yld / factor
+    return A[1][1] - A[2][2], yld
 
 
 def _axis_yield(material, K):
@@ -181,9 +231,8 @@ def passive_closure(material, Trt, Ttt, Trr, Tpp, maxit=30, passive=True, rtol=1
     Tpp0 = np.array(Tpp, dtype=float)
     shape = Trr0.shape
     m = Trr0.size
-    X0 = np.stack([Trr0.ravel(), Tpp0.ravel()])  # (Trr, Tpp) of every element
-    Trt = np.broadcast_to(Trt, shape).ravel()
-    Ttt = np.broadcast_to(Ttt, shape).ravel()
+    X0 = np.array([Trr0.ravel(), Tpp0.ravel()])  # (Trr, Tpp) of every element
+    Trt, Ttt = (np.ravel(a) if np.shape(a) == shape else np.broadcast_to(a, shape).ravel() for a in (Trt, Ttt))
     if np.ndim(rtol):
         rtol = np.broadcast_to(rtol, shape).ravel()
     X, done, F, X_prev = _closure_iterations(material, Trt, Ttt, X0, maxit, rtol, 4 if jacobian else 2)
@@ -230,7 +279,8 @@ def _closure_iterations(material, Trt, Ttt, X0, maxit, rtol, blocks):
             F = np.array(solver_relations(material, Z[0], rt_b, tt_b, Z[1]))
             d = _newton_2x2(F[0, :m], F[1, :m], F[0, last:].imag, F[1, last:].imag, h)
             # Keep positive: Trr and Tpp lose at most 90 % in one update (see _keep_positive).
-            d *= np.minimum(*np.where(d < -0.9 * X, -0.9 * X / d, 1.0))
+            floor = -0.9 * X
+            d *= np.minimum(*np.where(d < floor, floor / d, 1.0))
             X_prev, X = X, np.where(active, X + d, X)
             size = np.abs(d[0]) + np.abs(d[1])
             r = size / (np.abs(X[0]) + np.abs(X[1]) + fixed_scale)
@@ -374,7 +424,7 @@ def track_closure(material, start, Trt, Ttt, first_step=1.0, min_step=1e-4, max_
     active = np.ones(shape, dtype=bool)
     slope_rr, slope_pp, have_slope = np.zeros(shape), np.zeros(shape), np.zeros(shape, dtype=bool)
     for _ in range(max_steps):
-        if not np.any(active):
+        if not active.any():
             break
         s = np.where(active, np.minimum(1.0, reached + step), reached)
         start_rr, start_pp = rr, pp
@@ -413,7 +463,7 @@ def physical_reason(material, mu_w, Trr, Trt, Ttt, Tpp):
         return "not the passive branch (T_tt <= T_rr somewhere)"
     if not (np.all(Trr > 0) and np.all(Tpp > 0) and np.all(Trr * Ttt - Trt**2 > 0)):
         return "stress not positive definite"
-    if not np.all(material.flow_direction(reduced_tensor(Trr, Trt, Ttt, Tpp))[0][0] < 0):
+    if not np.all(material.flow_direction(_structured_tensor(Trr, Trt, Ttt, Tpp))[0][0] < 0):
         return "plastic multiplier L not positive"
     if mu_w > 0 and not np.asarray(Trt)[-1] < 0:
         return "wall shear T_rt(theta_w) not negative (friction opposes the wrong way)"
