@@ -1,12 +1,14 @@
 """Radial similarity solutions in a vertical right cone (paper Section 3, eqs. 12-19).
 
-The package splits the work in four (and the result class):
+The package splits the work in five (and the result class):
 
 * :mod:`.relations`: the algebraic relations from :mod:`fem_hopper.materials` (flow
   rule ``A_tt = A_pp`` and yield condition on the reduced tensor), the passive ratio,
   the wall-friction bound, the pointwise closure on the passive branch and the
   accepted input ranges;
-* :mod:`.collocation`: parity Chebyshev collocation with Newton, :func:`solve_radial`
+* :mod:`.system`: the parity Chebyshev grid, the collocated equations and their
+  Newton solve;
+* :mod:`.collocation`: the initial guess, the physical check, :func:`solve_radial`
   and its accuracy estimate (:func:`estimate_accuracy`, ``info["accuracy"]``);
 * :mod:`.result`: :class:`RadialSolution`, the Chebyshev series of a solution;
 * :mod:`.existence`: continuation with an adaptive grid, :func:`mass_flow_limit` and

@@ -32,14 +32,12 @@ import math
 import time
 
 import numpy as np
-from numpy.polynomial import chebyshev as cheb
-from scipy.linalg.lapack import dgesv
 from scipy.optimize import minimize_scalar
 
 from ..errors import ConvergenceError, InputError, NotPhysicalError
-from .relations import (check_inputs, passive_closure, passive_ratio, physical_reason, solver_relations,
-                        track_closure)
+from .relations import check_inputs, passive_ratio, physical_reason, track_closure
 from .result import FIELDS, RadialSolution, chebyshev_vandermonde
+from .system import CollocatedSystem, grid, newton_solve
 
 __all__ = ["RadialSolution", "solve_radial", "estimate_accuracy", "DEFAULT_N", "MAX_N",
            "DEFAULT_TARGET_ERROR"]
@@ -54,156 +52,6 @@ DEFAULT_TARGET_ERROR = 1e-10
 #: An adaptive solve whose estimates stay above this (and the target) at MAX_N fails.
 _ACCEPTABLE_ERROR = 1e-8
 ESTIMATOR = "doubled-grid"
-
-
-# ---------------------------------------------------------------------------------
-# Chebyshev collocation with parity on [-theta_w, theta_w]
-# ---------------------------------------------------------------------------------
-class _ParityGrid:
-    """Chebyshev-Lobatto points ``x_j = cos(j pi / M)``, ``M = 2n - 1``, in x = theta/theta_w.
-
-    The ``n`` points with ``x > 0`` (``j = 0`` is the wall) carry the unknowns; even and
-    odd fields are extended to the mirrored points by parity.  All matrices act on
-    half-grid values and are for the unit interval (divide derivatives by theta_w).
-    """
-
-    def __init__(self, n):
-        if n < 3:
-            raise InputError(f"radial n = {n}: need at least 3 collocation nodes")
-        self.n = n
-        M = 2 * n - 1
-        j = np.arange(M + 1)
-        x = np.cos(np.pi * j / M)
-        c = np.where((j == 0) | (j == M), 2.0, 1.0) * (-1.0) ** j
-        dX = x[:, None] - x[None, :]
-        D = np.outer(c, 1.0 / c) / (dX + np.eye(M + 1))
-        D -= np.diag(D.sum(axis=1))
-        half = j[:n]  # node j of the half grid is mirrored at M - j
-        self.x = x[:n]
-        self.D_even = D[:n, half] + D[:n, M - half]
-        self.D_odd = D[:n, half] - D[:n, M - half]
-        # Values on the full grid -> Chebyshev coefficients (degree M): the inverse of the
-        # Lobatto Vandermonde matrix is a cosine transform,
-        # a_k = 2 / (M w_k) sum_j f_j cos(j k pi / M) / w_j with w = 2 at both ends.
-        w = np.where((j == 0) | (j == M), 2.0, 1.0)
-        Vinv = 2.0 / M * np.cos(np.pi * np.outer(j, j) / M) / np.outer(w, w)
-        self.C_even = Vinv[:, half] + Vinv[:, M - half]
-        self.C_odd = Vinv[:, half] - Vinv[:, M - half]
-        # integration from 0 of the odd interpolant, at the half grid: a fixed matrix
-        # (once per grid instead of a chebint and chebval per solve)
-        self.I_odd = cheb.chebval(self.x, cheb.chebint(self.C_odd, lbnd=0.0, axis=0)).T
-
-    def integrate_odd(self, values):
-        """Exact integral from 0 of the odd interpolant of half-grid ``values``, at the half grid."""
-        return self.I_odd @ values
-
-
-@functools.lru_cache(maxsize=32)
-def grid(n):
-    """The (cached) parity grid of ``n`` nodes."""
-    return _ParityGrid(n)
-
-
-# ---------------------------------------------------------------------------------
-# The collocated system and Newton
-# ---------------------------------------------------------------------------------
-@functools.lru_cache(maxsize=32)
-def _perturbations(n, h):
-    """``1j h`` on field ``k`` of the ``k``-th of four side-by-side copies of ``(4, n)`` nodal values."""
-    P = np.zeros((4, 4 * n), dtype=complex)
-    for k in range(4):
-        P[k, k * n:(k + 1) * n] = 1j * h
-    P.flags.writeable = False
-    return P
-
-
-def _relations_and_gradients(material, U):
-    """Relations and their pointwise derivatives in the four fields (complex step).
-
-    Args:
-        U: array ``(4, n)`` of ``Trr, Trt, Ttt, Tpp`` at the nodes.
-
-    Returns:
-        ``(F, G)``: ``F`` of shape ``(2, n)`` (flow, yield), ``G`` of shape ``(2, 4, n)``.
-    """
-    h = 1e-30
-    n = U.shape[1]
-    # The four perturbations side by side: one evaluation of the material functions.
-    Fc = np.array(solver_relations(material, *(np.tile(U, (1, 4)) + _perturbations(n, h))))
-    return Fc[:, :n].real, Fc.imag.reshape(2, 4, n) / h
-
-
-class _System:
-    """Residual and exact Jacobian of the collocated stress equations for one ``(n, mu_w)``."""
-
-    def __init__(self, material, theta_w, mu_w, n):
-        self.material = material
-        self.theta_w = theta_w
-        self.mu_w = mu_w
-        self.g = g = grid(n)
-        self.n = n
-        th = theta_w * g.x
-        cot = 1.0 / np.tan(th)
-        j = np.arange(n)
-        # Momentum (14) on all nodes (rows :n); (15) on the interior nodes, the wall
-        # condition at j = 0 (row n); columns: the blocks of Trr, Trt, Ttt, Tpp.
-        L = np.zeros((2 * n, 4 * n))
-        L[j, j] = 3.0
-        L[:n, n:2 * n] = g.D_odd / theta_w
-        L[j, n + j] += cot
-        L[j, 2 * n + j] = -1.0
-        L[j, 3 * n + j] = -1.0
-        L[n + j, n + j] = 4.0
-        L[n:, 2 * n:3 * n] = g.D_even / theta_w
-        L[n + j, 2 * n + j] += cot
-        L[n + j, 3 * n + j] = -cot
-        L[n] = 0.0
-        L[n, n] = 1.0
-        L[n, 2 * n] = mu_w
-        self.linear = L
-        # The blocks the Schur complement of newton_step combines (Trr and Tpp twice:
-        # they multiply the eliminated derivatives in Trt and in Ttt).
-        self._L_mid = L[:, n:3 * n]
-        self._L_rr, self._L_pp = L[:, :n], L[:, 3 * n:]
-        self._L_rr2, self._L_pp2 = np.hstack([self._L_rr] * 2), np.hstack([self._L_pp] * 2)
-        rhs_t = np.sin(th)
-        rhs_t[0] = 0.0
-        self.rhs = np.concatenate([-np.cos(th), rhs_t])
-
-    def newton_step(self, u, relations=None):
-        """The Newton update ``du`` solving ``J du = -R(u)``.
-
-        The algebraic rows are pointwise, so their 2x2 blocks in ``(Trr, Tpp)`` are
-        eliminated node by node (exactly: a Schur complement) and only a ``2n x 2n``
-        system in ``(Trt, Ttt)`` is factorised.
-
-        Args:
-            relations: ``(F, G)`` of :func:`_relations_and_gradients` at ``u`` if known
-                (from the closure that produced ``u``, :func:`project`).
-        """
-        n = self.n
-        F, G = _relations_and_gradients(self.material, u.reshape(4, n)) if relations is None else relations
-        R_lin = self.linear @ u - self.rhs
-        # Node-wise: A d(rr, pp) + B d(rt, tt) = -F  ->  d(rr, pp) = c + E d(rt, tt).
-        a11, a12, a21, a22 = G[0, 0], G[0, 3], G[1, 0], G[1, 3]
-        det_a = a11 * a22 - a12 * a21
-        if not (np.isfinite(det_a).all() and det_a.all()):
-            raise ConvergenceError("radial Newton: singular algebraic block")
-        # Right-hand sides -F, -B_rt, -B_tt of both rows, solved together by Cramer:
-        # X_rr[0] = c_rr, X_rr[1:] = E_rr (in Trt, Ttt); likewise X_pp.
-        R = -np.array([F, G[:, 1], G[:, 2]]).swapaxes(0, 1)
-        inv = 1.0 / det_a
-        X_rr = (a22 * R[0] - a12 * R[1]) * inv
-        X_pp = (a11 * R[1] - a21 * R[0]) * inv
-        S = self._L_mid + self._L_rr2 * X_rr[1:].ravel() + self._L_pp2 * X_pp[1:].ravel()
-        # LAPACK directly: numpy's solve wrapper costs more than this small solve.
-        _, _, d, info = dgesv(S, -R_lin - self._L_rr @ X_rr[0] - self._L_pp @ X_pp[0])
-        if info != 0:
-            raise ConvergenceError("radial Newton: singular Jacobian")
-        d2 = d.reshape(2, n)
-        d_rr = X_rr[0] + (X_rr[1:] * d2).sum(axis=0)
-        d_pp = X_pp[0] + (X_pp[1:] * d2).sum(axis=0)
-        return np.concatenate([d_rr, d, d_pp])
 
 
 def _initial_guess(material, theta_w, mu_w, x):
@@ -225,101 +73,6 @@ def _initial_guess(material, theta_w, mu_w, x):
     Trr, Tpp, reached = track_closure(material, (0 * x, Ttt, Trr0 + 0 * x, Ttt), -mu_w * x * Ttt, Ttt,
                                       first_step=0.25, min_step=1e-4, predict=True, loose=True)
     return np.concatenate([Trr, -reached * mu_w * x * Ttt, Ttt, Tpp])
-
-
-def project(material, u, n, relations=False):
-    """``u`` with ``Trr, Tpp`` re-solved from ``Trt, Ttt`` on the passive branch, or ``None``.
-
-    With ``relations``: ``(v, (F, G))``, the relations and their derivatives at ``v``
-    (:func:`_relations_and_gradients`, from the closure's last evaluation), or
-    ``(None, None)``.
-    """
-    U = u.reshape(4, n)
-    if not relations:
-        Trr, Tpp, ok = passive_closure(material, U[1], U[2], U[0], U[3])
-        return np.concatenate([Trr, U[1], U[2], Tpp]) if ok.all() else None
-    Trr, Tpp, ok, FG = passive_closure(material, U[1], U[2], U[0], U[3], jacobian=True)
-    if not ok.all():
-        return None, None
-    return np.concatenate([Trr, U[1], U[2], Tpp]), FG
-
-
-#: Relative size below which a Newton update is taken without re-solving the relations.
-_UNPROJECTED_STEP = 1e-4
-
-
-def _on_passive_branch(u, n):
-    """``Trr > 0``, ``Tpp > 0`` and ``Ttt > Trr`` at every node of the unknowns ``u``."""
-    U = u.reshape(4, n)
-    return bool((U[0] > 0).all() and (U[3] > 0).all() and (U[2] > U[0]).all())
-
-
-def _newton(system, u, tol, maxit=25):
-    """Newton with nonlinear elimination of the algebraic relations.
-
-    The update is the exact Newton step of the full system; after it ``Trr, Tpp`` are
-    re-solved pointwise from the new ``Trt, Ttt`` on the passive branch
-    (:func:`project`), so every iterate satisfies the algebraic relations exactly and
-    stays on the physical branch.  The line search then only measures the momentum and
-    wall rows, which all have the units of stress and need no weighting.  Near the
-    root this is Newton on the reduced system ``(Trt, Ttt)``: quadratic convergence.
-    Once the update is below :data:`_UNPROJECTED_STEP` of the stresses (the quadratic
-    regime) it is taken as it is, without the re-solve, if it stays on the passive
-    branch and decreases the merit: the relations are then violated by the square of
-    the update only (1e-16 after an update of 1e-8), which the next step removes as
-    it removes the momentum residual; the re-solves there would only cost time.
-
-    Returns ``(u, iterations)`` or raises ConvergenceError.
-    """
-    material, n = system.material, system.n
-    u, relations = project(material, u, n, relations=True)
-    if u is None:
-        raise ConvergenceError("radial Newton: the initial guess has no passive closure")
-
-    def merit(v):
-        r = system.linear @ v - system.rhs
-        return math.sqrt(r @ r)
-
-    rnorm = merit(u)
-    prev_step = np.inf
-    for it in range(1, maxit + 1):
-        du = system.newton_step(u, relations)
-        if not np.isfinite(du).all():
-            raise ConvergenceError("radial Newton: non-finite update")
-        scale = np.abs(u).max()
-        du_max = np.abs(du).max()
-        # Small updates are taken whole: near the root the residual sits at rounding level
-        # and a decrease test would reject exact Newton steps.
-        small = du_max <= 1e-8 * scale
-        step = 1.0
-        v = u + du if du_max <= _UNPROJECTED_STEP * scale else None
-        if v is not None:
-            # Quadratic regime: the update leaves the relations violated by its square
-            # only, which the next Newton step removes; no re-solve (see the docstring).
-            rt = merit(v)
-            if not (_on_passive_branch(v, n) and (small or rt < (1 - 1e-4) * rnorm)):
-                v = None
-        relations = None  # unknown at an unprojected v: the next step evaluates them
-        if v is None:
-            for _ in range(20):
-                v, relations = project(material, u + step * du, n, relations=True)
-                if v is not None:
-                    rt = merit(v)
-                    if small or rt < (1 - 1e-4 * step) * rnorm:
-                        break
-                step *= 0.5
-            else:
-                raise ConvergenceError("radial Newton: line search failed")
-        size = np.abs(v - u).max()
-        u, rnorm = v, rt
-        if step == 1.0 and (size <= tol * scale or
-                            (size <= 1e-8 * scale and size**2 <= tol * scale * prev_step) or
-                            (size <= 1e-10 * scale and size > 0.25 * prev_step)):
-            # Second test: in the quadratic regime the next correction (about
-            # size^2 / prev_step) is already below tol.  Third: the rounding floor.
-            return u, it
-        prev_step = size if step == 1.0 else np.inf
-    raise ConvergenceError(f"radial Newton: no convergence in {maxit} iterations")
 
 
 def stress_tail(coef):
@@ -418,11 +171,11 @@ def solve_at(material, theta_w, mu_w, n, tol, u0=None, maxit=25):
         ConvergenceError: Newton failed.
         NotPhysicalError: converged off the physical passive branch.
     """
-    system = _System(material, theta_w, mu_w, n)
+    system = CollocatedSystem(material, theta_w, mu_w, n)
     if u0 is None:
         u0 = _initial_guess(material, theta_w, mu_w, system.g.x)
     with np.errstate(all="ignore"):  # trial states far from the root may be singular
-        u, its = _newton(system, u0, tol, maxit)
+        u, its = newton_solve(system, u0, tol, maxit)
         sol = _build_solution(material, theta_w, mu_w, system, u, {"newton_iterations": its})
         reason = _check_physical(sol)
     if reason:

@@ -25,9 +25,10 @@ import math
 import numpy as np
 
 from ..errors import ConvergenceError, NoSolutionError, NotPhysicalError
-from .collocation import MAX_N, next_n, nodal_values, project, solve_at, starting_n, stress_tail
+from .collocation import MAX_N, next_n, nodal_values, solve_at, starting_n, stress_tail
 from .relations import check_inputs, passive_ratio, wall_friction_bound
 from .shooting import Breakdown, shoot_once
+from .system import project
 
 __all__ = ["mass_flow_limit", "solve_path", "continue_path", "PATH_TAIL", "END_TAIL"]
 

@@ -252,7 +252,7 @@ def _closure_iterations(material, Trt, Ttt, X0, maxit, rtol, blocks):
 
     The complex-step directions lie side by side in ``blocks`` copies of the ``m``
     elements: ``Trr`` in the first, ``Tpp`` in the last and (``blocks = 4``) ``Trt``,
-    ``Ttt`` in the two between, as :func:`~.collocation._relations_and_gradients`
+    ``Ttt`` in the two between, as :func:`~.system._relations_and_gradients`
     orders them.  Every element is stepped each iteration (the arrays are small: the
     cost is per operation, not per element) and an element's values freeze once it
     has converged or failed.
