@@ -119,8 +119,16 @@ def _no_sign_change(coef, samples, spacing):
     change within half a spacing: ``|T_k'| <= k^2`` on ``[-1, 1]`` (Markov) bounds the
     slope by ``sum k^2 |c_k|``.  A sufficient test only.
     """
-    k = np.arange(coef.size)
-    return bool(samples.min() > 0.5 * spacing * np.dot(k * k, np.abs(coef)))
+    return bool(samples.min() > 0.5 * spacing * np.dot(_squares(coef.size), np.abs(coef)))
+
+
+@functools.lru_cache(maxsize=32)
+def _squares(size):
+    """``k^2`` for ``k < size`` (the Markov factors of :func:`_no_sign_change`)."""
+    k = np.arange(size, dtype=float)
+    k *= k
+    k.flags.writeable = False
+    return k
 
 
 def _check_physical(sol):

@@ -284,7 +284,9 @@ def _closure_iterations(material, Trt, Ttt, X0, maxit, rtol, blocks):
             X_prev, X = X, np.where(active, X + d, X)
             size = np.abs(d[0]) + np.abs(d[1])
             r = size / (np.abs(X[0]) + np.abs(X[1]) + fixed_scale)
-            bad = ~np.isfinite(size) | ((size > prev) & (r > 1e-1))
+            bad = ~np.isfinite(size)
+            if it:  # an update that grows (never the first) and is large: left the basin
+                bad |= (size > prev) & (r > 1e-1)
             conv = ~bad & _closure_converged(r, size / prev, it == 0, rtol)
             prev = size  # frozen elements' entries are never read again
             done |= active & conv
@@ -340,7 +342,7 @@ def _newton_2x2(fa0, fa1, j12h, j22h, h):
     """
     f0, f1 = fa0.real, fa1.real
     j11h, j21h = fa0.imag, fa1.imag
-    d = np.empty((2,) + np.shape(f0))
+    d = np.empty((2,) + f0.shape)
     d[0] = f1 * j12h - f0 * j22h
     d[1] = f0 * j21h - f1 * j11h
     # The factors h cancel between the numerators (one) and the determinant (two).
