@@ -415,3 +415,65 @@ def test_flow_rate_one_dimensional_and_polar_quadratures_agree(fig1):
     assert Q > 0
     cone = Cone(math.degrees(fig1.theta_w))
     assert polar_flow_rate(fig1, cone, n_rho=64) == pytest.approx(Q, rel=1e-12)
+
+
+def _synthetic_solution(D_coef, n=20):
+    """A von Mises 'solution' with ``T_rr = 1``, ``T_tt = T_pp = 1 + D(x)``, no shear."""
+    from fem_hopper.radial import RadialSolution
+
+    size = 2 * n
+    pad = (lambda c: np.pad(np.asarray(c, dtype=float), (0, size - len(c))))
+    coef = {"T_rr": pad([1.0]), "T_rt": pad([0.0]), "T_tt": pad([1.0]) + pad(D_coef),
+            "T_pp": pad([1.0]) + pad(D_coef), "log_speed": pad([0.0])}
+    return RadialSolution(make_material("vm", delta_deg=30.0), TW30, 0.0, coef, {"n": n})
+
+
+def test_physical_check_finds_a_dip_between_samples():
+    # T_tt - T_rr = (x - x*)^2 - 1e-4 with x* halfway between two of the 2n + 1 samples:
+    # positive at every sample, negative around x*.  The Markov bound cannot prove it
+    # positive, so the check must locate the dip on the series.
+    from numpy.polynomial import chebyshev as cheb
+
+    from fem_hopper.radial.collocation import _check_physical, _no_sign_change
+
+    n = 20
+    x_star = (13 + 0.5) / (2 * n)
+    D = cheb.poly2cheb([x_star**2 - 1e-4, -2 * x_star, 1.0])
+    samples = np.linspace(0.0, 1.0, 2 * n + 1)
+    assert np.all(cheb.chebval(samples, D) > 0)
+    assert not _no_sign_change(D, cheb.chebval(samples, D), 1.0 / (2 * n))
+    assert _check_physical(_synthetic_solution(D, n)) == "not the passive branch (T_tt <= T_rr between samples)"
+    # Lifted clear of zero, the same profile is proved positive without the search.
+    D_up = cheb.poly2cheb([x_star**2 + 0.1, -2 * x_star, 1.0])
+    assert _no_sign_change(D_up, cheb.chebval(samples, D_up), 1.0 / (2 * n))
+    assert _check_physical(_synthetic_solution(D_up, n)) == ""
+
+
+def test_physical_check_proves_the_fig1_profile_between_samples(fig1):
+    from fem_hopper.radial.collocation import _no_sign_change
+
+    n = fig1.info["n"]
+    x = np.linspace(0.0, 1.0, 2 * n + 1)
+    f = fig1.at(x * fig1.theta_w)
+    c = fig1.coefficients
+    assert _no_sign_change(c["T_tt"] - c["T_rr"], f["T_tt"] - f["T_rr"], 1.0 / (2 * n))
+
+
+@pytest.mark.parametrize("model", ["vm", "mn"])
+def test_structural_zero_gives_the_relations_of_real_zeros(model):
+    # The solver evaluates the laws with an exact structural zero in the four vanishing
+    # entries (fewer array operations); the values must be those of real zeros, on
+    # complex arrays (the complex step) and on floats (shooting).
+    from fem_hopper.radial.relations import ZERO, reduced_tensor, solver_relations
+
+    m = make_material(model, delta_deg=40.0)
+    rng = np.random.default_rng(3)
+    Trr, Ttt, Tpp = (1.0 + rng.random(9) + 1e-3j * rng.random(9) for _ in range(3))
+    Trt = -0.3 * rng.random(9) + 0j
+    for args in ((Trr, Trt, Ttt, Tpp), (1.0, -0.2, 2.0, 1.5)):
+        flow, yld = reduced_relations(m, *args)
+        factor = m.polynomial_factor(reduced_tensor(*args))
+        flow_z, yld_z = solver_relations(m, *args)
+        assert np.allclose(flow_z, flow, rtol=1e-15, atol=0)
+        assert np.allclose(yld_z, yld / factor, rtol=1e-14, atol=0)
+    assert 2.0 * ZERO is ZERO and ZERO + Trr is Trr and np.array_equal(ZERO - Trr, -Trr)

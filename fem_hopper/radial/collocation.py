@@ -32,13 +32,12 @@ import math
 import time
 
 import numpy as np
-from numpy.polynomial import chebyshev as cheb
 from scipy.optimize import minimize_scalar
 
 from ..errors import ConvergenceError, InputError, NotPhysicalError
-from .relations import (check_inputs, passive_closure, passive_ratio, physical_reason, solver_relations,
-                        track_closure)
-from .result import FIELDS, RadialSolution
+from .relations import check_inputs, passive_ratio, physical_reason, track_closure
+from .result import FIELDS, RadialSolution, chebyshev_vandermonde
+from .system import CollocatedSystem, grid, newton_solve
 
 __all__ = ["RadialSolution", "solve_radial", "estimate_accuracy", "DEFAULT_N", "MAX_N",
            "DEFAULT_TARGET_ERROR"]
@@ -53,137 +52,6 @@ DEFAULT_TARGET_ERROR = 1e-10
 #: An adaptive solve whose estimates stay above this (and the target) at MAX_N fails.
 _ACCEPTABLE_ERROR = 1e-8
 ESTIMATOR = "doubled-grid"
-
-
-# ---------------------------------------------------------------------------------
-# Chebyshev collocation with parity on [-theta_w, theta_w]
-# ---------------------------------------------------------------------------------
-class _ParityGrid:
-    """Chebyshev-Lobatto points ``x_j = cos(j pi / M)``, ``M = 2n - 1``, in x = theta/theta_w.
-
-    The ``n`` points with ``x > 0`` (``j = 0`` is the wall) carry the unknowns; even and
-    odd fields are extended to the mirrored points by parity.  All matrices act on
-    half-grid values and are for the unit interval (divide derivatives by theta_w).
-    """
-
-    def __init__(self, n):
-        if n < 3:
-            raise InputError(f"radial n = {n}: need at least 3 collocation nodes")
-        self.n = n
-        M = 2 * n - 1
-        j = np.arange(M + 1)
-        x = np.cos(np.pi * j / M)
-        c = np.where((j == 0) | (j == M), 2.0, 1.0) * (-1.0) ** j
-        dX = x[:, None] - x[None, :]
-        D = np.outer(c, 1.0 / c) / (dX + np.eye(M + 1))
-        D -= np.diag(D.sum(axis=1))
-        half = j[:n]  # node j of the half grid is mirrored at M - j
-        self.x = x[:n]
-        self.D_even = D[:n, half] + D[:n, M - half]
-        self.D_odd = D[:n, half] - D[:n, M - half]
-        # Values on the full grid -> Chebyshev coefficients (degree M): the inverse of the
-        # Lobatto Vandermonde matrix is a cosine transform,
-        # a_k = 2 / (M w_k) sum_j f_j cos(j k pi / M) / w_j with w = 2 at both ends.
-        w = np.where((j == 0) | (j == M), 2.0, 1.0)
-        Vinv = 2.0 / M * np.cos(np.pi * np.outer(j, j) / M) / np.outer(w, w)
-        self.C_even = Vinv[:, half] + Vinv[:, M - half]
-        self.C_odd = Vinv[:, half] - Vinv[:, M - half]
-        # integration from 0 of the odd interpolant, at the half grid: a fixed matrix
-        # (once per grid instead of a chebint and chebval per solve)
-        self.I_odd = cheb.chebval(self.x, cheb.chebint(self.C_odd, lbnd=0.0, axis=0)).T
-
-    def integrate_odd(self, values):
-        """Exact integral from 0 of the odd interpolant of half-grid ``values``, at the half grid."""
-        return self.I_odd @ values
-
-
-@functools.lru_cache(maxsize=32)
-def grid(n):
-    """The (cached) parity grid of ``n`` nodes."""
-    return _ParityGrid(n)
-
-
-# ---------------------------------------------------------------------------------
-# The collocated system and Newton
-# ---------------------------------------------------------------------------------
-def _relations_and_gradients(material, U):
-    """Relations and their pointwise derivatives in the four fields (complex step).
-
-    Args:
-        U: array ``(4, n)`` of ``Trr, Trt, Ttt, Tpp`` at the nodes.
-
-    Returns:
-        ``(F, G)``: ``F`` of shape ``(2, n)`` (flow, yield), ``G`` of shape ``(2, 4, n)``.
-    """
-    h = 1e-30
-    n = U.shape[1]
-    # The four perturbations side by side: one evaluation of the material functions.
-    Uc = np.tile(U.astype(complex), (1, 4))
-    for k in range(4):
-        Uc[k, k * n:(k + 1) * n] += 1j * h
-    Fc = np.array(solver_relations(material, *Uc))
-    F = Fc[:, :n].real
-    G = np.stack([Fc[:, k * n:(k + 1) * n].imag / h for k in range(4)], axis=1)
-    return F, G
-
-
-class _System:
-    """Residual and exact Jacobian of the collocated stress equations for one ``(n, mu_w)``."""
-
-    def __init__(self, material, theta_w, mu_w, n):
-        self.material = material
-        self.theta_w = theta_w
-        self.mu_w = mu_w
-        self.g = g = grid(n)
-        self.n = n
-        th = theta_w * g.x
-        cot = 1.0 / np.tan(th)
-        I = np.eye(n)
-        Z = np.zeros((n, n))
-        # Momentum (14) on all nodes; (15) on the interior nodes, the wall condition at j = 0.
-        mom_r = np.hstack([3 * I, g.D_odd / theta_w + np.diag(cot), -I, -I])
-        mom_t = np.hstack([Z, 4 * I, g.D_even / theta_w + np.diag(cot), -np.diag(cot)])
-        mom_t[0] = 0.0
-        mom_t[0, n + 0] = 1.0
-        mom_t[0, 2 * n + 0] = mu_w
-        self.linear = np.vstack([mom_r, mom_t])
-        rhs_t = np.sin(th)
-        rhs_t[0] = 0.0
-        self.rhs = np.concatenate([-np.cos(th), rhs_t])
-
-    def newton_step(self, u):
-        """The Newton update ``du`` solving ``J du = -R(u)``.
-
-        The algebraic rows are pointwise, so their 2x2 blocks in ``(Trr, Tpp)`` are
-        eliminated node by node (exactly: a Schur complement) and only a ``2n x 2n``
-        system in ``(Trt, Ttt)`` is factorised.
-        """
-        n = self.n
-        F, G = _relations_and_gradients(self.material, u.reshape(4, n))
-        R_lin = self.linear @ u - self.rhs
-        # Node-wise: A d(rr, pp) + B d(rt, tt) = -F  ->  d(rr, pp) = c + E d(rt, tt).
-        a11, a12, a21, a22 = G[0, 0], G[0, 3], G[1, 0], G[1, 3]
-        det_a = a11 * a22 - a12 * a21
-        if np.any(det_a == 0.0) or not np.all(np.isfinite(det_a)):
-            raise ConvergenceError("radial Newton: singular algebraic block")
-
-        def solve_a(r1, r2):
-            return (a22 * r1 - a12 * r2) / det_a, (a11 * r2 - a21 * r1) / det_a
-
-        c = solve_a(-F[0], -F[1])
-        e_rt = solve_a(-G[0, 1], -G[1, 1])
-        e_tt = solve_a(-G[0, 2], -G[1, 2])
-        L_rr, L_rt, L_tt, L_pp = (self.linear[:, k * n:(k + 1) * n] for k in range(4))
-        S = np.hstack([L_rt + L_rr * e_rt[0] + L_pp * e_rt[1],
-                       L_tt + L_rr * e_tt[0] + L_pp * e_tt[1]])
-        try:
-            d = np.linalg.solve(S, -R_lin - L_rr @ c[0] - L_pp @ c[1])
-        except np.linalg.LinAlgError:
-            raise ConvergenceError("radial Newton: singular Jacobian") from None
-        d_rt, d_tt = d[:n], d[n:]
-        d_rr = c[0] + e_rt[0] * d_rt + e_tt[0] * d_tt
-        d_pp = c[1] + e_rt[1] * d_rt + e_tt[1] * d_tt
-        return np.concatenate([d_rr, d_rt, d_tt, d_pp])
 
 
 def _initial_guess(material, theta_w, mu_w, x):
@@ -203,69 +71,8 @@ def _initial_guess(material, theta_w, mu_w, x):
     if mu_w == 0.0:
         return np.concatenate([Trr0 * np.ones_like(x), 0 * x, Ttt, Ttt])
     Trr, Tpp, reached = track_closure(material, (0 * x, Ttt, Trr0 + 0 * x, Ttt), -mu_w * x * Ttt, Ttt,
-                                      first_step=0.25, min_step=1e-4)
+                                      first_step=0.25, min_step=1e-4, predict=True, loose=True)
     return np.concatenate([Trr, -reached * mu_w * x * Ttt, Ttt, Tpp])
-
-
-def project(material, u, n):
-    """``u`` with ``Trr, Tpp`` re-solved from ``Trt, Ttt`` on the passive branch, or ``None``."""
-    U = u.reshape(4, n)
-    Trr, Tpp, ok = passive_closure(material, U[1], U[2], U[0], U[3])
-    if not np.all(ok):
-        return None
-    return np.concatenate([Trr, U[1], U[2], Tpp])
-
-
-def _newton(system, u, tol, maxit=25):
-    """Newton with nonlinear elimination of the algebraic relations.
-
-    The update is the exact Newton step of the full system; after it ``Trr, Tpp`` are
-    re-solved pointwise from the new ``Trt, Ttt`` on the passive branch
-    (:func:`project`), so every iterate satisfies the algebraic relations exactly and
-    stays on the physical branch.  The line search then only measures the momentum and
-    wall rows, which all have the units of stress and need no weighting.  Near the
-    root this is Newton on the reduced system ``(Trt, Ttt)``: quadratic convergence.
-
-    Returns ``(u, iterations)`` or raises ConvergenceError.
-    """
-    material, n = system.material, system.n
-    u = project(material, u, n)
-    if u is None:
-        raise ConvergenceError("radial Newton: the initial guess has no passive closure")
-
-    def merit(v):
-        return np.linalg.norm(system.linear @ v - system.rhs)
-
-    rnorm = merit(u)
-    prev_step = np.inf
-    for it in range(1, maxit + 1):
-        du = system.newton_step(u)
-        if not np.all(np.isfinite(du)):
-            raise ConvergenceError("radial Newton: non-finite update")
-        scale = np.abs(u).max()
-        # Small updates are taken whole: near the root the residual sits at rounding level
-        # and a decrease test would reject exact Newton steps.
-        small = np.abs(du).max() <= 1e-8 * scale
-        step = 1.0
-        for _ in range(20):
-            v = project(material, u + step * du, n)
-            if v is not None:
-                rt = merit(v)
-                if small or rt < (1 - 1e-4 * step) * rnorm:
-                    break
-            step *= 0.5
-        else:
-            raise ConvergenceError("radial Newton: line search failed")
-        size = np.abs(v - u).max()
-        u, rnorm = v, rt
-        if step == 1.0 and (size <= tol * scale or
-                            (size <= 1e-8 * scale and size**2 <= tol * scale * prev_step) or
-                            (size <= 1e-10 * scale and size > 0.25 * prev_step)):
-            # Second test: in the quadratic regime the next correction (about
-            # size^2 / prev_step) is already below tol.  Third: the rounding floor.
-            return u, it
-        prev_step = size if step == 1.0 else np.inf
-    raise ConvergenceError(f"radial Newton: no convergence in {maxit} iterations")
 
 
 def stress_tail(coef):
@@ -292,25 +99,64 @@ def _build_solution(material, theta_w, mu_w, system, u, info):
     return RadialSolution(material, theta_w, mu_w, coef, info)
 
 
+@functools.lru_cache(maxsize=64)
+def _vandermonde(points, degree, n):
+    """Fixed Chebyshev Vandermonde matrices of the solver (cached by size only).
+
+    ``points == "nodes"``: at the ``n`` nodes of :func:`grid`; ``"samples"``: at the
+    ``2n + 1`` equispaced samples of :func:`_check_physical`.
+    """
+    x = grid(n).x if points == "nodes" else np.linspace(0.0, 1.0, 2 * n + 1)
+    V = chebyshev_vandermonde(x, degree)
+    V.flags.writeable = False
+    return V
+
+
+def _no_sign_change(coef, samples, spacing):
+    """True if the series ``coef`` in ``x`` is positive on all of ``[0, 1]``.
+
+    Its sampled values (``spacing`` apart, both ends included) exceed the most it can
+    change within half a spacing: ``|T_k'| <= k^2`` on ``[-1, 1]`` (Markov) bounds the
+    slope by ``sum k^2 |c_k|``.  A sufficient test only.
+    """
+    return bool(samples.min() > 0.5 * spacing * np.dot(_squares(coef.size), np.abs(coef)))
+
+
+@functools.lru_cache(maxsize=32)
+def _squares(size):
+    """``k^2`` for ``k < size`` (the Markov factors of :func:`_no_sign_change`)."""
+    k = np.arange(size, dtype=float)
+    k *= k
+    k.flags.writeable = False
+    return k
+
+
 def _check_physical(sol):
     """:func:`~.relations.physical_reason` on ``2n + 1`` angles and at the smallest ``Ttt - Trr``.
 
     Near the mass-flow limit ``Trr`` approaches ``Ttt`` at one interior angle; a shallow
     dip past ``Ttt`` can lie between samples, so the smallest ``(Ttt - Trr) / Ttt`` is
     located on the series by :func:`scipy.optimize.minimize_scalar` (bounded, between
-    the neighbours of the smallest sample) and checked too.
+    the neighbours of the smallest sample) and checked too, unless the series of
+    ``Ttt - Trr`` and ``Ttt`` are proved positive between the samples
+    (:func:`_no_sign_change`), as they are away from the limit.
     """
-    theta = np.linspace(0.0, sol.theta_w, 2 * sol.info["n"] + 1)
-    f = {k: sol.series(k, theta) for k in FIELDS}
-    reason = physical_reason(sol.material, sol.mu_w, f["T_rr"], f["T_rt"], f["T_tt"], f["T_pp"])
+    n = sol.info["n"]
+    c = sol.coefficient_matrix
+    f = sol.series_matrix(_vandermonde("samples", c.shape[1] - 1, n))
+    reason = physical_reason(sol.material, sol.mu_w, f[0], f[1], f[2], f[3])
     if reason:
         return reason
-    i = int(np.argmin((f["T_tt"] - f["T_rr"]) / f["T_tt"]))
-    if 0 < i < theta.size - 1:
+    gap = f[2] - f[0]
+    i = int(np.argmin(gap / f[2]))
+    spacing = 1.0 / (2 * n)
+    if 0 < i < 2 * n and not (_no_sign_change(c[2] - c[0], gap, spacing)
+                                       and _no_sign_change(c[2], f[2], spacing)):
         def margin(t):
             return float((sol.series("T_tt", t) - sol.series("T_rr", t)) / sol.series("T_tt", t))
 
-        res = minimize_scalar(margin, bounds=(theta[i - 1], theta[i + 1]), method="bounded",
+        res = minimize_scalar(margin, bounds=((i - 1) * spacing * sol.theta_w, (i + 1) * spacing * sol.theta_w),
+                              method="bounded",
                               options={"xatol": 1e-12 * sol.theta_w})
         if not res.fun > 0.0:
             return "not the passive branch (T_tt <= T_rr between samples)"
@@ -319,8 +165,8 @@ def _check_physical(sol):
 
 def nodal_values(sol, n):
     """The unknowns of the ``n``-node grid interpolated from ``sol`` (a guess on that grid)."""
-    theta = sol.theta_w * grid(n).x
-    return np.concatenate([sol.series(k, theta) for k in FIELDS])
+    c = sol.coefficient_matrix
+    return (c[:4] @ _vandermonde("nodes", c.shape[1] - 1, n).T).ravel()
 
 
 def solve_at(material, theta_w, mu_w, n, tol, u0=None, maxit=25):
@@ -333,11 +179,11 @@ def solve_at(material, theta_w, mu_w, n, tol, u0=None, maxit=25):
         ConvergenceError: Newton failed.
         NotPhysicalError: converged off the physical passive branch.
     """
-    system = _System(material, theta_w, mu_w, n)
+    system = CollocatedSystem(material, theta_w, mu_w, n)
     if u0 is None:
         u0 = _initial_guess(material, theta_w, mu_w, system.g.x)
     with np.errstate(all="ignore"):  # trial states far from the root may be singular
-        u, its = _newton(system, u0, tol, maxit)
+        u, its = newton_solve(system, u0, tol, maxit)
         sol = _build_solution(material, theta_w, mu_w, system, u, {"newton_iterations": its})
         reason = _check_physical(sol)
     if reason:
