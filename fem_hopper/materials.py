@@ -148,8 +148,18 @@ class Material:
         """``sin(delta)``."""
         return math.sin(self.delta)
 
-    def yield_function(self, T):
-        """Polynomial yield function; zero on the yield surface."""
+    @property
+    def yield_parameter(self):
+        """The one number of the yield function that depends on ``delta`` (``s^2``
+        for von Mises, ``k`` for Matsuoka-Nakai)."""
+        raise NotImplementedError
+
+    def yield_function(self, T, parameter=None):
+        """Polynomial yield function; zero on the yield surface.
+
+        ``parameter`` replaces :attr:`yield_parameter` (a UFL constant in the FE forms,
+        so that one compiled form serves every ``delta``).
+        """
         raise NotImplementedError
 
     def flow_direction(self, T):
@@ -210,9 +220,14 @@ class VonMises(Material):
         super().__init__(delta_deg=delta_deg, mu=mu)
         check_delta("vm", self.delta_deg)  # the yield cone leaves the positive octant at 60
 
-    def yield_function(self, T):
+    @property
+    def yield_parameter(self):
+        return self.s**2
+
+    def yield_function(self, T, parameter=None):
+        s2 = self.yield_parameter if parameter is None else parameter
         p = trace(T) / 3
-        return frobenius_squared(dev(T)) - 2 * self.s**2 * p * p
+        return frobenius_squared(dev(T)) - 2 * s2 * p * p
 
     def flow_direction(self, T):
         return dev(T)
@@ -246,9 +261,14 @@ class MatsuokaNakai(Material):
             )
         self.calibration = calibration
 
-    def yield_function(self, T):
+    @property
+    def yield_parameter(self):
+        return self.k
+
+    def yield_function(self, T, parameter=None):
         """``tr T tr cof(T) - k det T`` (the inverse-free form of eq. 7)."""
-        return trace(T) * trace(cofactor(T)) - self.k * det(T)
+        k = self.k if parameter is None else parameter
+        return trace(T) * trace(cofactor(T)) - k * det(T)
 
     def yield_function_inverse(self, T):
         """``tr T tr(T^-1) - k`` (eq. 7 as printed)."""

@@ -140,9 +140,12 @@ def accuracy_record(solution_k, solution_1, mesh_data, boundary, quadrature_degr
 
     DG0 = compat.function_space(mesh, compat.dg0_element(mesh))
     w = ufl.TestFunction(DG0)
-    eta = (ufl.inner(_mean_stress(uk) - _mean_stress(u1), _mean_stress(uk) - _mean_stress(u1)) / nP
-           + ufl.inner(_velocity(uk) - _velocity(u1), _velocity(uk) - _velocity(u1)) / nv) * w * dx
-    eta = eta + (sN_k - sN_1) ** 2 / nw * w * ds_wall
+    # the norms enter as Constants, not floats: a float is baked into the generated code,
+    # so every cycle of every run compiled its own indicator form (0.5-0.9 s each)
+    inv_nP, inv_nv, inv_nw = (_constant(mesh, 1.0 / n) for n in (nP, nv, nw))
+    eta = (ufl.inner(_mean_stress(uk) - _mean_stress(u1), _mean_stress(uk) - _mean_stress(u1)) * inv_nP
+           + ufl.inner(_velocity(uk) - _velocity(u1), _velocity(uk) - _velocity(u1)) * inv_nv) * w * dx
+    eta = eta + (sN_k - sN_1) ** 2 * inv_nw * w * ds_wall
     indicator = _per_cell(eta, DG0)
     # pointwise wall error: mean squared s_N difference on the cell's wall facets
     wall_sq = _per_cell((sN_k - sN_1) ** 2 * w * ds_wall, DG0)
@@ -165,6 +168,13 @@ def accuracy_record(solution_k, solution_1, mesh_data, boundary, quadrature_degr
     # None: the peak wall stress is reported, not targeted (JSON has no infinity)
     record["wall_target"] = wall_target if wall_target is None or np.isfinite(wall_target) else None
     return record, indicator, wall_indicator
+
+
+def _constant(mesh, value):
+    import dolfinx
+    from petsc4py import PETSc
+
+    return dolfinx.fem.Constant(mesh, PETSc.ScalarType(value))
 
 
 def _per_cell(linear_form, DG0):

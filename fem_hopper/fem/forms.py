@@ -139,12 +139,16 @@ def velocity_gradient(v, x):
 
 
 def momentum_residual(T, x, gravity):
-    """``div_XY (T_i1 - X T_i3, T_i2 - Y T_i3) + 3 T_i3 - rho g_i`` for ``i = 1..3``."""
+    """``div_XY (T_i1 - X T_i3, T_i2 - Y T_i3) + 3 T_i3 - rho g_i`` for ``i = 1..3``.
+
+    ``gravity``: three numbers or a UFL vector constant (one compiled form for every tilt).
+    """
     X, Y = x[0], x[1]
+    g = gravity if hasattr(gravity, "ufl_shape") else [float(c) for c in gravity]
     comps = []
     for i in range(3):
         flux = ufl.as_vector([T[i, 0] - X * T[i, 2], T[i, 1] - Y * T[i, 2]])
-        comps.append(ufl.div(flux) + 3 * T[i, 2] - float(gravity[i]))
+        comps.append(ufl.div(flux) + 3 * T[i, 2] - g[i])
     return ufl.as_vector(comps)
 
 
@@ -160,10 +164,11 @@ def flow_rule_residual(T, v, Lhat, x, material):
     return -(G + G.T) / 2 - Lhat * A / _mean_stress(T) ** a
 
 
-def yield_residual(T, material):
-    """``f(T) / P^b``: the yield function made a pure number."""
+def yield_residual(T, material, parameter=None):
+    """``f(T) / P^b``: the yield function made a pure number (``parameter``: the
+    material's :attr:`~fem_hopper.materials.Material.yield_parameter`, e.g. a constant)."""
     b = material.yield_degree
-    return material.yield_function(_nested(T)) / _mean_stress(T) ** b
+    return material.yield_function(_nested(T), parameter) / _mean_stress(T) ** b
 
 
 def multiplier_factor(material):
@@ -219,13 +224,18 @@ def _nested(T):
     return [[T[i, j] for j in range(3)] for i in range(3)]
 
 
-def residual_terms(u, material, gravity, mu_w, dx, ds_wall, ds_symmetry=None, eps=None):
+def residual_terms(u, material, gravity, mu_w, dx, ds_wall, ds_symmetry=None, eps=None,
+                   yield_parameter=None):
     """The residuals of the module docstring as ``[(name, UFL expression, measure)]``.
 
-    ``mu_w`` may be a number or a ``dolfinx.fem.Constant`` (continuation in the wall
-    friction then reuses the compiled forms).  ``ds_symmetry``: the mirror cuts of a
-    reduced sector (:func:`symmetry_residuals`), unweighted like the wall terms.
-    ``eps``: slip regularisation (default :data:`SLIP_REGULARISATION`).
+    ``mu_w``, ``gravity``, ``eps`` (slip regularisation, default
+    :data:`SLIP_REGULARISATION`) and ``yield_parameter`` (default the material's own)
+    may be numbers or ``dolfinx.fem.Constant`` objects.  Numbers are baked into the
+    generated code, constants are not: with constants one compiled form serves every
+    wall friction (continuation), tilt, friction angle and regularisation, so a
+    compiled-form cache warmed once serves every scene of the same law and degree.
+    ``ds_symmetry``: the mirror cuts of a reduced sector (:func:`symmetry_residuals`),
+    unweighted like the wall terms.
     """
     mesh = _domain(u)
     x = ufl.SpatialCoordinate(mesh)
@@ -235,7 +245,7 @@ def residual_terms(u, material, gravity, mu_w, dx, ds_wall, ds_symmetry=None, ep
     return [
         ("momentum", momentum_residual(T, x, gravity), dx),
         ("flow_rule", flow_rule_residual(T, v, Lhat, x, material), dx),
-        ("yield", yield_residual(T, material), dx),
+        ("yield", yield_residual(T, material, yield_parameter), dx),
         ("impenetrability", imp, ds_wall),
         ("friction", fric, ds_wall),
     ] + ([] if ds_symmetry is None else [

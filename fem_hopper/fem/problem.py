@@ -352,8 +352,17 @@ def build_problem(u, mesh_data, material, gravity, mu_w, quadrature_degree, jit_
 
     mesh = mesh_data.mesh
     dx, ds_wall, ds_cuts = measures(mesh_data, quadrature_degree)
-    mu_constant = dolfinx.fem.Constant(mesh, PETSc.ScalarType(mu_w))
-    terms = forms.residual_terms(u, material, gravity, mu_constant, dx, ds_wall, ds_cuts)
+
+    def constant(value):
+        return dolfinx.fem.Constant(mesh, np.asarray(value, dtype=PETSc.ScalarType))
+
+    # every number of the scene enters as a Constant: the compiled forms then depend on
+    # the law, the degrees and the geometry's kind only (module docstring of forms)
+    mu_constant = constant(mu_w)
+    terms = forms.residual_terms(u, material, constant(np.asarray(gravity, dtype=float)),
+                                 mu_constant, dx, ds_wall, ds_cuts,
+                                 eps=constant(forms.SLIP_REGULARISATION),
+                                 yield_parameter=constant(material.yield_parameter))
     flux_target = compat.assemble_scalar(
         compat.form(forms.canonical_flux(dx), jit_options=jit_options), mesh.comm)
     problem = FluxConstrainedProblem(u, terms, forms.flux_functional(u, dx), flux_target,
