@@ -50,13 +50,14 @@ $(VENV)/.installed: pyproject.toml | debian
 	touch $@
 
 # Warm dolfinx's compiled-form cache for what `make demo` solves (P3 and the P4 error
-# estimate, both laws): a coarse, single-mesh run of the demo scene, nothing written.
-$(VENV)/.forms: $(VENV)/.installed fem_hopper/fem/forms.py fem_hopper/materials.py
-	@echo "compiling the FE forms of the demo (once; tens of seconds)"
-	$(VENV)/bin/fem-hopper run demos/square_mn.toml --out $(VENV)/warm-up --quiet \
-	  --set fe.mesh_size=0.3 --set fe.target_error=0 --set output.fields=false \
-	  --set output.figures=false --set output.wall=false > /dev/null
-	rm -rf $(VENV)/warm-up
+# estimate, both laws): one coarse, single-mesh run of the demo scene into a temporary
+# folder (fem_hopper/warmup.py says why that covers the adaptive run).  Redone when the
+# forms or anything that builds them changes.
+FORM_SOURCES := $(wildcard fem_hopper/fem/*.py) fem_hopper/materials.py fem_hopper/wall.py \
+	fem_hopper/compat.py fem_hopper/warmup.py demos/square_mn.toml
+$(VENV)/.forms: $(VENV)/.installed $(FORM_SOURCES)
+	@echo "compiling the FE forms of the demo (once; about a minute)"
+	$(PY) -m fem_hopper.warmup demos/square_mn.toml
 	touch $@
 
 setup: debian $(VENV)/.installed $(VENV)/.forms

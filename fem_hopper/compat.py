@@ -33,6 +33,8 @@ __all__ = [
     "create_matrix",
     "assemble_vector",
     "assemble_matrix",
+    "assemble_matrix_local",
+    "local_to_global_dofs",
     "assemble_scalar",
     "owned_size",
     "owned_cells",
@@ -182,6 +184,34 @@ def assemble_matrix(mat, compiled_form):
     fp.assemble_matrix(mat, compiled_form, bcs=[])
     mat.assemble()
     return mat
+
+
+def assemble_matrix_local(mat, compiled_form):
+    """Add a bilinear form's cell matrices into ``mat`` through ``mat``'s own scalar
+    local-to-global map (dolfinx's "unrolled" insertion; ``mat`` is not zeroed or
+    assembled here).
+
+    For matrices dolfinx did not create, such as a bordered system whose rows are the
+    form's dofs plus extra ones: no copy of a dolfinx matrix into it.  Same call in 0.5
+    (the compiled form is the C++ form) and 0.9 (it wraps it as ``_cpp_object``).
+    """
+    import dolfinx.cpp
+    import dolfinx.fem.petsc  # noqa: F401  (loads dolfinx.cpp.fem.petsc)
+
+    cpp_form = getattr(compiled_form, "_cpp_object", compiled_form)
+    constants = dolfinx.cpp.fem.pack_constants(cpp_form)
+    coefficients = dolfinx.cpp.fem.pack_coefficients(cpp_form)
+    dolfinx.cpp.fem.petsc.assemble_matrix(mat, cpp_form, constants, coefficients, [], True)
+    return mat
+
+
+def local_to_global_dofs(V):
+    """Global index of every local (owned, then ghost) scalar dof of a blocked space."""
+    index_map, bs = V.dofmap.index_map, V.dofmap.index_map_bs
+    lo, hi = index_map.local_range
+    nodes = np.concatenate([np.arange(lo, hi, dtype=np.int64),
+                            np.asarray(index_map.ghosts, dtype=np.int64)])
+    return (nodes[:, None] * bs + np.arange(bs, dtype=np.int64)).ravel()
 
 
 def assemble_scalar(compiled_form, comm):

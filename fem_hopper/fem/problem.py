@@ -8,10 +8,12 @@ The unknown of SNES is the augmented vector ``z = (u, m)``: the FE coefficients 
            [ b.u - q         ]             [ b^T 0 ]      H = Hessian of J (exact, UFL)
 
 Layout: the augmented vector has the FE dofs in dolfinx's global order and ``m`` as
-the last global entry, owned by the last rank, so no index mapping is needed.  ``H``
-is assembled by dolfinx into its own matrix and copied into the preallocated bordered
-AIJ matrix through one CSR ``setValuesCSR`` call (the sparsity never changes), which
-works the same in dolfinx 0.5 and 0.9 and in parallel.
+the last global entry, owned by the last rank, so no index mapping is needed.  The
+bordered AIJ matrix is preallocated once per problem from the sparsity of dolfinx's own
+matrix of ``H`` (the sparsity never changes) and carries the FE space's local-to-global
+map, so dolfinx assembles ``H`` straight into it (``compat.assemble_matrix_local``, the
+same in dolfinx 0.5 and 0.9 and in parallel); the border entries are added after it.
+The matrix is kept across SNES set-ups (continuation attempts, Hessian kinds).
 
 Linear solvers (option ``linear_solver``):
 
@@ -131,7 +133,7 @@ class FluxConstrainedProblem:
         n_aug = self.n_local + (1 if self._owns_m else 0)
         self.z = PETSc.Vec().createMPI((n_aug, self.n_global + 1), comm=self.comm)
         self.f = self.z.duplicate()
-        self._A = None
+        self._A = self._border = None
         self.multiplier = 0.0
         self.residual_history = []
         self.snes = None
@@ -167,25 +169,31 @@ class FluxConstrainedProblem:
     def _jacobian(self, snes, z, A, P):
         t0 = time.perf_counter()
         self._unpack(z)
-        compat.assemble_matrix(self._Hmat, self._H)
-        ai, aj, av = self._Hmat.getValuesCSR()
-        if self._csr is None:
-            self._build_structure(ai, aj)
-        ai2, aj2, pos_h, pos_b, vals_b = self._csr
-        av2 = np.empty(len(aj2), dtype=av.dtype)
-        av2[pos_h] = av
-        av2[pos_b] = vals_b
         P.zeroEntries()
-        P.setValuesCSR(ai2, aj2, av2)
+        # H straight into the bordered matrix through its local-to-global map (a copy of
+        # dolfinx's own matrix cost a third of the assembly time), then the border
+        compat.assemble_matrix_local(P, self._H)
+        rows, column, row_cols, row_vals = self._border
+        add = PETSc.InsertMode.ADD_VALUES
+        P.setValues(rows, column, self._b[self._b_rows].reshape(-1, 1), addv=add)
+        if self._owns_m:
+            P.setValues(column, row_cols, row_vals.reshape(1, -1), addv=add)
         P.assemble()
         if A.handle != P.handle:
             A.assemble()
         self.timings["assemble_seconds"] += time.perf_counter() - t0
 
-    _csr = None
+    def _bordered_matrix(self):
+        """The matrix ``[[H, b], [b^T, 0]]``, preallocated once per problem and kept for
+        every SNES set-up (the sparsity never changes); the border's indices and values
+        are kept for :meth:`_jacobian`."""
+        if self._A is None:
+            compat.assemble_matrix(self._Hmat, self._H)  # its CSR gives H's sparsity
+            ai, aj, _ = self._Hmat.getValuesCSR()
+            self._build_structure(ai, aj)
+        return self._A
 
     def _build_structure(self, ai, aj):
-        """CSR of ``[[H, b], [b^T, 0]]`` on this rank from the CSR of ``H``."""
         N = self.n_global
         lens = np.diff(ai)
         extra = np.zeros(self.n_local, dtype=np.int64)
@@ -201,21 +209,25 @@ class FluxConstrainedProblem:
         aj2 = np.empty(nnz, dtype=PETSc.IntType)
         aj2[pos_h] = aj
         aj2[pos_b] = N
-        vals_b = self._b[self._b_rows].copy()
         ai2 = rows_ai.astype(PETSc.IntType)
+        row_cols = row_vals = None
         if self._owns_m:
             cols = np.concatenate(border_cols + [[N]]).astype(PETSc.IntType)
             vals = np.concatenate(border_vals + [[0.0]])
             order = np.argsort(cols, kind="stable")
-            cols, vals = cols[order], vals[order]
-            base = len(aj2)
-            ai2 = np.concatenate([ai2, [ai2[-1] + len(cols)]]).astype(PETSc.IntType)
-            aj2 = np.concatenate([aj2, cols]).astype(PETSc.IntType)
-            pos_b = np.concatenate([pos_b, base + np.arange(len(cols))])
-            vals_b = np.concatenate([vals_b, vals])
-        self._csr = (ai2, aj2, pos_h, pos_b, vals_b)
+            row_cols, row_vals = cols[order], vals[order]
+            ai2 = np.concatenate([ai2, [ai2[-1] + len(row_cols)]]).astype(PETSc.IntType)
+            aj2 = np.concatenate([aj2, row_cols]).astype(PETSc.IntType)
+        n_aug = self.z.getLocalSize()
+        self._A = PETSc.Mat().createAIJ(((n_aug, N + 1), (n_aug, N + 1)), comm=self.comm)
         self._A.setPreallocationCSR((ai2, aj2))
         self._A.setOption(PETSc.Mat.Option.NEW_NONZERO_ALLOCATION_ERR, True)
+        lgmap = PETSc.LGMap().create(compat.local_to_global_dofs(self.V).astype(PETSc.IntType),
+                                     comm=self.comm)
+        self._A.setLGMap(lgmap, lgmap)
+        lgmap.destroy()
+        self._border = ((rstart + self._b_rows).astype(PETSc.IntType),
+                        np.array([N], dtype=PETSc.IntType), row_cols, row_vals)
 
     # -- set-up and solve -------------------------------------------------------------
     def functional_value(self):
@@ -252,12 +264,8 @@ class FluxConstrainedProblem:
             raise InputError(f"fe.linear_solver = {linear_solver!r}: expected mumps or iterative")
         self.destroy_snes()
         prefix = f"fem_hopper_{next(_ids)}_"
-        n_aug = self.z.getLocalSize()
-        self._A = PETSc.Mat().createAIJ(((n_aug, self.n_global + 1), (n_aug, self.n_global + 1)),
-                                        comm=self.comm)
-        self._A.setOptionsPrefix(prefix)
-        self._csr = None
         self._H = self._hessian_form(hessian)
+        self._bordered_matrix().setOptionsPrefix(prefix)
         snes = PETSc.SNES().create(self.comm)
         snes.setOptionsPrefix(prefix)
         opts = PETSc.Options()
@@ -316,15 +324,16 @@ class FluxConstrainedProblem:
         for key in getattr(self, "_option_keys", []):
             opts.delValue(key)
         self._option_keys = []
-        for obj in (self.snes, self._A):
-            if obj is not None:
-                obj.destroy()
-        self.snes, self._A, self._csr = None, None, None
+        if self.snes is not None:
+            self.snes.destroy()
+        self.snes = None
 
     def destroy(self):
         self.destroy_snes()
-        for obj in (self.z, self.f, self._Fvec, self._Hmat):
-            obj.destroy()
+        for obj in (self.z, self.f, self._Fvec, self._Hmat, self._A):
+            if obj is not None:
+                obj.destroy()
+        self._A = None
 
 
 def measures(mesh_data, quadrature_degree):
