@@ -17,7 +17,8 @@
 #
 # How to run it (as root, or as a user with sudo; from anywhere inside the repository)
 #   tools/check-debian13.sh                     # build or reuse the root, run make test
-#   tools/check-debian13.sh --demo              # also time a cold run of demos/square_mn.toml
+#   tools/check-debian13.sh --demo              # also time the demo cold and after set-up
+#   tools/check-debian13.sh --demo --no-test    # only set-up and the demo timings
 #   PYTEST_ARGS='-x -k radial' tools/check-debian13.sh    # extra pytest arguments
 #   tools/check-debian13.sh -- -x -k radial     # the same, given after --
 #
@@ -29,8 +30,12 @@
 #                  installed by an earlier run included)
 #   --remove-root  delete the root after the run
 #   --rebuild      delete the root first and debootstrap it afresh
-#   --demo         after the tests, run `fem-hopper run demos/square_mn.toml --out /tmp/sq`
-#                  with an empty FFCx cache (cold form compilation) and print total_seconds
+#   --demo         after the tests, run bench/bench_cold_start.py --cold-demo inside the
+#                  root: the demo on an empty form cache, then set-up's warm-up and the
+#                  first demo after it (the issue's cold-start target), each on its own
+#                  temporary cache; its Debian 13 section is merged into the host's
+#                  bench/results/cold_start.md (the other sections are kept)
+#   --no-test      skip `make test` (with --demo: only the timings)
 #   -h, --help     this text
 #
 # Environment
@@ -57,6 +62,7 @@ SUITE=trixie
 KEEP_ROOT=1
 REBUILD=0
 DEMO=0
+RUN_TESTS=1
 
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -66,6 +72,7 @@ while [ $# -gt 0 ]; do
     --remove-root) KEEP_ROOT=0; shift ;;
     --rebuild) REBUILD=1; shift ;;
     --demo) DEMO=1; shift ;;
+    --no-test) RUN_TESTS=0; shift ;;
     -h|--help) usage; exit 0 ;;
     --) shift; PYTEST_ARGS="${PYTEST_ARGS:+$PYTEST_ARGS }$*"; break ;;
     *) echo "check-debian13: unknown argument '$1' (see --help)" >&2; exit 2 ;;
@@ -245,7 +252,7 @@ grep -o "VERSION_ID=.*" /etc/os-release' 2>&1) || true
 fi
 
 test_status=$setup_status
-if [ "$setup_status" = 0 ]; then
+if [ "$setup_status" = 0 ] && [ "$RUN_TESTS" = 1 ]; then
   phase_start "make test inside the root${PYTEST_ARGS:+ (PYTEST_ARGS=$PYTEST_ARGS)}"; PHASES+=("$PHASE")
   test_status=0
   in_root make test || test_status=$?
@@ -254,31 +261,22 @@ fi
 
 DEMO_RESULT=""
 if [ "$DEMO" = 1 ] && [ "$setup_status" = 0 ]; then
-  phase_start "cold demo: fem-hopper run demos/square_mn.toml --out /tmp/sq"; PHASES+=("$PHASE")
-  # An empty cache: dolfinx's JIT cache lives in $XDG_CACHE_HOME/fenics.
-  EXTRA_ENV=(XDG_CACHE_HOME=/tmp/fem_hopper-cold-cache MPLBACKEND=Agg)
+  phase_start "cold start: bench/bench_cold_start.py --cold-demo"; PHASES+=("$PHASE")
+  # the bench empties dolfinx's JIT cache into temporary folders itself (XDG_CACHE_HOME);
+  # it merges its section into a copy of the host's results file, copied back after
+  RESULTS=bench/results/cold_start.md
+  if [ -f "$REPO/$RESULTS" ]; then $SUDO cp "$REPO/$RESULTS" "$ROOT/tmp/cold_start.md"
+  else $SUDO rm -f "$ROOT/tmp/cold_start.md"; fi
+  EXTRA_ENV=(MPLBACKEND=Agg)
   demo_status=0
-  in_root 'rm -rf /tmp/fem_hopper-cold-cache /tmp/sq && .venv/bin/fem-hopper run demos/square_mn.toml --out /tmp/sq' ||
+  in_root '.venv/bin/python bench/bench_cold_start.py --cold-demo --results /tmp/cold_start.md' ||
     demo_status=$?
   EXTRA_ENV=()
   phase_end
-  DEMO_RESULT="exit $demo_status, wall ${SECONDS_OF[$PHASE]} s"
-  if [ -f "$ROOT/tmp/sq/summary.json" ]; then
-    DEMO_RESULT+=", total_seconds in summary.json: $(/usr/bin/python3 - "$ROOT/tmp/sq/summary.json" <<'EOF'
-import json, sys
-def walk(x, path=""):
-    if isinstance(x, dict):
-        for k, v in x.items():
-            if k == "total_seconds":
-                yield f"{path or '.'}={v:.1f}"
-            else:
-                yield from walk(v, f"{path}.{k}" if path else k)
-    elif isinstance(x, list):
-        for i, v in enumerate(x):
-            yield from walk(v, f"{path}[{i}]")
-print(", ".join(walk(json.load(open(sys.argv[1])))) or "none")
-EOF
-)"
+  DEMO_RESULT="exit $demo_status, ${SECONDS_OF[$PHASE]} s"
+  if [ "$demo_status" = 0 ] && [ -f "$ROOT/tmp/cold_start.md" ]; then
+    $SUDO cp "$ROOT/tmp/cold_start.md" "$REPO/$RESULTS"
+    DEMO_RESULT+=", merged into $RESULTS"
   fi
 fi
 
@@ -289,9 +287,12 @@ echo "root          : $ROOT"
 echo "inside        : $(echo "$VERSIONS" | tr '\n' ' ')"
 for p in "${PHASES[@]}"; do printf '  %6s s  %s\n' "${SECONDS_OF[$p]:-?}" "$p"; done
 printf '  %6s s  total\n' "$(( $(date +%s) - T_ALL ))"
-[ -n "$DEMO_RESULT" ] && echo "cold demo     : $DEMO_RESULT"
+[ -n "$DEMO_RESULT" ] && echo "cold start    : $DEMO_RESULT"
 if [ "$setup_status" != 0 ]; then
   echo "RESULT        : make setup FAILED (exit $setup_status)"
+elif [ "$RUN_TESTS" = 0 ]; then
+  echo "RESULT        : make test skipped (--no-test)"
+  [ "$DEMO" = 1 ] && test_status=${demo_status:-0}
 else
   echo "RESULT        : make test exit $test_status ($([ "$test_status" = 0 ] && echo passed || echo FAILED))"
 fi

@@ -224,6 +224,10 @@ class PlanarOutline:
         Returns:
             self, so that ``outline.validate()`` can be chained.
         """
+        # every mesh of an adaptive run validates its outline: check the same pieces once
+        checked = (id(self.pieces), len(self.pieces), rel_tol)
+        if getattr(self, "_validated", None) == checked:
+            return self
         size = self.size
         tol = rel_tol * max(size, 1e-300)
         if not math.isfinite(size) or size <= 0:
@@ -255,6 +259,7 @@ class PlanarOutline:
             raise InputError(f"{self.name}: wall half-angle reaches {hi:.4g} deg near {fmt_point(at)}; "
                              f"it must stay below {MAX_HALF_ANGLE_DEG:g} deg (check units and "
                              "the height above the apex)")
+        self._validated = checked
         return self
 
     def summary(self):
