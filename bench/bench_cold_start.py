@@ -70,6 +70,7 @@ def _step(name, argv, cache, summary=None):
                 "mesh_seconds", "compile_seconds", "assemble_seconds", "solve_seconds",
                 "estimate_seconds", "total_seconds", "dofs")}
             row["laws"][model]["cycles"] = len(info.get("cycles", []))
+            row["laws"][model]["dofs"] = info.get("dofs") or s.get("dofs")
         row["accuracy"] = {k: s["accuracy"].get(k) for k in ("P", "v", "wall_max", "resolved")}
     print(f"{name}: wall {wall:.1f} s, cpu {cpu:.1f} s, {row['compiled_modules']} modules compiled"
           + (f", total_seconds {row['total_seconds']:.1f}" if summary else ""), flush=True)
