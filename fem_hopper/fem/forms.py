@@ -80,6 +80,14 @@ nothing (4 digits).
 Quadrature: UFL's estimate for these rational integrands is far too high; a fixed
 degree ``2k + 2`` (option ``quadrature_degree``) costs 8x less with no loss of
 accuracy (feasibility trial).
+
+Compiled forms.  FFCx compiles each form to C once per signature and caches it; a
+float in a form is part of its signature, a ``Constant`` is not.  So every number of
+the scene (wall friction, gravity's direction, the yield parameter of ``delta``, the
+slip regularisation) reaches these forms as a constant
+(:func:`fem_hopper.fem.problem.build_problem`): the compiled forms depend on the law,
+the degrees and the boundary terms only, and ``make setup``'s warm-up
+(:mod:`fem_hopper.warmup`) serves every later run (``tests/test_cold_start.py``).
 """
 
 import ufl
