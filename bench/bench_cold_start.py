@@ -14,7 +14,8 @@ which dolfinx's JIT ``cache_dir`` follows on 0.5 and 0.9), it runs as subprocess
 4. the demo again (everything cached: what is left is the solve itself).
 
 For each: wall and CPU seconds (children's user + system: the machine may be shared, the
-load average is recorded), the compiled modules the step added to the cache (the demo
+load average is recorded; ``total_cpu_seconds`` of the summary is the solve's own CPU
+time), the compiled modules the step added to the cache (the demo
 after the warm-up must add none), ``total_seconds`` and the per-law split of the solve
 (``info``: mesh, compile, assemble, solve, estimate seconds; adaptive cycles).
 
@@ -64,6 +65,7 @@ def _step(name, argv, cache, summary=None):
         with open(summary) as f:
             s = json.load(f)
         row["total_seconds"] = s["total_seconds"]
+        row["total_cpu_seconds"] = s.get("total_cpu_seconds")
         row["laws"] = {}
         for model, info in _infos(s).items():
             row["laws"][model] = {k: info.get(k) for k in (
@@ -129,18 +131,22 @@ def versions():
 def section(rows, label, commit):
     lines = [f"<!-- platform: {label} -->", f"## {label}", "",
              f"Commit `{commit}`, {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}; {versions()}.",
-             "", "| step | wall s | CPU s | load | modules compiled | total_seconds |",
-             "|---|---|---|---|---|---|"]
+             "", "| step | wall s | CPU s | load | modules compiled | total_seconds | total_cpu_seconds |",
+             "|---|---|---|---|---|---|---|"]
     for r in rows:
         total = f"{r['total_seconds']:.1f}" if "total_seconds" in r else ""
+        cpu = f"{r['total_cpu_seconds']:.1f}" if r.get("total_cpu_seconds") is not None else ""
         lines.append(f"| {r['step']} | {r['wall_seconds']:.1f} | {r['cpu_seconds']:.1f} | "
-                     f"{r['load_before']:.1f} | {r['compiled_modules']} | {total} |")
+                     f"{r['load_before']:.1f} | {r['compiled_modules']} | {total} | {cpu} |")
     first = next((r for r in rows if r["step"].startswith("first make demo")), None)
     if first:
         met = "met" if first["total_seconds"] <= TARGET_SECONDS else "NOT met"
+        cpu = first.get("total_cpu_seconds")
         lines += ["", f"Target `total_seconds` <= {TARGET_SECONDS:g} s for the first demo after "
-                  f"set-up: {met} ({first['total_seconds']:.1f} s; the machine's load average "
-                  f"was {first['load_before']:.1f} on {os.cpu_count()} CPUs)."]
+                  f"set-up: {met} ({first['total_seconds']:.1f} s wall"
+                  + (f", {cpu:.1f} s CPU" if cpu is not None else "")
+                  + f"; the machine's load average was {first['load_before']:.1f} on "
+                  f"{os.cpu_count()} CPUs)."]
         for model, t in first.get("laws", {}).items():
             lines.append(f"Where the {model} solve's time went: " + ", ".join(
                 f"{k.replace('_seconds', '')} {v:.1f} s" for k, v in t.items()

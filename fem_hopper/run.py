@@ -38,12 +38,13 @@ def run_scene(scene, out_dir):
     if is_root():
         # a failed or interrupted run must leave no older result looking like its own
         clear_results(check_out_dir(out_dir))
-    t0 = time.perf_counter()
+    t0, cpu0 = time.perf_counter(), time.process_time()
     solutions = {}
     for m, s in scenes.items():
         progress.report(f"solving {m} ({scene['hopper']['shape']})")
         solutions[m] = solve(s)
-    files = write_results(scene, solutions, out_dir, time.perf_counter() - t0)
+    files = write_results(scene, solutions, out_dir, time.perf_counter() - t0,
+                          time.process_time() - cpu0)
     progress.report(f"wrote {summary_path}")
     return solutions, files
 

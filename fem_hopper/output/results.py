@@ -36,8 +36,9 @@ def _jsonable(x):
     return x
 
 
-def summary_record(scene, solution, seconds=None):
-    """The contract's summary for one solution."""
+def summary_record(scene, solution, seconds=None, cpu_seconds=None):
+    """The contract's summary for one solution (``seconds``, ``cpu_seconds``: wall and
+    CPU time of solving every law of the run)."""
     from .. import __version__
 
     info = dict(solution.info)
@@ -55,6 +56,8 @@ def summary_record(scene, solution, seconds=None):
     }
     if seconds is not None:
         record["total_seconds"] = seconds
+    if cpu_seconds is not None:
+        record["total_cpu_seconds"] = cpu_seconds
     from ..massflow.summary import mass_flow_fields  # min L / mean L; the limit if asked
     record.update(mass_flow_fields(scene, solution))
     record["info"] = info
@@ -180,7 +183,7 @@ def _metadata(summary, model, frame=None):
     })
 
 
-def write_results(scene, solutions, out_dir, seconds=None):
+def write_results(scene, solutions, out_dir, seconds=None, cpu_seconds=None):
     """Write the results folder.
 
     Collective under MPI: every rank evaluates (the FE solution is distributed), only
@@ -191,6 +194,8 @@ def write_results(scene, solutions, out_dir, seconds=None):
         solutions: dict model name -> Solution; the scene's own model first.
         out_dir: folder to create or update.
         seconds: total wall time, for the summary.
+        cpu_seconds: CPU time of this process over the same span (on a shared machine
+            the steadier measure of the work).
 
     Returns:
         list of written file names.
@@ -205,7 +210,7 @@ def write_results(scene, solutions, out_dir, seconds=None):
     summaries, samples, walls, meshes = {}, {}, {}, {}
     for model, sol in solutions.items():
         s = summary_record(scene.with_material(model) if model != scene["material"]["model"]
-                           else scene, sol, seconds)
+                           else scene, sol, seconds, cpu_seconds)
         s["flow_rate"] = sol.flow_rate()
         if units is not None:
             s["units"] = {"bulk_density_kg_m3": units.bulk_density, "gravity_m_s2": units.gravity,
