@@ -170,8 +170,8 @@ class FluxConstrainedProblem:
         t0 = time.perf_counter()
         self._unpack(z)
         P.zeroEntries()
-        # H straight into the bordered matrix through its local-to-global map (a copy of
-        # dolfinx's own matrix cost a third of the assembly time), then the border
+        # H straight into the bordered matrix through its local-to-global map (copying
+        # dolfinx's own matrix into it took a third of each Jacobian's time), then the border
         compat.assemble_matrix_local(P, self._H)
         rows, column, row_cols, row_vals = self._border
         add = PETSc.InsertMode.ADD_VALUES
@@ -191,6 +191,8 @@ class FluxConstrainedProblem:
             compat.assemble_matrix(self._Hmat, self._H)  # its CSR gives H's sparsity
             ai, aj, _ = self._Hmat.getValuesCSR()
             self._build_structure(ai, aj)
+            self._Hmat.destroy()  # not needed again: H is assembled into the bordered matrix
+            self._Hmat = None
         return self._A
 
     def _build_structure(self, ai, aj):
