@@ -265,17 +265,17 @@ if [ "$DEMO" = 1 ] && [ "$setup_status" = 0 ]; then
   # the bench empties dolfinx's JIT cache into temporary folders itself (XDG_CACHE_HOME);
   # it merges its section into a copy of the host's results file, copied back after
   RESULTS=bench/results/cold_start.md
-  if [ -f "$REPO/$RESULTS" ]; then $SUDO cp "$REPO/$RESULTS" "$ROOT/tmp/cold_start.md"
-  else $SUDO rm -f "$ROOT/tmp/cold_start.md"; fi
+  if [ -f "$REPO/$RESULTS" ]; then $SUDO cp "$REPO/$RESULTS" "$ROOT/tmp/fem_hopper-cold-start.results"
+  else $SUDO rm -f "$ROOT/tmp/fem_hopper-cold-start.results"; fi
   EXTRA_ENV=(MPLBACKEND=Agg)
   demo_status=0
-  in_root '.venv/bin/python bench/bench_cold_start.py --cold-demo --results /tmp/cold_start.md' ||
+  in_root '.venv/bin/python bench/bench_cold_start.py --cold-demo --results /tmp/fem_hopper-cold-start.results' ||
     demo_status=$?
   EXTRA_ENV=()
   phase_end
   DEMO_RESULT="exit $demo_status, ${SECONDS_OF[$PHASE]} s"
-  if [ "$demo_status" = 0 ] && [ -f "$ROOT/tmp/cold_start.md" ]; then
-    $SUDO cp "$ROOT/tmp/cold_start.md" "$REPO/$RESULTS"
+  if [ "$demo_status" = 0 ] && [ -f "$ROOT/tmp/fem_hopper-cold-start.results" ]; then
+    $SUDO cp "$ROOT/tmp/fem_hopper-cold-start.results" "$REPO/$RESULTS"
     DEMO_RESULT+=", merged into $RESULTS"
   fi
 fi
