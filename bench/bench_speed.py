@@ -4,7 +4,8 @@ Run from the project root:  ``.venv/bin/python bench/bench_speed.py [--repeat 3]
 
 ``--only radial`` measures the radial rows and profile only and replaces just those rows
 of ``speed.md`` / ``speed.json`` (the other rows and their machine line stay as they
-were measured).
+were measured); ``--only converge`` likewise replaces the converge row from the current
+``bench/results/converge.json``.
 
 * spectral, at a grid within 1e-6 of a richer one, both laws (``estimate=False``, radial
   guess, grid sequencing as the solver does it): median wall and CPU time of the
@@ -161,6 +162,47 @@ def _radial_line(r):
             f"slowest {r['slowest_s'] * 1e3:.2f} ms{fastest}{load} | <= 2 ms |")
 
 
+CONVERGE_ROW = "| fem-hopper converge, square demo, FE P1-P3 + spectral, 4 levels | "
+
+
+def _converge_record():
+    """The square study's totals from ``bench/results/converge.json``, or None."""
+    path = os.path.join(RESULTS, "converge.json")
+    if not os.path.exists(path):
+        return None
+    with open(path) as f:
+        square = json.load(f)["studies"].get("square")
+    if not square:
+        return None
+    return {"seconds": square["seconds"], "cpu_seconds": square.get("cpu_seconds"),
+            "load_average": square["machine"]["load_average"]}
+
+
+def _converge_line(converge):
+    return (CONVERGE_ROW + f"{converge['seconds']:.0f} s | "
+            + ("" if converge.get("cpu_seconds") is None else f"{converge['cpu_seconds']:.0f} s")
+            + f" | load {converge['load_average']:.1f} (from bench/results/converge.json) | <= 60 s |")
+
+
+def converge_only():
+    """Replace only the converge row of speed.md / speed.json from converge.json."""
+    converge = _converge_record()
+    path = os.path.join(RESULTS, "speed.json")
+    with open(path) as f:
+        data = json.load(f)
+    data["converge_square"] = converge
+    with open(path, "w") as f:
+        json.dump(data, f, indent=1)
+    md = os.path.join(RESULTS, "speed.md")
+    with open(md) as f:
+        lines = f.read().splitlines()
+    lines = [(_converge_line(converge) if converge else "") if line.startswith(CONVERGE_ROW) else line
+             for line in lines]
+    with open(md, "w") as f:
+        f.write("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
 def _radial_profile():
     mat = make_material("mn", 30.0)
     _write_profiles(os.path.join(RESULTS, "radial_profile.txt"),
@@ -259,11 +301,7 @@ def _table(meta, rows, converge, fe):
                          f"P {r['error_P']:.1e}, v {r['error_v']:.1e} "
                          f"({'within' if r['within_target'] else 'NOT within'} 1e-6) | <= 3 s at 1e-6 |")
     if converge:
-        lines.append(f"| fem-hopper converge, square demo, FE P1-P3 + spectral, 4 levels | "
-                     f"{converge['seconds']:.0f} s | "
-                     + ("" if converge.get("cpu_seconds") is None else f"{converge['cpu_seconds']:.0f} s")
-                     + f" | load {converge['load_average']:.1f} (from "
-                     "bench/results/converge.json) | <= 60 s |")
+        lines.append(_converge_line(converge))
     if fe:
         lines += ["", f"## PETSc -log_view: FE solve of the square demo at CI size ({', '.join(FE_OVERRIDES)})",
                   "", f"{fe['seconds']:.1f} s wall, {fe['dofs']} dofs; the full report is "
@@ -282,11 +320,11 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--skip-fe", action="store_true", help="no FE -log_view (keeps the old report)")
-    ap.add_argument("--only", choices=["all", "radial"], default="all")
+    ap.add_argument("--only", choices=["all", "radial", "converge"], default="all")
     args = ap.parse_args()
     progress.set_quiet(True)
-    if args.only == "radial":
-        radial_only()
+    if args.only != "all":
+        {"radial": radial_only, "converge": converge_only}[args.only]()
         return
     import scipy
 
@@ -308,14 +346,7 @@ def main():
                                    f"spectral {case} mn {CASES[case]['grid']['mn']}") for case in CASES])
     _radial_profile()
     fe = None if args.skip_fe else fe_log_view(os.path.join(RESULTS, "fe_log_view.txt"))
-    converge = None
-    path = os.path.join(RESULTS, "converge.json")
-    if os.path.exists(path):
-        with open(path) as f:
-            square = json.load(f)["studies"].get("square")
-        if square:
-            converge = {"seconds": square["seconds"], "cpu_seconds": square.get("cpu_seconds"),
-                        "load_average": square["machine"]["load_average"]}
+    converge = _converge_record()
     with open(os.path.join(RESULTS, "speed.json"), "w") as f:
         json.dump({"meta": meta, "rows": rows, "converge_square": converge, "fe_log_view": fe}, f, indent=1)
     lines = _table(meta, rows, converge, fe)
