@@ -184,25 +184,6 @@ def _converge_line(converge):
             + f" | load {converge['load_average']:.1f} (from bench/results/converge.json) | <= 60 s |")
 
 
-def converge_only():
-    """Replace only the converge row of speed.md / speed.json from converge.json."""
-    converge = _converge_record()
-    path = os.path.join(RESULTS, "speed.json")
-    with open(path) as f:
-        data = json.load(f)
-    data["converge_square"] = converge
-    with open(path, "w") as f:
-        json.dump(data, f, indent=1)
-    md = os.path.join(RESULTS, "speed.md")
-    with open(md) as f:
-        lines = f.read().splitlines()
-    lines = [(_converge_line(converge) if converge else "") if line.startswith(CONVERGE_ROW) else line
-             for line in lines]
-    with open(md, "w") as f:
-        f.write("\n".join(lines) + "\n")
-    print("\n".join(lines))
-
-
 def _radial_profile():
     mat = make_material("mn", 30.0)
     _write_profiles(os.path.join(RESULTS, "radial_profile.txt"),
@@ -210,33 +191,57 @@ def _radial_profile():
                                    "20 radial solves, mn")])
 
 
-def radial_only():
-    """Measure the radial rows and profile; replace only those rows of speed.md / speed.json."""
-    rows = [radial("vm"), radial("mn")]
-    _radial_profile()
+def _replace_in_results(update, rewrite):
+    """Apply ``update`` to speed.json's dict and ``rewrite`` to speed.md's lines, in place."""
     path = os.path.join(RESULTS, "speed.json")
     with open(path) as f:
         data = json.load(f)
-    data["rows"] = rows + [r for r in data["rows"] if not r["case"].startswith("radial")]
-    data["radial_meta"] = {"machine": platform.platform(), "numpy": np.__version__,
-                           "date": time.strftime("%Y-%m-%d %H:%M"), "load_average": os.getloadavg()[0]}
+    update(data)
     with open(path, "w") as f:
         json.dump(data, f, indent=1)
     md = os.path.join(RESULTS, "speed.md")
     with open(md) as f:
-        lines = f.read().splitlines()
-    new = {r["case"]: _radial_line(r) for r in rows}
-    lines = [new.get(line.split("|")[1].strip(), line) if line.startswith("| radial ") else line
-             for line in lines]
-    meta = data["radial_meta"]
-    note = (f"Radial rows: {meta['date']}, numpy {meta['numpy']}, load average {meta['load_average']:.1f} "
-            f"(`bench/bench_speed.py --only radial`; CPU fastest: the least loaded of the 50 solves).")
-    lines = [line for line in lines if not line.startswith("Radial rows:")]
-    lines.insert(lines.index("| case | median wall | CPU | other | target |"), note)
-    lines.insert(lines.index(note) + 1, "")
+        lines = rewrite(f.read().splitlines())
     with open(md, "w") as f:
         f.write("\n".join(lines) + "\n")
     print("\n".join(lines))
+
+
+def converge_only():
+    """Replace only the converge row of speed.md / speed.json from converge.json."""
+    converge = _converge_record()
+
+    def update(data):
+        data["converge_square"] = converge
+
+    def rewrite(lines):
+        return [(_converge_line(converge) if converge else "") if line.startswith(CONVERGE_ROW) else line
+                for line in lines]
+
+    _replace_in_results(update, rewrite)
+
+
+def radial_only():
+    """Measure the radial rows and profile; replace only those rows of speed.md / speed.json."""
+    rows = [radial("vm"), radial("mn")]
+    _radial_profile()
+    meta = {"machine": platform.platform(), "numpy": np.__version__,
+            "date": time.strftime("%Y-%m-%d %H:%M"), "load_average": os.getloadavg()[0]}
+
+    def update(data):
+        data["rows"] = rows + [r for r in data["rows"] if not r["case"].startswith("radial")]
+        data["radial_meta"] = meta
+
+    def rewrite(lines):
+        new = {r["case"]: _radial_line(r) for r in rows}
+        lines = [new.get(line.split("|")[1].strip(), line) if line.startswith("| radial ") else line
+                 for line in lines if not line.startswith("Radial rows:")]
+        note = (f"Radial rows: {meta['date']}, numpy {meta['numpy']}, load average {meta['load_average']:.1f} "
+                f"(`bench/bench_speed.py --only radial`; CPU fastest: the least loaded of the 50 solves).")
+        at = lines.index("| case | median wall | CPU | other | target |")
+        return lines[:at] + [note, ""] + lines[at:]
+
+    _replace_in_results(update, rewrite)
 
 
 FE_OVERRIDES = ["fe.mesh_size=0.1", "fe.target_error=0"]

@@ -138,17 +138,16 @@ def wall_points_at(section, s):
         ``(X, Y, nX, nY, piece)``: arrays shaped like ``s``; ``piece`` the index of the
         outline piece each point lies on.
     """
-    outline = section.planar_outline()
-    lengths = np.array([p.length for p in outline.pieces])
-    edges = np.concatenate([[0.0], np.cumsum(lengths)])
+    pieces = section.planar_outline().pieces
+    edges = piece_edges(section)
     s = np.mod(np.asarray(s, dtype=float), edges[-1])
-    k = np.minimum(np.searchsorted(edges, s, side="right") - 1, len(lengths) - 1)
+    k = np.minimum(np.searchsorted(edges, s, side="right") - 1, len(pieces) - 1)
     X, Y, tx, ty = (np.empty(s.shape) for _ in range(4))
-    for i, piece in enumerate(outline.pieces):
+    for i, piece in enumerate(pieces):
         m = k == i
         if not np.any(m):
             continue
-        t = (s[m] - edges[i]) / lengths[i]
+        t = (s[m] - edges[i]) / (edges[i + 1] - edges[i])
         pt, tg = piece.point(t), piece.tangent(t)
         X[m], Y[m], tx[m], ty[m] = pt[:, 0], pt[:, 1], tg[:, 0], tg[:, 1]
     tn = np.hypot(tx, ty)
