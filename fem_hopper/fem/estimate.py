@@ -11,7 +11,7 @@ P_(k+1) solution is accurate to ``O(|u_k - u_(k+1)|^2)`` and two steps are typic
 * ``e_w = |max s_N,k - max s_N,(k+1)| / max s_N,(k+1)``, the peak wall normal stress of
   each solution located between wall samples (:func:`fem_hopper.post.peak_wall_normal_stress`:
   compared on even samples alone, two solutions can agree there while their narrow
-  corner peaks differ 20 times more, as measured on the p = 20 square);
+  corner peaks do not: ``docs/equations.md`` section 8.2);
 * per cell ``eta_K^2 = |P_k - P_(k+1)|^2_K / |P_(k+1)|^2 + |v_k - v_(k+1)|^2_K /
   |v_(k+1)|^2 + |s_N,k - s_N,(k+1)|^2_(dK on the wall) / |s_N,(k+1)|^2_wall``, the
   indicator that drives adaptive refinement (:mod:`.adapt`).
