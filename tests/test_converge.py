@@ -3,7 +3,10 @@
 The cone (CI size): the FE P2 ladder's stress rate is the ``k = 2`` of
 docs/equations.md section 8.2 within 0.2, the spectral ladder (from the generic guess,
 so it really solves) decays geometrically, and the radial reference is more accurate
-than every level.  The square: both methods run and every file is written.
+than every level.  The square: both methods run and every file is written.  The
+L-shape (not star-shaped, a re-entrant corner): FE only, measured with the planar
+quadrature against the FE level one finer than the ladder, and the study says where
+that reference is not clearly more accurate than its finest level.
 """
 
 import csv
@@ -14,7 +17,10 @@ import sys
 
 import pytest
 
+import numpy as np
+
 from fem_hopper import progress
+from fem_hopper.errors import InputError
 from fem_hopper.scene import scene_from_dict
 from fem_hopper.study import converge_scene
 from fem_hopper.study.files import write_study
@@ -142,3 +148,66 @@ def test_progress_has_one_channel_silent_off_a_terminal(monkeypatch, tty, quiet,
     bar.close()
     assert ("reference spectral (13, 25)" in err.getvalue()) == shown, err.getvalue()
     assert (err.getvalue() != "") == shown
+
+
+L_SHAPE = {"hopper": {"shape": "outline", "file": "meshes/l_shape.dxf", "units": "mm", "height": 500},
+           "material": {"model": "mn", "delta_deg": 30.0, "mu_w": 0.3},
+           "output": {"probes": [[0.0, 0.0]]}}
+
+
+def test_planar_quadrature_integrates_over_the_l_shape():
+    from fem_hopper.study.quadrature import planar_quadrature
+
+    outline = scene_from_dict(L_SHAPE, base_dir=ROOT).outline()
+    X, Y, w = planar_quadrature(outline)
+    # the polygon (-0.8..0.2) x (-0.2..0.2) and (-0.8..-0.4) x (0.2..0.8): area 0.64,
+    # int x^2 y^2 = 0.026012444...; degree-4 rule on straight triangles: exact
+    assert w.sum() == pytest.approx(0.64, rel=1e-12)
+    exact = (0.2**3 + 0.8**3) / 3 * 2 * 0.2**3 / 3 + (0.8**3 - 0.4**3) / 3 * (0.8**3 - 0.2**3) / 3
+    assert np.sum(w * X**2 * Y**2) == pytest.approx(exact, rel=1e-10)
+    assert np.all(w > 0) and np.all(outline.contains(X, Y))
+
+
+def test_reference_flag_follows_its_estimate():
+    from fem_hopper.study.reference import MARGIN, clearly_better
+
+    rows = [{"errors": {"P": 1e-3, "v": 1e-4}}, {"errors": {"P": 1e-4, "v": 2e-5}}]
+    flagged = clearly_better({"P": 0.5 * MARGIN * 1e-4, "v": 2 * MARGIN * 2e-5}, rows, ("P", "v"))
+    assert flagged == {"v": (2 * MARGIN * 2e-5, 2e-5)}
+    # no estimate of its own error: nothing says the reference is better
+    assert clearly_better({"P": None, "v": 0.0}, rows, ("P", "v")) == {"P": (None, 1e-4)}
+
+
+@pytest.fixture(scope="module")
+def l_shape_study():
+    progress.set_quiet(True)
+    return converge_scene(scene_from_dict(L_SHAPE, base_dir=ROOT), degrees=(1,), levels=2,
+                          fe_coarsest=0.2, fe_ratio=2.0, fe_curvature_h=0.2, quiet=True)
+
+
+def test_l_shape_study_has_an_fe_reference_with_its_own_estimate(l_shape_study, tmp_path):
+    study = l_shape_study
+    assert study["methods"] == ["fe"]  # no spectral ladder on a section that is not star-shaped
+    ref = study["reference"]
+    assert ref["kind"] == "fe" and "h=0.05" in ref["description"]  # finer than the ladder's 0.1
+    assert [r["resolution"] for r in study["rows"]] == pytest.approx([0.2, 0.1])
+    for r in study["rows"]:
+        for q in ("P", "v", "flow_rate"):
+            assert 0 < r["errors"][q] < 1
+    # the flag is exactly "estimate missing or above MARGIN x the smallest error"
+    from fem_hopper.study.reference import MARGIN
+
+    for q in study["quantities"]:
+        e_ref = ref["estimate"][q]
+        smallest = min(r["errors"][q] for r in study["rows"])
+        assert (q in ref["doubtful"]) == (e_ref is None or e_ref > MARGIN * smallest), q
+    # a P1 reference one level finer is not clearly better than its ladder here, and says so
+    assert {"P", "v"} <= set(ref["doubtful"])
+    md = open(write_study(study, str(tmp_path), figure=False)["md"]).read()
+    assert f"its own estimated error: P {ref['estimate']['P']:.2e}" in md
+    assert "not clearly more accurate than the finest level in P" in md
+
+
+def test_spectral_is_refused_on_a_section_that_is_not_star_shaped():
+    with pytest.raises(InputError, match="spectral does not apply"):
+        converge_scene(scene_from_dict(L_SHAPE, base_dir=ROOT), methods=("spectral",), quiet=True)

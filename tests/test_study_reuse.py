@@ -51,7 +51,7 @@ def test_spectral_chain_estimates_are_the_solvers_own():
     scene = load_scene(f"{ROOT}/demos/square_mn.toml")
     ladder = plan.spectral_ladder(scene, 2, start=(10, 13))
     assert ladder[1].resolution == [13, 25]  # the richer grid of (10, 13)
-    chain = SpectralChain(scene, Sampler(scene.shape(), scene.data["output"]["wall_points"]))
+    chain = SpectralChain(scene, Sampler(scene.section(), scene.data["output"]["wall_points"]))
     rows = []
     for level in ladder:
         sol = chain.solve_level(level)

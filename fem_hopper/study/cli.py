@@ -16,8 +16,10 @@ def add_converge_parser(sub, finite_float):
         "P(k) error estimate; spectral: each grid the previous one's estimate grid, the first "
         "from the generic guess) and "
         "measure each level against the most accurate solution the scene admits (radial for a "
-        "vertical cone, spectral beyond the finest level for analytic sections, else a finer "
-        "adaptive FE solution), printed with its own estimated error. Writes DIR/convergence.json, "
+        "vertical cone, spectral beyond the finest level for analytic sections, else the FE "
+        "solution one level finer than the ladder; any section, star-shaped or not), printed "
+        "with its own estimated error and flagged where it is not clearly more accurate than "
+        "the finest level. Writes DIR/convergence.json, "
         ".csv, .md and .png with fitted rates.",
     )
     p.add_argument("scene", metavar="SCENE.toml", help="scene file")
@@ -63,7 +65,7 @@ def run_converge(args):
     from ..scene import load_scene
     from .bar import StudyProgress
     from .converge import converge_scene
-    from .files import write_study
+    from .files import doubtful_text, write_study
 
     if args.budget is not None and args.budget <= 0:
         raise InputError(f"--budget = {args.budget:g}: must be positive")
@@ -97,9 +99,7 @@ def run_converge(args):
     finally:
         bar.close()
     for q, d in ref["doubtful"].items():
-        progress.warn(f"converge: the reference ({ref['description']}) is not clearly more accurate "
-                      f"than the finest level in {q}: its estimate {d['reference_estimate']:.2e}, "
-                      f"smallest error {d['smallest_error']:.2e}")
+        progress.warn(f"converge: {ref['description']}: {doubtful_text(ref, q, d)}")
     for s in study["skipped"]:
         progress.warn(f"converge: {s['level']} not solved: {s['reason']}")
     return 0

@@ -20,14 +20,13 @@ METHODS = ("fe", "spectral")
 
 
 def admitted_methods(scene):
-    """The ladder methods ``scene`` admits: FE always, spectral on star-shaped sections."""
+    """The ladder methods ``scene`` admits: FE always, spectral on star-shaped sections
+    (a section that is not, such as an L-shape, is measured with a planar quadrature
+    (:mod:`.quadrature`) against an FE reference)."""
     return ("fe", "spectral") if scene.is_star_shaped() else ("fe",)
 
 
 def _check(scene, methods, degrees, levels, quantities):
-    if not scene.is_star_shaped():
-        raise InputError("converge: the section is not star-shaped; the study's norms integrate "
-                         "over theta < C(phi) (use fem-hopper run with its error estimate)")
     for m in methods:
         if m not in METHODS:
             raise InputError(f"--methods: {m!r}: expected fe or spectral")
@@ -97,7 +96,7 @@ def converge_scene(scene, methods=None, degrees=(1, 2, 3), levels=4, budget=None
         if ("spectral" in methods or reference.reference_kind(scene) == "spectral") else None
     if "spectral" in methods:
         ladders.append(spectral)
-    sampler = Sampler(scene.shape(), scene.data["output"]["wall_points"])
+    sampler = Sampler(scene.section(), scene.data["output"]["wall_points"])
     fe_runs = runs.FELevels(degrees, fe_isoparametric) if "fe" in methods else None
     chain = runs.SpectralChain(scene, sampler)
     own_bar = bar is None
@@ -147,18 +146,17 @@ def converge_scene(scene, methods=None, degrees=(1, 2, 3), levels=4, budget=None
         kind = reference.reference_kind(scene)
         bar.start(f"reference ({kind})", None)
         t0, c0 = time.perf_counter(), time.process_time()
-        fe_estimates = [min(r["estimate"]["P"], r["estimate"]["v"]) for r in rows
-                        if r["method"] == "fe" and r["estimate"]["P"] is not None]
         with progress.collected_warnings() as ref_warnings:
             if kind == "spectral" and chain.finest is not None:
                 # the finest level's estimate grid: solved once, as its companion and as the reference
                 ref, description, ref_estimate = chain.reference()
             else:
                 chain.complete()
+                fe_level = reference.fe_reference_level(max(degrees), levels, fe_coarsest, fe_ratio,
+                                                        fe_curvature_h)
                 ref, description, ref_estimate = reference.solve_reference(
                     scene, kind, finest_grid=spectral[-1].resolution if spectral else None,
-                    fe_target=max(0.1 * min(fe_estimates), 1e-8) if fe_estimates else 1e-5,
-                    degree=3)
+                    fe_level=fe_level, fe_runs=runs.FELevels((fe_level.degree,), fe_isoparametric))
         ref_seconds, ref_cpu = time.perf_counter() - t0, time.process_time() - c0
         bar.finish(ref_seconds)
         ref_samples = sampler.samples(ref)

@@ -9,7 +9,7 @@ import tempfile
 
 from .plan import by_ladder, ladder_name, resolution_text
 
-__all__ = ["write_study", "markdown", "CSV_COLUMNS"]
+__all__ = ["write_study", "markdown", "doubtful_text", "CSV_COLUMNS"]
 
 CSV_COLUMNS = ("method", "degree", "level", "resolution", "dofs", "mesh_seconds",
                "compile_seconds", "solve_seconds", "seconds", "newton_iterations")
@@ -71,9 +71,7 @@ def markdown(study):
              f"Reference: {ref['description']} ({ref['seconds']:.1f} s{_cpu(ref)}); "
              f"its own estimated error: {est or 'none'}."]
     for k, d in ref["doubtful"].items():
-        lines.append(f"**Warning:** the reference is not clearly more accurate than the finest level in {k} "
-                     f"(its estimate {d['reference_estimate']:.2e} against a smallest error of "
-                     f"{d['smallest_error']:.2e}): those errors are bounded by the reference's.")
+        lines.append(f"**Warning:** {doubtful_text(ref, k, d)}.")
     lines += ["", "| method | resolution | dofs | seconds | Newton | "
               + " | ".join(f"error {k} (estimate)" for k in q) + " |",
               "|---|---|---|---|---|" + "---|" * len(q)]
@@ -90,6 +88,16 @@ def markdown(study):
     for s in study["skipped"]:
         lines.append(f"\nNot solved: {s['level']}: {s['reason']}.")
     return "\n".join(lines) + "\n"
+
+
+def doubtful_text(ref, quantity, d):
+    """The sentence saying the reference is not clearly more accurate in ``quantity``."""
+    head = f"the reference is not clearly more accurate than the finest level in {quantity}"
+    if d["reference_estimate"] is None:
+        return (f"{head}: it has no estimate of its own error there (smallest error of the "
+                f"study {d['smallest_error']:.2e})")
+    return (f"{head} (its estimate {d['reference_estimate']:.2e} against a smallest error of "
+            f"{d['smallest_error']:.2e}): those errors are bounded by the reference's")
 
 
 def _jsonable(x):

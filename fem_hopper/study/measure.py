@@ -11,6 +11,10 @@ result's ``accuracy`` record are directly comparable:
   (:meth:`~fem_hopper.solution.Solution.flow_rate`, each method integrating its own
   discretisation), the discharge that sets physical velocities.
 
+The L2 norms integrate over the section with the polar rule of the solvers' estimates
+on a star-shaped section, and with :func:`~.quadrature.planar_quadrature` on one that is
+not (the L-shape), where ``theta < C(phi)`` does not exist.
+
 A solution is reduced to its :func:`samples` once, so a ladder never holds more than one
 solution in memory.
 """
@@ -32,16 +36,23 @@ class Sampler:
     :func:`~fem_hopper.spectral.accuracy.sample_differences`), applied once per solution.
 
     Args:
-        shape: the star-shaped section ``theta < C(phi)`` (:meth:`Scene.shape`).
+        section: the cross-section (:meth:`Scene.section`), star-shaped or not.
         wall_points: samples of the wall normal stress for its peak.
     """
 
-    def __init__(self, shape, wall_points=512):
+    def __init__(self, section, wall_points=512):
         from ..spectral.accuracy import cross_section_quadrature
 
-        self.shape = shape
         self.wall_points = int(wall_points)
-        self.quadrature = cross_section_quadrature(shape)
+        if section.is_star_shaped():
+            self.shape = section.polar_shape()
+            self.quadrature = cross_section_quadrature(self.shape)
+        else:
+            from .quadrature import planar_quadrature
+
+            # the wall peak needs only the outline's pieces (any section)
+            self.shape = section.planar_outline()
+            self.quadrature = planar_quadrature(self.shape)
 
     def samples(self, solution):
         """What the errors need of ``solution``: ``P``, ``v`` at the quadrature points,

@@ -8,19 +8,26 @@
   analytic; a tilted cone): the spectral solution on the grid beyond the ladder's
   finest (:func:`~fem_hopper.spectral.solver.richer_grid`), started from the finest
   spectral level, where the convergence is geometric (docs/equations.md section 8.1);
-* otherwise (the C1 nozzle, CAD outlines with corners): an adaptive FE solution of the
-  highest degree (P3) with a target ten times below the smallest estimate of the ladder.
+* otherwise (the C1 nozzle, CAD outlines with corners, sections that are not
+  star-shaped such as ``meshes/l_shape.dxf``): the FE solution one level finer than the
+  ladder (:func:`fe_reference_level`: the highest degree at ``h_finest / ratio``), on its
+  own mesh, with its own P(k+1) estimate.  A fixed finer level, not an adaptive solve to a
+  target: its cost is one predictable level, and on an outline with a re-entrant corner
+  (whose stress is singular) an adaptive target below the ladder's errors may never be
+  met.  Whether it is more accurate than the ladder is then measured, not assumed.
 
 Each reference brings its own error estimate (its ``info["accuracy"]``), which the
 study prints beside it and compares with the errors of the finest level:
-:func:`clearly_better` says whether the reference can measure them.
+:func:`clearly_better` says whether the reference can measure them; a quantity the
+reference has no estimate of (an FE reference's flow rate) is listed too, since nothing
+then says it can.
 """
 
 from ..errors import InputError
 from ..solve import solve
-from .plan import variant
+from .plan import fe_ladder, variant
 
-__all__ = ["reference_kind", "solve_reference", "clearly_better", "MARGIN"]
+__all__ = ["reference_kind", "solve_reference", "fe_reference_level", "clearly_better", "MARGIN"]
 
 # The reference must be this factor more accurate than the study's smallest error for
 # that error to be a measurement (a reference error e_r moves an error e by at most e_r).
@@ -39,14 +46,20 @@ def reference_kind(scene):
     return "fe"
 
 
-def solve_reference(scene, kind, finest_grid=None, start=None, fe_target=None, degree=3):
+def fe_reference_level(degree, levels, coarsest, ratio, curvature_h):
+    """The FE reference's :class:`~.plan.Level`: level ``levels`` (one past the finest) of
+    the ladder of ``degree``, so its mesh and curvature sizing follow the ladder's rule."""
+    return fe_ladder(degree, levels + 1, coarsest, ratio, curvature_h)[-1]
+
+
+def solve_reference(scene, kind, finest_grid=None, start=None, fe_level=None, fe_runs=None):
     """Solve the reference of ``kind``.
 
     Args:
         finest_grid: the finest spectral grid of the ladder (``[N, M]``), for ``spectral``.
         start: the solution on ``finest_grid`` to start Newton from (optional).
-        fe_target: ``fe.target_error`` of an FE reference.
-        degree: FE degree of an FE reference.
+        fe_level: the :class:`~.plan.Level` of an FE reference (:func:`fe_reference_level`).
+        fe_runs: the :class:`~.runs.FELevels` that solves it (its mesh and estimate).
 
     Returns:
         ``(solution, description, estimate)``: ``estimate`` the reference's own relative
@@ -74,9 +87,11 @@ def solve_reference(scene, kind, finest_grid=None, start=None, fe_target=None, d
         sol = solve_spectral_scene(variant(scene, spectral={"n_theta": N, "n_phi": M}), initial=start)
         description = f"spectral ({N}, {M})"
     elif kind == "fe":
-        sol = solve(variant(scene, fe={"degree": degree, "target_error": fe_target}), "fe")
-        description = (f"fe P{degree} adaptive, target {fe_target:.2g}, {sol.info['dofs']} dofs"
-                       + ("" if sol.info["accuracy"]["resolved"] else " (target not met)"))
+        if fe_level is None or fe_runs is None:
+            raise InputError("converge: an FE reference needs its level and its solver")
+        sol = fe_runs.solve(fe_level, scene)[0]
+        description = (f"fe P{fe_level.degree} h={fe_level.resolution:.4g}, one level finer "
+                       f"than the ladder, {sol.info['dofs']} dofs")
     else:  # pragma: no cover - kinds come from reference_kind
         raise ValueError(kind)
     acc = sol.info.get("accuracy") or {}
@@ -91,15 +106,16 @@ def clearly_better(estimate, rows, quantities):
 
     Returns:
         dict quantity -> ``(reference estimate, smallest error of the study)`` for every
-        quantity where ``estimate > MARGIN * smallest error`` (empty: the reference is fine).
+        quantity where ``estimate > MARGIN * smallest error``, or where the reference has
+        no estimate (``None``: nothing says it is more accurate); empty: the reference is fine.
     """
     doubtful = {}
     for q in quantities:
         e_ref = estimate.get(q)
         errs = [r["errors"][q] for r in rows if r.get("errors")]
-        if e_ref is None or not errs:
+        if not errs:
             continue
         smallest = min(errs)
-        if e_ref > MARGIN * smallest:
+        if e_ref is None or e_ref > MARGIN * smallest:
             doubtful[q] = (e_ref, smallest)
     return doubtful
