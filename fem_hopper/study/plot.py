@@ -11,6 +11,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.ticker import NullLocator  # noqa: E402
 
 from .plan import by_ladder, ladder_name  # noqa: E402
 
@@ -49,7 +50,11 @@ def plot_study(study, path):
         for i in range(nrows):
             if est:
                 axes[i, j].axhline(est, color="0.6", ls="--", lw=0.8, label="reference estimate")
-            axes[i, j].grid(True, which="both", alpha=0.3)
+            # major grid only: the minor ticks of error axes over ten decades were ~2800
+            # tick and grid lines, half the figure's time
+            for axis in (axes[i, j].xaxis, axes[i, j].yaxis):
+                axis.set_minor_locator(NullLocator())
+            axes[i, j].grid(True, which="major", alpha=0.3)
         axes[0, j].set_title(f"{q}: relative error")
         axes[0, j].set_xlabel("dofs")
         axes[1, j].set_xlabel("seconds per run")
