@@ -35,7 +35,7 @@ import numpy as np
 from scipy.optimize import minimize_scalar
 
 from ..errors import ConvergenceError, InputError, NotPhysicalError
-from .relations import check_inputs, passive_ratio, physical_reason, track_closure
+from .relations import check_inputs, passive_closure, passive_ratio, physical_reason, track_closure
 from .result import FIELDS, RadialSolution, chebyshev_vandermonde
 from .system import CollocatedSystem, grid, newton_solve
 
@@ -54,25 +54,62 @@ _ACCEPTABLE_ERROR = 1e-8
 ESTIMATOR = "doubled-grid"
 
 
-def _initial_guess(material, theta_w, mu_w, x):
+def _initial_guess(material, theta_w, mu_w, x, relations=False):
     """Passive state of uniform ``Ttt`` with a linear shear ratio meeting the wall condition.
 
     ``Ttt = K Trr0`` (``K``: axis passive ratio) and ``Trt = -mu_w x Ttt``; ``Trr, Tpp``
-    solve the algebraic relations on the passive branch at every node, tracked from the
+    solve the algebraic relations on the passive branch at every node: by one closure
+    from the axis values where that is the tracked root (:func:`_direct_closure`, 5-6
+    law evaluations instead of 11 at delta = theta_w = 30 deg), else tracked from the
     axis state ``Trt = 0`` (:func:`~.relations.track_closure`); a node stops at its fold
     (at large friction angles the branch folds back in the shear ratio), since a guess
     with ``Trr, Tpp`` off their branch would send Newton to the other root.  The level
     ``Trr0`` comes from the axis relation ``2a + (3 - 2K) Trr = -1`` with
     ``a theta_w = -mu_w K Trr``.
+
+    With ``relations``: ``(u, FG)``, ``FG`` the relations and their derivatives at ``u``
+    when the direct closure (:func:`_direct_closure`) produced it (None otherwise), so
+    that Newton need not evaluate them again.
     """
+    u, FG = _guess(material, theta_w, mu_w, x)
+    return (u, FG) if relations else u
+
+
+def _guess(material, theta_w, mu_w, x):
     K = passive_ratio(material)
     Trr0 = 1.0 / max(2 * K - 3 + 2 * mu_w * K / theta_w, 0.5)
     Ttt = K * Trr0 * np.ones_like(x)
     if mu_w == 0.0:
-        return np.concatenate([Trr0 * np.ones_like(x), 0 * x, Ttt, Ttt])
-    Trr, Tpp, reached = track_closure(material, (0 * x, Ttt, Trr0 + 0 * x, Ttt), -mu_w * x * Ttt, Ttt,
+        return np.concatenate([Trr0 * np.ones_like(x), 0 * x, Ttt, Ttt]), None
+    Trt = -mu_w * x * Ttt
+    direct = _direct_closure(material, Trt, Ttt, Trr0)
+    if direct is not None:
+        return np.concatenate([direct[0], Trt, Ttt, direct[1]]), direct[2]
+    Trr, Tpp, reached = track_closure(material, (0 * x, Ttt, Trr0 + 0 * x, Ttt), Trt, Ttt,
                                       first_step=0.25, min_step=1e-4, predict=True, loose=True)
-    return np.concatenate([Trr, -reached * mu_w * x * Ttt, Ttt, Tpp])
+    return np.concatenate([Trr, reached * Trt, Ttt, Tpp]), None
+
+
+def _direct_closure(material, Trt, Ttt, Trr0):
+    """The guess's closure by one Newton solve from the axis state, if it is the tracked one.
+
+    Tracking from the axis (:func:`~.relations.track_closure`) costs three closures; one
+    direct closure from the axis values is the same root where the shear ratio is mild,
+    and two checks say when it is: every node converged on the passive branch, and the
+    determinant of the relations' derivatives in ``(Trr, Tpp)`` keeps the sign it has at
+    the axis state at every node (the other root lies past a fold, where it vanishes).
+    Returns ``(Trr, Tpp, (F, G))`` (the relations and their derivatives there, as
+    :func:`~.system.newton_solve` takes them) or None (then the caller tracks).
+    """
+    # the axis state (Trt = 0) rides along as one more element: one closure for both
+    Trt1, Ttt1 = np.append(Trt, 0.0), np.append(Ttt, Ttt[-1])
+    with np.errstate(all="ignore"):
+        Trr, Tpp, ok, (F, G) = passive_closure(material, Trt1, Ttt1, Trr0 + 0 * Ttt1, Ttt1.copy(),
+                                               jacobian=True)
+    det = G[0, 0] * G[1, 3] - G[0, 3] * G[1, 0]
+    if not (ok.all() and np.all(det[:-1] * det[-1] > 0)):
+        return None
+    return Trr[:-1], Tpp[:-1], (F[:, :-1], G[..., :-1])
 
 
 def stress_tail(coef):
@@ -180,10 +217,11 @@ def solve_at(material, theta_w, mu_w, n, tol, u0=None, maxit=25):
         NotPhysicalError: converged off the physical passive branch.
     """
     system = CollocatedSystem(material, theta_w, mu_w, n)
+    relations = None
     if u0 is None:
-        u0 = _initial_guess(material, theta_w, mu_w, system.g.x)
+        u0, relations = _initial_guess(material, theta_w, mu_w, system.g.x, relations=True)
     with np.errstate(all="ignore"):  # trial states far from the root may be singular
-        u, its = newton_solve(system, u0, tol, maxit)
+        u, its = newton_solve(system, u0, tol, maxit, relations=relations)
         sol = _build_solution(material, theta_w, mu_w, system, u, {"newton_iterations": its})
         reason = _check_physical(sol)
     if reason:

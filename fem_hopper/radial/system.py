@@ -197,7 +197,7 @@ def _on_passive_branch(u, n):
     return bool((U[0] > 0).all() and (U[3] > 0).all() and (U[2] > U[0]).all())
 
 
-def newton_solve(system, u, tol, maxit=25):
+def newton_solve(system, u, tol, maxit=25, relations=None):
     """Newton with nonlinear elimination of the algebraic relations.
 
     The update is the exact Newton step of the full system; after it ``Trr, Tpp`` are
@@ -212,10 +212,15 @@ def newton_solve(system, u, tol, maxit=25):
     the update only (1e-16 after an update of 1e-8), which the next step removes as
     it removes the momentum residual; the re-solves there would only cost time.
 
+    Args:
+        relations: ``(F, G)`` at ``u`` when ``u`` already solves the relations on the
+            passive branch (the direct closure of the guess): its projection is skipped.
+
     Returns ``(u, iterations)`` or raises ConvergenceError.
     """
     material, n = system.material, system.n
-    u, relations = project(material, u, n, relations=True)
+    if relations is None:
+        u, relations = project(material, u, n, relations=True)
     if u is None:
         raise ConvergenceError("radial Newton: the initial guess has no passive closure")
 
