@@ -211,3 +211,47 @@ def test_l_shape_study_has_an_fe_reference_with_its_own_estimate(l_shape_study, 
 def test_spectral_is_refused_on_a_section_that_is_not_star_shaped():
     with pytest.raises(InputError, match="spectral does not apply"):
         converge_scene(scene_from_dict(L_SHAPE, base_dir=ROOT), methods=("spectral",), quiet=True)
+
+
+def test_richardson_recovers_an_exact_power_law():
+    from fem_hopper.study.reference import richardson
+
+    w = np.array([0.5, 0.25, 0.25])
+    exact = {"P": np.array([1.0, 2.0, 3.0]), "v": np.ones((3, 3)), "wall_max": 2.0, "flow_rate": 0.5}
+    h, ratio, rate = 0.1, 2.0, 2
+
+    def level(hh):
+        return {k: x + 0.3 * hh**rate * (1 + 0 * np.asarray(x)) for k, x in exact.items()}
+
+    fine = level(h / ratio)
+    samples, estimate = richardson(level(h), fine, ratio, rate, w)
+    for k in exact:
+        assert np.allclose(samples[k], exact[k], rtol=1e-12, atol=1e-14)
+    # its estimate is the size of the correction: the fine level's error here
+    from fem_hopper.spectral.accuracy import sample_differences
+
+    true = sample_differences(fine, exact, w)
+    for q in ("P", "v", "wall_max", "flow_rate"):
+        assert estimate[q] == pytest.approx(true[q], rel=1e-10)
+
+
+def test_failed_fe_reference_falls_back_to_richardson(monkeypatch):
+    from fem_hopper.errors import ConvergenceError
+    from fem_hopper.study import reference
+
+    def fail(*args, **kwargs):
+        raise ConvergenceError("fe: the P2 solve of the error estimate did not converge")
+
+    monkeypatch.setattr(reference, "solve_reference", fail)
+    progress.set_quiet(True)
+    study = converge_scene(scene_from_dict(L_SHAPE, base_dir=ROOT), degrees=(1,), levels=2,
+                           fe_coarsest=0.2, fe_ratio=2.0, fe_curvature_h=0.2, quiet=True)
+    ref = study["reference"]
+    assert ref["kind"] == "richardson"
+    assert "Richardson" in ref["description"] and "did not converge" in ref["description"]
+    fine = max(study["rows"], key=lambda r: r["level"])
+    for q in ("P", "v"):
+        # the fine level's error against the extrapolation is the correction, which is
+        # the extrapolation's own estimate: never "clearly more accurate"
+        assert fine["errors"][q] == pytest.approx(ref["estimate"][q], rel=1e-6)
+        assert q in ref["doubtful"]  # so the study says the reference is not clearly better

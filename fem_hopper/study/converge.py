@@ -154,12 +154,20 @@ def converge_scene(scene, methods=None, degrees=(1, 2, 3), levels=4, budget=None
                 chain.complete()
                 fe_level = reference.fe_reference_level(max(degrees), levels, fe_coarsest, fe_ratio,
                                                         fe_curvature_h)
-                ref, description, ref_estimate = reference.solve_reference(
-                    scene, kind, finest_grid=spectral[-1].resolution if spectral else None,
-                    fe_level=fe_level, fe_runs=runs.FELevels((fe_level.degree,), fe_isoparametric))
+                try:
+                    ref, description, ref_estimate = reference.solve_reference(
+                        scene, kind, finest_grid=spectral[-1].resolution if spectral else None,
+                        fe_level=fe_level, fe_runs=runs.FELevels((fe_level.degree,), fe_isoparametric))
+                except HopperError as exc:
+                    if kind != "fe":
+                        raise
+                    ref = None
+                    kind, ref_samples, description, ref_estimate = _richardson_reference(
+                        rows, samples, fe_level, fe_ratio, sampler, exc)
         ref_seconds, ref_cpu = time.perf_counter() - t0, time.process_time() - c0
         bar.finish(ref_seconds)
-        ref_samples = sampler.samples(ref)
+        if ref is not None:
+            ref_samples = sampler.samples(ref)
         del ref, chain
     finally:
         progress.set_quiet(was_quiet)
@@ -181,6 +189,27 @@ def converge_scene(scene, methods=None, degrees=(1, 2, 3), levels=4, budget=None
         "rows": rows, "skipped": skipped, "rates": fit_rates(rows, quantities),
         "seconds": time.perf_counter() - t_start, "cpu_seconds": time.process_time() - cpu_start,
     }
+
+
+def _richardson_reference(rows, samples, fe_level, ratio, sampler, failure):
+    """The reference when the finer FE level fails: Richardson on the ladder of its degree.
+
+    Returns ``(kind, samples, description, estimate)``; raises the ``failure`` again
+    when that ladder has fewer than two levels.
+    """
+    k = fe_level.degree
+    top = sorted((i for i, r in enumerate(rows) if r["method"] == "fe" and r["degree"] == k),
+                 key=lambda i: rows[i]["level"])
+    if len(top) < 2:
+        raise failure
+    coarse, fine = top[-2], top[-1]
+    extrapolated, estimate = reference.richardson(samples[coarse], samples[fine], ratio, k,
+                                                  sampler.quadrature[2])
+    reason = " ".join(str(failure).split())
+    description = (f"Richardson extrapolation (rate h^{k}) of fe P{k} h={rows[coarse]['resolution']:.4g} "
+                   f"and h={rows[fine]['resolution']:.4g} (the finer level h={fe_level.resolution:.4g} "
+                   f"failed: {reason})")
+    return "richardson", extrapolated, description, {q: float(v) for q, v in estimate.items()}
 
 
 def _remaining(ladders, l, current, rows, stopped):

@@ -15,6 +15,10 @@
   target: its cost is one predictable level, and on an outline with a re-entrant corner
   (whose stress is singular) an adaptive target below the ladder's errors may never be
   met.  Whether it is more accurate than the ladder is then measured, not assumed.
+  When that solve fails (a Newton or estimate solve that does not converge on the
+  finer mesh), the reference is the Richardson extrapolation of the ladder's two finest
+  levels of the highest degree k (:func:`richardson`, at the L2 rate ``h^k`` of
+  docs/equations.md section 8.2), whose estimated error is the size of its correction.
 
 Each reference brings its own error estimate (its ``info["accuracy"]``), which the
 study prints beside it and compares with the errors of the finest level:
@@ -27,7 +31,8 @@ from ..errors import InputError
 from ..solve import solve
 from .plan import fe_ladder, variant
 
-__all__ = ["reference_kind", "solve_reference", "fe_reference_level", "clearly_better", "MARGIN"]
+__all__ = ["reference_kind", "solve_reference", "fe_reference_level", "richardson", "clearly_better",
+           "MARGIN"]
 
 # The reference must be this factor more accurate than the study's smallest error for
 # that error to be a measurement (a reference error e_r moves an error e by at most e_r).
@@ -99,6 +104,27 @@ def solve_reference(scene, kind, finest_grid=None, start=None, fe_level=None, fe
     if flow_rate is not None:
         estimate["flow_rate"] = flow_rate
     return sol, description, estimate
+
+
+def richardson(coarse, fine, ratio, rate, weights):
+    """Richardson extrapolation of two levels' samples, with its estimated error.
+
+    Args:
+        coarse, fine: :meth:`~.measure.Sampler.samples` of the levels ``h`` and ``h / ratio``.
+        rate: the assumed order ``p`` of ``error ~ h^p`` (every quantity the same).
+        weights: the quadrature weights of the samples (:attr:`~.measure.Sampler.quadrature`).
+
+    Returns:
+        ``(samples, estimate)``: ``fine + (fine - coarse) / (ratio^p - 1)`` for every
+        sampled quantity, and per quantity the relative size of that correction, the usual
+        (and, away from the asymptotic regime, optimistic) measure of the extrapolation's
+        own error: it is the finest level's error if the rate held exactly.
+    """
+    from ..spectral.accuracy import sample_differences
+
+    c = 1.0 / (ratio ** rate - 1.0)
+    samples = {k: fine[k] + c * (fine[k] - coarse[k]) for k in fine}
+    return samples, sample_differences(fine, samples, weights)
 
 
 def clearly_better(estimate, rows, quantities):
