@@ -5,7 +5,12 @@ Run from the project root:  ``.venv/bin/python bench/bench_converge.py [--cases 
 * ``square``: ``demos/square_mn.toml`` (p = 20, Matsuoka-Nakai), FE P1-P3 and spectral,
   4 levels each, against the spectral reference beyond the finest spectral level (the
   issue's "converge on the square demo" case, timed as a whole);
-* ``cone``: ``demos/cone_mn.toml``, the same ladders against the radial solution.
+* ``cone``: ``demos/cone_mn.toml``, the same ladders against the radial solution;
+* ``lshape``: ``meshes/l_shape.dxf`` (not star-shaped, one re-entrant corner), FE P1
+  and P2, 3 levels from h = 0.2 (ratio sqrt 2), measured with the planar quadrature
+  against the P2 level one finer than the ladder (or, if that solve fails, the
+  Richardson extrapolation of the P2 ladder), whose estimate says whether it can
+  measure the ladder.
 
 Each study is :func:`fem_hopper.study.converge_scene`, the function of the command (no
 second implementation); its files go to ``bench/results/converge_<case>/`` and the
@@ -32,7 +37,20 @@ from fem_hopper.study.files import markdown  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 RESULTS = os.path.join(ROOT, "bench", "results")
-CASES = {"square": "demos/square_mn.toml", "cone": "demos/cone_mn.toml"}
+CASES = {"square": "demos/square_mn.toml", "cone": "demos/cone_mn.toml", "lshape": "meshes/l_shape.dxf"}
+#: scene tables and study options of the cases that are no demo scene
+LSHAPE = {"hopper": {"shape": "outline", "file": "meshes/l_shape.dxf", "units": "mm", "height": 500},
+          "material": {"model": "mn", "delta_deg": 30.0, "mu_w": 0.3},
+          "output": {"probes": [[0.0, 0.0]]}}
+OPTIONS = {"lshape": dict(degrees=(1, 2), levels=3, fe_coarsest=0.2, fe_curvature_h=0.2)}
+
+
+def _scene(case):
+    if case == "lshape":
+        from fem_hopper.scene import scene_from_dict
+
+        return scene_from_dict(LSHAPE, base_dir=ROOT)
+    return load_scene(os.path.join(ROOT, CASES[case]))
 
 
 def machine():
@@ -57,8 +75,8 @@ def main():
         with open(path) as f:
             studies = json.load(f).get("studies", {})
     for case in args.cases.split(","):
-        scene = load_scene(os.path.join(ROOT, CASES[case]))
-        study = converge_scene(scene, levels=args.levels, quiet=True)
+        study = converge_scene(_scene(case), **{"levels": args.levels, **OPTIONS.get(case, {})},
+                               quiet=True)
         study["machine"] = meta
         write_study(study, os.path.join(RESULTS, f"converge_{case}"))
         with open(os.path.join(RESULTS, f"converge_{case}", "convergence.json")) as f:

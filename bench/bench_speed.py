@@ -22,7 +22,9 @@ were measured); ``--only converge`` likewise replaces the converge row from the 
   ``bench/bench_spectral.py`` of P and of |v| (vector difference over the reference's
   |v| at that probe);
 * radial, both laws (delta = theta_w = 30, mu_w = 0.3): median and slowest of 50 solves
-  after a warm-up (import and first call excluded);
+  after a warm-up (import and first call excluded), each interleaved with a solve from
+  the tracked guess (the solver before its guess's direct closure) for a comparison
+  under the same load;
 * ``fem-hopper converge`` on the square demo: the total of ``bench/results/converge.json``
   (``bench/bench_converge.py``), when present;
 * PETSc's ``-log_view`` of the FE solve of the square demo at CI size
@@ -143,23 +145,38 @@ def spectral_case(case, law, repeat):
 
 
 def radial(law, n=50):
+    """``n`` timed solves, each beside one from the tracked guess (the solver before the
+    direct closure of its guess): interleaved, so both see the same load."""
+    from fem_hopper.radial import collocation
+
     mat = make_material(law, 30.0)
     solve_radial(mat, math.radians(30.0), 0.3)
-    seconds, cpu = [], []
+    seconds, cpu, tracked = [], [], []
+    direct = collocation._direct_closure
     for _ in range(n):
         t0, c0 = time.perf_counter(), time.process_time()
         solve_radial(mat, math.radians(30.0), 0.3)
         seconds.append(time.perf_counter() - t0)
         cpu.append(time.process_time() - c0)
+        collocation._direct_closure = lambda *a: None
+        try:
+            c0 = time.process_time()
+            solve_radial(mat, math.radians(30.0), 0.3)
+            tracked.append(time.process_time() - c0)
+        finally:
+            collocation._direct_closure = direct
     return {"case": f"radial {law}", "median_s": statistics.median(seconds), "slowest_s": max(seconds),
-            "cpu_s": statistics.median(cpu), "cpu_min_s": min(cpu), "load_average": os.getloadavg()[0]}
+            "cpu_s": statistics.median(cpu), "cpu_min_s": min(cpu), "tracked_cpu_s": statistics.median(tracked),
+            "tracked_cpu_min_s": min(tracked), "load_average": os.getloadavg()[0]}
 
 
 def _radial_line(r):
     fastest = f", CPU fastest {r['cpu_min_s'] * 1e3:.2f} ms" if "cpu_min_s" in r else ""
+    tracked = (f"; tracked guess (before): CPU {r['tracked_cpu_s'] * 1e3:.2f} ms, fastest "
+               f"{r['tracked_cpu_min_s'] * 1e3:.2f} ms" if "tracked_cpu_s" in r else "")
     load = f", load {r['load_average']:.1f}" if "load_average" in r else ""
     return (f"| {r['case']} | {r['median_s'] * 1e3:.2f} ms | {r['cpu_s'] * 1e3:.2f} ms | "
-            f"slowest {r['slowest_s'] * 1e3:.2f} ms{fastest}{load} | <= 2 ms |")
+            f"slowest {r['slowest_s'] * 1e3:.2f} ms{fastest}{tracked}{load} | <= 2 ms |")
 
 
 CONVERGE_ROW = "| fem-hopper converge, square demo, FE P1-P3 + spectral, 4 levels | "
@@ -237,7 +254,8 @@ def radial_only():
         lines = [new.get(line.split("|")[1].strip(), line) if line.startswith("| radial ") else line
                  for line in lines if not line.startswith("Radial rows:")]
         note = (f"Radial rows: {meta['date']}, numpy {meta['numpy']}, load average {meta['load_average']:.1f} "
-                f"(`bench/bench_speed.py --only radial`; CPU fastest: the least loaded of the 50 solves).")
+                f"(`bench/bench_speed.py --only radial`; CPU fastest: the least loaded of the 50 solves; "
+                f"tracked guess: the solver before the direct closure of its guess, timed interleaved).")
         at = lines.index("| case | median wall | CPU | other | target |")
         return lines[:at] + [note, ""] + lines[at:]
 
