@@ -255,3 +255,13 @@ def test_failed_fe_reference_falls_back_to_richardson(monkeypatch):
         # the extrapolation's own estimate: never "clearly more accurate"
         assert fine["errors"][q] == pytest.approx(ref["estimate"][q], rel=1e-6)
         assert q in ref["doubtful"]  # so the study says the reference is not clearly better
+
+
+def test_doubtful_text_names_a_missing_estimate():
+    from fem_hopper.study.files import doubtful_text
+
+    ref = {"description": "fe P3 h=0.025"}
+    missing = doubtful_text(ref, "flow_rate", {"reference_estimate": None, "smallest_error": 1e-6})
+    assert "no estimate of its own error" in missing and "1.00e-06" in missing
+    above = doubtful_text(ref, "P", {"reference_estimate": 2e-6, "smallest_error": 1e-6})
+    assert "not clearly more accurate than the finest level in P" in above and "2.00e-06" in above
