@@ -40,10 +40,36 @@ RESULTS = os.path.join(ROOT, "bench", "results")
 #: two chains: M at fixed N (the Fourier direction, where the junctions act) and N at
 #: fixed M (the Chebyshev direction); the last grid of each is its reference
 M_CHAIN = [(26, 33), (26, 49), (26, 65), (26, 81), (26, 97)]
-N_CHAIN = [(14, 65), (18, 65), (22, 65), (26, 65), (30, 65)]
+N_CHAIN = [(18, 65), (22, 65), (26, 65), (30, 65), (34, 65)]  # (14, 65) stalls alone
 TARGET = 1e-6
-#: what the measurements above say (written after reading them; see the results file)
-CONCLUSION = ""
+#: what the measurements say (written from the run of 2026-12-17 10:12 recorded in
+#: bench/results/spectral_nozzle.json; rerun ``--markdown-only`` after editing it)
+CONCLUSION = """What this says (the run recorded in `spectral_nozzle.json`):
+
+- The velocity converges in M, algebraically: at N = 26 its worst probe against (26, 97)
+  is 1.1e-4, 4.7e-5, 6.4e-6, 1.5e-6 at M = 33, 49, 65, 81 (about M^-7 from M = 49 to
+  65, faster than the M^-4 the solver's break map promises; the last value, one step
+  below its reference, reads low).
+- P does not: refining M at N = 26 leaves successive grids 3e-4 apart, and (26, 97) (35
+  Newton steps) is 1.4e-3 from every coarser M. Refining N at M = 65 brings P down
+  algebraically, about N^-4 over the last grids (differences to the next grid 4.6e-4,
+  2.3e-4, 1.3e-4 from N = 22 to 30), not geometrically; presumably because the map
+  Theta = theta_w theta / C(phi) carries the wall's curvature jumps into the interior,
+  so the fields are only finitely smooth in Theta too near the lines Phi = phi_k.
+- The node placement matters but does not change the kind of convergence: without the
+  break map (`phi_stretch = 1`) (26, 65) is 7.3e-3 off the (26, 97) reference, with it
+  1.4e-3.
+- Accuracy per second: (22, 57), the speed table's grid, 2.4-2.8 s of CPU, is within
+  2.5e-4 in P of (30, 81); (30, 65) is within 1.3e-4 of (34, 65) for 9.4 s of CPU. At
+  the measured N^-4, 1e-6 in P needs N of about 100, some 3 x 10^4 unknowns at M = 65,
+  three times the largest grid here, which already took 11.8 s of CPU.
+
+So the issue's nozzle target (1e-6 in 3 s) is not met by this method, and no choice of
+grid or of the existing stretching options meets it. What could: a map flatter at the
+breaks (phi - phi_k ~ (tau - tau_k)^5 instead of ^3, `spectral/collocation.py`
+`SegmentMap`, not tried here) for the Fourier direction, and for the theta direction a
+discretisation that does not carry the wall's kink into the interior (one spectral
+element per smooth wall piece)."""
 
 
 def _solve(law, grid, **kw):
@@ -75,6 +101,8 @@ def _chain(law, grids):
             sol, wall, cpu = _solve(law, grid)
             start = "alone"
         except ConvergenceError as exc:
+            if prev is None:
+                raise
             print(f"{grid}: {exc}; from the previous grid", flush=True)
             sol, wall, cpu = _solve(law, grid, initial=prev)
             start = "from the previous grid"
@@ -104,7 +132,12 @@ def _fit(rows, axis):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--law", default="mn", choices=("mn", "vm"))
+    ap.add_argument("--markdown-only", action="store_true",
+                    help="rewrite spectral_nozzle.md from spectral_nozzle.json (no solves)")
     args = ap.parse_args()
+    if args.markdown_only:
+        with open(os.path.join(RESULTS, "spectral_nozzle.json")) as f:
+            return write_markdown(json.load(f))
     progress.set_quiet(True)
     _solve(args.law, M_CHAIN[0])  # warm-up: imports, petsc4py
     chains = {"M": _chain(args.law, M_CHAIN), "N": _chain(args.law, N_CHAIN)}
@@ -122,15 +155,20 @@ def main():
            "date": time.strftime("%Y-%m-%d %H:%M"), "load_average": os.getloadavg()[0]}
     with open(os.path.join(RESULTS, "spectral_nozzle.json"), "w") as f:
         json.dump(out, f, indent=1)
+    write_markdown(out)
+
+
+def write_markdown(out):
+    """``spectral_nozzle.md`` from the record of :func:`main`."""
     lines = ["# Spectral solver on the nozzle: accuracy per second", "",
              f"Machine: {out['machine']}, numpy {out['numpy']}, {out['date']}, load average "
              f"{out['load_average']:.1f} at the end (2 shared cores: wall times inflated; CPU is the "
-             f"quiet-machine proxy). Law {args.law}, theta_w = delta = 30 deg, mu_w = 0.3; "
+             f"quiet-machine proxy). Law {out['law']}, theta_w = delta = 30 deg, mu_w = 0.3; "
              "`bench/bench_spectral_nozzle.py`.", "",
              "Each chain refines one direction; differences are the worst probe's relative "
              "difference of P and |v| against the chain's finest grid and against the next grid.", ""]
-    for d, rows in chains.items():
-        f = fits[d]
+    for d, rows in out['chains'].items():
+        f = out['fits'][d]
         lines += [f"## {d} refined", "",
                   "| grid (N, M) | unknowns | Newton | wall | CPU | vs finest (P, v) | vs next grid |",
                   "|---|---|---|---|---|---|---|"]
@@ -142,12 +180,16 @@ def main():
             lines.append(f"| ({r['grid'][0]}, {r['grid'][1]}){start} | {r['unknowns']} | "
                          f"{r['newton_iterations']} | {r['seconds']:.2f} s | {r['cpu_seconds']:.2f} s | "
                          f"{vs} | {nxt} |")
-        lines += ["", f"Difference to the next grid against {d}: algebraic fit `{d}^{f['algebraic']:.2f}`, "
-                  f"geometric fit a factor 10 per {f['per_decade']:.1f} nodes; 1e-6 extrapolated "
-                  f"(algebraic fit of the last three) at {d} = {f['needed']:.0f}.", ""]
+        if f["algebraic"] < 0:
+            lines += ["", f"Difference to the next grid against {d}: algebraic fit `{d}^{f['algebraic']:.2f}`, "
+                      f"geometric fit a factor 10 per {f['per_decade']:.1f} nodes; 1e-6 extrapolated "
+                      f"(algebraic fit of the last three) at {d} = {f['needed']:.0f}.", ""]
+        else:
+            lines += ["", f"Difference to the next grid against {d}: it does not fall (fitted "
+                      f"`{d}^{f['algebraic']:.2f}`): refining {d} alone does not converge the worst probe here.", ""]
     lines += [
-              f"Without the break map and clustering (`phi_stretch = 1`) at {tuple(mid)}: "
-              f"{unclustered['vs_finest']:.1e} against the finest grid in {unclustered['cpu_seconds']:.2f} s CPU.",
+              f"Without the break map and clustering (`phi_stretch = 1`) at {tuple(out['unclustered']['grid'])}: "
+              f"{out['unclustered']['vs_finest']:.1e} against the finest grid in {out['unclustered']['cpu_seconds']:.2f} s CPU.",
               "", CONCLUSION]
     with open(os.path.join(RESULTS, "spectral_nozzle.md"), "w") as f:
         f.write("\n".join(lines) + "\n")
