@@ -163,7 +163,7 @@ def converge_scene(scene, methods=None, degrees=(1, 2, 3), levels=4, budget=None
                         raise
                     ref = None
                     kind, ref_samples, description, ref_estimate = _richardson_reference(
-                        rows, samples, fe_level, fe_ratio, sampler, exc)
+                        rows, samples, fe_level, sampler, exc)
         ref_seconds, ref_cpu = time.perf_counter() - t0, time.process_time() - c0
         bar.finish(ref_seconds)
         if ref is not None:
@@ -191,11 +191,12 @@ def converge_scene(scene, methods=None, degrees=(1, 2, 3), levels=4, budget=None
     }
 
 
-def _richardson_reference(rows, samples, fe_level, ratio, sampler, failure):
+def _richardson_reference(rows, samples, fe_level, sampler, failure):
     """The reference when the finer FE level fails: Richardson on the ladder of its degree.
 
     Returns ``(kind, samples, description, estimate)``; raises the ``failure`` again
-    when that ladder has fewer than two levels.
+    when that ladder has fewer than two levels or its last two meshes are alike
+    (``sqrt`` of the dofs ratio below 1.2).
     """
     k = fe_level.degree
     top = sorted((i for i, r in enumerate(rows) if r["method"] == "fe" and r["degree"] == k),
@@ -203,12 +204,19 @@ def _richardson_reference(rows, samples, fe_level, ratio, sampler, failure):
     if len(top) < 2:
         raise failure
     coarse, fine = top[-2], top[-1]
+    # the refinement the meshes made, not the nominal h ratio: the corner and wall sizing
+    # can leave two levels' meshes (nearly) alike, and extrapolating with the nominal
+    # ratio then manufactures an error
+    ratio = (rows[fine]["dofs"] / rows[coarse]["dofs"]) ** 0.5
+    if ratio < 1.2:
+        raise failure
     extrapolated, estimate = reference.richardson(samples[coarse], samples[fine], ratio, k,
                                                   sampler.quadrature[2])
     reason = " ".join(str(failure).split())
-    description = (f"Richardson extrapolation (rate h^{k}) of fe P{k} h={rows[coarse]['resolution']:.4g} "
-                   f"and h={rows[fine]['resolution']:.4g} (the finer level h={fe_level.resolution:.4g} "
-                   f"failed: {reason})")
+    description = (f"Richardson extrapolation (rate h^{k}, mesh ratio {ratio:.3g} from the dofs) of "
+                   f"fe P{k} h={rows[coarse]['resolution']:.4g} and h={rows[fine]['resolution']:.4g}, "
+                   f"whose own errors against it follow from its construction (the finer level "
+                   f"h={fe_level.resolution:.4g} failed: {reason})")
     return "richardson", extrapolated, description, {q: float(v) for q, v in estimate.items()}
 
 

@@ -18,7 +18,8 @@
   When that solve fails (a Newton or estimate solve that does not converge on the
   finer mesh), the reference is the Richardson extrapolation of the ladder's two finest
   levels of the highest degree k (:func:`richardson`, at the L2 rate ``h^k`` of
-  docs/equations.md section 8.2), whose estimated error is the size of its correction.
+  docs/equations.md section 8.2, with the mesh ratio the dofs say), whose estimated
+  error is the size of its correction.
 
 Each reference brings its own error estimate (its ``info["accuracy"]``), which the
 study prints beside it and compares with the errors of the finest level:
