@@ -97,6 +97,44 @@ def _relations_and_gradients(material, U):
     return Fc[:, :n].real, Fc.imag.reshape(2, 4, n) / h
 
 
+@functools.lru_cache(maxsize=32)
+def _operators(theta_w, n):
+    """The fixed matrices of one ``(theta_w, n)``, all but the wall friction entry (cached:
+    a sweep in ``mu_w``, as the mass-flow charts and continuations make, builds them once).
+
+    Returns ``(L, rhs, L_rr, L_pp, L_rr2, L_pp2)``, read-only; ``L[n, 2n]`` is 0.
+    """
+    g = grid(n)
+    th = theta_w * g.x
+    cot = 1.0 / np.tan(th)
+    j = np.arange(n)
+    # Momentum (14) on all nodes (rows :n); (15) on the interior nodes, the wall
+    # condition at j = 0 (row n); columns: the blocks of Trr, Trt, Ttt, Tpp.
+    L = np.zeros((2 * n, 4 * n))
+    L[j, j] = 3.0
+    L[:n, n:2 * n] = g.D_odd / theta_w
+    L[j, n + j] += cot
+    L[j, 2 * n + j] = -1.0
+    L[j, 3 * n + j] = -1.0
+    L[n + j, n + j] = 4.0
+    L[n:, 2 * n:3 * n] = g.D_even / theta_w
+    L[n + j, 2 * n + j] += cot
+    L[n + j, 3 * n + j] = -cot
+    L[n] = 0.0
+    L[n, n] = 1.0
+    rhs_t = np.sin(th)
+    rhs_t[0] = 0.0
+    rhs = np.concatenate([-np.cos(th), rhs_t])
+    # The blocks the Schur complement of newton_step combines (Trr and Tpp twice:
+    # they multiply the eliminated derivatives in Trt and in Ttt); the wall row of
+    # both is zero, so they do not depend on mu_w.
+    L_rr, L_pp = L[:, :n].copy(), L[:, 3 * n:].copy()
+    out = (L, rhs, L_rr, L_pp, np.hstack([L_rr] * 2), np.hstack([L_pp] * 2))
+    for a in out:
+        a.flags.writeable = False
+    return out
+
+
 class CollocatedSystem:
     """Residual and exact Jacobian of the collocated stress equations for one ``(n, mu_w)``."""
 
@@ -104,35 +142,13 @@ class CollocatedSystem:
         self.material = material
         self.theta_w = theta_w
         self.mu_w = mu_w
-        self.g = g = grid(n)
+        self.g = grid(n)
         self.n = n
-        th = theta_w * g.x
-        cot = 1.0 / np.tan(th)
-        j = np.arange(n)
-        # Momentum (14) on all nodes (rows :n); (15) on the interior nodes, the wall
-        # condition at j = 0 (row n); columns: the blocks of Trr, Trt, Ttt, Tpp.
-        L = np.zeros((2 * n, 4 * n))
-        L[j, j] = 3.0
-        L[:n, n:2 * n] = g.D_odd / theta_w
-        L[j, n + j] += cot
-        L[j, 2 * n + j] = -1.0
-        L[j, 3 * n + j] = -1.0
-        L[n + j, n + j] = 4.0
-        L[n:, 2 * n:3 * n] = g.D_even / theta_w
-        L[n + j, 2 * n + j] += cot
-        L[n + j, 3 * n + j] = -cot
-        L[n] = 0.0
-        L[n, n] = 1.0
-        L[n, 2 * n] = mu_w
+        L0, self.rhs, self._L_rr, self._L_pp, self._L_rr2, self._L_pp2 = _operators(float(theta_w), n)
+        L = L0.copy()
+        L[n, 2 * n] = mu_w  # the wall condition -Trt = mu_w Ttt at j = 0
         self.linear = L
-        # The blocks the Schur complement of newton_step combines (Trr and Tpp twice:
-        # they multiply the eliminated derivatives in Trt and in Ttt).
         self._L_mid = L[:, n:3 * n]
-        self._L_rr, self._L_pp = L[:, :n], L[:, 3 * n:]
-        self._L_rr2, self._L_pp2 = np.hstack([self._L_rr] * 2), np.hstack([self._L_pp] * 2)
-        rhs_t = np.sin(th)
-        rhs_t[0] = 0.0
-        self.rhs = np.concatenate([-np.cos(th), rhs_t])
 
     def newton_step(self, u, relations=None):
         """The Newton update ``du`` solving ``J du = -R(u)``.
