@@ -23,7 +23,7 @@ were measured); ``--only converge`` likewise replaces the converge row from the 
   |v| at that probe);
 * radial, both laws (delta = theta_w = 30, mu_w = 0.3): median and slowest of 50 solves
   after a warm-up (import and first call excluded), each interleaved with a solve from
-  the tracked guess (the solver before its guess's direct closure) for a comparison
+  the tracked guess (the same solver, its guess tracked as before the direct closure) for a comparison
   under the same load;
 * ``fem-hopper converge`` on the square demo: the total of ``bench/results/converge.json``
   (``bench/bench_converge.py``), when present;
@@ -145,8 +145,8 @@ def spectral_case(case, law, repeat):
 
 
 def radial(law, n=50):
-    """``n`` timed solves, each beside one from the tracked guess (the solver before the
-    direct closure of its guess): interleaved, so both see the same load."""
+    """``n`` timed solves, each beside one from the tracked guess (the same solver, its
+    guess tracked as before the direct closure): interleaved, so both see the same load."""
     from fem_hopper.radial import collocation
 
     mat = make_material(law, 30.0)
@@ -172,7 +172,7 @@ def radial(law, n=50):
 
 def _radial_line(r):
     fastest = f", CPU fastest {r['cpu_min_s'] * 1e3:.2f} ms" if "cpu_min_s" in r else ""
-    tracked = (f"; tracked guess (before): CPU {r['tracked_cpu_s'] * 1e3:.2f} ms, fastest "
+    tracked = (f"; tracked guess: CPU {r['tracked_cpu_s'] * 1e3:.2f} ms, fastest "
                f"{r['tracked_cpu_min_s'] * 1e3:.2f} ms" if "tracked_cpu_s" in r else "")
     load = f", load {r['load_average']:.1f}" if "load_average" in r else ""
     return (f"| {r['case']} | {r['median_s'] * 1e3:.2f} ms | {r['cpu_s'] * 1e3:.2f} ms | "
@@ -255,7 +255,7 @@ def radial_only():
                  for line in lines if not line.startswith("Radial rows:")]
         note = (f"Radial rows: {meta['date']}, numpy {meta['numpy']}, load average {meta['load_average']:.1f} "
                 f"(`bench/bench_speed.py --only radial`; CPU fastest: the least loaded of the 50 solves; "
-                f"tracked guess: the solver before the direct closure of its guess, timed interleaved).")
+                f"tracked guess: the same solver with its guess tracked as before the direct closure, timed interleaved).")
         at = lines.index("| case | median wall | CPU | other | target |")
         return lines[:at] + [note, ""] + lines[at:]
 
