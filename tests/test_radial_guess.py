@@ -32,8 +32,10 @@ def _both(law, delta, theta_w_deg, mu_w, n=20):
 def test_direct_closure_is_the_tracked_root(law, delta, theta_w, mu_w):
     direct, (Trr, Tpp, reached) = _both(law, delta, theta_w, mu_w)
     assert direct is not None and np.all(reached == 1.0)
-    assert np.max(np.abs(direct[0] - Trr)) <= 1e-9 * np.max(np.abs(Trr))
-    assert np.max(np.abs(direct[1] - Tpp)) <= 1e-9 * np.max(np.abs(Tpp))
+    # the guess's closure stops at 1e-8 (Newton takes the rest); another root of the
+    # relations lies a finite distance away, so agreement to 1e-6 identifies the branch
+    assert np.max(np.abs(direct[0] - Trr)) <= 1e-6 * np.max(np.abs(Trr))
+    assert np.max(np.abs(direct[1] - Tpp)) <= 1e-6 * np.max(np.abs(Tpp))
 
 
 @pytest.mark.parametrize("law, delta, theta_w, mu_w", [("vm", 10, 30, 0.3), ("mn", 30, 30, 0.6)])

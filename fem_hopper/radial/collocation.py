@@ -59,7 +59,7 @@ def _initial_guess(material, theta_w, mu_w, x, relations=False):
 
     ``Ttt = K Trr0`` (``K``: axis passive ratio) and ``Trt = -mu_w x Ttt``; ``Trr, Tpp``
     solve the algebraic relations on the passive branch at every node: by one closure
-    from the axis values where that is the tracked root (:func:`_direct_closure`, 5-6
+    from the axis values where that is the tracked root (:func:`_direct_closure`, 4-5
     law evaluations instead of 11 at delta = theta_w = 30 deg), else tracked from the
     axis state ``Trt = 0`` (:func:`~.relations.track_closure`); a node stops at its fold
     (at large friction angles the branch folds back in the shear ratio), since a guess
@@ -101,11 +101,12 @@ def _direct_closure(material, Trt, Ttt, Trr0):
     Returns ``(Trr, Tpp, (F, G))`` (the relations and their derivatives there, as
     :func:`~.system.newton_solve` takes them) or None (then the caller tracks).
     """
-    # the axis state (Trt = 0) rides along as one more element: one closure for both
+    # the axis state (Trt = 0) rides along as one more element: one closure for both;
+    # to 1e-8 only: Newton's first step takes the relations' residual F with it
     Trt1, Ttt1 = np.append(Trt, 0.0), np.append(Ttt, Ttt[-1])
     with np.errstate(all="ignore"):
         Trr, Tpp, ok, (F, G) = passive_closure(material, Trt1, Ttt1, Trr0 + 0 * Ttt1, Ttt1.copy(),
-                                               jacobian=True)
+                                               jacobian=True, rtol=1e-8)
     det = G[0, 0] * G[1, 3] - G[0, 3] * G[1, 0]
     if not (ok.all() and np.all(det[:-1] * det[-1] > 0)):
         return None
