@@ -63,11 +63,19 @@ def by_ladder(rows):
 
 
 def variant(scene, **tables):
-    """A copy of ``scene`` with keys replaced, e.g. ``variant(s, fe={"degree": 2})``."""
+    """A copy of ``scene`` with keys replaced, e.g. ``variant(s, fe={"degree": 2})``.
+
+    Without a ``hopper`` table the copy shares the scene's cross-section object (and so
+    its cached planar outline and symmetry): every level of a study would otherwise
+    rebuild the outline of the same shape (19 times on the square study, 3 s).
+    """
     data = copy.deepcopy(scene.data)
     for table, keys in tables.items():
         data[table].update(keys)
-    return Scene(data, scene.base_dir)
+    out = Scene(data, scene.base_dir)
+    if "hopper" not in tables:
+        out._section = scene._section
+    return out
 
 
 class Level:
