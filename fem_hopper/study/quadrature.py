@@ -17,8 +17,8 @@ import numpy as np
 
 __all__ = ["planar_quadrature", "GRID_STEPS"]
 
-# grid steps across the section's bounding box: about 3 * GRID_STEPS^2 triangles
-# (6 points each; 48: some 10^4 points on the L-shape, the polar rule's 32 x 256)
+# grid steps across the section's bounding box (48: 3310 triangles, 19860 points on the
+# L-shape, where the polar rule of a star-shaped section has 32 x 256 = 8192)
 GRID_STEPS = 48
 
 # Dunavant's degree-4 rule: barycentric points (a, b, b) and weights, each with its 3 turns
