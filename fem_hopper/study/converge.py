@@ -20,14 +20,13 @@ METHODS = ("fe", "spectral")
 
 
 def admitted_methods(scene):
-    """The ladder methods ``scene`` admits: FE always, spectral on star-shaped sections."""
+    """The ladder methods ``scene`` admits: FE always, spectral on star-shaped sections
+    (a section that is not, such as an L-shape, is measured with a planar quadrature
+    (:mod:`.quadrature`) against an FE reference)."""
     return ("fe", "spectral") if scene.is_star_shaped() else ("fe",)
 
 
 def _check(scene, methods, degrees, levels, quantities):
-    if not scene.is_star_shaped():
-        raise InputError("converge: the section is not star-shaped; the study's norms integrate "
-                         "over theta < C(phi) (use fem-hopper run with its error estimate)")
     for m in methods:
         if m not in METHODS:
             raise InputError(f"--methods: {m!r}: expected fe or spectral")
@@ -97,7 +96,7 @@ def converge_scene(scene, methods=None, degrees=(1, 2, 3), levels=4, budget=None
         if ("spectral" in methods or reference.reference_kind(scene) == "spectral") else None
     if "spectral" in methods:
         ladders.append(spectral)
-    sampler = Sampler(scene.shape(), scene.data["output"]["wall_points"])
+    sampler = Sampler(scene.section(), scene.data["output"]["wall_points"])
     fe_runs = runs.FELevels(degrees, fe_isoparametric) if "fe" in methods else None
     chain = runs.SpectralChain(scene, sampler)
     own_bar = bar is None
@@ -147,21 +146,28 @@ def converge_scene(scene, methods=None, degrees=(1, 2, 3), levels=4, budget=None
         kind = reference.reference_kind(scene)
         bar.start(f"reference ({kind})", None)
         t0, c0 = time.perf_counter(), time.process_time()
-        fe_estimates = [min(r["estimate"]["P"], r["estimate"]["v"]) for r in rows
-                        if r["method"] == "fe" and r["estimate"]["P"] is not None]
         with progress.collected_warnings() as ref_warnings:
             if kind == "spectral" and chain.finest is not None:
                 # the finest level's estimate grid: solved once, as its companion and as the reference
                 ref, description, ref_estimate = chain.reference()
             else:
                 chain.complete()
-                ref, description, ref_estimate = reference.solve_reference(
-                    scene, kind, finest_grid=spectral[-1].resolution if spectral else None,
-                    fe_target=max(0.1 * min(fe_estimates), 1e-8) if fe_estimates else 1e-5,
-                    degree=3)
+                fe_level = reference.fe_reference_level(max(degrees), levels, fe_coarsest, fe_ratio,
+                                                        fe_curvature_h)
+                try:
+                    ref, description, ref_estimate = reference.solve_reference(
+                        scene, kind, finest_grid=spectral[-1].resolution if spectral else None,
+                        fe_level=fe_level, fe_runs=runs.FELevels((fe_level.degree,), fe_isoparametric))
+                except HopperError as exc:
+                    if kind != "fe":
+                        raise
+                    ref = None
+                    kind, ref_samples, description, ref_estimate = _richardson_reference(
+                        rows, samples, fe_level, sampler, exc)
         ref_seconds, ref_cpu = time.perf_counter() - t0, time.process_time() - c0
         bar.finish(ref_seconds)
-        ref_samples = sampler.samples(ref)
+        if ref is not None:
+            ref_samples = sampler.samples(ref)
         del ref, chain
     finally:
         progress.set_quiet(was_quiet)
@@ -183,6 +189,35 @@ def converge_scene(scene, methods=None, degrees=(1, 2, 3), levels=4, budget=None
         "rows": rows, "skipped": skipped, "rates": fit_rates(rows, quantities),
         "seconds": time.perf_counter() - t_start, "cpu_seconds": time.process_time() - cpu_start,
     }
+
+
+def _richardson_reference(rows, samples, fe_level, sampler, failure):
+    """The reference when the finer FE level fails: Richardson on the ladder of its degree.
+
+    Returns ``(kind, samples, description, estimate)``; raises the ``failure`` again
+    when that ladder has fewer than two levels or its last two meshes are alike
+    (``sqrt`` of the dofs ratio below 1.2).
+    """
+    k = fe_level.degree
+    top = sorted((i for i, r in enumerate(rows) if r["method"] == "fe" and r["degree"] == k),
+                 key=lambda i: rows[i]["level"])
+    if len(top) < 2:
+        raise failure
+    coarse, fine = top[-2], top[-1]
+    # the refinement the meshes made, not the nominal h ratio: the corner and wall sizing
+    # can leave two levels' meshes (nearly) alike, and extrapolating with the nominal
+    # ratio then manufactures an error
+    ratio = (rows[fine]["dofs"] / rows[coarse]["dofs"]) ** 0.5
+    if ratio < 1.2:
+        raise failure
+    extrapolated, estimate = reference.richardson(samples[coarse], samples[fine], ratio, k,
+                                                  sampler.quadrature[2])
+    reason = " ".join(str(failure).split())
+    description = (f"Richardson extrapolation (rate h^{k}, mesh ratio {ratio:.3g} from the dofs) of "
+                   f"fe P{k} h={rows[coarse]['resolution']:.4g} and h={rows[fine]['resolution']:.4g}, "
+                   f"whose own errors against it follow from its construction (the finer level "
+                   f"h={fe_level.resolution:.4g} failed: {reason})")
+    return "richardson", extrapolated, description, {q: float(v) for q, v in estimate.items()}
 
 
 def _remaining(ladders, l, current, rows, stopped):
