@@ -120,28 +120,74 @@ class SpectralBranch:
                                {"n_theta": disc.N, "n_phi": disc.M, "unknowns": disc.unknowns})
         return State(theta_w, mu_w, u, flow_margin(self.material, T), rigidity_ratio(L), sol)
 
-    def start(self, theta_w, mu_w=0.0):
-        """The first point: the spectral solver's own solve, homotopy from the cone included."""
-        from ..spectral.solver import _Scene, _solve_grid
+    def _setup(self, shape, mu_w):
+        """Scene (symmetry, maps, scales) of ``shape`` and this branch's grid for it."""
+        from ..spectral.solver import _Scene
 
-        shape = self.shape(theta_w)
         self._scene = _Scene(shape, self.material, mu_w, np.array([0.0, 0.0, -1.0]), "auto", 0.0, -1.0,
                              "radial")
         n_theta = max(self.n_theta, self._scene.n_min)
         n_phi = self.n_phi if self._scene.reduction.axisymmetric else max(self.n_phi, self._scene.m_min)
-        sol = _solve_grid(self._scene, n_theta, n_phi, self.tol, 30, True)
-        self._disc = sol._disc
-        self.solves += 1
-        return self._state(theta_w, mu_w, sol.u, shape)
+        return n_theta, n_phi
 
-    def solve(self, theta_w, mu_w, guess, max_iterations=12):
-        """Newton on the fixed grid from ``guess``; the wall is ``shape(theta_w)``."""
+    def start(self, theta_w, mu_w=0.0):
+        """The first point: the spectral solver's own solve, homotopy from the cone included.
+
+        A section family with a ``homotopy(theta_w)`` (``s -> shape``, e.g. a
+        rectangle's aspect ratio from the square, where the solver's shape blend from the
+        mean cone stalls) starts on its first shape and follows it (:meth:`_follow`).
+        """
+        from ..spectral.solver import _solve_grid
+
+        shape = self.shape(theta_w)
+        grid = self._setup(shape, mu_w)
+        self.solves += 1
+        family = getattr(self.shape, "homotopy", None)
+        if family is not None:
+            u = self._follow(theta_w, mu_w, family(theta_w), grid)
+        else:
+            sol = _solve_grid(self._scene, *grid, self.tol, 30, True)
+            self._disc, u = sol._disc, sol.u
+        return self._state(theta_w, mu_w, u, shape)
+
+    def _follow(self, theta_w, mu_w, family, grid, first_step=0.25, min_step=1.0 / 64):
+        """Unknowns at ``family(1)`` by continuation in ``s`` from the solver's solve of ``family(0)``.
+
+        The first shape is solved on its own scene; its unknowns (nodal values in the
+        mapped ``theta / C(phi)``, the same symmetry reduction) start the path on the
+        target's grid.  Steps grow after a success, halve after a failure.
+        """
+        from ..spectral.solver import _Scene, _solve_grid
+
+        target_scene = self._scene
+        first = _Scene(family(0.0), self.material, mu_w, target_scene.g, "auto", 0.0, -1.0, "radial")
+        u = _solve_grid(first, *grid, self.tol, 30, True).u
+        self._disc = target_scene.discretization(*grid)
+        s, ds, previous = 0.0, first_step, None
+        u = self._newton(family(0.0), mu_w, u).u
+        while s < 1.0:
+            s_new = min(1.0, s + ds)
+            guess = u if previous is None else u + (s_new - s) / (s - previous[0]) * (u - previous[1])
+            self.solves += 1
+            try:
+                res = self._newton(family(s_new), mu_w, guess)
+            except FAILURES:
+                ds *= 0.5
+                if ds < min_step:
+                    raise ConvergenceError(f"spectral: continuation from {family(0.0).name} stalled at "
+                                           f"s = {s:.3g} of the section family") from None
+                continue
+            previous, (s, u) = (s, u), (s_new, res.u)
+            ds = min(1.0, 1.5 * ds)
+            progress.report(f"mass flow: section family s = {s:.3g}")
+        return u
+
+    def _newton(self, shape, mu_w, guess, max_iterations=12):
+        """Newton on the fixed grid for the wall ``shape``, checked physical (else raises)."""
         from ..spectral.continuation import check_physical, newton_at
         from ..spectral.solver import Problem
 
-        shape = self.shape(theta_w)
         problem = Problem(self.material, mu_w, shape.C, shape.dC, self._scene.g, self._scene.stress_scale)
-        self.solves += 1
         quiet = progress.is_quiet()
         progress.set_quiet(True)  # one line per point from the chart, not per Newton step
         try:
@@ -152,7 +198,26 @@ class SpectralBranch:
         reason = check_physical(self._disc, problem, res.u, self.material.polynomial_factor)
         if reason:
             raise NotPhysicalError(f"spectral: {reason}")
+        return res
+
+    def solve(self, theta_w, mu_w, guess, max_iterations=12):
+        """Newton on the fixed grid from ``guess``; the wall is ``shape(theta_w)``."""
+        shape = self.shape(theta_w)
+        self.solves += 1
+        res = self._newton(shape, mu_w, guess, max_iterations)
         return self._state(theta_w, mu_w, res.u, shape)
+
+    def adopt(self, state):
+        """Unknowns on this branch's grid interpolated from ``state`` of another grid.
+
+        The first call sets the grid up (scene of the state's section, no solve).
+        """
+        from ..spectral.guesses import interpolated_guess
+
+        if self._scene is None:
+            grid = self._setup(self.shape(state.theta_w), 0.0)
+            self._disc = self._scene.discretization(*grid)
+        return interpolated_guess(self._disc, self.material, state.solution)
 
     @staticmethod
     def predict(a, b, frac):

@@ -55,15 +55,25 @@ class Rectangle(Shape):
         r = self.rho(phi)
         return self.drho(phi) / (1.0 + r * r)
 
+    #: The short walls' half-angle names the section (and fixes the spectral grid's map).
+    nominal_half_angle = property(lambda self: self.theta_w)
+
     def describe(self):
         return {"shape": "rectangle", "theta_w_deg": self.theta_w_deg, "aspect": self.aspect, "p": self.p}
 
 
 class Section:
-    """A family of sections: ``label``, ``kind`` and ``make(theta_w radians) -> shape``."""
+    """A family of sections: ``label``, ``kind`` and ``make(theta_w radians) -> shape``.
 
-    def __init__(self, label, kind, make, params):
+    ``homotopy`` (optional): ``theta_w -> (s -> shape)``, a path of sections from one
+    the spectral solver starts on (``s = 0``) to this family's (``s = 1``), for a branch
+    whose own start stalls (:meth:`~.branch.SpectralBranch.start`).
+    """
+
+    def __init__(self, label, kind, make, params, homotopy=None):
         self.label, self.kind, self.make, self.params = label, kind, make, params
+        if homotopy is not None:
+            self.homotopy = homotopy
 
     def __call__(self, theta_w):
         return self.make(math.degrees(theta_w))
@@ -90,5 +100,11 @@ def parse_section(text):
         if not (1.0 <= a <= 8.0 and P_MIN <= p <= P_MAX):
             raise InputError(f"chart.shapes: {text!r}: aspect ratio in [1, 8] and exponent in "
                              f"[{P_MIN:g}, {P_MAX:g}]")
-        return Section(f"rect {a:g}:1", "rectangle", lambda d: Rectangle(d, a, p), {"aspect": a, "p": p})
+        # The shape blend from the mean cone stalls for A >= 2 (at 0.89 for 2:1, 0.70
+        # for 4:1): start on the square of the same family and stretch it.
+        def stretch(theta_w):
+            d = math.degrees(theta_w)
+            return lambda s: Rectangle(d, 1.0 + s * (a - 1.0), p)
+        return Section(f"rect {a:g}:1", "rectangle", lambda d: Rectangle(d, a, p), {"aspect": a, "p": p},
+                       homotopy=stretch)
     raise InputError(f"chart.shapes: {text!r}: expected cone, square:P or rect:A[:P]")

@@ -1,0 +1,215 @@
+"""The 2-D limit from the resolved part of the branch: ``mu_w(m)`` extrapolated to ``m = 0``.
+
+Why not walk to the root (as the radial branch does).  Where the flow margin ``m``
+(:mod:`.criterion`) falls to zero, the multiplier ``L`` at that point falls like
+``exp(-c / m)``: the velocity develops a boundary layer that no fixed spectral grid
+resolves.  On the p = 20 square (von Mises, delta = theta_w = 30 deg) Newton fails below
+``m`` ~ 0.07 on the grid (18, 29) and ~ 0.05 on (22, 37), while on (14, 21) it walks on
+to ``m`` = 1e-4 along an *unresolved* discrete branch that ends at ``mu_w`` = 0.3927,
+7e-3 short of the limit.  In the window ``0.07 < m < 0.25`` the margins of the three
+grids agree to 3e-4, and ``mu_w(m)`` is smooth (``dm/dmu_w`` between -3.2 and -4, no
+fold).  So the limit is the value at ``m = 0`` of the quadratic ``mu_w(m)`` through the
+three lowest-margin points of the window (for the cone, where the radial solver reaches
+the limit, the margin vanishes linearly: ``mu_w(m)`` is regular at 0).
+
+Locating.  Each point is one Newton solve at the ``mu_w`` that the secant of ``m(mu_w)``
+through the accepted points predicts for the next target margin (:data:`TARGETS`):
+a secant on the criterion, not a bisection on failures.  Along a chart curve the
+previous half-angle's window states, shifted by the curve's secant, are the
+predictors (``seeds``): about four solves per point.
+
+Error estimate (:attr:`Located.error`, the sum of two parts): the fit, the spread of
+the root between the quadratics through the three lowest and the three highest window
+points (the secant through the two lowest when there are only three); and the grid,
+the difference from the same fit on a richer grid (``richer``, solved at the same
+``mu_w`` from the interpolated states), whose value is then the answer.
+
+Branch end before the window.  At larger half-angles of the square (>= 37 deg at p = 20)
+the margin's minimum leaves the wall for the interior of the corner plane and the
+branch ends, Newton stagnating, with ``m`` still ~ 0.3; that end moves with the grid
+(0.260 on (14, 21), 0.306 on (18, 29) at 37 deg), so it is not a located limit.  The
+result is then the last converged ``mu_w``, a lower bound, with criterion
+:data:`BRANCH_END`.
+"""
+
+import numpy as np
+
+from .branch import FAILURES
+from .criterion import CRITERION
+from .limit import Limit
+
+__all__ = ["TARGETS", "WINDOW", "FLOOR", "BRANCH_END", "FOLD", "locate_mu_w", "fit_root"]
+
+#: Target margins of the window solves, from the first to the last.
+TARGETS = (0.24, 0.17, 0.12, 0.085)
+#: Window points have a margin below this.
+WINDOW = 0.3
+#: A solve whose margin falls below this is not trusted (its velocity layer is unresolved).
+FLOOR = 0.05
+#: Criterion of a result that is only the end of the discrete branch (a lower bound).
+BRANCH_END = "branch end: no converged solution beyond, margin still positive (a lower bound)"
+#: Criterion when ``mu_w(m)`` turns back inside the window (the branch folds).
+FOLD = "fold: mu_w(m) has a maximum at positive margin (the branch turns back)"
+
+
+class Located(Limit):
+    """A :class:`~.limit.Limit` located from the window, with its error estimate.
+
+    Attributes (besides :class:`~.limit.Limit`'s):
+        error: estimated error of ``value`` (fit + grid), None at a branch end.
+        fit_error, grid_error: its parts (``grid_error`` None without a richer grid).
+        coarse_value: the root on this branch's own grid.
+        window: the accepted states of the window, largest margin first (the
+            predictors of the next half-angle).
+    """
+
+    def record(self):
+        out = super().record()
+        out.update({"criterion": self.criterion, "error": self.error, "fit_error": self.fit_error,
+                    "grid_error": self.grid_error, "coarse_value": self.coarse_value})
+        return out
+
+
+def fit_root(points):
+    """``(value, fit_error, criterion)`` from window points ``[(margin, mu_w), ...]`` (>= 3).
+
+    The quadratic ``mu_w(m)`` through the three lowest margins, at ``m = 0``; a maximum
+    of that quadratic at a positive margin inside the points' range is a fold.
+    """
+    pts = sorted(points)
+    m, mu = np.array([p[0] for p in pts]), np.array([p[1] for p in pts])
+    c = np.polyfit(m[:3], mu[:3], 2)
+    value, criterion = float(c[2]), CRITERION
+    if c[0] < 0 and 0 < -c[1] / (2 * c[0]) < m[2]:
+        value, criterion = float(np.polyval(c, -c[1] / (2 * c[0]))), FOLD
+    if len(m) > 3:
+        other = float(np.polyval(np.polyfit(m[-3:], mu[-3:], 2), 0.0))
+    else:
+        other = float(np.polyval(np.polyfit(m[:2], mu[:2], 1), 0.0))
+    return value, abs(value - other), criterion
+
+
+def _solve(branch, theta_w, mu, guesses):
+    for g in guesses:
+        try:
+            return branch.solve(theta_w, mu, g)
+        except FAILURES:
+            continue
+    return None
+
+
+def _reach(branch, theta_w, chain, target, max_step, budget):
+    """Solves from the end of ``chain`` (margins falling) toward ``target``.
+
+    Each solve is at the ``mu_w`` the secant of ``m(mu_w)`` through the last two
+    states predicts for the target (at most ``max_step`` on), halved after a failure.
+
+    Returns:
+        ``(new states, reached)``; not reached: a branch end (or the budget spent).
+    """
+    chain, new, step = list(chain), [], max_step
+    while chain[-1].margin > target + 0.03:
+        if branch.solves >= budget:
+            return new, False
+        b = chain[-1]
+        a = chain[-2] if len(chain) > 1 else None
+        mu = b.mu_w + step
+        if a is not None:
+            slope = (b.margin - a.margin) / (b.mu_w - a.mu_w)
+            if slope < 0:
+                mu = b.mu_w + min(step, (target - b.margin) / slope)
+        guesses = [b.u] if a is None else [branch.predict(a, b, (mu - b.mu_w) / (b.mu_w - a.mu_w)), b.u]
+        s = _solve(branch, theta_w, mu, guesses)
+        if s is None or not FLOOR < s.margin < b.margin:
+            step = 0.5 * (mu - b.mu_w)
+            if step < 1e-4:
+                return new, False
+            continue
+        chain.append(s)
+        new.append(s)
+        step = min(max_step, 2.0 * step)
+    return new, True
+
+
+def _fill(branch, theta_w, states, max_step, budget):
+    """Add solves until every target of :data:`TARGETS` has a state; False at a branch end."""
+    for target in TARGETS:
+        states.sort(key=lambda s: -s.margin)
+        if any(abs(s.margin - target) < 0.03 for s in states):
+            continue
+        above = [s for s in states if s.margin > target]
+        if not above:
+            # Every state is already below the target: one solve back up the secant.
+            a, b = states[0], states[1] if len(states) > 1 else None
+            if b is None or a.margin == b.margin:
+                continue
+            mu = a.mu_w + (target - a.margin) * (b.mu_w - a.mu_w) / (b.margin - a.margin)
+            s = _solve(branch, theta_w, mu, [a.u])
+            if s is not None and s.margin > FLOOR:
+                states.append(s)
+            continue
+        new, reached = _reach(branch, theta_w, above, target, max_step, budget)
+        states.extend(new)
+        if not reached:
+            return False
+    states.sort(key=lambda s: -s.margin)
+    return True
+
+
+def locate_mu_w(branch, theta_w, seeds=(), start=None, richer=None, max_solves=40, max_step=0.05):
+    """Limiting wall friction at ``theta_w`` on a spectral branch, from the resolved window.
+
+    Args:
+        branch: a :class:`~.branch.SpectralBranch`.
+        theta_w: half-angle (radians).
+        seeds: ``[(mu_w, unknowns), ...]`` predicted window states at this ``theta_w``
+            (from a neighbouring half-angle), largest margin first; tried first.
+        start: a converged state at this ``theta_w`` to walk from when the seeds do not
+            fill the window (default: the branch's start at ``mu_w = 0``).
+        richer: optional branch on a richer grid for the grid part of the error.
+
+    Returns:
+        :class:`Located`.
+
+    Raises:
+        NoSolutionError, ConvergenceError: not even the start converges.
+    """
+    used0 = branch.solves
+    r0 = richer.solves if richer is not None else 0
+    states = []
+    for mu, u in seeds:
+        s = _solve(branch, theta_w, mu, [u])
+        if s is not None and FLOOR < s.margin:
+            states.append(s)
+    if sum(s.margin <= WINDOW for s in states) < 2:
+        states.append(start if start is not None else branch.start(theta_w, 0.0))
+    ended = not _fill(branch, theta_w, states, max_step, used0 + max_solves)
+    window = [s for s in states if s.margin <= WINDOW]
+    path = [(s.mu_w, s.margin, s.ratio) for s in states]
+    if len(window) < 3:
+        last = max(states, key=lambda s: s.mu_w)
+        out = Located("mu_w", last.mu_w, last, None, branch.solves - used0, path, stalled=False)
+        out.criterion, out.error, out.fit_error, out.grid_error = BRANCH_END, None, None, None
+        out.coarse_value, out.window, out.states = last.mu_w, window, states
+        return out
+    value, fit_error, criterion = fit_root([(s.margin, s.mu_w) for s in window])
+    coarse, grid_error = value, None
+    if richer is not None:
+        fine = []
+        for s in window:
+            try:
+                fine.append(richer.solve(theta_w, s.mu_w, richer.adopt(s)))
+            except FAILURES:
+                continue
+        fine = [f for f in fine if FLOOR < f.margin <= WINDOW]
+        if len(fine) >= 3:
+            value, fit_fine, criterion = fit_root([(f.margin, f.mu_w) for f in fine])
+            grid_error, fit_error = abs(value - coarse), max(fit_error, fit_fine)
+    lowest = min(window, key=lambda s: s.margin)
+    out = Located("mu_w", value, lowest, None, branch.solves - used0 + (richer.solves - r0 if richer else 0),
+                  path, stalled=True)
+    out.criterion, out.fit_error, out.grid_error, out.coarse_value = criterion, fit_error, grid_error, coarse
+    out.error = fit_error + (grid_error or 0.0)
+    out.window, out.states = sorted(window, key=lambda s: -s.margin), states
+    out.ended = ended
+    return out
