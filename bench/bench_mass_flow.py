@@ -35,8 +35,10 @@ from fem_hopper.geometry.shapes import PNorm
 from fem_hopper.massflow.branch import RadialBranch, SpectralBranch
 from fem_hopper.massflow.chart import compute_chart, curve
 from fem_hopper.massflow.limit import mu_w_limit
-from fem_hopper.massflow.sections import Rectangle, parse_section
+from fem_hopper.massflow.sections import parse_section
+from fem_hopper.massflow.window import locate_mu_w
 from fem_hopper.materials import make_material
+from fem_hopper.spectral.solver import richer_grid
 
 OUT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results")
 TW30 = math.radians(30.0)
@@ -69,16 +71,23 @@ def bench_square():
             "solves": sum(p["solves"] or 0 for p in c["points"]), "curve": c}
 
 
+def _locate(make, model, grid, theta=TW30, estimate=True):
+    """Window-located limit (:mod:`fem_hopper.massflow.window`) on ``grid`` (+ its richer grid)."""
+    m = make_material(model, delta_deg=30.0)
+    richer = SpectralBranch(make, m, *richer_grid(*grid, grid[1] == 1)) if estimate else None
+    lim, s = _timed(locate_mu_w, SpectralBranch(make, m, *grid), theta, richer=richer)
+    return {"grid": list(grid), "mu_w_limit": lim.value, "coarse": lim.coarse_value, "error": lim.error,
+            "fit_error": lim.fit_error, "grid_error": lim.grid_error, "criterion": lim.criterion,
+            "lowest_margin": lim.below.margin, "last_mu_w": lim.below.mu_w, "solves": lim.solves,
+            "seconds": s}
+
+
 def bench_grids():
-    vm = make_material("vm", delta_deg=30.0)
+    """The square's window-located limit (VM, theta_w = 30 deg) against the grid."""
     grids = []
-    for grid in ((14, 21), (18, 29), (22, 37)):
-        branch = SpectralBranch(lambda t: PNorm(math.degrees(t), 20.0), vm, *grid)
-        lim, s = _timed(mu_w_limit, branch, TW30)
-        grids.append({"grid": list(grid), "mu_w_limit": lim.value, "extrapolated": lim.stalled,
-                      "last_accepted": lim.below.mu_w, "margin_at_last": lim.below.margin,
-                      "solves": lim.solves, "seconds": s})
-        progress.report(f"bench: square grid {grid}: {lim.value:.5f}")
+    for grid in ((12, 17), (14, 21), (17, 33), (18, 29), (22, 37)):
+        grids.append(_locate(lambda t: PNorm(math.degrees(t), 20.0), "vm", grid, estimate=False))
+        progress.report(f"bench: square grid {grid}: {grids[-1]['mu_w_limit']:.5f}")
         yield {"grids": grids}
 
 
@@ -89,46 +98,53 @@ def bench_trend():
         cone = mu_w_limit(RadialBranch(m), TW30).value
         rows.append({"model": model, "shape": "cone (radial)", "mu_w_limit": cone})
         cases = [(f"square p={p:g}", lambda t, p=p: PNorm(math.degrees(t), p), (12, 1) if p == 2 else (14, 21))
-                 for p in (2.0, 8.0, 20.0)]
-        cases += [(f"rect {a:g}:1", lambda t, a=a: Rectangle(math.degrees(t), a), (14, 21))
-                  for a in (2.0, 4.0)]
+                 for p in (2.0, 8.0, 20.0, 50.0)]
+        cases += [(f"rect {a:g}:1", parse_section(f"rect:{a:g}"), (14, 41)) for a in (2.0, 4.0)]
         for label, make, grid in cases:
             try:
-                lim, s = _timed(mu_w_limit, SpectralBranch(make, m, *grid), TW30)
-                rows.append({"model": model, "shape": label, "grid": list(grid), "mu_w_limit": lim.value,
-                             "extrapolated": lim.stalled, "seconds": s})
+                rows.append({"model": model, "shape": label, **_locate(make, model, grid)})
             except Exception as exc:  # a failed case is a row, not the end of the study
                 rows.append({"model": model, "shape": label, "grid": list(grid), "mu_w_limit": None,
-                             "error": " ".join(str(exc).split())[:160]})
+                             "error": None, "note": " ".join(str(exc).split())[:160]})
             progress.report(f"bench: trend {model} {label}: {rows[-1]['mu_w_limit']}")
             yield {"rows": rows}
 
 
 def bench_bracket():
-    """The square's limit bracketed: solves at 0.99 and 1.01 mu_w* (both laws, (14, 21))."""
+    """The square's limit (theta_w = 30 deg, (14, 21), both laws): solves at 0.99 and 1.01 mu_w*.
+
+    From the window's lowest-margin state, by a continuation in small steps (the
+    approach a user's run takes), on the located grid and on (22, 37).
+    """
     from fem_hopper.massflow.branch import FAILURES
 
     rows = []
     for model in ("vm", "mn"):
         m = make_material(model, delta_deg=30.0)
-        branch = SpectralBranch(lambda t: PNorm(math.degrees(t), 20.0), m, 14, 21)
-        lim = mu_w_limit(branch, TW30)
-        k = max(i for i, s in enumerate(lim.states) if s.mu_w <= 0.99 * lim.value)
-        a, b = lim.states[k - 1], lim.states[k]
-        row = {"model": model, "mu_w_limit": lim.value, "extrapolated": lim.stalled}
-        try:
-            guess = branch.predict(a, b, (0.99 * lim.value - b.mu_w) / (b.mu_w - a.mu_w))
-            s = branch.solve(TW30, 0.99 * lim.value, guess, max_iterations=40)
-            row["below"] = {"margin": s.margin, "min_L_over_mean_L": s.ratio}
-        except FAILURES as exc:
-            row["below"] = {"failed": " ".join(str(exc).split())[:120]}
-        beyond = []
-        for start in lim.states[::-1][:3]:
-            try:
-                beyond.append(branch.solve(TW30, 1.01 * lim.value, start.u, max_iterations=40).margin)
-            except FAILURES:
-                beyond.append(None)
-        row["above_margins"] = beyond
+        make = lambda t: PNorm(math.degrees(t), 20.0)  # noqa: E731
+        branch = SpectralBranch(make, m, 14, 21)
+        richer = SpectralBranch(make, m, 17, 33)
+        lim = locate_mu_w(branch, TW30, richer=richer)
+        row = {"model": model, "mu_w_limit": lim.value, "error": lim.error}
+        for key, factor in (("below", 0.99), ("above", 1.01)):
+            target = factor * lim.value
+            states = sorted(lim.window, key=lambda s: s.mu_w)[-2:]
+            step, reached = 0.25 * (target - states[-1].mu_w), None
+            while step > 1e-4 and reached is None:
+                a, b = states[-2], states[-1]
+                mu = min(target, b.mu_w + step)
+                try:
+                    s = branch.solve(TW30, mu, branch.predict(a, b, (mu - b.mu_w) / (b.mu_w - a.mu_w)),
+                                     max_iterations=30)
+                except FAILURES:
+                    step *= 0.5
+                    continue
+                states.append(s)
+                if mu == target:
+                    reached = s
+            row[key] = ({"margin": reached.margin, "min_L_over_mean_L": reached.ratio} if reached else
+                        {"failed": f"no converged solution beyond mu_w = {states[-1].mu_w:.5f} "
+                                   f"(margin {states[-1].margin:.3g})"})
         rows.append(row)
         progress.report(f"bench: bracket {model}: {row}")
         yield {"rows": rows}
@@ -169,43 +185,58 @@ def write_markdown(res, path):
                      f"{c['cpu_seconds']:.2f} s CPU ({c['solves']} solves) |")
     if "square" in res:
         c = res["square"]
-        lines.append(f"| square p = 20 curve, {c['points']} points, VM, spectral (14, 21) | <= 120 s | "
+        lines.append(f"| square p = 20 curve, {c['points']} points, VM, spectral {tuple(c['curve']['grid'])} "
+                     f"+ estimate on {tuple(c['curve']['richer_grid'])} | <= 120 s | "
                      f"{c['seconds']:.0f} s wall, {c['cpu_seconds']:.0f} s CPU ({c['solves']} solves) |")
     if "full" in res:
         lines.append(f"| full chart (cone, square p=20, 2:1, 4:1; both laws; delta 30; 8 points) | <= 15 min | "
                      f"{res['full']['seconds'] / 60:.1f} min wall, {res['full']['cpu_seconds'] / 60:.1f} min CPU |")
     if "grids" in res:
-        lines += ["", "Square p = 20, VM, delta = theta_w = 30 deg: the limit against the spectral grid", "",
-                  "| grid | mu_w* | extrapolated | last accepted mu_w | margin there | solves | s |",
-                  "|---|---|---|---|---|---|---|"]
+        lines += ["", "Square p = 20, VM, delta = theta_w = 30 deg: the window-located limit against the "
+                  "spectral grid (no richer-grid estimate; fit = spread of the window's quadratics)", "",
+                  "| grid | mu_w* | fit error | lowest margin (at mu_w) | solves | s |", "|---|---|---|---|---|---|"]
         for g in res["grids"]["grids"]:
-            lines.append(f"| {tuple(g['grid'])} | {g['mu_w_limit']:.5f} | {g['extrapolated']} | "
-                         f"{g['last_accepted']:.5f} | {g['margin_at_last']:.3g} | {g['solves']} | "
-                         f"{g['seconds']:.0f} |")
+            lines.append(f"| {tuple(g['grid'])} | {g['mu_w_limit']:.5f} | {_fmt(g['fit_error'], '{:.1e}')} | "
+                         f"{g['lowest_margin']:.3f} ({g['last_mu_w']:.4f}) | {g['solves']} | {g['seconds']:.0f} |")
     if "square" in res:
-        lines += ["", "Square p = 20 curve (VM, delta 30): theta_w -> mu_w*", "",
-                  "| theta_w [deg] | mu_w* | phi_w* [deg] | extrapolated |", "|---|---|---|---|"]
-        for p in res["square"]["curve"]["points"]:
-            lines.append(f"| {p['theta_w_deg']:.1f} | {_fmt(p['mu_w_limit'])} | {_fmt(p['phi_w_deg'], '{:.2f}')} | "
-                         f"{p['extrapolated']} |")
+        c = res["square"]["curve"]
+        lines += ["", f"Square p = 20 curve (VM, delta 30), grid {tuple(c['grid'])}, error estimate from "
+                  f"{tuple(c['richer_grid'])}: theta_w -> mu_w*", "",
+                  "| theta_w [deg] | mu_w* | phi_w* [deg] | error (fit + grid) | criterion | solves |",
+                  "|---|---|---|---|---|---|"]
+        for p in c["points"]:
+            crit = (p.get("criterion") or "-").split(":")[0]
+            val = _fmt(p["mu_w_limit"]) if p["mu_w_limit"] is not None else (
+                f">= {p['lower_bound']:.4f}" if p.get("lower_bound") is not None else "-")
+            lines.append(f"| {p['theta_w_deg']:.1f} | {val} | {_fmt(p['phi_w_deg'], '{:.2f}')} | "
+                         f"{_fmt(p.get('error'), '{:.1e}')} | {crit} | {p['solves']} |")
     if "trend" in res:
-        lines += ["", "Trend at theta_w = 30 deg, delta = 30 deg (spectral grid in brackets)", "",
-                  "| law | section | mu_w* | extrapolated |", "|---|---|---|---|"]
+        lines += ["", "Trend at theta_w = 30 deg, delta = 30 deg (spectral grid and its richer grid's estimate)", "",
+                  "| law | section | grid | mu_w* | error | criterion / note |", "|---|---|---|---|---|---|"]
         for r in res["trend"]["rows"]:
-            lines.append(f"| {r['model']} | {r['shape']}{' ' + str(tuple(r['grid'])) if 'grid' in r else ''} | "
-                         f"{_fmt(r['mu_w_limit'])} | {r.get('extrapolated', '-')}"
-                         f"{(' (' + r['error'] + ')') if r.get('error') else ''} |")
+            note = (r.get("criterion") or "").split(":")[0] or r.get("note", "")
+            lines.append(f"| {r['model']} | {r['shape']} | {tuple(r['grid']) if 'grid' in r else '-'} | "
+                         f"{_fmt(r['mu_w_limit'])} | {_fmt(r.get('error'), '{:.1e}')} | {note} |")
     if "bracket" in res:
-        lines += ["", "Bracketing on the square p = 20, theta_w = 30 deg, grid (14, 21): a solve at 0.99 mu_w* "
-                  "(from the walk's states) and at 1.01 mu_w* (from the last three)", "",
-                  "| law | mu_w* | extrapolated | at 0.99: margin, min L / mean L | at 1.01: margins (None = no convergence) |",
-                  "|---|---|---|---|---|"]
+        lines += ["", "Bracketing on the square p = 20, theta_w = 30 deg, grid (14, 21): continuation from the "
+                  "window to 0.99 and 1.01 mu_w*", "",
+                  "| law | mu_w* (error) | at 0.99 mu_w* | at 1.01 mu_w* |", "|---|---|---|---|"]
         for r in res["bracket"]["rows"]:
-            below = r["below"]
-            b = (f"{below['margin']:.3g}, {below['min_L_over_mean_L']:.3g}" if "margin" in below
-                 else f"failed: {below['failed']}")
-            a = ", ".join("None" if m is None else f"{m:.3g}" for m in r["above_margins"])
-            lines.append(f"| {r['model']} | {r['mu_w_limit']:.5f} | {r['extrapolated']} | {b} | {a} |")
+            def cell(x):
+                return (f"margin {x['margin']:.3g}, min L / mean L {x['min_L_over_mean_L']:.3g}"
+                        if "margin" in x else x["failed"])
+            lines.append(f"| {r['model']} | {r['mu_w_limit']:.5f} ({_fmt(r['error'], '{:.1e}')}) | "
+                         f"{cell(r['below'])} | {cell(r['above'])} |")
+    if "full" in res:
+        lines += ["", "Full chart (delta 30): mu_w* per half-angle (`>=`: branch end, a lower bound)", ""]
+        curves = res["full"]["chart"]["curves"]
+        thetas = [p["theta_w_deg"] for p in curves[0]["points"]]
+        lines += ["| curve | " + " | ".join(f"{t:g}" for t in thetas) + " |",
+                  "|---|" + "---|" * len(thetas)]
+        for c in curves:
+            cells = [(_fmt(p["mu_w_limit"], "{:.4f}") if p["mu_w_limit"] is not None else
+                      f">= {p['lower_bound']:.3f}" if p.get("lower_bound") is not None else "-") for p in c["points"]]
+            lines.append(f"| {c['shape']} {c['model']} | " + " | ".join(cells) + " |")
     if "cone" in res:
         lines += ["", "Cone curve (VM, delta 30), every 4th point", "", "| theta_w [deg] | mu_w* |", "|---|---|"]
         for p in res["cone"]["curve"]["points"][::4]:

@@ -12,6 +12,7 @@ from fem_hopper.cli import main
 from fem_hopper.geometry.shapes import PNorm
 from fem_hopper.massflow import flow_margin, mu_w_limit, theta_w_limit
 from fem_hopper.massflow.branch import FAILURES, RadialBranch, SpectralBranch
+from fem_hopper.massflow.chart import curve
 from fem_hopper.massflow.sections import Rectangle, parse_section
 from fem_hopper.materials import make_material
 from fem_hopper.radial import mass_flow_limit, shooting_mass_flow_limit, solve_radial
@@ -159,3 +160,73 @@ def test_run_summary_reports_mass_flow(tmp_path):
     assert 0 < record["min_L_over_mean_L"] < 1
     plain = summary_record(scene_from_dict({"hopper": {"shape": "cone"}}), solve(scene))
     assert "mass_flow" not in plain and plain["min_L_over_mean_L"] > 0
+
+
+def test_window_fit_finds_the_root_and_a_fold():
+    from fem_hopper.massflow.window import CRITERION as ROOT, FOLD, fit_root
+
+    # mu_w(m) = 0.4 - 0.3 m + 0.2 m^2 sampled in the window: the root is exact.
+    pts = [(m, 0.4 - 0.3 * m + 0.2 * m * m) for m in (0.085, 0.12, 0.17, 0.24)]
+    value, err, crit = fit_root(pts)
+    assert abs(value - 0.4) < 1e-12 and err < 1e-12 and crit == ROOT
+    # A branch that turns back at m = 0.15 (mu_w max 0.3): a fold, not a root.
+    pts = [(m, 0.3 - 2.0 * (m - 0.15) ** 2) for m in (0.10, 0.14, 0.19)]
+    value, _, crit = fit_root(pts)
+    assert crit == FOLD and abs(value - 0.3) < 1e-12
+
+
+@pytest.fixture(scope="module")
+def square_window():
+    """The p = 20 square's window limit (von Mises, theta_w = 30 deg): the default grid with
+    its richer-grid estimate, and an independent finer grid."""
+    from fem_hopper.massflow.window import locate_mu_w
+
+    vm = make_material("vm", delta_deg=30.0)
+    make = lambda t: PNorm(math.degrees(t), 20.0)  # noqa: E731
+    other = locate_mu_w(SpectralBranch(make, vm, 18, 29), TW30)
+    fine = locate_mu_w(SpectralBranch(make, vm, 14, 21), TW30, richer=SpectralBranch(make, vm, 17, 33))
+    return other, fine
+
+
+def test_square_window_limit_carries_its_error(square_window):
+    from fem_hopper.massflow.window import CRITERION as ROOT, FLOOR, WINDOW
+
+    other, fine = square_window
+    assert fine.criterion == ROOT and fine.grid_error is not None
+    assert fine.error < 1e-3  # the located limit resolves to 1e-3 in mu_w
+    # An independent grid, not the estimate's, agrees within the estimate (and 1e-3).
+    assert abs(other.value - fine.value) < fine.error + 1e-3
+    # Every point of the fit is a mass-flow solution in the resolved window.
+    assert len(fine.window) >= 3 and all(FLOOR < s.margin <= WINDOW and s.ratio > 0 for s in fine.window)
+    # The square's limit lies below the cone's (0.5 = sin delta at theta_w = 30 deg).
+    assert fine.value < 0.5 - 0.05
+
+
+def test_square_curve_continues_along_the_curve():
+    from fem_hopper.massflow.window import CRITERION as ROOT
+
+    c = curve(parse_section("square:20"), make_material("vm", delta_deg=30.0), [20.0, 22.0, 24.0],
+              n_theta=12, n_phi=17, estimate=False)
+    pts = c["points"]
+    assert all(p["criterion"] == ROOT for p in pts)
+    mu = [p["mu_w_limit"] for p in pts]
+    assert mu[0] > mu[1] > mu[2]  # the limit falls with the half-angle, smoothly
+    assert abs((mu[2] - mu[1]) - (mu[1] - mu[0])) < 2e-3
+    assert all(p["solves"] <= 8 for p in pts[1:])  # a few solves per point, not a walk
+
+
+def test_rectangle_starts_from_the_square():
+    # The solver's shape blend from the mean cone stalls for 2:1 (at 0.886); the branch
+    # starts on the square of the family and stretches it.
+    from fem_hopper.massflow.window import locate_mu_w
+
+    vm = make_material("vm", delta_deg=30.0)
+    branch = SpectralBranch(parse_section("rect:2"), vm, 12, 33)
+    start = branch.start(TW30, 0.0)
+    assert start.margin > 0 and start.ratio > 0
+    assert np.allclose(start.solution.shape.C(np.array([0.0, math.pi / 2])),
+                       [math.atan(2 * math.tan(TW30)), TW30], rtol=1e-12)
+    lim = locate_mu_w(branch, TW30, start=start)
+    # Mass flow along the way, well into the rough-wall range, below the square's limit.
+    assert all(s.margin > 0 and s.ratio > 0 for s in lim.states)
+    assert 0.15 < lim.value < 0.42

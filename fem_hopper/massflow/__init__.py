@@ -7,13 +7,18 @@ the stress state turns until ``A_rr`` reaches zero somewhere (at the wall in nar
 hoppers, in the interior of wide cones); the velocity and ``L`` fall to zero there
 (like ``exp(-c / gap)``) and that material stops: funnel flow.  The limit is located
 as the root of the *flow margin* ``min -A_rr/|A|`` (:mod:`.criterion`), a stress
-quantity that is smooth in the parameters and vanishes linearly, by secant steps of a
-continuation (:mod:`.limit`) on a branch of solutions (:mod:`.branch`: radial solver
-for cones, Chebyshev-Fourier solver for other sections), not by bisection on failures.
+quantity that is smooth in the parameters and vanishes linearly, by secant steps on a
+branch of solutions (:mod:`.branch`), not by bisection on failures: for cones the
+radial solver walks to the root itself (:mod:`.limit`); for other sections, whose
+velocity layer at the stopping point no fixed grid resolves, the root of the resolved
+part of the branch is extrapolated, with an error estimate from a richer grid
+(:mod:`.window`).  Where the branch ends with the margin still positive (wide corners:
+the corner's wall velocity falls to zero first), that end is reported as a lower bound
+(criterion ``branch end``), not as the limit.
 For a cone this is the end of the branch of radial solutions found by
 :func:`fem_hopper.radial.mass_flow_limit` (the tests compare both).
 
-Modules: :mod:`.criterion`, :mod:`.branch`, :mod:`.limit`, :mod:`.sections` (the
+Modules: :mod:`.criterion`, :mod:`.branch`, :mod:`.limit`, :mod:`.window`, :mod:`.sections` (the
 chart's section families), :mod:`.chart` (curves, CSV/JSON), :mod:`.plot` (the
 Jenike-style figure), :mod:`.summary` (``output.mass_flow`` of a run), :mod:`.command`
 (``fem-hopper chart``).
@@ -21,5 +26,6 @@ Jenike-style figure), :mod:`.summary` (``output.mass_flow`` of a run), :mod:`.co
 
 from .criterion import CRITERION, flow_margin, rigidity_ratio
 from .limit import Limit, mu_w_limit, theta_w_limit
+from .window import locate_mu_w
 
-__all__ = ["CRITERION", "flow_margin", "rigidity_ratio", "Limit", "mu_w_limit", "theta_w_limit"]
+__all__ = ["CRITERION", "flow_margin", "rigidity_ratio", "Limit", "mu_w_limit", "theta_w_limit", "locate_mu_w"]

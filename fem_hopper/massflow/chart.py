@@ -2,10 +2,12 @@
 
 One curve per (section family, law, delta).  Its points are the limits ``mu_w*`` at
 the requested half-angles, computed in increasing ``theta_w`` with continuation along
-the curve: each point starts from the previous point's last solution at 0.98 of the
-extrapolated limit (then from its accepted solutions below 0.97 of its limit, if that
-fails), re-solved at the new half-angle, so a point costs a few solves
-instead of a walk from ``mu_w = 0``.  Read as a chart, a point ``(mu_w*, theta_w)``
+the curve, so that a point costs a few solves instead of a walk from ``mu_w = 0``:
+for the cone each walk starts from the previous point's last solution at 0.98 of the
+extrapolated limit; for 2-D sections the previous point's window states (:mod:`.window`),
+shifted by the curve's secant in ``(theta_w, mu_w*)``, predict the new point's window,
+and each point carries its criterion and (with ``estimate``) an error estimate from a
+richer grid.  Read as a chart, a point ``(mu_w*, theta_w)``
 says: a hopper of this section, half-angle and material discharges in mass flow when
 its wall friction is below ``mu_w*``; equivalently, at wall friction ``mu_w*`` the
 limiting half-angle is ``theta_w``.
@@ -25,6 +27,7 @@ from .branch import FAILURES, RadialBranch, SpectralBranch
 from .criterion import CRITERION
 from .limit import mu_w_limit
 from .sections import parse_section
+from .window import BRANCH_END, locate_mu_w
 
 __all__ = ["curve", "compute_chart", "write_chart", "CSV_COLUMNS"]
 
@@ -32,22 +35,109 @@ __all__ = ["curve", "compute_chart", "write_chart", "CSV_COLUMNS"]
 MIN_START_MARGIN = 1e-4
 
 CSV_COLUMNS = ("shape", "model", "delta_deg", "theta_w_deg", "mu_w_limit", "phi_w_deg", "method",
-               "extrapolated", "solves")
+               "extrapolated", "solves", "error", "criterion")
 
 
-def _branch(section, material, n_theta, n_phi):
-    if section.kind == "cone":
-        return RadialBranch(material)
-    return SpectralBranch(section, material, n_theta, n_phi)
-
-
-def curve(section, material, thetas_deg, tol=1e-4, n_theta=14, n_phi=21):
+def curve(section, material, thetas_deg, tol=1e-4, n_theta=14, n_phi=21, estimate=True):
     """The points of one curve (list of dicts, ``theta_w_deg`` ascending).
 
     A half-angle without any mass-flow solution (not even a frictionless wall) gives a
-    point with ``mu_w_limit = None``.
+    point with ``mu_w_limit = None``.  ``estimate``: 2-D points carry an error estimate
+    from a richer grid (:mod:`.window`).
     """
-    branch = _branch(section, material, n_theta, n_phi)
+    if section.kind == "cone":
+        return _radial_curve(section, material, thetas_deg, tol)
+    return _spectral_curve(section, material, thetas_deg, n_theta, n_phi, estimate)
+
+
+def _report(section, material, theta_deg, limit, seconds):
+    err = "" if getattr(limit, "error", None) is None else f" +- {limit.error:.1e}"
+    progress.report(f"chart: {section.label} {material.name} theta_w = {theta_deg:g} deg: "
+                    f"mu_w* = {limit.value:.5f}{err} ({limit.solves} solves, {seconds:.2g} s)")
+
+
+def _failed(section, material, theta_deg, exc, solves):
+    progress.report(f"chart: {section.label} {material.name}: no limit at theta_w = {theta_deg:g} deg ({exc})")
+    return {"theta_w_deg": theta_deg, "mu_w_limit": None, "phi_w_deg": None, "extrapolated": None,
+            "solves": solves, "criterion": None, "error": None, "note": " ".join(str(exc).split())[:200]}
+
+
+def _point(theta_deg, limit):
+    """A curve point; a branch end is no limit (``mu_w_limit`` None), only its lower bound."""
+    end = limit.criterion == BRANCH_END
+    point = {"theta_w_deg": theta_deg, "mu_w_limit": None if end else limit.value,
+             "phi_w_deg": None if end else math.degrees(math.atan(limit.value)),
+             "extrapolated": limit.stalled, "solves": limit.solves, "criterion": limit.criterion,
+             "error": getattr(limit, "error", None)}
+    if hasattr(limit, "fit_error"):
+        point.update({"fit_error": limit.fit_error, "grid_error": limit.grid_error,
+                      "coarse_mu_w_limit": None if end else limit.coarse_value})
+    if end:
+        point["lower_bound"] = limit.value
+    return point
+
+
+def _spectral_curve(section, material, thetas_deg, n_theta, n_phi, estimate):
+    """Continuation along the curve: each half-angle starts from the previous one's window.
+
+    The predictors of a half-angle are the previous point's window states, their
+    ``mu_w`` shifted by the secant of the curve ``mu_w*(theta_w)`` through the last two
+    located points, their unknowns extrapolated by the secant in ``theta_w`` (or taken
+    as they are); the branch's own start (homotopy from the cone) only when none of
+    them converges into the window.
+    """
+    from ..spectral.solver import richer_grid
+
+    if section.kind == "rectangle":
+        n_phi = 2 * n_phi - 1  # the reduced period is twice the square's (rotation order 2)
+    branch = SpectralBranch(section, material, n_theta, n_phi)
+    richer = SpectralBranch(section, material, *richer_grid(n_theta, n_phi, n_phi == 1)) if estimate else None
+    points, located = [], []  # located: (theta_w, limit) of the A_rr = 0 roots, in order
+    for theta_deg in sorted(float(t) for t in thetas_deg):
+        theta = math.radians(theta_deg)
+        seeds = _seeds(located, theta)
+        t0, s0 = time.perf_counter(), branch.solves
+        try:
+            limit = locate_mu_w(branch, theta, seeds=seeds, richer=richer)
+            if seeds and limit.criterion == BRANCH_END and not limit.window:
+                limit = locate_mu_w(branch, theta, richer=richer)  # afresh from a frictionless wall
+        except HopperError as exc:
+            points.append(_failed(section, material, theta_deg, exc, branch.solves - s0))
+            located = []
+            continue
+        if limit.criterion == CRITERION:
+            located.append((theta, limit))
+        points.append(_point(theta_deg, limit))
+        _report(section, material, theta_deg, limit, time.perf_counter() - t0)
+    grid = [branch.n_theta, branch.n_phi]
+    return {"shape": section.label, "section": {"kind": section.kind, **section.params},
+            "model": material.name, "delta_deg": material.delta_deg, "method": branch.method,
+            "grid": grid, "richer_grid": None if richer is None else [richer.n_theta, richer.n_phi],
+            "points": points}
+
+
+def _seeds(located, theta):
+    """Predicted window states at ``theta`` from the last located points (see :func:`_spectral_curve`)."""
+    if not located:
+        return []
+    tp, prev = located[-1]
+    if len(located) < 2:
+        return [(w.mu_w, [w.u]) for w in prev.window]
+    tpp, pp = located[-2]
+    frac = (theta - tp) / (tp - tpp)
+    shift = frac * (prev.value - pp.value)
+    seeds = []
+    for k, w in enumerate(prev.window):
+        guesses = [w.u]
+        if k < len(pp.window):
+            guesses.insert(0, w.u + frac * (w.u - pp.window[k].u))
+        seeds.append((w.mu_w + shift, guesses))
+    return seeds
+
+
+def _radial_curve(section, material, thetas_deg, tol):
+    """The cone: each point's walk starts from the previous point's last solution."""
+    branch = RadialBranch(material)
     points, previous = [], None
     for theta_deg in sorted(float(t) for t in thetas_deg):
         theta = math.radians(theta_deg)
@@ -68,13 +158,10 @@ def curve(section, material, thetas_deg, tol=1e-4, n_theta=14, n_phi=21):
                     s = branch.solve(theta, mu, c.u)
                 except (ValueError, *FAILURES):
                     continue
-                # Not the discrete branch whose wall sits at A_rr = 0 (margin ~1e-9, L ~ 0
-                # at the wall: a stopped zone), which a solve from a state near the
-                # previous limit can land on.
                 if s.margin > MIN_START_MARGIN:
                     start, step = s, max(0.5 * (guess - s.mu_w), 0.5 * tol)
                     break
-        t0 = time.perf_counter()
+        t0, s0 = time.perf_counter(), branch.solves
         try:
             try:
                 limit = mu_w_limit(branch, theta, tol=tol, start=start, step=step)
@@ -83,22 +170,15 @@ def curve(section, material, thetas_deg, tol=1e-4, n_theta=14, n_phi=21):
                     raise
                 limit = mu_w_limit(branch, theta, tol=tol)  # afresh from a frictionless wall
         except HopperError as exc:
-            progress.report(f"chart: {section.label} {material.name}: no limit at theta_w = "
-                            f"{theta_deg:g} deg ({exc})")
-            points.append({"theta_w_deg": theta_deg, "mu_w_limit": None, "phi_w_deg": None,
-                           "extrapolated": None, "solves": branch.solves})
+            points.append(_failed(section, material, theta_deg, exc, branch.solves - s0))
             previous = None
             continue
         previous = limit
-        points.append({"theta_w_deg": theta_deg, "mu_w_limit": limit.value,
-                       "phi_w_deg": math.degrees(math.atan(limit.value)),
-                       "extrapolated": limit.stalled, "solves": limit.solves})
-        progress.report(f"chart: {section.label} {material.name} theta_w = {theta_deg:g} deg: "
-                        f"mu_w* = {limit.value:.5f} ({limit.solves} solves, "
-                        f"{time.perf_counter() - t0:.2g} s)")
+        points.append(_point(theta_deg, limit))
+        _report(section, material, theta_deg, limit, time.perf_counter() - t0)
     return {"shape": section.label, "section": {"kind": section.kind, **section.params},
             "model": material.name, "delta_deg": material.delta_deg, "method": branch.method,
-            "grid": None if branch.method == "radial" else [n_theta, n_phi], "points": points}
+            "grid": None, "points": points}
 
 
 def compute_chart(shapes, models, deltas_deg, thetas_deg, tol=1e-4, n_theta=14, n_phi=21,

@@ -1,5 +1,8 @@
 """Locate the mass-flow limit on a branch: the root of the flow margin along a path.
 
+Used for the radial branch (cones), which follows the branch to the root; 2-D sections
+use :mod:`.window` (their walk would run onto an unresolved discrete branch).
+
 A path is a straight walk in one parameter: ``mu_w`` at fixed ``theta_w`` (the limiting
 wall friction ``mu_w*``) or ``theta_w`` at fixed ``mu_w`` (the limiting half-angle
 ``theta_w*``).  Each step is one Newton solve from the secant prediction of the

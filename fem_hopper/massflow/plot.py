@@ -3,8 +3,11 @@
 Axes: wall friction angle ``phi_w = atan mu_w`` in degrees (abscissa) and the hopper
 half-angle ``theta_w`` (ordinate).  Each curve separates mass flow (below and to the
 left: narrower hopper or smoother wall) from funnel flow; the mass-flow side is shaded.
-Colour names the section, the line style the law; one panel per delta.
+Colour names the section, the line style the law; one panel per delta.  An open
+``>`` marks a branch end (:data:`.window.BRANCH_END`): a lower bound of the limit.
 """
+
+import math
 
 import matplotlib
 
@@ -27,6 +30,12 @@ def plot_chart(chart, path):
         for c in chart["curves"]:
             if c["delta_deg"] != delta:
                 continue
+            # A branch end is only a lower bound of the limit: an open marker pointing
+            # toward rougher walls, not part of the curve.
+            ends = [(math.degrees(math.atan(p["lower_bound"])), p["theta_w_deg"]) for p in c["points"]
+                    if p.get("lower_bound") is not None]
+            if ends:
+                ax.plot(*zip(*ends), ">", color=colours[c["shape"]], mfc="none", ms=5)
             pts = [(p["phi_w_deg"], p["theta_w_deg"]) for p in c["points"] if p["mu_w_limit"] is not None]
             if not pts:
                 continue

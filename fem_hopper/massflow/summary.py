@@ -6,23 +6,28 @@ solver's own check), and with ``output.mass_flow = true``
 
     "mass_flow": {"mu_w_limit": ..., "margin": mu_w_limit - mu_w, "criterion": "...", ...}
 
-located at the scene's half-angle and material by :mod:`.limit` (radial branch for a
-vertical cone, spectral branch on the scene's section otherwise, on the scene's
-``spectral.n_theta``, ``n_phi`` or the chart's default grid).
+located at the scene's half-angle and material: by :mod:`.limit` on the radial branch
+for a vertical cone; otherwise by :mod:`.window` on the spectral branch of the scene's
+section (the scene's ``spectral.n_theta``, ``n_phi`` or :data:`DEFAULT_GRID`), with an
+``error`` estimate from the richer grid and the ``criterion`` that ended the branch.
 """
 
 import math
 
-
 from .. import progress
 from ..errors import HopperError
+from ..spectral.solver import richer_grid
 from .branch import RadialBranch, SpectralBranch
 from .criterion import CRITERION
 from .limit import mu_w_limit
+from .window import BRANCH_END, locate_mu_w
 
 __all__ = ["mass_flow_fields", "min_L_over_mean_L", "mass_flow_record"]
 
-#: The spectral grid of a summary's limit when the scene gives none.
+#: The spectral grid of a summary's limit when the scene gives none.  With the window
+#: fit (:mod:`.window`) it locates the p = 20 square's limit (von Mises, theta_w = 30 deg)
+#: within 4e-4 of the richer grid (17, 33) and of (18, 29), (22, 37)
+#: (``bench/results/mass_flow.md``); the result carries that estimate as ``error``.
 DEFAULT_GRID = (14, 21)
 
 
@@ -55,13 +60,23 @@ def mass_flow_record(scene, material):
         record["grid"] = list(grid)
     progress.report(f"mass flow: locating the limit mu_w* ({branch.method}, {material.name})")
     try:
-        limit = mu_w_limit(branch, theta)
+        if branch.method == "radial":
+            limit = mu_w_limit(branch, theta)
+        else:
+            fine = richer_grid(*grid, False)
+            limit = locate_mu_w(branch, theta, richer=SpectralBranch(lambda _theta: shape, material, *fine))
     except HopperError as exc:
         record["note"] = f"not located: {' '.join(str(exc).split())}"
         return record
-    record.update({"mu_w_limit": limit.value, "margin": limit.value - mu_w, "method": branch.method,
-                   "phi_w_limit_deg": math.degrees(math.atan(limit.value)),
-                   "extrapolated": limit.stalled, "solves": limit.solves})
+    record.update({"method": branch.method, "extrapolated": limit.stalled, "solves": limit.solves})
+    if branch.method != "radial":
+        record.update({"criterion": limit.criterion, "error": limit.error, "richer_grid": list(fine)})
+        if limit.criterion == BRANCH_END:
+            record.update({"note": "not located: the branch ends before its margin vanishes",
+                           "lower_bound": limit.value})
+            return record
+    record.update({"mu_w_limit": limit.value, "margin": limit.value - mu_w,
+                   "phi_w_limit_deg": math.degrees(math.atan(limit.value))})
     if limit.value < mu_w:
         progress.warn(f"material.mu_w = {mu_w:g} is beyond the mass-flow limit mu_w* = {limit.value:.4g}")
     return record

@@ -46,6 +46,8 @@ TARGETS = (0.24, 0.17, 0.12, 0.085)
 WINDOW = 0.3
 #: A solve whose margin falls below this is not trusted (its velocity layer is unresolved).
 FLOOR = 0.05
+#: A walk toward the window whose step falls below this has reached a branch end.
+MIN_STEP = 2e-3
 #: Criterion of a result that is only the end of the discrete branch (a lower bound).
 BRANCH_END = "branch end: no converged solution beyond, margin still positive (a lower bound)"
 #: Criterion when ``mu_w(m)`` turns back inside the window (the branch folds).
@@ -122,7 +124,7 @@ def _reach(branch, theta_w, chain, target, max_step, budget):
         s = _solve(branch, theta_w, mu, guesses)
         if s is None or not FLOOR < s.margin < b.margin:
             step = 0.5 * (mu - b.mu_w)
-            if step < 1e-4:
+            if step < MIN_STEP:
                 return new, False
             continue
         chain.append(s)
@@ -162,8 +164,8 @@ def locate_mu_w(branch, theta_w, seeds=(), start=None, richer=None, max_solves=4
     Args:
         branch: a :class:`~.branch.SpectralBranch`.
         theta_w: half-angle (radians).
-        seeds: ``[(mu_w, unknowns), ...]`` predicted window states at this ``theta_w``
-            (from a neighbouring half-angle), largest margin first; tried first.
+        seeds: ``[(mu_w, [unknowns, ...]), ...]`` predicted window states at this
+            ``theta_w`` (from a neighbouring half-angle), each with guesses tried in turn.
         start: a converged state at this ``theta_w`` to walk from when the seeds do not
             fill the window (default: the branch's start at ``mu_w = 0``).
         richer: optional branch on a richer grid for the grid part of the error.
@@ -177,8 +179,8 @@ def locate_mu_w(branch, theta_w, seeds=(), start=None, richer=None, max_solves=4
     used0 = branch.solves
     r0 = richer.solves if richer is not None else 0
     states = []
-    for mu, u in seeds:
-        s = _solve(branch, theta_w, mu, [u])
+    for mu, guesses in seeds:
+        s = _solve(branch, theta_w, mu, guesses)
         if s is not None and FLOOR < s.margin:
             states.append(s)
     if sum(s.margin <= WINDOW for s in states) < 2:
