@@ -5,13 +5,18 @@ Run from the project root:  ``python bench/bench_mass_flow.py [--sections cone,s
 * ``cone``: the cone curve, 40 points (theta_w 10..55 deg), von Mises, delta = 30 deg,
   radial branch (target <= 2 s).
 * ``square``: the square p = 20 curve, 15 points (theta_w 15..43 deg), von Mises,
-  spectral branch on the chart's default grid (14, 21) (target <= 120 s).
-* ``grids``: the square's limit at theta_w = 30 deg on (14, 21), (18, 29), (22, 37): how
-  well the grid locates it.
+  spectral branch on the chart's default grid (14, 21), each point located from the
+  resolved window (:mod:`fem_hopper.massflow.window`) with its error estimate on the
+  richer grid (17, 33), continuing along the curve (target <= 120 s).
+* ``grids``: the square's window limit at theta_w = 30 deg on (12, 17) .. (22, 37)
+  without the estimate: which grid resolves it to 1e-3.
 * ``trend``: at theta_w = 30 deg, delta = 30 deg, both laws: the p-norm square for
-  p = 2, 8, 20 (p = 2 against the radial cone) and rectangles of aspect ratio 2, 4.
-* ``bracket``: the square's limit (theta_w = 30 deg, (14, 21), both laws) bracketed by
-  solves at 0.99 and 1.01 of it.
+  p = 2, 8, 20, 50 (p = 2 against the radial cone) and rectangles of aspect ratio 2, 4.
+* ``bracket``: the square's limit (theta_w = 30 deg, (14, 21), both laws): continuation
+  from the window to 0.99 and 1.01 of it.
+* ``fe``: an independent check at one point: the flow margin and min L / mean L of the
+  FE solution (default mesh, P3) and of the spectral ones at mu_w = 0.36 on the same
+  sample points (:func:`fem_hopper.massflow.criterion.section_margin`).
 * ``figure``: ``docs/fig_mass_flow.png`` (README) from the cone curves and the square
   curve measured by ``square``.
 * ``full``: the full chart (cone, square p = 20, 2:1 and 4:1 rectangles, both laws,
@@ -150,6 +155,34 @@ def bench_bracket():
         yield {"rows": rows}
 
 
+def bench_fe():
+    """The flow margin at mu_w = 0.36 (square p = 20, VM, theta_w = 30 deg): spectral vs FE."""
+    from fem_hopper.massflow.criterion import section_margin
+    from fem_hopper.scene import scene_from_dict
+    from fem_hopper.solve import solve
+
+    vm, mu, shape = make_material("vm", delta_deg=30.0), 0.36, PNorm(30.0, 20.0)
+    rows = []
+    for grid in ((14, 21), (18, 29)):
+        branch = SpectralBranch(lambda t: shape, vm, *grid)
+        s, prev = branch.start(TW30, 0.0), None
+        for m in np.arange(0.01, mu + 1e-9, 0.01):  # the walk the chart's window starts with
+            guess = s.u if prev is None else branch.predict(prev, s, (m - s.mu_w) / (s.mu_w - prev.mu_w))
+            prev, s = s, branch.solve(TW30, m, guess, max_iterations=20)
+        margin, ratio = section_margin(s.solution, shape)
+        rows.append({"method": f"spectral {grid}", "margin": margin, "min_L_over_mean_L": ratio,
+                     "margin_at_nodes": s.margin})
+        yield {"mu_w": mu, "rows": rows}
+    scene = scene_from_dict({"hopper": {"shape": "pnorm", "p": 20, "theta_w_deg": 30.0},
+                             "material": {"model": "vm", "delta_deg": 30.0, "mu_w": mu},
+                             "solver": {"method": "fe"}})
+    sol, seconds = _timed(solve, scene)
+    margin, ratio = section_margin(sol, shape)
+    rows.append({"method": "fe (default mesh, P3)", "margin": margin, "min_L_over_mean_L": ratio,
+                 "seconds": seconds})
+    yield {"mu_w": mu, "rows": rows}
+
+
 def bench_figure():
     """``docs/fig_mass_flow.png``: the cone curves of both laws and the measured square curve(s)."""
     from fem_hopper.massflow.plot import plot_chart
@@ -227,6 +260,12 @@ def write_markdown(res, path):
                         if "margin" in x else x["failed"])
             lines.append(f"| {r['model']} | {r['mu_w_limit']:.5f} ({_fmt(r['error'], '{:.1e}')}) | "
                          f"{cell(r['below'])} | {cell(r['above'])} |")
+    if "fe" in res:
+        lines += ["", f"Independent check (square p = 20, VM, theta_w = 30 deg, mu_w = {res['fe']['mu_w']}): the "
+                  "flow margin and min L / mean L on the same 6400 sample points of the section", "",
+                  "| method | margin | min L / mean L |", "|---|---|---|"]
+        for r in res["fe"]["rows"]:
+            lines.append(f"| {r['method']} | {r['margin']:.4f} | {r['min_L_over_mean_L']:.3g} |")
     if "full" in res:
         lines += ["", "Full chart (delta 30): mu_w* per half-angle (`>=`: branch end, a lower bound)", ""]
         curves = res["full"]["chart"]["curves"]
@@ -247,7 +286,8 @@ def write_markdown(res, path):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--sections", default="cone,square,trend", help="comma-separated: cone,square,grids,trend,bracket,figure,full")
+    ap.add_argument("--sections", default="cone,square,trend",
+                    help="comma-separated: cone,square,grids,trend,bracket,fe,figure,full")
     args = ap.parse_args()
     os.makedirs(OUT, exist_ok=True)
     jpath = os.path.join(OUT, "mass_flow.json")
@@ -257,7 +297,7 @@ def main():
     from fem_hopper.output.results import _jsonable
 
     sections = {"cone": bench_cone, "square": bench_square, "grids": bench_grids, "trend": bench_trend,
-                "full": bench_full, "bracket": bench_bracket, "figure": bench_figure}
+                "full": bench_full, "bracket": bench_bracket, "figure": bench_figure, "fe": bench_fe}
     for name in args.sections.split(","):
         out = sections[name]()
         for partial in (out if hasattr(out, "__next__") else [out]):  # generators: save every step

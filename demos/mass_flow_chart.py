@@ -43,7 +43,10 @@ for path in write_chart(chart, args.out):
 print(f"{'shape':>14} {'law':>4} {'theta_w':>8} {'mu_w*':>9} {'phi_w* (deg)':>12}")
 for c in chart["curves"]:
     for p in c["points"]:
-        if p["mu_w_limit"] is None:
+        if p.get("lower_bound") is not None:  # the branch ended before its margin vanished
+            print(f"{c['shape']:>14} {c['model']:>4} {p['theta_w_deg']:8.1f} >= {p['lower_bound']:.4f} "
+                  "(branch end: a lower bound)")
+        elif p["mu_w_limit"] is None:
             print(f"{c['shape']:>14} {c['model']:>4} {p['theta_w_deg']:8.1f}   no mass flow")
         else:
             print(f"{c['shape']:>14} {c['model']:>4} {p['theta_w_deg']:8.1f} {p['mu_w_limit']:9.5f} "

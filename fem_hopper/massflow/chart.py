@@ -31,6 +31,8 @@ from .window import BRANCH_END, locate_mu_w
 
 __all__ = ["curve", "compute_chart", "write_chart", "CSV_COLUMNS"]
 
+#: Solves of a 2-D point that follows a branch end (itself only a lower bound).
+END_SOLVES = 8
 #: A continuation start must keep at least this flow margin (see :func:`curve`).
 MIN_START_MARGIN = 1e-4
 
@@ -92,20 +94,24 @@ def _spectral_curve(section, material, thetas_deg, n_theta, n_phi, estimate):
         n_phi = 2 * n_phi - 1  # the reduced period is twice the square's (rotation order 2)
     branch = SpectralBranch(section, material, n_theta, n_phi)
     richer = SpectralBranch(section, material, *richer_grid(n_theta, n_phi, n_phi == 1)) if estimate else None
-    points, located = [], []  # located: (theta_w, limit) of the A_rr = 0 roots, in order
+    points, located, end = [], [], None  # located: (theta_w, limit) of the A_rr = 0 roots, in order
     for theta_deg in sorted(float(t) for t in thetas_deg):
         theta = math.radians(theta_deg)
-        seeds = _seeds(located, theta)
+        # After a branch end its last two states start the next walk (no homotopy).
+        seeds = _seeds(located, theta) if end is None else [(s.mu_w, [s.u]) for s in end.states[-2:]]
         t0, s0 = time.perf_counter(), branch.solves
         try:
-            limit = locate_mu_w(branch, theta, seeds=seeds, richer=richer)
-            if seeds and limit.criterion == BRANCH_END and not limit.window:
+            # Past a branch end the answer is only a lower bound: a short walk will do.
+            limit = locate_mu_w(branch, theta, seeds=seeds, richer=richer,
+                                max_solves=40 if end is None else END_SOLVES)
+            if seeds and limit.criterion == BRANCH_END and len(limit.states) < 2:
                 limit = locate_mu_w(branch, theta, richer=richer)  # afresh from a frictionless wall
         except HopperError as exc:
             points.append(_failed(section, material, theta_deg, exc, branch.solves - s0))
-            located = []
+            located, end = [], None
             continue
-        if limit.criterion == CRITERION:
+        end = limit if limit.criterion == BRANCH_END else None
+        if end is None:
             located.append((theta, limit))
         points.append(_point(theta_deg, limit))
         _report(section, material, theta_deg, limit, time.perf_counter() - t0)
@@ -182,8 +188,8 @@ def _radial_curve(section, material, thetas_deg, tol):
 
 
 def compute_chart(shapes, models, deltas_deg, thetas_deg, tol=1e-4, n_theta=14, n_phi=21,
-                  calibration="paper"):
-    """Every curve of a chart (shape x law x delta) as a JSON-ready dict."""
+                  calibration="paper", estimate=True):
+    """Every curve of a chart (shape x law x delta) as a JSON-ready dict (see :func:`curve`)."""
     sections = [parse_section(s) for s in shapes]
     t0 = time.perf_counter()
     curves = []
@@ -192,7 +198,7 @@ def compute_chart(shapes, models, deltas_deg, thetas_deg, tol=1e-4, n_theta=14, 
             for delta in deltas_deg:
                 material = make_material(model, delta_deg=float(delta), calibration=calibration)
                 progress.report(f"chart: {section.label}, {model}, delta = {float(delta):g} deg")
-                curves.append(curve(section, material, thetas_deg, tol, n_theta, n_phi))
+                curves.append(curve(section, material, thetas_deg, tol, n_theta, n_phi, estimate))
     return {"criterion": CRITERION, "tol": tol, "calibration": calibration,
             "seconds": time.perf_counter() - t0, "curves": curves}
 

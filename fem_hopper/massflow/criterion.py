@@ -25,7 +25,7 @@ sees (a region that barely deforms), but not what the limit is located from.
 
 import numpy as np
 
-__all__ = ["flow_margin", "rigidity_ratio", "CRITERION"]
+__all__ = ["flow_margin", "rigidity_ratio", "section_margin", "CRITERION"]
 
 #: Named in results: what ends the branch of mass-flow solutions.
 CRITERION = "radial flow direction: min over the section of -A_rr/|A| reaches 0 (L -> 0 there)"
@@ -50,3 +50,28 @@ def rigidity_ratio(L):
     """``min L / mean L`` over sample points (1 in a uniformly deforming section)."""
     L = np.asarray(L, dtype=float).ravel()
     return float(L.min() / L.mean())
+
+
+def section_margin(solution, shape, n=40, inner=0.995):
+    """The flow margin of any method's solution, sampled on the section (plane ``x3 = 1``).
+
+    The same points for every method (``n`` rays over the full circle times ``n``
+    fractions of the wall angle up to ``inner``), so that solvers can be compared on
+    one criterion: ``A`` is isotropic in ``T``, so ``A_rr = e_r . A(T) . e_r`` with the
+    Cartesian ``T`` of :meth:`~fem_hopper.solution.Solution.evaluate`.
+
+    Returns:
+        ``(margin, min L / mean L)`` over the sample points.
+    """
+    phi = np.linspace(0.0, 2.0 * np.pi, 4 * n, endpoint=False)
+    frac = np.linspace(0.0, inner, n)
+    theta = frac[:, None] * np.asarray(shape.C(phi))[None, :]
+    X, Y = np.tan(theta) * np.cos(phi), np.tan(theta) * np.sin(phi)
+    out = solution.evaluate(X, Y)
+    T = out["T"]
+    A = np.array(solution.material.flow_direction([[T[..., i, j] for j in range(3)] for i in range(3)]),
+                 dtype=float)
+    e = np.stack([X, Y, np.ones_like(X)]) / np.sqrt(1.0 + X * X + Y * Y)
+    A_rr = np.einsum("i...,ij...,j...->...", e, A, e)
+    norm = np.sqrt(np.sum(A ** 2, axis=(0, 1)))
+    return float(np.min(-A_rr / norm)), rigidity_ratio(out["L"])

@@ -120,8 +120,10 @@ def _reach(branch, theta_w, chain, target, max_step, budget):
             slope = (b.margin - a.margin) / (b.mu_w - a.mu_w)
             if slope < 0:
                 mu = b.mu_w + min(step, (target - b.margin) / slope)
-        guesses = [b.u] if a is None else [branch.predict(a, b, (mu - b.mu_w) / (b.mu_w - a.mu_w)), b.u]
-        s = _solve(branch, theta_w, mu, guesses)
+        # One guess per try: a failed solve costs a dozen Newton steps, and halving the
+        # step is the cheaper retry.
+        guess = b.u if a is None else branch.predict(a, b, (mu - b.mu_w) / (b.mu_w - a.mu_w))
+        s = _solve(branch, theta_w, mu, [guess])
         if s is None or not FLOOR < s.margin < b.margin:
             step = 0.5 * (mu - b.mu_w)
             if step < MIN_STEP:
@@ -183,7 +185,7 @@ def locate_mu_w(branch, theta_w, seeds=(), start=None, richer=None, max_solves=4
         s = _solve(branch, theta_w, mu, guesses)
         if s is not None and FLOOR < s.margin:
             states.append(s)
-    if sum(s.margin <= WINDOW for s in states) < 2:
+    if not states:
         states.append(start if start is not None else branch.start(theta_w, 0.0))
     ended = not _fill(branch, theta_w, states, max_step, used0 + max_solves)
     window = [s for s in states if s.margin <= WINDOW]
