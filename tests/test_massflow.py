@@ -230,3 +230,20 @@ def test_rectangle_starts_from_the_square():
     # Mass flow along the way, well into the rough-wall range, below the square's limit.
     assert all(s.margin > 0 and s.ratio > 0 for s in lim.states)
     assert 0.15 < lim.value < 0.42
+
+
+def test_section_margin_of_the_p2_pyramid_is_the_cone_margin():
+    # One criterion for every method: sampled on the plane x3 = 1 from the Cartesian
+    # stress of the spectral p = 2 pyramid, the margin is the radial solver's.
+    from fem_hopper.massflow.criterion import section_margin
+
+    vm = make_material("vm", delta_deg=30.0)
+    shape = PNorm(30.0, 2.0)
+    branch = SpectralBranch(lambda t: shape, vm, 12, 1)
+    s = branch.start(TW30, 0.3)
+    margin, ratio = section_margin(s.solution, shape, n=201, inner=1.0)
+    f = solve_radial(vm, TW30, 0.3).at(np.linspace(0.0, TW30, 201))
+    T = [[f["T_rr"], f["T_rt"], 0 * f["T_rr"]], [f["T_rt"], f["T_tt"], 0 * f["T_rr"]],
+         [0 * f["T_rr"], 0 * f["T_rr"], f["T_pp"]]]
+    assert abs(margin - flow_margin(vm, T)) < 1e-4
+    assert 0 < ratio <= 1
