@@ -184,13 +184,18 @@ def bench_fe():
 
 
 def bench_figure():
-    """``docs/fig_mass_flow.png``: the cone curves of both laws and the measured square curve(s)."""
+    """``docs/fig_mass_flow.png``: the cone curves of both laws, the square curve and the full
+    chart's other 2-D curves (when ``full`` was run)."""
     from fem_hopper.massflow.plot import plot_chart
 
     res = json.load(open(os.path.join(OUT, "mass_flow.json")))
     thetas = list(np.linspace(10.0, 55.0, 19))
     curves = [curve(parse_section("cone"), make_material(m, delta_deg=30.0), thetas) for m in ("vm", "mn")]
-    curves += [res[k]["curve"] for k in ("square", "square_mn") if k in res]
+    curves += [res["square"]["curve"]] if "square" in res else []
+    # The full chart's 2-D curves (rectangles, Matsuoka-Nakai), when measured.
+    curves += [c for c in res.get("full", {}).get("chart", {}).get("curves", [])
+               if c["method"] != "radial" and not ("square" in res and c["shape"] == "square p=20"
+                                                   and c["model"] == "vm")]
     path = os.path.join(os.path.dirname(OUT), "..", "docs", "fig_mass_flow.png")
     plot_chart({"curves": curves}, os.path.normpath(path))
     return {"path": "docs/fig_mass_flow.png", "curves": [(c["shape"], c["model"]) for c in curves]}
