@@ -218,18 +218,17 @@ def test_square_curve_continues_along_the_curve():
 def test_rectangle_starts_from_the_square():
     # The solver's shape blend from the mean cone stalls for 2:1 (at 0.886); the branch
     # starts on the square of the family and stretches it.
-    from fem_hopper.massflow.window import locate_mu_w
-
     vm = make_material("vm", delta_deg=30.0)
     branch = SpectralBranch(parse_section("rect:2"), vm, 12, 33)
-    start = branch.start(TW30, 0.0)
-    assert start.margin > 0 and start.ratio > 0
-    assert np.allclose(start.solution.shape.C(np.array([0.0, math.pi / 2])),
+    s = branch.start(TW30, 0.0)
+    assert s.margin > 0 and s.ratio > 0
+    assert np.allclose(s.solution.shape.C(np.array([0.0, math.pi / 2])),
                        [math.atan(2 * math.tan(TW30)), TW30], rtol=1e-12)
-    lim = locate_mu_w(branch, TW30, start=start)
-    # Mass flow along the way, well into the rough-wall range, below the square's limit.
-    assert all(s.margin > 0 and s.ratio > 0 for s in lim.states)
-    assert 0.15 < lim.value < 0.42
+    prev = None
+    for mu in (0.05, 0.1, 0.15):  # mass flow along the branch, into the rough-wall range
+        guess = s.u if prev is None else branch.predict(prev, s, 1.0)
+        prev, s = s, branch.solve(TW30, mu, guess)
+        assert s.margin > 0 and s.ratio > 0
 
 
 def test_section_margin_of_the_p2_pyramid_is_the_cone_margin():

@@ -133,18 +133,28 @@ class SpectralBranch:
     def start(self, theta_w, mu_w=0.0):
         """The first point: the spectral solver's own solve, homotopy from the cone included.
 
-        A section family with a ``homotopy(theta_w)`` (``s -> shape``, e.g. a
+        A section family with a ``homotopy(theta_w)`` (paths ``s -> shape``, e.g. a
         rectangle's aspect ratio from the square, where the solver's shape blend from the
-        mean cone stalls) starts on its first shape and follows it (:meth:`_follow`).
+        mean cone stalls) starts on a path's first shape and follows it
+        (:meth:`_follow`), trying the paths in turn.
         """
         from ..spectral.solver import _solve_grid
 
         shape = self.shape(theta_w)
         grid = self._setup(shape, mu_w)
         self.solves += 1
-        family = getattr(self.shape, "homotopy", None)
-        if family is not None:
-            u = self._follow(theta_w, mu_w, family(theta_w), grid)
+        families = getattr(self.shape, "homotopy", None)
+        if families is not None:
+            u, paths = None, families(theta_w)
+            for k, family in enumerate(paths):  # the first path that reaches the section
+                try:
+                    u = self._follow(theta_w, mu_w, family, grid)
+                    break
+                except FAILURES:
+                    if k == len(paths) - 1:
+                        raise
+                    self._scene = None
+                    grid = self._setup(shape, mu_w)
         else:
             sol = _solve_grid(self._scene, *grid, self.tol, 30, True)
             self._disc, u = sol._disc, sol.u

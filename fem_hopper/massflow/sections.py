@@ -20,7 +20,7 @@ from ..errors import InputError
 from ..geometry.shapes import Cone, PNorm, Shape
 from ..limits import P_MAX, P_MIN
 
-__all__ = ["Rectangle", "parse_section", "Section"]
+__all__ = ["Rectangle", "SquareToRectangle", "parse_section", "Section"]
 
 
 class Rectangle(Shape):
@@ -62,12 +62,41 @@ class Rectangle(Shape):
         return {"shape": "rectangle", "theta_w_deg": self.theta_w_deg, "aspect": self.aspect, "p": self.p}
 
 
+class SquareToRectangle(Shape):
+    """``C = (1 - s) C_square + s C_rectangle``: the p-norm square (eq. 43) blended into
+    :class:`Rectangle` of the same ``theta_w`` and exponent, with the rectangle's
+    symmetry (rotation order 2, mirror) so that every shape of the path has the target's
+    grid.  At ``s = 0`` the solver reaches it by the square's own path in ``p`` from the
+    cone (:meth:`deformation_from_cone`), which works where the shape blend from the
+    mean cone stalls (for 2:1 at 0.89; for 4:1 at theta_w = 30 deg it starts).
+    """
+
+    name = "rectangle"
+    mirror = True
+    rotation_order = 2
+
+    def __init__(self, theta_w_deg, aspect, p, s):
+        self.square, self.rect, self.s = PNorm(theta_w_deg, p), Rectangle(theta_w_deg, aspect, p), float(s)
+        self.theta_w = self.rect.theta_w
+
+    nominal_half_angle = property(lambda self: self.theta_w)
+
+    def C(self, phi):
+        return (1.0 - self.s) * self.square.C(phi) + self.s * self.rect.C(phi)
+
+    def dC(self, phi):
+        return (1.0 - self.s) * self.square.dC(phi) + self.s * self.rect.dC(phi)
+
+    def deformation_from_cone(self):
+        return self.square.deformation_from_cone() if self.s == 0.0 else Shape.deformation_from_cone(self)
+
+
 class Section:
     """A family of sections: ``label``, ``kind`` and ``make(theta_w radians) -> shape``.
 
-    ``homotopy`` (optional): ``theta_w -> (s -> shape)``, a path of sections from one
-    the spectral solver starts on (``s = 0``) to this family's (``s = 1``), for a branch
-    whose own start stalls (:meth:`~.branch.SpectralBranch.start`).
+    ``homotopy`` (optional): ``theta_w -> [s -> shape, ...]``, paths of sections from one
+    the spectral solver starts on (``s = 0``) to this family's (``s = 1``), tried in turn
+    by :meth:`~.branch.SpectralBranch.start` instead of the solver's own homotopy.
     """
 
     def __init__(self, label, kind, make, params, homotopy=None):
@@ -101,10 +130,11 @@ def parse_section(text):
             raise InputError(f"chart.shapes: {text!r}: aspect ratio in [1, 8] and exponent in "
                              f"[{P_MIN:g}, {P_MAX:g}]")
         # The shape blend from the mean cone stalls for A >= 2 (at 0.89 for 2:1, 0.70
-        # for 4:1): start on the square of the same family and stretch it.
+        # for 4:1): stretch the superellipse square of the family (A from 1), or else
+        # blend the p-norm square into the rectangle.
         def stretch(theta_w):
             d = math.degrees(theta_w)
-            return lambda s: Rectangle(d, 1.0 + s * (a - 1.0), p)
+            return [lambda s: Rectangle(d, 1.0 + s * (a - 1.0), p), lambda s: SquareToRectangle(d, a, p, s)]
         return Section(f"rect {a:g}:1", "rectangle", lambda d: Rectangle(d, a, p), {"aspect": a, "p": p},
                        homotopy=stretch)
     raise InputError(f"chart.shapes: {text!r}: expected cone, square:P or rect:A[:P]")
