@@ -216,6 +216,7 @@ def write_markdown(res, path):
     lines = ["# Mass-flow limits: benchmark (`bench/bench_mass_flow.py`)", "",
              f"Machine: {meta['machine']}, {meta['cpus']} CPUs (shared with other jobs: wall times "
              f"are upper bounds); Python {meta['python']}, numpy {meta['numpy']}, scipy {meta['scipy']}.",
+             "", *[f"Note: {n}" for n in res.get("notes", [])],
              "", "| case | target | measured |", "|---|---|---|"]
     if "cone" in res:
         c = res["cone"]
