@@ -1,10 +1,25 @@
 """A posteriori error estimate of a finite-element solution: the hierarchical P(k+1) solution.
 
 Estimator.  On the same mesh (same curved geometry), the P_k solution ``u_k`` is
-interpolated into the blocked P_(k+1) space and the discrete problem of
-:func:`fem_hopper.fem.problem.build_problem` is solved there by two Newton steps from
-it to a relative residual of 1e-7: ``u_k`` is already close, so after one step the
-P_(k+1) solution is accurate to ``O(|u_k - u_(k+1)|^2)`` and two steps are typical.  The estimates are
+interpolated (exactly: P_k is a subspace of P_(k+1) on the same cells) into the blocked
+P_(k+1) space, and the discrete problem of :func:`fem_hopper.fem.problem.build_problem`
+is solved there by Newton corrections from it (:func:`enriched_solution`).
+
+Why one Newton correction is enough.  ``u_k`` differs from the P_(k+1) solution
+``u_(k+1)`` by ``d = O(h^k)``, the very difference being estimated.  Newton converges
+quadratically, so after one exact-Hessian correction from ``u_k`` the remaining error
+is ``O(d^2) = O(h^(2k))``, far below ``d``: the estimate changes by a relative
+``O(d)``, not by its own size.  Whether that holds on a given mesh is measured, not
+assumed: a chord correction (the same factorised matrix, the residual at the new
+point: one residual assembly and one back-substitution) estimates the remaining Newton
+error, and while it exceeds ``CHORD_FRACTION`` of the total correction another exact
+Newton step is taken (at most ``NEWTON_STEPS``).  Only if that does not contract does
+the full globalised SNES solve run, as a fallback.  The record says which was used
+(``accuracy["estimate_solve"]``).  Before, SNES solved the P_(k+1) problem to a relative
+residual of 1e-7 with a line search: two or more Hessian assemblies and factorisations
+plus line-search residuals, and on hard meshes (the L-shape's re-entrant corner) a
+Newton path that did not reach that tolerance in 12 steps although the first
+correction had already fixed the estimate.  The estimates are
 
 * ``e_P = |P_k - P_(k+1)|_L2 / |P_(k+1)|_L2`` and ``e_v`` likewise for the velocity
   (both fields normalised by their own ``v3(0, 0) = -1``, as results are reported);
@@ -40,9 +55,13 @@ from .problem import build_problem
 __all__ = ["ESTIMATOR", "enriched_solution", "accuracy_record"]
 
 ESTIMATOR = "hierarchical P(k+1) solution on the same mesh"
-# The P(k+1) solve stops once its residual fell by this factor (from u_k the error after one
-# step is O(|u_k - u_(k+1)|^2), so two steps are typical); a coarse P1 start far from the
-# P2 solution needs more, up to the cap
+#: a Newton correction is final once the chord correction after it is below this
+#: fraction of the total correction (the estimate then changes by less than that share)
+CHORD_FRACTION = 0.05
+#: exact Newton corrections before the fallback to the full SNES solve
+NEWTON_STEPS = 3
+# The fallback SNES solve stops once its residual fell by this factor; a coarse P1 start
+# far from the P2 solution needs many steps, up to the cap
 _ENRICHED_RTOL = 1e-7
 _ENRICHED_STEPS = 12
 
@@ -52,9 +71,13 @@ def enriched_solution(u_k, mesh_data, material, gravity, mu_w, settings, jit_opt
     """Solve the same discrete problem in P_(k+1) from ``u_k`` times ``velocity_scale`` in
     ``(v, Lhat)`` (the factor back to the canonical flux when ``u_k`` was normalised).
 
+    Newton corrections with chord checks (module docstring), the SNES solve as a fallback.
+
     Returns:
-        ``(u1, info)``: the P_(k+1) Function and ``{"newton_iterations", "seconds",
-        "converged", "compile_seconds"}``.
+        ``(u1, info)``: the P_(k+1) Function and ``{"solve", "newton_steps",
+        "chord_steps", "chord_ratio", "newton_iterations", "seconds", "converged",
+        "reason", "compile_seconds"}``; ``solve`` is ``"newton"`` (the corrections) or
+        ``"snes"`` (the fallback).
     """
     import dolfinx
 
@@ -66,25 +89,83 @@ def enriched_solution(u_k, mesh_data, material, gravity, mu_w, settings, jit_opt
     u1.interpolate(u_k)
     u1.x.array.reshape(-1, forms.N_FIELDS)[:, 6:10] *= velocity_scale
     u1.x.scatter_forward()
+    start = u1.x.array.copy()
     problem = build_problem(u1, mesh_data, material, gravity, mu_w, 2 * (k + 1) + 2, jit_options)
-    attempts = Attempts(problem, problem.mu_w, u1,
-                        dict(settings, rtol=max(settings["rtol"], _ENRICHED_RTOL),
-                             max_iterations=_ENRICHED_STEPS))
     try:
-        # from u_k exact Newton converges at once; a coarse u_k far from the P(k+1)
-        # solution takes one globalised (Gauss-Newton, then Newton) attempt, never the
-        # friction path: a P(k+1) problem that needs it says u_k is not trustworthy
-        start = u1.x.array.copy()
-        ok, reason = attempts.run(float(mu_w), "newtonls", start)
-        if not ok:
-            ok, reason = attempts.globalised(float(mu_w), "newtonls", start)
-        compile_seconds = problem.timings["compile_seconds"]
+        info = _newton_corrections(problem, settings)
+        if not info["converged"]:
+            # the corrections did not contract: the globalised solve, never the friction
+            # path (a P(k+1) problem that needs it says u_k is not trustworthy)
+            attempts = Attempts(problem, problem.mu_w, u1,
+                                dict(settings, rtol=max(settings["rtol"], _ENRICHED_RTOL),
+                                     max_iterations=_ENRICHED_STEPS))
+            ok, reason = attempts.run(float(mu_w), "newtonls", start)
+            if not ok:
+                ok, reason = attempts.globalised(float(mu_w), "newtonls", start)
+            info.update(solve="snes", newton_iterations=info["newton_steps"] + attempts.iterations,
+                        converged=bool(ok and np.all(np.isfinite(u1.x.array))), reason=int(reason))
+        info["compile_seconds"] = problem.timings["compile_seconds"]
     finally:
         problem.destroy()
-    its = attempts.iterations
-    converged = bool(ok and np.all(np.isfinite(u1.x.array)))
-    return u1, {"newton_iterations": int(its), "converged": converged, "reason": int(reason),
-                "seconds": time.perf_counter() - t0, "compile_seconds": compile_seconds}
+    info["seconds"] = time.perf_counter() - t0
+    return u1, info
+
+
+def _field_norms(vec, n_local, comm):
+    """Euclidean and maximum norms of the stress and the velocity coefficients of an
+    augmented vector (the maximum catches a correction concentrated at a corner, where
+    the peak wall stress is read, which the Euclidean norm dilutes)."""
+    from mpi4py import MPI
+
+    nodes = vec.getArray(readonly=True)[:n_local].reshape(-1, forms.N_FIELDS)
+    groups = (nodes[:, :6], nodes[:, 6:9])
+    squares = comm.allreduce(np.array([np.sum(g ** 2) for g in groups]))
+    peaks = comm.allreduce(np.array([np.max(np.abs(g), initial=0.0) for g in groups]), op=MPI.MAX)
+    return np.concatenate([np.sqrt(squares), peaks])
+
+
+def _newton_corrections(problem, settings):
+    """Exact Newton corrections from the Function's values, each checked by a chord.
+
+    After each exact Newton step the chord correction (the same factorised matrix, the
+    new residual) predicts the Newton error left; its size relative to the total
+    correction, per field group, is ``chord_ratio``.  Below :data:`CHORD_FRACTION` the
+    chord correction is applied too (a further step of the iteration for the price of a
+    back-substitution) and the solve ends; above it, it is discarded and a new exact
+    step is taken.  The Function holds the result.
+    """
+    comm, n_local = problem.comm, problem.n_local
+    problem.setup(snes_type="newtonls", hessian="exact", **settings)
+    z0 = problem.initial_vector().copy()
+    z, dz, total = z0.copy(), z0.duplicate(), z0.duplicate()
+    info = {"solve": "newton", "newton_steps": 0, "chord_steps": 0, "chord_ratio": None,
+            "converged": False, "reason": 0}
+    try:
+        for _ in range(NEWTON_STEPS):
+            if not problem.newton_correction(z, dz):
+                break
+            info["newton_steps"] += 1
+            z.axpy(1.0, dz)
+            if not problem.newton_correction(z, dz, new_jacobian=False):
+                break
+            info["chord_steps"] += 1
+            z.copy(total)
+            total.axpy(-1.0, z0)
+            ratio = float(np.max(_field_norms(dz, n_local, comm)
+                                 / np.maximum(_field_norms(total, n_local, comm), 1e-300)))
+            info["chord_ratio"] = ratio
+            if ratio <= CHORD_FRACTION:
+                z.axpy(1.0, dz)
+                info["converged"] = bool(np.all(np.isfinite(z.getArray(readonly=True))))
+                break
+        problem.set_state(z)
+    finally:
+        problem.destroy_snes()
+        for vec in (z0, z, dz, total):
+            vec.destroy()
+    info["newton_iterations"] = info["newton_steps"]
+    info["reason"] = 1 if info["converged"] else -5
+    return info
 
 
 def _l2_pair(a, b, dx, comm):

@@ -146,6 +146,10 @@ class FluxConstrainedProblem:
             z[self.n_local] = 0.0
         return self.z
 
+    def set_state(self, z):
+        """Put the augmented vector ``z`` into the Function and :attr:`multiplier` (collective)."""
+        self._unpack(z)
+
     def _unpack(self, z):
         arr = z.getArray(readonly=True)
         self.u.x.array[: self.n_local] = arr[: self.n_local]
@@ -188,12 +192,27 @@ class FluxConstrainedProblem:
         every SNES set-up (the sparsity never changes); the border's indices and values
         are kept for :meth:`_jacobian`."""
         if self._A is None:
-            compat.assemble_matrix(self._Hmat, self._H)  # its CSR gives H's sparsity
+            # its CSR gives H's sparsity: every pair of dofs of a cell (the boundary terms
+            # couple the dofs of a facet's cell only), from a one-point coupling form
+            # instead of a full Hessian assembly (which cost as much as a Newton step's)
+            compat.assemble_matrix(self._Hmat, self._coupling_form())
             ai, aj, _ = self._Hmat.getValuesCSR()
             self._build_structure(ai, aj)
             self._Hmat.destroy()  # not needed again: H is assembled into the bordered matrix
             self._Hmat = None
         return self._A
+
+    def _coupling_form(self):
+        """``(sum_i du_i)(sum_j w_j) dx`` at one quadrature point: every dof of a cell
+        coupled with every other, the structure of the Hessian.  PETSc keeps the entries
+        dolfinx inserts even where their value is zero, so the structure is complete."""
+        t0 = time.perf_counter()
+        w, du = ufl.TestFunction(self.V), ufl.TrialFunction(self.V)
+        dx = ufl.Measure("dx", domain=self.V.mesh, metadata={"quadrature_degree": 0})
+        compiled = compat.form(sum(du[i] for i in range(self.bs)) * sum(w[i] for i in range(self.bs)) * dx,
+                               jit_options=self._jit)
+        self.timings["compile_seconds"] += time.perf_counter() - t0
+        return compiled
 
     def _build_structure(self, ai, aj):
         N = self.n_global
@@ -295,6 +314,27 @@ class FluxConstrainedProblem:
             if ksp.getPC().getType() == "fieldsplit":
                 self._set_fieldsplit(ksp.getPC())
         return snes
+
+    def newton_correction(self, z, dz, new_jacobian=True):
+        """The Newton correction ``dz = -dF(z)^-1 F(z)`` at ``z`` (after :meth:`setup`).
+
+        With ``new_jacobian=False`` the matrix factorised by the previous call is reused
+        (a chord step: one residual assembly and one back-substitution, no assembly or
+        factorisation of the Hessian).  ``z`` is not changed.
+
+        Returns:
+            True when the linear solve converged and ``dz`` is finite.
+        """
+        snes, ksp = self.snes, self.snes.getKSP()
+        with petsc_errors(self._user_options):
+            snes.computeFunction(z, self.f)
+            if new_jacobian:
+                snes.computeJacobian(z, self._A, self._A)
+                ksp.setOperators(self._A, self._A)
+            ksp.solve(self.f, dz)
+        dz.scale(-1.0)
+        self._unpack(z)  # the Function holds z again (the residual callback unpacked it too)
+        return ksp.getConvergedReason() > 0 and bool(np.all(np.isfinite(dz.getArray(readonly=True))))
 
     def _set_fieldsplit(self, pc):
         lo, hi = self.z.getOwnershipRange()

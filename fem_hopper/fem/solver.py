@@ -402,6 +402,9 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
                 wall_target_error, wall_points)
             accuracy["flow_rate"] = abs(flow_rate - flow_rate_1) / abs(flow_rate_1)
             accuracy["companion"] = "given" if enriched is not None else "solved"
+            if enriched is None:  # how the P(k+1) problem was solved (estimate.py)
+                accuracy["estimate_solve"] = {key: est[key] for key in (
+                    "solve", "newton_steps", "chord_steps", "chord_ratio", "newton_iterations")}
             del companion
             totals["estimate_seconds"] += time.perf_counter() - t_est
             cycle["estimate"] = {k: accuracy[k] for k in ("P", "v", "wall_max")}
