@@ -247,6 +247,8 @@ def test_points_just_outside_the_curved_mesh_are_extrapolated():
     # integral of the discrete field (itself the bordered system's flux constraint)
     assert sol.flow_rate() == pytest.approx(sol.info["flow_rate"], rel=1e-10)
     assert polar_flow_rate(sol, shape) == pytest.approx(sol.flow_rate(), rel=2e-3)
+    compiled = sol._flux_form  # compiled once per solution, not per call
+    assert compiled is not None and sol.flow_rate() == sol.flow_rate() and sol._flux_form is compiled
     with pytest.raises(InputError, match="output.probes"):
         sol.evaluate(np.array([0.0, 0.7]), np.array([0.0, 0.7]))
 

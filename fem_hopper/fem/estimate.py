@@ -47,7 +47,7 @@ import time
 import numpy as np
 import ufl
 
-from .. import compat, post
+from .. import compat, post, progress
 from . import forms
 from .continuation import Attempts
 from .problem import build_problem
@@ -139,11 +139,12 @@ def _newton_corrections(problem, settings):
     z0 = problem.initial_vector().copy()
     z, dz, total = z0.copy(), z0.duplicate(), z0.duplicate()
     info = {"solve": "newton", "newton_steps": 0, "chord_steps": 0, "chord_ratio": None,
-            "converged": False, "reason": 0}
+            "converged": False, "reason": 0, "residual": None}
     try:
         for _ in range(NEWTON_STEPS):
             if not problem.newton_correction(z, dz):
                 break
+            info["residual"] = problem.f.norm()
             info["newton_steps"] += 1
             z.axpy(1.0, dz)
             if not problem.newton_correction(z, dz, new_jacobian=False):
@@ -154,6 +155,8 @@ def _newton_corrections(problem, settings):
             ratio = float(np.max(_field_norms(dz, n_local, comm)
                                  / np.maximum(_field_norms(total, n_local, comm), 1e-300)))
             info["chord_ratio"] = ratio
+            progress.report(f"fe: estimate Newton step {info['newton_steps']}: residual "
+                            f"{info['residual']:.3e}, chord/total correction {ratio:.2e}")
             if ratio <= CHORD_FRACTION:
                 z.axpy(1.0, dz)
                 info["converged"] = bool(np.all(np.isfinite(z.getArray(readonly=True))))

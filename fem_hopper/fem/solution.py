@@ -81,6 +81,7 @@ class FESolution(Solution):
         # points this close to the mesh are evaluated in their nearest cell
         self._h_min = float(mesh_data.info.get("h_min", 0.0))
         self.snap_tolerance = SNAP_FRACTION * self._h_min
+        self._flux_form = None  # the compiled form of flow_rate
 
     @property
     def comm(self):
@@ -128,10 +129,11 @@ class FESolution(Solution):
         A symmetry sector's integral times the group order.  Equals the flux
         constraint of the bordered system, ``-|Omega|`` times the velocity scale.
         """
-        import ufl
+        if self._flux_form is None:  # compiled (or looked up in the JIT cache) once per solution
+            import ufl
 
-        dx = ufl.Measure("dx", domain=self.mesh)
-        q = -compat.assemble_scalar(compat.form(self.u[8] * dx), self.comm)
+            self._flux_form = compat.form(self.u[8] * ufl.Measure("dx", domain=self.mesh))
+        q = -compat.assemble_scalar(self._flux_form, self.comm)
         return float(q * (1 if self.reduction is None else self.reduction.order))
 
     def errors_against(self, exact):

@@ -232,6 +232,19 @@ def _miss(estimate, accuracy):
     return max(estimate["P"] / accuracy["target"], estimate["v"] / accuracy["target"], wall)
 
 
+def _uniform_refinement(mesh, mesh_size, dofs, cells, max_dofs, n_cycles):
+    """``(size_map, None)`` halving every cell, or ``(None, why not)``."""
+    if n_cycles >= _MAX_CYCLES:
+        return None, f"{_MAX_CYCLES} adaptive cycles"
+    points, h = _gathered_cells(mesh)
+    h_new = np.minimum(0.5 * h, mesh_size)
+    predicted = adapt.predicted_cells(h, h_new) * dofs / max(cells, 1)
+    if predicted > max_dofs:
+        return None, (f"the refined mesh would need about {predicted:.3g} dofs > "
+                      f"fe.max_dofs = {max_dofs}")
+    return adapt.size_map(points, h_new), None
+
+
 def _gathered_cells(mesh, *indicators):
     """Midpoints, sizes and indicators of all cells, on every rank."""
     mid, h = adapt.cell_geometry(mesh)
@@ -387,10 +400,24 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
                 u1, est = enriched_solution(u, mesh_data, material, gravity, mu_w, settings,
                                             jit_options, velocity_scale=1.0 / velocity_scale)
                 if not est["converged"]:
-                    raise ConvergenceError(
-                        f"fe: the P{degree + 1} solve of the error estimate did not converge "
-                        f"({snes_reason(est['reason'])}): the P{degree} solution is not "
-                        "trustworthy; try a finer fe.mesh_size")
+                    failure = (f"the P{degree + 1} solve of the error estimate did not converge "
+                               f"({snes_reason(est['reason'])}) from the P{degree} solution")
+                    totals["estimate_seconds"] += time.perf_counter() - t_est
+                    cycle.update(estimate=None, estimate_failed=failure,
+                                 seconds=time.perf_counter() - t_cycle)
+                    cycles.append(cycle)
+                    # so far from its P(k+1) companion, the P(k) solution's error is large:
+                    # an adaptive run refines the whole mesh and tries again
+                    size_map, stop_reason = _uniform_refinement(
+                        mesh, mesh_size, dofs, cycle["cells"], max_dofs, len(cycles)
+                    ) if adaptive else (None, "one mesh (fe.target_error = 0)")
+                    if size_map is None:
+                        raise ConvergenceError(
+                            f"fe: {failure}: the P{degree} solution is not trustworthy "
+                            f"({stop_reason}); try a finer fe.mesh_size")
+                    progress.report(f"fe: {failure}: refining the whole mesh")
+                    fill_guess, close = _transfer(solution), False
+                    continue
                 scale_1 = _normalise(u1, mesh)
                 companion = FESolution(material, u1, mesh_data, outline, {}, reduction)
                 flow_rate_1 = -scale_1 * flux_target * (1 if reduction is None else reduction.order)
@@ -418,7 +445,7 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
         if len(cycles) >= _MAX_CYCLES:
             stop_reason = f"{_MAX_CYCLES} adaptive cycles"
             break
-        progress_ratio = [_miss(c["estimate"], accuracy) for c in cycles[-3:]]
+        progress_ratio = [_miss(c["estimate"], accuracy) for c in cycles[-3:] if c.get("estimate")]
         if len(progress_ratio) == 3 and min(progress_ratio[1:]) > 0.8 * progress_ratio[0]:
             stop_reason = "the estimate stopped improving under refinement"
             break
