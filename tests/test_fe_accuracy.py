@@ -129,3 +129,57 @@ def test_coarse_slot_says_it_is_not_resolved(capfd):
     acc = solve_scene(scene).info["accuracy"]
     assert acc["resolved"] is False and max(acc["P"], acc["v"]) > 1e-4
     assert "accuracy target 0.0001 not met" in capfd.readouterr().err
+
+
+def test_estimate_companion_by_newton_corrections_is_the_full_solve():
+    """The P(k+1) companion of the estimate is taken by exact Newton corrections from the
+    interpolated P(k) solution (a chord back-substitution deciding when to stop), not by
+    a full SNES solve: on the MN p = 20 square (P2, coarse sector mesh) it stops within
+    NEWTON_STEPS, and the estimate agrees with the one from the fully converged P3 solve
+    on the same mesh to the stopping rule's share CHORD_FRACTION."""
+    from fem_hopper.fem import estimate
+    from fem_hopper.fem.shared_mesh import fixed_mesh
+    from fem_hopper.fem.solver import solve_scene
+    from fem_hopper.scene import scene_from_dict
+
+    def scene(degree):
+        return scene_from_dict({
+            "hopper": {"shape": "pnorm", "p": 20, "theta_w_deg": THETA_W},
+            "material": {"model": "mn", "delta_deg": DELTA, "mu_w": MU_W},
+            "solver": {"method": "fe"},
+            "fe": {"degree": degree, "mesh_size": 0.15, "target_error": 0}})
+
+    mesh = fixed_mesh(scene(3), 3)
+    p3 = solve_scene(scene(3), mesh_data=mesh)
+    own = solve_scene(scene(2), mesh_data=mesh).info["accuracy"]
+    full = solve_scene(scene(2), mesh_data=mesh, enriched=p3).info["accuracy"]
+    solve = own["estimate_solve"]
+    assert solve["solve"] == "newton" and 1 <= solve["newton_steps"] <= estimate.NEWTON_STEPS
+    assert solve["chord_ratio"] <= estimate.CHORD_FRACTION
+    for q in ("P", "v", "wall_max"):
+        assert own[q] == pytest.approx(full[q], rel=estimate.CHORD_FRACTION), q
+
+
+def test_failed_estimate_refines_the_whole_mesh(monkeypatch):
+    """An adaptive run whose P(k+1) estimate solve fails records the cycle, halves every
+    cell and goes on; a single-mesh run refuses with the reason."""
+    from fem_hopper.errors import ConvergenceError
+    from fem_hopper.fem import solver
+
+    real, calls = solver.enriched_solution, []
+
+    def failing_once(*args, **kwargs):
+        u1, info = real(*args, **kwargs)
+        calls.append(1)
+        return u1, (dict(info, converged=False, reason=-5) if len(calls) == 1 else info)
+
+    monkeypatch.setattr(solver, "enriched_solution", failing_once)
+    mat = make_material("vm", DELTA)
+    sol = solve_fe(Cone(THETA_W), mat, MU_W, degree=1, mesh_size=0.2, symmetry="auto",
+                   target_error=3e-2, wall_target_error=0.2)
+    first, second = sol.info["cycles"][:2]
+    assert first["estimate"] is None and "did not converge" in first["estimate_failed"]
+    assert second["cells"] > 3 * first["cells"] and second["estimate"] is not None
+    calls.clear()
+    with pytest.raises(ConvergenceError, match="error estimate did not converge"):
+        solve_fe(Cone(THETA_W), mat, MU_W, degree=1, mesh_size=0.2, symmetry="auto")

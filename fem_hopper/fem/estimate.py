@@ -57,9 +57,9 @@ __all__ = ["ESTIMATOR", "enriched_solution", "accuracy_record"]
 ESTIMATOR = "hierarchical P(k+1) solution on the same mesh"
 #: a Newton correction is final once the chord correction after it is below this
 #: fraction of the total correction (the estimate then changes by less than that share)
-CHORD_FRACTION = 0.05
+CHORD_FRACTION = 0.01
 #: exact Newton corrections before the fallback to the full SNES solve
-NEWTON_STEPS = 3
+NEWTON_STEPS = 4
 # The fallback SNES solve stops once its residual fell by this factor; a coarse P1 start
 # far from the P2 solution needs many steps, up to the cap
 _ENRICHED_RTOL = 1e-7
