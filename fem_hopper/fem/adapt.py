@@ -21,7 +21,8 @@ import numpy as np
 from .. import compat
 from .forms import N_FIELDS
 
-__all__ = ["cell_geometry", "refined_sizes", "size_map", "predicted_cells", "uniform_mesh_estimate"]
+__all__ = ["cell_geometry", "gathered_cells", "refined_sizes", "halved_size_map", "size_map",
+           "predicted_cells", "uniform_mesh_estimate"]
 
 _SAFETY = 0.7
 _MAX_REFINE = 4.0
@@ -37,6 +38,26 @@ def cell_geometry(mesh):
     mid = vert.mean(axis=1)
     edges = np.linalg.norm(vert - np.roll(vert, 1, axis=1), axis=2)
     return mid, edges.max(axis=1)
+
+
+def gathered_cells(mesh, *indicators):
+    """Midpoints, sizes and the given per-cell arrays of all cells, on every rank."""
+    mid, h = cell_geometry(mesh)
+    comm = mesh.comm
+    return [np.concatenate(comm.allgather(a)) for a in (mid, h) + indicators]
+
+
+def halved_size_map(mesh, max_size, dofs_per_cell, max_dofs):
+    """``(size_map, None)`` halving every cell of ``mesh``, or ``(None, why not)`` when the
+    refined mesh would exceed ``max_dofs`` (the refinement of a mesh on which no error
+    estimate could be computed: no indicator says where to refine)."""
+    points, h = gathered_cells(mesh)
+    h_new = np.minimum(0.5 * h, max_size)
+    predicted = predicted_cells(h, h_new) * dofs_per_cell
+    if predicted > max_dofs:
+        return None, (f"the refined mesh would need about {predicted:.3g} dofs > "
+                      f"fe.max_dofs = {max_dofs}")
+    return size_map(points, h_new), None
 
 
 def refined_sizes(indicator, h, degree, target, max_size, wall_indicator=None, wall_target=None):

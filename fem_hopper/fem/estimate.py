@@ -16,10 +16,16 @@ error, and while it exceeds ``CHORD_FRACTION`` of the total correction another e
 Newton step is taken (at most ``NEWTON_STEPS``).  Only if that does not contract does
 the full globalised SNES solve run, as a fallback.  The record says which was used
 (``accuracy["estimate_solve"]``).  Before, SNES solved the P_(k+1) problem to a relative
-residual of 1e-7 with a line search: two or more Hessian assemblies and factorisations
-plus line-search residuals, and on hard meshes (the L-shape's re-entrant corner) a
-Newton path that did not reach that tolerance in 12 steps although the first
-correction had already fixed the estimate.  The estimates are
+residual of 1e-7 with a line search (a residual norm that says little about the
+estimated quantities): more Hessian assemblies and factorisations than the estimate
+needs, plus line-search residuals.  Measured: from the P3 solution of the p = 20 MN
+square (sector, ``mesh_size = 0.05``) one correction left the wall-peak estimate 19 %
+off the converged companion's and the von Mises velocity estimate 18 % off (the Newton
+constant is large at the corner, where the slip is small), two corrections 2 % and
+1e-7; hence the check rather than a fixed single step.  A P(k+1) problem whose
+corrections do not contract (the coarse P2 square at ``mu_w = 0.45``, close to the
+friction limit) makes an adaptive run refine the whole mesh (:mod:`.solver`).
+The estimates are
 
 * ``e_P = |P_k - P_(k+1)|_L2 / |P_(k+1)|_L2`` and ``e_v`` likewise for the velocity
   (both fields normalised by their own ``v3(0, 0) = -1``, as results are reported);

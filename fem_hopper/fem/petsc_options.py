@@ -18,7 +18,7 @@ from petsc4py import PETSc
 from .. import progress
 from ..errors import InputError
 
-__all__ = ["parse_petsc_options", "petsc_errors", "report_unused", "unused_options"]
+__all__ = ["parse_petsc_options", "petsc_errors", "report_unused", "unused_options", "snes_reason"]
 
 _PARSE_PREFIX = "fem_hopper_parse_"
 _reported = set()
@@ -110,3 +110,16 @@ def report_unused(prefix, names):
         _reported.update(fresh)
         progress.warn("PETSc option(s) " + ", ".join("-" + n for n in fresh) + " were not used "
                       "by any solver object (misspelled, or not applicable to fe.linear_solver)")
+
+
+_SNES_REASONS = {
+    -1: "function domain error", -2: "function count exceeded", -3: "linear solve failed",
+    -4: "residual became NaN", -5: "maximum iterations reached", -6: "line search failed",
+    -7: "inner solve failed", -8: "local minimum (Jacobian singular?)", -9: "trust region collapsed",
+    -10: "Jacobian domain error", -11: "diverged",
+}
+
+
+def snes_reason(reason):
+    """``SNES reason -5 (maximum iterations reached)``: a converged reason in words."""
+    return f"SNES reason {reason} ({_SNES_REASONS.get(reason, 'diverged')})"

@@ -48,6 +48,7 @@ from .continuation import Attempts, solve_with_continuation
 from .estimate import accuracy_record, enriched_solution
 from .options import (DEFAULT_DEGREE, DEFAULT_MAX_DOFS, DEFAULT_MESH_SIZE, DEFAULT_TARGET_ERROR,
                       DEFAULT_WALL_TARGET_ERROR)
+from .petsc_options import snes_reason
 from .problem import build_problem
 from .solution import FESolution, columns_from_fields, multiplier, tensor_from_columns
 from .shared_mesh import check_given_mesh
@@ -59,18 +60,6 @@ _FRICTION_TOL = 1e-3  # allowed relative wall traction along the slip
 _MAX_CYCLES = 8
 #: ``min L / mean L`` below which a region of the section is reported as barely deforming
 NEAR_RIGID = 1e-3
-_SNES_REASONS = {
-    -1: "function domain error", -2: "function count exceeded", -3: "linear solve failed",
-    -4: "residual became NaN", -5: "maximum iterations reached", -6: "line search failed",
-    -7: "inner solve failed", -8: "local minimum (Jacobian singular?)", -9: "trust region collapsed",
-    -10: "Jacobian domain error", -11: "diverged",
-}
-
-
-def snes_reason(reason):
-    return f"SNES reason {reason} ({_SNES_REASONS.get(reason, 'diverged')})"
-
-
 # ---------------------------------------------------------------------------------
 # Guesses
 # ---------------------------------------------------------------------------------
@@ -232,26 +221,6 @@ def _miss(estimate, accuracy):
     return max(estimate["P"] / accuracy["target"], estimate["v"] / accuracy["target"], wall)
 
 
-def _uniform_refinement(mesh, mesh_size, dofs, cells, max_dofs, n_cycles):
-    """``(size_map, None)`` halving every cell, or ``(None, why not)``."""
-    if n_cycles >= _MAX_CYCLES:
-        return None, f"{_MAX_CYCLES} adaptive cycles"
-    points, h = _gathered_cells(mesh)
-    h_new = np.minimum(0.5 * h, mesh_size)
-    predicted = adapt.predicted_cells(h, h_new) * dofs / max(cells, 1)
-    if predicted > max_dofs:
-        return None, (f"the refined mesh would need about {predicted:.3g} dofs > "
-                      f"fe.max_dofs = {max_dofs}")
-    return adapt.size_map(points, h_new), None
-
-
-def _gathered_cells(mesh, *indicators):
-    """Midpoints, sizes and indicators of all cells, on every rank."""
-    mid, h = adapt.cell_geometry(mesh)
-    comm = mesh.comm
-    return [np.concatenate(comm.allgather(a)) for a in (mid, h) + indicators]
-
-
 def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DEGREE,
              mesh_size=DEFAULT_MESH_SIZE, corner_size=None, wall_size=None, curvature_points=24,
              quadrature_degree=0, snes_type="newtonls", linear_solver="mumps", petsc_options="",
@@ -408,9 +377,11 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
                     cycles.append(cycle)
                     # so far from its P(k+1) companion, the P(k) solution's error is large:
                     # an adaptive run refines the whole mesh and tries again
-                    size_map, stop_reason = _uniform_refinement(
-                        mesh, mesh_size, dofs, cycle["cells"], max_dofs, len(cycles)
-                    ) if adaptive else (None, "one mesh (fe.target_error = 0)")
+                    size_map, stop_reason = (
+                        (None, "one mesh (fe.target_error = 0)") if not adaptive else
+                        (None, f"{_MAX_CYCLES} adaptive cycles") if len(cycles) >= _MAX_CYCLES
+                        else adapt.halved_size_map(mesh, mesh_size, dofs / max(cycle["cells"], 1),
+                                                   max_dofs))
                     if size_map is None:
                         raise ConvergenceError(
                             f"fe: {failure}: the P{degree} solution is not trustworthy "
@@ -449,7 +420,7 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
         if len(progress_ratio) == 3 and min(progress_ratio[1:]) > 0.8 * progress_ratio[0]:
             stop_reason = "the estimate stopped improving under refinement"
             break
-        points, h, eta, eta_wall = _gathered_cells(mesh, indicator, wall_indicator)
+        points, h, eta, eta_wall = adapt.gathered_cells(mesh, indicator, wall_indicator)
         h_new = adapt.refined_sizes(eta, h, degree, float(target_error), mesh_size, eta_wall,
                                     accuracy["wall_target"] or math.inf)
         predicted = adapt.predicted_cells(h, h_new) * dofs / max(cycle["cells"], 1)
