@@ -131,12 +131,18 @@ def test_coarse_slot_says_it_is_not_resolved(capfd):
     assert "accuracy target 0.0001 not met" in capfd.readouterr().err
 
 
-def test_estimate_companion_by_newton_corrections_is_the_full_solve():
+@pytest.mark.parametrize("hopper, expected", [
+    ({"shape": "cone", "theta_w_deg": THETA_W}, "newton"),
+    ({"shape": "pnorm", "p": 20, "theta_w_deg": THETA_W}, "snes")], ids=["cone", "square"])
+def test_estimate_companion_by_newton_corrections_is_the_full_solve(hopper, expected):
     """The P(k+1) companion of the estimate is taken by exact Newton corrections from the
-    interpolated P(k) solution (a chord back-substitution deciding when to stop), not by
-    a full SNES solve: on the MN p = 20 square (P2, coarse sector mesh) it stops within
-    NEWTON_STEPS, and the estimate agrees with the one from the fully converged P3 solve
-    on the same mesh to the stopping rule's share CHORD_FRACTION."""
+    interpolated P(k) solution, stopped by a chord check (chord below CHORD_FRACTION of the
+    total correction and below CONTRACTION of the last step), with the full SNES solve as
+    the fallback.  P2 on coarse sector meshes, MN: on the cone the corrections are
+    accepted; on the p = 20 square they contract only linearly (about 0.5 per step), so
+    the fallback runs (once accepted there at a chord ratio of 0.009 alone, the estimate
+    was 5 % off).  Either way the estimate is the one from the fully converged P3 solve
+    on the same mesh, to CHORD_FRACTION."""
     from fem_hopper.fem import estimate
     from fem_hopper.fem.shared_mesh import fixed_mesh
     from fem_hopper.fem.solver import solve_scene
@@ -144,8 +150,7 @@ def test_estimate_companion_by_newton_corrections_is_the_full_solve():
 
     def scene(degree):
         return scene_from_dict({
-            "hopper": {"shape": "pnorm", "p": 20, "theta_w_deg": THETA_W},
-            "material": {"model": "mn", "delta_deg": DELTA, "mu_w": MU_W},
+            "hopper": hopper, "material": {"model": "mn", "delta_deg": DELTA, "mu_w": MU_W},
             "solver": {"method": "fe"},
             "fe": {"degree": degree, "mesh_size": 0.15, "target_error": 0}})
 
@@ -154,8 +159,10 @@ def test_estimate_companion_by_newton_corrections_is_the_full_solve():
     own = solve_scene(scene(2), mesh_data=mesh).info["accuracy"]
     full = solve_scene(scene(2), mesh_data=mesh, enriched=p3).info["accuracy"]
     solve = own["estimate_solve"]
-    assert solve["solve"] == "newton" and 1 <= solve["newton_steps"] <= estimate.NEWTON_STEPS
-    assert solve["chord_ratio"] <= estimate.CHORD_FRACTION
+    assert solve["solve"] == expected and 1 <= solve["newton_steps"] <= estimate.NEWTON_STEPS
+    if expected == "newton":
+        assert solve["chord_ratio"] <= estimate.CHORD_FRACTION
+        assert solve["contraction"] <= estimate.CONTRACTION
     for q in ("P", "v", "wall_max"):
         assert own[q] == pytest.approx(full[q], rel=estimate.CHORD_FRACTION), q
 
@@ -175,11 +182,11 @@ def test_failed_estimate_refines_the_whole_mesh(monkeypatch):
 
     monkeypatch.setattr(solver, "enriched_solution", failing_once)
     mat = make_material("vm", DELTA)
-    sol = solve_fe(Cone(THETA_W), mat, MU_W, degree=1, mesh_size=0.2, symmetry="auto",
-                   target_error=3e-2, wall_target_error=0.2)
+    sol = solve_fe(Cone(THETA_W), mat, MU_W, degree=2, mesh_size=0.2, symmetry="auto",
+                   target_error=1e-2, wall_target_error=0.1, max_dofs=20000)
     first, second = sol.info["cycles"][:2]
     assert first["estimate"] is None and "did not converge" in first["estimate_failed"]
     assert second["cells"] > 3 * first["cells"] and second["estimate"] is not None
     calls.clear()
     with pytest.raises(ConvergenceError, match="error estimate did not converge"):
-        solve_fe(Cone(THETA_W), mat, MU_W, degree=1, mesh_size=0.2, symmetry="auto")
+        solve_fe(Cone(THETA_W), mat, MU_W, degree=2, mesh_size=0.2, symmetry="auto")

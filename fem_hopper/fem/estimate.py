@@ -64,6 +64,9 @@ ESTIMATOR = "hierarchical P(k+1) solution on the same mesh"
 #: a Newton correction is final once the chord correction after it is below this
 #: fraction of the total correction (the estimate then changes by less than that share)
 CHORD_FRACTION = 0.01
+#: ... and below this fraction of the Newton step before it (Newton has reached its
+#: quadratic regime: the chord then measures the error left)
+CONTRACTION = 0.1
 #: exact Newton corrections before the fallback to the full SNES solve
 NEWTON_STEPS = 4
 # The fallback SNES solve stops once its residual fell by this factor; a coarse P1 start
@@ -145,25 +148,31 @@ def _newton_corrections(problem, settings):
     z0 = problem.initial_vector().copy()
     z, dz, total = z0.copy(), z0.duplicate(), z0.duplicate()
     info = {"solve": "newton", "newton_steps": 0, "chord_steps": 0, "chord_ratio": None,
-            "converged": False, "reason": 0, "residual": None}
+            "contraction": None, "converged": False, "reason": 0, "residual": None}
     try:
         for _ in range(NEWTON_STEPS):
             if not problem.newton_correction(z, dz):
                 break
             info["residual"] = problem.f.norm()
             info["newton_steps"] += 1
+            step = _field_norms(dz, n_local, comm)
             z.axpy(1.0, dz)
             if not problem.newton_correction(z, dz, new_jacobian=False):
                 break
             info["chord_steps"] += 1
             z.copy(total)
             total.axpy(-1.0, z0)
-            ratio = float(np.max(_field_norms(dz, n_local, comm)
-                                 / np.maximum(_field_norms(total, n_local, comm), 1e-300)))
-            info["chord_ratio"] = ratio
+            chord = _field_norms(dz, n_local, comm)
+            ratio = float(np.max(chord / np.maximum(_field_norms(total, n_local, comm), 1e-300)))
+            # contraction: the chord far below the step just taken, else Newton is not yet
+            # quadratic and a small chord says little about the error left (measured: a
+            # slowly converging P3 from the coarse P2 square stopped 5 % off)
+            contraction = float(np.max(chord / np.maximum(step, 1e-300)))
+            info["chord_ratio"], info["contraction"] = ratio, contraction
             progress.report(f"fe: estimate Newton step {info['newton_steps']}: residual "
-                            f"{info['residual']:.3e}, chord/total correction {ratio:.2e}")
-            if ratio <= CHORD_FRACTION:
+                            f"{info['residual']:.3e}, chord/total correction {ratio:.2e}, "
+                            f"chord/step {contraction:.2e}")
+            if ratio <= CHORD_FRACTION and contraction <= CONTRACTION:
                 z.axpy(1.0, dz)
                 info["converged"] = bool(np.all(np.isfinite(z.getArray(readonly=True))))
                 break

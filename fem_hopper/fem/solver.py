@@ -402,7 +402,7 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
             accuracy["companion"] = "given" if enriched is not None else "solved"
             if enriched is None:  # how the P(k+1) problem was solved (estimate.py)
                 accuracy["estimate_solve"] = {key: est[key] for key in (
-                    "solve", "newton_steps", "chord_steps", "chord_ratio", "newton_iterations")}
+                    "solve", "newton_steps", "chord_steps", "chord_ratio", "contraction", "newton_iterations")}
             del companion
             totals["estimate_seconds"] += time.perf_counter() - t_est
             cycle["estimate"] = {k: accuracy[k] for k in ("P", "v", "wall_max")}
