@@ -61,12 +61,13 @@ from .problem import build_problem
 __all__ = ["ESTIMATOR", "enriched_solution", "accuracy_record"]
 
 ESTIMATOR = "hierarchical P(k+1) solution on the same mesh"
-#: a Newton correction is final once the chord correction after it is below this
+#: the solve ends once the error left (bounded from the chord corrections) is below this
 #: fraction of the total correction (the estimate then changes by less than that share)
 CHORD_FRACTION = 0.01
-#: ... and below this fraction of the Newton step before it (Newton has reached its
-#: quadratic regime: the chord then measures the error left)
-CONTRACTION = 0.1
+#: chord corrections continue while each is below this fraction of the one before (the
+#: error left is then bounded by the geometric series); chord steps per Newton step
+CONTRACTION = 0.2
+CHORD_STEPS = 4
 #: exact Newton corrections before the fallback to the full SNES solve
 NEWTON_STEPS = 4
 # The fallback SNES solve stops once its residual fell by this factor; a coarse P1 start
@@ -134,14 +135,17 @@ def _field_norms(vec, n_local, comm):
 
 
 def _newton_corrections(problem, settings):
-    """Exact Newton corrections from the Function's values, each checked by a chord.
+    """Exact Newton corrections from the Function's values, each followed by chord steps.
 
-    After each exact Newton step the chord correction (the same factorised matrix, the
-    new residual) predicts the Newton error left; its size relative to the total
-    correction, per field group, is ``chord_ratio``.  Below :data:`CHORD_FRACTION` the
-    chord correction is applied too (a further step of the iteration for the price of a
-    back-substitution) and the solve ends; above it, it is discarded and a new exact
-    step is taken.  The Function holds the result.
+    After an exact Newton step, chord corrections (the same factorised matrix, the new
+    residual: one residual assembly and one back-substitution each) continue while they
+    contract by at least :data:`CONTRACTION` per step, the measured rate ``rho`` (per
+    field group, Euclidean and maximum norms).  The error left after a chord correction
+    ``c`` is then at most ``c rho / (1 - rho)`` (a geometric series); once that is below
+    :data:`CHORD_FRACTION` of the total correction the solve ends (``chord_ratio``).  A
+    chord that contracts less is discarded and a new exact step taken (Newton not yet in
+    its fast regime: measured, a slowly converging P3 from the coarse P2 square stopped
+    5 % off when accepted on a small chord alone).  The Function holds the result.
     """
     comm, n_local = problem.comm, problem.n_local
     problem.setup(snes_type="newtonls", hessian="exact", **settings)
@@ -149,33 +153,38 @@ def _newton_corrections(problem, settings):
     z, dz, total = z0.copy(), z0.duplicate(), z0.duplicate()
     info = {"solve": "newton", "newton_steps": 0, "chord_steps": 0, "chord_ratio": None,
             "contraction": None, "converged": False, "reason": 0, "residual": None}
+
+    def relative(norms):
+        z.copy(total)
+        total.axpy(-1.0, z0)
+        return float(np.max(norms / np.maximum(_field_norms(total, n_local, comm), 1e-300)))
+
     try:
-        for _ in range(NEWTON_STEPS):
+        while not info["converged"] and info["newton_steps"] < NEWTON_STEPS:
             if not problem.newton_correction(z, dz):
                 break
             info["residual"] = problem.f.norm()
             info["newton_steps"] += 1
-            step = _field_norms(dz, n_local, comm)
+            previous = _field_norms(dz, n_local, comm)
             z.axpy(1.0, dz)
-            if not problem.newton_correction(z, dz, new_jacobian=False):
-                break
-            info["chord_steps"] += 1
-            z.copy(total)
-            total.axpy(-1.0, z0)
-            chord = _field_norms(dz, n_local, comm)
-            ratio = float(np.max(chord / np.maximum(_field_norms(total, n_local, comm), 1e-300)))
-            # contraction: the chord far below the step just taken, else Newton is not yet
-            # quadratic and a small chord says little about the error left (measured: a
-            # slowly converging P3 from the coarse P2 square stopped 5 % off)
-            contraction = float(np.max(chord / np.maximum(step, 1e-300)))
-            info["chord_ratio"], info["contraction"] = ratio, contraction
-            progress.report(f"fe: estimate Newton step {info['newton_steps']}: residual "
-                            f"{info['residual']:.3e}, chord/total correction {ratio:.2e}, "
-                            f"chord/step {contraction:.2e}")
-            if ratio <= CHORD_FRACTION and contraction <= CONTRACTION:
+            for _ in range(CHORD_STEPS):
+                if not problem.newton_correction(z, dz, new_jacobian=False):
+                    break
+                chord = _field_norms(dz, n_local, comm)
+                rho = float(np.max(chord / np.maximum(previous, 1e-300)))
+                info["contraction"] = rho
+                if rho > CONTRACTION:
+                    break  # discarded: a new exact step
                 z.axpy(1.0, dz)
-                info["converged"] = bool(np.all(np.isfinite(z.getArray(readonly=True))))
-                break
+                info["chord_steps"] += 1
+                info["chord_ratio"] = relative(chord * rho / (1.0 - rho))
+                progress.report(f"fe: estimate Newton step {info['newton_steps']}, chord "
+                                f"{info['chord_steps']}: contraction {rho:.2e}, error left / "
+                                f"total correction <= {info['chord_ratio']:.2e}")
+                if info["chord_ratio"] <= CHORD_FRACTION:
+                    info["converged"] = bool(np.all(np.isfinite(z.getArray(readonly=True))))
+                    break
+                previous = chord
         problem.set_state(z)
     finally:
         problem.destroy_snes()
