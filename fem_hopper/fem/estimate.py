@@ -5,26 +5,28 @@ interpolated (exactly: P_k is a subspace of P_(k+1) on the same cells) into the 
 P_(k+1) space, and the discrete problem of :func:`fem_hopper.fem.problem.build_problem`
 is solved there by Newton corrections from it (:func:`enriched_solution`).
 
-Why one Newton correction is enough.  ``u_k`` differs from the P_(k+1) solution
+Why a few Newton corrections are enough.  ``u_k`` differs from the P_(k+1) solution
 ``u_(k+1)`` by ``d = O(h^k)``, the very difference being estimated.  Newton converges
 quadratically, so after one exact-Hessian correction from ``u_k`` the remaining error
-is ``O(d^2) = O(h^(2k))``, far below ``d``: the estimate changes by a relative
-``O(d)``, not by its own size.  Whether that holds on a given mesh is measured, not
-assumed: a chord correction (the same factorised matrix, the residual at the new
-point: one residual assembly and one back-substitution) estimates the remaining Newton
-error, and while it exceeds ``CHORD_FRACTION`` of the total correction another exact
-Newton step is taken (at most ``NEWTON_STEPS``).  Only if that does not contract does
-the full globalised SNES solve run, as a fallback.  The record says which was used
-(``accuracy["estimate_solve"]``).  Before, SNES solved the P_(k+1) problem to a relative
-residual of 1e-7 with a line search (a residual norm that says little about the
-estimated quantities): more Hessian assemblies and factorisations than the estimate
-needs, plus line-search residuals.  Measured: from the P3 solution of the p = 20 MN
-square (sector, ``mesh_size = 0.05``) one correction left the wall-peak estimate 19 %
-off the converged companion's and the von Mises velocity estimate 18 % off (the Newton
-constant is large at the corner, where the slip is small), two corrections 2 % and
-1e-7; hence the check rather than a fixed single step.  A P(k+1) problem whose
-corrections do not contract (the coarse P2 square at ``mu_w = 0.45``, close to the
-friction limit) makes an adaptive run refine the whole mesh (:mod:`.solver`).
+is ``O(C d^2) = O(h^(2k))``, far below ``d``: the estimate changes by a relative
+``O(C d)``, not by its own size.  Whether that holds on a given mesh is measured, not
+assumed (``C`` is large at the corners of the p = 20 square, where the slip is small):
+after each exact step, chord corrections (the same factorised matrix, the residual at the
+new point: one residual assembly and one back-substitution each) continue while they
+contract by ``CONTRACTION``; their measured rate bounds the error left (a geometric
+series), and the solve ends when that bound is below ``CHORD_FRACTION`` (1 %) of the total
+correction, else another exact step is taken (at most ``NEWTON_STEPS``).  Only if that
+fails does the full globalised SNES solve run, as a fallback.  The record says which
+was used (``accuracy["estimate_solve"]``).  Before, SNES solved the P_(k+1) problem to a
+relative residual of 1e-7 with a line search (a residual norm that says little about the
+estimated quantities).  Measured: from the P3 solution of the p = 20 MN square (sector,
+``mesh_size = 0.05``) one correction alone left the wall-peak estimate 19 % off the
+converged companion's and the von Mises velocity estimate 18 % off, hence the check
+rather than a fixed single step; with it, at ``mesh_size = 0.04``, ``curvature_points =
+96`` (16 871 unknowns), 2 exact steps and 2 chords, 3.2 s of CPU against 4.3 s for the
+SNES solve, the wall-peak estimate 0.7 % and P 0.04 % from the converged one's.  A P(k+1)
+problem whose corrections do not converge (the coarse P2 square at ``mu_w = 0.45``, near
+the friction limit) makes an adaptive run refine the whole mesh (:mod:`.solver`).
 The estimates are
 
 * ``e_P = |P_k - P_(k+1)|_L2 / |P_(k+1)|_L2`` and ``e_v`` likewise for the velocity
