@@ -48,6 +48,7 @@ from .continuation import Attempts, solve_with_continuation
 from .estimate import accuracy_record, enriched_solution
 from .options import (DEFAULT_DEGREE, DEFAULT_MAX_DOFS, DEFAULT_MESH_SIZE, DEFAULT_TARGET_ERROR,
                       DEFAULT_WALL_TARGET_ERROR)
+from .petsc_options import snes_reason
 from .problem import build_problem
 from .solution import FESolution, columns_from_fields, multiplier, tensor_from_columns
 from .shared_mesh import check_given_mesh
@@ -59,18 +60,6 @@ _FRICTION_TOL = 1e-3  # allowed relative wall traction along the slip
 _MAX_CYCLES = 8
 #: ``min L / mean L`` below which a region of the section is reported as barely deforming
 NEAR_RIGID = 1e-3
-_SNES_REASONS = {
-    -1: "function domain error", -2: "function count exceeded", -3: "linear solve failed",
-    -4: "residual became NaN", -5: "maximum iterations reached", -6: "line search failed",
-    -7: "inner solve failed", -8: "local minimum (Jacobian singular?)", -9: "trust region collapsed",
-    -10: "Jacobian domain error", -11: "diverged",
-}
-
-
-def snes_reason(reason):
-    return f"SNES reason {reason} ({_SNES_REASONS.get(reason, 'diverged')})"
-
-
 # ---------------------------------------------------------------------------------
 # Guesses
 # ---------------------------------------------------------------------------------
@@ -232,13 +221,6 @@ def _miss(estimate, accuracy):
     return max(estimate["P"] / accuracy["target"], estimate["v"] / accuracy["target"], wall)
 
 
-def _gathered_cells(mesh, *indicators):
-    """Midpoints, sizes and indicators of all cells, on every rank."""
-    mid, h = adapt.cell_geometry(mesh)
-    comm = mesh.comm
-    return [np.concatenate(comm.allgather(a)) for a in (mid, h) + indicators]
-
-
 def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DEGREE,
              mesh_size=DEFAULT_MESH_SIZE, corner_size=None, wall_size=None, curvature_points=24,
              quadrature_degree=0, snes_type="newtonls", linear_solver="mumps", petsc_options="",
@@ -387,10 +369,26 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
                 u1, est = enriched_solution(u, mesh_data, material, gravity, mu_w, settings,
                                             jit_options, velocity_scale=1.0 / velocity_scale)
                 if not est["converged"]:
-                    raise ConvergenceError(
-                        f"fe: the P{degree + 1} solve of the error estimate did not converge "
-                        f"({snes_reason(est['reason'])}): the P{degree} solution is not "
-                        "trustworthy; try a finer fe.mesh_size")
+                    failure = (f"the P{degree + 1} solve of the error estimate did not converge "
+                               f"({snes_reason(est['reason'])}) from the P{degree} solution")
+                    totals["estimate_seconds"] += time.perf_counter() - t_est
+                    cycle.update(estimate=None, estimate_failed=failure,
+                                 seconds=time.perf_counter() - t_cycle)
+                    cycles.append(cycle)
+                    # so far from its P(k+1) companion, the P(k) solution's error is large:
+                    # an adaptive run refines the whole mesh and tries again
+                    size_map, stop_reason = (
+                        (None, "one mesh (fe.target_error = 0)") if not adaptive else
+                        (None, f"{_MAX_CYCLES} adaptive cycles") if len(cycles) >= _MAX_CYCLES
+                        else adapt.halved_size_map(mesh, mesh_size, dofs / max(cycle["cells"], 1),
+                                                   max_dofs))
+                    if size_map is None:
+                        raise ConvergenceError(
+                            f"fe: {failure}: the P{degree} solution is not trustworthy "
+                            f"({stop_reason}); try a finer fe.mesh_size")
+                    progress.report(f"fe: {failure}: refining the whole mesh")
+                    fill_guess, close = _transfer(solution), False
+                    continue
                 scale_1 = _normalise(u1, mesh)
                 companion = FESolution(material, u1, mesh_data, outline, {}, reduction)
                 flow_rate_1 = -scale_1 * flux_target * (1 if reduction is None else reduction.order)
@@ -402,6 +400,9 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
                 wall_target_error, wall_points)
             accuracy["flow_rate"] = abs(flow_rate - flow_rate_1) / abs(flow_rate_1)
             accuracy["companion"] = "given" if enriched is not None else "solved"
+            if enriched is None:  # how the P(k+1) problem was solved (estimate.py)
+                accuracy["estimate_solve"] = {key: est[key] for key in (
+                    "solve", "newton_steps", "chord_steps", "chord_ratio", "contraction", "newton_iterations")}
             del companion
             totals["estimate_seconds"] += time.perf_counter() - t_est
             cycle["estimate"] = {k: accuracy[k] for k in ("P", "v", "wall_max")}
@@ -415,11 +416,11 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
         if len(cycles) >= _MAX_CYCLES:
             stop_reason = f"{_MAX_CYCLES} adaptive cycles"
             break
-        progress_ratio = [_miss(c["estimate"], accuracy) for c in cycles[-3:]]
+        progress_ratio = [_miss(c["estimate"], accuracy) for c in cycles[-3:] if c.get("estimate")]
         if len(progress_ratio) == 3 and min(progress_ratio[1:]) > 0.8 * progress_ratio[0]:
             stop_reason = "the estimate stopped improving under refinement"
             break
-        points, h, eta, eta_wall = _gathered_cells(mesh, indicator, wall_indicator)
+        points, h, eta, eta_wall = adapt.gathered_cells(mesh, indicator, wall_indicator)
         h_new = adapt.refined_sizes(eta, h, degree, float(target_error), mesh_size, eta_wall,
                                     accuracy["wall_target"] or math.inf)
         predicted = adapt.predicted_cells(h, h_new) * dofs / max(cycle["cells"], 1)
