@@ -9,9 +9,14 @@ Newton; then a path in ``mu_w`` from the frictionless wall, halving the step on 
 
 import numpy as np
 
-__all__ = ["Attempts", "solve_with_continuation"]
+__all__ = ["Attempts", "solve_with_continuation", "PATH_NEWTON_STEPS"]
 
 _DIRECT_STEPS = 8
+#: Newton steps (all attempts together) after which the friction path gives up: a path
+#: that has not arrived by then is not converging (the default L-shape run took more than
+#: 400 steps, 14 minutes, without an answer), and a bounded failure with its reason beats
+#: a run that seems to hang
+PATH_NEWTON_STEPS = 300
 
 
 class Attempts:
@@ -79,7 +84,8 @@ def solve_with_continuation(attempts, mu_w, snes_type, continuation, guess, gues
             step *= 1.5
         else:
             step *= 0.5
-            if step < 1e-3 * max(mu_w, 1e-300) or len(attempts.path) > 40:
+            if (step < 1e-3 * max(mu_w, 1e-300) or len(attempts.path) > 40
+                    or attempts.iterations > PATH_NEWTON_STEPS):
                 attempts.u.x.array[:] = state
                 return False, reason
     return True, reason

@@ -199,7 +199,8 @@ def _solve_on_mesh(mesh_data, material, mu_w, gravity, degree, quadrature, setti
         given = settings.get("petsc_options")
         raise ConvergenceError(
             f"fe: Newton did not converge ({snes_reason(reason)}) after "
-            f"{len(attempts.path)} attempt(s) on {mesh_data.info.get('cells', '?')} cells; "
+            f"{len(attempts.path)} attempt(s), {attempts.iterations} Newton steps on "
+            f"{mesh_data.info.get('cells', '?')} cells; "
             + (f"the PETSc options given (fe.petsc_options = {given!r}) are a likely cause; "
                if given else "")
             + "try another fe.snes_type, fe.linear_solver or a finer fe.mesh_size"
