@@ -54,26 +54,23 @@ def check_probes(scene):
     import numpy as np
 
     from .errors import InputError
+    from .geometry.pieces import distance_to_polyline
 
     probes = scene.probes()
     if not probes:
         return
     outline = scene.outline()
     poly = outline.polygon()
-    X, Y = (np.array([p[i] for p in probes], dtype=float) for i in (0, 1))
-    outside = ~np.asarray(outline.contains(X, Y), dtype=bool)
+    points = np.array(probes, dtype=float).reshape(-1, 2)
+    outside = np.flatnonzero(~np.asarray(outline.contains(points[:, 0], points[:, 1]), dtype=bool))
     # contains() may misclassify points on the wall; only clearly outside ones are refused
     # (the solvers evaluate within a fraction of a cell of the boundary)
-    seg0, seg1 = poly, np.roll(poly, -1, axis=0)
-    for i in np.flatnonzero(outside):
-        q = np.array([X[i], Y[i]])
-        d = seg1 - seg0
-        t = np.clip(np.einsum("ij,ij->i", q - seg0, d) / np.maximum(np.einsum("ij,ij->i", d, d),
-                                                                    1e-300), 0.0, 1.0)
-        distance = np.min(np.linalg.norm(seg0 + t[:, None] * d - q, axis=1))
-        if distance > 1e-3 * outline.size:
-            lo, hi = poly.min(axis=0), poly.max(axis=0)
-            raise InputError(
-                f"output.probes: [{X[i]:g}, {Y[i]:g}] lies outside the cross-section on the plane "
-                f"x3 = 1 (distance {distance:.3g}; the section spans X {lo[0]:.4g}..{hi[0]:.4g}, "
-                f"Y {lo[1]:.4g}..{hi[1]:.4g})")
+    distance = distance_to_polyline(points[outside], poly)
+    far = np.flatnonzero(distance > 1e-3 * outline.size)
+    if len(far):
+        (X, Y), d = points[outside[far[0]]], distance[far[0]]
+        lo, hi = poly.min(axis=0), poly.max(axis=0)
+        raise InputError(
+            f"output.probes: [{X:g}, {Y:g}] lies outside the cross-section on the plane "
+            f"x3 = 1 (distance {d:.3g}; the section spans X {lo[0]:.4g}..{hi[0]:.4g}, "
+            f"Y {lo[1]:.4g}..{hi[1]:.4g})")

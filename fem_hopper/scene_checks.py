@@ -22,11 +22,11 @@ _METHOD_TABLES = {"fe": ("fe",), "spectral": ("spectral",), "radial": ("radial",
 
 
 def _method(out):
-    method = out["solver"]["method"]
-    if method == "auto":  # as fem_hopper.solve.resolve_method
-        vertical_cone = out["hopper"]["shape"] == "cone" and out["hopper"]["tilt_deg"] == 0.0
-        return "radial" if vertical_cone else "fe"
-    return method
+    """The method the run will use: :func:`fem_hopper.solve.resolve_method`'s answer."""
+    from .scene import Scene
+    from .solve import resolve_method
+
+    return resolve_method(Scene(out))
 
 
 def unused_keys(raw, out):

@@ -99,6 +99,12 @@ CASES = {
     "radial_theta_w_85_refused": Case(
         {}, ["radial", "--model", "mn", "--delta", "30", "--theta-w", "85", "--mu-w", "0.3"], 2,
         ("--theta-w", "80")),
+    "mn_beyond_law_bound_named": Case(  # the bound was quoted as 1 for every delta
+        {}, ["radial", "--model", "mn", "--delta", "20", "--theta-w", "30", "--mu-w", "0.5",
+             "--points", "5"], 2, ("mu_w = 0.5", "below 0.40715")),
+    "mn_delta_88_wide_cone_near_limit": Case(  # issue 10: the false "beyond" at delta 88
+        {}, ["radial", "--model", "mn", "--delta", "88", "--theta-w", "30", "--mu-w", "0.6",
+             "--points", "5"], 0),
     # -- pyramidal hoppers at the wall-friction limit ----------------------------------
     "square_mu_w_0.7_fe": Case({"s.toml": SQUARE}, ["run", "s.toml", "--out", "out"], 2,
                                ("mu_w = 0.7", "wall-friction limit", "0.5")),
@@ -232,6 +238,27 @@ def test_hard_case(tmp_path, name):
     assert_outcome(proc, case)
     if case.check is not None:
         assert case.check(tmp_path, proc) is not False, proc.stderr
+
+
+def test_dead_zone_names_mu_w_and_the_cones_limits():
+    """An FE dead zone below the cones' limits (the oblong nozzle, offset 4, mu_w = 0.3:
+    L < 0 at its far end, bench/results/hard_cases_sections.md) names mu_w and the limits."""
+    from fem_hopper.errors import NotPhysicalError
+    from fem_hopper.friction_limit import explained
+    from fem_hopper.materials import make_material
+
+    with pytest.raises(NotPhysicalError) as info:
+        with explained(make_material("mn", delta_deg=30.0), 0.3, (20.0, 58.59)):
+            raise NotPhysicalError("fe: plastic multiplier L not positive (min -0.000437)")
+    message = str(info.value)
+    for words in ("material.mu_w = 0.3", "own wall-friction limit", "below 0.4919 at 58.6 deg",
+                  "law's bound 0.5774"):
+        assert words in message, (words, message)
+    # explained once: an outer wrap (fem_hopper.solve) passes it unchanged
+    with pytest.raises(NotPhysicalError) as again:
+        with explained(make_material("mn", delta_deg=30.0), 0.3, (20.0, 58.59)):
+            raise info.value
+    assert str(again.value) == message
 
 
 def test_unwritable_out_folder(tmp_path, monkeypatch):

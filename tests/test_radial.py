@@ -16,6 +16,7 @@ from fem_hopper.radial import (
     shooting_mass_flow_limit,
     solve_radial,
     solve_scene,
+    wall_friction_bound,
 )
 from fem_hopper.radial.relations import DELTA_MAX_DEG
 from fem_hopper.scene import scene_from_dict
@@ -210,6 +211,18 @@ def test_mass_flow_limit_is_the_wall_bound_for_narrow_cones():
     assert abs(mass_flow_limit(vm, math.radians(20.0)) - vm.s) < 1e-4
     mn = make_material("mn", delta_deg=25.0)
     assert abs(mass_flow_limit(mn, math.radians(20.0)) - math.sqrt((mn.k - 9) / (mn.k - 3))) < 1e-4
+
+
+@pytest.mark.parametrize("model, calibration", [("vm", None), ("mn", "paper"), ("mn", "triaxial")])
+def test_wall_friction_bound_closed_form(model, calibration):
+    # the closed forms of wall_friction_bound's docstring at small and at the largest
+    # verified friction angles (Matsuoka-Nakai's yield function has a spurious zero at
+    # -Trt/Ttt = 1 that a loose bracket converged to, quoting 1 for every delta)
+    for delta in (10.0, 30.0, 55.0) + ((80.0, 88.0) if model == "mn" else ()):
+        m = make_material(model, delta_deg=delta, calibration=calibration)
+        exact = m.s if model == "vm" else math.sqrt((m.k - 9) / (m.k - 3))
+        assert wall_friction_bound(m) == pytest.approx(exact, rel=1e-12)
+        assert wall_friction_bound(m) < 1.0
 
 
 def test_no_solution_beyond_mass_flow_limit():

@@ -24,7 +24,8 @@ import numpy as np
 
 from ..errors import InputError
 
-__all__ = ["Line", "Arc", "Spline", "full_circle", "fitted_spline", "diameter", "fmt_point"]
+__all__ = ["Line", "Arc", "Spline", "full_circle", "fitted_spline", "diameter", "fmt_point",
+           "distance_to_polyline"]
 
 _GAUSS_X, _GAUSS_W = np.polynomial.legendre.leggauss(6)
 
@@ -33,6 +34,22 @@ def diameter(points):
     """Diagonal of the bounding box of ``points`` ``(n, 2)`` (the scale of tolerances)."""
     pts = np.asarray(points, dtype=float).reshape(-1, 2)
     return float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0)))
+
+
+def distance_to_polyline(points, poly):
+    """Distance of each of ``points`` ``(m, 2)`` from the closed polyline ``poly`` ``(n, 2)``."""
+    points = np.asarray(points, dtype=float).reshape(-1, 2)
+    a = np.asarray(poly, dtype=float)
+    b = np.roll(a, -1, axis=0)
+    d = b - a
+    L2 = np.maximum((d * d).sum(axis=1), 1e-300)
+    best = np.full(len(points), np.inf)
+    for s in range(0, len(points), 256):  # blocks: (256, n) temporaries, not (m, n)
+        p = points[s : s + 256, None, :]
+        t = np.clip(((p - a) * d).sum(axis=2) / L2, 0.0, 1.0)
+        dist = np.linalg.norm(a + t[..., None] * d - p, axis=2)
+        best[s : s + 256] = dist.min(axis=1)
+    return best
 
 
 def fmt_point(p):

@@ -21,7 +21,7 @@ import os
 import numpy as np
 
 from ..errors import InputError
-from .pieces import fmt_point
+from .pieces import distance_to_polyline, fmt_point
 
 __all__ = ["UNITS", "unit_scale", "place_outline", "outline_from_sections"]
 
@@ -66,19 +66,6 @@ def _centroid(outline):
     return np.array([((x + xn) * cr).sum(), ((y + yn) * cr).sum()]) / (6 * A)
 
 
-def _distance_to_polyline(points, poly):
-    a, b = poly, np.roll(poly, -1, axis=0)
-    d = b - a
-    L2 = np.maximum((d * d).sum(axis=1), 1e-300)
-    best = np.full(len(points), np.inf)
-    for s in range(0, len(points), 256):
-        p = points[s : s + 256, None, :]
-        t = np.clip(((p - a) * d).sum(axis=2) / L2, 0.0, 1.0)
-        dist = np.linalg.norm(a + t[..., None] * d - p, axis=2)
-        best[s : s + 256] = dist.min(axis=1)
-    return best
-
-
 def outline_from_sections(rim, z_rim, outlet, z_outlet, rel_tol=1e-3, name=None):
     """Apex and cross-section on ``x3 = 1`` from two parallel sections of one hopper.
 
@@ -116,8 +103,8 @@ def outline_from_sections(rim, z_rim, outlet, z_outlet, rel_tol=1e-3, name=None)
     tol_size = outlet.size
     p_pred = predicted.boundary_points(1200)
     p_out = outlet.boundary_points(1200)
-    d1 = _distance_to_polyline(p_pred, outlet.polygon(tol=1e-6 * tol_size))
-    d2 = _distance_to_polyline(p_out, predicted.polygon(tol=1e-6 * tol_size))
+    d1 = distance_to_polyline(p_pred, outlet.polygon(tol=1e-6 * tol_size))
+    d2 = distance_to_polyline(p_out, predicted.polygon(tol=1e-6 * tol_size))
     dev = max(d1.max(), d2.max())
     if dev > rel_tol * tol_size:
         where = p_pred[np.argmax(d1)] if d1.max() >= d2.max() else p_out[np.argmax(d2)]

@@ -164,10 +164,21 @@ def wall_friction_bound(material):
         Tpp = -f0 / (f1 - f0)
         return material.yield_function(reduced_tensor(1.0, -t, 1.0, Tpp))
 
-    hi = 1.0
-    while excess(hi) < 0.0:
-        hi *= 2.0
-    return brentq(excess, 0.0, hi, xtol=1e-300, rtol=BRENTQ_RTOL, maxiter=200)
+    # The bound is the first sign change from t = 0: Matsuoka-Nakai's yield function
+    # has a second, spurious zero at t = 1 (Tpp = 0 there, a singular state), so the
+    # bracket is found on a scan of (0, 1) that closes in on 1 (a bracket [0, 1] let
+    # Brent's method converge to 1, quoting that for every delta).
+    scan = np.union1d(np.linspace(0.0, 1.0, 65)[1:-1], 1.0 - 0.5 ** np.arange(7, 41))
+    lo = 0.0
+    for hi in scan:
+        if excess(hi) >= 0.0:
+            break
+        lo = hi
+    else:  # pragma: no cover - both laws change sign below t = 1
+        hi = 1.0
+        while excess(hi) < 0.0:
+            lo, hi = hi, 2.0 * hi
+    return brentq(excess, lo, hi, xtol=1e-300, rtol=BRENTQ_RTOL, maxiter=200)
 
 
 def closure_step(material, Trr, Trt, Ttt, Tpp, h=1e-30):
