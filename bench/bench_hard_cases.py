@@ -372,9 +372,17 @@ def main():
                         help="FE setting of the sections (JSON value), repeatable")
     args = parser.parse_args()
 
+    stem = "hard_cases" + (f"_{args.only}" if args.only else "")
+    done = []
+
     def print_row(r):
         print(f"{r['case']:45s} {r['outcome']:26s} {r['seconds']:7.2f} s  {r['detail'][:110]}",
               flush=True)
+        done.append(r)
+        # a long run stopped early still leaves its rows, labelled as partial
+        write_tables(args, stem, done, ["PARTIAL: the run was still going (or was stopped) after "
+                                        f"{len(done)} cases; command line: "
+                                        f"`{' '.join(sys.argv[1:])}`.", ""], {})
 
     rows, header, extra = [], [], {}
     for part, runner in (("radial", run_radial), ("sections", run_sections)):
@@ -382,12 +390,18 @@ def main():
             part_rows, part_header, extra[part] = runner(args, print_row)
             rows += part_rows
             header += part_header
+    counts = write_tables(args, stem, rows, header, extra)
+    bad = ("FAILED", "TIMEOUT", "solved, shooting disagrees")
+    return 1 if any(counts.get(b) for b in bad) else 0
+
+
+def write_tables(args, stem, rows, header, extra):
+    """The JSON and Markdown tables named ``stem`` in ``args.out``; returns the outcome counts."""
     counts = {}
     for r in rows:
         counts[r["outcome"]] = counts.get(r["outcome"], 0) + 1
     info = machine()
     os.makedirs(args.out, exist_ok=True)
-    stem = "hard_cases" + (f"_{args.only}" if args.only else "")
     with open(os.path.join(args.out, stem + ".json"), "w") as f:
         json.dump({"machine": info, "full": args.full, "rows": rows, "counts": counts,
                    **extra}, f, indent=1)
@@ -404,8 +418,7 @@ def main():
                      f"{r['detail'].replace('|', '/')} |")
     with open(os.path.join(args.out, stem + ".md"), "w") as f:
         f.write("\n".join(lines) + "\n")
-    bad = ("FAILED", "TIMEOUT", "solved, shooting disagrees")
-    return 1 if any(counts.get(b) for b in bad) else 0
+    return counts
 
 
 if __name__ == "__main__":
