@@ -107,8 +107,8 @@ def explained(material, mu_w, half_angles_deg):
         if isinstance(exc, NoSolutionError) and "radial solution" in message:
             # the cone of the initial guess, not the section, is what the radial
             # solver spoke about
-            message = (f"material.mu_w = {mu_w:g}: no solution: the solve starts from the radial "
-                       "solution of a cone of the section's mean half-angle, which does not exist")
+            message = ("no solution: the solve starts from the radial solution of a cone of the "
+                       "section's mean half-angle, which does not exist at this wall friction")
         new = type(exc)(message + hint)
         new.limit_explained = True
         raise new from None
