@@ -104,8 +104,11 @@ def section_cases(full, fe):
         f for f in os.listdir(MESHES) if f.endswith((".dxf", ".svg", ".csv"))
         and not f.startswith(("transition", "offset_pyramid")))
     for name in outlines:
-        yield f"outline {name}", _scene({"shape": "outline", "file": os.path.join(MESHES, name),
-                                         "units": "mm", "height": 500.0}, fe=fe)
+        hopper = {"shape": "outline", "file": os.path.join(MESHES, name), "units": "mm",
+                  "height": 500.0}
+        if name.startswith("inkscape_"):  # drawn on a page: apex at its centre (meshes/README.md)
+            hopper["apex"] = [300.0, -300.0]
+        yield f"outline {name}", _scene(hopper, fe=fe)
 
 
 # -- outcome of one command ------------------------------------------------------------

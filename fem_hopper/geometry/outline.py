@@ -250,8 +250,10 @@ class PlanarOutline:
             raise InputError(f"{self.name}: outline encloses zero area")
         dmin, dmax = self.distance_range()
         if dmin <= tol or not bool(self.contains(self.axis[0], self.axis[1])):
+            (x0, y0), (x1, y1) = self.polygon().min(axis=0), self.polygon().max(axis=0)
             raise InputError(f"{self.name}: hopper axis point {fmt_point(self.axis)} is not strictly "
-                             "inside the outline (check the apex position)")
+                             f"inside the outline (X {x0:.4g}..{x1:.4g}, Y {y0:.4g}..{y1:.4g}): "
+                             "check hopper.apex, the apex's foot in drawing units")
         lo, hi = self.wall_half_angles()
         if hi >= MAX_HALF_ANGLE_DEG:
             far = self.boundary_points(2048)
