@@ -53,19 +53,13 @@ def _load(method):
 def solve(scene, method=None):
     """Solve ``scene`` with ``method`` (default: the scene's ``solver.method``).
 
-    A section solver's failure near the wall-friction limit is reported as that
-    (:func:`fem_hopper.friction_limit.explained`, naming ``mu_w`` and the limit); the
+    A section solver's failure near the wall-friction limit is reported as that by the
+    section solvers' own ``solve_scene`` (:func:`fem_hopper.friction_limit.explained_scene`,
+    naming ``mu_w`` and the limit), so that studies calling them directly get it too; the
     radial solver's own messages already name its limit.
     """
-    from .friction_limit import explained_scene
-
     method = resolve_method(scene, method)
-    module = _load(method)
-    if method == "radial":
-        solution = module.solve_scene(scene)
-    else:
-        with explained_scene(scene):
-            solution = module.solve_scene(scene)
+    solution = _load(method).solve_scene(scene)
     solution.info.setdefault("method", method)
     solution.scene = scene  # what Solution.wall and Solution.write need to know
     return solution

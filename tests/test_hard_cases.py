@@ -254,7 +254,7 @@ def test_dead_zone_names_mu_w_and_the_cones_limits():
     for words in ("material.mu_w = 0.3", "own wall-friction limit", "below 0.4919 at 58.6 deg",
                   "law's bound 0.5774"):
         assert words in message, (words, message)
-    # explained once: an outer wrap (fem_hopper.solve) passes it unchanged
+    # explained once: an outer wrap (a nested solve) passes it unchanged
     with pytest.raises(NotPhysicalError) as again:
         with explained(make_material("mn", delta_deg=30.0), 0.3, (20.0, 58.59)):
             raise info.value

@@ -131,8 +131,11 @@ def _field_norms(vec, n_local, comm):
 
     nodes = vec.getArray(readonly=True)[:n_local].reshape(-1, forms.N_FIELDS)
     groups = (nodes[:, :6], nodes[:, 6:9])
-    squares = comm.allreduce(np.array([np.sum(g ** 2) for g in groups]))
-    peaks = comm.allreduce(np.array([np.max(np.abs(g), initial=0.0) for g in groups]), op=MPI.MAX)
+    # buffer reductions: the pickled ``allreduce`` applies MAX to whole arrays, which fails
+    squares = np.array([np.sum(g ** 2) for g in groups])
+    peaks = np.array([np.max(np.abs(g), initial=0.0) for g in groups])
+    comm.Allreduce(MPI.IN_PLACE, squares, op=MPI.SUM)
+    comm.Allreduce(MPI.IN_PLACE, peaks, op=MPI.MAX)
     return np.concatenate([np.sqrt(squares), peaks])
 
 

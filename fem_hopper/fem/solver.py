@@ -42,7 +42,7 @@ import numpy as np
 
 from .. import compat, progress
 from ..errors import ConvergenceError, InputError, NotPhysicalError
-from ..friction_limit import explained
+from ..friction_limit import explained_scene
 from . import adapt, forms
 from .continuation import Attempts, solve_with_continuation
 from .estimate import accuracy_record, enriched_solution
@@ -484,7 +484,7 @@ def solve_scene(scene, mesh_data=None, enriched=None):
     :func:`solve_fe`)."""
     opts = scene.data["fe"]
     domain = scene.section()
-    with explained(scene.material(), scene.mu_w, scene.outline().wall_half_angles()):
+    with explained_scene(scene):
         return _solve_scene_fe(scene, domain, opts, mesh_data=mesh_data, enriched=enriched)
 
 

@@ -47,11 +47,11 @@ def solve_scene(scene, initial=None, estimate=True, coarse_grid=True):
         estimate, coarse_grid: as in :func:`~.solver.solve_spectral` (a study that solves
             the estimate's richer grid itself turns the estimate off).
     """
-    from ..friction_limit import explained
+    from ..friction_limit import explained_scene
     from .solver import solve_spectral
 
     opts = scene.data["spectral"]
-    with explained(scene.material(), scene.mu_w, scene.outline().wall_half_angles()):
+    with explained_scene(scene):
         sol = _solve(scene, opts, initial, solve_spectral, estimate=estimate,
                      coarse_grid=coarse_grid)
     # Probes outside the hopper are an input error, not an extrapolation.
