@@ -22,7 +22,7 @@ from .. import compat
 from .forms import N_FIELDS
 
 __all__ = ["cell_geometry", "gathered_cells", "refined_sizes", "halved_size_map", "size_map",
-           "predicted_cells", "uniform_mesh_estimate"]
+           "predicted_cells", "budgeted_size_map", "uniform_mesh_estimate"]
 
 _SAFETY = 0.7
 _MAX_REFINE = 4.0
@@ -47,17 +47,20 @@ def gathered_cells(mesh, *indicators):
     return [np.concatenate(comm.allgather(a)) for a in (mid, h) + indicators]
 
 
-def halved_size_map(mesh, max_size, dofs_per_cell, max_dofs):
-    """``(size_map, None)`` halving every cell of ``mesh``, or ``(None, why not)`` when the
-    refined mesh would exceed ``max_dofs`` (the refinement of a mesh on which no error
-    estimate could be computed: no indicator says where to refine)."""
-    points, h = gathered_cells(mesh)
-    h_new = np.minimum(0.5 * h, max_size)
+def budgeted_size_map(points, h, h_new, dofs_per_cell, max_dofs):
+    """``(size_map, None)`` for the new edge lengths ``h_new`` at the cells ``(points, h)``,
+    or ``(None, why not)`` when the remeshed domain would exceed ``max_dofs``."""
     predicted = predicted_cells(h, h_new) * dofs_per_cell
     if predicted > max_dofs:
-        return None, (f"the refined mesh would need about {predicted:.3g} dofs > "
-                      f"fe.max_dofs = {max_dofs}")
+        return None, f"the next mesh would need about {predicted:.3g} dofs > fe.max_dofs = {max_dofs}"
     return size_map(points, h_new), None
+
+
+def halved_size_map(mesh, max_size, dofs_per_cell, max_dofs):
+    """:func:`budgeted_size_map` halving every cell of ``mesh`` (the refinement of a mesh
+    on which no error estimate could be computed: no indicator says where to refine)."""
+    points, h = gathered_cells(mesh)
+    return budgeted_size_map(points, h, np.minimum(0.5 * h, max_size), dofs_per_cell, max_dofs)
 
 
 def refined_sizes(indicator, h, degree, target, max_size, wall_indicator=None, wall_target=None):

@@ -13,9 +13,8 @@ __all__ = ["Attempts", "solve_with_continuation", "PATH_NEWTON_STEPS"]
 
 _DIRECT_STEPS = 8
 #: Newton steps (all attempts together) after which the friction path gives up: a path
-#: that has not arrived by then is not converging (the default L-shape run took more than
-#: 400 steps, 14 minutes, without an answer), and a bounded failure with its reason beats
-#: a run that seems to hang
+#: that has not arrived by then is not converging (the default L-shape run is such a
+#: path), and a bounded failure with its reason beats a run that seems to hang
 PATH_NEWTON_STEPS = 300
 
 

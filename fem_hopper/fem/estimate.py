@@ -19,12 +19,11 @@ correction, else another exact step is taken (at most ``NEWTON_STEPS``).  Only i
 fails does the full globalised SNES solve run, as a fallback.  The record says which
 was used (``accuracy["estimate_solve"]``).  Before, SNES solved the P_(k+1) problem to a
 relative residual of 1e-7 with a line search (a residual norm that says little about the
-estimated quantities).  Measured: from the P3 solution of the p = 20 MN square (sector,
-``mesh_size = 0.05``) one correction alone left the wall-peak estimate 19 % off the
-converged companion's and the von Mises velocity estimate 18 % off, hence the check
-rather than a fixed single step; with it, at ``mesh_size = 0.04``, ``curvature_points =
-96`` (16 871 unknowns), 2 exact steps and 2 chords, 3.2 s of CPU against 4.3 s for the
-SNES solve, the wall-peak estimate 0.7 % and P 0.04 % from the converged one's.  A P(k+1)
+estimated quantities).  On the p = 20 MN square a single correction was not enough (the
+corners' slow contraction), hence the chord check rather than a fixed single step;
+``tests/test_fe_accuracy.py::test_estimate_companion_by_newton_corrections_is_the_full_solve``
+checks that the accepted corrections (cone) and the fallback (coarse square) give
+estimates within ``CHORD_FRACTION`` of the fully converged companion's.  A P(k+1)
 problem whose corrections do not converge (the coarse P2 square at ``mu_w = 0.45``, near
 the friction limit) makes an adaptive run refine the whole mesh (:mod:`.solver`).
 The estimates are

@@ -424,11 +424,10 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
         points, h, eta, eta_wall = adapt.gathered_cells(mesh, indicator, wall_indicator)
         h_new = adapt.refined_sizes(eta, h, degree, float(target_error), mesh_size, eta_wall,
                                     accuracy["wall_target"] or math.inf)
-        predicted = adapt.predicted_cells(h, h_new) * dofs / max(cycle["cells"], 1)
-        if predicted > max_dofs:
-            stop_reason = f"the next mesh would need about {predicted:.3g} dofs > fe.max_dofs = {max_dofs}"
+        size_map, stop_reason = adapt.budgeted_size_map(points, h, h_new, dofs / max(cycle["cells"], 1),
+                                                        max_dofs)
+        if size_map is None:
             break
-        size_map = adapt.size_map(points, h_new)
         # from the previous cycle's solution, Gauss-Newton first: exact Newton stalls on
         # the refined corners at a residual of ~1e-7 (measured on the p = 20 square)
         fill_guess, close = _transfer(solution), False

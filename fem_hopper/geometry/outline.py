@@ -250,7 +250,8 @@ class PlanarOutline:
             raise InputError(f"{self.name}: outline encloses zero area")
         dmin, dmax = self.distance_range()
         if dmin <= tol or not bool(self.contains(self.axis[0], self.axis[1])):
-            (x0, y0), (x1, y1) = self.polygon().min(axis=0), self.polygon().max(axis=0)
+            polygon = self.polygon()
+            (x0, y0), (x1, y1) = polygon.min(axis=0), polygon.max(axis=0)
             raise InputError(f"{self.name}: hopper axis point {fmt_point(self.axis)} is not strictly "
                              f"inside the outline (X {x0:.4g}..{x1:.4g}, Y {y0:.4g}..{y1:.4g}): "
                              "check hopper.apex, the apex's foot in drawing units")

@@ -31,19 +31,23 @@ __all__ = ["flow_margin", "rigidity_ratio", "section_margin", "CRITERION"]
 CRITERION = "radial flow direction: min over the section of -A_rr/|A| reaches 0 (L -> 0 there)"
 
 
-def flow_margin(material, T):
-    """``min -A_rr(T) / |A(T)|`` over points, for spherical components ``T`` (nested 3x3).
+def flow_margin(material, T, radial=None):
+    """``min -A_rr(T) / |A(T)|`` over points.
 
     Args:
         material: a :mod:`fem_hopper.materials` law.
-        T: nested 3x3 sequence of arrays (spherical components ``r, theta, phi``).
+        T: nested 3x3 sequence of arrays: spherical components ``r, theta, phi``, or
+            Cartesian ones when ``radial`` is given.
+        radial: the radial unit vectors ``e_r`` (shape ``(3, ...)``) of Cartesian ``T``;
+            ``A`` is isotropic in ``T``, so ``A_rr = e_r . A(T) . e_r``.
 
     Returns:
         the margin (float); positive while converging radial flow is possible everywhere.
     """
     A = np.array(material.flow_direction(T), dtype=float)
     norm = np.sqrt(np.sum(A ** 2, axis=(0, 1)))
-    return float(np.min(-A[0, 0] / norm))
+    A_rr = A[0, 0] if radial is None else np.einsum("i...,ij...,j...->...", radial, A, radial)
+    return float(np.min(-A_rr / norm))
 
 
 def rigidity_ratio(L):
@@ -57,8 +61,8 @@ def section_margin(solution, shape, n=40, inner=0.995):
 
     The same points for every method (``n`` rays over the full circle times ``n``
     fractions of the wall angle up to ``inner``), so that solvers can be compared on
-    one criterion: ``A`` is isotropic in ``T``, so ``A_rr = e_r . A(T) . e_r`` with the
-    Cartesian ``T`` of :meth:`~fem_hopper.solution.Solution.evaluate`.
+    one criterion (:func:`flow_margin` of the Cartesian ``T`` of
+    :meth:`~fem_hopper.solution.Solution.evaluate`).
 
     Returns:
         ``(margin, min L / mean L)`` over the sample points.
@@ -69,9 +73,6 @@ def section_margin(solution, shape, n=40, inner=0.995):
     X, Y = np.tan(theta) * np.cos(phi), np.tan(theta) * np.sin(phi)
     out = solution.evaluate(X, Y)
     T = out["T"]
-    A = np.array(solution.material.flow_direction([[T[..., i, j] for j in range(3)] for i in range(3)]),
-                 dtype=float)
-    e = np.stack([X, Y, np.ones_like(X)]) / np.sqrt(1.0 + X * X + Y * Y)
-    A_rr = np.einsum("i...,ij...,j...->...", e, A, e)
-    norm = np.sqrt(np.sum(A ** 2, axis=(0, 1)))
-    return float(np.min(-A_rr / norm)), rigidity_ratio(out["L"])
+    radial = np.stack([X, Y, np.ones_like(X)]) / np.sqrt(1.0 + X * X + Y * Y)
+    margin = flow_margin(solution.material, [[T[..., i, j] for j in range(3)] for i in range(3)], radial)
+    return margin, rigidity_ratio(out["L"])
