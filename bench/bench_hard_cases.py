@@ -13,6 +13,8 @@ Every case is what ``fem-hopper`` does for a user, classified:
 * ``solved, estimate not met``: exit 0 with ``resolved: false`` (a warning was printed);
 * ``refused``: exit 2 with one line naming a parameter (``mu_w``, ``delta``, ...) and a
   number (the limit);
+* ``refused, estimate too large``: exit 2 because an adaptive run stopped with an
+  estimated error above ``solver.max_error`` (the budget, e.g. ``fe.max_dofs``, is named);
 * ``FAILED``: anything else (a traceback, another exit status, a refusal that names no
   parameter); ``TIMEOUT``: stopped after ``--timeout`` seconds.
 
@@ -53,7 +55,7 @@ from types import SimpleNamespace
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 MESHES = os.path.join(ROOT, "meshes")
-PARAMETERS = ("mu_w", "delta", "theta_w", "hopper.", "fe.", "spectral.", "material.")
+PARAMETERS = ("mu_w", "delta", "theta_w", "hopper.", "fe.", "spectral.", "material.", "solver.")
 REDUCED_FE = {"degree": 2, "target_error": 1e-3, "wall_target_error": 1e-2, "max_dofs": 60000}
 SHOOTING_TOL = 1e-6  # relative difference in P accepted between collocation and shooting
 
@@ -121,6 +123,9 @@ def classify(proc, summary):
         if acc is None or acc.get("resolved", True):
             return "solved", ""
         return "solved, estimate not met", "P {P:.2g}, v {v:.2g}".format(**acc)
+    if proc.returncode == 2 and len(err) == 1 and "solver.max_error" in err[0]:
+        # an adaptive run stopped far short of its target: no result, and said so
+        return "refused, estimate too large", err[0][len("fem-hopper: error: "):]
     if (proc.returncode == 2 and len(err) == 1 and "Traceback" not in proc.stderr
             and any(p in err[0] for p in PARAMETERS) and re.search(r"\d", err[0])):
         return "refused", err[0][len("fem-hopper: error: "):]
@@ -141,12 +146,19 @@ def run_subprocess(args, scene_text, work, timeout):
             f.write(scene_text)
         args = ["run", path, "--out", os.path.join(work, "out"), "--quiet"]
     t0 = time.perf_counter()
+    # its own process group, killed whole at the timeout: subprocess.run's kill of the
+    # child alone left the benchmark waiting on pipes (nozzle offset 5: 639 s for 200)
+    child = subprocess.Popen([sys.executable, "-m", "fem_hopper", *args], env=_env(), cwd=work,
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                             start_new_session=True)
     try:
-        proc = subprocess.run([sys.executable, "-m", "fem_hopper", *args], env=_env(), cwd=work,
-                              capture_output=True, text=True, timeout=timeout)
+        stdout, stderr = child.communicate(timeout=timeout)
     except subprocess.TimeoutExpired:
+        os.killpg(child.pid, signal.SIGKILL)
+        child.communicate()
         return None, None, time.perf_counter() - t0
     seconds = time.perf_counter() - t0
+    proc = SimpleNamespace(returncode=child.returncode, stdout=stdout, stderr=stderr)
     if scene_text is not None and proc.returncode == 0:
         with open(os.path.join(work, "out", "summary.json")) as f:
             summary = json.load(f)

@@ -7,20 +7,30 @@ No closed form is known for a non-circular section.  Two facts bound it:
   anywhere carries a larger friction ratio in a passive state, so beyond it no
   section has a solution;
 * the mass-flow limits of the right cones with the section's smallest and largest
-  wall half-angles (:func:`~fem_hopper.radial.mass_flow_limit`): a pyramidal hopper's
-  limit is of the same size (the walls meet the cone's local state).
+  wall half-angles (:func:`~fem_hopper.radial.mass_flow_limit`), for scale: a
+  non-circular section's own limit lies *below* them (the spectral branch of
+  :mod:`fem_hopper.massflow` locates the p = 20 square's, von Mises, delta = theta_w =
+  30 deg, at 0.399 against the cone's 0.5 and the 41 deg cone's 0.4845,
+  ``bench/results/mass_flow.md``).
 
 A failed FE or spectral solve near these values is then reported as what it most
 probably is, naming ``mu_w`` and the limit, rather than as a numerical accident.  A
 section whose plastic multiplier ``L`` turns negative (a dead zone) below the cones'
 limits (an oblong nozzle's far end, where the flow slows) is reported as having its
 own limit below the given ``mu_w``, with the cones' limits for scale.
+
+A converged section solution is also checked against the mass-flow criterion itself
+(:func:`check_mass_flow`): beyond the section's limit the radial flow direction
+``-A_rr/|A|`` turns negative somewhere, and a discrete solution that still converges
+there (a coarse mesh's spurious branch, with a large error estimate) is refused.
 """
 
 import contextlib
 import math
 
-__all__ = ["section_limits", "limit_hint", "explained", "explained_scene"]
+__all__ = ["section_limits", "limit_hint", "explained", "explained_scene", "check_mass_flow",
+           "margin_points"]
+
 
 def section_limits(material, half_angles_deg, resolution=1e-4):
     """``{"bound": b, "cones": (mu_hi, mu_lo), "half_angles_deg": (lo, hi)}``.
@@ -71,6 +81,11 @@ def limit_hint(material, mu_w, half_angles_deg, dead_zone=False):
         cones = cones[:1]
     cones = " and ".join(cones)
     bound = f"the law's bound {limits['bound']:.4g}"
+    if dead_zone and mu_w < smallest and hi - lo >= 0.05:
+        # a non-circular section stops below its cones' limits (module docstring)
+        return (f"; material.mu_w = {mu_w:g} is probably beyond this section's own wall-friction "
+                f"limit, which lies below those of the right cones of its wall half-angles "
+                f"(mu_w {cones}; {bound}); try a smaller mu_w")
     if mu_w >= 0.8 * smallest:
         where = "beyond" if mu_w >= smallest else "near"
         return (f"; material.mu_w = {mu_w:g} is {where} the wall-friction limit: right cones of "
@@ -117,3 +132,63 @@ def explained(material, mu_w, half_angles_deg):
 def explained_scene(scene):
     """:func:`explained` for a scene's material, wall friction and section."""
     return explained(scene.material(), scene.mu_w, scene.outline().wall_half_angles())
+
+
+def margin_points(outline, n=40, inner=0.995, max_wall_points=200):
+    """Sample points of the section for :func:`check_mass_flow`: ``(X, Y)`` arrays.
+
+    The wall polygon scaled toward the axis point by ``n`` fractions up to ``inner``
+    (the margin falls first at the wall) and an ``n x n`` grid, both kept where
+    inside, so that a section that is not star-shaped is covered too.
+    """
+    import numpy as np
+
+    poly = outline.polygon()
+    poly = poly[::max(1, -(-len(poly) // max_wall_points))]
+    axis = np.asarray(outline.axis, dtype=float)
+    frac = np.linspace(0.0, inner, n)[1:, None, None]
+    ring = (axis + frac * (poly - axis)).reshape(-1, 2)
+    lo, hi = poly.min(axis=0), poly.max(axis=0)
+    gx, gy = np.meshgrid(np.linspace(lo[0], hi[0], n + 2)[1:-1], np.linspace(lo[1], hi[1], n + 2)[1:-1])
+    points = np.vstack([axis[None], ring, np.column_stack([gx.ravel(), gy.ravel()])])
+    points = points[np.asarray(outline.contains(points[:, 0], points[:, 1]), dtype=bool)]
+    return points[:, 0], points[:, 1]
+
+
+def check_mass_flow(scene, solution, method):
+    """NotPhysicalError if a section solution is not a mass-flow solution.
+
+    Converging radial flow with a positive plastic multiplier needs ``A_rr(T) < 0``
+    everywhere (``V_rr = 2 V_r = L A_rr``): the flow margin ``min -A_rr/|A|``
+    (:func:`fem_hopper.massflow.criterion.flow_margin`) on :func:`margin_points` must be
+    positive.  A negative margin is a solution beyond the section's wall-friction
+    limit; the message names ``mu_w`` and the limits (:func:`limit_hint`).  Collective
+    under MPI (the FE evaluation is).
+
+    Returns:
+        ``(margin, min L / mean L)`` on the sample points.
+    """
+    import numpy as np
+
+    from .errors import NotPhysicalError
+    from .massflow.criterion import flow_margin, rigidity_ratio
+
+    X, Y = margin_points(scene.outline())
+    fields = solution.evaluate(X, Y)
+    T = fields["T"]
+    radial = np.stack([X, Y, np.ones_like(X)]) / np.sqrt(1.0 + X * X + Y * Y)
+    margin = flow_margin(solution.material, [[T[..., i, j] for j in range(3)] for i in range(3)],
+                         radial)
+    ratio = rigidity_ratio(fields["L"])
+    if margin < 0.0:
+        mu_w = scene.mu_w
+        hint = limit_hint(solution.material, mu_w, scene.outline().wall_half_angles(),
+                          dead_zone=True)
+        error = NotPhysicalError(
+            f"{method}: not a mass-flow solution: the radial flow direction turns outward in "
+            f"part of the section (flow margin min -A_rr/|A| = {margin:.2g} < 0; min L / mean "
+            f"L = {ratio:.2g}), as beyond the wall-friction limit"
+            + (hint or f"; material.mu_w = {mu_w:g}: try a smaller mu_w"))
+        error.limit_explained = True
+        raise error
+    return margin, ratio

@@ -83,6 +83,10 @@ _MATERIAL = {
 _SOLVER = {
     "method": Option(str, "auto", "auto | radial | spectral | fe", choices=METHODS),
     "quiet": Option(bool, False, "no progress messages on stderr"),
+    "max_error": Option(float, 0.01, "an adaptive fe or spectral run that stops short of its target "
+                        "with an estimated relative error of P or v above this is refused (exit 2, "
+                        "nothing written) instead of reported with resolved = false",
+                        check=lambda x: x > 0, requirement="must be positive"),
 }
 
 _RADIAL = {

@@ -7,9 +7,9 @@ when used, so a radial solve never loads dolfinx.
 
 import importlib
 
-from .errors import InputError
+from .errors import ConvergenceError, InputError
 
-__all__ = ["REGISTRY", "resolve_method", "solve"]
+__all__ = ["REGISTRY", "resolve_method", "solve", "check_accuracy"]
 
 # method name -> module providing ``solve_scene(scene) -> Solution``
 REGISTRY = {
@@ -56,10 +56,49 @@ def solve(scene, method=None):
     A section solver's failure near the wall-friction limit is reported as that by the
     section solvers' own ``solve_scene`` (:func:`fem_hopper.friction_limit.explained_scene`,
     naming ``mu_w`` and the limit), so that studies calling them directly get it too; the
-    radial solver's own messages already name its limit.
+    radial solver's own messages already name its limit.  A converged section
+    solution is then checked against the mass-flow criterion
+    (:func:`fem_hopper.friction_limit.check_mass_flow`): one that is not a mass-flow
+    solution (beyond the section's limit) raises NotPhysicalError naming ``mu_w``.
     """
     method = resolve_method(scene, method)
     solution = _load(method).solve_scene(scene)
+    if method != "radial":  # the radial solver decides existence on a resolved profile
+        from .friction_limit import check_mass_flow
+        margin, _ = check_mass_flow(scene, solution, method)
+        solution.info.setdefault("checks", {})["flow_margin"] = margin
+        check_accuracy(scene, solution, method)
     solution.info.setdefault("method", method)
     solution.scene = scene  # what Solution.wall and Solution.write need to know
     return solution
+
+
+def _adaptive(scene, method):
+    """Whether the scene asks ``method`` for an accuracy (not for one given mesh or grid)."""
+    if method == "fe":
+        return scene["fe"]["target_error"] > 0
+    grid = scene["spectral"]
+    return grid["n_theta"] is None or (grid["n_phi"] is None and not scene.is_vertical_cone)
+
+
+def check_accuracy(scene, solution, method):
+    """ConvergenceError for an adaptive run that stopped far short of its target.
+
+    An estimate between the target and ``solver.max_error`` is a result with
+    ``resolved: false`` and a warning line (the solver printed it); above
+    ``solver.max_error`` (default 1e-2: the answer may be wrong in its first digits)
+    it is no result.  One mesh or grid given by the user (``fe.target_error = 0``,
+    ``spectral.n_theta`` and ``n_phi``) is reported whatever its estimate: that is the
+    resolution asked for.
+    """
+    accuracy = solution.info.get("accuracy")
+    if not accuracy or accuracy.get("resolved", True) or not _adaptive(scene, method):
+        return
+    limit = scene["solver"]["max_error"]
+    if max(accuracy["P"], accuracy["v"]) <= limit:
+        return
+    budget = "fe.max_dofs" if method == "fe" else "spectral.max_unknowns"
+    raise ConvergenceError(
+        f"{method}: estimated relative errors P {accuracy['P']:.2g}, v {accuracy['v']:.2g} exceed "
+        f"solver.max_error = {limit:g} (stopped: {accuracy.get('stopped', 'target not met')}): "
+        f"not a result; raise {budget}, or set solver.max_error to accept it")

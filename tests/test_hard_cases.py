@@ -27,6 +27,9 @@ CONE = '[hopper]\nshape = "cone"\n[output]\nprobes = [[0.0, 0.0]]\n'
 # one coarse P1 mesh, no adaptation: the cheapest FE run (the forms are cached after the first)
 FE_CONE = ('[hopper]\nshape = "cone"\n[solver]\nmethod = "fe"\n'
            '[fe]\ndegree = 1\nmesh_size = 0.2\ntarget_error = 0\n[output]\nprobes = [[0.0, 0.0]]\n')
+# adaptive, with a budget far too small for its target: stops at P ~ 9e-2
+FE_ADAPTIVE_CONE = ('[hopper]\nshape = "cone"\n[solver]\nmethod = "fe"\n'
+                    '[fe]\ndegree = 1\nmesh_size = 1\nmax_dofs = 1000\n[output]\nprobes = [[0.0, 0.0]]\n')
 SQUARE = ('[hopper]\nshape = "pnorm"\np = 20\n[material]\nmodel = "vm"\nmu_w = 0.7\n'
           '[fe]\ndegree = 1\nmesh_size = 0.15\ntarget_error = 0\n[output]\nprobes = [[0.0, 0.0]]\n')
 
@@ -111,6 +114,21 @@ CASES = {
     "square_mu_w_0.7_spectral": Case(
         {"s.toml": SQUARE}, ["run", "s.toml", "--out", "out", "--method", "spectral"], 2,
         ("mu_w = 0.7", "wall-friction limit")),
+    "square_beyond_its_own_limit": Case(  # converged on a coarse mesh, flow margin < 0
+        {"s.toml": SQUARE.replace("mu_w = 0.7", "mu_w = 0.48").replace(
+            "degree = 1\nmesh_size = 0.15\ntarget_error = 0",
+            "degree = 2\nmesh_size = 0.06\ntarget_error = 0.003\nmax_dofs = 30000")},
+        ["run", "s.toml", "--out", "out"], 2,
+        ("not a mass-flow solution", "flow margin", "mu_w = 0.48", "own wall-friction limit"),
+        check=_no_results),
+    # -- an adaptive run far short of its target: no result (solver.max_error) --------
+    "adaptive_run_far_from_target": Case(
+        {"c.toml": FE_ADAPTIVE_CONE}, ["run", "c.toml", "--out", "out"], 2,
+        ("solver.max_error = 0.01", "fe.max_dofs = 1000", "not a result"), check=_no_results),
+    "adaptive_run_far_from_target_accepted": Case(
+        {"c.toml": FE_ADAPTIVE_CONE},
+        ["run", "c.toml", "--out", "out", "--set", "solver.max_error=1"], 0,
+        warnings=("accuracy target", "not met", "fe.max_dofs")),
     # -- the output folder, checked before the solve ----------------------------------
     "out_is_a_file": Case({"c.toml": CONE, "out": "x"}, ["run", "c.toml", "--out", "out"], 2,
                           ("--out", "existing file")),
@@ -259,6 +277,75 @@ def test_dead_zone_names_mu_w_and_the_cones_limits():
         with explained(make_material("mn", delta_deg=30.0), 0.3, (20.0, 58.59)):
             raise info.value
     assert str(again.value) == message
+
+
+class _FakeSection:
+    """A section solution whose stress is given: the flow margin test without a solve."""
+
+    def __init__(self, model, T, accuracy=None):
+        from fem_hopper.materials import make_material
+
+        self.material = make_material(model, delta_deg=30.0)
+        self._T = T
+        self.info = {"accuracy": accuracy} if accuracy else {}
+
+    def evaluate(self, X, Y):
+        import numpy as np
+
+        X = np.asarray(X, dtype=float)
+        T = np.broadcast_to(self._T(X, Y), X.shape + (3, 3))
+        return {"T": T, "v": np.zeros(X.shape + (3,)), "L": np.ones(X.shape)}
+
+
+def _scene(text):
+    from fem_hopper.scene import scene_from_dict
+    import tomllib
+
+    return scene_from_dict(tomllib.loads(text))
+
+
+def test_flow_margin_check_refuses_outward_flow_direction():
+    """check_mass_flow: a stress whose flow direction points outward somewhere (radial
+    stress above the others, A_rr > 0) is refused naming mu_w; a converging-flow state
+    (radial stress the smallest) passes with a positive margin."""
+    import numpy as np
+
+    from fem_hopper.errors import NotPhysicalError
+    from fem_hopper.friction_limit import check_mass_flow
+
+    scene = _scene('[hopper]\nshape = "pnorm"\np = 20\n[material]\nmodel = "vm"\nmu_w = 0.48\n')
+
+    def state(radial_stress):
+        def T(X, Y):
+            # isotropic 1 plus radial_stress along the ray (X, Y, 1): Cartesian components
+            e = np.stack([X, Y, np.ones_like(X)], axis=-1)
+            e /= np.linalg.norm(e, axis=-1, keepdims=True)
+            return np.eye(3) + radial_stress * e[..., :, None] * e[..., None, :]
+        return T
+
+    margin, ratio = check_mass_flow(scene, _FakeSection("vm", state(-0.5)), "fe")
+    assert margin > 0.5 and ratio == 1.0
+    with pytest.raises(NotPhysicalError) as info:
+        check_mass_flow(scene, _FakeSection("vm", state(+0.5)), "fe")
+    for words in ("fe: not a mass-flow solution", "material.mu_w = 0.48", "below 0.5 at 30 deg"):
+        assert words in str(info.value), (words, str(info.value))
+
+
+def test_accuracy_check_spares_a_given_grid():
+    """check_accuracy refuses an adaptive run far off its target, not a grid the user gave."""
+    from fem_hopper.errors import ConvergenceError
+    from fem_hopper.solve import check_accuracy
+
+    far = {"P": 0.05, "v": 0.002, "resolved": False, "stopped": "a budget"}
+    square = '[hopper]\nshape = "pnorm"\np = 20\n'
+    with pytest.raises(ConvergenceError, match="spectral.max_unknowns"):
+        check_accuracy(_scene(square), _FakeSection("mn", None, far), "spectral")
+    check_accuracy(_scene(square + '[spectral]\nn_theta = 12\nn_phi = 21\n'),
+                   _FakeSection("mn", None, far), "spectral")
+    check_accuracy(_scene(square + '[fe]\ntarget_error = 0\n'), _FakeSection("mn", None, far), "fe")
+    check_accuracy(_scene(square + '[solver]\nmax_error = 0.1\n'), _FakeSection("mn", None, far), "fe")
+    with pytest.raises(ConvergenceError, match="solver.max_error = 0.01"):
+        check_accuracy(_scene(square), _FakeSection("mn", None, far), "fe")
 
 
 def test_unwritable_out_folder(tmp_path, monkeypatch):
