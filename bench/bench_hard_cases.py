@@ -45,6 +45,7 @@ import multiprocessing
 import os
 import platform
 import re
+import resource
 import signal
 import subprocess
 import sys
@@ -146,6 +147,7 @@ def run_subprocess(args, scene_text, work, timeout):
             f.write(scene_text)
         args = ["run", path, "--out", os.path.join(work, "out"), "--quiet"]
     t0 = time.perf_counter()
+    cpu0 = _children_cpu()
     # its own process group, killed whole at the timeout: subprocess.run's kill of the
     # child alone left the benchmark waiting on pipes (nozzle offset 5: 639 s for 200)
     child = subprocess.Popen([sys.executable, "-m", "fem_hopper", *args], env=_env(), cwd=work,
@@ -156,13 +158,19 @@ def run_subprocess(args, scene_text, work, timeout):
     except subprocess.TimeoutExpired:
         os.killpg(child.pid, signal.SIGKILL)
         child.communicate()
-        return None, None, time.perf_counter() - t0
-    seconds = time.perf_counter() - t0
+        return None, None, (time.perf_counter() - t0, _children_cpu() - cpu0)
+    seconds = (time.perf_counter() - t0, _children_cpu() - cpu0)
     proc = SimpleNamespace(returncode=child.returncode, stdout=stdout, stderr=stderr)
     if scene_text is not None and proc.returncode == 0:
         with open(os.path.join(work, "out", "summary.json")) as f:
             summary = json.load(f)
     return proc, summary, seconds
+
+
+def _children_cpu():
+    """CPU seconds (user + system) of this process's waited-for children so far."""
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
 
 
 class _Timeout(BaseException):
@@ -355,9 +363,10 @@ def run_sections(args, print_row):
     rows = []
     for name, text in section_cases(args.full, fe):
         with tempfile.TemporaryDirectory() as work:
-            proc, summary, seconds = run_subprocess(None, text, work, args.timeout)
+            proc, summary, (seconds, cpu) = run_subprocess(None, text, work, args.timeout)
         outcome, detail = classify(proc, summary)
-        rows.append({"case": name, "outcome": outcome, "detail": detail, "seconds": seconds})
+        rows.append({"case": name, "outcome": outcome, "detail": detail, "seconds": seconds,
+                     "cpu_seconds": cpu})
         print_row(rows[-1])
     settings = ", ".join(f"fe.{k} = {v}" for k, v in (fe or {}).items()) or "the FE defaults"
     return rows, [f"Sections: `fem-hopper run` per case as a subprocess, timeout "
@@ -424,12 +433,15 @@ def write_tables(args, stem, rows, header, extra):
              "Machine: " + ", ".join(f"{k} {v}" for k, v in info.items()), "",
              "Grid: full (issue 10)." if args.full else
              "Grid: REDUCED (default; `--full` for the grid of issue 10).",
-             "Times are wall clock of each case on 2 cores shared with other work.", "",
+             "Times are wall clock of each case on 2 cores shared with other work; sections also "
+             "give the CPU seconds of the command (its process, user + system).", "",
              *header,
              "Outcomes: " + ", ".join(f"{k}: {v}" for k, v in sorted(counts.items())), "",
-             "| case | outcome | seconds | message / estimate / check |", "|---|---|---|---|"]
+             "| case | outcome | seconds (wall / CPU) | message / estimate / check |",
+             "|---|---|---|---|"]
     for r in rows:
-        lines.append(f"| {r['case']} | {r['outcome']} | {r['seconds']:.2f} | "
+        cpu = f" / {r['cpu_seconds']:.1f}" if r.get("cpu_seconds") is not None else ""
+        lines.append(f"| {r['case']} | {r['outcome']} | {r['seconds']:.2f}{cpu} | "
                      f"{r['detail'].replace('|', '/')} |")
     with open(os.path.join(args.out, stem + ".md"), "w") as f:
         f.write("\n".join(lines) + "\n")
