@@ -58,6 +58,9 @@ def unused_keys(raw, out):
                 notes.append(f"units.{key} needs units.bulk_density > 0 (ignored: results are "
                              "dimensionless)")
     method = _method(out)
+    if method == "radial" and "max_error" in raw.get("solver", {}):
+        notes.append("solver.max_error does not apply to the radial method (ignored: it refuses "
+                     "an unresolved profile itself)")
     for table, methods in _METHOD_TABLES.items():
         if table in raw and raw[table] and method not in methods:
             notes.append(f"[{table}] does not apply to this run (method {method!r}; ignored)")

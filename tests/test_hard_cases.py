@@ -203,6 +203,13 @@ CASES = {
     "fe_table_on_radial_run": Case({"c.toml": CONE + "[fe]\ndegree = 2\n"},
                                    ["run", "c.toml", "--out", "out"], 0,
                                    warnings=("[fe]", "radial")),
+    "max_error_on_radial_run": Case({"c.toml": CONE + "[solver]\nmax_error = 0.5\n"},
+                                    ["run", "c.toml", "--out", "out"], 0,
+                                    warnings=("solver.max_error", "radial")),
+    "outline_off_its_apex_names_the_option": Case(  # drawn on a page: apex at its centre
+        {}, ["outline", os.path.join(MESHES, "inkscape_square.svg"), "--units", "mm",
+             "--height", "500", "--png", "o.png", "--json", "o.json"], 2,
+        ("not strictly inside", "hopper.apex", "--apex")),
     "empty_scene": Case({"e.toml": ""}, ["run", "e.toml", "--out", "out"], 0,
                         warnings=("empty", "default")),
     "height_and_apex_with_outlet": Case(

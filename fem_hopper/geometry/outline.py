@@ -255,7 +255,8 @@ class PlanarOutline:
             (x0, y0), (x1, y1) = polygon.min(axis=0), polygon.max(axis=0)
             raise InputError(f"{self.name}: hopper axis point {fmt_point(self.axis)} is not strictly "
                              f"inside the outline (X {x0:.4g}..{x1:.4g}, Y {y0:.4g}..{y1:.4g}): "
-                             "check hopper.apex, the apex's foot in drawing units")
+                             "check hopper.apex (fem-hopper outline: --apex), the apex's foot in "
+                             "drawing units")
         lo, hi = self.wall_half_angles()
         if hi >= MAX_HALF_ANGLE_DEG:
             far = self.boundary_points(2048)
