@@ -18,6 +18,7 @@ from fem_hopper.radial import (
     solve_scene,
     wall_friction_bound,
 )
+from fem_hopper.radial.collocation import MAX_N, MAX_RESOLVED_N
 from fem_hopper.radial.relations import DELTA_MAX_DEG
 from fem_hopper.scene import scene_from_dict
 
@@ -376,6 +377,25 @@ def test_large_friction_angle_88_solves():
     b = shoot_radial(m, TW30, 0.3, theta, Trr0_guess=float(a["T_rr"][0]), wall_tol=1e-9)
     for k in ("T_rr", "T_rt", "T_tt", "T_pp", "V_r"):
         assert np.abs(a[k] - b[k]).max() < 2e-8 * np.abs(a[k]).max(), k
+
+
+@pytest.mark.slow
+def test_steep_large_delta_case_resolves_beyond_320_nodes():
+    # Was refused "profile not resolved with n = 320 nodes (estimated errors P 6.4e-08)
+    # ... too close to the mass-flow limit" (bench/results/hard_cases_radial.md), while
+    # the branch goes on to mu_w ~ 0.389: the final refinement may now go to
+    # MAX_RESOLVED_N.  Shooting confirms the profile independently.
+    m = make_material("mn", delta_deg=88.0)
+    tw = math.radians(60.0)
+    sol = solve_radial(m, tw, 0.3)
+    _check_solution(sol, 0.3)
+    assert MAX_N < sol.info["n"] <= MAX_RESOLVED_N
+    assert max(sol.info["accuracy"][k] for k in ("P", "v", "wall_max")) <= 1e-10
+    theta = np.array([0.0, 0.23, 0.48, 0.61, 0.88, 1.0]) * tw
+    a = sol.at(theta)
+    b = shoot_radial(m, tw, 0.3, theta, rtol=1e-11, Trr0_guess=float(a["T_rr"][0]))
+    P = (a["T_rr"] + a["T_tt"] + a["T_pp"]) / 3
+    assert np.abs((b["T_rr"] + b["T_tt"] + b["T_pp"]) / 3 - P).max() < 1e-8 * np.abs(P).max()
 
 
 def test_friction_angle_beyond_the_verified_range_is_refused():

@@ -37,19 +37,24 @@ from scipy.optimize import minimize_scalar
 from ..errors import ConvergenceError, InputError, NotPhysicalError
 from .relations import check_inputs, passive_closure, passive_ratio, physical_reason, track_closure
 from .result import FIELDS, RadialSolution, chebyshev_vandermonde
-from .system import CollocatedSystem, grid, newton_solve
+from .system import CACHED_N, CollocatedSystem, cached_below, grid, newton_solve, relations_and_gradients
 
 __all__ = ["RadialSolution", "solve_radial", "estimate_accuracy", "DEFAULT_N", "MAX_N",
-           "DEFAULT_TARGET_ERROR"]
+           "MAX_RESOLVED_N", "DEFAULT_TARGET_ERROR"]
 
 #: Collocation nodes in (0, theta_w] used first when ``n`` is not given (for
 #: ``theta_w <= 30 deg``; wider cones start proportionally finer).
 DEFAULT_N = 20
-#: Largest grid of the adaptive solves (and of the continuation).
+#: Largest grid of the continuation (and of its direct retry).
 MAX_N = 320
+#: Largest grid of an adaptive solve's final refinement, once a solution is found: at
+#: large friction angles near the mass-flow limit the collocation error decays slowly
+#: (Matsuoka-Nakai delta = 88 deg, theta_w = 50-60 deg: 4-6e-8 on 320 nodes, 2e-11 on
+#: 540-570, ``tests/test_radial.py::test_steep_large_delta_cases_resolve``).
+MAX_RESOLVED_N = 640
 #: Default target of the accuracy estimates (relative errors of P, v and wall stress).
 DEFAULT_TARGET_ERROR = 1e-10
-#: An adaptive solve whose estimates stay above this (and the target) at MAX_N fails.
+#: An adaptive solve whose estimates stay above this (and the target) at MAX_RESOLVED_N fails.
 _ACCEPTABLE_ERROR = 1e-8
 ESTIMATOR = "doubled-grid"
 
@@ -137,7 +142,7 @@ def _build_solution(material, theta_w, mu_w, system, u, info):
     return RadialSolution(material, theta_w, mu_w, coef, info)
 
 
-@functools.lru_cache(maxsize=64)
+@cached_below(CACHED_N)
 def _vandermonde(points, degree, n):
     """Fixed Chebyshev Vandermonde matrices of the solver (cached by size only).
 
@@ -207,11 +212,16 @@ def nodal_values(sol, n):
     return (c[:4] @ _vandermonde("nodes", c.shape[1] - 1, n).T).ravel()
 
 
-def solve_at(material, theta_w, mu_w, n, tol, u0=None, maxit=25):
+def solve_at(material, theta_w, mu_w, n, tol, u0=None, maxit=25, near=False):
     """One Newton solve on ``n`` nodes, checked; returns ``(solution, u)``.
 
     Args:
         u0: starting unknowns on this grid (default: the built-in guess).
+        near: ``u0`` is the interpolant of a converged solution on another grid (the
+            doubled grid of :func:`estimate_accuracy`): it satisfies the relations to
+            the interpolation error, so Newton starts from it with the relations
+            evaluated there (one law evaluation) instead of re-solving them node by
+            node first; the first Newton step removes that error with the rest.
 
     Raises:
         ConvergenceError: Newton failed.
@@ -221,6 +231,8 @@ def solve_at(material, theta_w, mu_w, n, tol, u0=None, maxit=25):
     relations = None
     if u0 is None:
         u0, relations = _initial_guess(material, theta_w, mu_w, system.g.x, relations=True)
+    elif near:
+        relations = relations_and_gradients(material, u0.reshape(4, n))
     with np.errstate(all="ignore"):  # trial states far from the root may be singular
         u, its = newton_solve(system, u0, tol, maxit, relations=relations)
         sol = _build_solution(material, theta_w, mu_w, system, u, {"newton_iterations": its})
@@ -273,7 +285,7 @@ def estimate_accuracy(sol, target_error=DEFAULT_TARGET_ERROR, tol=1e-13):
     """
     m = 2 * sol.info["n"]
     try:
-        ref, _ = solve_at(sol.material, sol.theta_w, sol.mu_w, m, tol, u0=nodal_values(sol, m))
+        ref, _ = solve_at(sol.material, sol.theta_w, sol.mu_w, m, tol, u0=nodal_values(sol, m), near=True)
     except (ConvergenceError, NotPhysicalError):
         ref = None
     if ref is None:
@@ -285,18 +297,18 @@ def estimate_accuracy(sol, target_error=DEFAULT_TARGET_ERROR, tol=1e-13):
     return acc, ref
 
 
-def next_n(n, error, target):
+def next_n(n, error, target, cap=MAX_N):
     """Finer grid predicted from a geometric decay of ``error`` (a tail or an estimate).
 
     Coefficients of a profile analytic near ``[-theta_w, theta_w]`` decay geometrically,
     ``error ~ rho^(-2n)``, so ``error^(n'/n)`` reaches ``target`` at the predicted ``n'``
-    (with 15 % margin); at least 1.3x, at most 3x the old grid, capped at :data:`MAX_N`.
+    (with 15 % margin); at least 1.3x, at most 3x the old grid, capped at ``cap``.
     """
     if 0.0 < error < 1.0:
         want = 1.15 * n * math.log(target) / math.log(error)
     else:
         want = 3.0 * n
-    return int(min(MAX_N, max(math.ceil(1.3 * n), min(math.ceil(want), 3 * n))))
+    return int(min(cap, max(math.ceil(1.3 * n), min(math.ceil(want), 3 * n))))
 
 
 def starting_n(theta_w):
@@ -314,7 +326,7 @@ def solve_radial(material, theta_w, mu_w, n=None, tol=1e-13, target_error=DEFAUL
         n: collocation nodes in ``(0, theta_w]`` (polynomial degree ``2n - 1`` on
             ``[-theta_w, theta_w]``); default: :data:`DEFAULT_N` scaled with
             ``theta_w``, refined (the finer grid predicted from the geometric decay of
-            the error) up to :data:`MAX_N` until the accuracy estimates meet
+            the error) up to :data:`MAX_RESOLVED_N` until the accuracy estimates meet
             ``target_error``.  A continuation, if one is needed, refines its grid by the
             Chebyshev tail in either case; a given ``n`` is then solved last.
         tol: Newton stopping tolerance on the relative update.
@@ -355,19 +367,20 @@ def solve_radial(material, theta_w, mu_w, n=None, tol=1e-13, target_error=DEFAUL
                 f"radial n = {n}: too coarse for this profile (the continuation needed "
                 f"n = {sol.info['n']}): {exc}") from None
         its += sol.info["newton_iterations"]
-    while adaptive and sol.info["chebyshev_tail"] > target_error and sol.info["n"] < MAX_N:
+    cap = MAX_RESOLVED_N
+    while adaptive and sol.info["chebyshev_tail"] > target_error and sol.info["n"] < cap:
         # The tail is cheap and at or above the errors (the trailing coefficients are
         # about the size of the first neglected ones): refine by it first.
-        m = next_n(sol.info["n"], sol.info["chebyshev_tail"], target_error)
+        m = next_n(sol.info["n"], sol.info["chebyshev_tail"], target_error, cap)
         sol, _ = solve_at(material, theta_w, mu_w, m, tol, u0=nodal_values(sol, m))
         its += sol.info["newton_iterations"]
     while True:
         acc, ref = estimate_accuracy(sol, target_error, tol)
         worst = max(acc["P"], acc["v"], acc["wall_max"])
-        if acc["resolved"] or not adaptive or sol.info["n"] >= MAX_N:
+        if acc["resolved"] or not adaptive or sol.info["n"] >= cap:
             break
         # Not resolved: the finer solution is the guess on the predicted grid.
-        m = next_n(sol.info["n"], worst, target_error)
+        m = next_n(sol.info["n"], worst, target_error, cap)
         sol, _ = solve_at(material, theta_w, mu_w, m, tol, u0=nodal_values(sol if ref is None else ref, m))
         its += sol.info["newton_iterations"]
     if adaptive and not worst <= max(target_error, _ACCEPTABLE_ERROR):

@@ -139,8 +139,23 @@ def passive_ratio(material):
 
     The yield function restricted to ``diag(1, K, K)`` is negative at ``K = 1``
     (isotropic stress is inside the cone) and positive for large ``K``; the passive
-    root is the one above 1, found by Brent's method.
+    root is the one above 1, found by Brent's method.  Cached by the law and its one
+    parameter (every radial solve's guess needs it: a Brent solve is 2 % of one).
     """
+    key = (type(material), float(material.yield_parameter))
+    K = _PASSIVE_RATIOS.get(key)
+    if K is None:
+        if len(_PASSIVE_RATIOS) > 1024:  # a long sweep in delta: start over
+            _PASSIVE_RATIOS.clear()
+        K = _PASSIVE_RATIOS[key] = _solve_passive_ratio(material)
+    return K
+
+
+#: :func:`passive_ratio` by ``(law, yield parameter)``.
+_PASSIVE_RATIOS = {}
+
+
+def _solve_passive_ratio(material):
     hi = 2.0
     while _axis_yield(material, hi) <= 0.0:
         hi *= 2.0
@@ -263,7 +278,7 @@ def _closure_iterations(material, Trt, Ttt, X0, maxit, rtol, blocks):
 
     The complex-step directions lie side by side in ``blocks`` copies of the ``m``
     elements: ``Trr`` in the first, ``Tpp`` in the last and (``blocks = 4``) ``Trt``,
-    ``Ttt`` in the two between, as :func:`~.system._relations_and_gradients`
+    ``Ttt`` in the two between, as :func:`~.system.relations_and_gradients`
     orders them.  Every element is stepped each iteration (the arrays are small: the
     cost is per operation, not per element) and an element's values freeze once it
     has converged or failed.

@@ -49,12 +49,23 @@ def gauss_vandermonde(q, degree):
     return x, wg, V
 
 
+#: Gauss-Legendre orders up to this from numpy (every grid up to 640 nodes), above from scipy.
+_NUMPY_GAUSS_MAX = 1296
+
+
 @functools.lru_cache(maxsize=8)
 def _gauss_legendre(q):
     """Gauss-Legendre nodes and weights, cached: numpy's ``leggauss`` (an eigenvalue
     problem and a Newton polish) is needed for a handful of orders only and would
     otherwise be recomputed by every radial solve's estimate."""
-    xg, wg = np.polynomial.legendre.leggauss(q)
+    if q <= _NUMPY_GAUSS_MAX:
+        xg, wg = np.polynomial.legendre.leggauss(q)
+    else:
+        # numpy's dense eigenvalue problem costs 2 s at q = 2288 (the doubled grid of
+        # the finest refinement); scipy's nodes agree to 2e-16 there, in 0.16 s
+        from scipy.special import roots_legendre
+
+        xg, wg = roots_legendre(q)
     xg.flags.writeable = False
     wg.flags.writeable = False
     return xg, wg

@@ -17,7 +17,7 @@ from scipy.linalg.lapack import dgesv
 from ..errors import ConvergenceError, InputError
 from .relations import passive_closure, solver_relations
 
-__all__ = ["grid", "CollocatedSystem", "newton_solve", "project"]
+__all__ = ["grid", "CollocatedSystem", "newton_solve", "project", "relations_and_gradients"]
 
 
 # ---------------------------------------------------------------------------------
@@ -54,17 +54,40 @@ class _ParityGrid:
         self.C_even = Vinv[:, half] + Vinv[:, M - half]
         self.C_odd = Vinv[:, half] - Vinv[:, M - half]
         # integration from 0 of the odd interpolant, at the half grid: a fixed matrix
-        # (once per grid instead of a chebint and chebval per solve)
-        self.I_odd = cheb.chebval(self.x, cheb.chebint(self.C_odd, lbnd=0.0, axis=0)).T
+        # (once per grid instead of a chebint and chebval per solve), evaluated as a
+        # product with the Vandermonde matrix T_k(x_j) = cos(k j pi / M) (chebval on a
+        # matrix of coefficients is a Python Clenshaw loop over all n^2 series: 35 s at
+        # n = 1136)
+        integrated = cheb.chebint(self.C_odd, lbnd=0.0, axis=0)
+        V = np.cos(np.outer(np.pi * half / M, np.arange(integrated.shape[0])))
+        self.I_odd = V @ integrated
 
     def integrate_odd(self, values):
         """Exact integral from 0 of the odd interpolant of half-grid ``values``, at the half grid."""
         return self.I_odd @ values
 
 
-@functools.lru_cache(maxsize=32)
+#: Grids and operators up to this size are cached; larger ones (the final refinement of
+#: the steepest profiles and their doubled estimate grids: hundreds of MB each) are not.
+CACHED_N = 640
+
+
+def cached_below(limit):
+    """``functools.lru_cache(32)`` for calls whose last argument ``n`` is at most ``limit``;
+    larger ``n`` are computed afresh (a cache of 32 matrices of that size would hold GBs)."""
+    def decorate(fn):
+        cached = functools.lru_cache(maxsize=32)(fn)
+
+        @functools.wraps(fn)
+        def wrapper(*args):
+            return cached(*args) if args[-1] <= limit else fn(*args)
+        return wrapper
+    return decorate
+
+
+@cached_below(CACHED_N)
 def grid(n):
-    """The (cached) parity grid of ``n`` nodes."""
+    """The parity grid of ``n`` nodes (cached up to :data:`CACHED_N`)."""
     return _ParityGrid(n)
 
 
@@ -81,7 +104,7 @@ def _perturbations(n, h):
     return P
 
 
-def _relations_and_gradients(material, U):
+def relations_and_gradients(material, U):
     """Relations and their pointwise derivatives in the four fields (complex step).
 
     Args:
@@ -97,7 +120,7 @@ def _relations_and_gradients(material, U):
     return Fc[:, :n].real, Fc.imag.reshape(2, 4, n) / h
 
 
-@functools.lru_cache(maxsize=32)
+@cached_below(CACHED_N)
 def _operators(theta_w, n):
     """The fixed matrices of one ``(theta_w, n)``, all but the wall friction entry (cached:
     a sweep in ``mu_w``, as the mass-flow charts and continuations make, builds them once).
@@ -158,11 +181,11 @@ class CollocatedSystem:
         system in ``(Trt, Ttt)`` is factorised.
 
         Args:
-            relations: ``(F, G)`` of :func:`_relations_and_gradients` at ``u`` if known
+            relations: ``(F, G)`` of :func:`relations_and_gradients` at ``u`` if known
                 (from the closure that produced ``u``, :func:`project`).
         """
         n = self.n
-        F, G = _relations_and_gradients(self.material, u.reshape(4, n)) if relations is None else relations
+        F, G = relations_and_gradients(self.material, u.reshape(4, n)) if relations is None else relations
         R_lin = self.linear @ u - self.rhs
         # Node-wise: A d(rr, pp) + B d(rt, tt) = -F  ->  d(rr, pp) = c + E d(rt, tt).
         a11, a12, a21, a22 = G[0, 0], G[0, 3], G[1, 0], G[1, 3]
@@ -186,18 +209,18 @@ class CollocatedSystem:
         return np.concatenate([d_rr, d, d_pp])
 
 
-def project(material, u, n, relations=False):
+def project(material, u, n, relations=False, rtol=1e-15):
     """``u`` with ``Trr, Tpp`` re-solved from ``Trt, Ttt`` on the passive branch, or ``None``.
 
     With ``relations``: ``(v, (F, G))``, the relations and their derivatives at ``v``
-    (:func:`_relations_and_gradients`, from the closure's last evaluation), or
-    ``(None, None)``.
+    (:func:`relations_and_gradients`, from the closure's last evaluation), or
+    ``(None, None)``.  ``rtol``: the closure's tolerance (:func:`~.relations.passive_closure`).
     """
     U = u.reshape(4, n)
     if not relations:
         Trr, Tpp, ok = passive_closure(material, U[1], U[2], U[0], U[3])
         return np.concatenate([Trr, U[1], U[2], Tpp]) if ok.all() else None
-    Trr, Tpp, ok, FG = passive_closure(material, U[1], U[2], U[0], U[3], jacobian=True)
+    Trr, Tpp, ok, FG = passive_closure(material, U[1], U[2], U[0], U[3], jacobian=True, rtol=rtol)
     if not ok.all():
         return None, None
     return np.concatenate([Trr, U[1], U[2], Tpp]), FG
@@ -205,6 +228,8 @@ def project(material, u, n, relations=False):
 
 #: Relative size below which a Newton update is taken without re-solving the relations.
 _UNPROJECTED_STEP = 1e-4
+#: Closure tolerance of the re-solves after a large update (above :data:`_UNPROJECTED_STEP`).
+_LOOSE_CLOSURE = 1e-8
 
 
 def _on_passive_branch(u, n):
@@ -265,8 +290,14 @@ def newton_solve(system, u, tol, maxit=25, relations=None):
                 v = None
         relations = None  # unknown at an unprojected v: the next step evaluates them
         if v is None:
+            # Far from the root the closure need not be exact: the relations' residual F
+            # (carried to the re-solved state by the closure's last update) is part of
+            # the next Newton step, which removes it with the momentum residual.  Near
+            # the root (an update the quadratic regime refused) it is solved exactly, so
+            # that a step that ends the iteration leaves the relations satisfied.
+            rtol = _LOOSE_CLOSURE if du_max > _UNPROJECTED_STEP * scale else 1e-15
             for _ in range(20):
-                v, relations = project(material, u + step * du, n, relations=True)
+                v, relations = project(material, u + step * du, n, relations=True, rtol=rtol)
                 if v is not None:
                     rt = merit(v)
                     if small or rt < (1 - 1e-4 * step) * rnorm:
