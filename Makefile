@@ -50,11 +50,13 @@ $(VENV)/.installed: pyproject.toml | debian
 	touch $@
 
 # Warm dolfinx's compiled-form cache for what `make demo` solves (P3 and the P4 error
-# estimate, both laws): one coarse, single-mesh run of the demo scene into a temporary
-# folder (fem_hopper/warmup.py says why that covers the adaptive run).  Redone when the
-# forms or anything that builds them changes.
+# estimate, both laws) and for `fem-hopper converge` of the demo (P1-P3 on the cubic
+# shared mesh): one coarse, single-mesh run and a two-level FE study of the demo scene
+# into temporary folders (fem_hopper/warmup.py says why that covers the full runs).
+# Redone when the forms or anything that builds them changes.
 FORM_SOURCES := $(wildcard fem_hopper/fem/*.py) fem_hopper/materials.py fem_hopper/wall.py \
-	fem_hopper/compat.py fem_hopper/warmup.py demos/square_mn.toml
+	fem_hopper/compat.py fem_hopper/warmup.py fem_hopper/study/runs.py \
+	fem_hopper/study/measure.py demos/square_mn.toml
 $(VENV)/.forms: $(VENV)/.installed $(FORM_SOURCES)
 	@echo "compiling the FE forms of the demo (once; about a minute)"
 	$(PY) -m fem_hopper.warmup demos/square_mn.toml

@@ -14,6 +14,13 @@ spaces, for both laws when the scene compares them.
 
 ``make setup`` runs ``python -m fem_hopper.warmup demos/square_mn.toml`` so that the
 first ``make demo`` compiles nothing (measured: ``bench/bench_cold_start.py``).
+
+A convergence study (``fem-hopper converge``) solves other forms: every degree of a
+level on one mesh whose geometry has the highest degree (P1 and P2 fields on a cubic
+geometry, :mod:`fem_hopper.study.runs`), which no run of the scene compiles (21 s of
+a cold study on the square demo).  :func:`warm_up_study` runs the scene's study on two
+coarse levels, FE only (the spectral solver compiles nothing), which compiles the
+same signatures as the full ladders; ``main`` does both unless ``--run-only``.
 """
 
 import argparse
@@ -21,7 +28,7 @@ import sys
 import tempfile
 import time
 
-__all__ = ["WARM_UP_OVERRIDES", "warm_up", "main"]
+__all__ = ["WARM_UP_OVERRIDES", "STUDY_ARGS", "warm_up", "warm_up_study", "main"]
 
 #: The scene as the demo solves it, on one coarse mesh (no adaptive cycles: they reuse
 #: the same forms), without figures (matplotlib compiles nothing).
@@ -47,18 +54,44 @@ def warm_up(scene_path, overrides=()):
     return status, time.perf_counter() - t0
 
 
+#: The study of :func:`warm_up_study`: the FE ladders of every degree on two coarse
+#: levels (the form signatures do not depend on the mesh size).
+STUDY_ARGS = ("--methods", "fe", "--levels", "2", "--coarsest", "0.3")
+
+
+def warm_up_study(scene_path, overrides=()):
+    """Run ``fem-hopper converge`` of ``scene_path`` on two coarse FE levels, quietly.
+
+    Returns:
+        ``(status, seconds)`` as :func:`warm_up`.
+    """
+    from . import cli, progress
+
+    t0 = time.perf_counter()
+    sets = [a for o in overrides for a in ("--set", o)]
+    with tempfile.TemporaryDirectory(prefix="fem_hopper-warm-up-") as out:
+        with progress.collected_warnings():
+            status = cli.main(["converge", str(scene_path), "--out", out, "--quiet",
+                               *STUDY_ARGS, *sets])
+    return status, time.perf_counter() - t0
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(prog="python -m fem_hopper.warmup",
                                      description=__doc__.split("\n\n")[0])
     parser.add_argument("scenes", nargs="+", help="scene files whose forms to compile")
     parser.add_argument("--set", dest="overrides", action="append", default=[],
                         metavar="KEY=VALUE", help="extra scene override (repeatable)")
+    parser.add_argument("--run-only", action="store_true",
+                        help="only the forms of `fem-hopper run`, not those of `converge`")
     args = parser.parse_args(argv)
+    steps = [("run", warm_up)] + ([] if args.run_only else [("converge", warm_up_study)])
     for scene in args.scenes:
-        status, seconds = warm_up(scene, args.overrides)
-        if status:
-            return status
-        print(f"fem_hopper.warmup: compiled the forms of {scene} in {seconds:.0f} s")
+        for command, step in steps:
+            status, seconds = step(scene, args.overrides)
+            if status:
+                return status
+            print(f"fem_hopper.warmup: compiled the forms of `{command}` {scene} in {seconds:.0f} s")
     return 0
 
 

@@ -81,3 +81,23 @@ def test_warm_up_covers_the_adaptive_run(signatures, tmp_path):
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert len(summary["info"]["cycles"]) >= 2  # the adaptive loop did run
     assert signatures and {sig for _, sig in signatures} <= warmed
+
+
+@pytest.mark.slow
+def test_study_warm_up_covers_the_study(signatures, tmp_path):
+    """``fem_hopper.warmup``'s study step (two coarse FE levels) compiles every form of a
+    finer ``fem-hopper converge`` of the scene: P1 and P2 on the cubic shared geometry,
+    the P4 estimate, the study's samples."""
+    from fem_hopper import cli
+    from fem_hopper.warmup import warm_up_study
+
+    scene = tmp_path / "square.toml"
+    scene.write_text('[hopper]\nshape = "pnorm"\np = 8\ntheta_w_deg = 30.0\n'
+                     '[material]\nmodel = "mn"\ndelta_deg = 30.0\nmu_w = 0.3\n')
+    status, _ = warm_up_study(scene)
+    assert status == 0
+    warmed = {sig for _, sig in signatures}
+    signatures.clear()
+    assert cli.main(["converge", str(scene), "--out", str(tmp_path / "out"), "--quiet",
+                     "--methods", "fe", "--levels", "2", "--coarsest", "0.25"]) == 0
+    assert signatures and {sig for _, sig in signatures} <= warmed

@@ -212,7 +212,7 @@ def nodal_values(sol, n):
     return (c[:4] @ _vandermonde("nodes", c.shape[1] - 1, n).T).ravel()
 
 
-def solve_at(material, theta_w, mu_w, n, tol, u0=None, maxit=25, near=False):
+def solve_at(material, theta_w, mu_w, n, tol, u0=None, maxit=25, near=False, check=True):
     """One Newton solve on ``n`` nodes, checked; returns ``(solution, u)``.
 
     Args:
@@ -222,6 +222,9 @@ def solve_at(material, theta_w, mu_w, n, tol, u0=None, maxit=25, near=False):
             the interpolation error, so Newton starts from it with the relations
             evaluated there (one law evaluation) instead of re-solving them node by
             node first; the first Newton step removes that error with the rest.
+        check: check the result on the physical passive branch (the doubled grid of an
+            estimate is only compared with the checked solution: a solution off the
+            branch there differs from it by its own distance, which the estimate reports).
 
     Raises:
         ConvergenceError: Newton failed.
@@ -236,7 +239,7 @@ def solve_at(material, theta_w, mu_w, n, tol, u0=None, maxit=25, near=False):
     with np.errstate(all="ignore"):  # trial states far from the root may be singular
         u, its = newton_solve(system, u0, tol, maxit, relations=relations)
         sol = _build_solution(material, theta_w, mu_w, system, u, {"newton_iterations": its})
-        reason = _check_physical(sol)
+        reason = _check_physical(sol) if check else ""
     if reason:
         raise NotPhysicalError(f"radial: {reason}")
     return sol, u
@@ -285,7 +288,8 @@ def estimate_accuracy(sol, target_error=DEFAULT_TARGET_ERROR, tol=1e-13):
     """
     m = 2 * sol.info["n"]
     try:
-        ref, _ = solve_at(sol.material, sol.theta_w, sol.mu_w, m, tol, u0=nodal_values(sol, m), near=True)
+        ref, _ = solve_at(sol.material, sol.theta_w, sol.mu_w, m, tol, u0=nodal_values(sol, m),
+                          near=True, check=False)
     except (ConvergenceError, NotPhysicalError):
         ref = None
     if ref is None:

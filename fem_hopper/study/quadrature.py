@@ -60,6 +60,8 @@ def planar_quadrature(outline, grid_steps=GRID_STEPS):
     from matplotlib.path import Path
     from scipy.spatial import Delaunay
 
+    from ..geometry.pieces import distance_to_polyline
+
     polygon = outline.polygon()
     lo, hi = polygon.min(axis=0), polygon.max(axis=0)
     step = float(np.max(hi - lo)) / int(grid_steps)
@@ -70,7 +72,7 @@ def planar_quadrature(outline, grid_steps=GRID_STEPS):
     path = Path(polygon)
     grid = grid[path.contains_points(grid)]
     # grid points within a quarter step of the wall only make slivers
-    grid = grid[_distance_to(boundary, grid) > 0.25 * step]
+    grid = grid[distance_to_polyline(grid, polygon) > 0.25 * step]
     points = np.vstack([boundary, grid])
     tri = points[Delaunay(points).simplices]  # (n, 3, 2)
     tri = tri[path.contains_points(tri.mean(axis=1))]
@@ -81,8 +83,3 @@ def planar_quadrature(outline, grid_steps=GRID_STEPS):
     w = area[:, None] * weights[None, :]
     return xy[..., 0].ravel(), xy[..., 1].ravel(), w.ravel()
 
-
-def _distance_to(points, queries):
-    from scipy.spatial import cKDTree
-
-    return cKDTree(points).query(queries)[0]
