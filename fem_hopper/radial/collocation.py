@@ -59,7 +59,15 @@ _ACCEPTABLE_ERROR = 1e-8
 ESTIMATOR = "doubled-grid"
 
 
-def _initial_guess(material, theta_w, mu_w, x, relations=False):
+#: Passive ratios ``K`` up to which Newton first starts from the guess with ``Trr, Tpp``
+#: left at their axis values (:func:`_initial_guess`, ``closed=False``).  Measured on
+#: both laws (delta up to 70 deg MN and 55 deg VM, K <= 36): the same solutions, with
+#: three fewer law evaluations; at delta = 80-85 deg MN (K >= 147) Newton from there
+#: fails and takes the longer path, so the guess is closed there first.
+UNCLOSED_K_MAX = 40.0
+
+
+def _initial_guess(material, theta_w, mu_w, x, relations=False, closed=True):
     """Passive state of uniform ``Ttt`` with a linear shear ratio meeting the wall condition.
 
     ``Ttt = K Trr0`` (``K``: axis passive ratio) and ``Trt = -mu_w x Ttt``; ``Trr, Tpp``
@@ -72,27 +80,36 @@ def _initial_guess(material, theta_w, mu_w, x, relations=False):
     ``Trr0`` comes from the axis relation ``2a + (3 - 2K) Trr = -1`` with
     ``a theta_w = -mu_w K Trr``.
 
-    With ``relations``: ``(u, FG)``, ``FG`` the relations and their derivatives at ``u``
-    when the direct closure (:func:`_direct_closure`) produced it (None otherwise), so
-    that Newton need not evaluate them again.
+    With ``closed=False`` and ``K <=`` :data:`UNCLOSED_K_MAX`, ``Trr, Tpp`` keep their
+    axis values (``Trr0``, ``Ttt``) instead: the shear ratio is mild there and Newton's
+    first step, re-solving the relations from its update (:func:`~.system.newton_solve`),
+    reaches the same root; :func:`solve_at` falls back to the closed guess if it fails.
+
+    With ``relations``: ``(u, FG, closed)``, ``FG`` the relations and their derivatives
+    at ``u`` when the direct closure (:func:`_direct_closure`) or the unclosed start
+    produced it (None otherwise), so that Newton need not evaluate them again, and
+    whether ``u`` solves the relations.
     """
-    u, FG = _guess(material, theta_w, mu_w, x)
-    return (u, FG) if relations else u
+    u, FG, closed = _guess(material, theta_w, mu_w, x, closed)
+    return (u, FG, closed) if relations else u
 
 
-def _guess(material, theta_w, mu_w, x):
+def _guess(material, theta_w, mu_w, x, closed=True):
     K = passive_ratio(material)
     Trr0 = 1.0 / max(2 * K - 3 + 2 * mu_w * K / theta_w, 0.5)
     Ttt = K * Trr0 * np.ones_like(x)
     if mu_w == 0.0:
-        return np.concatenate([Trr0 * np.ones_like(x), 0 * x, Ttt, Ttt]), None
+        return np.concatenate([Trr0 * np.ones_like(x), 0 * x, Ttt, Ttt]), None, True
     Trt = -mu_w * x * Ttt
+    if not closed and K <= UNCLOSED_K_MAX:
+        U = np.array([Trr0 + 0 * x, Trt, Ttt, Ttt])
+        return U.ravel(), relations_and_gradients(material, U), False
     direct = _direct_closure(material, Trt, Ttt, Trr0)
     if direct is not None:
-        return np.concatenate([direct[0], Trt, Ttt, direct[1]]), direct[2]
+        return np.concatenate([direct[0], Trt, Ttt, direct[1]]), direct[2], True
     Trr, Tpp, reached = track_closure(material, (0 * x, Ttt, Trr0 + 0 * x, Ttt), Trt, Ttt,
                                       first_step=0.25, min_step=1e-4, predict=True, loose=True)
-    return np.concatenate([Trr, reached * Trt, Ttt, Tpp]), None
+    return np.concatenate([Trr, reached * Trt, Ttt, Tpp]), None, True
 
 
 def _direct_closure(material, Trt, Ttt, Trr0):
@@ -231,11 +248,23 @@ def solve_at(material, theta_w, mu_w, n, tol, u0=None, maxit=25, near=False, che
         NotPhysicalError: converged off the physical passive branch.
     """
     system = CollocatedSystem(material, theta_w, mu_w, n)
-    relations = None
-    if u0 is None:
-        u0, relations = _initial_guess(material, theta_w, mu_w, system.g.x, relations=True)
-    elif near:
-        relations = relations_and_gradients(material, u0.reshape(4, n))
+    if u0 is not None:
+        relations = relations_and_gradients(material, u0.reshape(4, n)) if near else None
+        return _newton_checked(system, u0, relations, tol, maxit, check)
+    u0, relations, closed = _initial_guess(material, theta_w, mu_w, system.g.x, relations=True,
+                                           closed=False)
+    if not closed:
+        try:
+            return _newton_checked(system, u0, relations, tol, maxit, check)
+        except (ConvergenceError, NotPhysicalError):
+            pass  # from the closed guess, as for larger friction angles
+        u0, relations, _ = _initial_guess(material, theta_w, mu_w, system.g.x, relations=True)
+    return _newton_checked(system, u0, relations, tol, maxit, check)
+
+
+def _newton_checked(system, u0, relations, tol, maxit, check):
+    """:func:`~.system.newton_solve` from ``u0``, the solution built and (``check``) checked."""
+    material, theta_w, mu_w = system.material, system.theta_w, system.mu_w
     with np.errstate(all="ignore"):  # trial states far from the root may be singular
         u, its = newton_solve(system, u0, tol, maxit, relations=relations)
         sol = _build_solution(material, theta_w, mu_w, system, u, {"newton_iterations": its})
