@@ -23,8 +23,8 @@ were measured); ``--only converge`` likewise replaces the converge row from the 
   |v| at that probe);
 * radial, both laws (delta = theta_w = 30, mu_w = 0.3): median and slowest of 50 solves
   after a warm-up (import and first call excluded), each interleaved with a solve from
-  the tracked guess (the same solver, its guess tracked as before the direct closure) for a comparison
-  under the same load;
+  the closed guess (the same solver with Newton started from the guess's direct
+  closure, as before the unclosed start) for a comparison under the same load;
 * ``fem-hopper converge`` on the square demo: the total of ``bench/results/converge.json``
   (``bench/bench_converge.py``), when present;
 * PETSc's ``-log_view`` of the FE solve of the square demo at CI size
@@ -145,35 +145,36 @@ def spectral_case(case, law, repeat):
 
 
 def radial(law, n=50):
-    """``n`` timed solves, each beside one from the tracked guess (the same solver, its
-    guess tracked as before the direct closure): interleaved, so both see the same load."""
+    """``n`` timed solves, each beside one from the closed guess (the same solver with
+    Newton started from the guess's direct closure, as before the unclosed start,
+    ``collocation.UNCLOSED_K_MAX = 0``): interleaved, so both see the same load."""
     from fem_hopper.radial import collocation
 
     mat = make_material(law, 30.0)
     solve_radial(mat, math.radians(30.0), 0.3)
-    seconds, cpu, tracked = [], [], []
-    direct = collocation._direct_closure
+    seconds, cpu, closed = [], [], []
+    k_max = collocation.UNCLOSED_K_MAX
     for _ in range(n):
         t0, c0 = time.perf_counter(), time.process_time()
         solve_radial(mat, math.radians(30.0), 0.3)
         seconds.append(time.perf_counter() - t0)
         cpu.append(time.process_time() - c0)
-        collocation._direct_closure = lambda *a: None
+        collocation.UNCLOSED_K_MAX = 0.0
         try:
             c0 = time.process_time()
             solve_radial(mat, math.radians(30.0), 0.3)
-            tracked.append(time.process_time() - c0)
+            closed.append(time.process_time() - c0)
         finally:
-            collocation._direct_closure = direct
+            collocation.UNCLOSED_K_MAX = k_max
     return {"case": f"radial {law}", "median_s": statistics.median(seconds), "slowest_s": max(seconds),
-            "cpu_s": statistics.median(cpu), "cpu_min_s": min(cpu), "tracked_cpu_s": statistics.median(tracked),
-            "tracked_cpu_min_s": min(tracked), "load_average": os.getloadavg()[0]}
+            "cpu_s": statistics.median(cpu), "cpu_min_s": min(cpu), "closed_cpu_s": statistics.median(closed),
+            "closed_cpu_min_s": min(closed), "load_average": os.getloadavg()[0]}
 
 
 def _radial_line(r):
     fastest = f", CPU fastest {r['cpu_min_s'] * 1e3:.2f} ms" if "cpu_min_s" in r else ""
-    tracked = (f"; tracked guess: CPU {r['tracked_cpu_s'] * 1e3:.2f} ms, fastest "
-               f"{r['tracked_cpu_min_s'] * 1e3:.2f} ms" if "tracked_cpu_s" in r else "")
+    tracked = (f"; closed guess: CPU {r['closed_cpu_s'] * 1e3:.2f} ms, fastest "
+               f"{r['closed_cpu_min_s'] * 1e3:.2f} ms" if "closed_cpu_s" in r else "")
     load = f", load {r['load_average']:.1f}" if "load_average" in r else ""
     return (f"| {r['case']} | {r['median_s'] * 1e3:.2f} ms | {r['cpu_s'] * 1e3:.2f} ms | "
             f"slowest {r['slowest_s'] * 1e3:.2f} ms{fastest}{tracked}{load} | <= 2 ms |")
@@ -255,7 +256,8 @@ def radial_only():
                  for line in lines if not line.startswith("Radial rows:")]
         note = (f"Radial rows: {meta['date']}, numpy {meta['numpy']}, load average {meta['load_average']:.1f} "
                 f"(`bench/bench_speed.py --only radial`; CPU fastest: the least loaded of the 50 solves; "
-                f"tracked guess: the same solver with its guess tracked as before the direct closure, timed interleaved).")
+                f"closed guess: the same solver with Newton started from the guess's direct closure, as before "
+                f"the unclosed start, timed interleaved).")
         at = lines.index("| case | median wall | CPU | other | target |")
         return lines[:at] + [note, ""] + lines[at:]
 
