@@ -61,7 +61,8 @@ ESTIMATOR = "doubled-grid"
 
 #: Passive ratios ``K`` up to which Newton first starts from the guess with ``Trr, Tpp``
 #: left at their axis values (:func:`_initial_guess`, ``closed=False``).  Measured on
-#: both laws (delta up to 70 deg MN and 55 deg VM, K <= 36): the same solutions, with
+#: both laws (250 cases to delta = 71 deg MN and 56 deg VM, K <= 40, theta_w 5-60 deg,
+#: mu_w 0-0.6): the same solutions as from the closed guess to 1e-13, with
 #: three fewer law evaluations; at delta = 80-85 deg MN (K >= 147) Newton from there
 #: fails and takes the longer path, so the guess is closed there first.
 UNCLOSED_K_MAX = 40.0
