@@ -37,24 +37,38 @@ from scipy.optimize import minimize_scalar
 from ..errors import ConvergenceError, InputError, NotPhysicalError
 from .relations import check_inputs, passive_closure, passive_ratio, physical_reason, track_closure
 from .result import FIELDS, RadialSolution, chebyshev_vandermonde
-from .system import CollocatedSystem, grid, newton_solve
+from .system import CACHED_N, CollocatedSystem, cached_below, grid, newton_solve, relations_and_gradients
 
 __all__ = ["RadialSolution", "solve_radial", "estimate_accuracy", "DEFAULT_N", "MAX_N",
-           "DEFAULT_TARGET_ERROR"]
+           "MAX_RESOLVED_N", "DEFAULT_TARGET_ERROR"]
 
 #: Collocation nodes in (0, theta_w] used first when ``n`` is not given (for
 #: ``theta_w <= 30 deg``; wider cones start proportionally finer).
 DEFAULT_N = 20
-#: Largest grid of the adaptive solves (and of the continuation).
+#: Largest grid of the continuation (and of its direct retry).
 MAX_N = 320
+#: Largest grid of an adaptive solve's final refinement, once a solution is found: at
+#: large friction angles near the mass-flow limit the collocation error decays slowly
+#: (Matsuoka-Nakai delta = 88 deg, theta_w = 50-60 deg: 4-6e-8 on 320 nodes, 2e-11 on
+#: 540-570, ``tests/test_radial.py::test_steep_large_delta_cases_resolve``).
+MAX_RESOLVED_N = 640
 #: Default target of the accuracy estimates (relative errors of P, v and wall stress).
 DEFAULT_TARGET_ERROR = 1e-10
-#: An adaptive solve whose estimates stay above this (and the target) at MAX_N fails.
+#: An adaptive solve whose estimates stay above this (and the target) at MAX_RESOLVED_N fails.
 _ACCEPTABLE_ERROR = 1e-8
 ESTIMATOR = "doubled-grid"
 
 
-def _initial_guess(material, theta_w, mu_w, x, relations=False):
+#: Passive ratios ``K`` up to which Newton first starts from the guess with ``Trr, Tpp``
+#: left at their axis values (:func:`_initial_guess`, ``closed=False``).  Measured on
+#: both laws (250 cases to delta = 71 deg MN and 56 deg VM, K <= 40, theta_w 5-60 deg,
+#: mu_w 0-0.6): the same solutions as from the closed guess to 1e-13, with
+#: three fewer law evaluations; at delta = 80-85 deg MN (K >= 147) Newton from there
+#: fails and takes the longer path, so the guess is closed there first.
+UNCLOSED_K_MAX = 40.0
+
+
+def _initial_guess(material, theta_w, mu_w, x, relations=False, closed=True):
     """Passive state of uniform ``Ttt`` with a linear shear ratio meeting the wall condition.
 
     ``Ttt = K Trr0`` (``K``: axis passive ratio) and ``Trt = -mu_w x Ttt``; ``Trr, Tpp``
@@ -67,27 +81,36 @@ def _initial_guess(material, theta_w, mu_w, x, relations=False):
     ``Trr0`` comes from the axis relation ``2a + (3 - 2K) Trr = -1`` with
     ``a theta_w = -mu_w K Trr``.
 
-    With ``relations``: ``(u, FG)``, ``FG`` the relations and their derivatives at ``u``
-    when the direct closure (:func:`_direct_closure`) produced it (None otherwise), so
-    that Newton need not evaluate them again.
+    With ``closed=False`` and ``K <=`` :data:`UNCLOSED_K_MAX`, ``Trr, Tpp`` keep their
+    axis values (``Trr0``, ``Ttt``) instead: the shear ratio is mild there and Newton's
+    first step, re-solving the relations from its update (:func:`~.system.newton_solve`),
+    reaches the same root; :func:`solve_at` falls back to the closed guess if it fails.
+
+    With ``relations``: ``(u, FG, closed)``, ``FG`` the relations and their derivatives
+    at ``u`` when the direct closure (:func:`_direct_closure`) or the unclosed start
+    produced it (None otherwise), so that Newton need not evaluate them again, and
+    whether ``u`` solves the relations.
     """
-    u, FG = _guess(material, theta_w, mu_w, x)
-    return (u, FG) if relations else u
+    u, FG, closed = _guess(material, theta_w, mu_w, x, closed)
+    return (u, FG, closed) if relations else u
 
 
-def _guess(material, theta_w, mu_w, x):
+def _guess(material, theta_w, mu_w, x, closed=True):
     K = passive_ratio(material)
     Trr0 = 1.0 / max(2 * K - 3 + 2 * mu_w * K / theta_w, 0.5)
     Ttt = K * Trr0 * np.ones_like(x)
     if mu_w == 0.0:
-        return np.concatenate([Trr0 * np.ones_like(x), 0 * x, Ttt, Ttt]), None
+        return np.concatenate([Trr0 * np.ones_like(x), 0 * x, Ttt, Ttt]), None, True
     Trt = -mu_w * x * Ttt
+    if not closed and K <= UNCLOSED_K_MAX:
+        U = np.array([Trr0 + 0 * x, Trt, Ttt, Ttt])
+        return U.ravel(), relations_and_gradients(material, U), False
     direct = _direct_closure(material, Trt, Ttt, Trr0)
     if direct is not None:
-        return np.concatenate([direct[0], Trt, Ttt, direct[1]]), direct[2]
+        return np.concatenate([direct[0], Trt, Ttt, direct[1]]), direct[2], True
     Trr, Tpp, reached = track_closure(material, (0 * x, Ttt, Trr0 + 0 * x, Ttt), Trt, Ttt,
                                       first_step=0.25, min_step=1e-4, predict=True, loose=True)
-    return np.concatenate([Trr, reached * Trt, Ttt, Tpp]), None
+    return np.concatenate([Trr, reached * Trt, Ttt, Tpp]), None, True
 
 
 def _direct_closure(material, Trt, Ttt, Trr0):
@@ -137,7 +160,7 @@ def _build_solution(material, theta_w, mu_w, system, u, info):
     return RadialSolution(material, theta_w, mu_w, coef, info)
 
 
-@functools.lru_cache(maxsize=64)
+@cached_below(CACHED_N)
 def _vandermonde(points, degree, n):
     """Fixed Chebyshev Vandermonde matrices of the solver (cached by size only).
 
@@ -207,24 +230,46 @@ def nodal_values(sol, n):
     return (c[:4] @ _vandermonde("nodes", c.shape[1] - 1, n).T).ravel()
 
 
-def solve_at(material, theta_w, mu_w, n, tol, u0=None, maxit=25):
+def solve_at(material, theta_w, mu_w, n, tol, u0=None, maxit=25, near=False, check=True):
     """One Newton solve on ``n`` nodes, checked; returns ``(solution, u)``.
 
     Args:
         u0: starting unknowns on this grid (default: the built-in guess).
+        near: ``u0`` is the interpolant of a converged solution on another grid (the
+            doubled grid of :func:`estimate_accuracy`): it satisfies the relations to
+            the interpolation error, so Newton starts from it with the relations
+            evaluated there (one law evaluation) instead of re-solving them node by
+            node first; the first Newton step removes that error with the rest.
+        check: check the result on the physical passive branch (the doubled grid of an
+            estimate is only compared with the checked solution: a solution off the
+            branch there differs from it by its own distance, which the estimate reports).
 
     Raises:
         ConvergenceError: Newton failed.
         NotPhysicalError: converged off the physical passive branch.
     """
     system = CollocatedSystem(material, theta_w, mu_w, n)
-    relations = None
-    if u0 is None:
-        u0, relations = _initial_guess(material, theta_w, mu_w, system.g.x, relations=True)
+    if u0 is not None:
+        relations = relations_and_gradients(material, u0.reshape(4, n)) if near else None
+        return _newton_checked(system, u0, relations, tol, maxit, check)
+    u0, relations, closed = _initial_guess(material, theta_w, mu_w, system.g.x, relations=True,
+                                           closed=False)
+    if not closed:
+        try:
+            return _newton_checked(system, u0, relations, tol, maxit, check)
+        except (ConvergenceError, NotPhysicalError):
+            pass  # from the closed guess, as for larger friction angles
+        u0, relations, _ = _initial_guess(material, theta_w, mu_w, system.g.x, relations=True)
+    return _newton_checked(system, u0, relations, tol, maxit, check)
+
+
+def _newton_checked(system, u0, relations, tol, maxit, check):
+    """:func:`~.system.newton_solve` from ``u0``, the solution built and (``check``) checked."""
+    material, theta_w, mu_w = system.material, system.theta_w, system.mu_w
     with np.errstate(all="ignore"):  # trial states far from the root may be singular
         u, its = newton_solve(system, u0, tol, maxit, relations=relations)
         sol = _build_solution(material, theta_w, mu_w, system, u, {"newton_iterations": its})
-        reason = _check_physical(sol)
+        reason = _check_physical(sol) if check else ""
     if reason:
         raise NotPhysicalError(f"radial: {reason}")
     return sol, u
@@ -273,7 +318,8 @@ def estimate_accuracy(sol, target_error=DEFAULT_TARGET_ERROR, tol=1e-13):
     """
     m = 2 * sol.info["n"]
     try:
-        ref, _ = solve_at(sol.material, sol.theta_w, sol.mu_w, m, tol, u0=nodal_values(sol, m))
+        ref, _ = solve_at(sol.material, sol.theta_w, sol.mu_w, m, tol, u0=nodal_values(sol, m),
+                          near=True, check=False)
     except (ConvergenceError, NotPhysicalError):
         ref = None
     if ref is None:
@@ -285,18 +331,18 @@ def estimate_accuracy(sol, target_error=DEFAULT_TARGET_ERROR, tol=1e-13):
     return acc, ref
 
 
-def next_n(n, error, target):
+def next_n(n, error, target, cap=MAX_N):
     """Finer grid predicted from a geometric decay of ``error`` (a tail or an estimate).
 
     Coefficients of a profile analytic near ``[-theta_w, theta_w]`` decay geometrically,
     ``error ~ rho^(-2n)``, so ``error^(n'/n)`` reaches ``target`` at the predicted ``n'``
-    (with 15 % margin); at least 1.3x, at most 3x the old grid, capped at :data:`MAX_N`.
+    (with 15 % margin); at least 1.3x, at most 3x the old grid, capped at ``cap``.
     """
     if 0.0 < error < 1.0:
         want = 1.15 * n * math.log(target) / math.log(error)
     else:
         want = 3.0 * n
-    return int(min(MAX_N, max(math.ceil(1.3 * n), min(math.ceil(want), 3 * n))))
+    return int(min(cap, max(math.ceil(1.3 * n), min(math.ceil(want), 3 * n))))
 
 
 def starting_n(theta_w):
@@ -314,7 +360,7 @@ def solve_radial(material, theta_w, mu_w, n=None, tol=1e-13, target_error=DEFAUL
         n: collocation nodes in ``(0, theta_w]`` (polynomial degree ``2n - 1`` on
             ``[-theta_w, theta_w]``); default: :data:`DEFAULT_N` scaled with
             ``theta_w``, refined (the finer grid predicted from the geometric decay of
-            the error) up to :data:`MAX_N` until the accuracy estimates meet
+            the error) up to :data:`MAX_RESOLVED_N` until the accuracy estimates meet
             ``target_error``.  A continuation, if one is needed, refines its grid by the
             Chebyshev tail in either case; a given ``n`` is then solved last.
         tol: Newton stopping tolerance on the relative update.
@@ -355,19 +401,20 @@ def solve_radial(material, theta_w, mu_w, n=None, tol=1e-13, target_error=DEFAUL
                 f"radial n = {n}: too coarse for this profile (the continuation needed "
                 f"n = {sol.info['n']}): {exc}") from None
         its += sol.info["newton_iterations"]
-    while adaptive and sol.info["chebyshev_tail"] > target_error and sol.info["n"] < MAX_N:
+    cap = MAX_RESOLVED_N
+    while adaptive and sol.info["chebyshev_tail"] > target_error and sol.info["n"] < cap:
         # The tail is cheap and at or above the errors (the trailing coefficients are
         # about the size of the first neglected ones): refine by it first.
-        m = next_n(sol.info["n"], sol.info["chebyshev_tail"], target_error)
+        m = next_n(sol.info["n"], sol.info["chebyshev_tail"], target_error, cap)
         sol, _ = solve_at(material, theta_w, mu_w, m, tol, u0=nodal_values(sol, m))
         its += sol.info["newton_iterations"]
     while True:
         acc, ref = estimate_accuracy(sol, target_error, tol)
         worst = max(acc["P"], acc["v"], acc["wall_max"])
-        if acc["resolved"] or not adaptive or sol.info["n"] >= MAX_N:
+        if acc["resolved"] or not adaptive or sol.info["n"] >= cap:
             break
         # Not resolved: the finer solution is the guess on the predicted grid.
-        m = next_n(sol.info["n"], worst, target_error)
+        m = next_n(sol.info["n"], worst, target_error, cap)
         sol, _ = solve_at(material, theta_w, mu_w, m, tol, u0=nodal_values(sol if ref is None else ref, m))
         its += sol.info["newton_iterations"]
     if adaptive and not worst <= max(target_error, _ACCEPTABLE_ERROR):
