@@ -123,6 +123,23 @@ class MumpsFactor:
             raise RuntimeError(f"MUMPS error INFOG(1) = {info}")
         self._b, self._x = self._A.createVecs()
 
+    def close(self):
+        """Free the PETSc objects now (also on garbage collection, :meth:`__del__`).
+
+        petsc4py 3.18 does not free a KSP, its matrix and factor when the Python wrappers
+        are collected: without this every factorisation stayed resident (0.1 GB each on
+        3000 unknowns; an MN rectangle's chart grew to 20 GB and was killed).
+        """
+        for name in ("_ksp", "_A", "_b", "_x"):
+            obj = self.__dict__.pop(name, None)
+            if obj is not None:
+                try:
+                    obj.destroy()
+                except Exception:  # PETSc already finalized at interpreter exit
+                    pass
+
+    __del__ = close
+
     def _apply(self, b):
         self._b.setArray(b)
         self._ksp.solve(self._b, self._x)
