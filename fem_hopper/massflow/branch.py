@@ -22,6 +22,7 @@ import numpy as np
 from .. import progress
 from ..errors import ConvergenceError, NotPhysicalError
 from .criterion import flow_margin, rigidity_ratio
+from .memory import check_grids
 
 __all__ = ["FAILURES", "State", "RadialBranch", "SpectralBranch"]
 
@@ -102,9 +103,13 @@ class SpectralBranch:
     #: before the gap closes: stop on a converged extrapolation of the margin.
     extrapolate = True
 
-    def __init__(self, shape, material, n_theta=14, n_phi=21, tol=1e-9):
+    def __init__(self, shape, material, n_theta=14, n_phi=21, tol=1e-9, max_memory_gb=None):
+        from .memory import DEFAULT_MAX_MEMORY_GB
+
         self.shape, self.material = shape, material
         self.n_theta, self.n_phi, self.tol = n_theta, n_phi, tol
+        #: Refuse a grid whose estimated memory exceeds this (:mod:`.memory`).
+        self.max_memory_gb = DEFAULT_MAX_MEMORY_GB if max_memory_gb is None else float(max_memory_gb)
         self.solves = 0
         self._scene = None
 
@@ -128,6 +133,8 @@ class SpectralBranch:
                              "radial")
         n_theta = max(self.n_theta, self._scene.n_min)
         n_phi = self.n_phi if self._scene.reduction.axisymmetric else max(self.n_phi, self._scene.m_min)
+        check_grids(shape, [(n_theta, n_phi)], self.max_memory_gb, f"mass flow ({shape.name})",
+                    key="max_memory_gb")  # before the grid allocates
         return n_theta, n_phi
 
     def start(self, theta_w, mu_w=0.0):

@@ -26,10 +26,11 @@ from ..materials import make_material
 from .branch import FAILURES, RadialBranch, SpectralBranch
 from .criterion import CRITERION
 from .limit import mu_w_limit
+from .memory import DEFAULT_MAX_MEMORY_GB, check_grids, section_grids
 from .sections import parse_section
 from .window import BRANCH_END, locate_mu_w
 
-__all__ = ["curve", "compute_chart", "write_chart", "CSV_COLUMNS"]
+__all__ = ["curve", "check_memory", "compute_chart", "write_chart", "CSV_COLUMNS"]
 
 #: Solves of a 2-D point that follows a branch end (itself only a lower bound).
 END_SOLVES = 8
@@ -40,16 +41,30 @@ CSV_COLUMNS = ("shape", "model", "delta_deg", "theta_w_deg", "mu_w_limit", "phi_
                "extrapolated", "solves", "error", "criterion")
 
 
-def curve(section, material, thetas_deg, tol=1e-4, n_theta=14, n_phi=21, estimate=True):
+def curve(section, material, thetas_deg, tol=1e-4, n_theta=14, n_phi=21, estimate=True,
+          max_memory_gb=DEFAULT_MAX_MEMORY_GB):
     """The points of one curve (list of dicts, ``theta_w_deg`` ascending).
 
     A half-angle without any mass-flow solution (not even a frictionless wall) gives a
     point with ``mu_w_limit = None``.  ``estimate``: 2-D points carry an error estimate
     from a richer grid (:mod:`.window`).
+
+    Raises:
+        InputError: a 2-D section's grids need more than ``max_memory_gb`` (estimated
+            before any solve, :mod:`.memory`).
     """
     if section.kind == "cone":
         return _radial_curve(section, material, thetas_deg, tol)
-    return _spectral_curve(section, material, thetas_deg, n_theta, n_phi, estimate)
+    check_memory(section, thetas_deg, n_theta, n_phi, estimate, max_memory_gb)
+    return _spectral_curve(section, material, thetas_deg, n_theta, n_phi, estimate, max_memory_gb)
+
+
+def check_memory(section, thetas_deg, n_theta, n_phi, estimate, max_memory_gb):
+    """Refuse (InputError) a 2-D curve whose grids need more than ``max_memory_gb``."""
+    if section.kind != "cone":
+        shape = section(math.radians(float(min(thetas_deg))))
+        check_grids(shape, section_grids(section, n_theta, n_phi, estimate), max_memory_gb,
+                    f"chart: {section.label}")
 
 
 def _report(section, material, theta_deg, limit, seconds):
@@ -79,7 +94,7 @@ def _point(theta_deg, limit):
     return point
 
 
-def _spectral_curve(section, material, thetas_deg, n_theta, n_phi, estimate):
+def _spectral_curve(section, material, thetas_deg, n_theta, n_phi, estimate, max_memory_gb):
     """Continuation along the curve: each half-angle starts from the previous one's window.
 
     The predictors of a half-angle are the previous point's window states, their
@@ -88,12 +103,9 @@ def _spectral_curve(section, material, thetas_deg, n_theta, n_phi, estimate):
     as they are); the branch's own start (homotopy from the cone) only when none of
     them converges into the window.
     """
-    from ..spectral.solver import richer_grid
-
-    if section.kind == "rectangle":
-        n_phi = 2 * n_phi - 1  # the reduced period is twice the square's (rotation order 2)
-    branch = SpectralBranch(section, material, n_theta, n_phi)
-    richer = SpectralBranch(section, material, *richer_grid(n_theta, n_phi, n_phi == 1)) if estimate else None
+    grids = section_grids(section, n_theta, n_phi, estimate)
+    branch = SpectralBranch(section, material, *grids[0], max_memory_gb=max_memory_gb)
+    richer = SpectralBranch(section, material, *grids[1], max_memory_gb=max_memory_gb) if estimate else None
     points, located, end = [], [], None  # located: (theta_w, limit) of the A_rr = 0 roots, in order
     for theta_deg in sorted(float(t) for t in thetas_deg):
         theta = math.radians(theta_deg)
@@ -188,9 +200,14 @@ def _radial_curve(section, material, thetas_deg, tol):
 
 
 def compute_chart(shapes, models, deltas_deg, thetas_deg, tol=1e-4, n_theta=14, n_phi=21,
-                  calibration="paper", estimate=True):
-    """Every curve of a chart (shape x law x delta) as a JSON-ready dict (see :func:`curve`)."""
+                  calibration="paper", estimate=True, max_memory_gb=DEFAULT_MAX_MEMORY_GB):
+    """Every curve of a chart (shape x law x delta) as a JSON-ready dict (see :func:`curve`).
+
+    Every section's memory estimate is checked before the first solve.
+    """
     sections = [parse_section(s) for s in shapes]
+    for section in sections:
+        check_memory(section, thetas_deg, n_theta, n_phi, estimate, max_memory_gb)
     t0 = time.perf_counter()
     curves = []
     for section in sections:
@@ -198,7 +215,8 @@ def compute_chart(shapes, models, deltas_deg, thetas_deg, tol=1e-4, n_theta=14, 
             for delta in deltas_deg:
                 material = make_material(model, delta_deg=float(delta), calibration=calibration)
                 progress.report(f"chart: {section.label}, {model}, delta = {float(delta):g} deg")
-                curves.append(curve(section, material, thetas_deg, tol, n_theta, n_phi, estimate))
+                curves.append(curve(section, material, thetas_deg, tol, n_theta, n_phi, estimate,
+                                    max_memory_gb))
     return {"criterion": CRITERION, "tol": tol, "calibration": calibration,
             "seconds": time.perf_counter() - t0, "curves": curves}
 

@@ -39,6 +39,9 @@ def add_chart_parser(sub, add_overrides):
     chart.add_argument("--tol", type=float, help="locate mu_w* to this width (default 1e-4)")
     chart.add_argument("--n-theta", type=int, help="spectral polar nodes of 2-D sections (default 14)")
     chart.add_argument("--n-phi", type=int, help="spectral azimuth nodes, odd (default 21)")
+    chart.add_argument("--max-memory-gb", type=float, metavar="GB",
+                       help="refuse grids whose estimated memory exceeds this (default "
+                       f"{OPTIONS['max_memory_gb'].default:g})")
     chart.add_argument("--no-figure", action="store_true", help="skip chart.png")
     add_overrides(chart)
 
@@ -78,7 +81,8 @@ def run_chart(args):
             check_delta(model, delta, key="--deltas")
     chart = compute_chart(s["shapes"], s["models"], s["deltas_deg"], s["theta_w_deg"], tol=s["tol"],
                           n_theta=s["n_theta"], n_phi=s["n_phi"],
-                          calibration=scene.data["material"]["calibration"])
+                          calibration=scene.data["material"]["calibration"],
+                          max_memory_gb=s["max_memory_gb"])
     chart["settings"] = s
     for path in write_chart(chart, args.out, figure=not args.no_figure):
         progress.report(f"wrote {path}")

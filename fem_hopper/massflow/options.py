@@ -2,6 +2,7 @@
 
 from ..limits import THETA_W_MAX_DEG
 from ..options import Option
+from .memory import DEFAULT_MAX_MEMORY_GB
 
 __all__ = ["OPTIONS"]
 
@@ -30,4 +31,7 @@ OPTIONS = {
                       check=lambda x: 4 <= x <= 60, requirement="must lie in [4, 60]"),
     "n_phi": Option(int, 21, "spectral grid of the 2-D sections: azimuth nodes (odd)",
                     check=lambda x: x >= 1 and x % 2 == 1, requirement="must be odd and positive"),
+    "max_memory_gb": Option(float, DEFAULT_MAX_MEMORY_GB,
+                            "refuse 2-D sections whose spectral grids need more memory (GB, estimated "
+                            "before any solve)", check=lambda x: x > 0, requirement="must be positive"),
 }

@@ -36,7 +36,7 @@ from .guesses import generic_guess, interpolated_guess, radial_guess
 from .options import DEFAULT_MAX_UNKNOWNS, DEFAULT_TARGET_ERROR, GUESSES
 
 __all__ = ["Problem", "solve_spectral", "check_physical", "check_shape", "default_stretch",
-           "minimum_grid", "richer_grid"]
+           "minimum_grid", "richer_grid", "grid_unknowns"]
 
 #: Start grid of an adaptive run (raised to the scene's minimum).
 START_GRID = (12, 17)
@@ -313,7 +313,12 @@ def _check_grid(scene, n_theta, n_phi):
 
 def _unknowns(scene, n_theta, n_phi):
     """Unknowns of a grid (as counted by :class:`~.discretization.Discretization`)."""
-    red = scene.reduction
+    return grid_unknowns(scene.reduction, n_theta, n_phi)
+
+
+def grid_unknowns(red, n_theta, n_phi):
+    """Unknowns of the grid ``(n_theta, n_phi)`` under the symmetry reduction ``red``
+    (:class:`~.discretization.PeriodReduction`), without building it."""
     if red.axisymmetric:
         cols = {1: 1, -1: 0 if not red.swirl else 1}
     elif red.parity:
