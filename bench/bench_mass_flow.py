@@ -30,6 +30,7 @@ import json
 import math
 import os
 import platform
+import resource
 import time
 
 import numpy as np
@@ -50,6 +51,11 @@ TW30 = math.radians(30.0)
 
 
 _CPU = {}
+
+
+def _peak_rss_mb():
+    """The process's peak resident set so far (MB; Linux reports ``ru_maxrss`` in kB)."""
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
 def _timed(fn, *args, **kw):
@@ -73,7 +79,8 @@ def bench_square():
     thetas = list(np.linspace(15.0, 43.0, 15))
     c, seconds = _timed(curve, parse_section("square:20"), vm, thetas)
     return {"points": len(thetas), "seconds": seconds, "cpu_seconds": _CPU["curve"],
-            "solves": sum(p["solves"] or 0 for p in c["points"]), "curve": c}
+            "solves": sum(p["solves"] or 0 for p in c["points"]), "curve": c,
+            "peak_rss_mb": _peak_rss_mb()}
 
 
 def _locate(make, model, grid, theta=TW30, estimate=True):
@@ -204,7 +211,8 @@ def bench_figure():
 def bench_full():
     chart, seconds = _timed(compute_chart, ["cone", "square:20", "rect:2", "rect:4"], ["vm", "mn"], [30.0],
                             [10.0, 15.0, 20.0, 25.0, 30.0, 35.0, 40.0, 45.0])
-    return {"seconds": seconds, "cpu_seconds": _CPU["compute_chart"], "chart": chart}
+    return {"seconds": seconds, "cpu_seconds": _CPU["compute_chart"], "chart": chart,
+            "peak_rss_mb": _peak_rss_mb()}
 
 
 def _fmt(x, f="{:.5f}"):
@@ -226,10 +234,13 @@ def write_markdown(res, path):
         c = res["square"]
         lines.append(f"| square p = 20 curve, {c['points']} points, VM, spectral {tuple(c['curve']['grid'])} "
                      f"+ estimate on {tuple(c['curve']['richer_grid'])} | <= 120 s | "
-                     f"{c['seconds']:.0f} s wall, {c['cpu_seconds']:.0f} s CPU ({c['solves']} solves) |")
+                     f"{c['seconds']:.0f} s wall, {c['cpu_seconds']:.0f} s CPU ({c['solves']} solves)"
+                     + (f", peak RSS {c['peak_rss_mb']:.0f} MB" if "peak_rss_mb" in c else "") + " |")
     if "full" in res:
         lines.append(f"| full chart (cone, square p=20, 2:1, 4:1; both laws; delta 30; 8 points) | <= 15 min | "
-                     f"{res['full']['seconds'] / 60:.1f} min wall, {res['full']['cpu_seconds'] / 60:.1f} min CPU |")
+                     f"{res['full']['seconds'] / 60:.1f} min wall, {res['full']['cpu_seconds'] / 60:.1f} min CPU"
+                     + (f", peak RSS {res['full']['peak_rss_mb']:.0f} MB" if "peak_rss_mb" in res["full"] else "")
+                     + " |")
     if "grids" in res:
         lines += ["", "Square p = 20, VM, delta = theta_w = 30 deg: the window-located limit against the "
                   "spectral grid (no richer-grid estimate; fit = spread of the window's quadratics)", "",

@@ -202,6 +202,41 @@ def test_square_window_limit_carries_its_error(square_window):
     assert fine.value < 0.5 - 0.05
 
 
+def test_square_limit_is_bracketed_in_the_margin(square_window):
+    """The square's limit between a resolved mass-flow solution and no solution at 1.01 mu_w*.
+
+    A solve at 0.99 mu_w* would need the velocity layer resolved to L ~ 1e-7 of its mean
+    (no grid tried converges below margin ~0.05), so the lower side of the bracket is
+    the lowest-margin state of the window: converged, L > 0 everywhere, margin > FLOOR,
+    below the located root by about margin / |dm/dmu_w|.  The upper side is as for the
+    cone: no solve at 1.01 mu_w* (from the window's states and their secant
+    predictions) converges to a state with a positive margin.  (On (14, 21) the
+    unresolved discrete branch reaches mu_w = 0.3927 with positive margins, so a root
+    located more than 1.5 % too low would fail this.)
+    """
+    from fem_hopper.massflow.window import FLOOR
+
+    _, fine = square_window
+    states = sorted(fine.window, key=lambda s: s.mu_w)
+    low = states[-1]
+    assert low.margin > FLOOR and low.ratio > 0 and low.mu_w < fine.value
+    # The margin falls at a steady rate toward the root: no fold, the gap is margin / rate.
+    rates = [(b.margin - a.margin) / (b.mu_w - a.mu_w) for a, b in zip(states, states[1:])]
+    assert all(-6.0 < r < -2.0 for r in rates)
+    assert abs(low.mu_w - low.margin / rates[-1] - fine.value) < 5e-3
+    branch = SpectralBranch(lambda t: PNorm(math.degrees(t), 20.0), make_material("vm", delta_deg=30.0),
+                            14, 21)
+    branch.adopt(low)  # same grid: sets it up without a solve
+    beyond = 1.01 * fine.value
+    for a, b in ((states[-2], states[-1]), (states[-3], states[-2])):
+        for guess in (branch.predict(a, b, (beyond - b.mu_w) / (b.mu_w - a.mu_w)), b.u):
+            try:
+                s = branch.solve(TW30, beyond, guess, max_iterations=40)
+            except FAILURES:
+                continue
+            assert s.margin <= 0, f"a mass-flow solution beyond the located limit ({s.margin})"
+
+
 def test_square_curve_continues_along_the_curve():
     from fem_hopper.massflow.window import CRITERION as ROOT
 
