@@ -231,7 +231,7 @@ def test_square_limit_is_bracketed_in_the_margin(square_window):
     for a, b in ((states[-2], states[-1]), (states[-3], states[-2])):
         for guess in (branch.predict(a, b, (beyond - b.mu_w) / (b.mu_w - a.mu_w)), b.u):
             try:
-                s = branch.solve(TW30, beyond, guess, max_iterations=40)
+                s = branch.solve(TW30, beyond, guess)
             except FAILURES:
                 continue
             assert s.margin <= 0, f"a mass-flow solution beyond the located limit ({s.margin})"
