@@ -69,8 +69,10 @@ def check_memory(section, thetas_deg, n_theta, n_phi, estimate, max_memory_gb):
 
 def _report(section, material, theta_deg, limit, seconds):
     err = "" if getattr(limit, "error", None) is None else f" +- {limit.error:.1e}"
-    progress.report(f"chart: {section.label} {material.name} theta_w = {theta_deg:g} deg: "
-                    f"mu_w* = {limit.value:.5f}{err} ({limit.solves} solves, {seconds:.2g} s)")
+    value = (f"mu_w* >= {limit.value:.5f} (branch end: a lower bound)" if limit.criterion == BRANCH_END
+             else f"mu_w* = {limit.value:.5f}{err}")
+    progress.report(f"chart: {section.label} {material.name} theta_w = {theta_deg:g} deg: {value} "
+                    f"({limit.solves} solves, {seconds:.2g} s)")
 
 
 def _failed(section, material, theta_deg, exc, solves):
