@@ -66,8 +66,10 @@ def test_warm_up_covers_the_adaptive_run(signatures, tmp_path):
     scene = tmp_path / "square.toml"
     scene.write_text('[hopper]\nshape = "pnorm"\np = 8\ntheta_w_deg = 30.0\n'
                      '[material]\nmodel = "mn"\ndelta_deg = 30.0\nmu_w = 0.3\n'
-                     '[solver]\nmethod = "fe"\n[fe]\ndegree = 1\nmesh_size = 0.3\n'
-                     # a target two refinements away and a small budget: a few cycles
+                     # a target two refinements away and a small budget: a few cycles,
+                     # ending short of the target (accepted: max_error)
+                     '[solver]\nmethod = "fe"\nmax_error = 1.0\n'
+                     '[fe]\ndegree = 1\nmesh_size = 0.3\n'
                      'target_error = 0.1\nwall_target_error = 0.2\nmax_dofs = 6000\n'
                      '[output]\nfields = true\nfigures = false\n'
                      'compare_models = false\n')
