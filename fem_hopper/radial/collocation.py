@@ -18,8 +18,9 @@ polynomials of ``x = theta / theta_w`` through ``2n`` Gauss-Lobatto points; the 
 points in ``(0, theta_w]`` carry the unknowns.  The pole is not a node, ``Trt(0) = 0``
 holds by construction and the ``cot(theta)`` terms are evaluated only at nodes
 ``theta > 0``.  The momentum equations are linear; the two algebraic relations are
-linearised exactly by complex-step differentiation through the material functions, so
-Newton converges quadratically.  After every update ``Trr, Tpp`` are re-solved
+linearised exactly (derivatives of the laws' polynomials, compiled once per law and
+parameter from the material functions, :mod:`.polynomial`), so Newton converges
+quadratically.  After every update ``Trr, Tpp`` are re-solved
 pointwise on the passive branch (nonlinear elimination).  ``Vr`` follows by
 integrating the odd Chebyshev series of ``(log |Vr|)'`` exactly.
 
@@ -143,16 +144,18 @@ def stress_tail(coef):
     mass-flow limit ``Trr`` approaches ``Ttt`` and ``(log |Vr|)'`` steepens without the
     stress problem becoming hard).
     """
-    return max(np.abs(coef[k][-3:]).max() / max(np.abs(coef[k]).max(), 1e-300) for k in FIELDS)
+    c = np.abs(np.array([coef[k] for k in FIELDS]))
+    return float((c[:, -3:].max(axis=1) / np.maximum(c.max(axis=1), 1e-300)).max())
 
 
 def _build_solution(material, theta_w, mu_w, system, u, info):
     g, n = system.g, system.n
     U = u.reshape(4, n)
-    coef = {"T_rr": g.C_even @ U[0], "T_rt": g.C_odd @ U[1],
-            "T_tt": g.C_even @ U[2], "T_pp": g.C_even @ U[3]}
+    even = g.C_even @ U[0::2].T  # T_rr and T_tt; T_pp and log|Vr| below
     dlog = -6.0 * U[1] / (U[0] - U[2])
-    coef["log_speed"] = g.C_even @ (theta_w * g.integrate_odd(dlog))
+    last = g.C_even @ np.array([U[3], theta_w * g.integrate_odd(dlog)]).T
+    coef = {"T_rr": even[:, 0], "T_rt": g.C_odd @ U[1], "T_tt": even[:, 1], "T_pp": last[:, 0],
+            "log_speed": last[:, 1]}
     # Trailing coefficients, relative to each stress field's size; absolute for log|Vr|,
     # whose error is the relative error of Vr.
     tail = max(stress_tail(coef), np.abs(coef["log_speed"][-3:]).max())

@@ -11,7 +11,6 @@ condition (eq. 13).  This module holds those relations, taken from
 knows nothing of either method.
 """
 
-import functools
 import math
 
 import numpy as np
@@ -19,6 +18,7 @@ from scipy.optimize import brentq
 
 from ..errors import InputError, NoSolutionError
 from ..limits import MN_DELTA_MAX_DEG, check_delta
+from .polynomial import flow_direction_rr, relations_and_derivatives
 
 __all__ = [
     "reduced_tensor",
@@ -256,70 +256,81 @@ def passive_closure(material, Trt, Ttt, Trr, Tpp, maxit=30, passive=True, rtol=1
     Trr0 = np.array(Trr, dtype=float)
     Tpp0 = np.array(Tpp, dtype=float)
     shape = Trr0.shape
-    m = Trr0.size
     X0 = np.array([Trr0.ravel(), Tpp0.ravel()])  # (Trr, Tpp) of every element
     Trt, Ttt = (np.ravel(a) if np.shape(a) == shape else np.broadcast_to(a, shape).ravel() for a in (Trt, Ttt))
     if np.ndim(rtol):
         rtol = np.broadcast_to(rtol, shape).ravel()
-    X, done, F, X_prev = _closure_iterations(material, Trt, Ttt, X0, maxit, rtol, 4 if jacobian else 2)
+    X, done, (F, G), X_prev = _closure_iterations(material, Trt, Ttt, X0, maxit, rtol)
     rr, pp = X
     ok = done & (rr > 0) & (pp > 0) & ((Ttt > rr) | (not passive))
     X = np.where(ok, X, X0)
     out = X[0].reshape(shape), X[1].reshape(shape), ok.reshape(shape)
     if not jacobian:
         return out
-    G = F.imag.reshape(2, 4, m) / 1e-30
     dX = X - X_prev
-    return out + ((F[:, :m].real + G[:, 0] * dX[0] + G[:, 3] * dX[1], G),)
+    return out + ((F + G[:, 0] * dX[0] + G[:, 3] * dX[1], G),)
 
 
-def _closure_iterations(material, Trt, Ttt, X0, maxit, rtol, blocks):
+def _closure_iterations(material, Trt, Ttt, X0, maxit, rtol):
     """The Newton iterations of :func:`passive_closure` on flat arrays.
 
-    The complex-step directions lie side by side in ``blocks`` copies of the ``m``
-    elements: ``Trr`` in the first, ``Tpp`` in the last and (``blocks = 4``) ``Trt``,
-    ``Ttt`` in the two between, as :func:`~.system.relations_and_gradients`
-    orders them.  Every element is stepped each iteration (the arrays are small: the
-    cost is per operation, not per element) and an element's values freeze once it
-    has converged or failed.
+    Every element is stepped each iteration (the arrays are small: the cost is per
+    operation, not per element) and an element's values freeze once it has converged
+    or failed.  The relations and their derivatives in all four stresses come from the
+    compiled polynomials of :mod:`.polynomial` (one evaluation per iteration).
 
     Returns:
-        ``(X, done, F, X_prev)``: the final ``(Trr, Tpp)`` of shape ``(2, m)``, the
-        converged elements, the last evaluation and the state it was made at.
+        ``(X, done, (F, G), X_prev)``: the final ``(Trr, Tpp)`` of shape ``(2, m)``, the
+        converged elements, the last evaluation (relations ``(2, m)``, derivatives
+        ``(2, 4, m)``) and the state it was made at.
     """
     m = X0.shape[1]
-    h = 1e-30
-    P = _closure_perturbations(m, h, blocks)
-    rt_b = np.concatenate([Trt] * blocks) + P[1]
-    tt_b = np.concatenate([Ttt] * blocks) + P[2]
-    P_rp = P[0::3]
-    last = (blocks - 1) * m
+    S = np.empty((4, m))
+    S[1], S[2] = Trt, Ttt
     fixed_scale = np.abs(Ttt) + np.abs(Trt)
-    active = np.ones(m, dtype=bool)
+    active = None  # None: every element still steps (the common case, fewer operations)
     done = np.zeros(m, dtype=bool)
     prev = np.inf
     X = X0
     with np.errstate(all="ignore"):
         for it in range(maxit):
-            Z = np.concatenate([X] * blocks, axis=1) + P_rp
-            F = np.array(solver_relations(material, Z[0], rt_b, tt_b, Z[1]))
-            d = _newton_2x2(F[0, :m], F[1, :m], F[0, last:].imag, F[1, last:].imag, h)
+            S[0::3] = X
+            F, G = relations_and_derivatives(material, S)
+            d = _newton_2x2_real(F, G)
             # Keep positive: Trr and Tpp lose at most 90 % in one update (see _keep_positive).
             floor = -0.9 * X
-            d *= np.minimum(*np.where(d < floor, floor / d, 1.0))
-            X_prev, X = X, np.where(active, X + d, X)
-            size = np.abs(d[0]) + np.abs(d[1])
-            r = size / (np.abs(X[0]) + np.abs(X[1]) + fixed_scale)
+            low = d < floor
+            if low.any():
+                d *= np.minimum(*np.where(low, floor / d, 1.0))
+            X_prev, X = X, X + d if active is None else np.where(active, X + d, X)
+            size = np.abs(d).sum(axis=0)
+            r = size / (np.abs(X).sum(axis=0) + fixed_scale)
             bad = ~np.isfinite(size)
             if it:  # an update that grows (never the first) and is large: left the basin
                 bad |= (size > prev) & (r > 1e-1)
-            conv = ~bad & _closure_converged(r, size / prev, it == 0, rtol)
+            conv = _closure_converged(r, size / prev, it == 0, rtol)
+            conv &= ~bad
             prev = size  # frozen elements' entries are never read again
+            if active is None:
+                if conv.all():
+                    return X, conv, (F, G), X_prev
+                active = np.ones(m, dtype=bool)
             done |= active & conv
             active &= ~(conv | bad)
             if not active.any():
                 break
-    return X, done, F, X_prev
+    return X, done, (F, G), X_prev
+
+
+def _newton_2x2_real(F, G):
+    """Newton update ``(dTrr, dTpp)``, shape ``(2, m)``, of the relations ``F`` with
+    derivatives ``G`` (:func:`~.polynomial.relations_and_derivatives`)."""
+    a11, a12, a21, a22 = G[0, 0], G[0, 3], G[1, 0], G[1, 3]
+    d = np.empty_like(F)
+    d[0] = F[1] * a12 - F[0] * a22
+    d[1] = F[0] * a21 - F[1] * a11
+    d /= a11 * a22 - a12 * a21
+    return d
 
 
 def _closure_converged(r, rho, first, rtol=1e-15):
@@ -342,21 +353,6 @@ def _closure_converged(r, rho, first, rtol=1e-15):
         return r <= np.maximum(1e-12, rtol)
     return ((r <= 1e-15) | ((r <= 1e-12) & (rho > 0.25))
             | ((r <= 1e-8 * np.sqrt(rtol * 1e15)) & (r * rho * rho <= rtol)))
-
-
-@functools.lru_cache(maxsize=64)
-def _closure_perturbations(m, h, blocks):
-    """``1j h`` on field ``k`` (rows ``Trr, Trt, Ttt, Tpp``) of its block of ``m`` elements.
-
-    ``Trr`` in the first block, ``Tpp`` in the last, ``Trt`` and ``Ttt`` in the second
-    and third of four (with two blocks their rows stay zero).
-    """
-    P = np.zeros((4, blocks * m), dtype=complex)
-    P[0, :m] = P[3, (blocks - 1) * m:] = 1j * h
-    if blocks == 4:
-        P[1, m:2 * m] = P[2, 2 * m:3 * m] = 1j * h
-    P.flags.writeable = False
-    return P
 
 
 def _newton_2x2(fa0, fa1, j12h, j22h, h):
@@ -485,13 +481,16 @@ def physical_reason(material, mu_w, Trr, Trt, Ttt, Tpp):
     ``L > 0`` and, with wall friction, ``Trt < 0`` at the wall (the last sample).  With
     ``Vr < 0`` the multiplier of ``2 Vr = L A_rr`` is positive exactly where
     ``A_rr < 0``; the sign is read from ``A_rr``, since near the mass-flow limit ``Vr``
-    underflows to zero beyond the point where ``Trr`` nears ``Ttt``.
+    underflows to zero beyond the point where ``Trr`` nears ``Ttt``: from the law's
+    inverse-free flow direction (:func:`~.polynomial.flow_direction_rr`), a positive
+    multiple of ``A_rr`` once ``T`` is positive definite (``det T > 0``).
     """
     if not np.all(Ttt > Trr):
         return "not the passive branch (T_tt <= T_rr somewhere)"
     if not (np.all(Trr > 0) and np.all(Tpp > 0) and np.all(Trr * Ttt - Trt**2 > 0)):
         return "stress not positive definite"
-    if not np.all(material.flow_direction(_structured_tensor(Trr, Trt, Ttt, Tpp))[0][0] < 0):
+    X = np.array(np.broadcast_arrays(Trr, Trt, Ttt, Tpp), dtype=float).reshape(4, -1)
+    if not np.all(flow_direction_rr(material, X) < 0):
         return "plastic multiplier L not positive"
     if mu_w > 0 and not np.asarray(Trt)[-1] < 0:
         return "wall shear T_rt(theta_w) not negative (friction opposes the wrong way)"

@@ -4,7 +4,7 @@ The discretisation of :mod:`.collocation` (``docs/equations.md``, section 7.1): 
 four stress fields at the ``n`` Chebyshev-Lobatto nodes in ``(0, theta_w]`` (parity
 extension to ``[-theta_w, theta_w]``), the momentum equations and the wall condition
 as fixed matrices, the two algebraic relations node by node with their exact
-derivatives by complex step, and Newton with nonlinear elimination of ``Trr, Tpp``.
+derivatives (compiled polynomials of the laws, :mod:`.polynomial`), and Newton with nonlinear elimination of ``Trr, Tpp``.
 """
 
 import functools
@@ -15,7 +15,8 @@ from numpy.polynomial import chebyshev as cheb
 from scipy.linalg.lapack import dgesv
 
 from ..errors import ConvergenceError, InputError
-from .relations import passive_closure, solver_relations
+from .polynomial import relations_and_derivatives
+from .relations import passive_closure
 
 __all__ = ["grid", "CollocatedSystem", "newton_solve", "project", "relations_and_gradients"]
 
@@ -94,30 +95,17 @@ def grid(n):
 # ---------------------------------------------------------------------------------
 # The collocated system and Newton
 # ---------------------------------------------------------------------------------
-@functools.lru_cache(maxsize=32)
-def _perturbations(n, h):
-    """``1j h`` on field ``k`` of the ``k``-th of four side-by-side copies of ``(4, n)`` nodal values."""
-    P = np.zeros((4, 4 * n), dtype=complex)
-    for k in range(4):
-        P[k, k * n:(k + 1) * n] = 1j * h
-    P.flags.writeable = False
-    return P
-
-
 def relations_and_gradients(material, U):
-    """Relations and their pointwise derivatives in the four fields (complex step).
+    """Relations and their pointwise derivatives in the four fields.
 
     Args:
         U: array ``(4, n)`` of ``Trr, Trt, Ttt, Tpp`` at the nodes.
 
     Returns:
-        ``(F, G)``: ``F`` of shape ``(2, n)`` (flow, yield), ``G`` of shape ``(2, 4, n)``.
+        ``(F, G)``: ``F`` of shape ``(2, n)`` (flow, yield), ``G`` of shape ``(2, 4, n)``
+        (:func:`~.polynomial.relations_and_derivatives`).
     """
-    h = 1e-30
-    n = U.shape[1]
-    # The four perturbations side by side: one evaluation of the material functions.
-    Fc = np.array(solver_relations(material, *(np.tile(U, (1, 4)) + _perturbations(n, h))))
-    return Fc[:, :n].real, Fc.imag.reshape(2, 4, n) / h
+    return relations_and_derivatives(material, U)
 
 
 @cached_below(CACHED_N)
@@ -186,27 +174,32 @@ class CollocatedSystem:
         """
         n = self.n
         F, G = relations_and_gradients(self.material, u.reshape(4, n)) if relations is None else relations
-        R_lin = self.linear @ u - self.rhs
         # Node-wise: A d(rr, pp) + B d(rt, tt) = -F  ->  d(rr, pp) = c + E d(rt, tt).
         a11, a12, a21, a22 = G[0, 0], G[0, 3], G[1, 0], G[1, 3]
-        det_a = a11 * a22 - a12 * a21
-        if not (np.isfinite(det_a).all() and det_a.all()):
+        inv = 1.0 / (a11 * a22 - a12 * a21)  # callers ignore floating-point errors (newton_solve)
+        if not np.isfinite(inv).all():
             raise ConvergenceError("radial Newton: singular algebraic block")
         # Right-hand sides -F, -B_rt, -B_tt of both rows, solved together by Cramer:
         # X_rr[0] = c_rr, X_rr[1:] = E_rr (in Trt, Ttt); likewise X_pp.
-        R = -np.array([F, G[:, 1], G[:, 2]]).swapaxes(0, 1)
-        inv = 1.0 / det_a
-        X_rr = (a22 * R[0] - a12 * R[1]) * inv
-        X_pp = (a11 * R[1] - a21 * R[0]) * inv
-        S = self._L_mid + self._L_rr2 * X_rr[1:].ravel() + self._L_pp2 * X_pp[1:].ravel()
+        R = np.array([F, G[:, 1], G[:, 2]]).swapaxes(0, 1)
+        R *= -inv
+        X_rr = a22 * R[0] - a12 * R[1]
+        X_pp = a11 * R[1] - a21 * R[0]
+        S = self._L_mid + self._L_rr2 * X_rr[1:].ravel()
+        S += self._L_pp2 * X_pp[1:].ravel()
+        b = self.rhs - self.linear @ u
+        b -= self._L_rr @ X_rr[0]
+        b -= self._L_pp @ X_pp[0]
         # LAPACK directly: numpy's solve wrapper costs more than this small solve.
-        _, _, d, info = dgesv(S, -R_lin - self._L_rr @ X_rr[0] - self._L_pp @ X_pp[0])
+        _, _, d, info = dgesv(S, b, overwrite_a=True, overwrite_b=True)
         if info != 0:
             raise ConvergenceError("radial Newton: singular Jacobian")
         d2 = d.reshape(2, n)
-        d_rr = X_rr[0] + (X_rr[1:] * d2).sum(axis=0)
-        d_pp = X_pp[0] + (X_pp[1:] * d2).sum(axis=0)
-        return np.concatenate([d_rr, d, d_pp])
+        out = np.empty(4 * n)
+        out[:n] = X_rr[0] + (X_rr[1:] * d2).sum(axis=0)
+        out[n:3 * n] = d
+        out[3 * n:] = X_pp[0] + (X_pp[1:] * d2).sum(axis=0)
+        return out
 
 
 def project(material, u, n, relations=False, rtol=1e-15):
