@@ -5,7 +5,8 @@ Run from the project root:  ``.venv/bin/python bench/bench_speed.py [--repeat 3]
 ``--only radial`` measures the radial rows and profile only and replaces just those rows
 of ``speed.md`` / ``speed.json`` (the other rows and their machine line stay as they
 were measured); ``--only converge`` likewise replaces the converge row from the current
-``bench/results/converge.json``.
+``bench/results/converge.json``; ``--only nozzle`` the paragraph on
+``bench/results/spectral_nozzle_grids.json`` (``bench/bench_spectral_nozzle_grids.py``).
 
 * spectral, at a grid within 1e-6 of a richer one, both laws (``estimate=False``, radial
   guess, grid sequencing as the solver does it): median wall and CPU time of the
@@ -202,6 +203,44 @@ def _converge_line(converge):
             + f" | load {converge['load_average']:.1f} (from bench/results/converge.json) | <= 60 s |")
 
 
+NOZZLE_NOTE = "Nozzle grids at 1e-6"
+
+
+def _nozzle_lines():
+    """The paragraph on ``bench/results/spectral_nozzle_grids.json`` (both directions
+    refined, ``bench/bench_spectral_nozzle_grids.py``), or no lines."""
+    path = os.path.join(RESULTS, "spectral_nozzle_grids.json")
+    if not os.path.exists(path):
+        return []
+    with open(path) as f:
+        data = json.load(f)
+    parts = []
+    for r in data["grids"]:
+        d = r.get("vs_previous")
+        parts.append(f"{tuple(r['grid'])}: {r['unknowns']} unknowns, {r['cpu_s']:.1f} s CPU (load "
+                     f"{r['load']:.0f})" + (f", vs the grid before P {d['P']:.1e}, v {d['v']:.1e}" if d else ""))
+    met = [r for r in data["grids"] if r.get("vs_previous") and max(r["vs_previous"].values()) <= TARGET]
+    verdict = ("no grid measured is within 1e-6 of the one before it (not met)" if not met else
+               f"first within 1e-6 of the grid before it: {tuple(met[0]['grid'])}")
+    return ["", f"{NOZZLE_NOTE} ({data['law']}, {data['date']}, `bench/bench_spectral_nozzle_grids.py`, "
+            f"both directions refined): " + "; ".join(parts) + f". So {verdict}: P stays about 3e-4 "
+            "apart from grid to grid while v converges; `bench/results/spectral_nozzle.md` says why "
+            "(the wall's curvature jumps limit the convergence to algebraic rates)."]
+
+
+def nozzle_only():
+    """Replace only the nozzle paragraph of speed.md from spectral_nozzle_grids.json."""
+    def rewrite(lines):
+        lines = [line for line in lines if not line.startswith(NOZZLE_NOTE)]
+        end = next(i for i, line in enumerate(lines) if line.startswith("Profiles:"))
+        at = end
+        while at and not lines[at - 1]:
+            at -= 1
+        return lines[:at] + _nozzle_lines() + [""] + lines[end:]
+
+    _replace_in_results(lambda data: None, rewrite)
+
+
 def _radial_profile():
     mat = make_material("mn", 30.0)
     _write_profiles(os.path.join(RESULTS, "radial_profile.txt"),
@@ -337,6 +376,7 @@ def _table(meta, rows, converge, fe):
                   "| event | count | seconds | share of the solve | flop |", "|---|---|---|---|---|"]
         lines += [f"| {e['event']} | {e['count']} | {e['seconds']:.3f} | {100 * e['share']:.0f} % | "
                   f"{e['flop']:.2e} |" for e in fe["events"]]
+    lines += _nozzle_lines()
     lines += ["", "Profiles: `bench/results/spectral_profile.txt`, `bench/results/radial_profile.txt`."]
     return lines
 
@@ -345,11 +385,11 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--skip-fe", action="store_true", help="no FE -log_view (keeps the old report)")
-    ap.add_argument("--only", choices=["all", "radial", "converge"], default="all")
+    ap.add_argument("--only", choices=["all", "radial", "converge", "nozzle"], default="all")
     args = ap.parse_args()
     progress.set_quiet(True)
     if args.only != "all":
-        {"radial": radial_only, "converge": converge_only}[args.only]()
+        {"radial": radial_only, "converge": converge_only, "nozzle": nozzle_only}[args.only]()
         return
     import scipy
 
