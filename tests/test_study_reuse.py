@@ -67,3 +67,26 @@ def test_spectral_chain_estimates_are_the_solvers_own():
         assert rows[0]["estimate"][k] == pytest.approx(own[k], rel=1e-6), k
     for k in ("P", "v"):  # one richer step beyond the finest level: clearly more accurate
         assert ref_estimate[k] < 0.3 * rows[1]["estimate"][k], k
+
+
+def test_fe_level_from_the_coarser_level_is_the_same_solution():
+    """A study starts a P2/P3 level's Newton from the coarser level's solution
+    (``solve_fe(initial=...)``): the same discrete solution as from the radial guess."""
+    import numpy as np
+
+    from fem_hopper.fem.shared_mesh import fixed_mesh
+    from fem_hopper.fem.solver import solve_scene
+
+    progress.set_quiet(True)
+    scene = scene_from_dict(CONE)
+    coarse = solve_scene(plan.variant(scene, fe={"degree": 2}), mesh_data=fixed_mesh(scene, 2))
+    fine_scene = plan.variant(scene, fe={"degree": 2, "mesh_size": 0.14})
+    mesh = fixed_mesh(fine_scene, 2)
+    own = solve_scene(fine_scene, mesh_data=mesh)
+    started = solve_scene(fine_scene, mesh_data=mesh, initial=coarse)
+    X, Y = np.array([0.0, 0.2, 0.3, 0.1]), np.array([0.0, 0.1, -0.2, 0.4])
+    a, b = own.evaluate(X, Y), started.evaluate(X, Y)
+    for name in ("T", "v"):
+        assert np.max(np.abs(a[name] - b[name])) <= 1e-7 * np.max(np.abs(a[name])), name
+    assert started.info["flow_rate"] == pytest.approx(own.info["flow_rate"], rel=1e-9)
+    assert started.info["accuracy"]["P"] == pytest.approx(own.info["accuracy"]["P"], rel=1e-5)

@@ -227,7 +227,7 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
              quadrature_degree=0, snes_type="newtonls", linear_solver="mumps", petsc_options="",
              rtol=1e-10, atol=1e-12, max_iterations=30, continuation=True, symmetry="none",
              target_error=None, wall_target_error=None, max_dofs=DEFAULT_MAX_DOFS, estimate=True,
-             wall_points=512, mesh_data=None, enriched=None,
+             wall_points=512, mesh_data=None, enriched=None, initial=None,
              guess_scale=1.0, comm=None, jit_options=None):
     """Solve the similarity equations by finite elements on the cross-section.
 
@@ -264,6 +264,11 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
             solve of this function), used as the estimate's companion instead of
             solving it again: the P(k+1) discrete problem is the same, solved to the
             tighter tolerance of a full solve.
+        initial: an :class:`FESolution` of the same problem on another mesh of the same
+            outline (the coarser level of a study's ladder): the guess is its values at
+            this mesh's nodes (as an adaptive cycle starts from the one before), from
+            which exact Newton starts directly (the globalised path if it fails),
+            instead of the radial guess.
         guess_scale: multiplies the guess's velocity and multiplier (the result must
             not change: tests of the guess invariance).
         comm: MPI communicator (default COMM_WORLD).
@@ -324,6 +329,10 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
     fill_guess = lambda u: _interpolate_radial(u, radial, material)  # noqa: E731
     # a cone's guess is its radial solution: exact Newton converges from it directly
     close = domain.cone_half_angle is not None
+    if initial is not None:
+        # the same discrete problem on a coarser mesh: its solution is within the
+        # discretisation error of this one, the basin of exact Newton
+        fill_guess, close = _transfer(initial), True
     size_map, cycles, totals = None, [], {"mesh_seconds": 0.0, "compile_seconds": 0.0,
                                           "assemble_seconds": 0.0, "solve_seconds": 0.0,
                                           "estimate_seconds": 0.0}
@@ -478,13 +487,14 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
     return solution
 
 
-def solve_scene(scene, mesh_data=None, enriched=None):
-    """Solve a validated scene with the ``[fe]`` options (``mesh_data``, ``enriched``: see
-    :func:`solve_fe`)."""
+def solve_scene(scene, mesh_data=None, enriched=None, initial=None):
+    """Solve a validated scene with the ``[fe]`` options (``mesh_data``, ``enriched``,
+    ``initial``: see :func:`solve_fe`)."""
     opts = scene.data["fe"]
     domain = scene.section()
     with explained_scene(scene):
-        return _solve_scene_fe(scene, domain, opts, mesh_data=mesh_data, enriched=enriched)
+        return _solve_scene_fe(scene, domain, opts, mesh_data=mesh_data, enriched=enriched,
+                               initial=initial)
 
 
 def _solve_scene_fe(scene, domain, opts, **given):

@@ -6,7 +6,9 @@ highest degree first.  The error estimate of P(k) is a P(k+1) solve on the same 
 (:mod:`fem_hopper.fem.estimate`); the P(k+1) level *is* that solve (the same discrete
 problem, converged to the full solve's tighter tolerance), so it is handed to the
 solver as the estimate's companion instead of being solved again.  Only the highest
-degree solves its own P(k+1).
+degree solves its own P(k+1).  A P2 or P3 level's Newton starts from the same degree's
+solution on the level before (at its nodes); the coarsest level and P1 from the radial
+guess.
 
 Spectral (:class:`SpectralChain`): the estimate of the grid ``G`` is the solve on
 :func:`~fem_hopper.spectral.solver.richer_grid` ``(G)`` started from the solution on
@@ -37,6 +39,7 @@ class FELevels:
         self.isoparametric = bool(isoparametric)
         self._level = None      # (level index, MeshData)
         self._previous = None   # the last FE solution of the current level (its companion)
+        self._coarser = {}      # degree -> that degree's solution on the previous level
 
     def solve(self, level, scene):
         """Solve ``level`` (a :class:`~.plan.Level`); returns ``(solution, mesh_seconds)``."""
@@ -56,13 +59,25 @@ class FELevels:
         prev = self._previous
         companion = prev if prev is not None and prev.info["degree"] == level.degree + 1 else None
         self._previous = None  # a failed solve must not leave a stale companion
-        sol = solve_scene(level_scene, mesh_data=mesh_data, enriched=companion)
+        # P2 and P3: the same degree one level coarser is the guess, exact Newton from it
+        # (square demo: 2-4 steps instead of 6, the study 56 s CPU instead of 67); P1
+        # levels differ by their 15-25 % errors, outside that basin (16 steps instead of
+        # 7 at h = 0.05, the globalised path after the direct attempt), so P1 starts from
+        # the radial guess
+        coarser = self._coarser.pop(level.degree, None)
+        initial = coarser if (coarser is not None and coarser[0] == level.level - 1
+                              and level.degree >= 2) else None
+        sol = solve_scene(level_scene, mesh_data=mesh_data, enriched=companion,
+                          initial=None if initial is None else initial[1])
         sol.info["mesh_seconds"] = mesh_seconds
         self._previous = sol
+        if level.degree >= 2:
+            self._coarser[level.degree] = (level.level, sol)
         return sol, mesh_seconds
 
     def release(self):
-        """Drop the current level's mesh and companion."""
+        """Drop the current level's mesh and companion (its solutions stay, as the next
+        level's guesses)."""
         self._level, self._previous = None, None
 
 
