@@ -15,7 +15,7 @@ times per solve on arrays of 20-80 nodes, where numpy's cost is per operation, n
 element.  Through the nested arithmetic of the laws with complex-step derivatives that
 is about a hundred array operations on four side-by-side complex copies; compiled, it is
 about fifteen on real arrays (``bench/results/radial_profile.txt``).  The derivatives
-are the exact ones of the same polynomials (``tests/test_radial_guess.py`` compares them
+are the exact ones of the same polynomials (``tests/test_radial_polynomial.py`` compares them
 with the complex-step derivatives of the laws).
 """
 
