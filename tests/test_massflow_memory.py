@@ -56,7 +56,7 @@ def test_discarded_mumps_factorisations_are_freed():
 
 
 _POINT = """
-import json, math, resource
+import json, math
 from fem_hopper.massflow.branch import SpectralBranch
 from fem_hopper.massflow.sections import parse_section
 from fem_hopper.massflow.window import locate_mu_w
@@ -65,9 +65,11 @@ from fem_hopper.spectral import linear
 linear.MUMPS_MIN_UNKNOWNS = 0  # MUMPS (whose factors leaked) at this small grid too
 branch = SpectralBranch(parse_section("rect:2"), make_material("mn", delta_deg=30.0), 12, 33)
 lim = locate_mu_w(branch, math.radians(30.0))
+# VmHWM, not ru_maxrss: Linux keeps ru_maxrss across fork and exec, so a child of a
+# large pytest process would report the parent's resident set
+hwm = [line for line in open("/proc/self/status") if line.startswith("VmHWM:")][0]
 print(json.dumps({"value": lim.value, "criterion": lim.criterion, "solves": lim.solves,
-                  "unknowns": branch._disc.unknowns,
-                  "peak_bytes": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024}))
+                  "unknowns": branch._disc.unknowns, "peak_bytes": int(hwm.split()[1]) * 1024}))
 """
 
 
