@@ -9,7 +9,8 @@ import pytest
 
 from fem_hopper.materials import make_material
 from fem_hopper.radial import collocation as col
-from fem_hopper.radial.relations import passive_ratio, track_closure
+from fem_hopper.radial.closure import track_closure
+from fem_hopper.radial.relations import passive_ratio
 
 
 def _both(law, delta, theta_w_deg, mu_w, n=20):

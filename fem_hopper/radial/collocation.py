@@ -35,7 +35,8 @@ import numpy as np
 from scipy.optimize import minimize_scalar
 
 from ..errors import ConvergenceError, InputError, NotPhysicalError
-from .relations import check_inputs, passive_closure, passive_ratio, physical_reason, track_closure
+from .closure import passive_closure, track_closure
+from .relations import check_inputs, passive_ratio, physical_reason
 from .result import FIELDS, RadialSolution, chebyshev_vandermonde
 from .system import CACHED_N, CollocatedSystem, cached_below, grid, newton_solve, relations_and_gradients
 
@@ -75,7 +76,7 @@ def _initial_guess(material, theta_w, mu_w, x, relations=False, closed=True):
     solve the algebraic relations on the passive branch at every node: by one closure
     from the axis values where that is the tracked root (:func:`_direct_closure`, 4-5
     law evaluations instead of 11 at delta = theta_w = 30 deg), else tracked from the
-    axis state ``Trt = 0`` (:func:`~.relations.track_closure`); a node stops at its fold
+    axis state ``Trt = 0`` (:func:`~.closure.track_closure`); a node stops at its fold
     (at large friction angles the branch folds back in the shear ratio), since a guess
     with ``Trr, Tpp`` off their branch would send Newton to the other root.  The level
     ``Trr0`` comes from the axis relation ``2a + (3 - 2K) Trr = -1`` with
@@ -116,7 +117,7 @@ def _guess(material, theta_w, mu_w, x, closed=True):
 def _direct_closure(material, Trt, Ttt, Trr0):
     """The guess's closure by one Newton solve from the axis state, if it is the tracked one.
 
-    Tracking from the axis (:func:`~.relations.track_closure`) costs three closures; one
+    Tracking from the axis (:func:`~.closure.track_closure`) costs three closures; one
     direct closure from the axis values is the same root where the shear ratio is mild,
     and two checks say when it is: every node converged on the passive branch, and the
     determinant of the relations' derivatives in ``(Trr, Tpp)`` keeps the sign it has at

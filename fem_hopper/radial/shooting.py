@@ -16,8 +16,8 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq, minimize_scalar
 
 from ..errors import ConvergenceError, InputError, NotPhysicalError
-from .relations import (BRENTQ_RTOL, check_inputs, passive_closure, passive_ratio, physical_reason,
-                        reduced_tensor, track_closure)
+from .closure import passive_closure, track_closure
+from .relations import BRENTQ_RTOL, check_inputs, passive_ratio, physical_reason, reduced_tensor
 
 __all__ = ["shoot_radial", "shooting_mass_flow_limit", "shoot_once", "Breakdown"]
 
@@ -91,7 +91,7 @@ def _closure_from(material, state, Trt, Ttt, passive):
 
     Args:
         state: ``(Trt0, Ttt0, Trr0, Tpp0)`` on the branch.
-        passive: as for :func:`~.relations.passive_closure`.
+        passive: as for :func:`~.closure.passive_closure`.
 
     Raises:
         Breakdown: no closure on the branch there.

@@ -15,7 +15,8 @@ from numpy.polynomial import chebyshev as cheb
 from scipy.linalg.lapack import dgesv
 
 from ..errors import ConvergenceError, InputError
-from .relations import passive_closure, solver_relations
+from .closure import passive_closure
+from .relations import solver_relations
 
 __all__ = ["grid", "CollocatedSystem", "newton_solve", "project", "relations_and_gradients"]
 
@@ -214,7 +215,7 @@ def project(material, u, n, relations=False, rtol=1e-15):
 
     With ``relations``: ``(v, (F, G))``, the relations and their derivatives at ``v``
     (:func:`relations_and_gradients`, from the closure's last evaluation), or
-    ``(None, None)``.  ``rtol``: the closure's tolerance (:func:`~.relations.passive_closure`).
+    ``(None, None)``.  ``rtol``: the closure's tolerance (:func:`~.closure.passive_closure`).
     """
     U = u.reshape(4, n)
     if not relations:
