@@ -4,6 +4,7 @@ exits 2 naming the parameter and the limit.
 Run from the project root::
 
     python3 bench/bench_hard_cases.py [--full] [--only radial|sections] [--jobs 2]
+        [--case REGEX --label NAME]
 
 Every case is what ``fem-hopper`` does for a user, classified:
 
@@ -33,7 +34,9 @@ is reduced (FE at degree 2 with ``fe.target_error = 1e-3``, a few points per axi
 theta_w 5..60, mu_w 0..1, p 2..50, tilt to 20, aspect ratios to 6, every shipped
 outline) with the FE settings of ``--fe KEY=VALUE`` (default: those of the reduced
 grid, recorded in the table header).  Writes ``hard_cases[_<part>].md`` and ``.json``
-with the machine and versions.
+with the machine and versions.  ``--case REGEX`` runs only the cases whose name matches
+(to re-run a few rows of a long grid); its tables are written as
+``hard_cases[_<part>]_<label>`` so that the whole grid's tables are not overwritten.
 """
 
 import argparse
@@ -330,8 +333,13 @@ def machine():
     return {"platform": platform.platform(), "cpu_count": os.cpu_count(), **versions}
 
 
+def selected(cases, pattern, name=lambda c: c):
+    """The cases whose name matches ``pattern`` (all without one)."""
+    return [c for c in cases if pattern is None or re.search(pattern, name(c))]
+
+
 def run_radial(args, print_row):
-    cases = list(radial_cases(args.full))
+    cases = selected(list(radial_cases(args.full)), args.case, lambda c: c["case"])
     tasks = [(c, args.timeout, not args.no_shooting) for c in cases]
     t0 = time.perf_counter()
     rows = []
@@ -361,7 +369,7 @@ def run_sections(args, print_row):
     # the reduced grid's FE settings unless --fe gives others (--full without --fe: defaults)
     fe = dict({} if args.full else REDUCED_FE, **_fe_settings(args.fe)) or None
     rows = []
-    for name, text in section_cases(args.full, fe):
+    for name, text in selected(section_cases(args.full, fe), args.case, lambda c: c[0]):
         with tempfile.TemporaryDirectory() as work:
             proc, summary, (seconds, cpu) = run_subprocess(None, text, work, args.timeout)
         outcome, detail = classify(proc, summary)
@@ -394,9 +402,15 @@ def main():
                         help="skip the shooting cross-check of solved cones")
     parser.add_argument("--fe", action="append", default=[], metavar="KEY=VALUE",
                         help="FE setting of the sections (JSON value), repeatable")
+    parser.add_argument("--case", metavar="REGEX",
+                        help="only the cases whose name matches (e.g. 'inkscape_')")
+    parser.add_argument("--label", default="rerun",
+                        help="suffix of the tables of a --case run (default: rerun)")
     args = parser.parse_args()
 
     stem = "hard_cases" + (f"_{args.only}" if args.only else "")
+    if args.case is not None:  # a few rows: never overwrite the whole grid's tables
+        stem += f"_{args.label}"
     done = []
 
     def print_row(r):
@@ -433,6 +447,7 @@ def write_tables(args, stem, rows, header, extra):
              "Machine: " + ", ".join(f"{k} {v}" for k, v in info.items()), "",
              "Grid: full (issue 10)." if args.full else
              "Grid: REDUCED (default; `--full` for the grid of issue 10).",
+             *([f"Only the cases matching `--case {args.case}`."] if args.case else []),
              "Times are wall clock of each case on 2 cores shared with other work; sections also "
              "give the CPU seconds of the command (its process, user + system).", "",
              *header,
