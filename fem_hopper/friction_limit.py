@@ -139,7 +139,11 @@ def margin_points(outline, n=40, inner=0.995, max_wall_points=200):
 
     The wall polygon scaled toward the axis point by ``n`` fractions up to ``inner``
     (the margin falls first at the wall) and an ``n x n`` grid, both kept where
-    inside, so that a section that is not star-shaped is covered too.
+    inside, so that a section that is not star-shaped is covered too.  In a section
+    star-shaped about its axis point the scaled polygon lies inside by construction
+    and only the grid is tested (the point-in-polygon test against the fine
+    polygonisation was half the cost of the check: 9157 points against 4096 vertices
+    on the p = 20 square).
     """
     import numpy as np
 
@@ -147,12 +151,21 @@ def margin_points(outline, n=40, inner=0.995, max_wall_points=200):
     poly = poly[::max(1, -(-len(poly) // max_wall_points))]
     axis = np.asarray(outline.axis, dtype=float)
     frac = np.linspace(0.0, inner, n)[1:, None, None]
-    ring = (axis + frac * (poly - axis)).reshape(-1, 2)
+    ring = np.vstack([axis[None], (axis + frac * (poly - axis)).reshape(-1, 2)])
     lo, hi = poly.min(axis=0), poly.max(axis=0)
     gx, gy = np.meshgrid(np.linspace(lo[0], hi[0], n + 2)[1:-1], np.linspace(lo[1], hi[1], n + 2)[1:-1])
-    points = np.vstack([axis[None], ring, np.column_stack([gx.ravel(), gy.ravel()])])
-    points = points[np.asarray(outline.contains(points[:, 0], points[:, 1]), dtype=bool)]
+    grid = np.column_stack([gx.ravel(), gy.ravel()])
+    if outline.is_star_shaped():  # every ray from the axis meets the wall once
+        points = np.vstack([ring, _inside(outline, grid)])
+    else:
+        points = _inside(outline, np.vstack([ring, grid]))
     return points[:, 0], points[:, 1]
+
+
+def _inside(outline, points):
+    import numpy as np
+
+    return points[np.asarray(outline.contains(points[:, 0], points[:, 1]), dtype=bool)]
 
 
 def check_mass_flow(scene, solution, method):

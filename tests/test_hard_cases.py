@@ -338,6 +338,26 @@ def test_flow_margin_check_refuses_outward_flow_direction():
         assert words in str(info.value), (words, str(info.value))
 
 
+def test_margin_points_inside_and_up_to_the_wall():
+    """margin_points (the flow-margin check's samples): every point inside the section,
+    whether star-shaped (the scaled wall polygon is then not tested point by point) or
+    not (the L-shape, where scaled wall points fall outside), and reaching to 0.5 % of
+    the wall, where the margin falls first."""
+    import numpy as np
+
+    from fem_hopper.friction_limit import margin_points
+
+    for text in ('[hopper]\nshape = "pnorm"\np = 20\n',
+                 f'[hopper]\nshape = "outline"\nfile = "{os.path.join(MESHES, "l_shape.csv")}"\n'
+                 'units = "mm"\nheight = 500.0\n'):
+        outline = _scene(text).outline()
+        X, Y = margin_points(outline)
+        assert len(X) > 1000 and np.all(outline.contains(X, Y)), text
+        wall = outline.polygon()
+        near = np.min(np.hypot(X[:, None] - wall[None, :, 0], Y[:, None] - wall[None, :, 1]), axis=1)
+        assert near.min() < 0.01 * outline.size, (text, near.min())
+
+
 def test_accuracy_check_spares_a_given_grid():
     """check_accuracy refuses an adaptive run far off its target, not a grid the user gave."""
     from fem_hopper.errors import ConvergenceError
