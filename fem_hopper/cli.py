@@ -318,7 +318,7 @@ COMMANDS = {"radial": _cmd_radial, "run": _cmd_run, "compare": _cmd_compare,
             "chart": _cmd_chart}
 
 
-EXIT_INTERRUPTED = 130  # 128 + SIGINT, as a shell reports Ctrl-C
+from .__main__ import EXIT_INTERRUPTED  # noqa: E402 - 130, one definition (128 + SIGINT)
 
 
 class _Interrupted(HopperError):
@@ -372,6 +372,13 @@ def main(argv=None):
         return EXIT_INTERRUPTED
     except HopperError as exc:
         _print_error(exc)
+        return EXIT_FAILURE
+    except MemoryError:
+        # what no estimate caught (the FE mesh and a given spectral grid are checked
+        # before the solve): one line, not a traceback from inside the LU factorisation
+        _print_error("out of memory: the problem does not fit this process's memory; use a "
+                     "coarser discretisation (fe.mesh_size, fe.max_dofs, spectral.n_theta, "
+                     "spectral.n_phi, spectral.max_unknowns)")
         return EXIT_FAILURE
     except ModuleNotFoundError as exc:
         if not _is_dependency(exc.name):

@@ -33,6 +33,10 @@ FE_ADAPTIVE_CONE = ('[hopper]\nshape = "cone"\n[solver]\nmethod = "fe"\n'
 SQUARE = ('[hopper]\nshape = "pnorm"\np = 20\n[material]\nmodel = "vm"\nmu_w = 0.7\n'
           '[fe]\ndegree = 1\nmesh_size = 0.15\ntarget_error = 0\n[output]\nprobes = [[0.0, 0.0]]\n')
 
+SPECTRAL_SQUARE = ('[hopper]\nshape = "pnorm"\np = 20\n[solver]\nmethod = "spectral"\n'
+                   '[spectral]\nn_theta = {n_theta}\nn_phi = {n_phi}\n[output]\nprobes = [[0.0, 0.0]]\n')
+PRLIMIT = shutil.which("prlimit") or "prlimit"
+
 
 def run_cli(args, cwd, quiet=True, prefix=None, timeout=600):
     # one BLAS thread per process on 2 cores; Open MPI refuses root without the two flags
@@ -75,6 +79,10 @@ def _no_stray_tmp(tmp, proc):
 
 def _no_solve(tmp, proc):
     assert "solving" not in proc.stderr, proc.stderr
+
+
+def _no_newton(tmp, proc):
+    assert "Newton" not in proc.stderr, proc.stderr
 
 
 def _no_results(tmp, proc):
@@ -166,6 +174,17 @@ CASES = {
     "coarse_mesh_flagged": Case(
         {"c.toml": FE_CONE}, ["run", "c.toml", "--out", "out", "--set", "fe.mesh_size=1"], 0,
         warnings=("accuracy target", "not met")),
+    # a given spectral grid was solved until the LU factorisation ran out of memory
+    "spectral_grid_beyond_the_machine": Case(
+        {"s.toml": SPECTRAL_SQUARE.format(n_theta=200, n_phi=401)},
+        ["run", "s.toml", "--out", "out"], 2,
+        ("spectral.n_theta = 200", "spectral.n_phi = 401", "GB", "use fewer nodes"),
+        quiet=False, check=_no_newton),
+    "spectral_grid_beyond_the_process_limit": Case(  # ulimit -v / prlimit --as is the limit
+        {"s.toml": SPECTRAL_SQUARE.format(n_theta=40, n_phi=81)},
+        ["run", "s.toml", "--out", "out"], 2, ("22232 unknowns", "2.5 GB this process may use"),
+        quiet=False, check=_no_newton,
+        prefix=[PRLIMIT, "--as=2500000000", "--", sys.executable, "-m", "fem_hopper"]),
     "radial_json_is_a_folder": Case({"dir/keep": ""}, RADIAL + ["--model", "mn", "--delta", "30",
                                                                  "--json", "dir"], 2,
                                     ("--json", "folder"), check=_no_stray_tmp),
@@ -402,6 +421,37 @@ def test_stale_results_never_mix(tmp_path):
     small.write_text(CONE)
     assert run_cli(["run", "small.toml", "--out", "out"], tmp_path).returncode == 0
     assert sorted(os.listdir(tmp_path / "out")) == ["notes.txt", "summary.json", "summary.txt"]
+
+
+def test_memory_error_is_one_line(monkeypatch, capsys):
+    """What no estimate caught: a MemoryError anywhere in a command is one line, exit 2."""
+    from fem_hopper import cli
+
+    def exhausted(args):
+        raise MemoryError()
+
+    monkeypatch.setitem(cli.COMMANDS, "radial", exhausted)
+    assert cli.main(RADIAL + ["--model", "mn", "--delta", "30"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("fem-hopper: error: out of memory"), err
+    assert "fe.mesh_size" in err[0] and "spectral.n_theta" in err[0]
+
+
+def test_ctrl_c_while_loading_is_one_line(monkeypatch, capsys):
+    """Ctrl-C before the command runs (while the command line is imported): one line,
+    exit 130 (it was a KeyboardInterrupt traceback)."""
+    import types
+
+    from fem_hopper.__main__ import entry
+
+    class Loading(types.ModuleType):
+        def __getattr__(self, name):
+            raise KeyboardInterrupt()
+
+    monkeypatch.setitem(sys.modules, "fem_hopper.cli", Loading("fem_hopper.cli"))
+    assert entry() == 130
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["fem-hopper: error: interrupted"], err
 
 
 def test_ctrl_c_exit_130(tmp_path):

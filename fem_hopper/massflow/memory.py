@@ -24,7 +24,7 @@ grid again when it sets up (a summary's limit, a direct API call).
 from ..errors import InputError
 
 __all__ = ["BYTES_PER_UNKNOWN_SQUARED", "BASELINE_BYTES", "DEFAULT_MAX_MEMORY_GB", "estimate_bytes",
-           "section_grids", "check_grids"]
+           "section_grids", "check_grids", "process_memory_bytes", "check_fits_process"]
 
 #: LU workspace per squared unknown (measured 5.0-6.2 for MUMPS: module docstring).
 BYTES_PER_UNKNOWN_SQUARED = 6.0
@@ -85,3 +85,34 @@ def check_grids(shape, grids, max_memory_gb, label, key="chart.max_memory_gb"):
             f"squared), more than {key} = {max_memory_gb:g}; use fewer nodes (n_theta, n_phi) "
             f"or raise the limit")
     return need
+
+
+def process_memory_bytes():
+    """Bytes this process may use: the machine's memory, or a smaller address-space
+    limit (``ulimit -v``, ``prlimit --as``) when one is set."""
+    import os
+    import resource
+
+    total = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    soft = resource.getrlimit(resource.RLIMIT_AS)[0]
+    return min(total, soft) if soft != resource.RLIM_INFINITY else total
+
+
+def check_fits_process(unknowns, what):
+    """Raise :class:`InputError` if Newton solves with ``unknowns`` unknowns cannot fit.
+
+    For a grid the user gave (``spectral.n_theta``, ``spectral.n_phi``): the adaptive
+    choice keeps to ``spectral.max_unknowns``, but a given grid was solved until the
+    LU factorisation ran out of memory (a ``MemoryError`` traceback, or the machine's
+    out-of-memory killer) after minutes of assembly.
+
+    Args:
+        unknowns: unknowns of the largest grid the run solves.
+        what: names the grid in the message (the keys that set it).
+    """
+    need, limit = estimate_bytes(unknowns), process_memory_bytes()
+    if need > limit:
+        raise InputError(
+            f"{what}: {unknowns} unknowns need about {need / 1e9:.3g} GB (LU factors of "
+            f"~{BYTES_PER_UNKNOWN_SQUARED:g} bytes per unknown squared), more than the "
+            f"{limit / 1e9:.3g} GB this process may use; use fewer nodes")

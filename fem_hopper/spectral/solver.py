@@ -437,6 +437,12 @@ def solve_spectral(shape, material, mu_w, gravity=(0.0, 0.0, -1.0), n_theta=None
     M = int(n_phi) if n_phi is not None else max(START_GRID[1], scene.m_min)
     if scene.reduction.axisymmetric:
         M = 1 if n_phi is None else M
+    if not adaptive:  # the adaptive choice keeps to max_unknowns; a given grid must fit
+        from ..massflow.memory import check_fits_process
+        largest = richer_grid(N, M, scene.reduction.axisymmetric) if estimate else (N, M)
+        check_fits_process(_unknowns(scene, *largest),
+                           f"spectral.n_theta = {N}, spectral.n_phi = {M}"
+                           + (f" (with the error estimate's grid {largest})" if estimate else ""))
     kw = dict(tol=tol, max_iterations=max_iterations, continuation=continuation)
     cycles, iterations, accuracy, stopped = [], 0, None, None
     prev, reuse = initial, None
