@@ -63,5 +63,9 @@ def unused_keys(raw, out):
                      "an unresolved profile itself)")
     for table, methods in _METHOD_TABLES.items():
         if table in raw and raw[table] and method not in methods:
-            notes.append(f"[{table}] does not apply to this run (method {method!r}; ignored)")
+            # name the keys: an override (--set, --petsc) is not a table the user wrote
+            keys = ", ".join(f"{table}.{k}" for k in sorted(raw[table]))
+            notes.append(f"[{table}] ({keys}) does not apply to this run (method {method!r}; "
+                         "ignored)" + (" (--petsc is for the fe method)"
+                                       if "petsc_options" in raw[table] else ""))
     return notes
