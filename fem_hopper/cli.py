@@ -246,10 +246,12 @@ def _cmd_run(args):
         overrides.append(f"solver.method=\"{args.method}\"")
     if args.petsc:
         overrides.append("fe.petsc_options=" + json.dumps(args.petsc))
+    # every rank checks (so that all fail alike, none going on alone to a collective
+    # solve); rank 0 clears, before the scene is read: an invalid scene must not leave
+    # an older result looking like its own
+    out = check_out_dir(args.out)
     if is_root():
-        # before the scene is read: an invalid scene must not leave an older result
-        # looking like its own
-        clear_results(check_out_dir(args.out))
+        clear_results(out)
     scene = _load_scene(args.scene, overrides)
     progress.set_quiet(args.quiet or scene.quiet or progress.is_quiet())
     try:

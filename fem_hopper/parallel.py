@@ -10,10 +10,29 @@ import sys
 __all__ = ["rank", "is_root"]
 
 
+#: Variables in which MPI launchers give each process its rank (Open MPI, PMIx, MPICH
+#: and Intel MPI, MVAPICH): read before ``mpi4py`` is loaded.
+_RANK_VARIABLES = ("OMPI_COMM_WORLD_RANK", "PMIX_RANK", "PMI_RANK", "MV2_COMM_WORLD_RANK")
+
+
 def rank():
-    """This process's rank in ``COMM_WORLD`` (0 when MPI was never imported)."""
+    """This process's rank in ``COMM_WORLD``.
+
+    Without ``mpi4py.MPI`` loaded (scene validation, a radial or spectral run) the
+    launcher's environment says it; otherwise every rank of ``mpirun -n 2`` took
+    itself for rank 0 and printed each error and warning of the scene once per rank.
+    0 for a process that no launcher started.
+    """
+    import os
+
     mpi = sys.modules.get("mpi4py.MPI")
-    return mpi.COMM_WORLD.rank if mpi is not None else 0
+    if mpi is not None:
+        return mpi.COMM_WORLD.rank
+    for name in _RANK_VARIABLES:
+        value = os.environ.get(name, "")
+        if value.isdigit():
+            return int(value)
+    return 0
 
 
 def is_root():

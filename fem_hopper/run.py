@@ -35,9 +35,10 @@ def run_scene(scene, out_dir):
             if m != model:
                 scenes[m] = scene.with_material(m)
     check_probes(scene)
+    out = check_out_dir(out_dir)  # on every rank: all fail alike
     if is_root():
         # a failed or interrupted run must leave no older result looking like its own
-        clear_results(check_out_dir(out_dir))
+        clear_results(out)
     t0, cpu0 = time.perf_counter(), time.process_time()
     solutions = {}
     for m, s in scenes.items():

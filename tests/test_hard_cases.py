@@ -500,6 +500,35 @@ def test_error_printed_once_under_mpi(tmp_path):
     assert "Traceback" not in proc.stderr
 
 
+@pytest.mark.mpi
+@pytest.mark.skipif(MPIRUN is None, reason="no mpirun")
+def test_scene_messages_printed_once_under_mpi(tmp_path):
+    """Before MPI is loaded (scene validation, the --out check) every rank took itself for
+    rank 0: each error and warning was printed once per rank."""
+    (tmp_path / "c.toml").write_text(FE_CONE.replace('shape = "cone"', 'shape = "cone"\np = 4'))
+    mpi = ["-n", "2", sys.executable, "-m", "fem_hopper", "run", "c.toml"]
+    for extra, words in ((["--out", "out", "--set", "hopper.theta_w_deg=95"], "theta_w_deg"),
+                         (["--out", "c.toml"], "existing file")):
+        proc = run_cli(mpi + extra, tmp_path, prefix=[MPIRUN])
+        errors = [ln for ln in proc.stderr.splitlines() if ln.startswith("fem-hopper: error:")]
+        assert proc.returncode != 0 and len(errors) == 1 and words in errors[0], proc.stderr
+    proc = run_cli(mpi + ["--out", "out"], tmp_path, prefix=[MPIRUN])
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    notes = [ln for ln in proc.stderr.splitlines() if "hopper.p does not apply" in ln]
+    assert len(notes) == 1, proc.stderr
+
+
+def test_rank_from_the_launcher_before_mpi_is_loaded(monkeypatch):
+    from fem_hopper import parallel
+
+    monkeypatch.delitem(sys.modules, "mpi4py.MPI", raising=False)
+    for name in parallel._RANK_VARIABLES:
+        monkeypatch.delenv(name, raising=False)
+    assert parallel.rank() == 0 and parallel.is_root()
+    monkeypatch.setenv("PMI_RANK", "1")
+    assert parallel.rank() == 1 and not parallel.is_root()
+
+
 ITERATIVE = ["--set", "fe.degree=2", "--set", "fe.mesh_size=0.15", "--set", "fe.target_error=0",
              "--set", "output.compare_models=false", "--set", "output.fields=false",
              "--set", "output.figures=false"]
