@@ -1,11 +1,12 @@
 """Radial similarity solutions in a vertical right cone (paper Section 3, eqs. 12-19).
 
-The package splits the work in five (and the result class):
+The package splits the work in six (and the result class):
 
 * :mod:`.relations`: the algebraic relations from :mod:`fem_hopper.materials` (flow
   rule ``A_tt = A_pp`` and yield condition on the reduced tensor), the passive ratio,
-  the wall-friction bound, the pointwise closure on the passive branch and the
-  accepted input ranges;
+  the wall-friction bound, the physical test and the accepted input ranges;
+* :mod:`.closure`: the pointwise solution of the relations on the passive branch
+  (Newton node by node, and its tracking along a path);
 * :mod:`.system`: the parity Chebyshev grid, the collocated equations and their
   Newton solve;
 * :mod:`.collocation`: the initial guess, the physical check, :func:`solve_radial`
@@ -14,7 +15,7 @@ The package splits the work in five (and the result class):
 * :mod:`.existence`: continuation with an adaptive grid, :func:`mass_flow_limit` and
   the no-solution messages;
 * :mod:`.shooting`: the independent cross-check (:func:`shoot_radial`,
-  :func:`shooting_mass_flow_limit`), which shares only :mod:`.relations` with the rest.
+  :func:`shooting_mass_flow_limit`), which shares only :mod:`.relations` and :mod:`.closure` with the rest.
 
 The equations and conventions are those of ``docs/equations.md`` ("Radial solutions
 in a cone").  Importing the package loads numpy and scipy only (no dolfinx).
