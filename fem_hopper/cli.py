@@ -183,6 +183,9 @@ def _write_json(data, path):
         return
     directory = _check_json_path(path)
     fd, tmp = tempfile.mkstemp(dir=directory, prefix=".tmp-", suffix=".json")
+    mask = os.umask(0)
+    os.umask(mask)
+    os.fchmod(fd, 0o666 & ~mask)  # mkstemp's 0600 is for secrets, not for a result file
     try:
         with os.fdopen(fd, "w") as f:
             f.write(text + "\n")
@@ -192,6 +195,21 @@ def _write_json(data, path):
     finally:
         if os.path.exists(tmp):
             os.remove(tmp)
+
+
+def _prepare_json(path):
+    """:func:`_check_json_path` before the solve, and remove an older file there.
+
+    The command will write ``path``; if it fails (or is interrupted) the file of an
+    earlier run must not be left looking like this run's result.
+    """
+    directory = _check_json_path(path)
+    if directory is not None and is_root() and os.path.isfile(path):
+        try:
+            os.remove(path)
+        except OSError as exc:
+            raise InputError(f"--json {path}: cannot replace the old file ({exc.strerror})") from None
+    return directory
 
 
 def _check_json_path(path):
@@ -221,7 +239,7 @@ def _cmd_radial(args):
         raise InputError(f"--mu-w = {args.mu_w:g}: wall friction must not be negative")
     if args.model == "vm" and args.calibration != "paper":
         raise InputError("--calibration applies to Matsuoka-Nakai (--model mn) only")
-    _check_json_path(args.json)
+    _prepare_json(args.json)
     material = make_material(args.model, delta_deg=args.delta,
                              calibration=args.calibration if args.model == "mn" else None)
     t0 = time.perf_counter()
@@ -250,6 +268,8 @@ def _cmd_run(args):
     # solve); rank 0 clears, before the scene is read: an invalid scene must not leave
     # an older result looking like its own
     out = check_out_dir(args.out)
+    if args.json:
+        _prepare_json(args.json)
     if is_root():
         clear_results(out)
     scene = _load_scene(args.scene, overrides)
@@ -277,7 +297,7 @@ def _load_scene(path, overrides):
 def _cmd_compare(args):
     from .compare import compare_scene
 
-    _check_json_path(args.json)
+    _prepare_json(args.json)
     scene = _load_scene(args.scene, args.overrides)
     progress.set_quiet(args.quiet or scene.quiet or progress.is_quiet())
     result = compare_scene(scene, tuple(args.methods) if args.methods else None)
@@ -292,7 +312,7 @@ def _cmd_outline(args):
     from .geometry.symmetry import detect_symmetry
     from .geometry.cad import read_outline
 
-    _check_json_path(args.json)
+    _prepare_json(args.json)
 
     outline = read_outline(args.file, args.units, height=args.height,
                            apex=tuple(args.apex) if args.apex else (0.0, 0.0), outlet=args.outlet,

@@ -85,6 +85,12 @@ def _no_newton(tmp, proc):
     assert "Newton" not in proc.stderr, proc.stderr
 
 
+def _mode_follows_umask(path):
+    mask = os.umask(0)
+    os.umask(mask)
+    assert os.stat(path).st_mode & 0o777 == 0o666 & ~mask, oct(os.stat(path).st_mode)
+
+
 def _no_results(tmp, proc):
     assert not (tmp / "out" / "summary.json").exists()
     assert not (tmp / "out" / "summary.txt").exists()
@@ -188,6 +194,17 @@ CASES = {
     "radial_json_is_a_folder": Case({"dir/keep": ""}, RADIAL + ["--model", "mn", "--delta", "30",
                                                                  "--json", "dir"], 2,
                                     ("--json", "folder"), check=_no_stray_tmp),
+    "run_json_is_a_folder_before_solve": Case(  # was found only after the solve
+        {"c.toml": FE_CONE, "dir/keep": ""}, ["run", "c.toml", "--out", "out", "--json", "dir"], 2,
+        ("--json", "folder"), quiet=False, check=_no_solve),
+    "json_of_a_failed_run_not_left_stale": Case(  # the file of an earlier run was kept
+        {"r.json": '{"P": "an earlier run"}'},
+        ["radial", "--model", "mn", "--delta", "30", "--theta-w", "30", "--mu-w", "0.99",
+         "--json", "r.json"], 2, ("mu_w = 0.99",),
+        check=lambda tmp, proc: not (tmp / "r.json").exists() or pytest.fail("stale r.json")),
+    "json_file_mode_follows_umask": Case(  # mkstemp's 0600 leaked into the result file
+        {}, RADIAL + ["--model", "mn", "--delta", "30", "--json", "r.json"], 0,
+        check=lambda tmp, proc: _mode_follows_umask(tmp / "r.json")),
     # -- missing optional modules -----------------------------------------------------
     "fe_without_dolfinx": Case({"c.toml": FE_CONE}, ["run", "c.toml", "--out", "out"], 2,
                                ("dolfinx", "make setup"),
