@@ -325,13 +325,38 @@ def _cmd_outline(args):
     return 0
 
 
+def _prepare_out(path, names):
+    """The results folder of ``converge`` / ``chart``, checked before they compute.
+
+    It was created only when the files were written, after the whole study or chart
+    (``--out`` naming a file was then a traceback).  The command's own files of an
+    earlier run are removed (rank 0): one that fails must not leave them looking like
+    its result, nor a run without its figure leave the old figure beside new tables.
+    """
+    from .output.folder import check_out_dir
+
+    out = check_out_dir(path)
+    for name in names if is_root() else ():
+        target = os.path.join(out, name)
+        if os.path.isfile(target):
+            try:
+                os.remove(target)
+            except OSError as exc:
+                raise InputError(f"--out {path}: cannot remove the old {name} ({exc.strerror})") from None
+    return out
+
+
 def _cmd_converge(args):
     from .study.cli import run_converge
+
+    _prepare_out(args.out, [f"convergence.{k}" for k in ("json", "csv", "md", "png")])
     return run_converge(args)
 
 
 def _cmd_chart(args):
     from .massflow.command import run_chart
+
+    _prepare_out(args.out, ["chart.json", "chart.csv", "chart.png"])
     return run_chart(args)
 
 

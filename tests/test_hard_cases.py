@@ -148,6 +148,12 @@ CASES = {
                           ("--out", "existing file")),
     "out_under_a_file": Case({"c.toml": CONE, "f": "x"}, ["run", "c.toml", "--out", "f/out"], 2,
                              ("--out", "is a file")),
+    "chart_out_is_a_file": Case({"out": "x"}, ["chart", "--out", "out", "--shapes", "cone",
+                                             "--models", "vm", "--theta-w", "20"], 2,
+                                ("--out", "existing file")),  # a traceback after the chart
+    "converge_out_under_a_file": Case({"c.toml": CONE, "f": "x"},
+                                      ["converge", "c.toml", "--out", "f/out"], 2,
+                                      ("--out", "is a file")),  # a traceback after the study
     "out_empty": Case({"c.toml": CONE}, ["run", "c.toml", "--out", ""], 2, ("--out", "empty")),
     # -- PETSc options ----------------------------------------------------------------
     "petsc_unknown_ksp_type": Case({"c.toml": FE_CONE},
@@ -455,6 +461,25 @@ def test_memory_error_is_one_line(monkeypatch, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("fem-hopper: error: out of memory"), err
     assert "fe.mesh_size" in err[0] and "spectral.n_theta" in err[0]
+
+
+def test_chart_and_study_files_never_stale(tmp_path):
+    """chart / converge: a failed run removes the command's older files; a chart without
+    its figure does not leave the old figure beside the new tables."""
+    out = tmp_path / "out"
+    out.mkdir()
+    old = ["chart.json", "chart.csv", "chart.png", "convergence.json", "convergence.md"]
+    for name in old + ["notes.txt"]:
+        (out / name).write_text("an earlier run")
+    chart = ["chart", "--out", "out", "--shapes", "cone", "--models", "vm", "--theta-w", "20"]
+    assert_outcome(run_cli(chart + ["--deltas", "65"], tmp_path), Case({}, [], 2, ("--deltas",)))
+    (tmp_path / "bad.toml").write_text('[hopper]\nshape = "cone"\ntheta_w_deg = 95\n')
+    assert_outcome(run_cli(["converge", "bad.toml", "--out", "out"], tmp_path),
+                   Case({}, [], 2, ("theta_w_deg",)))
+    assert sorted(os.listdir(out)) == ["notes.txt"]
+    (out / "chart.png").write_text("an earlier figure")
+    assert run_cli(chart + ["--no-figure"], tmp_path).returncode == 0
+    assert sorted(os.listdir(out)) == ["chart.csv", "chart.json", "notes.txt"]
 
 
 def test_ctrl_c_while_loading_is_one_line(monkeypatch, capsys):
