@@ -163,7 +163,8 @@ def build_parser():
     outline.add_argument("--spline", action="store_true", help="point lists are a periodic spline")
     outline.add_argument("--mesh-size", type=_finite_float, metavar="H",
                          help="mesh size on the plane x3 = 1 (default: 1/15 of the outline size)")
-    outline.add_argument("--png", default="outline.png", metavar="FILE", help="figure (default outline.png)")
+    outline.add_argument("--png", default="outline.png", metavar="FILE",
+                         help="figure (default outline.png; \"\" for none)")
     _add_json(outline, "the summary")
 
     from .study.cli import add_converge_parser
@@ -197,22 +198,23 @@ def _write_json(data, path):
             os.remove(tmp)
 
 
-def _prepare_json(path):
+def _prepare_json(path, option="--json", example="result.json"):
     """:func:`_check_json_path` before the solve, and remove an older file there.
 
     The command will write ``path``; if it fails (or is interrupted) the file of an
-    earlier run must not be left looking like this run's result.
+    earlier run must not be left looking like this run's result.  Also for the
+    ``outline`` figure (``option="--png"``).
     """
-    directory = _check_json_path(path)
+    directory = _check_json_path(path, option, example)
     if directory is not None and is_root() and os.path.isfile(path):
         try:
             os.remove(path)
         except OSError as exc:
-            raise InputError(f"--json {path}: cannot replace the old file ({exc.strerror})") from None
+            raise InputError(f"{option} {path}: cannot replace the old file ({exc.strerror})") from None
     return directory
 
 
-def _check_json_path(path):
+def _check_json_path(path, option="--json", example="result.json"):
     """The folder of a ``--json`` file (created); InputError if it cannot be written there.
 
     Called before any solve as well, so a bad path costs nothing.
@@ -220,11 +222,11 @@ def _check_json_path(path):
     if path == "-":
         return None
     if not path:
-        raise InputError("--json: empty path (give a file, or '-' for stdout)")
+        raise InputError(f"{option}: empty path (give a file, or '-' for stdout)")
     if os.path.isdir(path):
-        raise InputError(f"--json {path}: is a folder; give a file name such as {path}/result.json")
+        raise InputError(f"{option} {path}: is a folder; give a file name such as {path}/{example}")
     from .output.folder import check_out_dir
-    return check_out_dir(os.path.dirname(os.path.abspath(path)), option=f"--json {path}: folder")
+    return check_out_dir(os.path.dirname(os.path.abspath(path)), option=f"{option} {path}: folder")
 
 
 def _cmd_radial(args):
@@ -313,12 +315,14 @@ def _cmd_outline(args):
     from .geometry.cad import read_outline
 
     _prepare_json(args.json)
+    if args.png:  # an empty --png: no figure
+        _prepare_json(args.png, "--png", "outline.png")
 
     outline = read_outline(args.file, args.units, height=args.height,
                            apex=tuple(args.apex) if args.apex else (0.0, 0.0), outlet=args.outlet,
                            z_rim=args.z_rim, z_outlet=args.z_outlet, layer=args.layer,
                            spline=args.spline)
-    summary = describe_outline(outline, png_path=args.png, mesh_size=args.mesh_size)
+    summary = describe_outline(outline, png_path=args.png or None, mesh_size=args.mesh_size)
     summary["symmetry"] = detect_symmetry(outline).as_dict()
     from .output.results import _jsonable
     _write_json(_jsonable(summary), args.json)
@@ -419,6 +423,13 @@ def main(argv=None):
         return EXIT_INTERRUPTED
     except HopperError as exc:
         _print_error(exc)
+        return EXIT_FAILURE
+    except OSError as exc:
+        if not exc.filename:
+            raise  # not about a file the user named: keep the traceback
+        # a file that the checks before the command could not foresee (a full disk,
+        # a folder that refuses writes whatever its permission bits say)
+        _print_error(f"cannot write or read {exc.filename}: {exc.strerror}")
         return EXIT_FAILURE
     except MemoryError:
         # what no estimate caught (the FE mesh and a given spectral grid are checked

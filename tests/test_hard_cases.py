@@ -154,6 +154,16 @@ CASES = {
     "converge_out_under_a_file": Case({"c.toml": CONE, "f": "x"},
                                       ["converge", "c.toml", "--out", "f/out"], 2,
                                       ("--out", "is a file")),  # a traceback after the study
+    "outline_png_under_a_file": Case(  # a NotADirectoryError traceback after the meshing
+        {"f": "x"}, ["outline", os.path.join(MESHES, "square.dxf"), "--units", "mm", "--height",
+                     "500", "--png", "f/o.png", "--json", "o.json"], 2, ("--png", "is an existing file")),
+    "outline_png_is_a_folder": Case(  # matplotlib wrote d.png beside the folder
+        {"d/keep": ""}, ["outline", os.path.join(MESHES, "square.dxf"), "--units", "mm", "--height",
+                         "500", "--png", "d", "--json", "o.json"], 2, ("--png", "is a folder")),
+    "outline_empty_png_no_figure": Case(  # wrote a hidden ".png"
+        {}, ["outline", os.path.join(MESHES, "square.dxf"), "--units", "mm", "--height", "500",
+             "--png", "", "--json", "o.json"], 0,
+        check=lambda tmp, proc: sorted(os.listdir(tmp)) == ["o.json"] or pytest.fail(os.listdir(tmp))),
     "out_empty": Case({"c.toml": CONE}, ["run", "c.toml", "--out", ""], 2, ("--out", "empty")),
     # -- PETSc options ----------------------------------------------------------------
     "petsc_unknown_ksp_type": Case({"c.toml": FE_CONE},
@@ -447,6 +457,25 @@ def test_stale_results_never_mix(tmp_path):
     small.write_text(CONE)
     assert run_cli(["run", "small.toml", "--out", "out"], tmp_path).returncode == 0
     assert sorted(os.listdir(tmp_path / "out")) == ["notes.txt", "summary.json", "summary.txt"]
+
+
+def test_os_error_naming_a_file_is_one_line(monkeypatch, capsys):
+    """A write that the checks before a command could not foresee (a full disk, a folder
+    refusing writes whatever its permission bits) is one line naming the file; an
+    OSError naming no file stays a traceback (a bug)."""
+    from fem_hopper import cli
+
+    def full_disk(args):
+        raise OSError(28, "No space left on device", "out/summary.json")
+
+    monkeypatch.setitem(cli.COMMANDS, "radial", full_disk)
+    assert cli.main(RADIAL + ["--model", "mn", "--delta", "30"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["fem-hopper: error: cannot write or read out/summary.json: No space left on "
+                   "device"], err
+    monkeypatch.setitem(cli.COMMANDS, "radial", lambda args: os.close(-1))
+    with pytest.raises(OSError):
+        cli.main(RADIAL + ["--model", "mn", "--delta", "30"])
 
 
 def test_memory_error_is_one_line(monkeypatch, capsys):
