@@ -497,7 +497,7 @@ def test_chart_and_study_files_never_stale(tmp_path):
     its figure does not leave the old figure beside the new tables."""
     out = tmp_path / "out"
     out.mkdir()
-    old = ["chart.json", "chart.csv", "chart.png", "convergence.json", "convergence.md"]
+    old = ["chart.json", "chart.csv", "chart.png", "convergence.json", "convergence.csv"]
     for name in old + ["notes.txt"]:
         (out / name).write_text("an earlier run")
     chart = ["chart", "--out", "out", "--shapes", "cone", "--models", "vm", "--theta-w", "20"]
