@@ -20,11 +20,11 @@ import logging
 import math
 import os
 import sys
-import tempfile
 import time
 
 from . import limits, progress
 from .errors import HopperError, InputError
+from .output.paths import prepare_file, prepare_out_dir, write_json
 from .parallel import is_root
 
 __all__ = ["main", "build_parser"]
@@ -176,59 +176,6 @@ def build_parser():
 
 
 # ---------------------------------------------------------------------------------
-def _write_json(data, path):
-    """Write JSON atomically: a reader never sees a half-written file."""
-    text = json.dumps(data, indent=1)
-    if path == "-":
-        sys.stdout.write(text + "\n")
-        return
-    directory = _check_json_path(path)
-    fd, tmp = tempfile.mkstemp(dir=directory, prefix=".tmp-", suffix=".json")
-    mask = os.umask(0)
-    os.umask(mask)
-    os.fchmod(fd, 0o666 & ~mask)  # mkstemp's 0600 is for secrets, not for a result file
-    try:
-        with os.fdopen(fd, "w") as f:
-            f.write(text + "\n")
-        os.replace(tmp, path)
-    except OSError as exc:
-        raise InputError(f"--json {path}: cannot be written ({exc.strerror})") from None
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
-
-
-def _prepare_json(path, option="--json", example="result.json"):
-    """:func:`_check_json_path` before the solve, and remove an older file there.
-
-    The command will write ``path``; if it fails (or is interrupted) the file of an
-    earlier run must not be left looking like this run's result.  Also for the
-    ``outline`` figure (``option="--png"``).
-    """
-    directory = _check_json_path(path, option, example)
-    if directory is not None and is_root() and os.path.isfile(path):
-        try:
-            os.remove(path)
-        except OSError as exc:
-            raise InputError(f"{option} {path}: cannot replace the old file ({exc.strerror})") from None
-    return directory
-
-
-def _check_json_path(path, option="--json", example="result.json"):
-    """The folder of a ``--json`` file (created); InputError if it cannot be written there.
-
-    Called before any solve as well, so a bad path costs nothing.
-    """
-    if path == "-":
-        return None
-    if not path:
-        raise InputError(f"{option}: empty path (give a file, or '-' for stdout)")
-    if os.path.isdir(path):
-        raise InputError(f"{option} {path}: is a folder; give a file name such as {path}/{example}")
-    from .output.folder import check_out_dir
-    return check_out_dir(os.path.dirname(os.path.abspath(path)), option=f"{option} {path}: folder")
-
-
 def _cmd_radial(args):
     from .materials import make_material
     from .radial import solve_radial
@@ -241,7 +188,7 @@ def _cmd_radial(args):
         raise InputError(f"--mu-w = {args.mu_w:g}: wall friction must not be negative")
     if args.model == "vm" and args.calibration != "paper":
         raise InputError("--calibration applies to Matsuoka-Nakai (--model mn) only")
-    _prepare_json(args.json)
+    prepare_file(args.json)
     material = make_material(args.model, delta_deg=args.delta,
                              calibration=args.calibration if args.model == "mn" else None)
     t0 = time.perf_counter()
@@ -253,7 +200,7 @@ def _cmd_radial(args):
         out["calibration"] = args.calibration
     out.update(solution.profile(args.points))
     out["solve_seconds"] = seconds
-    _write_json(out, args.json)
+    write_json(out, args.json)
     return 0
 
 
@@ -271,7 +218,7 @@ def _cmd_run(args):
     # an older result looking like its own
     out = check_out_dir(args.out)
     if args.json:
-        _prepare_json(args.json)
+        prepare_file(args.json)
     if is_root():
         clear_results(out)
     scene = _load_scene(args.scene, overrides)
@@ -282,7 +229,7 @@ def _cmd_run(args):
         raise _Interrupted(f"interrupted: no results written to {args.out}") from None
     if args.json and is_root():
         with open(os.path.join(args.out, "summary.json")) as f:
-            _write_json(json.load(f), args.json)
+            write_json(json.load(f), args.json)
     return 0
 
 
@@ -299,13 +246,13 @@ def _load_scene(path, overrides):
 def _cmd_compare(args):
     from .compare import compare_scene
 
-    _prepare_json(args.json)
+    prepare_file(args.json)
     scene = _load_scene(args.scene, args.overrides)
     progress.set_quiet(args.quiet or scene.quiet or progress.is_quiet())
     result = compare_scene(scene, tuple(args.methods) if args.methods else None)
     if is_root():
         from .output.results import _jsonable
-        _write_json(_jsonable(result), args.json)
+        write_json(_jsonable(result), args.json)
     return 0
 
 
@@ -314,9 +261,9 @@ def _cmd_outline(args):
     from .geometry.symmetry import detect_symmetry
     from .geometry.cad import read_outline
 
-    _prepare_json(args.json)
+    prepare_file(args.json)
     if args.png:  # an empty --png: no figure
-        _prepare_json(args.png, "--png", "outline.png")
+        prepare_file(args.png, "--png", "outline.png")
 
     outline = read_outline(args.file, args.units, height=args.height,
                            apex=tuple(args.apex) if args.apex else (0.0, 0.0), outlet=args.outlet,
@@ -325,42 +272,21 @@ def _cmd_outline(args):
     summary = describe_outline(outline, png_path=args.png or None, mesh_size=args.mesh_size)
     summary["symmetry"] = detect_symmetry(outline).as_dict()
     from .output.results import _jsonable
-    _write_json(_jsonable(summary), args.json)
+    write_json(_jsonable(summary), args.json)
     return 0
-
-
-def _prepare_out(path, names):
-    """The results folder of ``converge`` / ``chart``, checked before they compute.
-
-    It was created only when the files were written, after the whole study or chart
-    (``--out`` naming a file was then a traceback).  The command's own files of an
-    earlier run are removed (rank 0): one that fails must not leave them looking like
-    its result, nor a run without its figure leave the old figure beside new tables.
-    """
-    from .output.folder import check_out_dir
-
-    out = check_out_dir(path)
-    for name in names if is_root() else ():
-        target = os.path.join(out, name)
-        if os.path.isfile(target):
-            try:
-                os.remove(target)
-            except OSError as exc:
-                raise InputError(f"--out {path}: cannot remove the old {name} ({exc.strerror})") from None
-    return out
 
 
 def _cmd_converge(args):
     from .study.cli import run_converge
 
-    _prepare_out(args.out, [f"convergence.{k}" for k in ("json", "csv", "md", "png")])
+    prepare_out_dir(args.out, [f"convergence.{k}" for k in ("json", "csv", "md", "png")])
     return run_converge(args)
 
 
 def _cmd_chart(args):
     from .massflow.command import run_chart
 
-    _prepare_out(args.out, ["chart.json", "chart.csv", "chart.png"])
+    prepare_out_dir(args.out, ["chart.json", "chart.csv", "chart.png"])
     return run_chart(args)
 
 
