@@ -20,11 +20,11 @@ import logging
 import math
 import os
 import sys
-import tempfile
 import time
 
 from . import limits, progress
 from .errors import HopperError, InputError
+from .output.paths import prepare_file, prepare_out_dir, write_json
 from .parallel import is_root
 
 __all__ = ["main", "build_parser"]
@@ -163,7 +163,8 @@ def build_parser():
     outline.add_argument("--spline", action="store_true", help="point lists are a periodic spline")
     outline.add_argument("--mesh-size", type=_finite_float, metavar="H",
                          help="mesh size on the plane x3 = 1 (default: 1/15 of the outline size)")
-    outline.add_argument("--png", default="outline.png", metavar="FILE", help="figure (default outline.png)")
+    outline.add_argument("--png", default="outline.png", metavar="FILE",
+                         help="figure (default outline.png; \"\" for none)")
     _add_json(outline, "the summary")
 
     from .study.cli import add_converge_parser
@@ -175,40 +176,6 @@ def build_parser():
 
 
 # ---------------------------------------------------------------------------------
-def _write_json(data, path):
-    """Write JSON atomically: a reader never sees a half-written file."""
-    text = json.dumps(data, indent=1)
-    if path == "-":
-        sys.stdout.write(text + "\n")
-        return
-    directory = _check_json_path(path)
-    fd, tmp = tempfile.mkstemp(dir=directory, prefix=".tmp-", suffix=".json")
-    try:
-        with os.fdopen(fd, "w") as f:
-            f.write(text + "\n")
-        os.replace(tmp, path)
-    except OSError as exc:
-        raise InputError(f"--json {path}: cannot be written ({exc.strerror})") from None
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
-
-
-def _check_json_path(path):
-    """The folder of a ``--json`` file (created); InputError if it cannot be written there.
-
-    Called before any solve as well, so a bad path costs nothing.
-    """
-    if path == "-":
-        return None
-    if not path:
-        raise InputError("--json: empty path (give a file, or '-' for stdout)")
-    if os.path.isdir(path):
-        raise InputError(f"--json {path}: is a folder; give a file name such as {path}/result.json")
-    from .output.folder import check_out_dir
-    return check_out_dir(os.path.dirname(os.path.abspath(path)), option=f"--json {path}: folder")
-
-
 def _cmd_radial(args):
     from .materials import make_material
     from .radial import solve_radial
@@ -221,7 +188,7 @@ def _cmd_radial(args):
         raise InputError(f"--mu-w = {args.mu_w:g}: wall friction must not be negative")
     if args.model == "vm" and args.calibration != "paper":
         raise InputError("--calibration applies to Matsuoka-Nakai (--model mn) only")
-    _check_json_path(args.json)
+    prepare_file(args.json)
     material = make_material(args.model, delta_deg=args.delta,
                              calibration=args.calibration if args.model == "mn" else None)
     t0 = time.perf_counter()
@@ -233,7 +200,7 @@ def _cmd_radial(args):
         out["calibration"] = args.calibration
     out.update(solution.profile(args.points))
     out["solve_seconds"] = seconds
-    _write_json(out, args.json)
+    write_json(out, args.json)
     return 0
 
 
@@ -246,10 +213,14 @@ def _cmd_run(args):
         overrides.append(f"solver.method=\"{args.method}\"")
     if args.petsc:
         overrides.append("fe.petsc_options=" + json.dumps(args.petsc))
+    # every rank checks (so that all fail alike, none going on alone to a collective
+    # solve); rank 0 clears, before the scene is read: an invalid scene must not leave
+    # an older result looking like its own
+    out = check_out_dir(args.out)
+    if args.json:
+        prepare_file(args.json)
     if is_root():
-        # before the scene is read: an invalid scene must not leave an older result
-        # looking like its own
-        clear_results(check_out_dir(args.out))
+        clear_results(out)
     scene = _load_scene(args.scene, overrides)
     progress.set_quiet(args.quiet or scene.quiet or progress.is_quiet())
     try:
@@ -258,7 +229,7 @@ def _cmd_run(args):
         raise _Interrupted(f"interrupted: no results written to {args.out}") from None
     if args.json and is_root():
         with open(os.path.join(args.out, "summary.json")) as f:
-            _write_json(json.load(f), args.json)
+            write_json(json.load(f), args.json)
     return 0
 
 
@@ -275,13 +246,13 @@ def _load_scene(path, overrides):
 def _cmd_compare(args):
     from .compare import compare_scene
 
-    _check_json_path(args.json)
+    prepare_file(args.json)
     scene = _load_scene(args.scene, args.overrides)
     progress.set_quiet(args.quiet or scene.quiet or progress.is_quiet())
     result = compare_scene(scene, tuple(args.methods) if args.methods else None)
     if is_root():
         from .output.results import _jsonable
-        _write_json(_jsonable(result), args.json)
+        write_json(_jsonable(result), args.json)
     return 0
 
 
@@ -290,26 +261,32 @@ def _cmd_outline(args):
     from .geometry.symmetry import detect_symmetry
     from .geometry.cad import read_outline
 
-    _check_json_path(args.json)
+    prepare_file(args.json)
+    if args.png:  # an empty --png: no figure
+        prepare_file(args.png, "--png", "outline.png")
 
     outline = read_outline(args.file, args.units, height=args.height,
                            apex=tuple(args.apex) if args.apex else (0.0, 0.0), outlet=args.outlet,
                            z_rim=args.z_rim, z_outlet=args.z_outlet, layer=args.layer,
                            spline=args.spline)
-    summary = describe_outline(outline, png_path=args.png, mesh_size=args.mesh_size)
+    summary = describe_outline(outline, png_path=args.png or None, mesh_size=args.mesh_size)
     summary["symmetry"] = detect_symmetry(outline).as_dict()
     from .output.results import _jsonable
-    _write_json(_jsonable(summary), args.json)
+    write_json(_jsonable(summary), args.json)
     return 0
 
 
 def _cmd_converge(args):
     from .study.cli import run_converge
+
+    prepare_out_dir(args.out, [f"convergence.{k}" for k in ("json", "csv", "md", "png")])
     return run_converge(args)
 
 
 def _cmd_chart(args):
     from .massflow.command import run_chart
+
+    prepare_out_dir(args.out, ["chart.json", "chart.csv", "chart.png"])
     return run_chart(args)
 
 
@@ -318,7 +295,7 @@ COMMANDS = {"radial": _cmd_radial, "run": _cmd_run, "compare": _cmd_compare,
             "chart": _cmd_chart}
 
 
-EXIT_INTERRUPTED = 130  # 128 + SIGINT, as a shell reports Ctrl-C
+from .__main__ import EXIT_INTERRUPTED  # noqa: E402 - 130, one definition (128 + SIGINT)
 
 
 class _Interrupted(HopperError):
@@ -372,6 +349,20 @@ def main(argv=None):
         return EXIT_INTERRUPTED
     except HopperError as exc:
         _print_error(exc)
+        return EXIT_FAILURE
+    except OSError as exc:
+        if not exc.filename:
+            raise  # not about a file the user named: keep the traceback
+        # a file that the checks before the command could not foresee (a full disk,
+        # a folder that refuses writes whatever its permission bits say)
+        _print_error(f"cannot write or read {exc.filename}: {exc.strerror}")
+        return EXIT_FAILURE
+    except MemoryError:
+        # what no estimate caught (the FE mesh and a given spectral grid are checked
+        # before the solve): one line, not a traceback from inside the LU factorisation
+        _print_error("out of memory: the problem does not fit this process's memory; use a "
+                     "coarser discretisation (fe.mesh_size, fe.max_dofs, spectral.n_theta, "
+                     "spectral.n_phi, spectral.max_unknowns)")
         return EXIT_FAILURE
     except ModuleNotFoundError as exc:
         if not _is_dependency(exc.name):

@@ -33,6 +33,10 @@ FE_ADAPTIVE_CONE = ('[hopper]\nshape = "cone"\n[solver]\nmethod = "fe"\n'
 SQUARE = ('[hopper]\nshape = "pnorm"\np = 20\n[material]\nmodel = "vm"\nmu_w = 0.7\n'
           '[fe]\ndegree = 1\nmesh_size = 0.15\ntarget_error = 0\n[output]\nprobes = [[0.0, 0.0]]\n')
 
+SPECTRAL_SQUARE = ('[hopper]\nshape = "pnorm"\np = 20\n[solver]\nmethod = "spectral"\n'
+                   '[spectral]\nn_theta = {n_theta}\nn_phi = {n_phi}\n[output]\nprobes = [[0.0, 0.0]]\n')
+PRLIMIT = shutil.which("prlimit") or "prlimit"
+
 
 def run_cli(args, cwd, quiet=True, prefix=None, timeout=600):
     # one BLAS thread per process on 2 cores; Open MPI refuses root without the two flags
@@ -75,6 +79,16 @@ def _no_stray_tmp(tmp, proc):
 
 def _no_solve(tmp, proc):
     assert "solving" not in proc.stderr, proc.stderr
+
+
+def _no_newton(tmp, proc):
+    assert "Newton" not in proc.stderr, proc.stderr
+
+
+def _mode_follows_umask(path):
+    mask = os.umask(0)
+    os.umask(mask)
+    assert os.stat(path).st_mode & 0o777 == 0o666 & ~mask, oct(os.stat(path).st_mode)
 
 
 def _no_results(tmp, proc):
@@ -134,6 +148,22 @@ CASES = {
                           ("--out", "existing file")),
     "out_under_a_file": Case({"c.toml": CONE, "f": "x"}, ["run", "c.toml", "--out", "f/out"], 2,
                              ("--out", "is a file")),
+    "chart_out_is_a_file": Case({"out": "x"}, ["chart", "--out", "out", "--shapes", "cone",
+                                             "--models", "vm", "--theta-w", "20"], 2,
+                                ("--out", "existing file")),  # a traceback after the chart
+    "converge_out_under_a_file": Case({"c.toml": CONE, "f": "x"},
+                                      ["converge", "c.toml", "--out", "f/out"], 2,
+                                      ("--out", "is a file")),  # a traceback after the study
+    "outline_png_under_a_file": Case(  # a NotADirectoryError traceback after the meshing
+        {"f": "x"}, ["outline", os.path.join(MESHES, "square.dxf"), "--units", "mm", "--height",
+                     "500", "--png", "f/o.png", "--json", "o.json"], 2, ("--png", "is an existing file")),
+    "outline_png_is_a_folder": Case(  # matplotlib wrote d.png beside the folder
+        {"d/keep": ""}, ["outline", os.path.join(MESHES, "square.dxf"), "--units", "mm", "--height",
+                         "500", "--png", "d", "--json", "o.json"], 2, ("--png", "is a folder")),
+    "outline_empty_png_no_figure": Case(  # wrote a hidden ".png"
+        {}, ["outline", os.path.join(MESHES, "square.dxf"), "--units", "mm", "--height", "500",
+             "--png", "", "--json", "o.json"], 0,
+        check=lambda tmp, proc: sorted(os.listdir(tmp)) == ["o.json"] or pytest.fail(os.listdir(tmp))),
     "out_empty": Case({"c.toml": CONE}, ["run", "c.toml", "--out", ""], 2, ("--out", "empty")),
     # -- PETSc options ----------------------------------------------------------------
     "petsc_unknown_ksp_type": Case({"c.toml": FE_CONE},
@@ -166,9 +196,31 @@ CASES = {
     "coarse_mesh_flagged": Case(
         {"c.toml": FE_CONE}, ["run", "c.toml", "--out", "out", "--set", "fe.mesh_size=1"], 0,
         warnings=("accuracy target", "not met")),
+    # a given spectral grid was solved until the LU factorisation ran out of memory
+    "spectral_grid_beyond_the_machine": Case(
+        {"s.toml": SPECTRAL_SQUARE.format(n_theta=200, n_phi=401)},
+        ["run", "s.toml", "--out", "out"], 2,
+        ("spectral.n_theta = 200", "spectral.n_phi = 401", "GB", "use fewer nodes"),
+        quiet=False, check=_no_newton),
+    "spectral_grid_beyond_the_process_limit": Case(  # ulimit -v / prlimit --as is the limit
+        {"s.toml": SPECTRAL_SQUARE.format(n_theta=40, n_phi=81)},
+        ["run", "s.toml", "--out", "out"], 2, ("22232 unknowns", "2.5 GB this process may use"),
+        quiet=False, check=_no_newton,
+        prefix=[PRLIMIT, "--as=2500000000", "--", sys.executable, "-m", "fem_hopper"]),
     "radial_json_is_a_folder": Case({"dir/keep": ""}, RADIAL + ["--model", "mn", "--delta", "30",
                                                                  "--json", "dir"], 2,
                                     ("--json", "folder"), check=_no_stray_tmp),
+    "run_json_is_a_folder_before_solve": Case(  # was found only after the solve
+        {"c.toml": FE_CONE, "dir/keep": ""}, ["run", "c.toml", "--out", "out", "--json", "dir"], 2,
+        ("--json", "folder"), quiet=False, check=_no_solve),
+    "json_of_a_failed_run_not_left_stale": Case(  # the file of an earlier run was kept
+        {"r.json": '{"P": "an earlier run"}'},
+        ["radial", "--model", "mn", "--delta", "30", "--theta-w", "30", "--mu-w", "0.99",
+         "--json", "r.json"], 2, ("mu_w = 0.99",),
+        check=lambda tmp, proc: not (tmp / "r.json").exists() or pytest.fail("stale r.json")),
+    "json_file_mode_follows_umask": Case(  # mkstemp's 0600 leaked into the result file
+        {}, RADIAL + ["--model", "mn", "--delta", "30", "--json", "r.json"], 0,
+        check=lambda tmp, proc: _mode_follows_umask(tmp / "r.json")),
     # -- missing optional modules -----------------------------------------------------
     "fe_without_dolfinx": Case({"c.toml": FE_CONE}, ["run", "c.toml", "--out", "out"], 2,
                                ("dolfinx", "make setup"),
@@ -203,6 +255,9 @@ CASES = {
     "fe_table_on_radial_run": Case({"c.toml": CONE + "[fe]\ndegree = 2\n"},
                                    ["run", "c.toml", "--out", "out"], 0,
                                    warnings=("[fe]", "radial")),
+    "petsc_on_a_spectral_run": Case({"s.toml": SPECTRAL_SQUARE.format(n_theta=8, n_phi=13)},
+                                    ["run", "s.toml", "--out", "out", "--petsc", "-ksp_type gmres"],
+                                    0, warnings=("fe.petsc_options", "--petsc is for the fe method")),
     "max_error_on_radial_run": Case({"c.toml": CONE + "[solver]\nmax_error = 0.5\n"},
                                     ["run", "c.toml", "--out", "out"], 0,
                                     warnings=("solver.max_error", "radial")),
@@ -338,6 +393,26 @@ def test_flow_margin_check_refuses_outward_flow_direction():
         assert words in str(info.value), (words, str(info.value))
 
 
+def test_margin_points_inside_and_up_to_the_wall():
+    """margin_points (the flow-margin check's samples): every point inside the section,
+    whether star-shaped (the scaled wall polygon is then not tested point by point) or
+    not (the L-shape, where scaled wall points fall outside), and reaching to 0.5 % of
+    the wall, where the margin falls first."""
+    import numpy as np
+
+    from fem_hopper.friction_limit import margin_points
+
+    for text in ('[hopper]\nshape = "pnorm"\np = 20\n',
+                 f'[hopper]\nshape = "outline"\nfile = "{os.path.join(MESHES, "l_shape.csv")}"\n'
+                 'units = "mm"\nheight = 500.0\n'):
+        outline = _scene(text).outline()
+        X, Y = margin_points(outline)
+        assert len(X) > 1000 and np.all(outline.contains(X, Y)), text
+        wall = outline.polygon()
+        near = np.min(np.hypot(X[:, None] - wall[None, :, 0], Y[:, None] - wall[None, :, 1]), axis=1)
+        assert near.min() < 0.01 * outline.size, (text, near.min())
+
+
 def test_accuracy_check_spares_a_given_grid():
     """check_accuracy refuses an adaptive run far off its target, not a grid the user gave."""
     from fem_hopper.errors import ConvergenceError
@@ -384,6 +459,75 @@ def test_stale_results_never_mix(tmp_path):
     assert sorted(os.listdir(tmp_path / "out")) == ["notes.txt", "summary.json", "summary.txt"]
 
 
+def test_os_error_naming_a_file_is_one_line(monkeypatch, capsys):
+    """A write that the checks before a command could not foresee (a full disk, a folder
+    refusing writes whatever its permission bits) is one line naming the file; an
+    OSError naming no file stays a traceback (a bug)."""
+    from fem_hopper import cli
+
+    def full_disk(args):
+        raise OSError(28, "No space left on device", "out/summary.json")
+
+    monkeypatch.setitem(cli.COMMANDS, "radial", full_disk)
+    assert cli.main(RADIAL + ["--model", "mn", "--delta", "30"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["fem-hopper: error: cannot write or read out/summary.json: No space left on "
+                   "device"], err
+    monkeypatch.setitem(cli.COMMANDS, "radial", lambda args: os.close(-1))
+    with pytest.raises(OSError):
+        cli.main(RADIAL + ["--model", "mn", "--delta", "30"])
+
+
+def test_memory_error_is_one_line(monkeypatch, capsys):
+    """What no estimate caught: a MemoryError anywhere in a command is one line, exit 2."""
+    from fem_hopper import cli
+
+    def exhausted(args):
+        raise MemoryError()
+
+    monkeypatch.setitem(cli.COMMANDS, "radial", exhausted)
+    assert cli.main(RADIAL + ["--model", "mn", "--delta", "30"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("fem-hopper: error: out of memory"), err
+    assert "fe.mesh_size" in err[0] and "spectral.n_theta" in err[0]
+
+
+def test_chart_and_study_files_never_stale(tmp_path):
+    """chart / converge: a failed run removes the command's older files; a chart without
+    its figure does not leave the old figure beside the new tables."""
+    out = tmp_path / "out"
+    out.mkdir()
+    old = ["chart.json", "chart.csv", "chart.png", "convergence.json", "convergence.csv"]
+    for name in old + ["notes.txt"]:
+        (out / name).write_text("an earlier run")
+    chart = ["chart", "--out", "out", "--shapes", "cone", "--models", "vm", "--theta-w", "20"]
+    assert_outcome(run_cli(chart + ["--deltas", "65"], tmp_path), Case({}, [], 2, ("--deltas",)))
+    (tmp_path / "bad.toml").write_text('[hopper]\nshape = "cone"\ntheta_w_deg = 95\n')
+    assert_outcome(run_cli(["converge", "bad.toml", "--out", "out"], tmp_path),
+                   Case({}, [], 2, ("theta_w_deg",)))
+    assert sorted(os.listdir(out)) == ["notes.txt"]
+    (out / "chart.png").write_text("an earlier figure")
+    assert run_cli(chart + ["--no-figure"], tmp_path).returncode == 0
+    assert sorted(os.listdir(out)) == ["chart.csv", "chart.json", "notes.txt"]
+
+
+def test_ctrl_c_while_loading_is_one_line(monkeypatch, capsys):
+    """Ctrl-C before the command runs (while the command line is imported): one line,
+    exit 130 (it was a KeyboardInterrupt traceback)."""
+    import types
+
+    from fem_hopper.__main__ import entry
+
+    class Loading(types.ModuleType):
+        def __getattr__(self, name):
+            raise KeyboardInterrupt()
+
+    monkeypatch.setitem(sys.modules, "fem_hopper.cli", Loading("fem_hopper.cli"))
+    assert entry() == 130
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["fem-hopper: error: interrupted"], err
+
+
 def test_ctrl_c_exit_130(tmp_path):
     """Ctrl-C during a solve: one line, exit 130, and no result in the folder."""
     scene = tmp_path / "s.toml"
@@ -425,6 +569,35 @@ def test_error_printed_once_under_mpi(tmp_path):
     errors = [ln for ln in proc.stderr.splitlines() if ln.startswith("fem-hopper: error:")]
     assert len(errors) == 1 and "notakrylov" in errors[0], proc.stderr
     assert "Traceback" not in proc.stderr
+
+
+@pytest.mark.mpi
+@pytest.mark.skipif(MPIRUN is None, reason="no mpirun")
+def test_scene_messages_printed_once_under_mpi(tmp_path):
+    """Before MPI is loaded (scene validation, the --out check) every rank took itself for
+    rank 0: each error and warning was printed once per rank."""
+    (tmp_path / "c.toml").write_text(FE_CONE.replace('shape = "cone"', 'shape = "cone"\np = 4'))
+    mpi = ["-n", "2", sys.executable, "-m", "fem_hopper", "run", "c.toml"]
+    for extra, words in ((["--out", "out", "--set", "hopper.theta_w_deg=95"], "theta_w_deg"),
+                         (["--out", "c.toml"], "existing file")):
+        proc = run_cli(mpi + extra, tmp_path, prefix=[MPIRUN])
+        errors = [ln for ln in proc.stderr.splitlines() if ln.startswith("fem-hopper: error:")]
+        assert proc.returncode != 0 and len(errors) == 1 and words in errors[0], proc.stderr
+    proc = run_cli(mpi + ["--out", "out"], tmp_path, prefix=[MPIRUN])
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    notes = [ln for ln in proc.stderr.splitlines() if "hopper.p does not apply" in ln]
+    assert len(notes) == 1, proc.stderr
+
+
+def test_rank_from_the_launcher_before_mpi_is_loaded(monkeypatch):
+    from fem_hopper import parallel
+
+    monkeypatch.delitem(sys.modules, "mpi4py.MPI", raising=False)
+    for name in parallel._RANK_VARIABLES:
+        monkeypatch.delenv(name, raising=False)
+    assert parallel.rank() == 0 and parallel.is_root()
+    monkeypatch.setenv("PMI_RANK", "1")
+    assert parallel.rank() == 1 and not parallel.is_root()
 
 
 ITERATIVE = ["--set", "fe.degree=2", "--set", "fe.mesh_size=0.15", "--set", "fe.target_error=0",
