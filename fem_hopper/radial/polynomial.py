@@ -21,7 +21,7 @@ with the complex-step derivatives of the laws).
 
 import numpy as np
 
-__all__ = ["relations_and_derivatives", "flow_direction_rr"]
+__all__ = ["relations_and_derivatives", "flow_direction_rr", "cached_by_law"]
 
 _NVAR = 4  # Trr, Trt, Ttt, Tpp
 
@@ -194,15 +194,24 @@ def flow_direction_rr(material, X):
     return _compiled_for(material).flow_rr(X)[0]
 
 
-def _compiled_for(material):
-    # by law and its one parameter, as passive_ratio caches (a material is a value)
+def cached_by_law(cache, material, make, limit=256):
+    """``make(material)``, kept in ``cache`` by the law and its one parameter.
+
+    A material is a value: two with the same law and yield parameter give the same
+    result.  A long sweep in the friction angle would grow the cache without end: past
+    ``limit`` entries it starts over.
+    """
     key = (type(material), float(material.yield_parameter))
-    c = _CACHE.get(key)
-    if c is None:
-        if len(_CACHE) > 256:  # a long sweep in delta: start over
-            _CACHE.clear()
-        c = _CACHE[key] = _Compiled(material)
-    return c
+    value = cache.get(key)
+    if value is None:
+        if len(cache) > limit:
+            cache.clear()
+        value = cache[key] = make(material)
+    return value
+
+
+def _compiled_for(material):
+    return cached_by_law(_CACHE, material, _Compiled)
 
 
 _CACHE = {}

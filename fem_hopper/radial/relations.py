@@ -19,7 +19,7 @@ from scipy.optimize import brentq
 
 from ..errors import InputError, NoSolutionError
 from ..limits import MN_DELTA_MAX_DEG, check_delta
-from .polynomial import flow_direction_rr
+from .polynomial import cached_by_law, flow_direction_rr
 
 __all__ = [
     "reduced_tensor",
@@ -140,13 +140,7 @@ def passive_ratio(material):
     root is the one above 1, found by Brent's method.  Cached by the law and its one
     parameter (every radial solve's guess needs it: a Brent solve is 2 % of one).
     """
-    key = (type(material), float(material.yield_parameter))
-    K = _PASSIVE_RATIOS.get(key)
-    if K is None:
-        if len(_PASSIVE_RATIOS) > 1024:  # a long sweep in delta: start over
-            _PASSIVE_RATIOS.clear()
-        K = _PASSIVE_RATIOS[key] = _solve_passive_ratio(material)
-    return K
+    return cached_by_law(_PASSIVE_RATIOS, material, _solve_passive_ratio, limit=1024)
 
 
 #: :func:`passive_ratio` by ``(law, yield parameter)``.
