@@ -46,11 +46,12 @@ from ..friction_limit import explained_scene
 from . import adapt, forms
 from .continuation import Attempts, solve_with_continuation
 from .estimate import accuracy_record, enriched_solution
+from .guess import radial_guess, transferred_guess
 from .options import (DEFAULT_DEGREE, DEFAULT_MAX_DOFS, DEFAULT_MESH_SIZE, DEFAULT_TARGET_ERROR,
                       DEFAULT_WALL_TARGET_ERROR)
 from .petsc_options import snes_reason
 from .problem import build_problem
-from .solution import FESolution, columns_from_fields, multiplier, tensor_from_columns
+from .solution import FESolution, multiplier, tensor_from_columns
 from .shared_mesh import check_given_mesh
 from .symmetry import choose_reduction
 
@@ -58,40 +59,9 @@ __all__ = ["solve_fe", "solve_scene", "NEAR_RIGID"]
 
 _FRICTION_TOL = 1e-3  # allowed relative wall traction along the slip
 _MAX_CYCLES = 8
+_ONE_MESH = "one mesh (fe.target_error = 0)"
 #: ``min L / mean L`` below which a region of the section is reported as barely deforming
 NEAR_RIGID = 1e-3
-# ---------------------------------------------------------------------------------
-# Guesses
-# ---------------------------------------------------------------------------------
-def _interpolate_radial(u, radial, material, axis=(0.0, 0.0)):
-    R = math.tan(radial.theta_w) * (1.0 - 1e-12)
-
-    def values(x):
-        X, Y = x[0] - axis[0], x[1] - axis[1]
-        rho = np.hypot(X, Y)
-        s = np.minimum(1.0, R / np.maximum(rho, 1e-300))  # clamp to the guess cone's wall
-        f = radial.evaluate(X * s, Y * s)
-        return columns_from_fields(material, f["T"], f["v"], f["L"])
-
-    u.interpolate(values)
-    u.x.scatter_forward()
-
-
-def _transfer(previous):
-    """Guess filler: the previous cycle's solution at the new mesh's nodes (collective)."""
-
-    def fill(u):
-        x = u.function_space.tabulate_dof_coordinates()[:, :2]
-        counts = u.function_space.mesh.comm.allgather(len(x))
-        everything = np.concatenate(u.function_space.mesh.comm.allgather(x))
-        start = int(np.sum(counts[: u.function_space.mesh.comm.rank]))
-        values = previous.nodal_columns(everything, tolerance=np.inf)[start: start + len(x)]
-        u.x.array[:] = values.ravel()
-        u.x.scatter_forward()
-
-    return fill
-
-
 def _check_inputs(degree, mesh_size, mu_w, gravity):
     if degree not in (1, 2, 3):
         raise InputError(f"fe.degree = {degree}: expected 1, 2 or 3")
@@ -216,6 +186,13 @@ def _normalise(u, mesh):
     return velocity_scale
 
 
+def _cycles_end(adaptive, cycles):
+    """Why the adaptive loop may not go on after ``cycles`` (None: it may)."""
+    if not adaptive:
+        return _ONE_MESH
+    return f"{_MAX_CYCLES} adaptive cycles" if len(cycles) >= _MAX_CYCLES else None
+
+
 def _miss(estimate, accuracy):
     """How far an estimate is from the targets (1: just met)."""
     wall = estimate["wall_max"] / accuracy["wall_target"] if accuracy["wall_target"] else 0.0
@@ -321,7 +298,7 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
 
     theta_g = domain.mean_half_angle
     radial = solve_radial(material, theta_g, mu_w)
-    fill_guess = lambda u: _interpolate_radial(u, radial, material)  # noqa: E731
+    fill_guess = lambda u: radial_guess(u, radial, material)  # noqa: E731
     # a cone's guess is its radial solution: exact Newton converges from it directly
     close = domain.cone_half_angle is not None
     size_map, cycles, totals = None, [], {"mesh_seconds": 0.0, "compile_seconds": 0.0,
@@ -378,17 +355,16 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
                     cycles.append(cycle)
                     # so far from its P(k+1) companion, the P(k) solution's error is large:
                     # an adaptive run refines the whole mesh and tries again
+                    stop_reason = _cycles_end(adaptive, cycles)
                     size_map, stop_reason = (
-                        (None, "one mesh (fe.target_error = 0)") if not adaptive else
-                        (None, f"{_MAX_CYCLES} adaptive cycles") if len(cycles) >= _MAX_CYCLES
-                        else adapt.halved_size_map(mesh, mesh_size, dofs / max(cycle["cells"], 1),
-                                                   max_dofs))
+                        (None, stop_reason) if stop_reason else
+                        adapt.halved_size_map(mesh, mesh_size, dofs / max(cycle["cells"], 1), max_dofs))
                     if size_map is None:
                         raise ConvergenceError(
                             f"fe: {failure}: the P{degree} solution is not trustworthy "
                             f"({stop_reason}); try a finer fe.mesh_size")
                     progress.report(f"fe: {failure}: refining the whole mesh")
-                    fill_guess, close = _transfer(solution), False
+                    fill_guess, close = transferred_guess(solution), False
                     continue
                 scale_1 = _normalise(u1, mesh)
                 companion = FESolution(material, u1, mesh_data, outline, {}, reduction)
@@ -412,31 +388,33 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
         _check_friction(checks, accuracy)
         cycle["seconds"] = time.perf_counter() - t_cycle
         cycles.append(cycle)
-        if not adaptive or accuracy["resolved"]:
-            break
-        if len(cycles) >= _MAX_CYCLES:
-            stop_reason = f"{_MAX_CYCLES} adaptive cycles"
+        resolved = accuracy is not None and accuracy["resolved"]
+        stop_reason = None if resolved else _cycles_end(adaptive, cycles)
+        if resolved or stop_reason:
             break
         progress_ratio = [_miss(c["estimate"], accuracy) for c in cycles[-3:] if c.get("estimate")]
         if len(progress_ratio) == 3 and min(progress_ratio[1:]) > 0.8 * progress_ratio[0]:
             stop_reason = "the estimate stopped improving under refinement"
             break
         points, h, eta, eta_wall = adapt.gathered_cells(mesh, indicator, wall_indicator)
-        h_new = adapt.refined_sizes(eta, h, degree, float(target_error), mesh_size, eta_wall,
-                                    accuracy["wall_target"] or math.inf)
+        wall_target = accuracy["wall_target"] or math.inf
+        h_new = adapt.refined_sizes(
+            eta, h, degree, float(target_error), mesh_size, eta_wall, wall_target, points,
+            refine_l2=max(accuracy["P"], accuracy["v"]) > float(target_error),
+            refine_wall=accuracy["wall_max"] > wall_target)
         size_map, stop_reason = adapt.budgeted_size_map(points, h, h_new, dofs / max(cycle["cells"], 1),
                                                         max_dofs)
         if size_map is None:
             break
         # from the previous cycle's solution, Gauss-Newton first: exact Newton stalls on
         # the refined corners at a residual of ~1e-7 (measured on the p = 20 square)
-        fill_guess, close = _transfer(solution), False
+        fill_guess, close = transferred_guess(solution), False
 
     if accuracy is not None and sharp_corners:
         accuracy["wall_max_note"] = (f"{sharp_corners} sharp corner(s): the wall stress is singular "
                                      "there, so its peak is estimated but not targeted")
     if accuracy is not None and not accuracy["resolved"]:
-        accuracy["stopped"] = stop_reason or "one mesh (fe.target_error = 0)"
+        accuracy["stopped"] = stop_reason
         progress.warn(
             f"fe: accuracy target {judge:g} not met ({accuracy['stopped']}): estimated "
             "relative errors P {P:.2e}, v {v:.2e}, wall max {wall_max:.2e}".format(**accuracy))
