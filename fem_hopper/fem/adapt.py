@@ -21,15 +21,12 @@ import numpy as np
 from .. import compat
 from .forms import N_FIELDS
 
-__all__ = ["cell_geometry", "gathered_cells", "refined_sizes", "graded_sizes", "halved_size_map", "size_map",
+__all__ = ["cell_geometry", "gathered_cells", "refined_sizes", "halved_size_map", "size_map",
            "predicted_cells", "budgeted_size_map", "uniform_mesh_estimate"]
 
 _SAFETY = 0.7
 _MAX_REFINE = 4.0
 _MAX_COARSEN = 2.0
-#: growth of the edge length per unit length away from a refined cell (gmsh's size
-#: fields in ``fem_hopper.geometry.mesh`` grade at the same rate)
-GRADING = 0.3
 
 
 def cell_geometry(mesh):
@@ -66,8 +63,7 @@ def halved_size_map(mesh, max_size, dofs_per_cell, max_dofs):
     return budgeted_size_map(points, h, np.minimum(0.5 * h, max_size), dofs_per_cell, max_dofs)
 
 
-def refined_sizes(indicator, h, degree, target, max_size, wall_indicator=None, wall_target=None,
-                  points=None, refine_l2=True, refine_wall=True):
+def refined_sizes(indicator, h, degree, target, max_size, wall_indicator=None, wall_target=None):
     """New edge lengths at the old cells (see the module docstring).
 
     Args:
@@ -77,49 +73,22 @@ def refined_sizes(indicator, h, degree, target, max_size, wall_indicator=None, w
         target: relative accuracy asked for.
         max_size: the largest edge length allowed.
         wall_indicator: squared relative pointwise wall-stress error per cell (0 off
-            the wall and on wall cells that cannot carry the peak): the peak wall stress
-            is a pointwise quantity, so each such cell must meet ``wall_target`` itself
-            (no equidistribution), at the pointwise rate ``h^(k-1)`` measured for the wall
-            traction of this least-squares method (the wall terms are plain L2); its
-            target is ``wall_target`` (default ``target``).
-        points: the cells' midpoints; given, the refined sizes are graded into their
-            neighbourhood (:func:`graded_sizes`) instead of ending at one cell.
-        refine_l2, refine_wall: whether the L2 targets of ``P`` and ``v``, and the wall
-            target, are still missed; a met target refines nothing (its cells may still
-            coarsen where the equidistribution allows): a cell's share of a met target
-            is no reason to refine it.
+            the wall): the peak wall stress is a pointwise quantity, so each wall cell
+            must meet ``target`` itself (no equidistribution), at the pointwise rate
+            ``h^(k-1)`` measured for the wall traction of this least-squares method (the
+            wall terms are plain L2); its target is ``wall_target`` (default ``target``).
     """
     wall_target = target if wall_target is None else wall_target
     eta = np.sqrt(np.maximum(np.asarray(indicator, dtype=float), 0.0))
     share = _SAFETY * target / np.sqrt(len(eta))
-    factor = np.clip((share / np.maximum(eta, 1e-300)) ** (1.0 / (degree + 1)),
-                     1.0 if not refine_l2 else 1.0 / _MAX_REFINE, _MAX_COARSEN)
-    if wall_indicator is not None and np.isfinite(wall_target) and refine_wall:
+    factor = (share / np.maximum(eta, 1e-300)) ** (1.0 / (degree + 1))
+    if wall_indicator is not None and np.isfinite(wall_target):
         wall = np.sqrt(np.maximum(np.asarray(wall_indicator, dtype=float), 0.0))
         on_wall = wall > 0
-        factor[on_wall] = np.minimum(factor[on_wall], np.clip(
-            (_SAFETY * wall_target / wall[on_wall]) ** (1.0 / max(degree - 1, 1)),
-            1.0 / _MAX_REFINE, _MAX_COARSEN))
-    h_new = np.minimum(h * factor, max_size)
-    return h_new if points is None else graded_sizes(points, h, h_new)
-
-
-def graded_sizes(points, h, h_new, grading=GRADING):
-    """``h_new`` limited by ``h_new_j + grading |x - x_j|`` from every refined cell ``j``.
-
-    Sizes that change by no more than ``grading`` per unit length: a refined cell's
-    neighbours are refined with it, a neighbourhood is graded down to it, instead of one
-    small cell among large ones (the pointwise error at such a cell is set by its coarse
-    surroundings, so refining it alone buys little: ``docs/equations.md`` section 8.2).
-    """
-    points = np.asarray(points, dtype=float)
-    h_new = np.asarray(h_new, dtype=float).copy()
-    refined = np.flatnonzero(h_new < np.asarray(h) * 0.999)
-    for start in range(0, len(refined), 256):  # (n, 256) temporaries, not (n, n)
-        j = refined[start: start + 256]
-        dist = np.linalg.norm(points[:, None, :] - points[None, j, :], axis=2)
-        h_new = np.minimum(h_new, (h_new[j][None, :] + grading * dist).min(axis=1))
-    return h_new
+        factor[on_wall] = np.minimum(
+            factor[on_wall], (_SAFETY * wall_target / wall[on_wall]) ** (1.0 / max(degree - 1, 1)))
+    factor = np.clip(factor, 1.0 / _MAX_REFINE, _MAX_COARSEN)
+    return np.minimum(h * factor, max_size)
 
 
 def predicted_cells(h_old, h_new):

@@ -35,12 +35,8 @@ The estimates are
   compared on even samples alone, two solutions can agree there while their narrow
   corner peaks do not: ``docs/equations.md`` section 8.2);
 * per cell ``eta_K^2 = |P_k - P_(k+1)|^2_K / |P_(k+1)|^2 + |v_k - v_(k+1)|^2_K /
-  |v_(k+1)|^2``, the indicator of the two L2 targets, and on the wall cells that can
-  carry the peak the pointwise wall-stress indicator of the ``wall_max`` target; these
-  two drive adaptive refinement (:mod:`.adapt`), each only while its own target is
-  missed.  (The indicator once also summed the wall trace's relative L2 error, which no
-  target checks: on the p = 20 square that term alone, asked for 1e-4 at the corner
-  where the wall trace converges slowly, drove every cycle after ``P`` and ``v`` were met.)
+  |v_(k+1)|^2 + |s_N,k - s_N,(k+1)|^2_(dK on the wall) / |s_N,(k+1)|^2_wall``, the
+  indicator that drives adaptive refinement (:mod:`.adapt`).
 
 Why it is honest: with ``e_k`` the true error, ``|u_k - u_(k+1)|`` lies between
 ``e_k - e_(k+1)`` and ``e_k + e_(k+1)``, so the effectivity is within ``1 -/+ r`` of one
@@ -63,7 +59,7 @@ from . import forms
 from .continuation import Attempts
 from .problem import build_problem
 
-__all__ = ["ESTIMATOR", "PEAK_BAND", "enriched_solution", "accuracy_record"]
+__all__ = ["ESTIMATOR", "enriched_solution", "accuracy_record"]
 
 ESTIMATOR = "hierarchical P(k+1) solution on the same mesh"
 #: the solve ends once the error left (bounded from the chord corrections) is below this
@@ -75,9 +71,6 @@ CONTRACTION = 0.2
 CHORD_STEPS = 4
 #: exact Newton corrections before the fallback to the full SNES solve
 NEWTON_STEPS = 4
-#: wall cells whose mean ``s_N`` lies more than this fraction (plus three times their own
-#: pointwise error) below the peak cannot carry it: not refined for the ``wall_max`` target
-PEAK_BAND = 0.05
 # The fallback SNES solve stops once its residual fell by this factor; a coarse P1 start
 # far from the P2 solution needs many steps, up to the cap
 _ENRICHED_RTOL = 1e-7
@@ -235,10 +228,10 @@ def accuracy_record(solution_k, solution_1, mesh_data, boundary, quadrature_degr
 
     Returns:
         ``(record, indicator, wall_indicator)``: the ``accuracy`` record of
-        ``summary.json``, ``eta_K^2`` on the owned cells, and for the wall cells that
-        can carry the peak (:data:`PEAK_BAND`) the squared relative pointwise
-        wall-stress error ``mean (s_N,k - s_N,(k+1))^2 / max s_N^2`` over their wall
-        facets (0 elsewhere), which drives the refinement for the peak wall stress.
+        ``summary.json``, ``eta_K^2`` on the owned cells, and for cells on the wall the
+        squared relative pointwise wall-stress error ``mean (s_N,k - s_N,(k+1))^2 /
+        max s_N^2`` over their wall facets (0 elsewhere), which drives the refinement
+        for the peak wall stress.
     """
     mesh = mesh_data.mesh
     comm = mesh.comm
@@ -265,18 +258,12 @@ def accuracy_record(solution_k, solution_1, mesh_data, boundary, quadrature_degr
     # made a new form, compiled anew (about 1 s), at every estimate
     wall_sq = _per_cell((sN_k - sN_1) ** 2 * w * ds_wall, DG0)
     indicator = (_per_cell(ufl.inner(dPk, dPk) * w * dx, DG0) / nP
-                 + _per_cell(ufl.inner(dvk, dvk) * w * dx, DG0) / nv)
-    # pointwise wall error: mean squared s_N difference on the cell's wall facets, kept
-    # only where the peak can be: a cell whose s_N stays below the peak by more than its
-    # own error (times 3) and PEAK_BAND cannot move max s_N, whatever its error
+                 + _per_cell(ufl.inner(dvk, dvk) * w * dx, DG0) / nv + wall_sq / nw)
+    # pointwise wall error: mean squared s_N difference on the cell's wall facets
     wall_len = _per_cell(w * ds_wall, DG0)
     on_wall = wall_len > 0
     wall_indicator = np.zeros_like(indicator)
     wall_indicator[on_wall] = wall_sq[on_wall] / wall_len[on_wall] / peak_1**2
-    sN_mean = np.zeros_like(indicator)
-    sN_mean[on_wall] = _per_cell(sN_1 * w * ds_wall, DG0)[on_wall] / wall_len[on_wall]
-    below = 1.0 - sN_mean / peak_1 - 3.0 * np.sqrt(wall_indicator)
-    wall_indicator[below > PEAK_BAND] = 0.0
 
     record = {
         "P": float(np.sqrt(dP / nP)),

@@ -62,6 +62,8 @@ _MAX_CYCLES = 8
 _ONE_MESH = "one mesh (fe.target_error = 0)"
 #: ``min L / mean L`` below which a region of the section is reported as barely deforming
 NEAR_RIGID = 1e-3
+
+
 def _check_inputs(degree, mesh_size, mu_w, gravity):
     if degree not in (1, 2, 3):
         raise InputError(f"fe.degree = {degree}: expected 1, 2 or 3")
@@ -397,11 +399,8 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
             stop_reason = "the estimate stopped improving under refinement"
             break
         points, h, eta, eta_wall = adapt.gathered_cells(mesh, indicator, wall_indicator)
-        wall_target = accuracy["wall_target"] or math.inf
-        h_new = adapt.refined_sizes(
-            eta, h, degree, float(target_error), mesh_size, eta_wall, wall_target, points,
-            refine_l2=max(accuracy["P"], accuracy["v"]) > float(target_error),
-            refine_wall=accuracy["wall_max"] > wall_target)
+        h_new = adapt.refined_sizes(eta, h, degree, float(target_error), mesh_size, eta_wall,
+                                    accuracy["wall_target"] or math.inf)
         size_map, stop_reason = adapt.budgeted_size_map(points, h, h_new, dofs / max(cycle["cells"], 1),
                                                         max_dofs)
         if size_map is None:
