@@ -386,3 +386,37 @@ def test_tilted_cone_half_domain_matches_spectral(model):
     vphi = [-np.sin(ph) * f["v"][1:, 0] + np.cos(ph) * f["v"][1:, 1] for f in (a, b)]
     clear = np.abs(vphi[1]) > 2e-4
     assert clear.sum() > 20 and np.all(np.sign(vphi[0][clear]) == np.sign(vphi[1][clear]))
+
+
+@pytest.mark.parametrize("degree", [2, 3])
+def test_bordered_structure_from_the_dofmap_is_the_assembled_one(degree):
+    """On one rank the bordered Newton matrix gets its structure from the dofmap
+    (``fem/sparsity.py``); it must be exactly the one the assembled coupling form gives
+    (the MPI path), the border column and the multiplier's row included."""
+    import dolfinx
+
+    from fem_hopper import compat
+    from fem_hopper.fem import forms
+    from fem_hopper.fem.problem import build_problem
+    from fem_hopper.geometry.mesh import build_mesh
+    from fem_hopper.geometry.outline import outline_from_shape
+    from fem_hopper.geometry.shapes import PNorm
+
+    md = build_mesh(outline_from_shape(PNorm(THETA_W, 8)), mesh_size=0.2, order=degree,
+                    sector=(0.0, math.pi / 4))
+    V = compat.function_space(md.mesh, compat.lagrange_element(md.mesh, degree, shape=(forms.N_FIELDS,)))
+    problem = build_problem(dolfinx.fem.Function(V), md, make_material("mn", DELTA),
+                            (0.0, 0.0, -1.0), MU_W, 2 * degree + 2)
+    if problem.comm.size > 1:
+        pytest.skip("the dofmap path is the one-rank path")
+    new = problem._bordered_matrix().getValuesCSR()
+    problem._A.destroy()
+    problem._A, problem._Hmat = None, compat.create_matrix(problem._H)
+    compat.assemble_matrix(problem._Hmat, problem._coupling_form())
+    problem._build_structure(*problem._Hmat.getValuesCSR()[:2])
+    old = problem._A.getValuesCSR()
+    problem._Hmat.destroy()
+    problem._Hmat = None
+    problem.destroy()
+    assert len(new[1]) == len(old[1]) > 0
+    assert np.array_equal(new[0], old[0]) and np.array_equal(new[1], old[1])

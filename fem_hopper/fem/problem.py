@@ -9,8 +9,9 @@ The unknown of SNES is the augmented vector ``z = (u, m)``: the FE coefficients 
 
 Layout: the augmented vector has the FE dofs in dolfinx's global order and ``m`` as
 the last global entry, owned by the last rank, so no index mapping is needed.  The
-bordered AIJ matrix is preallocated once per problem from the sparsity of dolfinx's own
-matrix of ``H`` (the sparsity never changes) and carries the FE space's local-to-global
+bordered AIJ matrix is preallocated once per problem (the sparsity never changes): on one
+rank straight from the cells' dofs (:mod:`.sparsity`), under MPI from the sparsity of a
+coupling form assembled by dolfinx; it carries the FE space's local-to-global
 map, so dolfinx assembles ``H`` straight into it (``compat.assemble_matrix_local``, the
 same in dolfinx 0.5 and 0.9 and in parallel); the border entries are added after it.
 The matrix is kept across SNES set-ups (continuation attempts, Hessian kinds).
@@ -41,6 +42,7 @@ from .. import compat, progress
 from ..errors import InputError
 from . import forms
 from .petsc_options import parse_petsc_options, petsc_errors, report_unused
+from .sparsity import bordered_csr
 
 __all__ = ["FluxConstrainedProblem", "build_problem", "measures", "parse_petsc_options",
            "DEFAULT_PETSC_OPTIONS"]
@@ -119,7 +121,8 @@ class FluxConstrainedProblem:
         self.timings["compile_seconds"] = time.perf_counter() - t0
 
         self._Fvec = compat.create_vector(self._F)
-        self._Hmat = compat.create_matrix(self._H)
+        # dolfinx's matrix of H: only its row ownership and sparsity under MPI
+        self._Hmat = compat.create_matrix(self._H) if self.comm.size > 1 else None
         bvec = compat.assemble_vector(compat.create_vector(b_form), b_form)
         self.n_local = compat.owned_size(self.V)
         self.n_global = self.V.dofmap.index_map.size_global * self.V.dofmap.index_map_bs
@@ -130,10 +133,11 @@ class FluxConstrainedProblem:
         bvec.destroy()
         # structurally nonzero border entries: every v3 dof (P2 vertex integrals vanish)
         self._b_rows = np.flatnonzero(np.arange(self.n_local) % self.bs == flux_component)
+        self._flux_component = int(flux_component)
         n_aug = self.n_local + (1 if self._owns_m else 0)
         self.z = PETSc.Vec().createMPI((n_aug, self.n_global + 1), comm=self.comm)
         self.f = self.z.duplicate()
-        self._A = self._border = None
+        self._A = self._border = self._csr = None
         self.multiplier = 0.0
         self.residual_history = []
         self.snes = None
@@ -191,7 +195,12 @@ class FluxConstrainedProblem:
         """The matrix ``[[H, b], [b^T, 0]]``, preallocated once per problem and kept for
         every SNES set-up (the sparsity never changes); the border's indices and values
         are kept for :meth:`_jacobian`."""
-        if self._A is None:
+        if self._A is None and self.comm.size == 1:
+            # from the dofmap (fem/sparsity.py: a sixth of the CPU of the path below)
+            ai, aj = bordered_csr(compat.dofmap_array(self.V), self.bs, self._flux_component)
+            self._create_bordered(ai, aj, 0, aj[ai[-2]:],
+                                  np.concatenate([self._b[self._b_rows], [0.0]]))
+        elif self._A is None:
             # its CSR gives H's sparsity: every pair of dofs of a cell (the boundary terms
             # couple the dofs of a facet's cell only), from a one-point coupling form
             # instead of a full Hessian assembly (which cost as much as a Newton step's)
@@ -239,9 +248,22 @@ class FluxConstrainedProblem:
             row_cols, row_vals = cols[order], vals[order]
             ai2 = np.concatenate([ai2, [ai2[-1] + len(row_cols)]]).astype(PETSc.IntType)
             aj2 = np.concatenate([aj2, row_cols]).astype(PETSc.IntType)
+        self._create_bordered(ai2, aj2, rstart, row_cols, row_vals)
+
+    def _create_bordered(self, ai2, aj2, rstart, row_cols, row_vals):
+        """The bordered AIJ matrix preallocated with the CSR ``(ai2, aj2)`` of this rank's
+        rows; ``row_cols``, ``row_vals``: the multiplier's row (on its owner, else None)."""
+        N = self.n_global
         n_aug = self.z.getLocalSize()
-        self._A = PETSc.Mat().createAIJ(((n_aug, N + 1), (n_aug, N + 1)), comm=self.comm)
-        self._A.setPreallocationCSR((ai2, aj2))
+        sizes = ((n_aug, N + 1), (n_aug, N + 1))
+        if self.comm.size == 1:
+            # on one rank PETSc takes the arrays as they are (kept alive here): inserting
+            # 25 million zeros row by row (setPreallocationCSR) cost 1.2 s of CPU
+            self._csr = (ai2, aj2, np.zeros(len(aj2)))
+            self._A = PETSc.Mat().createAIJWithArrays(sizes, self._csr, comm=self.comm)
+        else:
+            self._A = PETSc.Mat().createAIJ(sizes, comm=self.comm)
+            self._A.setPreallocationCSR((ai2, aj2))
         self._A.setOption(PETSc.Mat.Option.NEW_NONZERO_ALLOCATION_ERR, True)
         lgmap = PETSc.LGMap().create(compat.local_to_global_dofs(self.V).astype(PETSc.IntType),
                                      comm=self.comm)
@@ -375,7 +397,7 @@ class FluxConstrainedProblem:
         for obj in (self.z, self.f, self._Fvec, self._Hmat, self._A):
             if obj is not None:
                 obj.destroy()
-        self._A = None
+        self._A = self._csr = None
 
 
 def measures(mesh_data, quadrature_degree):
