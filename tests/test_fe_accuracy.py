@@ -11,7 +11,7 @@ import pytest
 
 pytest.importorskip("dolfinx")
 
-from fem_hopper.fem import forms, solve_fe  # noqa: E402
+from fem_hopper.fem import estimate, forms, solve_fe  # noqa: E402
 from fem_hopper.geometry.shapes import Cone, PNorm  # noqa: E402
 from fem_hopper.materials import make_material  # noqa: E402
 from fem_hopper.radial import solve_radial  # noqa: E402
@@ -97,6 +97,8 @@ def test_adaptive_run_meets_its_target_on_the_cone():
     acc = sol.info["accuracy"]
     assert acc["resolved"] and len(sol.info["cycles"]) >= 2
     assert max(acc["P"], acc["v"]) <= 1e-4
+    # the record that says "resolved" is the full estimate's, not a marking-only one
+    assert acc["estimate_solve"]["fraction"] == estimate.CHORD_FRACTION
     exact = solve_radial(mat, math.radians(THETA_W), MU_W)
     eP, ev = sol.errors_against(lambda X, Y: exact.evaluate(X, Y, clamp=True))
     assert max(eP, ev) <= 2e-4
@@ -110,6 +112,8 @@ def test_budget_stop_is_reported(capfd):
                    symmetry="auto", target_error=1e-6, max_dofs=2000)
     acc = sol.info["accuracy"]
     assert acc["resolved"] is False and "fe.max_dofs" in acc["stopped"]
+    # the loop stopped on a marking-only estimate: it was finished before being reported
+    assert acc["estimate_solve"]["fraction"] == estimate.CHORD_FRACTION
     assert "accuracy target 1e-06 not met" in capfd.readouterr().err
 
 

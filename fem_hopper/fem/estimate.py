@@ -17,7 +17,12 @@ contract by ``CONTRACTION``; their measured rate bounds the error left (a geomet
 series), and the solve ends when that bound is below ``CHORD_FRACTION`` (1 %) of the total
 correction, else another exact step is taken (at most ``NEWTON_STEPS``).  Only if that
 fails does the full globalised SNES solve run, as a fallback.  The record says which
-was used (``accuracy["estimate_solve"]``).  Before, SNES solved the P_(k+1) problem to a
+was used (``accuracy["estimate_solve"]``).  An adaptive cycle whose estimate only marks
+cells for refinement stops at the looser :data:`MARKING_FRACTION`; the driver finishes
+the solve to ``CHORD_FRACTION`` (from where it stopped) before it reports an estimate or
+stops on one, and whenever the looser one misses the targets by less than
+:data:`MARKING_MARGIN` (``fraction`` in the record says which bound the reported
+estimate met: always ``CHORD_FRACTION``).  Before, SNES solved the P_(k+1) problem to a
 relative residual of 1e-7 with a line search (a residual norm that says little about the
 estimated quantities).  On the p = 20 MN square a single correction was not enough (the
 corners' slow contraction), hence the chord check rather than a fixed single step;
@@ -59,12 +64,24 @@ from . import forms
 from .continuation import Attempts
 from .problem import build_problem
 
-__all__ = ["ESTIMATOR", "enriched_solution", "accuracy_record"]
+__all__ = ["ESTIMATOR", "CHORD_FRACTION", "MARKING_FRACTION", "MARKING_MARGIN", "enriched_solution",
+           "accuracy_record"]
 
 ESTIMATOR = "hierarchical P(k+1) solution on the same mesh"
 #: the solve ends once the error left (bounded from the chord corrections) is below this
 #: fraction of the total correction (the estimate then changes by less than that share)
 CHORD_FRACTION = 0.01
+#: the looser bound of an estimate that only marks cells for refinement, on the first
+#: adaptive cycle and those after one that missed the targets by more than twice
+#: :data:`MARKING_MARGIN` (the driver, :mod:`.solver`): on the p = 20
+#: MN square such a cycle's solve could stop one exact Newton step (a P4 Hessian assembly
+#: and factorisation) earlier; a marking off by a few per cent costs at most a cycle
+MARKING_FRACTION = 0.05
+#: a marking-only estimate that misses the targets by less than this factor is finished
+#: to CHORD_FRACTION before the adaptive loop decides on it: a pointwise quantity (the
+#: peak wall stress) was once 2.4 times the fraction off, so within this margin the
+#: looser estimate cannot tell a met target from a missed one
+MARKING_MARGIN = 2.0
 #: chord corrections continue while each is below this fraction of the one before (the
 #: error left is then bounded by the geometric series); chord steps per Newton step
 CONTRACTION = 0.2
@@ -78,17 +95,26 @@ _ENRICHED_STEPS = 12
 
 
 def enriched_solution(u_k, mesh_data, material, gravity, mu_w, settings, jit_options=None,
-                      velocity_scale=1.0):
+                      velocity_scale=1.0, fraction=CHORD_FRACTION, start=None):
     """Solve the same discrete problem in P_(k+1) from ``u_k`` times ``velocity_scale`` in
     ``(v, Lhat)`` (the factor back to the canonical flux when ``u_k`` was normalised).
 
     Newton corrections with chord checks (module docstring), the SNES solve as a fallback.
 
+    Args:
+        fraction: the chord check's bound on the error left over the total correction:
+            :data:`CHORD_FRACTION` for an estimate that is reported,
+            :data:`MARKING_FRACTION` for one that only marks cells (the adaptive driver
+            finishes such a solve, ``start``, before it reports or stops on it).
+        start: a P_(k+1) Function on the same mesh (an earlier, looser solve of this
+            problem) to continue from instead of ``u_k``, whose degree it must exceed by one.
+
     Returns:
         ``(u1, info)``: the P_(k+1) Function and ``{"solve", "newton_steps",
         "chord_steps", "chord_ratio", "newton_iterations", "seconds", "converged",
-        "reason", "compile_seconds"}``; ``solve`` is ``"newton"`` (the corrections) or
-        ``"snes"`` (the fallback).
+        "reason", "compile_seconds", "fraction"}``; ``solve`` is ``"newton"`` (the
+        corrections) or ``"snes"`` (the fallback, solved to its own tolerance:
+        ``fraction`` is then :data:`CHORD_FRACTION`).
     """
     import dolfinx
 
@@ -97,13 +123,14 @@ def enriched_solution(u_k, mesh_data, material, gravity, mu_w, settings, jit_opt
     k = compat.element_degree(u_k.function_space)
     V1 = compat.function_space(mesh, compat.lagrange_element(mesh, k + 1, shape=(forms.N_FIELDS,)))
     u1 = dolfinx.fem.Function(V1, name="fields_enriched")
-    u1.interpolate(u_k)
+    u1.interpolate(u_k if start is None else start)
     u1.x.array.reshape(-1, forms.N_FIELDS)[:, 6:10] *= velocity_scale
     u1.x.scatter_forward()
     start = u1.x.array.copy()
     problem = build_problem(u1, mesh_data, material, gravity, mu_w, 2 * (k + 1) + 2, jit_options)
     try:
-        info = _newton_corrections(problem, settings)
+        info = _newton_corrections(problem, settings, fraction)
+        info["fraction"] = fraction
         if not info["converged"]:
             # the corrections did not contract: the globalised solve, never the friction
             # path (a P(k+1) problem that needs it says u_k is not trustworthy)
@@ -113,7 +140,8 @@ def enriched_solution(u_k, mesh_data, material, gravity, mu_w, settings, jit_opt
             ok, reason = attempts.run(float(mu_w), "newtonls", start)
             if not ok:
                 ok, reason = attempts.globalised(float(mu_w), "newtonls", start)
-            info.update(solve="snes", newton_iterations=info["newton_steps"] + attempts.iterations,
+            info.update(solve="snes", fraction=CHORD_FRACTION,
+                        newton_iterations=info["newton_steps"] + attempts.iterations,
                         converged=bool(ok and np.all(np.isfinite(u1.x.array))), reason=int(reason))
         info["compile_seconds"] = problem.timings["compile_seconds"]
     finally:
@@ -138,7 +166,7 @@ def _field_norms(vec, n_local, comm):
     return np.concatenate([np.sqrt(squares), peaks])
 
 
-def _newton_corrections(problem, settings):
+def _newton_corrections(problem, settings, fraction=CHORD_FRACTION):
     """Exact Newton corrections from the Function's values, each followed by chord steps.
 
     After an exact Newton step, chord corrections (the same factorised matrix, the new
@@ -149,7 +177,8 @@ def _newton_corrections(problem, settings):
     :data:`CHORD_FRACTION` of the total correction the solve ends (``chord_ratio``).  A
     chord that contracts less is discarded and a new exact step taken (Newton not yet in
     its fast regime: measured, a slowly converging P3 from the coarse P2 square stopped
-    5 % off when accepted on a small chord alone).  The Function holds the result.
+    5 % off when accepted on a small chord alone).  ``fraction`` replaces
+    :data:`CHORD_FRACTION` (:func:`enriched_solution`).  The Function holds the result.
     """
     comm, n_local = problem.comm, problem.n_local
     problem.setup(snes_type="newtonls", hessian="exact", **settings)
@@ -185,7 +214,7 @@ def _newton_corrections(problem, settings):
                 progress.report(f"fe: estimate Newton step {info['newton_steps']}, chord "
                                 f"{info['chord_steps']}: contraction {rho:.2e}, error left / "
                                 f"total correction <= {info['chord_ratio']:.2e}")
-                if info["chord_ratio"] <= CHORD_FRACTION:
+                if info["chord_ratio"] <= fraction:
                     info["converged"] = bool(np.all(np.isfinite(z.getArray(readonly=True))))
                     break
                 previous = chord

@@ -41,23 +41,24 @@ import time
 import numpy as np
 
 from .. import compat, progress
-from ..errors import ConvergenceError, InputError, NotPhysicalError
+from ..errors import ConvergenceError, InputError
 from ..friction_limit import explained_scene
 from . import adapt, forms
+from .checks import check_friction, physical_check, velocity_scale as _velocity_scale_of
 from .continuation import Attempts, solve_with_continuation
-from .estimate import accuracy_record, enriched_solution
+from .estimate import (CHORD_FRACTION, MARKING_FRACTION, MARKING_MARGIN, accuracy_record,
+                       enriched_solution)
 from .guess import radial_guess, transferred_guess
 from .options import (DEFAULT_DEGREE, DEFAULT_MAX_DOFS, DEFAULT_MESH_SIZE, DEFAULT_TARGET_ERROR,
                       DEFAULT_WALL_TARGET_ERROR)
 from .petsc_options import snes_reason
 from .problem import build_problem
-from .solution import FESolution, multiplier, tensor_from_columns
+from .solution import FESolution
 from .shared_mesh import check_given_mesh
 from .symmetry import choose_reduction
 
 __all__ = ["solve_fe", "solve_scene", "NEAR_RIGID"]
 
-_FRICTION_TOL = 1e-3  # allowed relative wall traction along the slip
 _MAX_CYCLES = 8
 _ONE_MESH = "one mesh (fe.target_error = 0)"
 #: ``min L / mean L`` below which a region of the section is reported as barely deforming
@@ -75,69 +76,6 @@ def _check_inputs(degree, mesh_size, mu_w, gravity):
     if g.size != 3 or not np.all(np.isfinite(g)) or np.linalg.norm(g) == 0:
         raise InputError(f"gravity = {gravity!r}: expected a nonzero 3-vector")
     return g
-
-
-def _physical_check(material, u, dx, ds_wall):
-    """Raise NotPhysicalError unless T > 0 and L > 0 at the nodes; measure the friction sign.
-
-    The wall traction's component along the slip is returned (``friction_sign_violation``,
-    relative) and judged by :func:`_check_friction` once the error estimate is known.
-    """
-    from mpi4py import MPI
-
-    comm = u.function_space.mesh.comm
-    n_owned = compat.owned_size(u.function_space) // forms.N_FIELDS
-    nodes = u.x.array.reshape(-1, forms.N_FIELDS)[:n_owned]
-    T = tensor_from_columns(nodes)
-    eig = np.linalg.eigvalsh(T).min(axis=1) if len(T) else np.array([np.inf])
-    L = multiplier(material, T, nodes[:, 9]) if len(T) else np.array([np.inf])
-    eig_min = comm.allreduce(float(eig.min()), op=MPI.MIN)
-    L_min = comm.allreduce(float(L.min()), op=MPI.MIN)
-    L_mean = (comm.allreduce(float(np.sum(L[np.isfinite(L)])), op=MPI.SUM)
-              / max(comm.allreduce(int(np.sum(np.isfinite(L))), op=MPI.SUM), 1))
-    if eig_min <= 0:
-        raise NotPhysicalError(f"fe: stress not positive definite (smallest eigenvalue {eig_min:.3g})")
-    if L_min <= 0:
-        raise NotPhysicalError(
-            f"fe: plastic multiplier L not positive (min {L_min:.3g}, mean {L_mean:.3g}): part of "
-            "the section stops deforming (a dead zone): not a fully plastic similarity flow; this "
-            "happens near the mass-flow limit, which a smaller material.mu_w or wall half-angle "
-            "moves away from")
-    wrong, scale = forms.friction_sign_functionals(u, dx, ds_wall)
-    wrong = compat.assemble_scalar(compat.form(wrong), comm)
-    scale = compat.assemble_scalar(compat.form(scale), comm)
-    return {"min_stress_eigenvalue": eig_min, "min_L": L_min, "min_L_over_mean_L": L_min / L_mean,
-            "friction_sign_violation": wrong / scale if scale > 0 else 0.0}
-
-
-def _check_friction(checks, accuracy):
-    """Coulomb friction must oppose the slip: a traction along it beyond the discretisation
-    error of the wall traction (3x its estimate, at least ``_FRICTION_TOL``) is not physical."""
-    tol = _FRICTION_TOL if accuracy is None else max(_FRICTION_TOL, 3 * accuracy["wall_l2"])
-    violation = checks["friction_sign_violation"]
-    if violation > tol:
-        raise NotPhysicalError(
-            f"fe: wall traction along the slip (relative {violation:.3g} > {tol:.3g}, the wall "
-            "traction's estimated error): friction sign violated")
-
-
-def _velocity_scale(u, mesh):
-    """``-1 / v3(0, 0)`` (collective)."""
-    from mpi4py import MPI
-
-    tree = compat.bounding_box_tree(mesh)
-    cells = compat.owned_colliding_cells(mesh, tree, np.zeros((1, 3)))
-    v3 = 0.0
-    found = int(cells[0] >= 0)
-    if found:
-        v3 = float(compat.eval_function(u, np.zeros((1, 3)), cells)[0, 8])
-    found = mesh.comm.allreduce(found, op=MPI.SUM)
-    if found == 0:
-        raise InputError("hopper: the axis point (0, 0) is not inside the cross-section")
-    v3 = mesh.comm.allreduce(v3 if cells[0] >= 0 else 0.0, op=MPI.SUM) / found
-    if not (v3 < 0):
-        raise NotPhysicalError(f"fe: material does not flow toward the apex on the axis (v3(0,0) = {v3:.3g})")
-    return -1.0 / v3
 
 
 # ---------------------------------------------------------------------------------
@@ -182,7 +120,7 @@ def _solve_on_mesh(mesh_data, material, mu_w, gravity, degree, quadrature, setti
 
 def _normalise(u, mesh):
     """Scale ``(v, Lhat)`` so that ``v3(0, 0) = -1``; returns the factor."""
-    velocity_scale = _velocity_scale(u, mesh)
+    velocity_scale = _velocity_scale_of(u, mesh)
     u.x.array.reshape(-1, forms.N_FIELDS)[:, 6:10] *= velocity_scale  # degree 1 in (v, Lhat)
     u.x.scatter_forward()
     return velocity_scale
@@ -306,6 +244,41 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
     size_map, cycles, totals = None, [], {"mesh_seconds": 0.0, "compile_seconds": 0.0,
                                           "assemble_seconds": 0.0, "solve_seconds": 0.0,
                                           "estimate_seconds": 0.0}
+    def record(solution, companion, mesh_data, est, flow_rate, flow_rate_1):
+        """The accuracy record and indicators of ``solution`` against its P(k+1) companion."""
+        accuracy, indicator, wall_indicator = accuracy_record(
+            solution, companion, mesh_data, outline, 2 * (degree + 1) + 2, judge,
+            wall_target_error, wall_points)
+        accuracy["flow_rate"] = abs(flow_rate - flow_rate_1) / abs(flow_rate_1)
+        accuracy["companion"] = "given" if est is None else "solved"
+        if est is not None:  # how the P(k+1) problem was solved (estimate.py)
+            accuracy["estimate_solve"] = {key: est[key] for key in (
+                "solve", "newton_steps", "chord_steps", "chord_ratio", "contraction",
+                "newton_iterations", "fraction")}
+            totals["compile_seconds"] += est["compile_seconds"]
+        progress.report("fe: estimated relative errors P {P:.2e}, v {v:.2e}, wall max "
+                        "{wall_max:.2e}".format(**accuracy)
+                        + (" (marking only)" if est and est["fraction"] > CHORD_FRACTION else ""))
+        return accuracy, indicator, wall_indicator
+
+    def next_step(accuracy, cycles, mesh, indicator, wall_indicator):
+        """``(stop, why, size map of the next mesh)`` after the last of ``cycles``."""
+        resolved = accuracy is not None and accuracy["resolved"]
+        why = None if resolved else _cycles_end(adaptive, cycles)
+        if resolved or why:
+            return True, why, None
+        progress_ratio = [_miss(c["estimate"], accuracy) for c in cycles[-3:] if c.get("estimate")]
+        if len(progress_ratio) == 3 and min(progress_ratio[1:]) > 0.8 * progress_ratio[0]:
+            return True, "the estimate stopped improving under refinement", None
+        points, h, eta, eta_wall = adapt.gathered_cells(mesh, indicator, wall_indicator)
+        h_new = adapt.refined_sizes(eta, h, degree, float(target_error), mesh_size, eta_wall,
+                                    accuracy["wall_target"] or math.inf)
+        size_map, why = adapt.budgeted_size_map(points, h, h_new, dofs / max(cycles[-1]["cells"], 1),
+                                                max_dofs)
+        return size_map is None, why, size_map
+
+
+    targets = {"target": judge, "wall_target": wall_target_error if math.isfinite(wall_target_error) else None}
     iterations, history, path = 0, [], []
     stop_reason = None
     given_mesh = mesh_data
@@ -333,7 +306,7 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
         dx, ds_wall, _ = problem.measures
         flux_target = problem.flux_target
         velocity_scale = _normalise(u, mesh)
-        checks = _physical_check(material, u, dx, ds_wall)
+        checks = physical_check(material, u, dx, ds_wall)
         dofs = int(u.function_space.dofmap.index_map.size_global * forms.N_FIELDS + 1)
         # Q = -int v3 dX dY over the whole cross-section (the constraint: exact on the mesh)
         flow_rate = -velocity_scale * flux_target * (1 if reduction is None else reduction.order)
@@ -341,13 +314,22 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
         cycle = {"cells": int(mesh_data.info.get("cells", 0)), "dofs": dofs,
                  "h_min": float(mesh_data.info.get("h_min", 0.0)),
                  "newton_iterations": attempts.iterations}
-        accuracy = indicator = None
+        accuracy = indicator = wall_indicator = est = None
         if estimate:
             t_est = time.perf_counter()
             if enriched is None:
                 progress.report(f"fe: error estimate (P{degree + 1} on the same mesh)")
+                # a cycle far from the targets (the previous one missed them by more than
+                # twice the margin: a cycle divides the miss by 1.5-3 on the p = 20
+                # square) only marks cells: a looser P(k+1) solve, finished below
+                # whenever the loop could report or stop on it
+                previous = [c["estimate"] for c in cycles if c.get("estimate")]
+                fraction = (MARKING_FRACTION if adaptive and len(cycles) + 1 < _MAX_CYCLES and (
+                    not previous or _miss(previous[-1], targets)
+                    > 2 * MARKING_MARGIN) else CHORD_FRACTION)
                 u1, est = enriched_solution(u, mesh_data, material, gravity, mu_w, settings,
-                                            jit_options, velocity_scale=1.0 / velocity_scale)
+                                            jit_options, velocity_scale=1.0 / velocity_scale,
+                                            fraction=fraction)
                 if not est["converged"]:
                     failure = (f"the P{degree + 1} solve of the error estimate did not converge "
                                f"({snes_reason(est['reason'])}) from the P{degree} solution")
@@ -371,39 +353,40 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
                 scale_1 = _normalise(u1, mesh)
                 companion = FESolution(material, u1, mesh_data, outline, {}, reduction)
                 flow_rate_1 = -scale_1 * flux_target * (1 if reduction is None else reduction.order)
-                totals["compile_seconds"] += est["compile_seconds"]
             else:  # the P(k+1) solve of this mesh, done by the caller
                 companion, flow_rate_1 = enriched, enriched.info["flow_rate"]
-            accuracy, indicator, wall_indicator = accuracy_record(
-                solution, companion, mesh_data, outline, 2 * (degree + 1) + 2, judge,
-                wall_target_error, wall_points)
-            accuracy["flow_rate"] = abs(flow_rate - flow_rate_1) / abs(flow_rate_1)
-            accuracy["companion"] = "given" if enriched is not None else "solved"
-            if enriched is None:  # how the P(k+1) problem was solved (estimate.py)
-                accuracy["estimate_solve"] = {key: est[key] for key in (
-                    "solve", "newton_steps", "chord_steps", "chord_ratio", "contraction", "newton_iterations")}
-            del companion
+            accuracy, indicator, wall_indicator = record(solution, companion, mesh_data, est,
+                                                         flow_rate, flow_rate_1)
             totals["estimate_seconds"] += time.perf_counter() - t_est
             cycle["estimate"] = {k: accuracy[k] for k in ("P", "v", "wall_max")}
-            progress.report("fe: estimated relative errors P {P:.2e}, v {v:.2e}, wall max "
-                            "{wall_max:.2e}".format(**accuracy))
-        _check_friction(checks, accuracy)
+            cycle["estimate_newton_steps"] = est["newton_steps"] if est else 0
         cycle["seconds"] = time.perf_counter() - t_cycle
         cycles.append(cycle)
-        resolved = accuracy is not None and accuracy["resolved"]
-        stop_reason = None if resolved else _cycles_end(adaptive, cycles)
-        if resolved or stop_reason:
-            break
-        progress_ratio = [_miss(c["estimate"], accuracy) for c in cycles[-3:] if c.get("estimate")]
-        if len(progress_ratio) == 3 and min(progress_ratio[1:]) > 0.8 * progress_ratio[0]:
-            stop_reason = "the estimate stopped improving under refinement"
-            break
-        points, h, eta, eta_wall = adapt.gathered_cells(mesh, indicator, wall_indicator)
-        h_new = adapt.refined_sizes(eta, h, degree, float(target_error), mesh_size, eta_wall,
-                                    accuracy["wall_target"] or math.inf)
-        size_map, stop_reason = adapt.budgeted_size_map(points, h, h_new, dofs / max(cycle["cells"], 1),
-                                                        max_dofs)
-        if size_map is None:
+        stop, stop_reason, size_map = next_step(accuracy, cycles, mesh, indicator, wall_indicator)
+        if est is not None and est["fraction"] > CHORD_FRACTION and (
+                stop or _miss(accuracy, accuracy) <= MARKING_MARGIN):
+            # the loop may report or stop on this estimate, or the looser solve cannot
+            # tell whether the targets are met: finish the P(k+1) solve from where it stopped
+            t_est = time.perf_counter()
+            u1, est = enriched_solution(u, mesh_data, material, gravity, mu_w, settings,
+                                        jit_options, velocity_scale=1.0 / scale_1, start=u1)
+            if not est["converged"]:
+                raise ConvergenceError(
+                    f"fe: the P{degree + 1} solve of the error estimate did not converge "
+                    f"({snes_reason(est['reason'])}) from its own looser solution")
+            scale_1 = _normalise(u1, mesh)
+            companion = FESolution(material, u1, mesh_data, outline, {}, reduction)
+            flow_rate_1 = -scale_1 * flux_target * (1 if reduction is None else reduction.order)
+            accuracy, indicator, wall_indicator = record(solution, companion, mesh_data, est,
+                                                         flow_rate, flow_rate_1)
+            totals["estimate_seconds"] += time.perf_counter() - t_est
+            cycle.update(estimate={k: accuracy[k] for k in ("P", "v", "wall_max")}, finished=True,
+                         estimate_newton_steps=cycle["estimate_newton_steps"] + est["newton_steps"],
+                         seconds=time.perf_counter() - t_cycle)
+            stop, stop_reason, size_map = next_step(accuracy, cycles, mesh, indicator, wall_indicator)
+        companion = None
+        check_friction(checks, accuracy)
+        if stop:
             break
         # from the previous cycle's solution, Gauss-Newton first: exact Newton stalls on
         # the refined corners at a residual of ~1e-7 (measured on the p = 20 square)
