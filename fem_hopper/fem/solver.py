@@ -244,6 +244,7 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
     size_map, cycles, totals = None, [], {"mesh_seconds": 0.0, "compile_seconds": 0.0,
                                           "assemble_seconds": 0.0, "solve_seconds": 0.0,
                                           "estimate_seconds": 0.0}
+
     def record(solution, companion, mesh_data, est, flow_rate, flow_rate_1):
         """The accuracy record and indicators of ``solution`` against its P(k+1) companion."""
         accuracy, indicator, wall_indicator = accuracy_record(
@@ -277,8 +278,8 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
                                                 max_dofs)
         return size_map is None, why, size_map
 
-
-    targets = {"target": judge, "wall_target": wall_target_error if math.isfinite(wall_target_error) else None}
+    targets = {"target": judge,
+               "wall_target": wall_target_error if math.isfinite(wall_target_error) else None}
     iterations, history, path = 0, [], []
     stop_reason = None
     given_mesh = mesh_data
