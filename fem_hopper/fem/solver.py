@@ -249,7 +249,7 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
     if initial is not None:
         # the same discrete problem on a coarser mesh: its solution is within the
         # discretisation error of this one, the basin of exact Newton
-        fill_guess, close = _transfer(initial), True
+        fill_guess, close = transferred_guess(initial), True
     size_map, cycles, totals = None, [], {"mesh_seconds": 0.0, "compile_seconds": 0.0,
                                           "assemble_seconds": 0.0, "solve_seconds": 0.0,
                                           "estimate_seconds": 0.0}
