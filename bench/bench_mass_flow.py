@@ -26,6 +26,7 @@ Timings are wall time on a shared, loaded machine (recorded with the versions).
 """
 
 import argparse
+import itertools
 import json
 import math
 import os
@@ -122,25 +123,71 @@ def bench_trend():
             yield {"rows": rows}
 
 
-def bench_bracket():
-    """The square's limit (theta_w = 30 deg, (14, 21), both laws): solves at 0.99 and 1.01 mu_w*.
-
-    From the window's lowest-margin state, by a continuation in small steps (the
-    approach a user's run takes), on the located grid and on (22, 37).
-    """
-    from fem_hopper.massflow.branch import FAILURES
-
+def bench_slots():
+    """Slot -> wedge trend: rectangles of aspect ratio 1, 2, 4, 6 (superellipse p = 20 on the
+    plane x3 = 1) at theta_w = 30 deg, delta = 30 deg, both laws, each one chart point
+    (its default grids, error estimate from the richer grid), beside the cone."""
     rows = []
     for model in ("vm", "mn"):
         m = make_material(model, delta_deg=30.0)
-        make = lambda t: PNorm(math.degrees(t), 20.0)  # noqa: E731
-        branch = SpectralBranch(make, m, 14, 21)
-        richer = SpectralBranch(make, m, 17, 33)
+        rows.append({"model": model, "shape": "cone (radial)", "mu_w_limit": mu_w_limit(RadialBranch(m), TW30).value})
+        for a in (1.0, 2.0, 4.0, 6.0):
+            section = parse_section(f"rect:{a:g}")
+            t0, c0 = time.perf_counter(), time.process_time()
+            try:
+                c = curve(section, m, [30.0])
+                p = c["points"][0]
+                row = {"model": model, "shape": section.label, "grid": c["grid"], "richer_grid": c["richer_grid"],
+                       "mu_w_limit": p["mu_w_limit"], "lower_bound": p.get("lower_bound"),
+                       "error": p.get("error"), "criterion": p.get("criterion"), "solves": p["solves"],
+                       "note": p.get("note", "")}
+            except Exception as exc:  # a failed case is a row, not the end of the study
+                row = {"model": model, "shape": section.label, "mu_w_limit": None,
+                       "note": " ".join(str(exc).split())[:160]}
+            row.update({"seconds": time.perf_counter() - t0, "cpu_seconds": time.process_time() - c0,
+                        "peak_rss_mb": _peak_rss_mb()})
+            rows.append(row)
+            progress.report(f"bench: slots {model} {section.label}: {row}")
+            yield {"rows": rows}
+
+
+#: The bracket's cases: (label, section, grid); the grids are the chart's defaults.
+BRACKET_CASES = (("square p=20", "square:20", (14, 21)), ("rect 2:1", "rect:2", (14, 41)),
+                 ("rect 4:1", "rect:4", (14, 41)))
+
+
+def bench_bracket():
+    """The located limits (theta_w = 30 deg, both laws): solves at 0.99 and 1.01 mu_w*.
+
+    Square p = 20 and the 2:1 and 4:1 rectangles on the chart's grids (a branch end,
+    a lower bound only, is recorded as such and not bracketed).  From the window's
+    lowest-margin state, by a continuation in small steps (the approach a user's run
+    takes).
+    """
+    from fem_hopper.massflow.branch import FAILURES
+    from fem_hopper.massflow.window import BRANCH_END
+    from fem_hopper.spectral.solver import richer_grid as _richer
+
+    rows = []
+    for (label, text, grid), model in itertools.product(BRACKET_CASES, ("vm", "mn")):
+        m = make_material(model, delta_deg=30.0)
+        make = parse_section(text)
+        t0, c0 = time.perf_counter(), time.process_time()
+        branch = SpectralBranch(make, m, *grid)
+        richer = SpectralBranch(make, m, *_richer(*grid, False))
         lim = locate_mu_w(branch, TW30, richer=richer)
-        row = {"model": model, "mu_w_limit": lim.value, "error": lim.error}
+        row = {"model": model, "shape": label, "grid": list(grid), "mu_w_limit": lim.value, "error": lim.error}
+        if lim.criterion == BRANCH_END:
+            row.update({"branch_end": True, "seconds": time.perf_counter() - t0,
+                        "cpu_seconds": time.process_time() - c0})
+            rows.append(row)
+            progress.report(f"bench: bracket {model} {label}: branch end {lim.value:.5f}")
+            yield {"rows": rows}
+            continue
         for key, factor in (("below", 0.99), ("above", 1.01)):
             target = factor * lim.value
-            states = sorted(lim.window, key=lambda s: s.mu_w)[-2:]
+            # The last two accepted states below the target start the continuation.
+            states = sorted((s for s in lim.states if s.mu_w < target), key=lambda s: s.mu_w)[-2:]
             step, reached = 0.25 * (target - states[-1].mu_w), None
             while step > 1e-4 and reached is None:
                 a, b = states[-2], states[-1]
@@ -157,6 +204,7 @@ def bench_bracket():
             row[key] = ({"margin": reached.margin, "min_L_over_mean_L": reached.ratio} if reached else
                         {"failed": f"no converged solution beyond mu_w = {states[-1].mu_w:.5f} "
                                    f"(margin {states[-1].margin:.3g})"})
+        row.update({"seconds": time.perf_counter() - t0, "cpu_seconds": time.process_time() - c0})
         rows.append(row)
         progress.report(f"bench: bracket {model}: {row}")
         yield {"rows": rows}
@@ -267,16 +315,36 @@ def write_markdown(res, path):
             note = (r.get("criterion") or "").split(":")[0] or r.get("note", "")
             lines.append(f"| {r['model']} | {r['shape']} | {tuple(r['grid']) if 'grid' in r else '-'} | "
                          f"{_fmt(r['mu_w_limit'])} | {_fmt(r.get('error'), '{:.1e}')} | {note} |")
+    if "slots" in res:
+        lines += ["", "Slot -> wedge trend at theta_w = 30 deg, delta = 30 deg: rectangles of aspect ratio A "
+                  "(superellipse p = 20 on the plane x3 = 1), one chart point each (`>=`: branch end, a lower "
+                  "bound)", "",
+                  "| law | section | grids | mu_w* | error | criterion | solves | CPU s |",
+                  "|---|---|---|---|---|---|---|---|"]
+        for r in res["slots"]["rows"]:
+            val = (_fmt(r["mu_w_limit"]) if r["mu_w_limit"] is not None else
+                   f">= {r['lower_bound']:.4f}" if r.get("lower_bound") is not None else "-")
+            grids = f"{tuple(r['grid'])} + {tuple(r['richer_grid'])}" if r.get("grid") else "-"
+            crit = (r.get("criterion") or "").split(":")[0] or r.get("note", "")
+            cpu = _fmt(r.get("cpu_seconds"), "{:.0f}")
+            lines.append(f"| {r['model']} | {r['shape']} | {grids} | {val} | {_fmt(r.get('error'), '{:.1e}')} | "
+                         f"{crit} | {r.get('solves', '-')} | {cpu} |")
     if "bracket" in res:
-        lines += ["", "Bracketing on the square p = 20, theta_w = 30 deg, grid (14, 21): continuation from the "
-                  "window to 0.99 and 1.01 mu_w*", "",
-                  "| law | mu_w* (error) | at 0.99 mu_w* | at 1.01 mu_w* |", "|---|---|---|---|"]
+        lines += ["", "Bracketing at theta_w = 30 deg on the chart's grids: continuation from the window to "
+                  "0.99 and 1.01 mu_w*", "",
+                  "| law | section | mu_w* (error) | at 0.99 mu_w* | at 1.01 mu_w* | CPU s |",
+                  "|---|---|---|---|---|---|"]
         for r in res["bracket"]["rows"]:
             def cell(x):
                 return (f"margin {x['margin']:.3g}, min L / mean L {x['min_L_over_mean_L']:.3g}"
                         if "margin" in x else x["failed"])
-            lines.append(f"| {r['model']} | {r['mu_w_limit']:.5f} ({_fmt(r['error'], '{:.1e}')}) | "
-                         f"{cell(r['below'])} | {cell(r['above'])} |")
+            if r.get("branch_end"):
+                lines.append(f"| {r['model']} | {r.get('shape', 'square p=20')} | >= {r['mu_w_limit']:.5f} "
+                             f"(branch end) | - | - | {_fmt(r.get('cpu_seconds'), '{:.0f}')} |")
+                continue
+            lines.append(f"| {r['model']} | {r.get('shape', 'square p=20')} | {r['mu_w_limit']:.5f} "
+                         f"({_fmt(r['error'], '{:.1e}')}) | {cell(r['below'])} | {cell(r['above'])} | "
+                         f"{_fmt(r.get('cpu_seconds'), '{:.0f}')} |")
     if "fe" in res:
         lines += ["", f"Independent check (square p = 20, VM, theta_w = 30 deg, mu_w = {res['fe']['mu_w']}): the "
                   "flow margin and min L / mean L on the same 6400 sample points of the section", "",
@@ -304,7 +372,7 @@ def write_markdown(res, path):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sections", default="cone,square,trend",
-                    help="comma-separated: cone,square,grids,trend,bracket,fe,figure,full")
+                    help="comma-separated: cone,square,grids,trend,slots,bracket,fe,figure,full")
     args = ap.parse_args()
     os.makedirs(OUT, exist_ok=True)
     jpath = os.path.join(OUT, "mass_flow.json")
@@ -314,6 +382,7 @@ def main():
     from fem_hopper.output.results import _jsonable
 
     sections = {"cone": bench_cone, "square": bench_square, "grids": bench_grids, "trend": bench_trend,
+                "slots": bench_slots,
                 "full": bench_full, "bracket": bench_bracket, "figure": bench_figure, "fe": bench_fe}
     for name in args.sections.split(","):
         out = sections[name]()

@@ -7,7 +7,8 @@ No closed form is known for a non-circular section.  Two facts bound it:
   anywhere carries a larger friction ratio in a passive state, so beyond it no
   section has a solution;
 * the mass-flow limits of the right cones with the section's smallest and largest
-  wall half-angles (:func:`~fem_hopper.radial.mass_flow_limit`), for scale: a
+  wall half-angles (:func:`fem_hopper.massflow.mu_w_limit` on the radial branch, the
+  algorithm of the charts and summaries), for scale: a
   non-circular section's own limit lies *below* them (the spectral branch of
   :mod:`fem_hopper.massflow` locates the p = 20 square's, von Mises, delta = theta_w =
   30 deg, at 0.399 against the cone's 0.5 and the 41 deg cone's 0.4845,
@@ -39,14 +40,15 @@ def section_limits(material, half_angles_deg, resolution=1e-4):
     wall half-angle (``None`` where the radial continuation gives no answer).
     """
     from .errors import HopperError
-    from .radial import mass_flow_limit
+    from .massflow.branch import RadialBranch
+    from .massflow.limit import mu_w_limit
     from .radial.relations import wall_friction_bound
 
     lo, hi = (float(a) for a in half_angles_deg)
 
     def limit(angle):
         try:
-            return mass_flow_limit(material, math.radians(angle), resolution=resolution)
+            return mu_w_limit(RadialBranch(material), math.radians(angle), tol=resolution).value
         except HopperError:
             return None
 

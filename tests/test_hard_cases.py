@@ -276,7 +276,9 @@ def test_dead_zone_names_mu_w_and_the_cones_limits():
         with explained(make_material("mn", delta_deg=30.0), 0.3, (20.0, 58.59)):
             raise NotPhysicalError("fe: plastic multiplier L not positive (min -0.000437)")
     message = str(info.value)
-    for words in ("material.mu_w = 0.3", "own wall-friction limit", "below 0.4919 at 58.6 deg",
+    # 0.49206: the 58.59 deg cone's limit (margin walk at tol 1e-6 and the radial
+    # continuation at resolution 1e-6 agree to 3e-7)
+    for words in ("material.mu_w = 0.3", "own wall-friction limit", "below 0.4921 at 58.6 deg",
                   "law's bound 0.5774"):
         assert words in message, (words, message)
     # explained once: an outer wrap (a nested solve) passes it unchanged

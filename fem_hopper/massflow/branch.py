@@ -21,7 +21,7 @@ import numpy as np
 
 from .. import progress
 from ..errors import ConvergenceError, NotPhysicalError
-from .criterion import flow_margin, rigidity_ratio
+from .criterion import direction_margin, flow_margin, rigidity_ratio
 from .memory import check_grids
 
 __all__ = ["FAILURES", "State", "RadialBranch", "SpectralBranch"]
@@ -51,11 +51,9 @@ class RadialBranch:
         self.solves = 0
 
     def _state(self, sol, u):
-        from ..radial.relations import reduced_tensor
-
-        f = sol.at(np.linspace(0.0, sol.theta_w, self.samples))
-        T = reduced_tensor(f["T_rr"], f["T_rt"], f["T_tt"], f["T_pp"])
-        return State(sol.theta_w, sol.mu_w, (u, sol.info["n"]), flow_margin(self.material, T),
+        # One law evaluation gives both L and the margin (the tensor is built once).
+        f, A = sol.fields_and_direction(np.linspace(0.0, sol.theta_w, self.samples))
+        return State(sol.theta_w, sol.mu_w, (u, sol.info["n"]), direction_margin(A),
                      rigidity_ratio(f["L"]), sol)
 
     def start(self, theta_w, mu_w=0.0):

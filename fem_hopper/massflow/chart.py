@@ -162,6 +162,7 @@ def _radial_curve(section, material, thetas_deg, tol):
     for theta_deg in sorted(float(t) for t in thetas_deg):
         theta = math.radians(theta_deg)
         start, step = None, None
+        t0, s0 = time.perf_counter(), branch.solves  # the seed solves count too
         if previous is not None:
             # Extrapolate the curve to guess this point's limit; start a little below
             # it from the previous point's last solution.
@@ -181,7 +182,6 @@ def _radial_curve(section, material, thetas_deg, tol):
                 if s.margin > MIN_START_MARGIN:
                     start, step = s, max(0.5 * (guess - s.mu_w), 0.5 * tol)
                     break
-        t0, s0 = time.perf_counter(), branch.solves
         try:
             try:
                 limit = mu_w_limit(branch, theta, tol=tol, start=start, step=step)
@@ -194,6 +194,7 @@ def _radial_curve(section, material, thetas_deg, tol):
             previous = None
             continue
         previous = limit
+        limit.solves = branch.solves - s0
         points.append(_point(theta_deg, limit))
         _report(section, material, theta_deg, limit, time.perf_counter() - t0)
     return {"shape": section.label, "section": {"kind": section.kind, **section.params},

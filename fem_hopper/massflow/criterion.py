@@ -25,7 +25,7 @@ sees (a region that barely deforms), but not what the limit is located from.
 
 import numpy as np
 
-__all__ = ["flow_margin", "rigidity_ratio", "section_margin", "CRITERION"]
+__all__ = ["flow_margin", "direction_margin", "rigidity_ratio", "section_margin", "CRITERION"]
 
 #: Named in results: what ends the branch of mass-flow solutions.
 CRITERION = "radial flow direction: min over the section of -A_rr/|A| reaches 0 (L -> 0 there)"
@@ -44,7 +44,12 @@ def flow_margin(material, T, radial=None):
     Returns:
         the margin (float); positive while converging radial flow is possible everywhere.
     """
-    A = np.array(material.flow_direction(T), dtype=float)
+    return direction_margin(material.flow_direction(T), radial)
+
+
+def direction_margin(A, radial=None):
+    """:func:`flow_margin` from the flow direction ``A(T)`` already evaluated (nested 3x3)."""
+    A = np.array(A, dtype=float)
     norm = np.sqrt(np.sum(A ** 2, axis=(0, 1)))
     A_rr = A[0, 0] if radial is None else np.einsum("i...,ij...,j...->...", radial, A, radial)
     return float(np.min(-A_rr / norm))

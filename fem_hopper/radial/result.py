@@ -130,6 +130,14 @@ class RadialSolution(Solution):
             components at r = 1), ``P`` (mean stress), ``V_r`` (``V_r(0) = -1``) and
             ``L`` (similarity multiplier of ``2 V_r = L A_rr``).
         """
+        return self.fields_and_direction(theta)[0]
+
+    def fields_and_direction(self, theta):
+        """:meth:`at` and the flow direction ``A(T)`` (nested 3x3) it computed ``L`` from.
+
+        The mass-flow criterion needs ``A`` at the same points: returning it saves a
+        second law evaluation per point of a chart walk.
+        """
         theta = self._check_theta(theta)
         x = theta.ravel() / self.theta_w
         degree = self.coefficient_matrix.shape[1] - 1
@@ -140,9 +148,9 @@ class RadialSolution(Solution):
         out = dict(zip(FIELDS, f[:4]))
         out["P"] = (out["T_rr"] + out["T_tt"] + out["T_pp"]) / 3.0
         out["V_r"] = -np.exp(f[4])
-        T = reduced_tensor(out["T_rr"], out["T_rt"], out["T_tt"], out["T_pp"])
-        out["L"] = 2.0 * out["V_r"] / self.material.flow_direction(T)[0][0]
-        return out
+        A = self.material.flow_direction(reduced_tensor(out["T_rr"], out["T_rt"], out["T_tt"], out["T_pp"]))
+        out["L"] = 2.0 * out["V_r"] / A[0][0]
+        return out, A
 
     def profile(self, points=101):
         """The JSON fields of ``fem-hopper radial`` on ``points`` equispaced angles."""
