@@ -256,11 +256,45 @@ def bench_figure():
     return {"path": "docs/fig_mass_flow.png", "curves": [(c["shape"], c["model"]) for c in curves]}
 
 
-def bench_full():
-    chart, seconds = _timed(compute_chart, ["cone", "square:20", "rect:2", "rect:4"], ["vm", "mn"], [30.0],
-                            [10.0, 15.0, 20.0, 25.0, 30.0, 35.0, 40.0, 45.0])
-    return {"seconds": seconds, "cpu_seconds": _CPU["compute_chart"], "chart": chart,
-            "peak_rss_mb": _peak_rss_mb()}
+FULL_SHAPES = ("cone", "square:20", "rect:2", "rect:4")
+FULL_THETAS = (10.0, 15.0, 20.0, 25.0, 30.0, 35.0, 40.0, 45.0)
+
+
+def bench_full(shapes=FULL_SHAPES):
+    """The full chart; with ``--shapes`` a part of it (``full_parts``, one entry per run).
+
+    Parts run as separate processes side by side (the curves are independent: the
+    chart is the loop over them); their CPU seconds add up to the chart's.
+    """
+    t0 = time.perf_counter()
+    chart, curves_cpu = {"curves": []}, []
+    for shape in shapes:
+        for model in ("vm", "mn"):
+            c0 = time.process_time()
+            part = compute_chart([shape], [model], [30.0], list(FULL_THETAS))
+            curves_cpu.append({"shape": part["curves"][0]["shape"], "model": model,
+                               "cpu_seconds": time.process_time() - c0})
+            chart = dict(part, curves=chart["curves"] + part["curves"])
+    return {"shapes": list(shapes), "seconds": time.perf_counter() - t0, "cpu_seconds": sum(
+        c["cpu_seconds"] for c in curves_cpu), "curves_cpu": curves_cpu, "chart": chart, "peak_rss_mb": _peak_rss_mb()}
+
+
+def combine_full_parts(parts):
+    """The full chart's record from parts that together cover :data:`FULL_SHAPES` (else None)."""
+    by_shape = {}
+    for part in parts.values():
+        for shape in part["shapes"]:
+            by_shape[shape] = part
+    if not set(FULL_SHAPES) <= set(by_shape):
+        return None
+    used = list({id(p): p for p in by_shape.values()}.values())
+    curves = [c for p in used for c in p["chart"]["curves"]]
+    order = {s: k for k, s in enumerate(parse_section(x).label for x in FULL_SHAPES)}
+    curves.sort(key=lambda c: (order[c["shape"]], c["model"] != "vm"))
+    return {"parts": [p["shapes"] for p in used], "seconds": max(p["seconds"] for p in used),
+            "cpu_seconds": sum(p["cpu_seconds"] for p in used),
+            "curves_cpu": [c for p in used for c in p["curves_cpu"]],
+            "peak_rss_mb": max(p["peak_rss_mb"] for p in used), "chart": {"curves": curves}}
 
 
 def _fmt(x, f="{:.5f}"):
@@ -285,10 +319,12 @@ def write_markdown(res, path):
                      f"{c['seconds']:.0f} s wall, {c['cpu_seconds']:.0f} s CPU ({c['solves']} solves)"
                      + (f", peak RSS {c['peak_rss_mb']:.0f} MB" if "peak_rss_mb" in c else "") + " |")
     if "full" in res:
+        f = res["full"]
+        how = (f" (parts {', '.join('+'.join(p) for p in f['parts'])} run side by side: wall of the longest, "
+               "CPU summed)" if "parts" in f else "")
         lines.append(f"| full chart (cone, square p=20, 2:1, 4:1; both laws; delta 30; 8 points) | <= 15 min | "
-                     f"{res['full']['seconds'] / 60:.1f} min wall, {res['full']['cpu_seconds'] / 60:.1f} min CPU"
-                     + (f", peak RSS {res['full']['peak_rss_mb']:.0f} MB" if "peak_rss_mb" in res["full"] else "")
-                     + " |")
+                     f"{f['seconds'] / 60:.1f} min wall, {f['cpu_seconds'] / 60:.1f} min CPU"
+                     + (f", peak RSS {f['peak_rss_mb']:.0f} MB" if "peak_rss_mb" in f else "") + how + " |")
     if "grids" in res:
         lines += ["", "Square p = 20, VM, delta = theta_w = 30 deg: the window-located limit against the "
                   "spectral grid (no richer-grid estimate; fit = spread of the window's quadratics)", "",
@@ -361,6 +397,9 @@ def write_markdown(res, path):
             cells = [(_fmt(p["mu_w_limit"], "{:.4f}") if p["mu_w_limit"] is not None else
                       f">= {p['lower_bound']:.3f}" if p.get("lower_bound") is not None else "-") for p in c["points"]]
             lines.append(f"| {c['shape']} {c['model']} | " + " | ".join(cells) + " |")
+        if "curves_cpu" in res["full"]:
+            lines += ["", "CPU seconds per curve: " + ", ".join(
+                f"{c['shape']} {c['model']} {c['cpu_seconds']:.0f}" for c in res["full"]["curves_cpu"])]
     if "cone" in res:
         lines += ["", "Cone curve (VM, delta 30), every 4th point", "", "| theta_w [deg] | mu_w* |", "|---|---|"]
         for p in res["cone"]["curve"]["points"][::4]:
@@ -373,6 +412,9 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sections", default="cone,square,trend",
                     help="comma-separated: cone,square,grids,trend,slots,bracket,fe,figure,full")
+    ap.add_argument("--shapes", default=None,
+                    help="full: only these comma-separated shapes of the chart (a part, recorded in "
+                         "full_parts; the parts that cover the chart are combined into full)")
     args = ap.parse_args()
     os.makedirs(OUT, exist_ok=True)
     jpath = os.path.join(OUT, "mass_flow.json")
@@ -385,12 +427,19 @@ def main():
                 "slots": bench_slots,
                 "full": bench_full, "bracket": bench_bracket, "figure": bench_figure, "fe": bench_fe}
     for name in args.sections.split(","):
-        out = sections[name]()
+        part = name == "full" and args.shapes is not None
+        out = bench_full(tuple(args.shapes.split(","))) if part else sections[name]()
         for partial in (out if hasattr(out, "__next__") else [out]):  # generators: save every step
             # Several runs may share the file (sections run in parallel): merge into the latest.
             res = json.load(open(jpath)) if os.path.exists(jpath) else res
             res["meta"] = meta
-            res[name] = partial
+            if part:
+                res.setdefault("full_parts", {})[args.shapes] = partial
+                combined = combine_full_parts(res["full_parts"])
+                if combined is not None:
+                    res["full"] = combined
+            else:
+                res[name] = partial
             with open(jpath, "w") as fh:
                 json.dump(_jsonable(res), fh, indent=1)
             write_markdown(res, os.path.join(OUT, "mass_flow.md"))

@@ -56,6 +56,20 @@ def test_margin_vanishes_linearly_at_the_cone_limit():
     assert 8.0 < margins[0] / margins[1] < 12.0  # ten times closer, ten times smaller
 
 
+def test_radial_state_margin_is_the_flow_margin_of_its_fields():
+    # The branch takes L and the margin from one law evaluation (fields_and_direction):
+    # the same numbers as the criterion applied to the solution's own fields.
+    from fem_hopper.massflow.criterion import rigidity_ratio
+    from fem_hopper.radial.relations import reduced_tensor
+
+    mn = make_material("mn", delta_deg=30.0)
+    state = RadialBranch(mn).start(math.radians(45.0), 0.5)
+    f = state.solution.at(np.linspace(0.0, math.radians(45.0), 201))
+    margin = flow_margin(mn, reduced_tensor(f["T_rr"], f["T_rt"], f["T_tt"], f["T_pp"]))
+    assert 0.0 < margin < 0.2  # near the limit (0.5729 at 45 deg): a nontrivial margin
+    assert abs(state.margin - margin) < 1e-14 and abs(state.ratio - rigidity_ratio(f["L"])) < 1e-14
+
+
 def test_theta_w_limit_inverts_mu_w_limit():
     vm = make_material("vm", delta_deg=30.0)
     theta = theta_w_limit(RadialBranch(vm), 0.4)
