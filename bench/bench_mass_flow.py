@@ -12,15 +12,19 @@ Run from the project root:  ``python bench/bench_mass_flow.py [--sections cone,s
   without the estimate: which grid resolves it to 1e-3.
 * ``trend``: at theta_w = 30 deg, delta = 30 deg, both laws: the p-norm square for
   p = 2, 8, 20, 50 (p = 2 against the radial cone) and rectangles of aspect ratio 2, 4.
-* ``bracket``: the square's limit (theta_w = 30 deg, (14, 21), both laws): continuation
-  from the window to 0.99 and 1.01 of it.
+* ``slots``: the slot -> wedge trend: rectangles of aspect ratio 1, 2, 4, 6 at
+  theta_w = 30 deg, both laws, one chart point each (beside the cone).
+* ``bracket``: the located limits of the square p = 20 and the 2:1, 4:1 rectangles
+  (theta_w = 30 deg, the chart's grids, both laws): continuation from the window to
+  0.99 and 1.01 of each.
 * ``fe``: an independent check at one point: the flow margin and min L / mean L of the
   FE solution (default mesh, P3) and of the spectral ones at mu_w = 0.36 on the same
   sample points (:func:`fem_hopper.massflow.criterion.section_margin`).
 * ``figure``: ``docs/fig_mass_flow.png`` (README) from the cone curves and the square
   curve measured by ``square``.
 * ``full``: the full chart (cone, square p = 20, 2:1 and 4:1 rectangles, both laws,
-  delta = 30 deg, 8 half-angles) (target <= 15 min).
+  delta = 30 deg, 8 half-angles) (target <= 15 min); ``--shapes rect:2`` etc. runs a
+  part (``full_parts``), and the parts that cover the chart are recorded as ``full``.
 
 Timings are wall time on a shared, loaded machine (recorded with the versions).
 """
