@@ -71,11 +71,16 @@ def _timed(fn, *args, **kw):
     return out, time.perf_counter() - t0
 
 
-def bench_cone():
+def bench_cone(repeats=3):
+    """The cone curve, ``repeats`` times (the same solves each time): on the shared machine
+    the CPU seconds of one run vary by +-30 % with the load, so all are recorded and the
+    smallest is the measurement."""
     vm = make_material("vm", delta_deg=30.0)
     thetas = list(np.linspace(10.0, 55.0, 40))
-    c, seconds = _timed(curve, parse_section("cone"), vm, thetas)
-    return {"points": len(thetas), "seconds": seconds, "cpu_seconds": _CPU["curve"],
+    runs = [_timed(curve, parse_section("cone"), vm, thetas) + (_CPU["curve"],) for _ in range(repeats)]
+    c = runs[0][0]
+    return {"points": len(thetas), "seconds": min(r[1] for r in runs), "cpu_seconds": min(r[2] for r in runs),
+            "cpu_seconds_runs": [r[2] for r in runs], "load": os.getloadavg()[0],
             "solves": sum(p["solves"] for p in c["points"]), "curve": c}
 
 
@@ -314,8 +319,10 @@ def write_markdown(res, path):
              "", "| case | target | measured |", "|---|---|---|"]
     if "cone" in res:
         c = res["cone"]
+        runs = (f"; runs {', '.join(f'{x:.2f}' for x in c['cpu_seconds_runs'])} s CPU at load {c['load']:.0f}"
+                if "cpu_seconds_runs" in c else "")
         lines.append(f"| cone curve, {c['points']} points, VM, delta 30 | <= 2 s | {c['seconds']:.2f} s wall, "
-                     f"{c['cpu_seconds']:.2f} s CPU ({c['solves']} solves) |")
+                     f"{c['cpu_seconds']:.2f} s CPU ({c['solves']} solves{runs}) |")
     if "square" in res:
         c = res["square"]
         lines.append(f"| square p = 20 curve, {c['points']} points, VM, spectral {tuple(c['curve']['grid'])} "
