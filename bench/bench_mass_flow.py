@@ -411,6 +411,15 @@ def write_markdown(res, path):
         if "curves_cpu" in res["full"]:
             lines += ["", "CPU seconds per curve: " + ", ".join(
                 f"{c['shape']} {c['model']} {c['cpu_seconds']:.0f}" for c in res["full"]["curves_cpu"])]
+    if "full" not in res and "full_incomplete" in res:
+        f = res["full_incomplete"]
+        lines += ["", f"Full chart, not completed ({f['when']}): the parts' points so far, from their progress "
+                  "lines (`>=`: branch end, a lower bound; `none`: no solution found at that half-angle)", ""]
+        thetas = list(FULL_THETAS)
+        lines += ["| curve | " + " | ".join(f"{t:g}" for t in thetas) + " |", "|---|" + "---|" * len(thetas)]
+        for name, cells in f["curves"].items():
+            lines.append(f"| {name} | " + " | ".join(cells.get(f"{t:g}", "") for t in thetas) + " |")
+        lines += ["", "CPU seconds so far per part: " + ", ".join(f"{k} {v:.0f}" for k, v in f["cpu_seconds"].items())]
     if "cone" in res:
         lines += ["", "Cone curve (VM, delta 30), every 4th point", "", "| theta_w [deg] | mu_w* |", "|---|---|"]
         for p in res["cone"]["curve"]["points"][::4]:
