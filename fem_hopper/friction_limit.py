@@ -37,7 +37,7 @@ def section_limits(material, half_angles_deg, resolution=1e-4):
     """``{"bound": b, "cones": (mu_hi, mu_lo), "half_angles_deg": (lo, hi)}``.
 
     ``cones`` are the mass-flow limits of the cones with the largest and the smallest
-    wall half-angle (``None`` where the radial continuation gives no answer).
+    wall half-angle (``None`` where the radial branch gives no answer).
     """
     from .errors import HopperError
     from .massflow.branch import RadialBranch
@@ -53,7 +53,7 @@ def section_limits(material, half_angles_deg, resolution=1e-4):
             return None
 
     at_hi = limit(hi)
-    # a cone (or a near-circular section): one continuation serves both ends
+    # a cone (or a near-circular section): one limit serves both ends
     cones = [at_hi, at_hi if hi - lo < 1e-9 * max(hi, 1.0) else limit(lo)]
     return {"bound": wall_friction_bound(material), "cones": tuple(cones),
             "half_angles_deg": (lo, hi)}
