@@ -165,13 +165,16 @@ BRACKET_CASES = (("square p=20", "square:20", (14, 21)), ("rect 2:1", "rect:2", 
                  ("rect 4:1", "rect:4", (14, 41)))
 
 
-def bench_bracket():
+def bench_bracket(own_grid=False):
     """The located limits (theta_w = 30 deg, both laws): solves at 0.99 and 1.01 mu_w*.
 
     Square p = 20 and the 2:1 and 4:1 rectangles on the chart's grids (a branch end,
     a lower bound only, is recorded as such and not bracketed).  From the window's
     lowest-margin state, by a continuation in small steps (the approach a user's run
-    takes).
+    takes).  ``own_grid``: the reference is the root of the solves' own grid
+    (``coarse_value``), not the richer grid's answer: the window's states lie on the
+    coarse grid's branch, whose root differs by the grid error (0.543 against 0.508 for
+    the Matsuoka-Nakai 2:1), so 0.99 of the answer can lie below the whole window.
     """
     from fem_hopper.massflow.branch import FAILURES
     from fem_hopper.massflow.window import BRANCH_END
@@ -185,7 +188,9 @@ def bench_bracket():
         branch = SpectralBranch(make, m, *grid)
         richer = SpectralBranch(make, m, *_richer(*grid, False))
         lim = locate_mu_w(branch, TW30, richer=richer)
-        row = {"model": model, "shape": label, "grid": list(grid), "mu_w_limit": lim.value, "error": lim.error}
+        row = {"model": model, "shape": label, "grid": list(grid), "mu_w_limit": lim.value, "error": lim.error,
+               "coarse_mu_w_limit": lim.coarse_value}
+        reference = lim.coarse_value if own_grid else lim.value
         if lim.criterion == BRANCH_END:
             row.update({"branch_end": True, "seconds": time.perf_counter() - t0,
                         "cpu_seconds": time.process_time() - c0})
@@ -194,7 +199,7 @@ def bench_bracket():
             yield {"rows": rows}
             continue
         for key, factor in (("below", 0.99), ("above", 1.01)):
-            target = factor * lim.value
+            target = factor * reference
             # The last two accepted states below the target start the continuation.
             states = sorted((s for s in lim.states if s.mu_w < target), key=lambda s: s.mu_w)[-2:]
             step, reached = 0.25 * (target - states[-1].mu_w), None
@@ -376,12 +381,16 @@ def write_markdown(res, path):
             cpu = _fmt(r.get("cpu_seconds"), "{:.0f}")
             lines.append(f"| {r['model']} | {r['shape']} | {grids} | {val} | {_fmt(r.get('error'), '{:.1e}')} | "
                          f"{crit} | {r.get('solves', '-')} | {cpu} |")
-    if "bracket" in res:
-        lines += ["", "Bracketing at theta_w = 30 deg on the chart's grids: continuation from the window to "
-                  "0.99 and 1.01 mu_w*", "",
-                  "| law | section | mu_w* (error) | at 0.99 mu_w* | at 1.01 mu_w* | CPU s |",
+    for key, title in (("bracket", "0.99 and 1.01 mu_w* (the answer, richer grid)"),
+                       ("bracket_own_grid", "0.99 and 1.01 of the located grid's own root (coarse mu_w*, shown)")):
+        if key not in res:
+            continue
+        lines += ["", f"Bracketing at theta_w = 30 deg on the chart's grids: continuation from the window to {title}",
+                  "", "| law | section | mu_w* (error) | at 0.99 | at 1.01 | CPU s |",
                   "|---|---|---|---|---|---|"]
-        for r in res["bracket"]["rows"]:
+        for r in res[key]["rows"]:
+            if key == "bracket_own_grid" and "coarse_mu_w_limit" in r and not r.get("branch_end"):
+                r = dict(r, mu_w_limit=r["coarse_mu_w_limit"])
             def cell(x):
                 return (f"margin {x['margin']:.3g}, min L / mean L {x['min_L_over_mean_L']:.3g}"
                         if "margin" in x else x["failed"])
@@ -444,7 +453,7 @@ def main():
     from fem_hopper.output.results import _jsonable
 
     sections = {"cone": bench_cone, "square": bench_square, "grids": bench_grids, "trend": bench_trend,
-                "slots": bench_slots,
+                "slots": bench_slots, "bracket_own_grid": lambda: bench_bracket(own_grid=True),
                 "full": bench_full, "bracket": bench_bracket, "figure": bench_figure, "fe": bench_fe}
     for name in args.sections.split(","):
         part = name == "full" and args.shapes is not None
