@@ -70,6 +70,25 @@ def test_radial_state_margin_is_the_flow_margin_of_its_fields():
     assert abs(state.margin - margin) < 1e-14 and abs(state.ratio - rigidity_ratio(f["L"])) < 1e-14
 
 
+def test_curve_seeds_extrapolate_only_on_one_grid():
+    # The MN 4:1 curve started afresh at 30 deg on a larger grid (3599 unknowns against
+    # 2899 at 10 deg) and the secant of the next seeds crashed on the mismatch.
+    from types import SimpleNamespace as NS
+
+    from fem_hopper.massflow.chart import _seeds
+
+    def located(theta_deg, value, n):
+        window = [NS(mu_w=value - 0.05 * k, u=np.full(n, float(k))) for k in range(3)]
+        return (math.radians(theta_deg), NS(value=value, window=window))
+
+    seeds = _seeds([located(10.0, 0.5, 2899), located(30.0, 0.4, 3599)], math.radians(35.0))
+    assert [len(g) for _, g in seeds] == [1, 1, 1]  # the states as they are, no secant
+    assert all(g[0].size == 3599 for _, g in seeds)
+    assert abs(seeds[0][0] - (0.4 + 0.25 * (0.4 - 0.5))) < 1e-12  # mu_w still shifted along the curve
+    seeds = _seeds([located(25.0, 0.5, 3599), located(30.0, 0.4, 3599)], math.radians(35.0))
+    assert [len(g) for _, g in seeds] == [2, 2, 2]
+
+
 def test_theta_w_limit_inverts_mu_w_limit():
     vm = make_material("vm", delta_deg=30.0)
     theta = theta_w_limit(RadialBranch(vm), 0.4)

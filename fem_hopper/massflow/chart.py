@@ -19,6 +19,8 @@ import math
 import os
 import time
 
+import numpy as np
+
 from .. import progress
 from ..output.results import _jsonable
 from ..errors import HopperError
@@ -149,7 +151,9 @@ def _seeds(located, theta):
     seeds = []
     for k, w in enumerate(prev.window):
         guesses = [w.u]
-        if k < len(pp.window):
+        # A fresh start between the two points may have set up a larger grid (the
+        # section's minimum azimuth nodes grow with theta_w): extrapolate on one grid only.
+        if k < len(pp.window) and np.shape(pp.window[k].u) == np.shape(w.u):
             guesses.insert(0, w.u + frac * (w.u - pp.window[k].u))
         seeds.append((w.mu_w + shift, guesses))
     return seeds
