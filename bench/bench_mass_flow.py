@@ -428,7 +428,7 @@ def write_markdown(res, path):
         lines += ["| curve | " + " | ".join(f"{t:g}" for t in thetas) + " |", "|---|" + "---|" * len(thetas)]
         for name, cells in f["curves"].items():
             lines.append(f"| {name} | " + " | ".join(cells.get(f"{t:g}", "") for t in thetas) + " |")
-        lines += ["", "CPU seconds so far per part: " + ", ".join(f"{k} {v:.0f}" for k, v in f["cpu_seconds"].items())]
+        lines += ["", "CPU seconds per completed curve: " + ", ".join(f"{k} {v:.0f}" for k, v in f["cpu_seconds"].items())]
     if "cone" in res:
         lines += ["", "Cone curve (VM, delta 30), every 4th point", "", "| theta_w [deg] | mu_w* |", "|---|---|"]
         for p in res["cone"]["curve"]["points"][::4]:
