@@ -12,20 +12,25 @@ Run from the project root:  ``python bench/bench_mass_flow.py [--sections cone,s
   without the estimate: which grid resolves it to 1e-3.
 * ``trend``: at theta_w = 30 deg, delta = 30 deg, both laws: the p-norm square for
   p = 2, 8, 20, 50 (p = 2 against the radial cone) and rectangles of aspect ratio 2, 4.
-* ``bracket``: the square's limit (theta_w = 30 deg, (14, 21), both laws): continuation
-  from the window to 0.99 and 1.01 of it.
+* ``slots``: the slot -> wedge trend: rectangles of aspect ratio 1, 2, 4, 6 at
+  theta_w = 30 deg, both laws, one chart point each (beside the cone).
+* ``bracket``: the located limits of the square p = 20 and the 2:1, 4:1 rectangles
+  (theta_w = 30 deg, the chart's grids, both laws): continuation from the window to
+  0.99 and 1.01 of each.
 * ``fe``: an independent check at one point: the flow margin and min L / mean L of the
   FE solution (default mesh, P3) and of the spectral ones at mu_w = 0.36 on the same
   sample points (:func:`fem_hopper.massflow.criterion.section_margin`).
 * ``figure``: ``docs/fig_mass_flow.png`` (README) from the cone curves and the square
   curve measured by ``square``.
 * ``full``: the full chart (cone, square p = 20, 2:1 and 4:1 rectangles, both laws,
-  delta = 30 deg, 8 half-angles) (target <= 15 min).
+  delta = 30 deg, 8 half-angles) (target <= 15 min); ``--shapes rect:2`` etc. runs a
+  part (``full_parts``), and the parts that cover the chart are recorded as ``full``.
 
 Timings are wall time on a shared, loaded machine (recorded with the versions).
 """
 
 import argparse
+import itertools
 import json
 import math
 import os
@@ -66,11 +71,16 @@ def _timed(fn, *args, **kw):
     return out, time.perf_counter() - t0
 
 
-def bench_cone():
+def bench_cone(repeats=3):
+    """The cone curve, ``repeats`` times (the same solves each time): on the shared machine
+    the CPU seconds of one run vary by +-30 % with the load, so all are recorded and the
+    smallest is the measurement."""
     vm = make_material("vm", delta_deg=30.0)
     thetas = list(np.linspace(10.0, 55.0, 40))
-    c, seconds = _timed(curve, parse_section("cone"), vm, thetas)
-    return {"points": len(thetas), "seconds": seconds, "cpu_seconds": _CPU["curve"],
+    runs = [_timed(curve, parse_section("cone"), vm, thetas) + (_CPU["curve"],) for _ in range(repeats)]
+    c = runs[0][0]
+    return {"points": len(thetas), "seconds": min(r[1] for r in runs), "cpu_seconds": min(r[2] for r in runs),
+            "cpu_seconds_runs": [r[2] for r in runs], "load": os.getloadavg()[0],
             "solves": sum(p["solves"] for p in c["points"]), "curve": c}
 
 
@@ -122,25 +132,76 @@ def bench_trend():
             yield {"rows": rows}
 
 
-def bench_bracket():
-    """The square's limit (theta_w = 30 deg, (14, 21), both laws): solves at 0.99 and 1.01 mu_w*.
-
-    From the window's lowest-margin state, by a continuation in small steps (the
-    approach a user's run takes), on the located grid and on (22, 37).
-    """
-    from fem_hopper.massflow.branch import FAILURES
-
+def bench_slots():
+    """Slot -> wedge trend: rectangles of aspect ratio 1, 2, 4, 6 (superellipse p = 20 on the
+    plane x3 = 1) at theta_w = 30 deg, delta = 30 deg, both laws, each one chart point
+    (its default grids, error estimate from the richer grid), beside the cone."""
     rows = []
     for model in ("vm", "mn"):
         m = make_material(model, delta_deg=30.0)
-        make = lambda t: PNorm(math.degrees(t), 20.0)  # noqa: E731
-        branch = SpectralBranch(make, m, 14, 21)
-        richer = SpectralBranch(make, m, 17, 33)
+        rows.append({"model": model, "shape": "cone (radial)", "mu_w_limit": mu_w_limit(RadialBranch(m), TW30).value})
+        for a in (1.0, 2.0, 4.0, 6.0):
+            section = parse_section(f"rect:{a:g}")
+            t0, c0 = time.perf_counter(), time.process_time()
+            try:
+                c = curve(section, m, [30.0])
+                p = c["points"][0]
+                row = {"model": model, "shape": section.label, "grid": c["grid"], "richer_grid": c["richer_grid"],
+                       "mu_w_limit": p["mu_w_limit"], "lower_bound": p.get("lower_bound"),
+                       "error": p.get("error"), "criterion": p.get("criterion"), "solves": p["solves"],
+                       "note": p.get("note", "")}
+            except Exception as exc:  # a failed case is a row, not the end of the study
+                row = {"model": model, "shape": section.label, "mu_w_limit": None,
+                       "note": " ".join(str(exc).split())[:160]}
+            row.update({"seconds": time.perf_counter() - t0, "cpu_seconds": time.process_time() - c0,
+                        "peak_rss_mb": _peak_rss_mb()})
+            rows.append(row)
+            progress.report(f"bench: slots {model} {section.label}: {row}")
+            yield {"rows": rows}
+
+
+#: The bracket's cases: (label, section, grid); the grids are the chart's defaults.
+BRACKET_CASES = (("square p=20", "square:20", (14, 21)), ("rect 2:1", "rect:2", (14, 41)),
+                 ("rect 4:1", "rect:4", (14, 41)))
+
+
+def bench_bracket(own_grid=False):
+    """The located limits (theta_w = 30 deg, both laws): solves at 0.99 and 1.01 mu_w*.
+
+    Square p = 20 and the 2:1 and 4:1 rectangles on the chart's grids (a branch end,
+    a lower bound only, is recorded as such and not bracketed).  From the window's
+    lowest-margin state, by a continuation in small steps (the approach a user's run
+    takes).  ``own_grid``: the reference is the root of the solves' own grid
+    (``coarse_value``), not the richer grid's answer: the window's states lie on the
+    coarse grid's branch, whose root differs by the grid error (0.543 against 0.508 for
+    the Matsuoka-Nakai 2:1), so 0.99 of the answer can lie below the whole window.
+    """
+    from fem_hopper.massflow.branch import FAILURES
+    from fem_hopper.massflow.window import BRANCH_END
+    from fem_hopper.spectral.solver import richer_grid as _richer
+
+    rows = []
+    for (label, text, grid), model in itertools.product(BRACKET_CASES, ("vm", "mn")):
+        m = make_material(model, delta_deg=30.0)
+        make = parse_section(text)
+        t0, c0 = time.perf_counter(), time.process_time()
+        branch = SpectralBranch(make, m, *grid)
+        richer = SpectralBranch(make, m, *_richer(*grid, False))
         lim = locate_mu_w(branch, TW30, richer=richer)
-        row = {"model": model, "mu_w_limit": lim.value, "error": lim.error}
+        row = {"model": model, "shape": label, "grid": list(grid), "mu_w_limit": lim.value, "error": lim.error,
+               "coarse_mu_w_limit": lim.coarse_value}
+        reference = lim.coarse_value if own_grid else lim.value
+        if lim.criterion == BRANCH_END:
+            row.update({"branch_end": True, "seconds": time.perf_counter() - t0,
+                        "cpu_seconds": time.process_time() - c0})
+            rows.append(row)
+            progress.report(f"bench: bracket {model} {label}: branch end {lim.value:.5f}")
+            yield {"rows": rows}
+            continue
         for key, factor in (("below", 0.99), ("above", 1.01)):
-            target = factor * lim.value
-            states = sorted(lim.window, key=lambda s: s.mu_w)[-2:]
+            target = factor * reference
+            # The last two accepted states below the target start the continuation.
+            states = sorted((s for s in lim.states if s.mu_w < target), key=lambda s: s.mu_w)[-2:]
             step, reached = 0.25 * (target - states[-1].mu_w), None
             while step > 1e-4 and reached is None:
                 a, b = states[-2], states[-1]
@@ -157,6 +218,7 @@ def bench_bracket():
             row[key] = ({"margin": reached.margin, "min_L_over_mean_L": reached.ratio} if reached else
                         {"failed": f"no converged solution beyond mu_w = {states[-1].mu_w:.5f} "
                                    f"(margin {states[-1].margin:.3g})"})
+        row.update({"seconds": time.perf_counter() - t0, "cpu_seconds": time.process_time() - c0})
         rows.append(row)
         progress.report(f"bench: bracket {model}: {row}")
         yield {"rows": rows}
@@ -208,11 +270,45 @@ def bench_figure():
     return {"path": "docs/fig_mass_flow.png", "curves": [(c["shape"], c["model"]) for c in curves]}
 
 
-def bench_full():
-    chart, seconds = _timed(compute_chart, ["cone", "square:20", "rect:2", "rect:4"], ["vm", "mn"], [30.0],
-                            [10.0, 15.0, 20.0, 25.0, 30.0, 35.0, 40.0, 45.0])
-    return {"seconds": seconds, "cpu_seconds": _CPU["compute_chart"], "chart": chart,
-            "peak_rss_mb": _peak_rss_mb()}
+FULL_SHAPES = ("cone", "square:20", "rect:2", "rect:4")
+FULL_THETAS = (10.0, 15.0, 20.0, 25.0, 30.0, 35.0, 40.0, 45.0)
+
+
+def bench_full(shapes=FULL_SHAPES):
+    """The full chart; with ``--shapes`` a part of it (``full_parts``, one entry per run).
+
+    Parts run as separate processes side by side (the curves are independent: the
+    chart is the loop over them); their CPU seconds add up to the chart's.
+    """
+    t0 = time.perf_counter()
+    chart, curves_cpu = {"curves": []}, []
+    for shape in shapes:
+        for model in ("vm", "mn"):
+            c0 = time.process_time()
+            part = compute_chart([shape], [model], [30.0], list(FULL_THETAS))
+            curves_cpu.append({"shape": part["curves"][0]["shape"], "model": model,
+                               "cpu_seconds": time.process_time() - c0})
+            chart = dict(part, curves=chart["curves"] + part["curves"])
+    return {"shapes": list(shapes), "seconds": time.perf_counter() - t0, "cpu_seconds": sum(
+        c["cpu_seconds"] for c in curves_cpu), "curves_cpu": curves_cpu, "chart": chart, "peak_rss_mb": _peak_rss_mb()}
+
+
+def combine_full_parts(parts):
+    """The full chart's record from parts that together cover :data:`FULL_SHAPES` (else None)."""
+    by_shape = {}
+    for part in parts.values():
+        for shape in part["shapes"]:
+            by_shape[shape] = part
+    if not set(FULL_SHAPES) <= set(by_shape):
+        return None
+    used = list({id(p): p for p in by_shape.values()}.values())
+    curves = [c for p in used for c in p["chart"]["curves"]]
+    order = {s: k for k, s in enumerate(parse_section(x).label for x in FULL_SHAPES)}
+    curves.sort(key=lambda c: (order[c["shape"]], c["model"] != "vm"))
+    return {"parts": [p["shapes"] for p in used], "seconds": max(p["seconds"] for p in used),
+            "cpu_seconds": sum(p["cpu_seconds"] for p in used),
+            "curves_cpu": [c for p in used for c in p["curves_cpu"]],
+            "peak_rss_mb": max(p["peak_rss_mb"] for p in used), "chart": {"curves": curves}}
 
 
 def _fmt(x, f="{:.5f}"):
@@ -228,8 +324,10 @@ def write_markdown(res, path):
              "", "| case | target | measured |", "|---|---|---|"]
     if "cone" in res:
         c = res["cone"]
+        runs = (f"; runs {', '.join(f'{x:.2f}' for x in c['cpu_seconds_runs'])} s CPU at load {c['load']:.0f}"
+                if "cpu_seconds_runs" in c else "")
         lines.append(f"| cone curve, {c['points']} points, VM, delta 30 | <= 2 s | {c['seconds']:.2f} s wall, "
-                     f"{c['cpu_seconds']:.2f} s CPU ({c['solves']} solves) |")
+                     f"{c['cpu_seconds']:.2f} s CPU ({c['solves']} solves{runs}) |")
     if "square" in res:
         c = res["square"]
         lines.append(f"| square p = 20 curve, {c['points']} points, VM, spectral {tuple(c['curve']['grid'])} "
@@ -237,10 +335,12 @@ def write_markdown(res, path):
                      f"{c['seconds']:.0f} s wall, {c['cpu_seconds']:.0f} s CPU ({c['solves']} solves)"
                      + (f", peak RSS {c['peak_rss_mb']:.0f} MB" if "peak_rss_mb" in c else "") + " |")
     if "full" in res:
+        f = res["full"]
+        how = (f" (parts {', '.join('+'.join(p) for p in f['parts'])} run side by side: wall of the longest, "
+               "CPU summed)" if "parts" in f else "")
         lines.append(f"| full chart (cone, square p=20, 2:1, 4:1; both laws; delta 30; 8 points) | <= 15 min | "
-                     f"{res['full']['seconds'] / 60:.1f} min wall, {res['full']['cpu_seconds'] / 60:.1f} min CPU"
-                     + (f", peak RSS {res['full']['peak_rss_mb']:.0f} MB" if "peak_rss_mb" in res["full"] else "")
-                     + " |")
+                     f"{f['seconds'] / 60:.1f} min wall, {f['cpu_seconds'] / 60:.1f} min CPU"
+                     + (f", peak RSS {f['peak_rss_mb']:.0f} MB" if "peak_rss_mb" in f else "") + how + " |")
     if "grids" in res:
         lines += ["", "Square p = 20, VM, delta = theta_w = 30 deg: the window-located limit against the "
                   "spectral grid (no richer-grid estimate; fit = spread of the window's quadratics)", "",
@@ -267,16 +367,40 @@ def write_markdown(res, path):
             note = (r.get("criterion") or "").split(":")[0] or r.get("note", "")
             lines.append(f"| {r['model']} | {r['shape']} | {tuple(r['grid']) if 'grid' in r else '-'} | "
                          f"{_fmt(r['mu_w_limit'])} | {_fmt(r.get('error'), '{:.1e}')} | {note} |")
-    if "bracket" in res:
-        lines += ["", "Bracketing on the square p = 20, theta_w = 30 deg, grid (14, 21): continuation from the "
-                  "window to 0.99 and 1.01 mu_w*", "",
-                  "| law | mu_w* (error) | at 0.99 mu_w* | at 1.01 mu_w* |", "|---|---|---|---|"]
-        for r in res["bracket"]["rows"]:
+    if "slots" in res:
+        lines += ["", "Slot -> wedge trend at theta_w = 30 deg, delta = 30 deg: rectangles of aspect ratio A "
+                  "(superellipse p = 20 on the plane x3 = 1), one chart point each (`>=`: branch end, a lower "
+                  "bound)", "",
+                  "| law | section | grids | mu_w* | error | criterion | solves | CPU s |",
+                  "|---|---|---|---|---|---|---|---|"]
+        for r in res["slots"]["rows"]:
+            val = (_fmt(r["mu_w_limit"]) if r["mu_w_limit"] is not None else
+                   f">= {r['lower_bound']:.4f}" if r.get("lower_bound") is not None else "-")
+            grids = f"{tuple(r['grid'])} + {tuple(r['richer_grid'])}" if r.get("grid") else "-"
+            crit = (r.get("criterion") or "").split(":")[0] or r.get("note", "")
+            cpu = _fmt(r.get("cpu_seconds"), "{:.0f}")
+            lines.append(f"| {r['model']} | {r['shape']} | {grids} | {val} | {_fmt(r.get('error'), '{:.1e}')} | "
+                         f"{crit} | {r.get('solves', '-')} | {cpu} |")
+    for key, title in (("bracket", "0.99 and 1.01 mu_w* (the answer, richer grid)"),
+                       ("bracket_own_grid", "0.99 and 1.01 of the located grid's own root (coarse mu_w*, shown)")):
+        if key not in res:
+            continue
+        lines += ["", f"Bracketing at theta_w = 30 deg on the chart's grids: continuation from the window to {title}",
+                  "", "| law | section | mu_w* (error) | at 0.99 | at 1.01 | CPU s |",
+                  "|---|---|---|---|---|---|"]
+        for r in res[key]["rows"]:
+            if key == "bracket_own_grid" and "coarse_mu_w_limit" in r and not r.get("branch_end"):
+                r = dict(r, mu_w_limit=r["coarse_mu_w_limit"])
             def cell(x):
                 return (f"margin {x['margin']:.3g}, min L / mean L {x['min_L_over_mean_L']:.3g}"
                         if "margin" in x else x["failed"])
-            lines.append(f"| {r['model']} | {r['mu_w_limit']:.5f} ({_fmt(r['error'], '{:.1e}')}) | "
-                         f"{cell(r['below'])} | {cell(r['above'])} |")
+            if r.get("branch_end"):
+                lines.append(f"| {r['model']} | {r.get('shape', 'square p=20')} | >= {r['mu_w_limit']:.5f} "
+                             f"(branch end) | - | - | {_fmt(r.get('cpu_seconds'), '{:.0f}')} |")
+                continue
+            lines.append(f"| {r['model']} | {r.get('shape', 'square p=20')} | {r['mu_w_limit']:.5f} "
+                         f"({_fmt(r['error'], '{:.1e}')}) | {cell(r['below'])} | {cell(r['above'])} | "
+                         f"{_fmt(r.get('cpu_seconds'), '{:.0f}')} |")
     if "fe" in res:
         lines += ["", f"Independent check (square p = 20, VM, theta_w = 30 deg, mu_w = {res['fe']['mu_w']}): the "
                   "flow margin and min L / mean L on the same 6400 sample points of the section", "",
@@ -293,6 +417,18 @@ def write_markdown(res, path):
             cells = [(_fmt(p["mu_w_limit"], "{:.4f}") if p["mu_w_limit"] is not None else
                       f">= {p['lower_bound']:.3f}" if p.get("lower_bound") is not None else "-") for p in c["points"]]
             lines.append(f"| {c['shape']} {c['model']} | " + " | ".join(cells) + " |")
+        if "curves_cpu" in res["full"]:
+            lines += ["", "CPU seconds per curve: " + ", ".join(
+                f"{c['shape']} {c['model']} {c['cpu_seconds']:.0f}" for c in res["full"]["curves_cpu"])]
+    if "full" not in res and "full_incomplete" in res:
+        f = res["full_incomplete"]
+        lines += ["", f"Full chart, not completed ({f['when']}): the parts' points so far, from their progress "
+                  "lines (`>=`: branch end, a lower bound; `none`: no solution found at that half-angle)", ""]
+        thetas = list(FULL_THETAS)
+        lines += ["| curve | " + " | ".join(f"{t:g}" for t in thetas) + " |", "|---|" + "---|" * len(thetas)]
+        for name, cells in f["curves"].items():
+            lines.append(f"| {name} | " + " | ".join(cells.get(f"{t:g}", "") for t in thetas) + " |")
+        lines += ["", "CPU seconds per completed curve: " + ", ".join(f"{k} {v:.0f}" for k, v in f["cpu_seconds"].items())]
     if "cone" in res:
         lines += ["", "Cone curve (VM, delta 30), every 4th point", "", "| theta_w [deg] | mu_w* |", "|---|---|"]
         for p in res["cone"]["curve"]["points"][::4]:
@@ -304,7 +440,10 @@ def write_markdown(res, path):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sections", default="cone,square,trend",
-                    help="comma-separated: cone,square,grids,trend,bracket,fe,figure,full")
+                    help="comma-separated: cone,square,grids,trend,slots,bracket,fe,figure,full")
+    ap.add_argument("--shapes", default=None,
+                    help="full: only these comma-separated shapes of the chart (a part, recorded in "
+                         "full_parts; the parts that cover the chart are combined into full)")
     args = ap.parse_args()
     os.makedirs(OUT, exist_ok=True)
     jpath = os.path.join(OUT, "mass_flow.json")
@@ -314,14 +453,22 @@ def main():
     from fem_hopper.output.results import _jsonable
 
     sections = {"cone": bench_cone, "square": bench_square, "grids": bench_grids, "trend": bench_trend,
+                "slots": bench_slots, "bracket_own_grid": lambda: bench_bracket(own_grid=True),
                 "full": bench_full, "bracket": bench_bracket, "figure": bench_figure, "fe": bench_fe}
     for name in args.sections.split(","):
-        out = sections[name]()
+        part = name == "full" and args.shapes is not None
+        out = bench_full(tuple(args.shapes.split(","))) if part else sections[name]()
         for partial in (out if hasattr(out, "__next__") else [out]):  # generators: save every step
             # Several runs may share the file (sections run in parallel): merge into the latest.
             res = json.load(open(jpath)) if os.path.exists(jpath) else res
             res["meta"] = meta
-            res[name] = partial
+            if part:
+                res.setdefault("full_parts", {})[args.shapes] = partial
+                combined = combine_full_parts(res["full_parts"])
+                if combined is not None:
+                    res["full"] = combined
+            else:
+                res[name] = partial
             with open(jpath, "w") as fh:
                 json.dump(_jsonable(res), fh, indent=1)
             write_markdown(res, os.path.join(OUT, "mass_flow.md"))

@@ -56,6 +56,39 @@ def test_margin_vanishes_linearly_at_the_cone_limit():
     assert 8.0 < margins[0] / margins[1] < 12.0  # ten times closer, ten times smaller
 
 
+def test_radial_state_margin_is_the_flow_margin_of_its_fields():
+    # The branch takes L and the margin from one law evaluation (fields_and_direction):
+    # the same numbers as the criterion applied to the solution's own fields.
+    from fem_hopper.massflow.criterion import rigidity_ratio
+    from fem_hopper.radial.relations import reduced_tensor
+
+    mn = make_material("mn", delta_deg=30.0)
+    state = RadialBranch(mn).start(math.radians(45.0), 0.5)
+    f = state.solution.at(np.linspace(0.0, math.radians(45.0), 201))
+    margin = flow_margin(mn, reduced_tensor(f["T_rr"], f["T_rt"], f["T_tt"], f["T_pp"]))
+    assert 0.0 < margin < 0.2  # near the limit (0.5729 at 45 deg): a nontrivial margin
+    assert abs(state.margin - margin) < 1e-14 and abs(state.ratio - rigidity_ratio(f["L"])) < 1e-14
+
+
+def test_curve_seeds_extrapolate_only_on_one_grid():
+    # The MN 4:1 curve started afresh at 30 deg on a larger grid (3599 unknowns against
+    # 2899 at 10 deg) and the secant of the next seeds crashed on the mismatch.
+    from types import SimpleNamespace as NS
+
+    from fem_hopper.massflow.chart import _seeds
+
+    def located(theta_deg, value, n):
+        window = [NS(mu_w=value - 0.05 * k, u=np.full(n, float(k))) for k in range(3)]
+        return (math.radians(theta_deg), NS(value=value, window=window))
+
+    seeds = _seeds([located(10.0, 0.5, 2899), located(30.0, 0.4, 3599)], math.radians(35.0))
+    assert [len(g) for _, g in seeds] == [1, 1, 1]  # the states as they are, no secant
+    assert all(g[0].size == 3599 for _, g in seeds)
+    assert abs(seeds[0][0] - (0.4 + 0.25 * (0.4 - 0.5))) < 1e-12  # mu_w still shifted along the curve
+    seeds = _seeds([located(25.0, 0.5, 3599), located(30.0, 0.4, 3599)], math.radians(35.0))
+    assert [len(g) for _, g in seeds] == [2, 2, 2]
+
+
 def test_theta_w_limit_inverts_mu_w_limit():
     vm = make_material("vm", delta_deg=30.0)
     theta = theta_w_limit(RadialBranch(vm), 0.4)

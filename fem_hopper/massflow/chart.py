@@ -19,6 +19,8 @@ import math
 import os
 import time
 
+import numpy as np
+
 from .. import progress
 from ..output.results import _jsonable
 from ..errors import HopperError
@@ -149,7 +151,9 @@ def _seeds(located, theta):
     seeds = []
     for k, w in enumerate(prev.window):
         guesses = [w.u]
-        if k < len(pp.window):
+        # A fresh start between the two points may have set up a larger grid (the
+        # section's minimum azimuth nodes grow with theta_w): extrapolate on one grid only.
+        if k < len(pp.window) and np.shape(pp.window[k].u) == np.shape(w.u):
             guesses.insert(0, w.u + frac * (w.u - pp.window[k].u))
         seeds.append((w.mu_w + shift, guesses))
     return seeds
@@ -162,6 +166,7 @@ def _radial_curve(section, material, thetas_deg, tol):
     for theta_deg in sorted(float(t) for t in thetas_deg):
         theta = math.radians(theta_deg)
         start, step = None, None
+        t0, s0 = time.perf_counter(), branch.solves  # the seed solves count too
         if previous is not None:
             # Extrapolate the curve to guess this point's limit; start a little below
             # it from the previous point's last solution.
@@ -181,7 +186,6 @@ def _radial_curve(section, material, thetas_deg, tol):
                 if s.margin > MIN_START_MARGIN:
                     start, step = s, max(0.5 * (guess - s.mu_w), 0.5 * tol)
                     break
-        t0, s0 = time.perf_counter(), branch.solves
         try:
             try:
                 limit = mu_w_limit(branch, theta, tol=tol, start=start, step=step)
@@ -194,6 +198,7 @@ def _radial_curve(section, material, thetas_deg, tol):
             previous = None
             continue
         previous = limit
+        limit.solves = branch.solves - s0
         points.append(_point(theta_deg, limit))
         _report(section, material, theta_deg, limit, time.perf_counter() - t0)
     return {"shape": section.label, "section": {"kind": section.kind, **section.params},
