@@ -314,3 +314,28 @@ def test_section_margin_of_the_p2_pyramid_is_the_cone_margin():
          [0 * f["T_rr"], 0 * f["T_rr"], f["T_pp"]]]
     assert abs(margin - flow_margin(vm, T)) < 1e-4
     assert 0 < ratio <= 1
+
+
+def test_an_unresolved_2d_limit_is_not_drawn():
+    """A located limit with an error above 5 % of its value, or above the law's wall
+    friction bound (the MN 4:1 rectangle gave 0.944 +- 0.65 at 35 deg on (14, 41)), is
+    kept as unresolved_mu_w_limit, not as a chart point."""
+    from types import SimpleNamespace
+
+    from fem_hopper.massflow import chart
+    from fem_hopper.massflow.window import unresolved
+    from fem_hopper.radial import wall_friction_bound
+
+    mn = make_material("mn", delta_deg=30.0)
+    bound = wall_friction_bound(mn)
+    located = SimpleNamespace(value=0.43, error=2e-3, criterion="radial flow direction", stalled=False,
+                              solves=12, fit_error=1e-3, grid_error=1e-3, coarse_value=0.431)
+    assert unresolved(mn, located) is None
+    wide = SimpleNamespace(**{**vars(located), "error": 0.04})
+    assert "estimated error" in unresolved(mn, wide)
+    beyond = SimpleNamespace(**{**vars(located), "value": 0.944, "error": 0.65})
+    assert bound < 0.944 and "wall-friction bound" in unresolved(mn, beyond)
+    point = chart._point(35.0, beyond, unresolved(mn, beyond))
+    assert point["mu_w_limit"] is None and point["phi_w_deg"] is None
+    assert point["unresolved_mu_w_limit"] == 0.944 and "bound" in point["note"]
+    assert chart._point(30.0, located)["mu_w_limit"] == 0.43

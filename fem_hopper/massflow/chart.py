@@ -30,7 +30,7 @@ from .criterion import CRITERION
 from .limit import mu_w_limit
 from .memory import DEFAULT_MAX_MEMORY_GB, check_grids, section_grids
 from .sections import parse_section
-from .window import BRANCH_END, locate_mu_w
+from .window import BRANCH_END, locate_mu_w, unresolved
 
 __all__ = ["curve", "check_memory", "compute_chart", "write_chart", "CSV_COLUMNS"]
 
@@ -69,9 +69,10 @@ def check_memory(section, thetas_deg, n_theta, n_phi, estimate, max_memory_gb):
                     f"chart: {section.label}")
 
 
-def _report(section, material, theta_deg, limit, seconds):
+def _report(section, material, theta_deg, limit, seconds, doubt=None):
     err = "" if getattr(limit, "error", None) is None else f" +- {limit.error:.1e}"
     value = (f"mu_w* >= {limit.value:.5f} (branch end: a lower bound)" if limit.criterion == BRANCH_END
+             else f"not located: mu_w* = {limit.value:.5f}{err}, {doubt}" if doubt
              else f"mu_w* = {limit.value:.5f}{err}")
     progress.report(f"chart: {section.label} {material.name} theta_w = {theta_deg:g} deg: {value} "
                     f"({limit.solves} solves, {seconds:.2g} s)")
@@ -83,9 +84,10 @@ def _failed(section, material, theta_deg, exc, solves):
             "solves": solves, "criterion": None, "error": None, "note": " ".join(str(exc).split())[:200]}
 
 
-def _point(theta_deg, limit):
-    """A curve point; a branch end is no limit (``mu_w_limit`` None), only its lower bound."""
-    end = limit.criterion == BRANCH_END
+def _point(theta_deg, limit, doubt=None):
+    """A curve point; a branch end is no limit (``mu_w_limit`` None), only its lower bound;
+    nor is an unresolved point (``doubt``: why), kept as ``unresolved_mu_w_limit``."""
+    end = limit.criterion == BRANCH_END or doubt is not None
     point = {"theta_w_deg": theta_deg, "mu_w_limit": None if end else limit.value,
              "phi_w_deg": None if end else math.degrees(math.atan(limit.value)),
              "extrapolated": limit.stalled, "solves": limit.solves, "criterion": limit.criterion,
@@ -93,7 +95,9 @@ def _point(theta_deg, limit):
     if hasattr(limit, "fit_error"):
         point.update({"fit_error": limit.fit_error, "grid_error": limit.grid_error,
                       "coarse_mu_w_limit": None if end else limit.coarse_value})
-    if end:
+    if doubt is not None:
+        point.update({"unresolved_mu_w_limit": limit.value, "note": doubt})
+    elif end:
         point["lower_bound"] = limit.value
     return point
 
@@ -127,10 +131,13 @@ def _spectral_curve(section, material, thetas_deg, n_theta, n_phi, estimate, max
             located, end = [], None
             continue
         end = limit if limit.criterion == BRANCH_END else None
-        if end is None:
+        doubt = None if end is not None else unresolved(material, limit)
+        if end is None and doubt is None:
             located.append((theta, limit))
-        points.append(_point(theta_deg, limit))
-        _report(section, material, theta_deg, limit, time.perf_counter() - t0)
+        elif doubt:
+            located = []  # no secant through a point that is not located
+        points.append(_point(theta_deg, limit, doubt))
+        _report(section, material, theta_deg, limit, time.perf_counter() - t0, doubt)
     grid = [branch.n_theta, branch.n_phi]
     return {"shape": section.label, "section": {"kind": section.kind, **section.params},
             "model": material.name, "delta_deg": material.delta_deg, "method": branch.method,

@@ -20,7 +20,7 @@ from ..spectral.solver import richer_grid
 from .branch import RadialBranch, SpectralBranch
 from .criterion import CRITERION
 from .limit import mu_w_limit
-from .window import BRANCH_END, locate_mu_w
+from .window import BRANCH_END, locate_mu_w, unresolved
 
 __all__ = ["mass_flow_fields", "min_L_over_mean_L", "mass_flow_record"]
 
@@ -74,6 +74,12 @@ def mass_flow_record(scene, material):
         if limit.criterion == BRANCH_END:
             record.update({"note": "not located: the branch ends before its margin vanishes",
                            "lower_bound": limit.value})
+            return record
+        doubt = unresolved(material, limit)
+        if doubt:
+            record.update({"note": f"not located: mu_w* = {limit.value:.4g}, {doubt}",
+                           "unresolved_mu_w_limit": limit.value})
+            progress.warn(f"mass flow: the limit is not located ({record['note']})")
             return record
     record.update({"mu_w_limit": limit.value, "margin": limit.value - mu_w,
                    "phi_w_limit_deg": math.degrees(math.atan(limit.value))})

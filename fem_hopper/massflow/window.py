@@ -38,7 +38,8 @@ from .branch import FAILURES
 from .criterion import CRITERION
 from .limit import Limit
 
-__all__ = ["TARGETS", "WINDOW", "FLOOR", "BRANCH_END", "FOLD", "locate_mu_w", "fit_root"]
+__all__ = ["TARGETS", "WINDOW", "FLOOR", "BRANCH_END", "FOLD", "MAX_RELATIVE_ERROR", "locate_mu_w",
+           "fit_root", "unresolved"]
 
 #: Target margins of the window solves, from the first to the last.
 TARGETS = (0.24, 0.17, 0.12, 0.085)
@@ -217,3 +218,22 @@ def locate_mu_w(branch, theta_w, seeds=(), start=None, richer=None, max_solves=4
     out.window, out.states = sorted(window, key=lambda s: -s.margin), states
     out.ended = ended
     return out
+
+
+#: A located limit whose estimated error exceeds this fraction of its value is not a
+#: limit to report or draw, nor is one at or above the law's wall-friction bound (which
+#: no section reaches): charts keep it as ``unresolved_mu_w_limit`` with the reason.
+MAX_RELATIVE_ERROR = 0.05
+
+
+def unresolved(material, limit):
+    """Why a located limit is not one (a short reason), or None when it is."""
+    from ..radial import wall_friction_bound
+
+    bound = wall_friction_bound(material)
+    if limit.value >= bound:
+        return f"above the law's wall-friction bound {bound:.4g}"
+    error = getattr(limit, "error", None)
+    if error is not None and error > MAX_RELATIVE_ERROR * abs(limit.value):
+        return f"estimated error {error:.2g} above {MAX_RELATIVE_ERROR:g} of the value"
+    return None
