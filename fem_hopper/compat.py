@@ -9,6 +9,9 @@ Import this module only where dolfinx is needed (it imports dolfinx).
 
 import contextlib
 import logging
+import os
+import re
+import time
 
 import numpy as np
 
@@ -47,6 +50,7 @@ __all__ = [
     "create_mesh",
     "write_vtk_functions",
     "quiet_jit",
+    "jit_call",
 ]
 
 DOLFINX_VERSION = tuple(int(x) for x in dolfinx.__version__.split(".")[:2])
@@ -57,8 +61,7 @@ def model_to_mesh(model, comm, rank=0, gdim=2):
     """gmsh model -> ``(mesh, cell_tags, facet_tags)`` on every rank of ``comm``."""
     from dolfinx.io import gmshio
 
-    with quiet_jit():
-        out = gmshio.model_to_mesh(model, comm, rank, gdim=gdim)
+    out = jit_call(lambda: gmshio.model_to_mesh(model, comm, rank, gdim=gdim))
     if hasattr(out, "mesh"):  # 0.10: a MeshData named tuple
         return out.mesh, out.cell_tags, out.facet_tags
     return out[0], out[1], out[2]
@@ -108,10 +111,9 @@ def mixed_element(elements):
 
 
 def function_space(mesh, element):
-    with quiet_jit():
-        if _NEW:
-            return dolfinx.fem.functionspace(mesh, element)
-        return dolfinx.fem.FunctionSpace(mesh, element)
+    if _NEW:
+        return jit_call(lambda: dolfinx.fem.functionspace(mesh, element))
+    return jit_call(lambda: dolfinx.fem.FunctionSpace(mesh, element))
 
 
 def bounding_box_tree(mesh):
@@ -133,8 +135,7 @@ def form(ufl_form, form_compiler_options=None, jit_options=None):
     else:
         kwargs["form_compiler_params"] = form_compiler_options or {}
         kwargs["jit_params"] = jit_options or {}
-    with quiet_jit():
-        return dolfinx.fem.form(ufl_form, **kwargs)
+    return jit_call(lambda: dolfinx.fem.form(ufl_form, **kwargs))
 
 
 @contextlib.contextmanager
@@ -150,6 +151,46 @@ def quiet_jit():
         yield
     finally:
         logging.disable(previous)
+
+
+#: a C file of the JIT cache older than this, with no module built from it, was left by
+#: an interrupted compilation (a compile takes seconds to a minute)
+STALE_JIT_SECONDS = 300.0
+_JIT_WAIT_SECONDS = 600.0
+
+
+def jit_call(build, stale_seconds=STALE_JIT_SECONDS, wait_seconds=_JIT_WAIT_SECONDS):
+    """``build()`` under :func:`quiet_jit`, robust to a half-written JIT cache entry.
+
+    FFCx waits for a module whose C file exists (another process compiling it) and gives
+    up with ``TimeoutError`` after its timeout (10 s), naming the file.  A compilation
+    interrupted earlier (Ctrl-C, a killed run) leaves such a file for ever, and every later
+    run would fail there.  So: while the file is young, another process is compiling: wait
+    on (retry); once it is older than ``stale_seconds`` it is stale: remove it and compile.
+
+    Raises:
+        HopperError: still waiting after ``wait_seconds`` (one line naming the file).
+    """
+    from .errors import HopperError
+
+    start = time.monotonic()
+    while True:
+        with quiet_jit():
+            try:
+                return build()
+            except TimeoutError as exc:
+                match = re.search(r"remove (\S+\.c)\)", str(exc))
+                if match is None:
+                    raise
+                path = match.group(1)
+        with contextlib.suppress(FileNotFoundError):
+            if time.time() - os.path.getmtime(path) > stale_seconds:
+                os.remove(path)  # left by an interrupted compilation
+                continue
+        if time.monotonic() - start > wait_seconds:
+            raise HopperError(f"form compilation: still waiting for {path} after "
+                              f"{wait_seconds:.0f} s (another process compiling it, or a stale "
+                              f"file): remove it and run again") from None
 
 
 def create_vector(compiled_form):
@@ -336,8 +377,7 @@ def create_mesh(comm, cells, x, degree):
         domain = ufl.Mesh(basix.ufl.element("Lagrange", "triangle", degree, shape=(x.shape[1],)))
     else:
         domain = ufl.Mesh(ufl.VectorElement("Lagrange", ufl.triangle, degree, dim=x.shape[1]))
-    with quiet_jit():
-        return dolfinx.mesh.create_mesh(comm, cells, x, domain)
+    return jit_call(lambda: dolfinx.mesh.create_mesh(comm, cells, x, domain))
 
 
 def write_vtk_functions(comm, path, functions, time=0.0):
