@@ -320,10 +320,24 @@ def _join_option_values(argv, options=("--petsc",)):
     return out
 
 
+#: seconds another rank waits before it exits with an error status (see _print_error)
+_OTHER_RANK_EXIT_DELAY = 2.0
+
+
 def _print_error(message):
-    """One line on stderr, from rank 0 only (every rank meets the same error)."""
+    """One line on stderr, from rank 0 only (every rank meets the same error).
+
+    The other ranks wait a moment before they exit: Open MPI 5's launcher (prterun)
+    terminates the whole job when the first process exits with a non-zero status, and a
+    rank that met the error a little sooner than rank 0 took rank 0's line with it
+    (seen under Debian 13: the error was printed by no rank).
+    """
     if is_root():
         print(f"fem-hopper: error: {' '.join(str(message).split())}", file=sys.stderr, flush=True)
+    else:
+        import time
+
+        time.sleep(_OTHER_RANK_EXIT_DELAY)
 
 
 def main(argv=None):
