@@ -183,18 +183,10 @@ def check_mass_flow(scene, solution, method):
     Returns:
         ``(margin, min L / mean L)`` on the sample points.
     """
-    import numpy as np
-
     from .errors import NotPhysicalError
-    from .massflow.criterion import flow_margin, rigidity_ratio
+    from .massflow.criterion import margin_at
 
-    X, Y = margin_points(scene.outline())
-    fields = solution.evaluate(X, Y)
-    T = fields["T"]
-    radial = np.stack([X, Y, np.ones_like(X)]) / np.sqrt(1.0 + X * X + Y * Y)
-    margin = flow_margin(solution.material, [[T[..., i, j] for j in range(3)] for i in range(3)],
-                         radial)
-    ratio = rigidity_ratio(fields["L"])
+    margin, ratio = margin_at(solution, *margin_points(scene.outline()))
     if margin < 0.0:
         mu_w = scene.mu_w
         hint = limit_hint(solution.material, mu_w, scene.outline().wall_half_angles(),

@@ -258,7 +258,7 @@ class FluxConstrainedProblem:
         sizes = ((n_aug, N + 1), (n_aug, N + 1))
         if self.comm.size == 1:
             # on one rank PETSc takes the arrays as they are (kept alive here): inserting
-            # 25 million zeros row by row (setPreallocationCSR) cost 1.2 s of CPU
+            # millions of zeros row by row (setPreallocationCSR) cost more than the arrays
             self._csr = (ai2, aj2, np.zeros(len(aj2)))
             self._A = PETSc.Mat().createAIJWithArrays(sizes, self._csr, comm=self.comm)
         else:

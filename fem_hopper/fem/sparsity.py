@@ -6,9 +6,9 @@ structure is the set of node pairs sharing a cell, each expanded to a dense bloc
 the ten fields; the flux border adds one column (the multiplier) to every ``v3`` row and
 one last row.  :class:`~fem_hopper.fem.problem.FluxConstrainedProblem` used to get it
 from the CSR of an assembled one-point coupling form and then shift every row to insert
-the border column: on the P4 problem of a 1350-cell sector of the p = 20 square (110 370
-unknowns, 25.5 million entries) that took 3.4 s of CPU, twice a Hessian assembly; built
-here it takes about 0.5 s.  Under MPI a rank's rows also couple through cells of other
+the border column, which cost more than a Hessian assembly on the P4 estimate problems
+(``bench/results/cold_start.md``, session 7); ``tests/test_fe.py`` checks that both give
+the same structure.  Under MPI a rank's rows also couple through cells of other
 ranks, which the local dofmap does not see: the problem keeps the assembled path there.
 """
 

@@ -25,7 +25,8 @@ sees (a region that barely deforms), but not what the limit is located from.
 
 import numpy as np
 
-__all__ = ["flow_margin", "direction_margin", "rigidity_ratio", "section_margin", "CRITERION"]
+__all__ = ["flow_margin", "direction_margin", "rigidity_ratio", "section_margin", "margin_at",
+           "CRITERION"]
 
 #: Named in results: what ends the branch of mass-flow solutions.
 CRITERION = "radial flow direction: min over the section of -A_rr/|A| reaches 0 (L -> 0 there)"
@@ -75,7 +76,14 @@ def section_margin(solution, shape, n=40, inner=0.995):
     phi = np.linspace(0.0, 2.0 * np.pi, 4 * n, endpoint=False)
     frac = np.linspace(0.0, inner, n)
     theta = frac[:, None] * np.asarray(shape.C(phi))[None, :]
-    X, Y = np.tan(theta) * np.cos(phi), np.tan(theta) * np.sin(phi)
+    return margin_at(solution, np.tan(theta) * np.cos(phi), np.tan(theta) * np.sin(phi))
+
+
+def margin_at(solution, X, Y):
+    """``(flow margin, min L / mean L)`` of a solution at the section points ``(X, Y)``
+    (plane ``x3 = 1``; the Cartesian ``T`` of
+    :meth:`~fem_hopper.solution.Solution.evaluate`; collective for FE under MPI)."""
+    X, Y = np.asarray(X, dtype=float), np.asarray(Y, dtype=float)
     out = solution.evaluate(X, Y)
     T = out["T"]
     radial = np.stack([X, Y, np.ones_like(X)]) / np.sqrt(1.0 + X * X + Y * Y)

@@ -12,7 +12,7 @@ import os
 
 from ..errors import InputError
 
-__all__ = ["RESULT_PATTERNS", "check_out_dir", "clear_results"]
+__all__ = ["RESULT_PATTERNS", "check_out_dir", "clear_results", "remove_old_file"]
 
 #: Every file name a run writes (``output/results.py``, ``output/fields.py``); a test
 #: checks that each file of a full results folder matches one of them.
@@ -57,11 +57,17 @@ def clear_results(path):
     for name in sorted(os.listdir(path)):
         if any(fnmatch.fnmatch(name, pattern) for pattern in RESULT_PATTERNS):
             target = os.path.join(path, name)
-            if os.path.isfile(target):
-                try:
-                    os.remove(target)
-                except OSError as exc:
-                    raise InputError(f"--out {path}: cannot remove the old {name} "
-                                     f"({exc.strerror})") from None
+            if remove_old_file(target, f"--out {path}: cannot remove the old {name}"):
                 removed.append(name)
     return removed
+
+
+def remove_old_file(target, failure):
+    """Remove ``target`` if it is a file (True when it was); InputError ``failure (reason)``."""
+    if not os.path.isfile(target):
+        return False
+    try:
+        os.remove(target)
+    except OSError as exc:
+        raise InputError(f"{failure} ({exc.strerror})") from None
+    return True

@@ -13,7 +13,7 @@ import tempfile
 
 from ..errors import InputError
 from ..parallel import is_root
-from .folder import check_out_dir
+from .folder import check_out_dir, remove_old_file
 
 __all__ = ["write_json", "prepare_file", "check_file_path", "prepare_out_dir"]
 
@@ -48,11 +48,8 @@ def prepare_file(path, option="--json", example="result.json"):
     ``outline`` figure (``option="--png"``).
     """
     directory = check_file_path(path, option, example)
-    if directory is not None and is_root() and os.path.isfile(path):
-        try:
-            os.remove(path)
-        except OSError as exc:
-            raise InputError(f"{option} {path}: cannot replace the old file ({exc.strerror})") from None
+    if directory is not None and is_root():
+        remove_old_file(path, f"{option} {path}: cannot replace the old file")
     return directory
 
 
@@ -80,10 +77,5 @@ def prepare_out_dir(path, names):
     """
     out = check_out_dir(path)
     for name in names if is_root() else ():
-        target = os.path.join(out, name)
-        if os.path.isfile(target):
-            try:
-                os.remove(target)
-            except OSError as exc:
-                raise InputError(f"--out {path}: cannot remove the old {name} ({exc.strerror})") from None
+        remove_old_file(os.path.join(out, name), f"--out {path}: cannot remove the old {name}")
     return out

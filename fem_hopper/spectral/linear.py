@@ -127,8 +127,9 @@ class MumpsFactor:
         """Free the PETSc objects now (also on garbage collection, :meth:`__del__`).
 
         petsc4py 3.18 does not free a KSP, its matrix and factor when the Python wrappers
-        are collected: without this every factorisation stayed resident (0.1 GB each on
-        3000 unknowns; an MN rectangle's chart grew to 20 GB and was killed).
+        are collected: without this every factorisation stayed resident, and a chart's
+        long continuation grew until it was killed
+        (``tests/test_massflow_memory.py`` checks the resident set stays flat).
         """
         for name in ("_ksp", "_A", "_b", "_x"):
             obj = self.__dict__.pop(name, None)
