@@ -362,7 +362,7 @@ def _markdown(result):
                         str(r["newton_iterations"]), f"{r['seconds']:.1f}"]
                        for law, rows in result["tilted"].items() for r in rows])
     out.append("")
-    from fem_hopper.spectral.solver import DEFAULT_WALL_STRETCH
+    from fem_hopper.spectral.scene import DEFAULT_WALL_STRETCH
     out.append("M counts Fourier nodes over the quarter period for the square (rotation + mirror "
                "reduction, so (M+1)/2 columns carry unknowns); nodes clustered at the corners by the "
                f"azimuth map with kappa = {result['square'][next(iter(result['square']))][0]['phi_stretch']} "

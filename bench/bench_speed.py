@@ -61,7 +61,8 @@ from fem_hopper.geometry.shapes import Cone, Nozzle, PNorm
 from fem_hopper.materials import make_material
 from fem_hopper.radial import solve_radial
 from fem_hopper.spectral import linear
-from fem_hopper.spectral.solver import _Scene, solve_spectral
+from fem_hopper.spectral.scene import Scene
+from fem_hopper.spectral.solver import solve_spectral
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 RESULTS = os.path.join(ROOT, "bench", "results")
@@ -131,7 +132,7 @@ def spectral_case(case, law, repeat):
            "richer_grid": list(c["richer"]), "error_P": error_P, "error_v": error_v,
            "within_target": max(error_P, error_v) <= TARGET}
     if case.startswith("square"):
-        scene = _Scene(c["shape"], c["material"](law), c["mu_w"], np.array(c["gravity"]), "auto", 0.0, -1.0,
+        scene = Scene(c["shape"], c["material"](law), c["mu_w"], np.array(c["gravity"]), "auto", 0.0, -1.0,
                        "radial")
         problem = scene.problem()
         pts = sol._disc.points(problem.C, problem.dC, problem.gravity)

@@ -243,7 +243,7 @@ def test_symmetry_reductions_agree():
 
 
 def _problem(sol):
-    from fem_hopper.spectral.solver import Problem
+    from fem_hopper.spectral.scene import Problem
     ref = solve_radial(sol.material, sol.shape.mean_half_angle, sol.mu_w)
     return Problem(sol.material, sol.mu_w, sol.shape.C, sol.shape.dC, sol.gravity,
                    float(ref.at(np.array([0.0]))["P"][0]))
@@ -410,7 +410,7 @@ def test_physical_checks_reject_unphysical_states():
 def test_degenerate_grids_are_refused():
     """n_phi = 1 on the square would solve the cone (P +8.5 %, Q +26 %): refused, with the
     minimum in a one-line message; the coarsest accepted grid is flagged unresolved."""
-    from fem_hopper.spectral.solver import minimum_grid
+    from fem_hopper.spectral.scene import minimum_grid
     square = {"hopper": {"shape": "pnorm", "p": 20.0, "theta_w_deg": THETA_W},
               "solver": {"method": "spectral"}}
     n_min, m_min = minimum_grid(PNorm(THETA_W, 20), make_material("mn", delta_deg=30.0), MU_W)

@@ -112,8 +112,9 @@ def test_given_direction_is_kept():
     (Cone(THETA_W), (0.0, 0.0, -1.0), "auto"), (Cone(THETA_W), (-0.1, 0.0, -math.sqrt(0.99)), "auto"),
 ])
 def test_unknown_count_of_the_budget(shape, gravity, symmetry):
-    from fem_hopper.spectral.solver import _Scene, _unknowns
-    scene = _Scene(shape, make_material("mn", delta_deg=30.0), MU_W, gravity, symmetry, 0.0, -1.0,
+    from fem_hopper.spectral.scene import Scene
+    from fem_hopper.spectral.solver import _unknowns
+    scene = Scene(shape, make_material("mn", delta_deg=30.0), MU_W, gravity, symmetry, 0.0, -1.0,
                    "radial")
     for n, m in ((8, 11), (13, 25)):
         disc = Discretization(n, m, PeriodReduction.for_scene(shape, gravity, symmetry), scene.theta_ref)

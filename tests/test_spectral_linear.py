@@ -20,7 +20,7 @@ from fem_hopper.geometry.shapes import Cone, Nozzle, PNorm
 from fem_hopper.materials import make_material
 from fem_hopper.spectral import linear, solve_spectral
 from fem_hopper.spectral.guesses import radial_guess
-from fem_hopper.spectral.solver import _Scene
+from fem_hopper.spectral.scene import Scene
 
 needs_mumps = pytest.mark.skipif(not linear.mumps_available(), reason="petsc4py without MUMPS")
 
@@ -32,7 +32,7 @@ def _jacobian(law="mn"):
     """The Jacobian of the square p = 20 at its converged (12, 17) solution (1045 unknowns)."""
     mat = make_material(law, delta_deg=30.0)
     sol = solve_spectral(SHAPE, mat, 0.3, n_theta=GRID[0], n_phi=GRID[1], estimate=False)
-    scene = _Scene(SHAPE, mat, 0.3, np.array([0.0, 0.0, -1.0]), "auto", 0.0, -1.0, "radial")
+    scene = Scene(SHAPE, mat, 0.3, np.array([0.0, 0.0, -1.0]), "auto", 0.0, -1.0, "radial")
     problem = scene.problem()
     disc = sol._disc
     return disc.jacobian(sol.u, problem, disc.points(problem.C, problem.dC, problem.gravity)), sol
@@ -53,7 +53,7 @@ def test_jacobian_matches_central_differences_of_the_residual(case):
         "cone": (Cone(30.0), "mn", (0.0, 0.0, -1.0), (8, 1)),
     }[case]
     mat = make_material(law, delta_deg=30.0)
-    scene = _Scene(shape, mat, 0.3, np.array(gravity), "auto", 0.0, -1.0, "radial")
+    scene = Scene(shape, mat, 0.3, np.array(gravity), "auto", 0.0, -1.0, "radial")
     disc = scene.discretization(*grid)
     problem = scene.problem()
     pts = disc.points(problem.C, problem.dC, problem.gravity)

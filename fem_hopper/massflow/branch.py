@@ -125,9 +125,9 @@ class SpectralBranch:
 
     def _setup(self, shape, mu_w):
         """Scene (symmetry, maps, scales) of ``shape`` and this branch's grid for it."""
-        from ..spectral.solver import _Scene
+        from ..spectral.scene import Scene
 
-        self._scene = _Scene(shape, self.material, mu_w, np.array([0.0, 0.0, -1.0]), "auto", 0.0, -1.0,
+        self._scene = Scene(shape, self.material, mu_w, np.array([0.0, 0.0, -1.0]), "auto", 0.0, -1.0,
                              "radial")
         n_theta = max(self.n_theta, self._scene.n_min)
         n_phi = self.n_phi if self._scene.reduction.axisymmetric else max(self.n_phi, self._scene.m_min)
@@ -172,10 +172,11 @@ class SpectralBranch:
         mapped ``theta / C(phi)``, the same symmetry reduction) start the path on the
         target's grid.  Steps grow after a success, halve after a failure.
         """
-        from ..spectral.solver import _Scene, _solve_grid
+        from ..spectral.scene import Scene
+        from ..spectral.solver import _solve_grid
 
         target_scene = self._scene
-        first = _Scene(family(0.0), self.material, mu_w, target_scene.g, "auto", 0.0, -1.0, "radial")
+        first = Scene(family(0.0), self.material, mu_w, target_scene.g, "auto", 0.0, -1.0, "radial")
         u = _solve_grid(first, *grid, self.tol, 30, True).u
         self._disc = target_scene.discretization(*grid)
         s, ds, previous = 0.0, first_step, None
@@ -200,7 +201,7 @@ class SpectralBranch:
     def _newton(self, shape, mu_w, guess, max_iterations=12):
         """Newton on the fixed grid for the wall ``shape``, checked physical (else raises)."""
         from ..spectral.continuation import check_physical, newton_at
-        from ..spectral.solver import Problem
+        from ..spectral.scene import Problem
 
         problem = Problem(self.material, mu_w, shape.C, shape.dC, self._scene.g, self._scene.stress_scale)
         quiet = progress.is_quiet()

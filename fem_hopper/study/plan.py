@@ -122,7 +122,8 @@ def fe_ladder(degree, levels, coarsest=FE_COARSEST, ratio=FE_RATIO, curvature_h=
 def spectral_ladder(scene, levels, start=None, step=None):
     """Grids above the solver's minimum grid for the scene (:func:`minimum_grid`): each
     the :func:`richer_grid` of the one before, or with ``step`` a fixed step."""
-    from ..spectral.solver import minimum_grid, richer_grid
+    from ..spectral.scene import minimum_grid
+    from ..spectral.solver import richer_grid
 
     s = scene.data["spectral"]
     n_min, m_min = minimum_grid(scene.shape(), scene.material(), scene.mu_w, scene.gravity(),
