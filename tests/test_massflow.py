@@ -130,6 +130,38 @@ def test_spectral_limit_is_bracketed(pyramid_p2, model):
         assert s.margin <= 0, f"a mass-flow solution beyond the limit ({s.margin})"
 
 
+@pytest.mark.parametrize("model", ["vm", "mn"])
+def test_chart_limit_is_bracketed_by_solves(model):
+    """The chart's 2-D limit (window root, richer-grid answer, the chart's grids) of the
+    p = 2 pyramid: the continuation reaches 0.99 mu_w* with a resolved state deforming
+    everywhere, and nothing at 1.01 mu_w* deforms everywhere (by continuation, or by a
+    solve from any of the last window states or their secant predictions)."""
+    from fem_hopper.massflow.memory import section_grids
+    from fem_hopper.massflow.criterion import CRITERION
+    from fem_hopper.massflow.window import DEFORMING, approach, locate_mu_w
+
+    section, m = parse_section("square:2"), make_material(model, delta_deg=30.0)
+    grid, rich = section_grids(section, 14, 21, True)  # the chart's defaults
+    branch = SpectralBranch(section, m, *grid)
+    limit = locate_mu_w(branch, TW30, richer=SpectralBranch(section, m, *rich))
+    assert limit.criterion == CRITERION
+    below, _ = approach(branch, limit, 0.99)
+    assert below is not None and below.mu_w == pytest.approx(0.99 * limit.value, rel=1e-12)
+    # Resolved: the margin is about the linear fall's 1 % of mu_w* |dm/dmu_w| (not ~0).
+    assert below.margin > 5 * DEFORMING and below.ratio > 0
+    above, last = approach(branch, limit, 1.01)
+    assert above is None and last.mu_w < limit.value
+    beyond = 1.01 * limit.value
+    states = sorted(limit.window, key=lambda s: s.mu_w)
+    for a, b in zip(states[-3:], states[-2:]):
+        for guess in (branch.predict(a, b, (beyond - b.mu_w) / (b.mu_w - a.mu_w)), b.u):
+            try:
+                s = branch.solve(TW30, beyond, guess, max_iterations=30)
+            except FAILURES:
+                continue
+            assert s.margin < DEFORMING, f"a mass-flow solution beyond the located limit ({s.margin})"
+
+
 def test_rectangle_is_the_p_norm_of_the_plane():
     r = Rectangle(30.0, 2.0)
     phi = np.linspace(-math.pi, math.pi, 64)

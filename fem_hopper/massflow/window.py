@@ -38,8 +38,8 @@ from .branch import FAILURES
 from .criterion import CRITERION
 from .limit import Limit
 
-__all__ = ["TARGETS", "WINDOW", "FLOOR", "BRANCH_END", "FOLD", "MAX_RELATIVE_ERROR", "locate_mu_w",
-           "fit_root", "unresolved"]
+__all__ = ["TARGETS", "WINDOW", "FLOOR", "BRANCH_END", "FOLD", "MAX_RELATIVE_ERROR", "DEFORMING",
+           "locate_mu_w", "fit_root", "unresolved", "approach"]
 
 #: Target margins of the window solves, from the first to the last.
 TARGETS = (0.24, 0.17, 0.12, 0.085)
@@ -237,3 +237,45 @@ def unresolved(material, limit):
     if error is not None and error > MAX_RELATIVE_ERROR * abs(limit.value):
         return f"estimated error {error:.2g} above {MAX_RELATIVE_ERROR:g} of the value"
     return None
+
+
+#: A state "deforms everywhere" when its margin is at least this: the discrete branch
+#: whose wall sits at ``A_rr = 0`` (wall velocity zero, margins of 1e-8 to 1e-5 either
+#: side of the limit) is not, while a resolved state 1 % below a limit has a margin of
+#: ~0.02 (the margin falls linearly, ``dm/dmu_w`` ~ -3 to -5).
+DEFORMING = 1e-3
+
+
+def approach(branch, limit, factor, max_solves=40, min_step=1e-5, max_iterations=30):
+    """Continue from ``limit``'s states toward ``factor * limit.value``; the bracket's solves.
+
+    Steps in ``mu_w`` from the last two accepted states below the target, each from the
+    secant prediction of the unknowns, halved after a failure.  A converged solve is
+    accepted only if it deforms everywhere and stays on the trend: ``min L > 0`` and a
+    margin of at least :data:`DEFORMING` and a quarter of the margin the secant of the
+    last two states predicts (a long step can land on the discrete branch whose wall sits
+    at ``A_rr = 0``; that is no mass-flow solution).
+
+    Returns:
+        ``(state at the target or None, last accepted state)``.
+    """
+    target = factor * limit.value
+    states = sorted((s for s in limit.states if s.mu_w < target), key=lambda s: s.mu_w)[-2:]
+    step, used0 = 0.25 * (target - states[-1].mu_w), branch.solves
+    while step > min_step and branch.solves - used0 < max_solves:
+        a, b = states[-2], states[-1]
+        mu = min(target, b.mu_w + step)
+        slope = (b.margin - a.margin) / (b.mu_w - a.mu_w)
+        try:
+            s = branch.solve(limit.theta_w, mu, branch.predict(a, b, (mu - b.mu_w) / (b.mu_w - a.mu_w)),
+                             max_iterations=max_iterations)
+        except FAILURES:
+            s = None
+        if s is None or not (s.ratio > 0 and s.margin >= max(DEFORMING, 0.25 * (b.margin + slope * (mu - b.mu_w)))):
+            step *= 0.5
+            continue
+        states.append(s)
+        if mu == target:
+            return s, s
+        step = min(1.5 * step, target - mu)
+    return None, states[-1]
