@@ -14,9 +14,15 @@ Run from the project root:  ``python bench/bench_mass_flow.py [--sections cone,s
   p = 2, 8, 20, 50 (p = 2 against the radial cone) and rectangles of aspect ratio 2, 4.
 * ``slots``: the slot -> wedge trend: rectangles of aspect ratio 1, 2, 4, 6 at
   theta_w = 30 deg, both laws, one chart point each (beside the cone).
+* ``slot_ends``: the radial limits of the cones of the slots' end half-angles
+  ``atan(A tan theta_w)`` (A = 1 .. 20, theta_w = 30 deg, both laws), beside ``slots``.
 * ``bracket``: the located limits of the square p = 20 and the 2:1, 4:1 rectangles
   (theta_w = 30 deg, the chart's grids, both laws): continuation from the window to
   0.99 and 1.01 of each.
+* ``bracket_squares``: the bracket of the chart's located limit by
+  :func:`fem_hopper.massflow.window.approach` (the test's definition: states deforming
+  everywhere on the margin's trend) for the p = 2 and p = 4 squares (theta_w = 30 deg,
+  the chart's grids (14, 21) + (17, 33), both laws).
 * ``fe``: an independent check at one point: the flow margin and min L / mean L of the
   FE solution (default mesh, P3) and of the spectral ones at mu_w = 0.36 on the same
   sample points (:func:`fem_hopper.massflow.criterion.section_margin`).
@@ -160,6 +166,28 @@ def bench_slots():
             yield {"rows": rows}
 
 
+#: Aspect ratios of ``slot_ends``: the chart's slots and on toward the wedge.
+SLOT_END_ASPECTS = (1.0, 2.0, 4.0, 6.0, 8.0, 12.0, 20.0)
+
+
+def bench_slot_ends():
+    """The cones of the slots' end half-angle ``C(0) = atan(A tan theta_w)`` (theta_w = 30 deg):
+    radial limits, both laws; as ``A`` grows they tend to the wedge's horizontal end walls."""
+    rows = []
+    for model in ("vm", "mn"):
+        m = make_material(model, delta_deg=30.0)
+        for a in SLOT_END_ASPECTS:
+            end = math.atan(a * math.tan(TW30))
+            try:
+                value = mu_w_limit(RadialBranch(m), end).value
+            except Exception as exc:  # beyond the radial solver's range: a row, not the end
+                value = None
+                progress.report(f"bench: slot_ends {model} {a:g}: {exc}")
+            rows.append({"model": model, "aspect": a, "end_half_angle_deg": math.degrees(end),
+                         "end_cone_mu_w_limit": value})
+    return {"rows": rows}
+
+
 #: The bracket's cases: (label, section, grid); the grids are the chart's defaults.
 BRACKET_CASES = (("square p=20", "square:20", (14, 21)), ("rect 2:1", "rect:2", (14, 41)),
                  ("rect 4:1", "rect:4", (14, 41)))
@@ -222,6 +250,52 @@ def bench_bracket(own_grid=False):
         rows.append(row)
         progress.report(f"bench: bracket {model}: {row}")
         yield {"rows": rows}
+
+
+def bench_bracket_squares(cases=(("square:2", 30.0), ("square:4", 30.0))):
+    """0.99 and 1.01 of the chart's located limit by ``window.approach``: p = 2 and p = 4 squares.
+
+    ``cases``: ``(shape, theta_w_deg)``; ``bracket_cones`` runs the p = 2 pyramid at wider
+    half-angles (beside the radial limit).
+    """
+    from fem_hopper.massflow.branch import FAILURES
+    from fem_hopper.massflow.memory import section_grids
+    from fem_hopper.massflow.window import approach, deforms, unresolved
+
+    rows = []
+    for (text, theta_deg), model in itertools.product(cases, ("vm", "mn")):
+        m, section, tw = make_material(model, delta_deg=30.0), parse_section(text), math.radians(theta_deg)
+        grid, rich = section_grids(section, 14, 21, True)
+        t0, c0 = time.perf_counter(), time.process_time()
+        branch = SpectralBranch(section, m, *grid)
+        lim = locate_mu_w(branch, tw, richer=SpectralBranch(section, m, *rich))
+        row = {"model": model, "shape": section.label, "theta_w_deg": theta_deg, "grid": list(grid),
+               "mu_w_limit": lim.value, "error": lim.error, "coarse_mu_w_limit": lim.coarse_value,
+               "unresolved": unresolved(m, lim), "radial_mu_w_limit": mu_w_limit(RadialBranch(m), tw).value}
+        for key, factor in (("below", 0.99), ("above", 1.01)):
+            s, last = approach(branch, lim, factor)
+            row[key] = ({"margin": s.margin, "min_L_over_mean_L": s.ratio} if s is not None else
+                        {"failed": f"no state deforming everywhere beyond mu_w = {last.mu_w:.5f} "
+                                   f"(= {last.mu_w / lim.value:.4f} mu_w*, margin {last.margin:.3g})"})
+        # Direct solves at 1.01 mu_w* from the window's last states: the largest margin
+        # found, and whether any deforms everywhere.
+        beyond, best, direct_deforms = 1.01 * lim.value, None, False
+        states = sorted(lim.window, key=lambda s: s.mu_w)
+        for a, b in zip(states[-3:], states[-2:]):
+            for guess in (branch.predict(a, b, (beyond - b.mu_w) / (b.mu_w - a.mu_w)), b.u):
+                try:
+                    got = branch.solve(tw, beyond, guess, max_iterations=30)
+                except FAILURES:
+                    continue
+                best = got.margin if best is None else max(best, got.margin)
+                direct_deforms = direct_deforms or deforms(got)
+        row["direct_above_max_margin"] = best
+        row["direct_above_deforms"] = direct_deforms
+        row["bracketed"] = bool("margin" in row["below"] and "failed" in row["above"] and not direct_deforms)
+        row.update({"seconds": time.perf_counter() - t0, "cpu_seconds": time.process_time() - c0})
+        rows.append(row)
+        progress.report(f"bench: bracket {model} {text} {theta_deg:g} deg: {row}")
+        yield {"rows": rows, "load": os.getloadavg()}
 
 
 def bench_fe():
@@ -373,14 +447,49 @@ def write_markdown(res, path):
                   "bound)", "",
                   "| law | section | grids | mu_w* | error | criterion | solves | CPU s |",
                   "|---|---|---|---|---|---|---|---|"]
+        from fem_hopper.massflow.window import MAX_RELATIVE_ERROR
+
         for r in res["slots"]["rows"]:
             val = (_fmt(r["mu_w_limit"]) if r["mu_w_limit"] is not None else
                    f">= {r['lower_bound']:.4f}" if r.get("lower_bound") is not None else "-")
+            if r["mu_w_limit"] is not None and (r.get("error") or 0) > MAX_RELATIVE_ERROR * r["mu_w_limit"]:
+                val += " (unresolved: error above 5 %, not drawn by the chart)"
             grids = f"{tuple(r['grid'])} + {tuple(r['richer_grid'])}" if r.get("grid") else "-"
             crit = (r.get("criterion") or "").split(":")[0] or r.get("note", "")
             cpu = _fmt(r.get("cpu_seconds"), "{:.0f}")
             lines.append(f"| {r['model']} | {r['shape']} | {grids} | {val} | {_fmt(r.get('error'), '{:.1e}')} | "
                          f"{crit} | {r.get('solves', '-')} | {cpu} |")
+    if "slot_ends" in res:
+        lines += ["", "The slots' end cones (theta_w = 30 deg, delta = 30 deg): radial limit of the cone of "
+                  "half-angle C(0) = atan(A tan theta_w), the slot's end walls' angle", "",
+                  "| A | end half-angle [deg] | VM end cone mu_w* | MN end cone mu_w* |", "|---|---|---|---|"]
+        by = {(r["model"], r["aspect"]): r for r in res["slot_ends"]["rows"]}
+        for a in sorted({r["aspect"] for r in res["slot_ends"]["rows"]}):
+            vm, mn = by[("vm", a)], by[("mn", a)]
+            lines.append(f"| {a:g} | {vm['end_half_angle_deg']:.2f} | {_fmt(vm['end_cone_mu_w_limit'])} | "
+                         f"{_fmt(mn['end_cone_mu_w_limit'])} |")
+    for key in ("bracket_squares", "bracket_cones"):
+        if key not in res:
+            continue
+        lines += ["", f"`{key}`: bracketing of the chart's located limit (grids (14, 21) + (17, 33)) by "
+                  "`window.approach`: states deforming everywhere on the margin's trend, toward 0.99 and 1.01 "
+                  "mu_w*; direct solves at 1.01 mu_w* from the window's last states (largest margin; the "
+                  "discrete branch with A_rr = 0 at the wall has margins ~1e-8; deforming everywhere: margin >= "
+                  "1e-3 and min L / mean L >= 1e-6)", "",
+                  "| law | section | theta_w | mu_w* (error) | radial cone | at 0.99 | at 1.01 | direct at 1.01 | "
+                  "bracketed | CPU s |", "|---|---|---|---|---|---|---|---|---|---|"]
+        for r in res[key]["rows"]:
+            def cell(x):
+                return (f"margin {x['margin']:.3g}, min L / mean L {x['min_L_over_mean_L']:.3g}"
+                        if "margin" in x else x["failed"])
+            note = f" ({r['unresolved']})" if r.get("unresolved") else ""
+            lines.append(f"| {r['model']} | {r['shape']} | {r.get('theta_w_deg', 30.0):g} | "
+                         f"{r['mu_w_limit']:.5f} ({_fmt(r['error'], '{:.1e}')}){note} | "
+                         f"{_fmt(r.get('radial_mu_w_limit'))} | "
+                         f"{cell(r['below'])} | {cell(r['above'])} | {_fmt(r['direct_above_max_margin'], '{:.2g}')}"
+                         f"{' (deforms)' if r.get('direct_above_deforms') else ''} | "
+                         f"{'yes' if r['bracketed'] else 'no'} | {_fmt(r.get('cpu_seconds'), '{:.0f}')} |")
+        lines.append(f"\nLoad during the run: {res[key].get('load')}")
     for key, title in (("bracket", "0.99 and 1.01 mu_w* (the answer, richer grid)"),
                        ("bracket_own_grid", "0.99 and 1.01 of the located grid's own root (coarse mu_w*, shown)")):
         if key not in res:
@@ -440,7 +549,7 @@ def write_markdown(res, path):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sections", default="cone,square,trend",
-                    help="comma-separated: cone,square,grids,trend,slots,bracket,fe,figure,full")
+                    help="comma-separated: cone,square,grids,trend,slots,slot_ends,bracket,bracket_squares,bracket_cones,fe,figure,full")
     ap.add_argument("--shapes", default=None,
                     help="full: only these comma-separated shapes of the chart (a part, recorded in "
                          "full_parts; the parts that cover the chart are combined into full)")
@@ -453,8 +562,10 @@ def main():
     from fem_hopper.output.results import _jsonable
 
     sections = {"cone": bench_cone, "square": bench_square, "grids": bench_grids, "trend": bench_trend,
-                "slots": bench_slots, "bracket_own_grid": lambda: bench_bracket(own_grid=True),
-                "full": bench_full, "bracket": bench_bracket, "figure": bench_figure, "fe": bench_fe}
+                "slots": bench_slots, "slot_ends": bench_slot_ends, "bracket_own_grid": lambda: bench_bracket(own_grid=True),
+                "full": bench_full, "bracket": bench_bracket, "bracket_squares": bench_bracket_squares,
+                "bracket_cones": lambda: bench_bracket_squares((("square:2", 35.0), ("square:2", 40.0),
+                                                                ("square:2", 45.0))), "figure": bench_figure, "fe": bench_fe}
     for name in args.sections.split(","):
         part = name == "full" and args.shapes is not None
         out = bench_full(tuple(args.shapes.split(","))) if part else sections[name]()

@@ -4,6 +4,7 @@ shooting, the p = 2 pyramid against the cone, bracketing of the 2-D limit, chart
 import csv
 import json
 import math
+import os
 
 import numpy as np
 import pytest
@@ -19,6 +20,7 @@ from fem_hopper.radial import mass_flow_limit, shooting_mass_flow_limit, solve_r
 from fem_hopper.scene import scene_from_dict
 
 TW30 = math.radians(30.0)
+MESHES = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "meshes")
 
 
 @pytest.mark.parametrize("model, delta, theta_w_deg", [
@@ -138,7 +140,7 @@ def test_chart_limit_is_bracketed_by_solves(model):
     solve from any of the last window states or their secant predictions)."""
     from fem_hopper.massflow.memory import section_grids
     from fem_hopper.massflow.criterion import CRITERION
-    from fem_hopper.massflow.window import DEFORMING, approach, locate_mu_w
+    from fem_hopper.massflow.window import DEFORMING, approach, deforms, locate_mu_w
 
     section, m = parse_section("square:2"), make_material(model, delta_deg=30.0)
     grid, rich = section_grids(section, 14, 21, True)  # the chart's defaults
@@ -148,7 +150,7 @@ def test_chart_limit_is_bracketed_by_solves(model):
     below, _ = approach(branch, limit, 0.99)
     assert below is not None and below.mu_w == pytest.approx(0.99 * limit.value, rel=1e-12)
     # Resolved: the margin is about the linear fall's 1 % of mu_w* |dm/dmu_w| (not ~0).
-    assert below.margin > 5 * DEFORMING and below.ratio > 0
+    assert below.margin > 5 * DEFORMING and deforms(below)
     above, last = approach(branch, limit, 1.01)
     assert above is None and last.mu_w < limit.value
     beyond = 1.01 * limit.value
@@ -159,7 +161,7 @@ def test_chart_limit_is_bracketed_by_solves(model):
                 s = branch.solve(TW30, beyond, guess, max_iterations=30)
             except FAILURES:
                 continue
-            assert s.margin < DEFORMING, f"a mass-flow solution beyond the located limit ({s.margin})"
+            assert not deforms(s), f"a mass-flow solution beyond the located limit ({s.margin}, {s.ratio})"
 
 
 def test_rectangle_is_the_p_norm_of_the_plane():
@@ -203,11 +205,53 @@ def test_chart_scene_table(tmp_path):
     (["--shapes", "blob"], "chart.shapes"),
     (["--theta-w", "95"], "--theta-w"),
     (["--models", "vm", "--deltas", "70"], "von Mises"),
+    (["--shapes", "outline:" + os.path.join(MESHES, "l_shape.dxf")], "star-shaped"),
+    (["--shapes", "outline:" + os.path.join(MESHES, "missing.dxf")], "no such file"),
+    (["--shapes", "outline:" + os.path.join(MESHES, "square.dxf") + ":inch"], "declares 'mm'"),
 ])
 def test_chart_bad_input_is_one_line(tmp_path, capsys, argv, words):
     assert main(["chart", "--out", str(tmp_path), *argv]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("fem-hopper: error:") and words in err[0]
+
+
+def test_outline_family_scales_the_drawing():
+    # The nearest wall point at theta_w (mid-wall of the drawn square), the same outline
+    # shape at every half-angle, the symmetry of the drawing.
+    section = parse_section("outline:" + os.path.join(MESHES, "rounded_square.dxf"))
+    phi = np.linspace(0.0, 2.0 * math.pi, 721)
+    for deg in (20.0, 35.0):
+        shape = section(math.radians(deg))
+        assert np.min(shape.C(phi)) == pytest.approx(math.radians(deg), abs=1e-9)
+        assert np.allclose(shape.rho(phi) / math.tan(math.radians(deg)),
+                           section(math.radians(20.0)).rho(phi) / math.tan(math.radians(20.0)), rtol=1e-12)
+        h = 1e-6  # dC is the derivative of C
+        assert np.allclose(shape.dC(phi[1:-1]), (shape.C(phi[1:-1] + h) - shape.C(phi[1:-1] - h)) / (2 * h),
+                           atol=1e-6)
+    assert (shape.rotation_order, shape.mirror) == (4, True)
+
+
+def test_outline_circle_chart_point_is_the_cone():
+    # A drawn circle about the origin, through the outline family and the spectral branch,
+    # at the chart's grids: the radial cone's limit (Matsuoka-Nakai, below its bound).
+    mn = make_material("mn", delta_deg=30.0)
+    c = curve(parse_section("outline:" + os.path.join(MESHES, "circle.dxf")), mn, [30.0])
+    p = c["points"][0]
+    assert c["method"] == "spectral" and p["mu_w_limit"] is not None
+    assert abs(p["mu_w_limit"] - mu_w_limit(RadialBranch(mn), TW30).value) < 1e-4
+
+
+def test_outline_chart_point_lies_between_square_and_cone(tmp_path):
+    # The rounded square (mid-wall at theta_w, corners rounded inside the square) by the
+    # chart command: its limit lies between the p = 20 square's and the cone's.
+    out = tmp_path / "c"
+    assert main(["chart", "--out", str(out), "--shapes", "outline:" + os.path.join(MESHES, "rounded_square.dxf"),
+                 "square:20", "--models", "vm", "--theta-w", "30", "--n-theta", "12", "--n-phi", "17",
+                 "--no-figure", "--quiet"]) == 0
+    rows = {r["shape"]: r for r in csv.DictReader((out / "chart.csv").open())}
+    rounded, square = float(rows["outline rounded_square.dxf"]["mu_w_limit"]), float(rows["square p=20"]["mu_w_limit"])
+    cone = mu_w_limit(RadialBranch(make_material("vm", delta_deg=30.0)), TW30).value
+    assert square + 0.01 < rounded < cone - 0.01
 
 
 def test_run_summary_reports_mass_flow(tmp_path):

@@ -23,13 +23,16 @@ def add_chart_parser(sub, add_overrides):
         description="Locate the mass-flow limit mu_w* (where the material next to the wall stops: "
         "min -A_rr/|A| reaches 0) at each half-angle, for each section family, law and delta, and "
         "write DIR/chart.json, chart.csv and chart.png (Jenike's axes: theta_w against "
-        "phi_w = atan mu_w). Cones by the radial solver, other sections by the spectral solver. "
+        "phi_w = atan mu_w). Cones by the radial solver, other sections (star-shaped: "
+        "theta < C(phi)) by the spectral solver. "
         "Every option has a key of the same name in the scene's [chart] table.",
     )
     chart.add_argument("scene", nargs="?", metavar="SCENE.toml", help="optional scene with a [chart] table")
     chart.add_argument("--out", required=True, metavar="DIR", help="results folder")
     chart.add_argument("--shapes", nargs="+", metavar="SHAPE",
-                       help="cone, square:P (p-norm), rect:A[:P] (aspect ratio A); default: "
+                       help="cone, square:P (p-norm), rect:A[:P] (aspect ratio A), outline:PATH[:UNITS] (a CAD "
+                       "outline, star-shaped about the drawing origin, scaled so that its nearest wall "
+                       "point is at each theta_w); default: "
                        + " ".join(OPTIONS["shapes"].default))
     chart.add_argument("--models", nargs="+", choices=("vm", "mn"), help="laws (default: vm mn)")
     chart.add_argument("--deltas", nargs="+", type=float, metavar="DEG", dest="deltas_deg",

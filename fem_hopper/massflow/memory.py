@@ -42,13 +42,19 @@ def estimate_bytes(unknowns):
 def section_grids(section, n_theta, n_phi, estimate=True):
     """``[(n_theta, n_phi), ...]``: the grids a chart curve of ``section`` solves on.
 
-    A rectangle's reduced period is twice the square's (rotation order 2), so its
-    azimuth grid has ``2 n_phi - 1`` nodes; with ``estimate`` the richer grid follows.
+    ``n_phi`` is meant for the square's reduced period (rotation order 4, mirror): a
+    rectangle's (rotation order 2) is twice as long, so its azimuth grid has
+    ``2 n_phi - 1`` nodes; an outline's grid is stretched by its period over the square's
+    in the same way.  With ``estimate`` the richer grid follows.
     """
     from ..spectral.solver import richer_grid
 
     if section.kind == "rectangle":
         n_phi = 2 * n_phi - 1
+    elif section.kind == "outline" and section.params["rotation_order"] != 0:
+        q, mirror = section.params["rotation_order"], section.params["mirror"]
+        stretch = max(1, round(4 / q)) * (1 if mirror else 2)
+        n_phi = stretch * (n_phi - 1) + 1
     grids = [(n_theta, n_phi)]
     if estimate:
         grids.append(richer_grid(n_theta, n_phi, n_phi == 1))

@@ -13,7 +13,7 @@ def _numbers(v):
 
 
 OPTIONS = {
-    "shapes": Option(list, ["cone", "square:20"], "section families: cone, square:P, rect:A[:P]",
+    "shapes": Option(list, ["cone", "square:20"], "section families: cone, square:P, rect:A[:P], outline:PATH[:UNITS]",
                      check=lambda v: isinstance(v, list) and v and all(isinstance(x, str) for x in v),
                      requirement="must be a list of strings"),
     "models": Option(list, ["vm", "mn"], "laws: vm, mn",

@@ -1,4 +1,4 @@
-"""The chart's section families ``theta_w -> shape``: cone, p-norm square, rectangle.
+"""The chart's section families ``theta_w -> shape``: cone, p-norm square, rectangle, CAD outline.
 
 A chart curve varies the half-angle ``theta_w`` of one family of sections:
 
@@ -9,7 +9,16 @@ A chart curve varies the half-angle ``theta_w`` of one family of sections:
   rounded as a superellipse of exponent ``P`` (default 20) *on the plane* ``x3 = 1``:
   ``(|X| / (A t))^P + (|Y| / t)^P = 1`` with ``t = tan theta_w``.  Its long walls are
   (nearly) the planes at ``theta_w`` from the axis, so as ``A`` grows it tends to the
-  plane wedge of half-angle ``theta_w``.
+  plane wedge of half-angle ``theta_w``;
+* ``outline:PATH[:UNITS]``: the closed outline drawn in ``PATH`` (DXF, SVG, points,
+  planar STEP: the readers of ``[hopper] shape = "outline"``; ``UNITS`` the drawing's,
+  default ``mm``, only checked against units the file declares), the apex beneath the
+  drawing origin,
+  scaled about it so that its nearest wall point is at ``theta_w`` from the axis (as
+  ``theta_w`` of the square is at mid-wall): a hopper of that section at every
+  half-angle.  The drawing's size and units do not matter.  The spectral solver needs
+  ``theta < C(phi)``, so the outline must be star-shaped about the apex's foot; there
+  is no FE branch (:mod:`.branch`), so any other outline is refused.
 """
 
 import math
@@ -20,7 +29,7 @@ from ..errors import InputError
 from ..geometry.shapes import Cone, PNorm, Shape
 from ..limits import P_MAX, P_MIN
 
-__all__ = ["Rectangle", "SquareToRectangle", "parse_section", "Section"]
+__all__ = ["Rectangle", "SquareToRectangle", "ScaledOutline", "outline_section", "parse_section", "Section"]
 
 
 class Rectangle(Shape):
@@ -91,6 +100,83 @@ class SquareToRectangle(Shape):
         return self.square.deformation_from_cone() if self.s == 0.0 else Shape.deformation_from_cone(self)
 
 
+class ScaledOutline(Shape):
+    """A drawn outline ``base`` (an :class:`~fem_hopper.geometry.outline_shape.OutlineShape`
+    whose nearest wall point is at distance ``t0`` on ``x3 = 1``) scaled to the nearest
+    distance ``tan theta_w``.
+
+    One ray-intersection ``base`` serves every half-angle of a curve:
+    ``rho = k rho_base`` with ``k = tan theta_w / t0``.
+    """
+
+    name = "outline"
+
+    def __init__(self, base, t0, theta_w_deg):
+        self.base, self.theta_w_deg = base, float(theta_w_deg)
+        self.theta_w = math.radians(self.theta_w_deg)
+        self.k = math.tan(self.theta_w) / t0
+        self.rotation_order, self.mirror = base.rotation_order, base.mirror
+
+    def rho(self, phi):
+        return self.k * self.base.rho(phi)
+
+    def drho(self, phi):
+        return self.k * self.base.drho(phi)
+
+    def C(self, phi):
+        return np.arctan(self.rho(phi))
+
+    def dC(self, phi):
+        r = self.rho(phi)
+        return self.drho(phi) / (1.0 + r * r)
+
+    #: The nearest wall point's half-angle names the section (as mid-wall does the square's).
+    nominal_half_angle = property(lambda self: self.theta_w)
+    #: A drawn circle about the apex's foot is the cone of half-angle theta_w.
+    cone_half_angle = property(lambda self: None if self.base.cone_half_angle is None else self.theta_w)
+
+    def describe(self):
+        return {"shape": "outline", "name": self.base.outline.name, "theta_w_deg": self.theta_w_deg}
+
+
+def outline_section(path, units="mm"):
+    """The :class:`Section` ``outline:PATH[:UNITS]`` (see the module docstring).
+
+    Raises:
+        InputError: no such or unreadable drawing, or an outline not star-shaped about
+            the drawing origin.
+    """
+    import os
+
+    from ..geometry.cad import read_drawing
+    from ..geometry.outline import is_star_shaped
+    from ..geometry.outline_shape import OutlineShape
+
+    if not os.path.isfile(path):
+        raise InputError(f"chart.shapes: outline:{path}: no such file")
+    try:
+        drawing, _ = read_drawing(path, units)  # the size does not matter: rescaled to each theta_w
+    except InputError as exc:
+        raise InputError(f"chart.shapes: outline:{path}: {exc}") from None
+    dmin = drawing.distance_range()[0]
+    if not dmin > 0:
+        raise InputError(f"chart.shapes: outline:{path}: the wall passes through the apex's foot "
+                         "(the drawing origin)")
+    if not is_star_shaped(drawing):
+        raise InputError(f"chart.shapes: outline:{path}: the chart needs an outline star-shaped about "
+                         "the apex's foot (the drawing origin); solve this one with fem-hopper run "
+                         "and solver.method = 'fe'")
+    # The base is placed at a nearest half-angle of 20 deg, inside the solvers' range (any
+    # placement would do: the family is its rescaling).
+    t0 = math.tan(math.radians(20.0))
+    try:
+        base = OutlineShape(drawing.mapped(t0 / dmin, axis=(0.0, 0.0)))
+    except InputError as exc:  # e.g. far corners beyond the half-angle range even at 20 deg
+        raise InputError(f"chart.shapes: outline:{path}: {exc}") from None
+    return Section(f"outline {os.path.basename(path)}", "outline", lambda d: ScaledOutline(base, t0, d),
+                   {"file": path, "units": units, "rotation_order": base.rotation_order, "mirror": base.mirror})
+
+
 class Section:
     """A family of sections: ``label``, ``kind`` and ``make(theta_w radians) -> shape``.
 
@@ -109,8 +195,16 @@ class Section:
 
 
 def parse_section(text):
-    """``cone``, ``square:P`` (or ``pnorm:P``), ``rect:A[:P]`` -> :class:`Section`."""
-    parts = str(text).strip().lower().split(":")
+    """``cone``, ``square:P`` (or ``pnorm:P``), ``rect:A[:P]``, ``outline:PATH`` -> :class:`Section`."""
+    text = str(text).strip()
+    if text.lower().startswith("outline:"):
+        from ..geometry.placement import UNITS
+
+        path, _, units = text[len("outline:"):].rpartition(":")
+        if not path or units.lower() not in UNITS:  # no units given: all of it is the path
+            path, units = text[len("outline:"):], "mm"
+        return outline_section(path, units)
+    parts = text.lower().split(":")
     try:
         nums = [float(x) for x in parts[1:]]
     except ValueError:
@@ -137,4 +231,4 @@ def parse_section(text):
             return [lambda s: Rectangle(d, 1.0 + s * (a - 1.0), p), lambda s: SquareToRectangle(d, a, p, s)]
         return Section(f"rect {a:g}:1", "rectangle", lambda d: Rectangle(d, a, p), {"aspect": a, "p": p},
                        homotopy=stretch)
-    raise InputError(f"chart.shapes: {text!r}: expected cone, square:P or rect:A[:P]")
+    raise InputError(f"chart.shapes: {text!r}: expected cone, square:P, rect:A[:P] or outline:PATH")

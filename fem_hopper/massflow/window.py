@@ -39,7 +39,7 @@ from .criterion import CRITERION
 from .limit import Limit
 
 __all__ = ["TARGETS", "WINDOW", "FLOOR", "BRANCH_END", "FOLD", "MAX_RELATIVE_ERROR", "DEFORMING",
-           "locate_mu_w", "fit_root", "unresolved", "approach"]
+           "MIN_RATIO", "locate_mu_w", "fit_root", "unresolved", "deforms", "approach"]
 
 #: Target margins of the window solves, from the first to the last.
 TARGETS = (0.24, 0.17, 0.12, 0.085)
@@ -244,6 +244,17 @@ def unresolved(material, limit):
 #: side of the limit) is not, while a resolved state 1 % below a limit has a margin of
 #: ~0.02 (the margin falls linearly, ``dm/dmu_w`` ~ -3 to -5).
 DEFORMING = 1e-3
+#: ... and when ``min L / mean L`` is at least this: where a fixed grid cannot resolve the
+#: velocity layer it converges to states with a region all but rigid (1e-12 to 1e-10,
+#: seen even above the law's wall-friction bound, where no mass flow exists), while
+#: resolved states 1 % below a limit have 1e-4 to 0.2.
+MIN_RATIO = 1e-6
+
+
+def deforms(state):
+    """True when ``state`` is a mass-flow solution deforming everywhere (:data:`DEFORMING`,
+    :data:`MIN_RATIO`)."""
+    return state.margin >= DEFORMING and state.ratio >= MIN_RATIO
 
 
 def approach(branch, limit, factor, max_solves=40, min_step=1e-5, max_iterations=30):
@@ -251,9 +262,8 @@ def approach(branch, limit, factor, max_solves=40, min_step=1e-5, max_iterations
 
     Steps in ``mu_w`` from the last two accepted states below the target, each from the
     secant prediction of the unknowns, halved after a failure.  A converged solve is
-    accepted only if it deforms everywhere and stays on the trend: ``min L > 0`` and a
-    margin of at least :data:`DEFORMING` and a quarter of the margin the secant of the
-    last two states predicts (a long step can land on the discrete branch whose wall sits
+    accepted only if it deforms everywhere (:func:`deforms`) and stays on the trend: a
+    margin of at least a quarter of the margin the secant of the last two states predicts (a long step can land on the discrete branch whose wall sits
     at ``A_rr = 0``; that is no mass-flow solution).
 
     Returns:
@@ -271,7 +281,7 @@ def approach(branch, limit, factor, max_solves=40, min_step=1e-5, max_iterations
                              max_iterations=max_iterations)
         except FAILURES:
             s = None
-        if s is None or not (s.ratio > 0 and s.margin >= max(DEFORMING, 0.25 * (b.margin + slope * (mu - b.mu_w)))):
+        if s is None or not (deforms(s) and s.margin >= 0.25 * (b.margin + slope * (mu - b.mu_w))):
             step *= 0.5
             continue
         states.append(s)
