@@ -154,6 +154,7 @@ def bench_slots():
                 p = c["points"][0]
                 row = {"model": model, "shape": section.label, "grid": c["grid"], "richer_grid": c["richer_grid"],
                        "mu_w_limit": p["mu_w_limit"], "lower_bound": p.get("lower_bound"),
+                       "unresolved_mu_w_limit": p.get("unresolved_mu_w_limit"),
                        "error": p.get("error"), "criterion": p.get("criterion"), "solves": p["solves"],
                        "note": p.get("note", "")}
             except Exception as exc:  # a failed case is a row, not the end of the study
@@ -451,7 +452,9 @@ def write_markdown(res, path):
 
         for r in res["slots"]["rows"]:
             val = (_fmt(r["mu_w_limit"]) if r["mu_w_limit"] is not None else
-                   f">= {r['lower_bound']:.4f}" if r.get("lower_bound") is not None else "-")
+                   f">= {r['lower_bound']:.4f}" if r.get("lower_bound") is not None else
+                   f"({r['unresolved_mu_w_limit']:.5f}: unresolved)" if r.get("unresolved_mu_w_limit") is not None
+                   else "-")
             if r["mu_w_limit"] is not None and (r.get("error") or 0) > MAX_RELATIVE_ERROR * r["mu_w_limit"]:
                 val += " (unresolved: error above 5 %, not drawn by the chart)"
             grids = f"{tuple(r['grid'])} + {tuple(r['richer_grid'])}" if r.get("grid") else "-"

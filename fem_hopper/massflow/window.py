@@ -263,8 +263,9 @@ def approach(branch, limit, factor, max_solves=40, min_step=1e-5, max_iterations
     Steps in ``mu_w`` from the last two accepted states below the target, each from the
     secant prediction of the unknowns, halved after a failure.  A converged solve is
     accepted only if it deforms everywhere (:func:`deforms`) and stays on the trend: a
-    margin of at least a quarter of the margin the secant of the last two states predicts (a long step can land on the discrete branch whose wall sits
-    at ``A_rr = 0``; that is no mass-flow solution).
+    margin of at least a quarter of the one the secant of the last two states predicts
+    (a long step can land on the discrete branch whose wall sits at ``A_rr = 0``; that
+    is no mass-flow solution).
 
     Returns:
         ``(state at the target or None, last accepted state)``.
@@ -273,15 +274,17 @@ def approach(branch, limit, factor, max_solves=40, min_step=1e-5, max_iterations
     states = sorted((s for s in limit.states if s.mu_w < target), key=lambda s: s.mu_w)[-2:]
     step, used0 = 0.25 * (target - states[-1].mu_w), branch.solves
     while step > min_step and branch.solves - used0 < max_solves:
-        a, b = states[-2], states[-1]
+        a, b = (states[-2] if len(states) > 1 else None), states[-1]
         mu = min(target, b.mu_w + step)
-        slope = (b.margin - a.margin) / (b.mu_w - a.mu_w)
+        predicted, guess = 0.0, b.u  # one state only: no trend yet
+        if a is not None:
+            predicted = b.margin + (b.margin - a.margin) / (b.mu_w - a.mu_w) * (mu - b.mu_w)
+            guess = branch.predict(a, b, (mu - b.mu_w) / (b.mu_w - a.mu_w))
         try:
-            s = branch.solve(limit.theta_w, mu, branch.predict(a, b, (mu - b.mu_w) / (b.mu_w - a.mu_w)),
-                             max_iterations=max_iterations)
+            s = branch.solve(limit.theta_w, mu, guess, max_iterations=max_iterations)
         except FAILURES:
             s = None
-        if s is None or not (deforms(s) and s.margin >= 0.25 * (b.margin + slope * (mu - b.mu_w))):
+        if s is None or not (deforms(s) and s.margin >= 0.25 * predicted):
             step *= 0.5
             continue
         states.append(s)
