@@ -231,6 +231,19 @@ def test_outline_family_scales_the_drawing():
     assert (shape.rotation_order, shape.mirror) == (4, True)
 
 
+def test_chart_scene_outline_is_relative_to_the_scene(tmp_path):
+    import shutil
+
+    (tmp_path / "cad").mkdir()
+    shutil.copy(os.path.join(MESHES, "circle.dxf"), tmp_path / "cad" / "c.dxf")
+    scene = tmp_path / "chart.toml"
+    scene.write_text('[chart]\nshapes = ["outline:cad/c.dxf"]\nmodels = ["mn"]\ntheta_w_deg = [30.0]\n')
+    assert main(["chart", str(scene), "--out", str(tmp_path / "o"), "--no-figure", "--quiet"]) == 0
+    chart = json.loads((tmp_path / "o" / "chart.json").read_text())
+    assert chart["curves"][0]["shape"] == "outline c.dxf"
+    assert chart["curves"][0]["points"][0]["mu_w_limit"] is not None
+
+
 def test_outline_circle_chart_point_is_the_cone():
     # A drawn circle about the origin, through the outline family and the spectral branch,
     # at the chart's grids: the radial cone's limit (Matsuoka-Nakai, below its bound).

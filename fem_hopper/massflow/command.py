@@ -66,7 +66,21 @@ def _settings(args):
             flag = "--" + key.replace("_deg", "").replace("_", "-")
             raise InputError(f"{flag} {value}: {opt.requirement}")
         settings[key] = value
+    if args.scene and getattr(args, "shapes", None) is None:
+        # A scene's outline files are relative to the scene's folder (as hopper.file is).
+        settings["shapes"] = [_scene_relative(text, scene.base_dir) for text in settings["shapes"]]
     return scene, settings
+
+
+def _scene_relative(text, base_dir):
+    """``outline:PATH[:UNITS]`` with a relative ``PATH`` joined to ``base_dir``; others as they are."""
+    import os
+
+    head = "outline:"
+    text = str(text).strip()
+    if not text.lower().startswith(head) or os.path.isabs(text[len(head):]):
+        return text
+    return head + os.path.join(base_dir, text[len(head):])
 
 
 def run_chart(args):
