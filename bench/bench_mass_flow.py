@@ -22,7 +22,9 @@ Run from the project root:  ``python bench/bench_mass_flow.py [--sections cone,s
 * ``bracket_squares``: the bracket of the chart's located limit by
   :func:`fem_hopper.massflow.window.approach` (the test's definition: states deforming
   everywhere on the margin's trend) for the p = 2 and p = 4 squares (theta_w = 30 deg,
-  the chart's grids (14, 21) + (17, 33), both laws).
+  the chart's grids (14, 21) + (17, 33), both laws); ``bracket_cones`` the p = 2
+  pyramid at 35-45 deg; ``bracket_grids`` the von Mises p = 4 square on (14, 21),
+  (24, 13), (24, 21) each alone (no richer grid).
 * ``fe``: an independent check at one point: the flow margin and min L / mean L of the
   FE solution (default mesh, P3) and of the spectral ones at mu_w = 0.36 on the same
   sample points (:func:`fem_hopper.massflow.criterion.section_margin`).
@@ -253,23 +255,24 @@ def bench_bracket(own_grid=False):
         yield {"rows": rows}
 
 
-def bench_bracket_squares(cases=(("square:2", 30.0), ("square:4", 30.0))):
+def bench_bracket_squares(cases=(("square:2", 30.0), ("square:4", 30.0)), models=("vm", "mn"), grids=None):
     """0.99 and 1.01 of the chart's located limit by ``window.approach``: p = 2 and p = 4 squares.
 
     ``cases``: ``(shape, theta_w_deg)``; ``bracket_cones`` runs the p = 2 pyramid at wider
-    half-angles (beside the radial limit).
+    half-angles (beside the radial limit).  ``grids``: instead of the chart's grids with
+    the richer grid's estimate, each of these grids alone (``bracket_grids``).
     """
     from fem_hopper.massflow.branch import FAILURES
     from fem_hopper.massflow.memory import section_grids
     from fem_hopper.massflow.window import approach, deforms, unresolved
 
     rows = []
-    for (text, theta_deg), model in itertools.product(cases, ("vm", "mn")):
+    for (text, theta_deg), model, given in itertools.product(cases, models, grids or [None]):
         m, section, tw = make_material(model, delta_deg=30.0), parse_section(text), math.radians(theta_deg)
-        grid, rich = section_grids(section, 14, 21, True)
+        grid, rich = section_grids(section, 14, 21, True) if given is None else (given, None)
         t0, c0 = time.perf_counter(), time.process_time()
         branch = SpectralBranch(section, m, *grid)
-        lim = locate_mu_w(branch, tw, richer=SpectralBranch(section, m, *rich))
+        lim = locate_mu_w(branch, tw, richer=None if rich is None else SpectralBranch(section, m, *rich))
         row = {"model": model, "shape": section.label, "theta_w_deg": theta_deg, "grid": list(grid),
                "mu_w_limit": lim.value, "error": lim.error, "coarse_mu_w_limit": lim.coarse_value,
                "unresolved": unresolved(m, lim), "radial_mu_w_limit": mu_w_limit(RadialBranch(m), tw).value}
@@ -471,10 +474,12 @@ def write_markdown(res, path):
             vm, mn = by[("vm", a)], by[("mn", a)]
             lines.append(f"| {a:g} | {vm['end_half_angle_deg']:.2f} | {_fmt(vm['end_cone_mu_w_limit'])} | "
                          f"{_fmt(mn['end_cone_mu_w_limit'])} |")
-    for key in ("bracket_squares", "bracket_cones"):
+    for key in ("bracket_squares", "bracket_cones", "bracket_grids"):
         if key not in res:
             continue
-        lines += ["", f"`{key}`: bracketing of the chart's located limit (grids (14, 21) + (17, 33)) by "
+        where = ("each grid alone, no richer grid: grid in the section column" if key == "bracket_grids"
+                 else "grids (14, 21) + (17, 33)")
+        lines += ["", f"`{key}`: bracketing of the chart's located limit ({where}) by "
                   "`window.approach`: states deforming everywhere on the margin's trend, toward 0.99 and 1.01 "
                   "mu_w*; direct solves at 1.01 mu_w* from the window's last states (largest margin; the "
                   "discrete branch with A_rr = 0 at the wall has margins ~1e-8; deforming everywhere: margin >= "
@@ -486,7 +491,8 @@ def write_markdown(res, path):
                 return (f"margin {x['margin']:.3g}, min L / mean L {x['min_L_over_mean_L']:.3g}"
                         if "margin" in x else x["failed"])
             note = f" ({r['unresolved']})" if r.get("unresolved") else ""
-            lines.append(f"| {r['model']} | {r['shape']} | {r.get('theta_w_deg', 30.0):g} | "
+            label = f"{r['shape']} {tuple(r['grid'])}" if key == "bracket_grids" else r["shape"]
+            lines.append(f"| {r['model']} | {label} | {r.get('theta_w_deg', 30.0):g} | "
                          f"{r['mu_w_limit']:.5f} ({_fmt(r['error'], '{:.1e}')}){note} | "
                          f"{_fmt(r.get('radial_mu_w_limit'))} | "
                          f"{cell(r['below'])} | {cell(r['above'])} | {_fmt(r['direct_above_max_margin'], '{:.2g}')}"
@@ -552,7 +558,7 @@ def write_markdown(res, path):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sections", default="cone,square,trend",
-                    help="comma-separated: cone,square,grids,trend,slots,slot_ends,bracket,bracket_squares,bracket_cones,fe,figure,full")
+                    help="comma-separated: cone,square,grids,trend,slots,slot_ends,bracket,bracket_squares,bracket_cones,bracket_grids,fe,figure,full")
     ap.add_argument("--shapes", default=None,
                     help="full: only these comma-separated shapes of the chart (a part, recorded in "
                          "full_parts; the parts that cover the chart are combined into full)")
@@ -568,7 +574,9 @@ def main():
                 "slots": bench_slots, "slot_ends": bench_slot_ends, "bracket_own_grid": lambda: bench_bracket(own_grid=True),
                 "full": bench_full, "bracket": bench_bracket, "bracket_squares": bench_bracket_squares,
                 "bracket_cones": lambda: bench_bracket_squares((("square:2", 35.0), ("square:2", 40.0),
-                                                                ("square:2", 45.0))), "figure": bench_figure, "fe": bench_fe}
+                                                                ("square:2", 45.0))),
+                "bracket_grids": lambda: bench_bracket_squares((("square:4", 30.0),), ("vm",),
+                                                               [(14, 21), (24, 13), (24, 21)]), "figure": bench_figure, "fe": bench_fe}
     for name in args.sections.split(","):
         part = name == "full" and args.shapes is not None
         out = bench_full(tuple(args.shapes.split(","))) if part else sections[name]()
