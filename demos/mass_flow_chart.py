@@ -46,6 +46,9 @@ for c in chart["curves"]:
         if p.get("lower_bound") is not None:  # the branch ended before its margin vanished
             print(f"{c['shape']:>14} {c['model']:>4} {p['theta_w_deg']:8.1f} >= {p['lower_bound']:.4f} "
                   "(branch end: a lower bound)")
+        elif p.get("unresolved_mu_w_limit") is not None:  # located, but not a limit to draw
+            print(f"{c['shape']:>14} {c['model']:>4} {p['theta_w_deg']:8.1f}   not resolved: "
+                  f"{p['unresolved_mu_w_limit']:.5f}, {p['note']}")
         elif p["mu_w_limit"] is None:
             print(f"{c['shape']:>14} {c['model']:>4} {p['theta_w_deg']:8.1f}   no mass flow")
         else:
