@@ -28,8 +28,9 @@ Run from the project root:  ``python bench/bench_mass_flow.py [--sections cone,s
 * ``fe``: an independent check at one point: the flow margin and min L / mean L of the
   FE solution (default mesh, P3) and of the spectral ones at mu_w = 0.36 on the same
   sample points (:func:`fem_hopper.massflow.criterion.section_margin`).
-* ``figure``: ``docs/fig_mass_flow.png`` (README) from the cone curves and the square
-  curve measured by ``square``.
+* ``figure``: ``docs/fig_mass_flow.png`` (README) from the cone curves, the square
+  curve measured by ``square`` and the stored ``full`` chart's 2-D curves, judged by the
+  chart's present rule (``window.unresolved``).
 * ``full``: the full chart (cone, square p = 20, 2:1 and 4:1 rectangles, both laws,
   delta = 30 deg, 8 half-angles) (target <= 15 min); ``--shapes rect:2`` etc. runs a
   part (``full_parts``), and the parts that cover the chart are recorded as ``full``.
@@ -55,7 +56,7 @@ from fem_hopper.massflow.branch import RadialBranch, SpectralBranch
 from fem_hopper.massflow.chart import compute_chart, curve
 from fem_hopper.massflow.limit import mu_w_limit
 from fem_hopper.massflow.sections import parse_section
-from fem_hopper.massflow.window import locate_mu_w
+from fem_hopper.massflow.window import locate_mu_w, unresolved
 from fem_hopper.materials import make_material
 from fem_hopper.spectral.solver import richer_grid
 
@@ -340,12 +341,32 @@ def bench_figure():
     curves = [curve(parse_section("cone"), make_material(m, delta_deg=30.0), thetas) for m in ("vm", "mn")]
     curves += [res["square"]["curve"]] if "square" in res else []
     # The full chart's 2-D curves (rectangles, Matsuoka-Nakai), when measured.
-    curves += [c for c in res.get("full", {}).get("chart", {}).get("curves", [])
+    curves += [_judged(c) for c in res.get("full", {}).get("chart", {}).get("curves", [])
                if c["method"] != "radial" and not ("square" in res and c["shape"] == "square p=20"
                                                    and c["model"] == "vm")]
     path = os.path.join(os.path.dirname(OUT), "..", "docs", "fig_mass_flow.png")
     plot_chart({"curves": curves}, os.path.normpath(path))
     return {"path": "docs/fig_mass_flow.png", "curves": [(c["shape"], c["model"]) for c in curves]}
+
+
+def _judged(stored):
+    """A stored 2-D curve with the chart's present rule (``window.unresolved``) applied to
+    its points: a full chart measured before the rule existed drew limits above the law's
+    wall-friction bound or with errors above 5 % of the value (the MN 4:1 rectangle's
+    0.944 +- 0.65 at 35 deg); they are kept as ``unresolved_mu_w_limit``, not drawn.  The
+    rule reads only the value, its estimated error and the law's bound, all stored."""
+    from types import SimpleNamespace
+
+    material = make_material(stored["model"], delta_deg=stored.get("delta_deg", 30.0))
+    points = []
+    for point in stored["points"]:
+        point = dict(point)
+        value = point.get("mu_w_limit")
+        doubt = None if value is None else unresolved(material, SimpleNamespace(value=value, error=point.get("error")))
+        if doubt:
+            point.update(mu_w_limit=None, phi_w_deg=None, unresolved_mu_w_limit=value, note=doubt)
+        points.append(point)
+    return dict(stored, points=points)
 
 
 FULL_SHAPES = ("cone", "square:20", "rect:2", "rect:4")
