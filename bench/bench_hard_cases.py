@@ -53,6 +53,7 @@ import signal
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 import traceback
 from types import SimpleNamespace
@@ -141,33 +142,64 @@ def _env():
     return dict(os.environ, PYTHONPATH=ROOT, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1")
 
 
-def run_subprocess(args, scene_text, work, timeout):
-    """``fem-hopper ARGS`` (or ``run`` of ``scene_text``) as a user runs it."""
+def run_subprocess(args, scene_text, work, timeout, log=None):
+    """``fem-hopper ARGS`` (or ``run`` of ``scene_text``) as a user runs it.
+
+    With ``log`` (a file path) the run prints its progress lines (no ``--quiet``) and its
+    stderr is written there, each line prefixed with the seconds since the start, so that
+    a slow case shows where its time went.
+    """
     summary = None
     if scene_text is not None:
         path = os.path.join(work, "scene.toml")
         with open(path, "w") as f:
             f.write(scene_text)
-        args = ["run", path, "--out", os.path.join(work, "out"), "--quiet"]
+        args = ["run", path, "--out", os.path.join(work, "out")] + ([] if log else ["--quiet"])
     t0 = time.perf_counter()
     cpu0 = _children_cpu()
     # its own process group, killed whole at the timeout: subprocess.run's kill of the
     # child alone left the benchmark waiting on pipes (nozzle offset 5: 639 s for 200)
+    out_file = tempfile.TemporaryFile("w+") if log else subprocess.PIPE
     child = subprocess.Popen([sys.executable, "-m", "fem_hopper", *args], env=_env(), cwd=work,
-                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                             stdout=out_file, stderr=subprocess.PIPE, text=True,
                              start_new_session=True)
+    stderr_lines = []
+    if log:  # stderr read line by line as it comes, stdout into a file
+        reader = threading.Thread(target=_timestamped, args=(child.stderr, t0, stderr_lines, log))
+        reader.start()
     try:
-        stdout, stderr = child.communicate(timeout=timeout)
+        if log:
+            child.wait(timeout=timeout)
+        else:
+            stdout, stderr = child.communicate(timeout=timeout)
     except subprocess.TimeoutExpired:
         os.killpg(child.pid, signal.SIGKILL)
-        child.communicate()
+        if log:
+            child.wait()
+            reader.join()
+        else:
+            child.communicate()
         return None, None, (time.perf_counter() - t0, _children_cpu() - cpu0)
+    if log:
+        reader.join()
+        out_file.seek(0)
+        stdout, stderr = out_file.read(), "".join(stderr_lines)
+        out_file.close()
     seconds = (time.perf_counter() - t0, _children_cpu() - cpu0)
     proc = SimpleNamespace(returncode=child.returncode, stdout=stdout, stderr=stderr)
     if scene_text is not None and proc.returncode == 0:
         with open(os.path.join(work, "out", "summary.json")) as f:
             summary = json.load(f)
     return proc, summary, seconds
+
+
+def _timestamped(stream, t0, lines, log):
+    """Copy ``stream`` to ``lines`` and to the file ``log`` with elapsed seconds in front."""
+    with open(log, "w") as f:
+        for line in stream:
+            lines.append(line)
+            f.write(f"[{time.perf_counter() - t0:8.1f} s] {line}")
+            f.flush()
 
 
 def _children_cpu():
@@ -371,7 +403,11 @@ def run_sections(args, print_row):
     rows = []
     for name, text in selected(section_cases(args.full, fe), args.case, lambda c: c[0]):
         with tempfile.TemporaryDirectory() as work:
-            proc, summary, (seconds, cpu) = run_subprocess(None, text, work, args.timeout)
+            log = None
+            if args.logs:
+                os.makedirs(args.logs, exist_ok=True)
+                log = os.path.join(args.logs, re.sub(r"[^A-Za-z0-9.=_-]+", "_", name) + ".log")
+            proc, summary, (seconds, cpu) = run_subprocess(None, text, work, args.timeout, log)
         outcome, detail = classify(proc, summary)
         rows.append({"case": name, "outcome": outcome, "detail": detail, "seconds": seconds,
                      "cpu_seconds": cpu})
@@ -404,6 +440,8 @@ def main():
                         help="FE setting of the sections (JSON value), repeatable")
     parser.add_argument("--case", metavar="REGEX",
                         help="only the cases whose name matches (e.g. 'inkscape_')")
+    parser.add_argument("--logs", metavar="DIR",
+                        help="sections: keep each case's progress lines (timestamped) in DIR")
     parser.add_argument("--label", default="rerun",
                         help="suffix of the tables of a --case run (default: rerun)")
     args = parser.parse_args()
