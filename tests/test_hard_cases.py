@@ -180,6 +180,20 @@ CASES = {
     "petsc_word_without_dash": Case({"c.toml": FE_CONE},
                                     ["run", "c.toml", "--out", "out", "--petsc", "gmres"], 2,
                                     ("fe.petsc_options", "'-'")),
+    # an option that takes a value given without one: PETSc would ignore it silently
+    "petsc_int_option_without_value": Case(
+        {"c.toml": FE_CONE}, ["run", "c.toml", "--out", "out", "--petsc", "-snes_max_it"], 2,
+        ("fe.petsc_options", "-snes_max_it needs a value", "50"), check=_no_newton),
+    "petsc_real_option_without_value_in_scene": Case(  # -ksp_rtol: not read by preonly
+        {"c.toml": FE_CONE.replace("[fe]\n", '[fe]\npetsc_options = "-snes_monitor -ksp_rtol"\n')},
+        ["run", "c.toml", "--out", "out"], 2, ("fe.petsc_options", "-ksp_rtol needs a value"),
+        check=_no_newton),
+    "petsc_flags_and_viewers_without_value": Case(
+        {"c.toml": FE_CONE},
+        ["run", "c.toml", "--out", "out", "--petsc",
+         "-snes_monitor -ksp_converged_reason -snes_converged_reason -ksp_view -snes_ksp_ew"], 0,
+        check=lambda tmp, proc: all(w in proc.stdout for w in (
+            "KSP Object", "Nonlinear fem_hopper_", "solve converged due to")) or pytest.fail(proc.stdout)),
     "newton_failure_advice": Case(
         {"c.toml": FE_CONE}, ["run", "c.toml", "--out", "out", "--petsc", "-snes_max_it 1"], 2,
         ("Newton did not converge", "fe.petsc_options", "likely cause"),

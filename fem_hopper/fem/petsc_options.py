@@ -7,11 +7,25 @@ preconditioner the factor package does not provide) become one
 :class:`~fem_hopper.errors.InputError` line instead of a PETSc stack, and options that
 no PETSc object read (misspelled, or for an object this solver does not have) are
 reported as PETSc's ``-options_left`` does.
+
+An option written without its value (``-snes_max_it``, ``-ksp_rtol``) is silently
+ignored by PETSc: ``PetscOptionsGetInt``/``GetReal`` treat a missing value as "not
+set" and the object keeps its default.  PETSc's option database stores no types; the
+only place PETSc states an option's type is its ``-help`` text, printed by the object
+that reads it (``-snes_max_it <now 50 : formerly 50>`` for a value, ``-x: <FALSE : ...>``
+for a flag, ``-snes_monitor ascii[:...]`` for a viewer).  So a valueless option is
+checked against the help that a throw-away SNES of the same configuration prints;
+flags and viewers (``-snes_monitor``, ``-ksp_converged_reason``, ``-log_view``) pass.
 """
 
 import contextlib
 import ctypes
+import itertools
+import os
+import re
 import shlex
+import sys
+import tempfile
 
 from petsc4py import PETSc
 
@@ -21,15 +35,21 @@ from ..errors import InputError
 __all__ = ["parse_petsc_options", "petsc_errors", "report_unused", "unused_options", "snes_reason"]
 
 _PARSE_PREFIX = "fem_hopper_parse_"
+_probe_ids = itertools.count()
 _reported = set()
 
 
-def parse_petsc_options(text):
+def parse_petsc_options(text, defaults=None):
     """``"-snes_monitor -ksp_type gmres"`` -> ``{"snes_monitor": "", "ksp_type": "gmres"}``.
 
+    Args:
+        defaults: the solver's own options (``{"ksp_type": "preonly", ...}``) under the
+            user's, for the check of options given without a value.
+
     Raises:
-        InputError: unbalanced quotes, or a word that is neither an option nor its value
-            (PETSc itself would drop it silently).
+        InputError: unbalanced quotes, a word that is neither an option nor its value
+            (PETSc itself would drop it silently), or an option that takes a value
+            given without one (PETSc would ignore it silently).
     """
     if not text or not text.strip():
         return {}
@@ -56,7 +76,79 @@ def parse_petsc_options(text):
     for word in words:
         if not word.startswith("-") and word not in values:
             raise InputError(f"fe.petsc_options = {text!r}: value {word!r} without an option")
+    valueless = [name for name, value in parsed.items() if value == ""]
+    if valueless:
+        # first in this solver's configuration, then in PETSc's default one (gmres, ilu):
+        # an option's type belongs to its name, but only the objects that read it print it
+        # (a preonly KSP reads no -ksp_rtol)
+        needs = _values_needed(dict(defaults or {}, **parsed), valueless)
+        rest = [name for name in valueless if name not in needs]
+        if rest and defaults:
+            needs.update(_values_needed(parsed, rest))
+        if needs:
+            name, shown = next((n, needs[n]) for n in valueless if n in needs)
+            shown = f" (PETSc's help: -{name} <{shown}>)" if shown not in ("", "(null)") else ""
+            raise InputError(f"fe.petsc_options = {text!r}: -{name} needs a value{shown}")
     return parsed
+
+
+def _values_needed(options, names):
+    """``{name: help value}`` for the ``names`` that PETSc's help shows as taking a value.
+
+    A SNES on ``COMM_SELF`` (every MPI rank decides alike) with ``options`` under a fresh
+    prefix (PETSc prints each prefix's help once per process) runs ``setFromOptions``
+    with ``-help``; its help text, written to file descriptor 1, is captured.  A name
+    the help does not show (an option of an object this configuration does not create)
+    is not judged here; if nothing reads it, :func:`report_unused` names it.
+    """
+    prefix = f"fem_hopper_probe{next(_probe_ids)}_"
+    opts = PETSc.Options()
+    for key, value in options.items():
+        opts[prefix + key] = value
+    had_help = opts.hasName("help")
+    opts["help"] = ""
+    text = ""
+    snes = None
+    sys.stdout.flush()
+    saved = os.dup(1)
+    try:
+        with tempfile.TemporaryFile() as capture:
+            os.dup2(capture.fileno(), 1)
+            try:
+                snes = PETSc.SNES().create(PETSc.COMM_SELF)
+                snes.setOptionsPrefix(prefix)
+                snes.setFromOptions()
+            except PETSc.Error:
+                pass  # a bad type or the like: the real setup names it (petsc_errors)
+            finally:
+                _flush_c_stdout()
+                os.dup2(saved, 1)
+            capture.seek(0)
+            text = capture.read().decode(errors="replace")
+    finally:
+        os.close(saved)
+        if snes is not None:
+            snes.destroy()
+        if not had_help:
+            opts.delValue("help")
+        for key in options:
+            opts.delValue(prefix + key)
+    needs = {}
+    for name in names:
+        # "-p_name <now 50 : formerly 50>: ..." or "-p_name <1e-08 : 1e-08>: ..." take a
+        # value; flags print "-p_name: <FALSE : FALSE>", viewers "-p_name ascii[...]"
+        match = re.search(rf"^\s*-{re.escape(prefix + name)} <(?:now )?([^:>]*)", text, re.M)
+        if match:
+            needs[name] = match.group(1).strip()
+    return needs
+
+
+def _flush_c_stdout():
+    """``fflush(NULL)``: PETSc's help is written through C stdio, maybe still buffered."""
+    try:
+        ctypes.CDLL(None).fflush(None)
+    except (OSError, AttributeError):  # pragma: no cover - no C library handle
+        pass
 
 
 def petsc_message(exc):

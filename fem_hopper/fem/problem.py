@@ -314,7 +314,7 @@ class FluxConstrainedProblem:
         opts = PETSc.Options()
         settings = {"snes_type": snes_type, "snes_linesearch_type": "bt"}
         settings.update(DEFAULT_PETSC_OPTIONS[linear_solver])
-        user = parse_petsc_options(petsc_options)
+        user = parse_petsc_options(petsc_options, settings)
         settings.update(user)
         for key, value in settings.items():
             opts[prefix + key] = value
