@@ -14,7 +14,12 @@ The Python API (see README, "Python API")::
     sol.write("results/square")                          # the folder `fem-hopper run` writes
 
 Importing the package is light: it loads the standard library only (numpy, dolfinx,
-scipy and matplotlib are imported when a solve or an output needs them).
+scipy and matplotlib are imported when a solve or an output needs them).  So it does
+not fail when a required module is missing: the command line (``fem-hopper``,
+``python -m fem_hopper``) says so in one line with exit status 2, and the API's
+functions raise a one-line ImportError (:func:`~fem_hopper._dependencies.check_dependencies`)
+before they use it.  (An ImportError raised by the package's import itself came before
+any handler of the command line could catch it: a traceback.)
 """
 
 from ._dependencies import check_dependencies
@@ -24,8 +29,6 @@ __version__ = "0.1.0"  # the one definition: pyproject.toml and --version read i
 __all__ = ["__version__", "solve", "load_scene", "scene_from_dict", "run_scene", "Scene",
            "Solution", "load_checkpoint", "evaluate_function", "HopperError",
            "InputError"]
-
-check_dependencies()
 
 # The submodule fem_hopper.solve (method choice) is loaded first, so that binding the API
 # function to the name ``solve`` below is not undone when the submodule is imported
@@ -47,6 +50,7 @@ def __getattr__(name):
     if name in _LAZY:
         import importlib
 
+        check_dependencies()
         module, attribute = _LAZY[name]
         value = getattr(importlib.import_module(module), attribute)
         globals()[name] = value

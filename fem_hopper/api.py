@@ -11,6 +11,7 @@ import contextlib
 import os
 
 from . import progress
+from ._dependencies import check_dependencies
 from .errors import InputError
 from .scene import Scene, scene_from_dict
 from .scene import load_scene as _load_scene_file
@@ -78,6 +79,7 @@ def solve(scene, method=None, overrides=(), quiet=None):
     """
     from .solve import solve as _solve
 
+    check_dependencies()
     scene = load_scene(scene, overrides)
     with _progress(scene, quiet):
         return _solve(scene, method)
@@ -92,6 +94,7 @@ def run_scene(scene, out_dir, overrides=(), quiet=None):
     """
     from .run import run_scene as _run_scene
 
+    check_dependencies()
     scene = load_scene(scene, overrides)
     with _progress(scene, quiet):
         return _run_scene(scene, out_dir)

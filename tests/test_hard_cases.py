@@ -243,6 +243,16 @@ CASES = {
         {}, ["outline", os.path.join(MESHES, "square.csv"), "--units", "mm", "--height", "500",
              "--png", "o.png", "--json", "o.json"], 2, ("gmsh", "make setup"),
         prefix=without_modules("gmsh")),
+    # a missing *required* module: was an ImportError raised while the package was
+    # imported, before any handler (a traceback); the console script's own code here
+    "console_script_without_numpy": Case(
+        {}, RADIAL + ["--model", "mn", "--delta", "30"], 2, ("numpy", "make setup"),
+        prefix=[sys.executable, "-c", "import sys; sys.modules['numpy'] = None; "
+                "from fem_hopper.__main__ import entry; sys.exit(entry())"]),
+    # python -S: no site-packages on sys.path (a venv without the system packages)
+    "python_m_without_site_packages": Case(
+        {}, RADIAL + ["--model", "mn", "--delta", "30"], 2,
+        ("numpy", "scipy", "matplotlib", "make setup"), prefix=[sys.executable, "-S", "-m", "fem_hopper"]),
     # -- compare_models ---------------------------------------------------------------
     "compare_models_triaxial": Case(
         {"c.toml": CONE + 'compare_models = true\n[material]\nmodel = "mn"\n'
