@@ -127,7 +127,11 @@ def classify(proc, summary):
         acc = (summary or {}).get("accuracy")
         if acc is None or acc.get("resolved", True):
             return "solved", ""
-        return "solved, estimate not met", "P {P:.2g}, v {v:.2g}".format(**acc)
+        # the warning says why (a budget: "the next mesh would need about N dofs > fe.max_dofs")
+        why = [ln.split("not met", 1)[1].strip(" :") for ln in proc.stderr.splitlines()
+               if "warning:" in ln and "not met" in ln]
+        return "solved, estimate not met", "P {P:.2g}, v {v:.2g}".format(**acc) + (
+            f"; {why[0][:200]}" if why else "")
     if proc.returncode == 2 and len(err) == 1 and "solver.max_error" in err[0]:
         # an adaptive run stopped far short of its target: no result, and said so
         return "refused, estimate too large", err[0][len("fem-hopper: error: "):]
