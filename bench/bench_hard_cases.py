@@ -538,8 +538,9 @@ def merge_rerun(out, part, label, note):
         case = line[2:].split(" | ", 1)[0] if line.startswith("| ") else None
         if case in rerun:
             r = rerun[case]
-            lines[i] = (f"| {case} | {r['outcome']} [{label}] | {r['seconds']:.2f} / "
-                        f"{r['cpu_seconds']:.1f} | {r['detail'].replace('|', '/')} |")
+            cpu = f" / {r['cpu_seconds']:.1f}" if r.get("cpu_seconds") is not None else ""
+            lines[i] = (f"| {case} | {r['outcome']} [{label}] | {r['seconds']:.2f}{cpu} | "
+                        f"{r['detail'].replace('|', '/')} |")
         elif line.startswith("Outcomes: "):
             lines[i] = "Outcomes: " + ", ".join(f"{k}: {v}" for k, v in sorted(counts.items()))
     table = next(i for i, ln in enumerate(lines) if ln.startswith("| case |"))
