@@ -139,6 +139,23 @@ def test_petsc_options_parsing():
         parse_petsc_options("gmres")
 
 
+@pytest.mark.parametrize("linear_solver", ["mumps", "iterative"])
+def test_petsc_option_without_its_value(linear_solver):
+    # PETSc ignores a valueless int/real option silently; its -help text gives the type
+    from fem_hopper.fem.problem import DEFAULT_PETSC_OPTIONS
+
+    defaults = dict(DEFAULT_PETSC_OPTIONS[linear_solver], snes_type="newtonls")
+    for text, name in (("-snes_max_it", "snes_max_it"), ("-ksp_rtol", "ksp_rtol"),
+                       ("-snes_monitor -snes_rtol", "snes_rtol"),
+                       ("-snes_linesearch_max_it -snes_monitor", "snes_linesearch_max_it")):
+        with pytest.raises(InputError, match=f"-{name} needs a value"):
+            parse_petsc_options(text, defaults)
+    flags = "-snes_monitor -ksp_monitor -snes_converged_reason -ksp_converged_reason -snes_view -snes_ksp_ew"
+    assert parse_petsc_options(flags, defaults) == {f[1:]: "" for f in flags.split()}
+    assert parse_petsc_options("-snes_max_it 3 -ksp_rtol 1e-6", defaults) == {
+        "snes_max_it": "3", "ksp_rtol": "1e-6"}
+
+
 def test_bad_input_names_the_key():
     mat = make_material("vm", DELTA)
     with pytest.raises(InputError, match="fe.degree"):

@@ -20,6 +20,7 @@ flags and viewers (``-snes_monitor``, ``-ksp_converged_reason``, ``-log_view``) 
 
 import contextlib
 import ctypes
+import io
 import itertools
 import os
 import re
@@ -111,20 +112,24 @@ def _values_needed(options, names):
     snes = None
     sys.stdout.flush()
     saved = os.dup(1)
+    # PETSc prints through C stdio to descriptor 1, or (petsc4py, when sys.stdout is
+    # not the original one, e.g. under pytest) through Python's sys.stdout: catch both
+    python_side = io.StringIO()
     try:
         with tempfile.TemporaryFile() as capture:
             os.dup2(capture.fileno(), 1)
             try:
-                snes = PETSc.SNES().create(PETSc.COMM_SELF)
-                snes.setOptionsPrefix(prefix)
-                snes.setFromOptions()
+                with contextlib.redirect_stdout(python_side):
+                    snes = PETSc.SNES().create(PETSc.COMM_SELF)
+                    snes.setOptionsPrefix(prefix)
+                    snes.setFromOptions()
             except PETSc.Error:
                 pass  # a bad type or the like: the real setup names it (petsc_errors)
             finally:
                 _flush_c_stdout()
                 os.dup2(saved, 1)
             capture.seek(0)
-            text = capture.read().decode(errors="replace")
+            text = capture.read().decode(errors="replace") + python_side.getvalue()
     finally:
         os.close(saved)
         if snes is not None:
@@ -136,8 +141,10 @@ def _values_needed(options, names):
     needs = {}
     for name in names:
         # "-p_name <now 50 : formerly 50>: ..." or "-p_name <1e-08 : 1e-08>: ..." take a
-        # value; flags print "-p_name: <FALSE : FALSE>", viewers "-p_name ascii[...]"
-        match = re.search(rf"^\s*-{re.escape(prefix + name)} <(?:now )?([^:>]*)", text, re.M)
+        # value; flags print "-p_name: <FALSE : FALSE>", viewers "-p_name ascii[...]".
+        # Not anchored at a line start: through petsc4py's Python stream some lines
+        # arrive joined (the prefix is unique, so "-<prefix><name> <" is unambiguous)
+        match = re.search(rf"-{re.escape(prefix + name)} <(?:now )?([^:>]*)", text)
         if match:
             needs[name] = match.group(1).strip()
     return needs
