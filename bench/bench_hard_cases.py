@@ -37,7 +37,7 @@ grid, recorded in the table header).  Writes ``hard_cases[_<part>].md`` and ``.j
 with the machine and versions.  ``--case REGEX`` runs only the cases whose name matches
 (to re-run a few rows of a long grid); its tables are written as
 ``hard_cases[_<part>]_<label>`` so that the whole grid's tables are not overwritten;
-``bench_hard_cases.py --merge sections LABEL "when, commit, load"`` then puts those rows
+``bench/hard_cases_merge.py sections LABEL "when, commit, load"`` then puts those rows
 into the whole grid's tables, marked ``[LABEL]`` with the note as legend.
 ``--logs DIR`` keeps each section case's timestamped progress lines.
 """
@@ -508,51 +508,5 @@ def write_tables(args, stem, rows, header, extra):
     return counts
 
 
-def merge_rerun(out, part, label, note):
-    """Merge the rows of ``hard_cases_<part>_<label>`` into the whole grid's tables.
-
-    Each re-run row replaces the grid's row of the same case in ``hard_cases_<part>.md``
-    (cells: outcome marked ``[label]``, wall / CPU seconds, detail) and ``.json`` (the
-    old row kept as ``"before"``); a legend line ``[label]: note`` goes above the table
-    and the ``Outcomes:`` counts are recomputed.  The hand-written notes are kept.
-    """
-    stem = os.path.join(out, f"hard_cases_{part}")
-    with open(f"{stem}_{label}.json") as f:
-        rerun = {r["case"]: r for r in json.load(f)["rows"]}
-    with open(stem + ".json") as f:
-        grid = json.load(f)
-    for i, row in enumerate(grid["rows"]):
-        if row["case"] in rerun:
-            before = {k: v for k, v in row.items() if k != "before"}
-            grid["rows"][i] = dict(rerun[row["case"]], rerun=label, before=before)
-    counts = {}
-    for r in grid["rows"]:
-        counts[r["outcome"]] = counts.get(r["outcome"], 0) + 1
-    grid["counts"] = counts
-    grid.setdefault("reruns", {})[label] = note
-    with open(stem + ".json", "w") as f:
-        json.dump(grid, f, indent=1)
-    with open(stem + ".md") as f:
-        lines = f.read().split("\n")
-    for i, line in enumerate(lines):
-        case = line[2:].split(" | ", 1)[0] if line.startswith("| ") else None
-        if case in rerun:
-            r = rerun[case]
-            cpu = f" / {r['cpu_seconds']:.1f}" if r.get("cpu_seconds") is not None else ""
-            lines[i] = (f"| {case} | {r['outcome']} [{label}] | {r['seconds']:.2f}{cpu} | "
-                        f"{r['detail'].replace('|', '/')} |")
-        elif line.startswith("Outcomes: "):
-            lines[i] = "Outcomes: " + ", ".join(f"{k}: {v}" for k, v in sorted(counts.items()))
-    table = next(i for i, ln in enumerate(lines) if ln.startswith("| case |"))
-    lines[table] = lines[table].replace("| seconds |", "| seconds (wall; re-run rows wall / CPU) |")
-    lines.insert(table, f"[{label}]: {note}")
-    lines.insert(table + 1, "")
-    with open(stem + ".md", "w") as f:
-        f.write("\n".join(lines))
-
-
 if __name__ == "__main__":
-    if sys.argv[1:2] == ["--merge"]:  # --merge PART LABEL "note": see merge_rerun
-        merge_rerun(os.path.join(ROOT, "bench", "results"), *sys.argv[2:5])
-        sys.exit(0)
     sys.exit(main())
