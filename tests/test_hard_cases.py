@@ -180,6 +180,20 @@ CASES = {
     "petsc_word_without_dash": Case({"c.toml": FE_CONE},
                                     ["run", "c.toml", "--out", "out", "--petsc", "gmres"], 2,
                                     ("fe.petsc_options", "'-'")),
+    # an option that takes a value given without one: PETSc would ignore it silently
+    "petsc_int_option_without_value": Case(
+        {"c.toml": FE_CONE}, ["run", "c.toml", "--out", "out", "--petsc", "-snes_max_it"], 2,
+        ("fe.petsc_options", "-snes_max_it needs a value", "50"), check=_no_newton),
+    "petsc_real_option_without_value_in_scene": Case(  # -ksp_rtol: not read by preonly
+        {"c.toml": FE_CONE.replace("[fe]\n", '[fe]\npetsc_options = "-snes_monitor -ksp_rtol"\n')},
+        ["run", "c.toml", "--out", "out"], 2, ("fe.petsc_options", "-ksp_rtol needs a value"),
+        check=_no_newton),
+    "petsc_flags_and_viewers_without_value": Case(
+        {"c.toml": FE_CONE},
+        ["run", "c.toml", "--out", "out", "--petsc",
+         "-snes_monitor -ksp_converged_reason -snes_converged_reason -ksp_view -snes_ksp_ew"], 0,
+        check=lambda tmp, proc: all(w in proc.stdout for w in (
+            "KSP Object", "Nonlinear fem_hopper_", "solve converged due to")) or pytest.fail(proc.stdout)),
     "newton_failure_advice": Case(
         {"c.toml": FE_CONE}, ["run", "c.toml", "--out", "out", "--petsc", "-snes_max_it 1"], 2,
         ("Newton did not converge", "fe.petsc_options", "likely cause"),
@@ -229,6 +243,16 @@ CASES = {
         {}, ["outline", os.path.join(MESHES, "square.csv"), "--units", "mm", "--height", "500",
              "--png", "o.png", "--json", "o.json"], 2, ("gmsh", "make setup"),
         prefix=without_modules("gmsh")),
+    # a missing *required* module: was an ImportError raised while the package was
+    # imported, before any handler (a traceback); the console script's own code here
+    "console_script_without_numpy": Case(
+        {}, RADIAL + ["--model", "mn", "--delta", "30"], 2, ("numpy", "make setup"),
+        prefix=[sys.executable, "-c", "import sys; sys.modules['numpy'] = None; "
+                "from fem_hopper.__main__ import entry; sys.exit(entry())"]),
+    # python -S: no site-packages on sys.path (a venv without the system packages)
+    "python_m_without_site_packages": Case(
+        {}, RADIAL + ["--model", "mn", "--delta", "30"], 2,
+        ("numpy", "scipy", "matplotlib", "make setup"), prefix=[sys.executable, "-S", "-m", "fem_hopper"]),
     # -- compare_models ---------------------------------------------------------------
     "compare_models_triaxial": Case(
         {"c.toml": CONE + 'compare_models = true\n[material]\nmodel = "mn"\n'
