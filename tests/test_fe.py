@@ -308,10 +308,11 @@ def _max_diff(a, b):
     return max(np.max(np.abs(a["T"] - b["T"])), np.max(np.abs(a["v"] - b["v"])))
 
 
-def test_square_eighth_sector_converges_to_the_full_solve():
-    """p = 4 square: solved on the sector 0 < phi < pi/4 (dihedral group of order 8),
-    reported everywhere; the reduced-full difference falls from P2 to P3 (h = 0.1) by
-    more than 5x, to below 1e-3, and at P3 the discharge agrees to 1e-3 (at P2, h = 0.1
+def test_square_quarter_sector_converges_to_the_full_solve():
+    """p = 4 square: solved on the sector 0 < phi < pi/2 (the subgroup of order 4 of its
+    dihedral group of order 8, whose cuts meet the wall at the sides' middles, not at the
+    corners: ``symmetry._cuts_off_the_far_wall``), reported everywhere; the reduced-full
+    difference falls from P2 to P3 (h = 0.1) by more than 5x, to below 1e-3, and at P3 the discharge agrees to 1e-3 (at P2, h = 0.1
     both differ from the converged value by more than that)."""
     from fem_hopper.geometry.shapes import PNorm
 
@@ -321,12 +322,33 @@ def test_square_eighth_sector_converges_to_the_full_solve():
     for degree in (2, 3):
         full = solve_fe(shape, mat, MU_W, degree=degree, mesh_size=0.1)
         red = solve_fe(shape, mat, MU_W, degree=degree, mesh_size=0.1, symmetry="auto")
-        assert red.info["symmetry"]["order"] == 8 and full.info["symmetry"] is None
-        assert red.info["dofs"] < 0.3 * full.info["dofs"]
+        assert red.info["symmetry"] == {"sector": [0.0, math.pi / 2], "order": 4}
+        assert full.info["symmetry"] is None
+        assert red.info["dofs"] < 0.4 * full.info["dofs"]  # a quarter of the area, plus cut nodes
         diffs.append(_max_diff(full.evaluate(X, Y), red.evaluate(X, Y)))
         rates.append((red.info["flow_rate"], full.info["flow_rate"]))
     assert diffs[1] < 1e-3 and diffs[0] > 5 * diffs[1]
     assert rates[1][0] == pytest.approx(rates[1][1], rel=1e-3)
+
+
+@pytest.mark.parametrize("vertices_deg, radius, expected_deg", [
+    ([45, 135, 225, 315], 1.0, (0, 90)),   # square: cuts at the sides' middles, not corners
+    (list(range(0, 360, 60)), 1.0, (30, 90)),  # hexagon: likewise, sector 60 not 30
+    ([90, 210, 330], 1.0, (30, 90)),       # triangle (odd): every line meets a corner
+    ([0, 90, 180, 270], (2.0, 1.0), (0, 90)),  # rhombus: both cuts at corners, kept
+], ids=["square", "hexagon", "triangle", "rhombus"])
+def test_sector_cuts_avoid_the_outline_corners(vertices_deg, radius, expected_deg):
+    """The automatic reduction doubles the smallest sector when exactly one of its cuts
+    meets the wall at a corner (the square's 45 deg cut through its corner, where the
+    wall stress peaks and converges slowly at the mesh corner of wall and cut)."""
+    from fem_hopper.fem.symmetry import choose_reduction
+    from fem_hopper.geometry.outline import polygon_outline
+
+    a = np.radians(vertices_deg)
+    rx, ry = (radius, radius) if np.isscalar(radius) else radius
+    outline = polygon_outline(list(zip(rx * np.cos(a), ry * np.sin(a))))
+    red = choose_reduction(outline, (0.0, 0.0, -1.0))
+    assert np.degrees(red.sector) == pytest.approx(expected_deg, abs=1e-6)
 
 
 def test_nozzle_half_domain_matches_full_solve_to_its_asymmetry():

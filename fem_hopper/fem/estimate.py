@@ -130,7 +130,12 @@ def enriched_solution(u_k, mesh_data, material, gravity, mu_w, settings, jit_opt
     problem = build_problem(u1, mesh_data, material, gravity, mu_w, 2 * (k + 1) + 2, jit_options)
     try:
         info = _newton_corrections(problem, settings, fraction)
-        info["fraction"] = fraction
+        # the bound the solve met, not the one asked: a marking solve whose last chord
+        # already met CHORD_FRACTION needs no finishing (the driver would take another
+        # exact P(k+1) step for nothing: cycle 2 of the MN square, 8.3e-3 met)
+        ratio = info["chord_ratio"]
+        info["fraction"] = (CHORD_FRACTION if info["converged"] and ratio is not None
+                            and ratio <= CHORD_FRACTION else fraction)
         if not info["converged"]:
             # the corrections did not contract: the globalised solve, never the friction
             # path (a P(k+1) problem that needs it says u_k is not trustworthy)
@@ -207,6 +212,10 @@ def _newton_corrections(problem, settings, fraction=CHORD_FRACTION):
                 rho = float(np.max(chord / np.maximum(previous, 1e-300)))
                 info["contraction"] = rho
                 if rho > CONTRACTION:
+                    progress.report(f"fe: estimate Newton step {info['newton_steps']}: chord "
+                                    f"discarded, contraction {rho:.2e} (per group "
+                                    + " ".join(f"{r:.1e}" for r in chord / np.maximum(previous, 1e-300))
+                                    + ")")
                     break  # discarded: a new exact step
                 z.axpy(1.0, dz)
                 info["chord_steps"] += 1

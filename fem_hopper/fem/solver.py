@@ -368,6 +368,7 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
             accuracy, indicator, wall_indicator = record(solution, companion, mesh_data, est,
                                                          flow_rate, flow_rate_1)
             totals["estimate_seconds"] += time.perf_counter() - t_est
+            cycle["estimate_seconds"] = time.perf_counter() - t_est
             cycle["estimate"] = {k: accuracy[k] for k in ("P", "v", "wall_max")}
             cycle["estimate_newton_steps"] = est["newton_steps"] if est else 0
         cycle["seconds"] = time.perf_counter() - t_cycle
@@ -391,6 +392,7 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
                                                          flow_rate, flow_rate_1)
             totals["estimate_seconds"] += time.perf_counter() - t_est
             cycle.update(estimate={k: accuracy[k] for k in ("P", "v", "wall_max")}, finished=True,
+                         estimate_seconds=cycle["estimate_seconds"] + time.perf_counter() - t_est,
                          estimate_newton_steps=cycle["estimate_newton_steps"] + est["newton_steps"],
                          seconds=time.perf_counter() - t_cycle)
             stop, stop_reason, size_map = next_step(accuracy, cycles, mesh, indicator, wall_indicator)

@@ -90,8 +90,50 @@ class SectorReduction:
         return pts[:, 0], pts[:, 1], M
 
 
+def _cuts_off_the_far_wall(outline, sector):
+    """The sector to mesh: ``sector`` (the smallest one), or twice it when exactly one of
+    its two cuts meets the wall at a protruding point (a local maximum of the wall's
+    distance from the axis: a corner of the outline, where the wall stress peaks).
+
+    Why.  A cut meets the wall at a corner of the sector mesh, where the weak (L2) wall
+    and mirror conditions meet.  At such a mesh corner on the rounded corner of the
+    p = 20 square (45 deg sector) the P3 peak wall normal stress converged at about
+    ``h^0.6`` (MN: true errors 2.6e-3, 1.5e-3, 9.0e-4 as the cell there went 8.8e-4,
+    3.2e-4, 1.5e-4; five adaptive cycles), while the same peak inside the wall of the
+    90 deg sector met the 1e-3 wall target in two (``bench/results/accuracy.md``).
+    With ``pi / n`` the smallest sector and ``n`` even, the mirror lines alternate
+    between two kinds (for the square: through the corners, through the sides'
+    middles) and every other one bounds the sector ``2 pi / n`` of a subgroup of order
+    ``n``, whose cuts are both of the kind of the sector's non-protruding one.  For odd
+    ``n`` each mirror line meets the wall once at either kind, so nothing is gained and
+    the smallest sector is kept, as it is when both cuts are of one kind (a rectangle:
+    both through sides' middles).
+    """
+    phi0, phi1 = sector
+    n = int(round(math.pi / (phi1 - phi0)))
+    if n < 2 or n % 2:
+        return sector
+    try:
+        rho = outline.polar_shape().rho
+    except InputError:  # not star-shaped about the axis: no wall radius per direction
+        return sector
+    step = 1e-3 * (phi1 - phi0)
+
+    def protruding(phi):  # rho is even about a mirror line: its second difference decides
+        r = np.asarray(rho(np.array([phi - step, phi, phi + step])), dtype=float)
+        return r[0] + r[2] - 2.0 * r[1] < -1e-9 * r[1]
+
+    ends = [protruding(phi0), protruding(phi1)]
+    if ends[0] == ends[1]:
+        return sector
+    a = phi1 if ends[0] else phi0
+    return a, a + 2.0 * (phi1 - phi0)
+
+
 def choose_reduction(outline, gravity, mode="auto"):
-    """The largest admissible reduction, or ``None``.
+    """The admissible reduction, or ``None``: the smallest sector between mirror lines,
+    doubled where one of its cuts would meet the wall at a corner of the outline
+    (:func:`_cuts_off_the_far_wall`).
 
     Args:
         outline: the planar outline (axis at the origin).
@@ -120,7 +162,7 @@ def choose_reduction(outline, gravity, mode="auto"):
         if sym.sector is None:
             a = sym.mirror_angles[0]
             return SectorReduction(a, a + math.pi)
-        return SectorReduction(*sym.sector)
+        return SectorReduction(*_cuts_off_the_far_wall(outline, sym.sector))
     for a in sym.mirror_angles:
         d = (a - g_angle) % math.pi
         if min(d, math.pi - d) < _ANGLE_TOL:
