@@ -22,7 +22,7 @@ from .. import compat
 from .forms import N_FIELDS
 
 __all__ = ["cell_geometry", "gathered_cells", "refined_sizes", "halved_size_map", "size_map",
-           "predicted_cells", "budgeted_size_map", "uniform_mesh_estimate"]
+           "axis_sizes", "predicted_cells", "budgeted_size_map", "uniform_mesh_estimate"]
 
 _SAFETY = 0.7
 _MAX_REFINE = 4.0
@@ -89,6 +89,14 @@ def refined_sizes(indicator, h, degree, target, max_size, wall_indicator=None, w
             factor[on_wall], (_SAFETY * wall_target / wall[on_wall]) ** (1.0 / max(degree - 1, 1)))
     factor = np.clip(factor, 1.0 / _MAX_REFINE, _MAX_COARSEN)
     return np.minimum(h * factor, max_size)
+
+
+def axis_sizes(points, axis_size, grading=0.3):
+    """Edge lengths graded from ``axis_size`` at the axis (the ``build_mesh`` grading):
+    where the axis is a corner of the sector, the sizes the first mesh had there are
+    kept through the cycles (the L2 indicator alone would coarsen them)."""
+    points = np.asarray(points, dtype=float)
+    return float(axis_size) + grading * np.hypot(points[:, 0], points[:, 1])
 
 
 def predicted_cells(h_old, h_new):

@@ -182,8 +182,10 @@ def _newton_corrections(problem, settings, fraction=CHORD_FRACTION):
     :data:`CHORD_FRACTION` of the total correction the solve ends (``chord_ratio``).  A
     chord that contracts less is discarded and a new exact step taken (Newton not yet in
     its fast regime: measured, a slowly converging P3 from the coarse P2 square stopped
-    5 % off when accepted on a small chord alone).  ``fraction`` replaces
-    :data:`CHORD_FRACTION` (:func:`enriched_solution`).  The Function holds the result.
+    5 % off when accepted on a small chord alone).  A looser ``fraction``
+    (:func:`enriched_solution`) is enough to end the solve once an exact step's chords
+    have stopped: they go on toward :data:`CHORD_FRACTION` while they contract, but no
+    new exact step is taken for it.  The Function holds the result.
     """
     comm, n_local = problem.comm, problem.n_local
     problem.setup(snes_type="newtonls", hessian="exact", **settings)
@@ -223,10 +225,14 @@ def _newton_corrections(problem, settings, fraction=CHORD_FRACTION):
                 progress.report(f"fe: estimate Newton step {info['newton_steps']}, chord "
                                 f"{info['chord_steps']}: contraction {rho:.2e}, error left / "
                                 f"total correction <= {info['chord_ratio']:.2e}")
-                if info["chord_ratio"] <= fraction:
-                    info["converged"] = bool(np.all(np.isfinite(z.getArray(readonly=True))))
+                if info["chord_ratio"] <= min(fraction, CHORD_FRACTION):
                     break
                 previous = chord
+            # a looser bound met: its chords went on (cheap) toward CHORD_FRACTION while
+            # they contracted, but no new exact step is taken for it (MN square, cycle 2:
+            # 1.3e-2 after one chord, then a whole exact P4 step to finish it)
+            if info["chord_ratio"] is not None and info["chord_ratio"] <= fraction:
+                info["converged"] = bool(np.all(np.isfinite(z.getArray(readonly=True))))
         problem.set_state(z)
     finally:
         problem.destroy_snes()

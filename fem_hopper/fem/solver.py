@@ -63,6 +63,12 @@ _MAX_CYCLES = 8
 _ONE_MESH = "one mesh (fe.target_error = 0)"
 #: ``min L / mean L`` below which a region of the section is reported as barely deforming
 NEAR_RIGID = 1e-3
+#: edge length at the axis, over ``mesh_size``, where the axis is a corner of the sector
+#: (two mirror cuts meet there): the p = 20 square's P3 ``P(0, 0)`` was 1.65e-4 (MN)
+#: and 1.35e-4 (VM) off the spectral value on the 90 deg sector at ``mesh_size = 0.06``,
+#: 1.8e-5 on the whole section (VM) and 2.2e-5 with this refinement (VM), while
+#: the L2 estimate (3e-5) does not see one point
+AXIS_FRACTION = 0.25
 
 
 def _check_inputs(degree, mesh_size, mu_w, gravity):
@@ -235,7 +241,10 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
             f"fe.mesh_size = {mesh_size:g}: the first mesh would have at least {cells:.2g} cells "
             f"({dofs:.2g} unknowns at degree {degree}), beyond fe.max_dofs = {max_dofs}; use a "
             "larger fe.mesh_size (the adaptive run refines where needed) or raise fe.max_dofs")
+    axis_corner = reduction is not None and reduction.sector[1] - reduction.sector[0] < math.pi - 1e-9
+    axis_size = AXIS_FRACTION * mesh_size if axis_corner else None
     mesh_options = dict(order=degree, corner_size=corner_size, wall_size=wall_size, comm=comm,
+                        axis_size=axis_size,
                         curvature_points=curvature_points or None,
                         sector=None if reduction is None else reduction.sector)
     settings = dict(linear_solver=linear_solver, rtol=rtol, atol=atol,
@@ -283,6 +292,8 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
         points, h, eta, eta_wall = adapt.gathered_cells(mesh, indicator, wall_indicator)
         h_new = adapt.refined_sizes(eta, h, degree, float(target_error), mesh_size, eta_wall,
                                     accuracy["wall_target"] or math.inf)
+        if axis_size is not None:
+            h_new = np.minimum(h_new, adapt.axis_sizes(points, axis_size))
         size_map, why = adapt.budgeted_size_map(points, h, h_new, dofs / max(cycles[-1]["cells"], 1),
                                                 max_dofs)
         return size_map is None, why, size_map

@@ -177,12 +177,15 @@ def _classify_curves(gmsh, curves, axis, sector, tol):
     return wall, cut0, cut1
 
 
-def _size_field(gmsh, mesh_size, wall_curves, wall_size, corner_points, corner_size, grading):
-    """Background size: Threshold(Distance) toward the wall and the corners, their Min."""
+def _size_field(gmsh, mesh_size, wall_curves, wall_size, corner_points, corner_size, grading,
+                axis_points=(), axis_size=None):
+    """Background size: Threshold(Distance) toward the wall, the corners and the axis
+    (a corner of the sector), their Min."""
     fld = gmsh.model.mesh.field
     thresholds = []
     for entities, key, size in ((wall_curves, "CurvesList", wall_size),
-                                (corner_points, "PointsList", corner_size)):
+                                (corner_points, "PointsList", corner_size),
+                                (axis_points, "PointsList", axis_size)):
         if size is None or not entities:
             continue
         d = fld.add("Distance")
@@ -202,6 +205,11 @@ def _size_field(gmsh, mesh_size, wall_curves, wall_size, corner_points, corner_s
     m = fld.add("Min")
     fld.setNumbers(m, "FieldsList", thresholds)
     fld.setAsBackgroundMesh(m)
+    if wall_size is None and corner_size is None:
+        # the axis refinement alone: the sizes from the wall's curvature
+        # (curvature_points) must still reach into the surface, or the p = 20 square's
+        # rounded corners lose their refinement (h_min 7.6e-3 -> 1.7e-2 measured)
+        return
     gmsh.option.setNumber("Mesh.MeshSizeExtendFromBoundary", 0)
     gmsh.option.setNumber("Mesh.MeshSizeFromPoints", 0)
 
@@ -234,7 +242,8 @@ def _mesh_statistics(gmsh, order):
 
 
 def build_mesh(outline, mesh_size=0.05, order=2, corner_size=None, wall_size=None, comm=None,
-               sector=None, grading=0.3, curvature_points=None, verbose=False, size_map=None):
+               sector=None, grading=0.3, curvature_points=None, verbose=False, size_map=None,
+               axis_size=None):
     """Triangle mesh of the outline (or of its sector) with tagged wall facets.
 
     Args:
@@ -254,6 +263,8 @@ def build_mesh(outline, mesh_size=0.05, order=2, corner_size=None, wall_size=Non
         size_map: optional ``f(X, Y) -> edge length`` (called on rank 0 by gmsh's size
             callback, so adaptive sizes act on the exact geometry); the mesh follows the
             smaller of it and the sizes above.
+        axis_size: edge length at the axis where it is a corner of the sector (one
+            narrower than the half plane), graded to ``mesh_size``.
 
     Returns:
         :class:`MeshData`.
@@ -269,7 +280,8 @@ def build_mesh(outline, mesh_size=0.05, order=2, corner_size=None, wall_size=Non
     order = int(order)
     if order not in _TRIANGLE_TYPE:
         raise InputError(f"mesh order = {order}: expected 1, 2 or 3")
-    for key, val in (("mesh_size", mesh_size), ("corner_size", corner_size), ("wall_size", wall_size)):
+    for key, val in (("mesh_size", mesh_size), ("corner_size", corner_size), ("wall_size", wall_size),
+                     ("axis_size", axis_size)):
         if val is not None and not (math.isfinite(float(val)) and float(val) > 0):
             raise InputError(f"{key} = {val}: must be a positive length")
     if not (0 < grading):
@@ -290,7 +302,7 @@ def build_mesh(outline, mesh_size=0.05, order=2, corner_size=None, wall_size=Non
             try:
                 gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", int(curvature_points or 0))
                 info = _build_model(gmsh, outline, axis, float(mesh_size), order, corner_size,
-                                    wall_size, sector, grading, size_map)
+                                    wall_size, sector, grading, size_map, axis_size)
             except Exception as exc:  # noqa: BLE001 - re-raised below, after telling the others
                 error = exc
             comm.bcast(error, root=0)
@@ -340,7 +352,7 @@ def triangulate(outline, mesh_size=0.05, corner_size=None, wall_size=None, secto
 
 
 def _build_model(gmsh, outline, axis, mesh_size, order, corner_size, wall_size, sector, grading,
-                 size_map=None):
+                 size_map=None, axis_size=None):
     """Geometry, physical groups, size fields and the mesh in the current gmsh model."""
     size = outline.size
     t0 = time.perf_counter()
@@ -367,7 +379,10 @@ def _build_model(gmsh, outline, axis, mesh_size, order, corner_size, wall_size, 
     corner_pts = _model_points_near(gmsh, [c for c, _ in outline.corners()], 1e-8 * size)
     gmsh.option.setNumber("Mesh.MeshSizeMax", mesh_size)
     gmsh.option.setNumber("Mesh.MeshSizeMin", 0.0)
-    _size_field(gmsh, mesh_size, wall, wall_size, corner_pts, corner_size, grading)
+    axis_pts = (_model_points_near(gmsh, [axis], 1e-8 * size)
+                if sector is not None and sector[1] - sector[0] < math.pi - 1e-9 else [])
+    _size_field(gmsh, mesh_size, wall, wall_size, corner_pts, corner_size, grading, axis_pts,
+                axis_size)
     gmsh.option.setNumber("Mesh.Algorithm", 6)
     if size_map is not None:
         gmsh.option.setNumber("Mesh.MeshSizeExtendFromBoundary", 0)
