@@ -52,6 +52,8 @@ OPTIONS = {
                              check=lambda x: x >= 1, requirement="must be at least 1"),
     "continuation": Option(bool, True, "continue in wall friction when the direct Newton solve fails"),
     "symmetry": Option(str, "auto",
-                       "mirror symmetry of outline and gravity: solve on the smallest sector (auto) or not (none)",
+                       "mirror symmetry of outline and gravity: solve on a sector between mirror lines "
+                       "(auto: the smallest, or twice it where one of its cuts would meet the wall at a "
+                       "corner of the outline) or not (none)",
                        choices=("auto", "none")),
 }

@@ -25,7 +25,9 @@ halving the step on failure.  Every attempt is recorded in ``info["continuation"
 
 Symmetry (option ``symmetry``, :mod:`.symmetry`): with ``"auto"`` the mesh is the
 sector between adjacent mirror lines of outline and gravity (the half plane for a
-single line, and for the cone), with least-squares mirror conditions on the cuts; the
+single line, and for the cone; twice the smallest sector where one of its cuts would
+meet the wall at a corner of the outline), with least-squares mirror conditions on the
+cuts and the axis, a corner of such a sector, refined (:data:`AXIS_FRACTION`); the
 result is evaluated on the whole cross-section through the group.
 
 Physical checks after convergence: ``T`` positive definite and ``L > 0`` at every
@@ -169,8 +171,9 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
         petsc_options: PETSc options string passed through to this solve.
         rtol, atol, max_iterations: SNES tolerances.
         continuation: Gauss-Newton globalisation and a friction path when Newton fails.
-        symmetry: ``"auto"``: solve on the smallest sector the outline's and gravity's
-            mirror symmetry allow (:mod:`.symmetry`), results on the whole section;
+        symmetry: ``"auto"``: solve on a sector the outline's and gravity's mirror
+            symmetry allow (:mod:`.symmetry`: the smallest, or twice it where one of its
+            cuts would meet the wall at a corner of the outline), results on the whole section;
             ``"none"``: the whole cross-section (the default here; scenes default to auto).
         target_error: relative L2 accuracy for ``P`` and ``v``; with a value the mesh is
             adapted until the estimate meets it (needs ``estimate``); ``None``: one mesh,
