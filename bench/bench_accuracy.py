@@ -58,11 +58,14 @@ def _compare(sol, ref, pts, boundary):
             "wall_max_rel": float(abs(w / w_ref - 1))}
 
 
-def _row(case, sol, truth, seconds):
+def _row(case, sol, truth, seconds, cpu_seconds=None):
     i = sol.info
     return {"case": case, "dofs": i["dofs"], "cycles": len(i["cycles"]),
             "solve_seconds": i["solve_seconds"], "estimate_seconds": i["estimate_seconds"],
-            "total_seconds": seconds, "estimate": {k: i["accuracy"][k] for k in ("P", "v", "wall_max")},
+            "total_seconds": seconds, "cpu_seconds": cpu_seconds,
+            "cycle_table": [{k: c.get(k) for k in ("cells", "dofs", "h_min", "estimate", "seconds",
+                                                   "estimate_seconds")} for c in i["cycles"]],
+            "estimate": {k: i["accuracy"][k] for k in ("P", "v", "wall_max")},
             "resolved": i["accuracy"]["resolved"], "true": truth}
 
 
@@ -76,10 +79,10 @@ def square(spectral_nm):
         mat = make_material(law, 30.0)
         ref = solve_spectral(shape, mat, 0.3, np.array([0.0, 0.0, -1.0]),
                              n_theta=spectral_nm[0], n_phi=spectral_nm[1])
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         sol = solve_fe(shape, mat, 0.3, symmetry="auto", target_error=1e-4, wall_target_error=1e-3)
-        rows.append(_row(f"square p=20 {law}", sol, _compare(sol, ref, pts, shape),
-                         time.perf_counter() - t0))
+        seconds, cpu = time.perf_counter() - t0, time.process_time() - c0
+        rows.append(_row(f"square p=20 {law}", sol, _compare(sol, ref, pts, shape), seconds, cpu))
     return rows
 
 
@@ -147,14 +150,15 @@ def main():
     lines = ["# FE accuracy: estimate against truth, and cost", "",
              f"Machine: {meta['machine']}, {meta['cpus']} cores, load {meta['load_average'][0]:.1f}; "
              f"dolfinx {meta['dolfinx']}, numpy {meta['numpy']}; {meta['date']}.", "",
-             "| case | dofs | cycles | est P | est v | est wall | true | resolved | solve s | total s |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+             "| case | dofs | cycles | est P | est v | est wall | true | resolved | solve s | total s | CPU s |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         e = r["estimate"]
         true = ", ".join(f"{k} {v:.2g}" for k, v in r["true"].items())
         lines.append(f"| {r['case']} | {r['dofs']} | {r['cycles']} | {e['P']:.2g} | {e['v']:.2g} | "
                      f"{e['wall_max']:.2g} | {true} | {r['resolved']} | {r['solve_seconds']:.1f} | "
-                     f"{r['total_seconds']:.1f} |")
+                     f"{r['total_seconds']:.1f} | "
+                     + ("-" if r.get("cpu_seconds") is None else f"{r['cpu_seconds']:.1f}") + " |")
     with open(os.path.join(RESULTS, "accuracy.md"), "w") as f:
         f.write("\n".join(lines) + "\n")
     print("\n".join(lines))

@@ -324,7 +324,9 @@ def test_square_quarter_sector_converges_to_the_full_solve():
         red = solve_fe(shape, mat, MU_W, degree=degree, mesh_size=0.1, symmetry="auto")
         assert red.info["symmetry"] == {"sector": [0.0, math.pi / 2], "order": 4}
         assert full.info["symmetry"] is None
-        assert red.info["dofs"] < 0.4 * full.info["dofs"]  # a quarter of the area, plus cut nodes
+        # a quarter of the area, plus the cut nodes and the refinement at the axis (the
+        # sector corner: mesh_size / 4, graded, a large part of so coarse a mesh)
+        assert red.info["dofs"] < 0.5 * full.info["dofs"]
         diffs.append(_max_diff(full.evaluate(X, Y), red.evaluate(X, Y)))
         rates.append((red.info["flow_rate"], full.info["flow_rate"]))
     assert diffs[1] < 1e-3 and diffs[0] > 5 * diffs[1]

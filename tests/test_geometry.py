@@ -306,6 +306,25 @@ def test_sector_tags():
         assert np.allclose(mid[:, 0] * math.sin(phi) - mid[:, 1] * math.cos(phi), 0, atol=1e-12)
 
 
+def test_axis_size_refines_the_sector_corner_and_keeps_the_curvature_sizes():
+    """``axis_size`` refines the axis where it is a corner of the sector (the cells
+    nearest to it no longer than 1.5 axis_size), and the wall's curvature sizes of the
+    p = 20 square's rounded corner stay (the smallest cell is unchanged)."""
+    from fem_hopper.fem.adapt import cell_geometry
+
+    o = outline_from_shape(PNorm(30.0, 20.0))
+    kw = dict(mesh_size=0.1, order=1, sector=(0.0, math.pi / 2), curvature_points=24)
+    plain, refined = (mesh_mod.build_mesh(o, axis_size=a, **kw) for a in (None, 0.02))
+
+    def near_axis(md):  # the three cells nearest to the axis
+        mid, h = cell_geometry(md.mesh)
+        return h[np.argsort(np.hypot(mid[:, 0], mid[:, 1]))[:3]]
+
+    assert near_axis(plain).max() > 0.06
+    assert near_axis(refined).max() < 1.5 * 0.02
+    assert refined.info["h_min"] == pytest.approx(plain.info["h_min"], rel=0.3)
+
+
 def test_bad_mesh_arguments():
     o = polygon_outline(SQUARE)
     with pytest.raises(InputError, match="order"):

@@ -9,7 +9,7 @@ carries the geometry of the highest degree, so all degrees see the same curved w
 import numpy as np
 
 from ..errors import InputError
-from .symmetry import choose_reduction
+from .symmetry import axis_size, choose_reduction
 
 __all__ = ["fixed_mesh", "check_given_mesh"]
 
@@ -38,4 +38,5 @@ def fixed_mesh(scene, order):
     return build_mesh(outline, mesh_size=opts["mesh_size"], order=order,
                       corner_size=opts["corner_size"], wall_size=opts["wall_size"],
                       curvature_points=opts["curvature_points"] or None,
-                      sector=None if reduction is None else reduction.sector)
+                      sector=None if reduction is None else reduction.sector,
+                      axis_size=axis_size(reduction, opts["mesh_size"]))

@@ -27,7 +27,7 @@ Symmetry (option ``symmetry``, :mod:`.symmetry`): with ``"auto"`` the mesh is th
 sector between adjacent mirror lines of outline and gravity (the half plane for a
 single line, and for the cone; twice the smallest sector where one of its cuts would
 meet the wall at a corner of the outline), with least-squares mirror conditions on the
-cuts and the axis, a corner of such a sector, refined (:data:`AXIS_FRACTION`); the
+cuts and the axis, a corner of such a sector, refined (:func:`.symmetry.axis_size`); the
 result is evaluated on the whole cross-section through the group.
 
 Physical checks after convergence: ``T`` positive definite and ``L > 0`` at every
@@ -57,7 +57,7 @@ from .petsc_options import snes_reason
 from .problem import build_problem
 from .solution import FESolution
 from .shared_mesh import check_given_mesh
-from .symmetry import choose_reduction
+from .symmetry import axis_size as axis_size_of, choose_reduction
 
 __all__ = ["solve_fe", "solve_scene", "NEAR_RIGID"]
 
@@ -65,12 +65,6 @@ _MAX_CYCLES = 8
 _ONE_MESH = "one mesh (fe.target_error = 0)"
 #: ``min L / mean L`` below which a region of the section is reported as barely deforming
 NEAR_RIGID = 1e-3
-#: edge length at the axis, over ``mesh_size``, where the axis is a corner of the sector
-#: (two mirror cuts meet there): the p = 20 square's P3 ``P(0, 0)`` was 1.65e-4 (MN)
-#: and 1.35e-4 (VM) off the spectral value on the 90 deg sector at ``mesh_size = 0.06``,
-#: 1.8e-5 on the whole section (VM) and 2.2e-5 with this refinement (VM), while
-#: the L2 estimate (3e-5) does not see one point
-AXIS_FRACTION = 0.25
 
 
 def _check_inputs(degree, mesh_size, mu_w, gravity):
@@ -244,8 +238,7 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
             f"fe.mesh_size = {mesh_size:g}: the first mesh would have at least {cells:.2g} cells "
             f"({dofs:.2g} unknowns at degree {degree}), beyond fe.max_dofs = {max_dofs}; use a "
             "larger fe.mesh_size (the adaptive run refines where needed) or raise fe.max_dofs")
-    axis_corner = reduction is not None and reduction.sector[1] - reduction.sector[0] < math.pi - 1e-9
-    axis_size = AXIS_FRACTION * mesh_size if axis_corner else None
+    axis_size = axis_size_of(reduction, mesh_size)
     mesh_options = dict(order=degree, corner_size=corner_size, wall_size=wall_size, comm=comm,
                         axis_size=axis_size,
                         curvature_points=curvature_points or None,

@@ -20,13 +20,28 @@ import numpy as np
 
 from ..errors import InputError
 
-__all__ = ["SectorReduction", "choose_reduction", "reflection"]
+__all__ = ["SectorReduction", "choose_reduction", "reflection", "axis_size", "AXIS_FRACTION"]
 
 _ANGLE_TOL = 1e-7
 # An axisymmetric problem allows any sector, but a sector's corner at the axis costs
 # accuracy there (10x at P3 for pi/4, where v3(0, 0) = -1 normalises): the half plane,
 # whose cut runs straight through the axis, has no such corner.
 _CONE_ORDER = 1
+#: edge length at the axis, over ``mesh_size``, where the axis is a corner of the sector
+#: (two mirror cuts meet there): the p = 20 square's P3 ``P(0, 0)`` was 1.65e-4 (MN)
+#: and 1.35e-4 (VM) off the spectral value on the 90 deg sector at ``mesh_size = 0.06``,
+#: 1.8e-5 on the whole section (VM) and 1.9e-5 with this refinement (VM), while the
+#: L2 estimate (3e-5) does not see one point
+AXIS_FRACTION = 0.25
+
+
+def axis_size(reduction, mesh_size):
+    """The mesh's edge length at the axis for ``reduction`` (``build_mesh(axis_size=...)``):
+    :data:`AXIS_FRACTION` of ``mesh_size`` where the axis is a corner of the sector (one
+    narrower than the half plane), else None."""
+    if reduction is None or reduction.sector[1] - reduction.sector[0] >= math.pi - 1e-9:
+        return None
+    return AXIS_FRACTION * float(mesh_size)
 
 
 def reflection(angle):
