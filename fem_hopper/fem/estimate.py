@@ -130,7 +130,12 @@ def enriched_solution(u_k, mesh_data, material, gravity, mu_w, settings, jit_opt
     problem = build_problem(u1, mesh_data, material, gravity, mu_w, 2 * (k + 1) + 2, jit_options)
     try:
         info = _newton_corrections(problem, settings, fraction)
-        info["fraction"] = fraction
+        # the bound the solve met, not the one asked: a marking solve whose last chord
+        # already met CHORD_FRACTION needs no finishing (the driver would take another
+        # exact P(k+1) step for nothing: cycle 2 of the MN square, 8.3e-3 met)
+        ratio = info["chord_ratio"]
+        info["fraction"] = (CHORD_FRACTION if info["converged"] and ratio is not None
+                            and ratio <= CHORD_FRACTION else fraction)
         if not info["converged"]:
             # the corrections did not contract: the globalised solve, never the friction
             # path (a P(k+1) problem that needs it says u_k is not trustworthy)
@@ -177,8 +182,10 @@ def _newton_corrections(problem, settings, fraction=CHORD_FRACTION):
     :data:`CHORD_FRACTION` of the total correction the solve ends (``chord_ratio``).  A
     chord that contracts less is discarded and a new exact step taken (Newton not yet in
     its fast regime: measured, a slowly converging P3 from the coarse P2 square stopped
-    5 % off when accepted on a small chord alone).  ``fraction`` replaces
-    :data:`CHORD_FRACTION` (:func:`enriched_solution`).  The Function holds the result.
+    5 % off when accepted on a small chord alone).  A looser ``fraction``
+    (:func:`enriched_solution`) is enough to end the solve once an exact step's chords
+    have stopped: they go on toward :data:`CHORD_FRACTION` while they contract, but no
+    new exact step is taken for it.  The Function holds the result.
     """
     comm, n_local = problem.comm, problem.n_local
     problem.setup(snes_type="newtonls", hessian="exact", **settings)
@@ -207,6 +214,10 @@ def _newton_corrections(problem, settings, fraction=CHORD_FRACTION):
                 rho = float(np.max(chord / np.maximum(previous, 1e-300)))
                 info["contraction"] = rho
                 if rho > CONTRACTION:
+                    progress.report(f"fe: estimate Newton step {info['newton_steps']}: chord "
+                                    f"discarded, contraction {rho:.2e} (per group "
+                                    + " ".join(f"{r:.1e}" for r in chord / np.maximum(previous, 1e-300))
+                                    + ")")
                     break  # discarded: a new exact step
                 z.axpy(1.0, dz)
                 info["chord_steps"] += 1
@@ -214,10 +225,14 @@ def _newton_corrections(problem, settings, fraction=CHORD_FRACTION):
                 progress.report(f"fe: estimate Newton step {info['newton_steps']}, chord "
                                 f"{info['chord_steps']}: contraction {rho:.2e}, error left / "
                                 f"total correction <= {info['chord_ratio']:.2e}")
-                if info["chord_ratio"] <= fraction:
-                    info["converged"] = bool(np.all(np.isfinite(z.getArray(readonly=True))))
+                if info["chord_ratio"] <= min(fraction, CHORD_FRACTION):
                     break
                 previous = chord
+            # a looser bound met: its chords went on (cheap) toward CHORD_FRACTION while
+            # they contracted, but no new exact step is taken for it (MN square, cycle 2:
+            # 1.3e-2 after one chord, then a whole exact P4 step to finish it)
+            if info["chord_ratio"] is not None and info["chord_ratio"] <= fraction:
+                info["converged"] = bool(np.all(np.isfinite(z.getArray(readonly=True))))
         problem.set_state(z)
     finally:
         problem.destroy_snes()

@@ -25,7 +25,9 @@ halving the step on failure.  Every attempt is recorded in ``info["continuation"
 
 Symmetry (option ``symmetry``, :mod:`.symmetry`): with ``"auto"`` the mesh is the
 sector between adjacent mirror lines of outline and gravity (the half plane for a
-single line, and for the cone), with least-squares mirror conditions on the cuts; the
+single line, and for the cone; twice the smallest sector where one of its cuts would
+meet the wall at a corner of the outline), with least-squares mirror conditions on the
+cuts and the axis, a corner of such a sector, refined (:func:`.symmetry.axis_size`); the
 result is evaluated on the whole cross-section through the group.
 
 Physical checks after convergence: ``T`` positive definite and ``L > 0`` at every
@@ -55,7 +57,7 @@ from .petsc_options import snes_reason
 from .problem import build_problem
 from .solution import FESolution
 from .shared_mesh import check_given_mesh
-from .symmetry import choose_reduction
+from .symmetry import axis_size as axis_size_of, choose_reduction
 
 __all__ = ["solve_fe", "solve_scene", "NEAR_RIGID"]
 
@@ -163,8 +165,9 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
         petsc_options: PETSc options string passed through to this solve.
         rtol, atol, max_iterations: SNES tolerances.
         continuation: Gauss-Newton globalisation and a friction path when Newton fails.
-        symmetry: ``"auto"``: solve on the smallest sector the outline's and gravity's
-            mirror symmetry allow (:mod:`.symmetry`), results on the whole section;
+        symmetry: ``"auto"``: solve on a sector the outline's and gravity's mirror
+            symmetry allow (:mod:`.symmetry`: the smallest, or twice it where one of its
+            cuts would meet the wall at a corner of the outline), results on the whole section;
             ``"none"``: the whole cross-section (the default here; scenes default to auto).
         target_error: relative L2 accuracy for ``P`` and ``v``; with a value the mesh is
             adapted until the estimate meets it (needs ``estimate``); ``None``: one mesh,
@@ -235,7 +238,9 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
             f"fe.mesh_size = {mesh_size:g}: the first mesh would have at least {cells:.2g} cells "
             f"({dofs:.2g} unknowns at degree {degree}), beyond fe.max_dofs = {max_dofs}; use a "
             "larger fe.mesh_size (the adaptive run refines where needed) or raise fe.max_dofs")
+    axis_size = axis_size_of(reduction, mesh_size)
     mesh_options = dict(order=degree, corner_size=corner_size, wall_size=wall_size, comm=comm,
+                        axis_size=axis_size,
                         curvature_points=curvature_points or None,
                         sector=None if reduction is None else reduction.sector)
     settings = dict(linear_solver=linear_solver, rtol=rtol, atol=atol,
@@ -283,6 +288,8 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
         points, h, eta, eta_wall = adapt.gathered_cells(mesh, indicator, wall_indicator)
         h_new = adapt.refined_sizes(eta, h, degree, float(target_error), mesh_size, eta_wall,
                                     accuracy["wall_target"] or math.inf)
+        if axis_size is not None:
+            h_new = np.minimum(h_new, adapt.axis_sizes(points, axis_size))
         size_map, why = adapt.budgeted_size_map(points, h, h_new, dofs / max(cycles[-1]["cells"], 1),
                                                 max_dofs)
         return size_map is None, why, size_map
@@ -368,6 +375,7 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
             accuracy, indicator, wall_indicator = record(solution, companion, mesh_data, est,
                                                          flow_rate, flow_rate_1)
             totals["estimate_seconds"] += time.perf_counter() - t_est
+            cycle["estimate_seconds"] = time.perf_counter() - t_est
             cycle["estimate"] = {k: accuracy[k] for k in ("P", "v", "wall_max")}
             cycle["estimate_newton_steps"] = est["newton_steps"] if est else 0
         cycle["seconds"] = time.perf_counter() - t_cycle
@@ -391,6 +399,7 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
                                                          flow_rate, flow_rate_1)
             totals["estimate_seconds"] += time.perf_counter() - t_est
             cycle.update(estimate={k: accuracy[k] for k in ("P", "v", "wall_max")}, finished=True,
+                         estimate_seconds=cycle["estimate_seconds"] + time.perf_counter() - t_est,
                          estimate_newton_steps=cycle["estimate_newton_steps"] + est["newton_steps"],
                          seconds=time.perf_counter() - t_cycle)
             stop, stop_reason, size_map = next_step(accuracy, cycles, mesh, indicator, wall_indicator)
