@@ -67,10 +67,12 @@ def test_warm_up_covers_the_adaptive_run(signatures, tmp_path):
     scene.write_text('[hopper]\nshape = "pnorm"\np = 8\ntheta_w_deg = 30.0\n'
                      '[material]\nmodel = "mn"\ndelta_deg = 30.0\nmu_w = 0.3\n'
                      # a target two refinements away and a small budget: a few cycles,
-                     # ending short of the target (accepted: max_error)
+                     # ending short of the target (accepted: max_error); the budget allows for the
+                     # quarter sector (the p-norm square's corner inside the wall, twice the
+                     # eighth's area)
                      '[solver]\nmethod = "fe"\nmax_error = 1.0\n'
                      '[fe]\ndegree = 1\nmesh_size = 0.3\n'
-                     'target_error = 0.1\nwall_target_error = 0.2\nmax_dofs = 6000\n'
+                     'target_error = 0.1\nwall_target_error = 0.2\nmax_dofs = 12000\n'
                      '[output]\nfields = true\nfigures = false\n'
                      'compare_models = false\n')
     status, _ = warm_up(scene)
