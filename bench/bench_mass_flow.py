@@ -263,9 +263,8 @@ def bench_bracket_squares(cases=(("square:2", 30.0), ("square:4", 30.0)), models
     half-angles (beside the radial limit).  ``grids``: instead of the chart's grids with
     the richer grid's estimate, each of these grids alone (``bracket_grids``).
     """
-    from fem_hopper.massflow.branch import FAILURES
     from fem_hopper.massflow.memory import section_grids
-    from fem_hopper.massflow.window import approach, deforms, unresolved
+    from fem_hopper.massflow.window import approach, deforms, direct_solves, unresolved
 
     rows = []
     for (text, theta_deg), model, given in itertools.product(cases, models, grids or [None]):
@@ -284,16 +283,9 @@ def bench_bracket_squares(cases=(("square:2", 30.0), ("square:4", 30.0)), models
                                    f"(= {last.mu_w / lim.value:.4f} mu_w*, margin {last.margin:.3g})"})
         # Direct solves at 1.01 mu_w* from the window's last states: the largest margin
         # found, and whether any deforms everywhere.
-        beyond, best, direct_deforms = 1.01 * lim.value, None, False
-        states = sorted(lim.window, key=lambda s: s.mu_w)
-        for a, b in zip(states[-3:], states[-2:]):
-            for guess in (branch.predict(a, b, (beyond - b.mu_w) / (b.mu_w - a.mu_w)), b.u):
-                try:
-                    got = branch.solve(tw, beyond, guess, max_iterations=30)
-                except FAILURES:
-                    continue
-                best = got.margin if best is None else max(best, got.margin)
-                direct_deforms = direct_deforms or deforms(got)
+        found = direct_solves(branch, lim, 1.01)
+        best = max((got.margin for got in found), default=None)
+        direct_deforms = any(deforms(got) for got in found)
         row["direct_above_max_margin"] = best
         row["direct_above_deforms"] = direct_deforms
         row["bracketed"] = bool("margin" in row["below"] and "failed" in row["above"] and not direct_deforms)

@@ -63,8 +63,6 @@ def _timed_solves(branch):
 
 def numeric_only_refactor(J, repeats=3):
     """``(full factorisation CPU, numeric-only refactorisation CPU)`` of ``J`` by MUMPS."""
-    from petsc4py import PETSc
-
     J = sp.csr_matrix(J)
     J.sort_indices()
     full = []

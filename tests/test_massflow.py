@@ -140,7 +140,7 @@ def test_chart_limit_is_bracketed_by_solves(model):
     solve from any of the last window states or their secant predictions)."""
     from fem_hopper.massflow.memory import section_grids
     from fem_hopper.massflow.criterion import CRITERION
-    from fem_hopper.massflow.window import DEFORMING, approach, deforms, locate_mu_w
+    from fem_hopper.massflow.window import DEFORMING, approach, deforms, direct_solves, locate_mu_w
 
     section, m = parse_section("square:2"), make_material(model, delta_deg=30.0)
     grid, rich = section_grids(section, 14, 21, True)  # the chart's defaults
@@ -153,15 +153,8 @@ def test_chart_limit_is_bracketed_by_solves(model):
     assert below.margin > 5 * DEFORMING and deforms(below)
     above, last = approach(branch, limit, 1.01)
     assert above is None and last.mu_w < limit.value
-    beyond = 1.01 * limit.value
-    states = sorted(limit.window, key=lambda s: s.mu_w)
-    for a, b in zip(states[-3:], states[-2:]):
-        for guess in (branch.predict(a, b, (beyond - b.mu_w) / (b.mu_w - a.mu_w)), b.u):
-            try:
-                s = branch.solve(TW30, beyond, guess, max_iterations=30)
-            except FAILURES:
-                continue
-            assert not deforms(s), f"a mass-flow solution beyond the located limit ({s.margin}, {s.ratio})"
+    for s in direct_solves(branch, limit, 1.01):
+        assert not deforms(s), f"a mass-flow solution beyond the located limit ({s.margin}, {s.ratio})"
 
 
 def test_rectangle_is_the_p_norm_of_the_plane():

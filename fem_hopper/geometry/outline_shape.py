@@ -16,7 +16,7 @@ import numpy as np
 from ..errors import InputError
 from ..limits import THETA_W_MAX_DEG
 from .outline import is_star_shaped
-from .shapes import Shape
+from .shapes import WallRadiusShape
 
 __all__ = ["OutlineShape", "wall_geometry", "wall_points_at", "piece_edges"]
 
@@ -25,7 +25,7 @@ def _cross(a, b):
     return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
 
 
-class OutlineShape(Shape):
+class OutlineShape(WallRadiusShape):
     """Star-shaped outline as ``rho(phi)`` about its axis point (the origin)."""
 
     name = "outline"
@@ -108,13 +108,6 @@ class OutlineShape(Shape):
 
     def drho(self, phi):
         return self._hit(phi)[1]
-
-    def C(self, phi):
-        return np.arctan(self.rho(phi))
-
-    def dC(self, phi):
-        r = self.rho(phi)
-        return self.drho(phi) / (1.0 + r**2)
 
     def describe(self):
         return {"shape": "outline", "name": self.outline.name}

@@ -20,7 +20,7 @@ import numpy as np
 from ..errors import InputError
 from ..limits import P_MAX, P_MIN, THETA_W_MAX_DEG, check_theta_w
 
-__all__ = ["Shape", "Cone", "PNorm", "Nozzle", "PolarShape", "make_shape"]
+__all__ = ["Shape", "WallRadiusShape", "Cone", "PNorm", "Nozzle", "PolarShape", "make_shape"]
 
 
 def _check_half_angle(theta_w_deg, key="hopper.theta_w_deg"):
@@ -113,6 +113,18 @@ class Shape:
             return (lambda phi: theta_m + s * (self.C(phi) - theta_m),
                     lambda phi: s * self.dC(phi))
         return ("shape_blend", 1.0, lambda s: s, walls)
+
+
+class WallRadiusShape(Shape):
+    """A section given by its wall's distance ``rho(phi)`` from the axis on the plane
+    ``x3 = 1`` (subclasses implement :meth:`rho` and :meth:`drho`): ``C = atan rho``."""
+
+    def C(self, phi):
+        return np.arctan(self.rho(phi))
+
+    def dC(self, phi):
+        r = self.rho(phi)
+        return self.drho(phi) / (1.0 + r * r)
 
 
 class Cone(Shape):
@@ -214,7 +226,7 @@ class PNorm(Shape):
         return ("p", p, lambda s: 2.0 + s * (p - 2.0), walls)
 
 
-class Nozzle(Shape):
+class Nozzle(WallRadiusShape):
     """Reconstruction of the paper's oblong "nozzle" (Fig. 2 right; only drawn there).
 
     The paper states p = 2 and theta_w = 30 deg and draws an oblong, nozzle-like section
@@ -269,9 +281,6 @@ class Nozzle(Shape):
         out[flat] = self.R1 / np.sin(ap[flat] + self.flat_wall_angle)
         return out
 
-    def C(self, phi):
-        return np.arctan(self.rho(phi))
-
     def drho(self, phi):
         phi = np.asarray(phi, dtype=float)
         wrapped = np.angle(np.exp(1j * phi))
@@ -286,10 +295,6 @@ class Nozzle(Shape):
         a = ap[flat] + self.flat_wall_angle
         out[flat] = -self.R1 * np.cos(a) / np.sin(a) ** 2
         return sgn * out
-
-    def dC(self, phi):
-        r = self.rho(phi)
-        return self.drho(phi) / (1.0 + r**2)
 
     def describe(self):
         return {"shape": "nozzle", "theta_w_deg": self.theta_w_deg, "ratio": self.ratio,

@@ -26,13 +26,13 @@ import math
 import numpy as np
 
 from ..errors import InputError
-from ..geometry.shapes import Cone, PNorm, Shape
+from ..geometry.shapes import Cone, PNorm, Shape, WallRadiusShape
 from ..limits import P_MAX, P_MIN
 
 __all__ = ["Rectangle", "SquareToRectangle", "ScaledOutline", "outline_section", "parse_section", "Section"]
 
 
-class Rectangle(Shape):
+class Rectangle(WallRadiusShape):
     """Superellipse rectangle on ``x3 = 1``: half-widths ``A tan theta_w`` (x1), ``tan theta_w`` (x2)."""
 
     name = "rectangle"
@@ -56,13 +56,6 @@ class Rectangle(Shape):
         c, s, p, a = np.cos(phi), np.sin(phi), self.p, self.aspect
         dS = p * (np.abs(s) ** (p - 1) * np.sign(s) * c - np.abs(c / a) ** (p - 1) * np.sign(c) * s / a)
         return -self.t / p * self._s(phi) ** (-1.0 / p - 1.0) * dS
-
-    def C(self, phi):
-        return np.arctan(self.rho(phi))
-
-    def dC(self, phi):
-        r = self.rho(phi)
-        return self.drho(phi) / (1.0 + r * r)
 
     #: The short walls' half-angle names the section (and fixes the spectral grid's map).
     nominal_half_angle = property(lambda self: self.theta_w)
@@ -100,7 +93,7 @@ class SquareToRectangle(Shape):
         return self.square.deformation_from_cone() if self.s == 0.0 else Shape.deformation_from_cone(self)
 
 
-class ScaledOutline(Shape):
+class ScaledOutline(WallRadiusShape):
     """A drawn outline ``base`` (an :class:`~fem_hopper.geometry.outline_shape.OutlineShape`
     whose nearest wall point is at distance ``t0`` on ``x3 = 1``) scaled to the nearest
     distance ``tan theta_w``.
@@ -122,13 +115,6 @@ class ScaledOutline(Shape):
 
     def drho(self, phi):
         return self.k * self.base.drho(phi)
-
-    def C(self, phi):
-        return np.arctan(self.rho(phi))
-
-    def dC(self, phi):
-        r = self.rho(phi)
-        return self.drho(phi) / (1.0 + r * r)
 
     #: The nearest wall point's half-angle names the section (as mid-wall does the square's).
     nominal_half_angle = property(lambda self: self.theta_w)

@@ -39,7 +39,8 @@ from .criterion import CRITERION
 from .limit import Limit
 
 __all__ = ["TARGETS", "WINDOW", "FLOOR", "BRANCH_END", "FOLD", "MAX_RELATIVE_ERROR", "DEFORMING",
-           "MIN_RATIO", "locate_mu_w", "fit_root", "unresolved", "deforms", "approach"]
+           "MIN_RATIO", "locate_mu_w", "fit_root", "unresolved", "deforms", "approach",
+           "direct_solves"]
 
 #: Target margins of the window solves, from the first to the last.
 TARGETS = (0.24, 0.17, 0.12, 0.085)
@@ -292,3 +293,19 @@ def approach(branch, limit, factor, max_solves=40, min_step=1e-5, max_iterations
             return s, s
         step = min(1.5 * step, target - mu)
     return None, states[-1]
+
+
+def direct_solves(branch, limit, factor, max_iterations=30):
+    """The states that direct solves at ``factor * limit.value`` converge to, each started
+    from one of the window's last states or from the secant prediction through the last
+    two (the bracket's other half: beyond the limit none may deform everywhere)."""
+    target = factor * limit.value
+    states = sorted(limit.window, key=lambda s: s.mu_w)
+    found = []
+    for a, b in zip(states[-3:], states[-2:]):
+        for guess in (branch.predict(a, b, (target - b.mu_w) / (b.mu_w - a.mu_w)), b.u):
+            try:
+                found.append(branch.solve(limit.theta_w, target, guess, max_iterations=max_iterations))
+            except FAILURES:
+                continue
+    return found
