@@ -13,7 +13,8 @@ ignored by PETSc: ``PetscOptionsGetInt``/``GetReal`` treat a missing value as "n
 set" and the object keeps its default.  PETSc's option database stores no types; the
 only place PETSc states an option's type is its ``-help`` text, printed by the object
 that reads it (``-snes_max_it <now 50 : formerly 50>`` for a value, ``-x: <FALSE : ...>``
-for a flag, ``-snes_monitor ascii[:...]`` for a viewer).  So a valueless option is
+for a flag, ``-snes_monitor ascii[:...]`` for a viewer; PETSc 3.22 puts a colon after
+every name, so a flag is told by its TRUE/FALSE value).  So a valueless option is
 checked against the help that a throw-away SNES of the same configuration prints;
 flags and viewers (``-snes_monitor``, ``-ksp_converged_reason``, ``-log_view``) pass.
 """
@@ -144,8 +145,10 @@ def _values_needed(options, names):
         # value; flags print "-p_name: <FALSE : FALSE>", viewers "-p_name ascii[...]".
         # Not anchored at a line start: through petsc4py's Python stream some lines
         # arrive joined (the prefix is unique, so "-<prefix><name> <" is unambiguous)
-        match = re.search(rf"-{re.escape(prefix + name)} <(?:now )?([^:>]*)", text)
-        if match:
+        # PETSc 3.22 writes a colon after every name ("-p_name: <now 50 : formerly 50>",
+        # flags "-p_name: <now FALSE : formerly FALSE>"): a flag is told by its value
+        match = re.search(rf"-{re.escape(prefix + name)}:? <(?:now )?([^:>]*)", text)
+        if match and match.group(1).strip() not in ("TRUE", "FALSE"):
             needs[name] = match.group(1).strip()
     return needs
 
