@@ -59,15 +59,19 @@ def solve(scene, method=None):
     radial solver's own messages already name its limit.  A converged section
     solution is then checked against the mass-flow criterion
     (:func:`fem_hopper.friction_limit.check_mass_flow`): one that is not a mass-flow
-    solution (beyond the section's limit) raises NotPhysicalError naming ``mu_w``.
+    solution (beyond the section's limit) raises NotPhysicalError naming ``mu_w``; one
+    whose estimate is far from its target (:func:`check_accuracy`) gets the same hint
+    near the limit.
     """
     method = resolve_method(scene, method)
     solution = _load(method).solve_scene(scene)
     if method != "radial":  # the radial solver decides existence on a resolved profile
-        from .friction_limit import check_mass_flow
+        from .friction_limit import check_mass_flow, explained_scene
         margin, _ = check_mass_flow(scene, solution, method)
         solution.info.setdefault("checks", {})["flow_margin"] = margin
-        check_accuracy(scene, solution, method)
+        # near the limit an unresolved state is the likely cause: say so, as for a failed solve
+        with explained_scene(scene):
+            check_accuracy(scene, solution, method)
     solution.info.setdefault("method", method)
     solution.scene = scene  # what Solution.wall and Solution.write need to know
     return solution

@@ -131,14 +131,17 @@ CASES = {
     # beyond the square's limit (about 0.399) but below the cones' (0.5): on the eighth
     # sector the coarse solution's flow margin was negative (refused as "not a mass-flow
     # solution", checked by test_flow_margin_check_refuses_outward_flow_direction); on
-    # the quarter sector (the corner inside the
-    # wall) it is an unresolved state whose estimated error (P 0.07) is refused
+    # the quarter sector (the corner inside the wall) no resolved state exists within
+    # the budget: refused for its estimated error (P 0.07 > solver.max_error, Debian 12)
+    # or for a P(k+1) estimate that does not converge (Debian 13), both naming mu_w and
+    # the limit
     "square_beyond_its_own_limit": Case(
         {"s.toml": SQUARE.replace("mu_w = 0.7", "mu_w = 0.48").replace(
             "degree = 1\nmesh_size = 0.15\ntarget_error = 0",
             "degree = 2\nmesh_size = 0.06\ntarget_error = 0.003\nmax_dofs = 30000")},
         ["run", "s.toml", "--out", "out"], 2,
-        ("exceed solver.max_error = 0.01", "fe.max_dofs = 30000", "not a result"),
+        ("fe.max_dofs = 30000", "material.mu_w = 0.48 is near the wall-friction limit",
+         "below 0.5 at 30 deg"),
         check=_no_results),
     # -- an adaptive run far short of its target: no result (solver.max_error) --------
     "adaptive_run_far_from_target": Case(
