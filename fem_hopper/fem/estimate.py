@@ -15,8 +15,12 @@ after each exact step, chord corrections (the same factorised matrix, the residu
 new point: one residual assembly and one back-substitution each) continue while they
 contract by ``CONTRACTION``; their measured rate bounds the error left (a geometric
 series), and the solve ends when that bound is below ``CHORD_FRACTION`` (1 %) of the total
-correction, else another exact step is taken (at most ``NEWTON_STEPS``).  Only if that
-fails does the full globalised SNES solve run, as a fallback.  The record says which
+correction, else another exact step is taken (at most ``NEWTON_STEPS``; none after a step
+whose chord is larger than the step itself: Newton diverging from this start).  Only if
+that fails does the fallback run: a short direct SNES attempt, then the globalised
+solve (Gauss-Newton descent, then exact Newton), which on the p = 50 square converges in
+four steps where exact Newton with a line search crept for twelve (the MN P2 run's
+estimate time halved, the estimates unchanged).  The record says which
 was used (``accuracy["estimate_solve"]``).  An adaptive cycle whose estimate only marks
 cells for refinement stops at the looser :data:`MARKING_FRACTION`; the driver finishes
 the solve to ``CHORD_FRACTION`` (from where it stopped) before it reports an estimate or
@@ -92,6 +96,8 @@ NEWTON_STEPS = 4
 # far from the P2 solution needs many steps, up to the cap
 _ENRICHED_RTOL = 1e-7
 _ENRICHED_STEPS = 12
+# Steps of the fallback's direct exact-Newton attempt before the globalised solve
+_DIRECT_FALLBACK_STEPS = 4
 
 
 def enriched_solution(u_k, mesh_data, material, gravity, mu_w, settings, jit_options=None,
@@ -142,7 +148,10 @@ def enriched_solution(u_k, mesh_data, material, gravity, mu_w, settings, jit_opt
             attempts = Attempts(problem, problem.mu_w, u1,
                                 dict(settings, rtol=max(settings["rtol"], _ENRICHED_RTOL),
                                      max_iterations=_ENRICHED_STEPS))
-            ok, reason = attempts.run(float(mu_w), "newtonls", start)
+            # the exact Hessian's line search from here creeps (residual falling ~10 % per
+            # step on the p = 50 square) where Gauss-Newton descent converges in two steps:
+            # a short direct attempt, then the globalised solve
+            ok, reason = attempts.run(float(mu_w), "newtonls", start, max_iterations=_DIRECT_FALLBACK_STEPS)
             if not ok:
                 ok, reason = attempts.globalised(float(mu_w), "newtonls", start)
             info.update(solve="snes", fraction=CHORD_FRACTION,
@@ -213,6 +222,11 @@ def _newton_corrections(problem, settings, fraction=CHORD_FRACTION):
                 chord = _field_norms(dz, n_local, comm)
                 rho = float(np.max(chord / np.maximum(previous, 1e-300)))
                 info["contraction"] = rho
+                if rho > 1.0:
+                    # the exact step made the next correction larger: Newton is not in its
+                    # convergent regime from this start (the p = 50 square's sharp corners:
+                    # 3e2 to 4e3), so further exact steps only cost; the globalised fallback
+                    info["diverged"] = True
                 if rho > CONTRACTION:
                     progress.report(f"fe: estimate Newton step {info['newton_steps']}: chord "
                                     f"discarded, contraction {rho:.2e} (per group "
@@ -233,6 +247,8 @@ def _newton_corrections(problem, settings, fraction=CHORD_FRACTION):
             # 1.3e-2 after one chord, then a whole exact P4 step to finish it)
             if info["chord_ratio"] is not None and info["chord_ratio"] <= fraction:
                 info["converged"] = bool(np.all(np.isfinite(z.getArray(readonly=True))))
+            if info.get("diverged"):
+                break
         problem.set_state(z)
     finally:
         problem.destroy_snes()
