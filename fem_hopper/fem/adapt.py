@@ -91,11 +91,15 @@ def refined_sizes(indicator, h, degree, target, max_size, wall_indicator=None, w
     return np.minimum(h * factor, max_size)
 
 
-def axis_sizes(points, axis_size, grading=0.3):
-    """Edge lengths graded from ``axis_size`` at the axis (the ``build_mesh`` grading):
+def axis_sizes(points, axis_size, grading=None):
+    """Edge lengths graded from ``axis_size`` at the axis (default: the meshes' grading,
+    :data:`fem_hopper.geometry.mesh.GRADING`):
     where the axis is a corner of the sector, the sizes the first mesh had there are
     kept through the cycles (the L2 indicator alone would coarsen them)."""
+    from ..geometry.mesh import GRADING
+
     points = np.asarray(points, dtype=float)
+    grading = GRADING if grading is None else grading
     return float(axis_size) + grading * np.hypot(points[:, 0], points[:, 1])
 
 

@@ -18,9 +18,9 @@ series), and the solve ends when that bound is below ``CHORD_FRACTION`` (1 %) of
 correction, else another exact step is taken (at most ``NEWTON_STEPS``; none after a step
 whose chord is larger than the step itself: Newton diverging from this start).  Only if
 that fails does the fallback run: a short direct SNES attempt, then the globalised
-solve (Gauss-Newton descent, then exact Newton), which on the p = 50 square converges in
-four steps where exact Newton with a line search crept for twelve (the MN P2 run's
-estimate time halved, the estimates unchanged).  The record says which
+solve (Gauss-Newton descent, then exact Newton): on the sharp corners of a p = 50 square
+exact Newton with a line search creeps (a few per cent per step) where the descent
+converges in a few steps (the progress lines of ``fem-hopper run`` show the steps).  The record says which
 was used (``accuracy["estimate_solve"]``).  An adaptive cycle whose estimate only marks
 cells for refinement stops at the looser :data:`MARKING_FRACTION`; the driver finishes
 the solve to ``CHORD_FRACTION`` (from where it stopped) before it reports an estimate or

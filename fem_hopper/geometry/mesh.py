@@ -27,6 +27,10 @@ __all__ = ["MeshData", "build_mesh", "triangulate", "gmsh_session", "WALL_TAG", 
 WALL_TAG = 1
 SYMMETRY_TAGS = (2, 3)
 DOMAIN_TAG = 1
+#: Growth of the local edge length per unit distance from the refined walls, corners and
+#: axis (the default ``grading`` of the meshes; the adaptive loop keeps the axis sizes
+#: with it, :func:`fem_hopper.fem.adapt.axis_sizes`).
+GRADING = 0.3
 _TRIANGLE_TYPE = {1: 2, 2: 9, 3: 21}  # gmsh element type of the complete Lagrange triangle
 _model_counter = itertools.count()
 _session_depth = [0]  # nesting of gmsh_session (gmsh 4.8 has no isInitialized)
@@ -242,7 +246,7 @@ def _mesh_statistics(gmsh, order):
 
 
 def build_mesh(outline, mesh_size=0.05, order=2, corner_size=None, wall_size=None, comm=None,
-               sector=None, grading=0.3, curvature_points=None, verbose=False, size_map=None,
+               sector=None, grading=GRADING, curvature_points=None, verbose=False, size_map=None,
                axis_size=None):
     """Triangle mesh of the outline (or of its sector) with tagged wall facets.
 
@@ -325,7 +329,7 @@ def build_mesh(outline, mesh_size=0.05, order=2, corner_size=None, wall_size=Non
 
 
 def triangulate(outline, mesh_size=0.05, corner_size=None, wall_size=None, sector=None,
-                grading=0.3, curvature_points=None):
+                grading=GRADING, curvature_points=None):
     """Linear triangles of the outline from gmsh alone (no MPI, no dolfinx): for figures.
 
     Returns:
@@ -379,8 +383,8 @@ def _build_model(gmsh, outline, axis, mesh_size, order, corner_size, wall_size, 
     corner_pts = _model_points_near(gmsh, [c for c, _ in outline.corners()], 1e-8 * size)
     gmsh.option.setNumber("Mesh.MeshSizeMax", mesh_size)
     gmsh.option.setNumber("Mesh.MeshSizeMin", 0.0)
-    axis_pts = (_model_points_near(gmsh, [axis], 1e-8 * size)
-                if sector is not None and sector[1] - sector[0] < math.pi - 1e-9 else [])
+    # the caller decides where the axis is a corner (fem.symmetry.axis_size): None elsewhere
+    axis_pts = _model_points_near(gmsh, [axis], 1e-8 * size) if axis_size is not None else []
     _size_field(gmsh, mesh_size, wall, wall_size, corner_pts, corner_size, grading, axis_pts,
                 axis_size)
     gmsh.option.setNumber("Mesh.Algorithm", 6)
