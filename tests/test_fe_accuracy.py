@@ -175,16 +175,16 @@ def test_failed_estimate_refines_the_whole_mesh(monkeypatch):
     """An adaptive run whose P(k+1) estimate solve fails records the cycle, halves every
     cell and goes on; a single-mesh run refuses with the reason."""
     from fem_hopper.errors import ConvergenceError
-    from fem_hopper.fem import solver
+    from fem_hopper.fem import cycle
 
-    real, calls = solver.enriched_solution, []
+    real, calls = cycle.enriched_solution, []
 
     def failing_once(*args, **kwargs):
         u1, info = real(*args, **kwargs)
         calls.append(1)
         return u1, (dict(info, converged=False, reason=-5) if len(calls) == 1 else info)
 
-    monkeypatch.setattr(solver, "enriched_solution", failing_once)
+    monkeypatch.setattr(cycle, "enriched_solution", failing_once)
     mat = make_material("vm", DELTA)
     sol = solve_fe(Cone(THETA_W), mat, MU_W, degree=2, mesh_size=0.2, symmetry="auto",
                    target_error=1e-2, wall_target_error=0.1, max_dofs=20000)

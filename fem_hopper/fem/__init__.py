@@ -1,10 +1,12 @@
 """Finite elements on the hopper's cross-section ``x3 = 1`` (dolfinx + PETSc SNES).
 
 ``forms`` holds the UFL least-squares formulation, ``problem`` the bordered Newton
-system and its SNES, ``continuation`` the Newton attempts, ``solver`` the driver (mesh,
-guess, checks, the adaptive loop), ``estimate`` the P(k+1) error estimate, ``adapt`` the
-new mesh sizes, ``solution`` the :class:`~fem_hopper.fem.solution.FESolution`, and
-``checkpoint`` its degree-k VTK output and reloadable checkpoint.
+system and its SNES, ``continuation`` the Newton attempts, ``solver`` the driver
+(input checks, guess, meshing, the adaptive loop), ``cycle`` one cycle of that loop
+(solve, estimate, the next mesh's sizes), ``estimate`` the P(k+1) error estimate,
+``adapt`` the new mesh sizes, ``solution`` the
+:class:`~fem_hopper.fem.solution.FESolution`, and ``checkpoint`` its degree-k VTK
+output and reloadable checkpoint.
 Importing this package is cheap; dolfinx is loaded when a solve starts.
 """
 

@@ -1,7 +1,7 @@
 """Physical checks of a converged FE solution and its velocity normalisation.
 
 After convergence: ``T`` positive definite and ``L > 0`` at every node, and the wall
-traction opposing the slip (``NotPhysicalError``); see :mod:`.solver`.
+traction opposing the slip (``NotPhysicalError``); see :mod:`.cycle` and :mod:`.solver`.
 """
 
 import numpy as np
@@ -16,7 +16,7 @@ __all__ = ["physical_check", "check_friction", "velocity_scale"]
 _FRICTION_TOL = 1e-3  # allowed relative wall traction along the slip
 
 
-def physical_check(material, u, dx, ds_wall):
+def physical_check(material, u, ds_wall):
     """Raise NotPhysicalError unless T > 0 and L > 0 at the nodes; measure the friction sign.
 
     The wall traction's component along the slip is returned (``friction_sign_violation``,
@@ -42,7 +42,7 @@ def physical_check(material, u, dx, ds_wall):
             "the section stops deforming (a dead zone): not a fully plastic similarity flow; this "
             "happens near the mass-flow limit, which a smaller material.mu_w or wall half-angle "
             "moves away from")
-    wrong, scale = forms.friction_sign_functionals(u, dx, ds_wall)
+    wrong, scale = forms.friction_sign_functionals(u, ds_wall)
     wrong = compat.assemble_scalar(compat.form(wrong), comm)
     scale = compat.assemble_scalar(compat.form(scale), comm)
     return {"min_stress_eigenvalue": eig_min, "min_L": L_min, "min_L_over_mean_L": L_min / L_mean,

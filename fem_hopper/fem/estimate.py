@@ -34,7 +34,7 @@ corners' slow contraction), hence the chord check rather than a fixed single ste
 checks that the accepted corrections (cone) and the fallback (coarse square) give
 estimates within ``CHORD_FRACTION`` of the fully converged companion's.  A P(k+1)
 problem whose corrections do not converge (the coarse P2 square at ``mu_w = 0.45``, near
-the friction limit) makes an adaptive run refine the whole mesh (:mod:`.solver`).
+the friction limit) makes an adaptive run refine the whole mesh (:mod:`.cycle`).
 The estimates are
 
 * ``e_P = |P_k - P_(k+1)|_L2 / |P_(k+1)|_L2`` and ``e_v`` likewise for the velocity
@@ -77,7 +77,7 @@ ESTIMATOR = "hierarchical P(k+1) solution on the same mesh"
 CHORD_FRACTION = 0.01
 #: the looser bound of an estimate that only marks cells for refinement, on the first
 #: adaptive cycle and those after one that missed the targets by more than twice
-#: :data:`MARKING_MARGIN` (the driver, :mod:`.solver`): on the p = 20
+#: :data:`MARKING_MARGIN` (the driver, :mod:`.cycle`): on the p = 20
 #: MN square such a cycle's solve could stop one exact Newton step (a P4 Hessian assembly
 #: and factorisation) earlier; a marking off by a few per cent costs at most a cycle
 MARKING_FRACTION = 0.05

@@ -290,7 +290,7 @@ def canonical_flux(dx):
     return -1.0 * dx
 
 
-def friction_sign_functionals(u, dx, ds_wall):
+def friction_sign_functionals(u, ds_wall):
     """``(int_wall max(s_T . t, 0), int_wall |s_N|)`` with ``t = v_T/|v_T|``.
 
     Coulomb friction acts against the slip: ``s_T . t <= 0`` everywhere on the wall.

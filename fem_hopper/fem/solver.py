@@ -1,15 +1,18 @@
-"""The finite-element driver: mesh, guess, Newton with continuation, estimate, adaptivity.
+"""The finite-element driver: input checks, set-up, the adaptive loop and its record.
 
 :func:`solve_fe` runs the whole pipeline on a shape or a planar outline and returns an
 :class:`~fem_hopper.fem.solution.FESolution` whose ``info["accuracy"]`` holds its own
-error estimate (:mod:`.estimate`).
+error estimate (:mod:`.estimate`); :func:`solve_scene` does so with a scene's options.
 
 Adaptivity (``target_error``): solve, estimate, and while the estimate misses the
 target remesh the exact geometry with the sizes the indicator asks for
 (:mod:`.adapt`), starting each Newton solve from the previous cycle's solution, until
 the target is met or the next mesh would exceed ``max_dofs`` (then the result says
 ``resolved: false`` and a warning goes to stderr).  Every cycle is listed in
-``info["cycles"]``.
+``info["cycles"]``.  What a cycle does (the solve on one mesh, the estimate with its
+marking-only solves and their finishing, a failed estimate refining the whole mesh,
+the decision to stop or the next size map) is :mod:`.cycle`'s; this module meshes and
+loops.
 
 Initial guess: the radial solution of the cone with the shape's mean half-angle (for a
 general outline: the cone of equal cross-section area), interpolated at the nodes;
@@ -30,11 +33,12 @@ meet the wall at a corner of the outline), with least-squares mirror conditions 
 cuts and the axis, a corner of such a sector, refined (:func:`.symmetry.axis_size`); the
 result is evaluated on the whole cross-section through the group.
 
-Physical checks after convergence: ``T`` positive definite and ``L > 0`` at every
-node, and the wall traction opposing the slip (``NotPhysicalError``); a region that
-barely deforms (``min L / mean L`` below :data:`NEAR_RIGID`) is reported, as a sign of
-the mass-flow limit or of a spurious branch that the estimate must confirm or refute.
-No convergence raises ``ConvergenceError`` with the SNES reason.
+Physical checks after convergence (:mod:`.checks`, on every cycle): ``T`` positive
+definite and ``L > 0`` at every node, and the wall traction opposing the slip
+(``NotPhysicalError``); a region of the final solution that barely deforms
+(``min L / mean L`` below :data:`NEAR_RIGID`) is reported, as a sign of the mass-flow
+limit or of a spurious branch that the estimate must confirm or refute.  No
+convergence raises ``ConvergenceError`` with the SNES reason.
 """
 
 import math
@@ -42,32 +46,25 @@ import time
 
 import numpy as np
 
-from .. import compat, progress
-from ..errors import ConvergenceError, InputError
+from .. import progress
+from ..errors import InputError
 from ..friction_limit import explained_scene
-from . import adapt, forms
-from .checks import check_friction, physical_check, velocity_scale as _velocity_scale_of
-from .continuation import Attempts, solve_with_continuation
-from .estimate import (CHORD_FRACTION, MARKING_FRACTION, MARKING_MARGIN, accuracy_record,
-                       enriched_solution)
+from . import adapt
+from .cycle import Cycles
 from .guess import radial_guess, transferred_guess
 from .options import (DEFAULT_DEGREE, DEFAULT_MAX_DOFS, DEFAULT_MESH_SIZE, DEFAULT_TARGET_ERROR,
                       DEFAULT_WALL_TARGET_ERROR)
-from .petsc_options import snes_reason
-from .problem import build_problem
-from .solution import FESolution
 from .shared_mesh import check_given_mesh
 from .symmetry import axis_size as axis_size_of, choose_reduction
 
 __all__ = ["solve_fe", "solve_scene", "NEAR_RIGID"]
 
-_MAX_CYCLES = 8
-_ONE_MESH = "one mesh (fe.target_error = 0)"
 #: ``min L / mean L`` below which a region of the section is reported as barely deforming
 NEAR_RIGID = 1e-3
 
 
-def _check_inputs(degree, mesh_size, mu_w, gravity):
+def _check_inputs(degree, mesh_size, mu_w, gravity, target_error, estimate, mesh_data):
+    """The checks of the arguments alone -> gravity as a 3-vector."""
     if degree not in (1, 2, 3):
         raise InputError(f"fe.degree = {degree}: expected 1, 2 or 3")
     if not (mesh_size > 0 and math.isfinite(mesh_size)):
@@ -77,68 +74,121 @@ def _check_inputs(degree, mesh_size, mu_w, gravity):
     g = np.asarray(gravity, dtype=float).reshape(-1)
     if g.size != 3 or not np.all(np.isfinite(g)) or np.linalg.norm(g) == 0:
         raise InputError(f"gravity = {gravity!r}: expected a nonzero 3-vector")
+    if target_error is not None and not (0 < float(target_error) < 1):
+        raise InputError(f"fe.target_error = {target_error}: must lie in (0, 1)")
+    if target_error is not None and not estimate:
+        raise InputError("fe.target_error needs the error estimate (estimate = False given)")
+    if mesh_data is not None and target_error is not None:
+        raise InputError("fe: a given mesh is one mesh: no fe.target_error (adaptivity)")
     return g
 
 
-# ---------------------------------------------------------------------------------
-# One mesh, then the adaptive loop
-# ---------------------------------------------------------------------------------
-def _solve_on_mesh(mesh_data, material, mu_w, gravity, degree, quadrature, settings, snes_type,
-                   continuation, fill_guess, close, guess_scale, jit_options):
-    """Newton (with continuation) on one mesh; ``u`` in the canonical velocity scale."""
-    import dolfinx
-
-    mesh = mesh_data.mesh
-    V = compat.function_space(mesh, compat.lagrange_element(mesh, degree, shape=(forms.N_FIELDS,)))
-    u = dolfinx.fem.Function(V, name="fields")
-    fill_guess(u)
-    problem = build_problem(u, mesh_data, material, gravity, mu_w, quadrature, jit_options)
-    # start on the constraint: the guess's (v, Lhat) scaled to the canonical flux (the
-    # equations are homogeneous of degree one in them); guess_scale then perturbs that
-    # start for the tests of guess invariance
-    flux = compat.assemble_scalar(compat.form(forms.flux_functional(u, problem.measures[0])),
-                                  mesh.comm)
-    scale = guess_scale * (problem.flux_target / flux if flux < 0 else 1.0)
-    u.x.array.reshape(-1, forms.N_FIELDS)[:, 6:10] *= scale
-    u.x.scatter_forward()
-    guess = u.x.array.copy()
-    attempts = Attempts(problem, problem.mu_w, u, settings)
-    try:
-        ok, reason = solve_with_continuation(attempts, mu_w, snes_type, continuation, guess, close)
-    finally:
-        problem.destroy()
-    if not ok:
-        given = settings.get("petsc_options")
-        raise ConvergenceError(
-            f"fe: Newton did not converge ({snes_reason(reason)}) after "
-            f"{len(attempts.path)} attempt(s), {attempts.iterations} Newton steps on "
-            f"{mesh_data.info.get('cells', '?')} cells; "
-            + (f"the PETSc options given (fe.petsc_options = {given!r}) are a likely cause; "
-               if given else "")
-            + "try another fe.snes_type, fe.linear_solver or a finer fe.mesh_size"
-            + ("" if continuation else ", or fe.continuation = true"))
-    return u, problem, attempts
+def _check_first_mesh(outline, reduction, mesh_size, degree, max_dofs, mesh_data, enriched):
+    """A given mesh must fit the run; a mesh made here must fit ``max_dofs``."""
+    cells, dofs = adapt.uniform_mesh_estimate(
+        outline.area() / (1 if reduction is None else reduction.order), mesh_size, degree)
+    if mesh_data is not None:
+        check_given_mesh(mesh_data, reduction, enriched, degree)
+    elif dofs > max_dofs:
+        raise InputError(
+            f"fe.mesh_size = {mesh_size:g}: the first mesh would have at least {cells:.2g} cells "
+            f"({dofs:.2g} unknowns at degree {degree}), beyond fe.max_dofs = {max_dofs}; use a "
+            "larger fe.mesh_size (the adaptive run refines where needed) or raise fe.max_dofs")
 
 
-def _normalise(u, mesh):
-    """Scale ``(v, Lhat)`` so that ``v3(0, 0) = -1``; returns the factor."""
-    velocity_scale = _velocity_scale_of(u, mesh)
-    u.x.array.reshape(-1, forms.N_FIELDS)[:, 6:10] *= velocity_scale  # degree 1 in (v, Lhat)
-    u.x.scatter_forward()
-    return velocity_scale
+def _targets(target_error, wall_target_error, sharp_corners):
+    """``(adaptive, judge, wall target)``: what "resolved" is judged against (the targets,
+    or the defaults for a single mesh)."""
+    adaptive = target_error is not None
+    judge = float(target_error) if adaptive else DEFAULT_TARGET_ERROR
+    if wall_target_error is None:
+        wall_target_error = judge if adaptive else DEFAULT_WALL_TARGET_ERROR
+    if sharp_corners:
+        # at a sharp corner the wall stress is singular: its peak does not converge, so
+        # it is estimated and reported but not a target of the adaptive loop
+        wall_target_error = math.inf
+    return adaptive, judge, wall_target_error
 
 
-def _cycles_end(adaptive, cycles):
-    """Why the adaptive loop may not go on after ``cycles`` (None: it may)."""
-    if not adaptive:
-        return _ONE_MESH
-    return f"{_MAX_CYCLES} adaptive cycles" if len(cycles) >= _MAX_CYCLES else None
+def _first_guess(domain, material, mu_w, initial):
+    """``(fill_guess, close)`` of the first cycle: the radial solution of the guess cone,
+    or the solution ``initial`` on another mesh; ``close``: exact Newton from it first."""
+    from ..radial import solve_radial
+
+    radial = solve_radial(material, domain.mean_half_angle, mu_w)
+    if initial is not None:
+        # the same discrete problem on a coarser mesh: its solution is within the
+        # discretisation error of this one, the basin of exact Newton
+        return transferred_guess(initial), True
+    # a cone's guess is its radial solution: exact Newton converges from it directly
+    return (lambda u: radial_guess(u, radial, material)), domain.cone_half_angle is not None
 
 
-def _miss(estimate, accuracy):
-    """How far an estimate is from the targets (1: just met)."""
-    wall = estimate["wall_max"] / accuracy["wall_target"] if accuracy["wall_target"] else 0.0
-    return max(estimate["P"] / accuracy["target"], estimate["v"] / accuracy["target"], wall)
+def _report_end(step, sharp_corners, stop_reason, judge):
+    """Notes and warnings on the final cycle's accuracy and near-rigid regions."""
+    accuracy, checks = step.accuracy, step.checks
+    if accuracy is not None and sharp_corners:
+        accuracy["wall_max_note"] = (f"{sharp_corners} sharp corner(s): the wall stress is singular "
+                                     "there, so its peak is estimated but not targeted")
+    if accuracy is not None and not accuracy["resolved"]:
+        accuracy["stopped"] = stop_reason
+        progress.warn(
+            f"fe: accuracy target {judge:g} not met ({accuracy['stopped']}): estimated "
+            "relative errors P {P:.2e}, v {v:.2e}, wall max {wall_max:.2e}".format(**accuracy))
+    ratio = checks["min_L_over_mean_L"]
+    if ratio < NEAR_RIGID:
+        confirmed = accuracy is not None and accuracy["resolved"]
+        checks["near_rigid"] = {"min_L_over_mean_L": ratio, "confirmed_by_estimate": confirmed}
+        progress.warn(f"fe: a region of the section barely deforms: min L / mean L = {ratio:.2e}"
+                      " (near the mass-flow limit"
+                      + ("; confirmed by the error estimate)" if confirmed
+                         else "; not confirmed by the error estimate: treat with care)"))
+
+
+def _cycle_mesh(outline, given, size_map, mesh_options, totals, t_cycle):
+    """The mesh of a cycle: the one ``given``, else made with ``size_map`` (None: uniform)."""
+    from ..geometry.mesh import build_mesh
+
+    sector, mesh_size = mesh_options["sector"], mesh_options["mesh_size"]
+    progress.report(f"fe: meshing (P{mesh_options['order']}, h = {mesh_size:g}"
+                    + (", adapted" if size_map is not None else "")
+                    + (", symmetry sector {:g}..{:g} deg".format(*np.degrees(sector))
+                       if sector is not None else "") + ")")
+    mesh_data = (build_mesh(outline, size_map=size_map, **mesh_options) if given is None
+                 else given)
+    mesh_seconds = time.perf_counter() - t_cycle
+    totals["mesh_seconds"] += mesh_seconds
+    progress.report(f"fe: {mesh_data.info.get('cells', '?')} cells in {mesh_seconds:.2f} s; "
+                    "compiling forms (first time per degree and law: tens of seconds)")
+    return mesh_data
+
+
+def _info(step, run, comm, reduction, degree, mesh_size, q, theta_g, snes_type, linear_solver,
+          t_start):
+    """``solution.info`` of a run whose last cycle is ``step`` (``accuracy`` added apart)."""
+    return {
+        "method": "fe",
+        "degree": degree,
+        "mesh_size": mesh_size,
+        "quadrature_degree": q,
+        "dofs": step.dofs,
+        "cells": step.record["cells"],
+        "ranks": comm.size,
+        "newton_iterations": run.iterations,
+        "residual_history": run.history,
+        "continuation": run.path,
+        "guess_half_angle_deg": math.degrees(theta_g),
+        "velocity_scale": step.velocity_scale,
+        "flow_rate": step.flow_rate,
+        "symmetry": None if reduction is None else {"sector": list(reduction.sector),
+                                                     "order": reduction.order},
+        **run.totals,
+        "total_seconds": time.perf_counter() - t_start,
+        "checks": step.checks,
+        "snes_type": snes_type,
+        "linear_solver": linear_solver,
+        "cycles": run.cycles,
+    }
 
 
 def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DEGREE,
@@ -201,260 +251,52 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
     """
     from mpi4py import MPI
 
-    from ..geometry.mesh import build_mesh
-    from ..radial import solve_radial
-
     comm = MPI.COMM_WORLD if comm is None else comm
     degree, mesh_size, mu_w = int(degree), float(mesh_size), float(mu_w)
-    gravity = _check_inputs(degree, mesh_size, mu_w, gravity)
-    if target_error is not None and not (0 < float(target_error) < 1):
-        raise InputError(f"fe.target_error = {target_error}: must lie in (0, 1)")
-    if target_error is not None and not estimate:
-        raise InputError("fe.target_error needs the error estimate (estimate = False given)")
-    if mesh_data is not None and target_error is not None:
-        raise InputError("fe: a given mesh is one mesh: no fe.target_error (adaptivity)")
+    gravity = _check_inputs(degree, mesh_size, mu_w, gravity, target_error, estimate, mesh_data)
     q = int(quadrature_degree) or 2 * degree + 2
     t_start = time.perf_counter()
     outline = domain.planar_outline()
     if np.linalg.norm(np.asarray(outline.axis, dtype=float)) > 1e-12 * outline.size:
         raise InputError("hopper: the outline's axis point must be the origin (0, 0)")
     reduction = choose_reduction(outline, gravity, symmetry)
-    # at a sharp corner the wall stress is singular: its peak does not converge, so it is
-    # estimated and reported but not a target of the adaptive loop
     sharp_corners = len(outline.corners())
-    # what "resolved" is judged against: the targets, or the defaults for a single mesh
-    adaptive = target_error is not None
-    judge = float(target_error) if adaptive else DEFAULT_TARGET_ERROR
-    if wall_target_error is None:
-        wall_target_error = judge if adaptive else DEFAULT_WALL_TARGET_ERROR
-    if sharp_corners:
-        wall_target_error = math.inf
-    cells, dofs = adapt.uniform_mesh_estimate(
-        outline.area() / (1 if reduction is None else reduction.order), mesh_size, degree)
-    if mesh_data is not None:
-        check_given_mesh(mesh_data, reduction, enriched, degree)
-    elif dofs > max_dofs:
-        raise InputError(
-            f"fe.mesh_size = {mesh_size:g}: the first mesh would have at least {cells:.2g} cells "
-            f"({dofs:.2g} unknowns at degree {degree}), beyond fe.max_dofs = {max_dofs}; use a "
-            "larger fe.mesh_size (the adaptive run refines where needed) or raise fe.max_dofs")
+    adaptive, judge, wall_target_error = _targets(target_error, wall_target_error, sharp_corners)
+    _check_first_mesh(outline, reduction, mesh_size, degree, max_dofs, mesh_data, enriched)
     axis_size = axis_size_of(reduction, mesh_size)
-    mesh_options = dict(order=degree, corner_size=corner_size, wall_size=wall_size, comm=comm,
-                        axis_size=axis_size,
+    mesh_options = dict(mesh_size=mesh_size, order=degree, corner_size=corner_size,
+                        wall_size=wall_size, comm=comm, axis_size=axis_size,
                         curvature_points=curvature_points or None,
                         sector=None if reduction is None else reduction.sector)
     settings = dict(linear_solver=linear_solver, rtol=rtol, atol=atol,
                     max_iterations=max_iterations, petsc_options=petsc_options)
-
-    theta_g = domain.mean_half_angle
-    radial = solve_radial(material, theta_g, mu_w)
-    fill_guess = lambda u: radial_guess(u, radial, material)  # noqa: E731
-    # a cone's guess is its radial solution: exact Newton converges from it directly
-    close = domain.cone_half_angle is not None
-    if initial is not None:
-        # the same discrete problem on a coarser mesh: its solution is within the
-        # discretisation error of this one, the basin of exact Newton
-        fill_guess, close = transferred_guess(initial), True
-    size_map, cycles, totals = None, [], {"mesh_seconds": 0.0, "compile_seconds": 0.0,
-                                          "assemble_seconds": 0.0, "solve_seconds": 0.0,
-                                          "estimate_seconds": 0.0}
-
-    def record(solution, companion, mesh_data, est, flow_rate, flow_rate_1):
-        """The accuracy record and indicators of ``solution`` against its P(k+1) companion."""
-        accuracy, indicator, wall_indicator = accuracy_record(
-            solution, companion, mesh_data, outline, 2 * (degree + 1) + 2, judge,
-            wall_target_error, wall_points)
-        accuracy["flow_rate"] = abs(flow_rate - flow_rate_1) / abs(flow_rate_1)
-        accuracy["companion"] = "given" if est is None else "solved"
-        if est is not None:  # how the P(k+1) problem was solved (estimate.py)
-            accuracy["estimate_solve"] = {key: est[key] for key in (
-                "solve", "newton_steps", "chord_steps", "chord_ratio", "contraction",
-                "newton_iterations", "fraction")}
-            totals["compile_seconds"] += est["compile_seconds"]
-        progress.report("fe: estimated relative errors P {P:.2e}, v {v:.2e}, wall max "
-                        "{wall_max:.2e}".format(**accuracy)
-                        + (" (marking only)" if est and est["fraction"] > CHORD_FRACTION else ""))
-        return accuracy, indicator, wall_indicator
-
-    def next_step(accuracy, cycles, mesh, indicator, wall_indicator):
-        """``(stop, why, size map of the next mesh)`` after the last of ``cycles``."""
-        resolved = accuracy is not None and accuracy["resolved"]
-        why = None if resolved else _cycles_end(adaptive, cycles)
-        if resolved or why:
-            return True, why, None
-        progress_ratio = [_miss(c["estimate"], accuracy) for c in cycles[-3:] if c.get("estimate")]
-        if len(progress_ratio) == 3 and min(progress_ratio[1:]) > 0.8 * progress_ratio[0]:
-            return True, "the estimate stopped improving under refinement", None
-        points, h, eta, eta_wall = adapt.gathered_cells(mesh, indicator, wall_indicator)
-        h_new = adapt.refined_sizes(eta, h, degree, float(target_error), mesh_size, eta_wall,
-                                    accuracy["wall_target"] or math.inf)
-        if axis_size is not None:
-            h_new = np.minimum(h_new, adapt.axis_sizes(points, axis_size))
-        size_map, why = adapt.budgeted_size_map(points, h, h_new, dofs / max(cycles[-1]["cells"], 1),
-                                                max_dofs)
-        return size_map is None, why, size_map
-
-    targets = {"target": judge,
-               "wall_target": wall_target_error if math.isfinite(wall_target_error) else None}
-    iterations, history, path = 0, [], []
-    stop_reason = None
-    given_mesh = mesh_data
+    fill_guess, close = _first_guess(domain, material, mu_w, initial)
+    run = Cycles(material=material, mu_w=mu_w, gravity=gravity, outline=outline,
+                 reduction=reduction, degree=degree, quadrature=q, settings=settings,
+                 snes_type=snes_type, continuation=continuation, guess_scale=guess_scale,
+                 jit_options=jit_options, estimate=estimate, enriched=enriched,
+                 wall_points=wall_points, adaptive=adaptive, judge=judge,
+                 wall_target_error=wall_target_error, mesh_size=mesh_size, max_dofs=max_dofs,
+                 axis_size=axis_size)
+    size_map = None
     while True:
         t_cycle = time.perf_counter()
-        progress.report(f"fe: meshing (P{degree}, h = {mesh_size:g}"
-                        + (", adapted" if size_map is not None else "")
-                        + (", symmetry sector {:g}..{:g} deg".format(*np.degrees(reduction.sector))
-                           if reduction is not None else "") + ")")
-        if given_mesh is None:
-            mesh_data = build_mesh(outline, mesh_size=mesh_size, size_map=size_map, **mesh_options)
-        mesh_seconds = time.perf_counter() - t_cycle
-        totals["mesh_seconds"] += mesh_seconds
-        mesh = mesh_data.mesh
-        progress.report(f"fe: {mesh_data.info.get('cells', '?')} cells in {mesh_seconds:.2f} s; "
-                        "compiling forms (first time per degree and law: tens of seconds)")
-        u, problem, attempts = _solve_on_mesh(mesh_data, material, mu_w, gravity, degree, q,
-                                              settings, snes_type, continuation, fill_guess,
-                                              close, guess_scale, jit_options)
-        for key in ("compile_seconds", "assemble_seconds", "solve_seconds"):
-            totals[key] += attempts.timings[key]
-        iterations += attempts.iterations
-        history += attempts.history
-        path += attempts.path if len(attempts.path) > 1 else []
-        dx, ds_wall, _ = problem.measures
-        flux_target = problem.flux_target
-        velocity_scale = _normalise(u, mesh)
-        checks = physical_check(material, u, dx, ds_wall)
-        dofs = int(u.function_space.dofmap.index_map.size_global * forms.N_FIELDS + 1)
-        # Q = -int v3 dX dY over the whole cross-section (the constraint: exact on the mesh)
-        flow_rate = -velocity_scale * flux_target * (1 if reduction is None else reduction.order)
-        solution = FESolution(material, u, mesh_data, outline, {}, reduction)
-        cycle = {"cells": int(mesh_data.info.get("cells", 0)), "dofs": dofs,
-                 "h_min": float(mesh_data.info.get("h_min", 0.0)),
-                 "newton_iterations": attempts.iterations}
-        accuracy = indicator = wall_indicator = est = None
-        if estimate:
-            t_est = time.perf_counter()
-            if enriched is None:
-                progress.report(f"fe: error estimate (P{degree + 1} on the same mesh)")
-                # a cycle far from the targets (the previous one missed them by more than
-                # twice the margin: a cycle divides the miss by 1.5-3 on the p = 20
-                # square) only marks cells: a looser P(k+1) solve, finished below
-                # whenever the loop could report or stop on it
-                previous = [c["estimate"] for c in cycles if c.get("estimate")]
-                fraction = (MARKING_FRACTION if adaptive and len(cycles) + 1 < _MAX_CYCLES and (
-                    not previous or _miss(previous[-1], targets)
-                    > 2 * MARKING_MARGIN) else CHORD_FRACTION)
-                u1, est = enriched_solution(u, mesh_data, material, gravity, mu_w, settings,
-                                            jit_options, velocity_scale=1.0 / velocity_scale,
-                                            fraction=fraction)
-                if not est["converged"]:
-                    failure = (f"the P{degree + 1} solve of the error estimate did not converge "
-                               f"({snes_reason(est['reason'])}) from the P{degree} solution")
-                    totals["estimate_seconds"] += time.perf_counter() - t_est
-                    cycle.update(estimate=None, estimate_failed=failure,
-                                 seconds=time.perf_counter() - t_cycle)
-                    cycles.append(cycle)
-                    # so far from its P(k+1) companion, the P(k) solution's error is large:
-                    # an adaptive run refines the whole mesh and tries again
-                    stop_reason = _cycles_end(adaptive, cycles)
-                    size_map, stop_reason = (
-                        (None, stop_reason) if stop_reason else
-                        adapt.halved_size_map(mesh, mesh_size, dofs / max(cycle["cells"], 1), max_dofs))
-                    if size_map is None:
-                        raise ConvergenceError(
-                            f"fe: {failure}: the P{degree} solution is not trustworthy "
-                            f"({stop_reason}); try a finer fe.mesh_size")
-                    progress.report(f"fe: {failure}: refining the whole mesh")
-                    fill_guess, close = transferred_guess(solution), False
-                    continue
-                scale_1 = _normalise(u1, mesh)
-                companion = FESolution(material, u1, mesh_data, outline, {}, reduction)
-                flow_rate_1 = -scale_1 * flux_target * (1 if reduction is None else reduction.order)
-            else:  # the P(k+1) solve of this mesh, done by the caller
-                companion, flow_rate_1 = enriched, enriched.info["flow_rate"]
-            accuracy, indicator, wall_indicator = record(solution, companion, mesh_data, est,
-                                                         flow_rate, flow_rate_1)
-            totals["estimate_seconds"] += time.perf_counter() - t_est
-            cycle["estimate_seconds"] = time.perf_counter() - t_est
-            cycle["estimate"] = {k: accuracy[k] for k in ("P", "v", "wall_max")}
-            cycle["estimate_newton_steps"] = est["newton_steps"] if est else 0
-        cycle["seconds"] = time.perf_counter() - t_cycle
-        cycles.append(cycle)
-        stop, stop_reason, size_map = next_step(accuracy, cycles, mesh, indicator, wall_indicator)
-        if est is not None and est["fraction"] > CHORD_FRACTION and (
-                stop or _miss(accuracy, accuracy) <= MARKING_MARGIN):
-            # the loop may report or stop on this estimate, or the looser solve cannot
-            # tell whether the targets are met: finish the P(k+1) solve from where it stopped
-            t_est = time.perf_counter()
-            u1, est = enriched_solution(u, mesh_data, material, gravity, mu_w, settings,
-                                        jit_options, velocity_scale=1.0 / scale_1, start=u1)
-            if not est["converged"]:
-                raise ConvergenceError(
-                    f"fe: the P{degree + 1} solve of the error estimate did not converge "
-                    f"({snes_reason(est['reason'])}) from its own looser solution")
-            scale_1 = _normalise(u1, mesh)
-            companion = FESolution(material, u1, mesh_data, outline, {}, reduction)
-            flow_rate_1 = -scale_1 * flux_target * (1 if reduction is None else reduction.order)
-            accuracy, indicator, wall_indicator = record(solution, companion, mesh_data, est,
-                                                         flow_rate, flow_rate_1)
-            totals["estimate_seconds"] += time.perf_counter() - t_est
-            cycle.update(estimate={k: accuracy[k] for k in ("P", "v", "wall_max")}, finished=True,
-                         estimate_seconds=cycle["estimate_seconds"] + time.perf_counter() - t_est,
-                         estimate_newton_steps=cycle["estimate_newton_steps"] + est["newton_steps"],
-                         seconds=time.perf_counter() - t_cycle)
-            stop, stop_reason, size_map = next_step(accuracy, cycles, mesh, indicator, wall_indicator)
-        companion = None
-        check_friction(checks, accuracy)
+        step = run.solve(_cycle_mesh(outline, mesh_data, size_map, mesh_options, run.totals, t_cycle),
+                         fill_guess, close, t_cycle)
+        stop, stop_reason, size_map = run.conclude(step)
         if stop:
             break
         # from the previous cycle's solution, Gauss-Newton first: exact Newton stalls on
         # the refined corners at a residual of ~1e-7 (measured on the p = 20 square)
-        fill_guess, close = transferred_guess(solution), False
+        fill_guess, close = transferred_guess(step.solution), False
 
-    if accuracy is not None and sharp_corners:
-        accuracy["wall_max_note"] = (f"{sharp_corners} sharp corner(s): the wall stress is singular "
-                                     "there, so its peak is estimated but not targeted")
-    if accuracy is not None and not accuracy["resolved"]:
-        accuracy["stopped"] = stop_reason
-        progress.warn(
-            f"fe: accuracy target {judge:g} not met ({accuracy['stopped']}): estimated "
-            "relative errors P {P:.2e}, v {v:.2e}, wall max {wall_max:.2e}".format(**accuracy))
-    ratio = checks["min_L_over_mean_L"]
-    if ratio < NEAR_RIGID:
-        confirmed = accuracy is not None and accuracy["resolved"]
-        checks["near_rigid"] = {"min_L_over_mean_L": ratio, "confirmed_by_estimate": confirmed}
-        progress.warn(f"fe: a region of the section barely deforms: min L / mean L = {ratio:.2e}"
-                      " (near the mass-flow limit"
-                      + ("; confirmed by the error estimate)" if confirmed
-                         else "; not confirmed by the error estimate: treat with care)"))
-    info = {
-        "method": "fe",
-        "degree": degree,
-        "mesh_size": mesh_size,
-        "quadrature_degree": q,
-        "dofs": dofs,
-        "cells": cycle["cells"],
-        "ranks": comm.size,
-        "newton_iterations": iterations,
-        "residual_history": history,
-        "continuation": path,
-        "guess_half_angle_deg": math.degrees(theta_g),
-        "velocity_scale": velocity_scale,
-        "flow_rate": flow_rate,
-        "symmetry": None if reduction is None else {"sector": list(reduction.sector),
-                                                     "order": reduction.order},
-        **totals,
-        "total_seconds": time.perf_counter() - t_start,
-        "checks": checks,
-        "snes_type": snes_type,
-        "linear_solver": linear_solver,
-        "cycles": cycles,
-    }
-    if accuracy is not None:
-        info["accuracy"] = accuracy
-        solution.error_indicator = indicator
-    solution.info.update(info)
-    return solution
+    _report_end(step, sharp_corners, stop_reason, judge)
+    step.solution.info.update(_info(step, run, comm, reduction, degree, mesh_size, q,
+                                    domain.mean_half_angle, snes_type, linear_solver, t_start))
+    if step.accuracy is not None:
+        step.solution.info["accuracy"] = step.accuracy
+        step.solution.error_indicator = step.indicator
+    return step.solution
 
 
 def solve_scene(scene, mesh_data=None, enriched=None, initial=None):
