@@ -4,7 +4,8 @@ Run from the project root:  ``.venv/bin/python bench/bench_accuracy.py [--cases 
 
 * ``square``: the paper's p = 20 square (theta_w = 30, delta = 30, mu_w = 0.3), both
   laws, default adaptive run (``fe.target_error = 1e-4``, ``fe.wall_target_error =
-  1e-3``) against the spectral solution at ``--spectral N,M``: worst relative P and
+  1e-3``) with the 73 probes as its probes (each held to the target, as a scene's
+  ``output.probes``) against the spectral solution at ``--spectral N,M``: worst relative P and
   worst v difference over 73 probes, relative difference of the peak wall stress
   (each located between wall samples, ``post.peak_wall_normal_stress``).
 * ``cone``: MN cone, P3, ``target_error = 1e-6``: true relative L2 errors against the
@@ -65,7 +66,8 @@ def _row(case, sol, truth, seconds, cpu_seconds=None):
             "total_seconds": seconds, "cpu_seconds": cpu_seconds,
             "cycle_table": [{k: c.get(k) for k in ("cells", "dofs", "h_min", "estimate", "seconds",
                                                    "estimate_seconds")} for c in i["cycles"]],
-            "estimate": {k: i["accuracy"][k] for k in ("P", "v", "wall_max")},
+            "estimate": {k: i["accuracy"][k] for k in ("P", "v", "wall_max", "probe_max")
+                         if k in i["accuracy"]},
             "resolved": i["accuracy"]["resolved"], "true": truth}
 
 
@@ -80,7 +82,10 @@ def square(spectral_nm):
         ref = solve_spectral(shape, mat, 0.3, np.array([0.0, 0.0, -1.0]),
                              n_theta=spectral_nm[0], n_phi=spectral_nm[1])
         t0, c0 = time.perf_counter(), time.process_time()
-        sol = solve_fe(shape, mat, 0.3, symmetry="auto", target_error=1e-4, wall_target_error=1e-3)
+        # the 73 probes are the run's probes, as `output.probes` of a scene: each is held
+        # to the target (its own P(k+1) estimate), as the "at every probe" asks
+        sol = solve_fe(shape, mat, 0.3, symmetry="auto", target_error=1e-4, wall_target_error=1e-3,
+                       probes=pts)
         seconds, cpu = time.perf_counter() - t0, time.process_time() - c0
         rows.append(_row(f"square p=20 {law}", sol, _compare(sol, ref, pts, shape), seconds, cpu))
     return rows
@@ -88,13 +93,14 @@ def square(spectral_nm):
 
 def cone():
     mat = make_material("mn", 30.0)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     sol = solve_fe(Cone(30.0), mat, 0.3, degree=3, symmetry="auto", target_error=1e-6,
                    wall_target_error=1e-5)
+    cpu = time.process_time() - c0
     exact = solve_radial(mat, math.radians(30.0), 0.3)
     eP, ev = sol.errors_against(lambda X, Y: exact.evaluate(X, Y, clamp=True))
     return [_row("cone mn target 1e-6", sol, {"P_l2": float(eP), "v_l2": float(ev)},
-                 time.perf_counter() - t0)]
+                 time.perf_counter() - t0, cpu)]
 
 
 def _outline_case(name, file):
@@ -108,9 +114,9 @@ def _outline_case(name, file):
 
     from fem_hopper.fem import solve_scene
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     sol = solve_scene(scene())
-    seconds = time.perf_counter() - t0
+    seconds, cpu = time.perf_counter() - t0, time.process_time() - c0
     fine = solve_scene(scene(target_error=2.5e-5, wall_target_error=2.5e-4))
     outline = scene().outline()
     poly = outline.polygon()
@@ -120,7 +126,7 @@ def _outline_case(name, file):
     cand = cand[outline.contains(cand[:, 0], cand[:, 1])
                 & outline.contains(cand[:, 0] / 0.97, cand[:, 1] / 0.97)]
     pts = np.vstack([[0.0, 0.0], cand[:60]])
-    return [_row(name, sol, _compare(sol, fine, pts, outline), seconds)]
+    return [_row(name, sol, _compare(sol, fine, pts, outline), seconds, cpu)]
 
 
 def main():
@@ -150,13 +156,16 @@ def main():
     lines = ["# FE accuracy: estimate against truth, and cost", "",
              f"Machine: {meta['machine']}, {meta['cpus']} cores, load {meta['load_average'][0]:.1f}; "
              f"dolfinx {meta['dolfinx']}, numpy {meta['numpy']}; {meta['date']}.", "",
-             "| case | dofs | cycles | est P | est v | est wall | true | resolved | solve s | total s | CPU s |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+             "| case | dofs | cycles | est P | est v | est wall | est probes | true | resolved | solve s "
+             "| total s | CPU s |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         e = r["estimate"]
         true = ", ".join(f"{k} {v:.2g}" for k, v in r["true"].items())
         lines.append(f"| {r['case']} | {r['dofs']} | {r['cycles']} | {e['P']:.2g} | {e['v']:.2g} | "
-                     f"{e['wall_max']:.2g} | {true} | {r['resolved']} | {r['solve_seconds']:.1f} | "
+                     f"{e['wall_max']:.2g} | "
+                     + (f"{e['probe_max']:.2g}" if "probe_max" in e else "-")
+                     + f" | {true} | {r['resolved']} | {r['solve_seconds']:.1f} | "
                      f"{r['total_seconds']:.1f} | "
                      + ("-" if r.get("cpu_seconds") is None else f"{r['cpu_seconds']:.1f}") + " |")
     with open(os.path.join(RESULTS, "accuracy.md"), "w") as f:

@@ -106,6 +106,29 @@ def test_adaptive_run_meets_its_target_on_the_cone():
     assert dofs == sorted(dofs)
 
 
+def test_probes_are_held_to_the_target():
+    """MN cone, P2 from h = 0.2, target 2e-3: the L2 targets alone stop with P on the
+    axis 4e-3 off (2x the target); with probes, each probe's estimate is within [1/2, 2]
+    of its true error against the radial solution, the loop refines around the ones
+    that miss, and every probe ends within the target."""
+    mat = make_material("mn", DELTA)
+    exact = solve_radial(mat, math.radians(THETA_W), MU_W)
+    e = exact.evaluate(PROBES[:, 0], PROBES[:, 1], clamp=True)
+    P_exact = np.trace(e["T"], axis1=-2, axis2=-1) / 3
+    run = dict(degree=2, mesh_size=0.2, symmetry="auto", target_error=2e-3, wall_target_error=2e-2)
+    plain = solve_fe(Cone(THETA_W), mat, MU_W, **run)
+    assert plain.info["accuracy"]["resolved"] and "probes" not in plain.info["accuracy"]
+    assert np.max(np.abs(_fields(plain)[0] / P_exact - 1)) > 2e-3
+    sol = solve_fe(Cone(THETA_W), mat, MU_W, probes=PROBES, **run)
+    acc = sol.info["accuracy"]
+    true = np.abs(_fields(sol)[0] / P_exact - 1)
+    estimated = np.array([p["P"] for p in acc["probes"]])
+    assert acc["resolved"] and acc["probe_max"] <= 2e-3
+    assert len(sol.info["cycles"]) > len(plain.info["cycles"])
+    assert np.all(true <= 2e-3)
+    assert np.all((estimated >= true / 2) & (estimated <= 2 * true))
+
+
 def test_budget_stop_is_reported(capfd):
     """A budget too small for the target stops with resolved = false and a warning line."""
     sol = solve_fe(Cone(THETA_W), make_material("vm", DELTA), MU_W, degree=1, mesh_size=0.2,

@@ -14,6 +14,13 @@ The new sizes live at the old cells' midpoints; gmsh asks for sizes at points of
 exact outline and the interior through its size callback (:func:`size_map`), answered
 by the smallest size among the nearest old cells, so walls and corners are remeshed
 on the true curves (``fem_hopper.geometry.mesh``).
+
+Probes (:func:`probe_sizes`).  The values a scene reports at its probes are pointwise
+quantities: a probe whose estimated error misses the target has the cells around it
+(a ball of :data:`PROBE_BALL` of its cell's size) refined at the interior pointwise rate
+``h^(k+1)`` of smooth least-squares solutions.  The L2 rule alone leaves them: on the
+p = 20 square (von Mises, P3, one cycle) the L2 estimate of P is 3.3e-5 while P at
+0.3 rho on the diagonal is 1.6e-4 off (the P(k+1) estimate there: 1.55e-4).
 """
 
 import numpy as np
@@ -22,11 +29,14 @@ from .. import compat
 from .forms import N_FIELDS
 
 __all__ = ["cell_geometry", "gathered_cells", "refined_sizes", "halved_size_map", "size_map",
-           "axis_sizes", "predicted_cells", "budgeted_size_map", "uniform_mesh_estimate"]
+           "axis_sizes", "probe_sizes", "predicted_cells", "budgeted_size_map",
+           "uniform_mesh_estimate", "PROBE_BALL"]
 
 _SAFETY = 0.7
 _MAX_REFINE = 4.0
 _MAX_COARSEN = 2.0
+#: Radius, in sizes of the probe's cell, of the ball refined around a probe that misses
+PROBE_BALL = 3.0
 
 
 def cell_geometry(mesh):
@@ -101,6 +111,28 @@ def axis_sizes(points, axis_size, grading=None):
     points = np.asarray(points, dtype=float)
     grading = GRADING if grading is None else grading
     return float(axis_size) + grading * np.hypot(points[:, 0], points[:, 1])
+
+
+def probe_sizes(points, h, probes, errors, degree, target):
+    """Edge lengths that the probes missing ``target`` ask for (``inf`` elsewhere).
+
+    Args:
+        points, h: the cells' midpoints and edge lengths (gathered, in the meshed domain).
+        probes: ``(n, 2)`` probe points mapped into the meshed domain.
+        errors: the estimated relative error at each probe (the larger of P and v).
+        degree: polynomial degree ``k``.
+        target: the accuracy asked for.
+    """
+    points, h = np.asarray(points, dtype=float), np.asarray(h, dtype=float)
+    sizes = np.full(len(h), np.inf)
+    for (X, Y), error in zip(np.asarray(probes, dtype=float).reshape(-1, 2), errors):
+        if not error > target:
+            continue
+        distance = np.hypot(points[:, 0] - X, points[:, 1] - Y)
+        ball = distance <= PROBE_BALL * h[np.argmin(distance)]
+        factor = max((_SAFETY * target / error) ** (1.0 / (degree + 1)), 1.0 / _MAX_REFINE)
+        sizes[ball] = np.minimum(sizes[ball], factor * h[ball])
+    return sizes
 
 
 def predicted_cells(h_old, h_new):

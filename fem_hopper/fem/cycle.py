@@ -112,7 +112,13 @@ def _cycles_end(adaptive, cycles):
 def _miss(estimate, accuracy):
     """How far an estimate is from the targets (1: just met)."""
     wall = estimate["wall_max"] / accuracy["wall_target"] if accuracy["wall_target"] else 0.0
-    return max(estimate["P"] / accuracy["target"], estimate["v"] / accuracy["target"], wall)
+    worst = max(estimate["P"], estimate["v"], estimate.get("probe_max", 0.0))
+    return max(worst / accuracy["target"], wall)
+
+
+def _estimate_entry(accuracy):
+    """The estimates a cycle lists in ``info["cycles"]``."""
+    return {k: accuracy[k] for k in ("P", "v", "wall_max", "probe_max") if k in accuracy}
 
 
 @dataclass
@@ -147,11 +153,13 @@ class Cycles:
             accuracies ``resolved`` is judged against (``inf``: no wall target).
         mesh_size, max_dofs, axis_size: the largest edge, the budget and the axis
             refinement of the next meshes.
+        probes: ``(n, 2)`` points of the whole section held to the target, or None.
     """
 
     def __init__(self, *, material, mu_w, gravity, outline, reduction, degree, quadrature,
                  settings, snes_type, continuation, guess_scale, jit_options, estimate, enriched,
-                 wall_points, adaptive, judge, wall_target_error, mesh_size, max_dofs, axis_size):
+                 wall_points, adaptive, judge, wall_target_error, mesh_size, max_dofs, axis_size,
+                 probes=None):
         self.material, self.mu_w, self.gravity = material, mu_w, gravity
         self.outline, self.reduction = outline, reduction
         self.degree, self.quadrature = degree, quadrature
@@ -160,6 +168,12 @@ class Cycles:
         self.estimate, self.enriched, self.wall_points = estimate, enriched, wall_points
         self.adaptive, self.judge, self.wall_target_error = adaptive, judge, wall_target_error
         self.mesh_size, self.max_dofs, self.axis_size = mesh_size, max_dofs, axis_size
+        self.probes = self.sector_probes = None
+        if probes is not None:
+            self.probes = np.asarray(probes, dtype=float).reshape(-1, 2)
+            # where the probes lie on the meshed sector, for the refinement around them
+            self.sector_probes = self.probes if reduction is None else np.column_stack(
+                reduction.to_sector(self.probes[:, 0], self.probes[:, 1])[:2])
         self.targets = {"target": judge,
                         "wall_target": wall_target_error if math.isfinite(wall_target_error)
                         else None}
@@ -220,7 +234,7 @@ class Cycles:
             self._record(step, companion, est, flow_rate_1)
             self.totals["estimate_seconds"] += time.perf_counter() - t_est
             step.record["estimate_seconds"] = time.perf_counter() - t_est
-            step.record["estimate"] = {k: step.accuracy[k] for k in ("P", "v", "wall_max")}
+            step.record["estimate"] = _estimate_entry(step.accuracy)
             step.record["estimate_newton_steps"] = est["newton_steps"] if est else 0
         step.record["seconds"] = time.perf_counter() - step.t_start
         self.cycles.append(step.record)
@@ -259,7 +273,7 @@ class Cycles:
         """The accuracy record and indicators of ``step`` against its P(k+1) companion."""
         step.accuracy, step.indicator, step.wall_indicator = accuracy_record(
             step.solution, companion, step.mesh_data, self.outline, 2 * (self.degree + 1) + 2,
-            self.judge, self.wall_target_error, self.wall_points)
+            self.judge, self.wall_target_error, self.wall_points, self.probes)
         accuracy = step.accuracy
         accuracy["flow_rate"] = abs(step.flow_rate - flow_rate_1) / abs(flow_rate_1)
         accuracy["companion"] = "given" if est is None else "solved"
@@ -284,7 +298,7 @@ class Cycles:
         self._record(step, companion, est, flow_rate_1)
         self.totals["estimate_seconds"] += time.perf_counter() - t_est
         record = step.record
-        record.update(estimate={k: step.accuracy[k] for k in ("P", "v", "wall_max")},
+        record.update(estimate=_estimate_entry(step.accuracy),
                       finished=True,
                       estimate_seconds=record["estimate_seconds"] + time.perf_counter() - t_est,
                       estimate_newton_steps=record["estimate_newton_steps"] + est["newton_steps"],
@@ -328,6 +342,10 @@ class Cycles:
                                     accuracy["wall_target"] or math.inf)
         if self.axis_size is not None:
             h_new = np.minimum(h_new, adapt.axis_sizes(points, self.axis_size))
+        if accuracy.get("probes"):
+            errors = [max(e["P"], e["v"]) for e in accuracy["probes"]]
+            h_new = np.minimum(h_new, adapt.probe_sizes(points, h, self.sector_probes, errors,
+                                                        self.degree, self.judge))
         size_map, why = adapt.budgeted_size_map(
             points, h, h_new, step.dofs / max(cycles[-1]["cells"], 1), self.max_dofs)
         return size_map is None, why, size_map

@@ -69,7 +69,7 @@ from .continuation import Attempts
 from .problem import build_problem
 
 __all__ = ["ESTIMATOR", "CHORD_FRACTION", "MARKING_FRACTION", "MARKING_MARGIN", "enriched_solution",
-           "accuracy_record"]
+           "probe_errors", "accuracy_record"]
 
 ESTIMATOR = "hierarchical P(k+1) solution on the same mesh"
 #: the solve ends once the error left (bounded from the chord corrections) is below this
@@ -274,8 +274,17 @@ def _velocity(u):
     return ufl.as_vector([u[6], u[7], u[8]])
 
 
+def probe_errors(solution_k, solution_1, probes):
+    """Estimated errors at the probes: ``(P, v)`` arrays, relative to ``|P|`` there and to
+    the axis speed (both solutions have ``v3(0, 0) = -1``); collective."""
+    probes = np.asarray(probes, dtype=float).reshape(-1, 2)
+    fk, f1 = (s.evaluate(probes[:, 0], probes[:, 1]) for s in (solution_k, solution_1))
+    Pk, P1 = (np.trace(f["T"], axis1=-2, axis2=-1) / 3 for f in (fk, f1))
+    return np.abs(Pk - P1) / np.abs(P1), np.linalg.norm(fk["v"] - f1["v"], axis=-1)
+
+
 def accuracy_record(solution_k, solution_1, mesh_data, boundary, quadrature_degree,
-                    target=None, wall_target=None, wall_points=512):
+                    target=None, wall_target=None, wall_points=512, probes=None):
     """Estimates and the per-cell indicator from the P_k and P_(k+1) solutions.
 
     Both solutions are :class:`~fem_hopper.fem.solution.FESolution` objects normalised
@@ -284,7 +293,11 @@ def accuracy_record(solution_k, solution_1, mesh_data, boundary, quadrature_degr
     Args:
         boundary: the outline (or shape) whose wall is sampled for the peak ``s_N``.
         target: the L2 accuracy asked for P and v; ``wall_target`` that of the
-            peak wall stress (default ``target``); ``resolved`` when both are met.
+            peak wall stress (default ``target``); ``resolved`` when both are met,
+            and ``target`` at every probe.
+        probes: ``(n, 2)`` points of the plane where the result reports P and v (the
+            scene's probes); their estimates go into ``record["probes"]``
+            (:func:`probe_errors`) and ``probe_max``.
 
     Returns:
         ``(record, indicator, wall_indicator)``: the ``accuracy`` record of
@@ -333,9 +346,14 @@ def accuracy_record(solution_k, solution_1, mesh_data, boundary, quadrature_degr
         "method": ESTIMATOR,
         "target": target,
     }
+    worst = max(record["P"], record["v"])
+    if probes is not None and len(probes):
+        eP, ev = probe_errors(solution_k, solution_1, probes)
+        record["probes"] = [{"P": float(a), "v": float(b)} for a, b in zip(eP, ev)]
+        record["probe_max"] = float(max(eP.max(), ev.max()))
+        worst = max(worst, record["probe_max"])
     wall_target = target if wall_target is None else wall_target
-    record["resolved"] = bool(target is None or (
-        max(record["P"], record["v"]) <= target and record["wall_max"] <= wall_target))
+    record["resolved"] = bool(target is None or (worst <= target and record["wall_max"] <= wall_target))
     # None: the peak wall stress is reported, not targeted (JSON has no infinity)
     record["wall_target"] = wall_target if wall_target is None or np.isfinite(wall_target) else None
     return record, indicator, wall_indicator

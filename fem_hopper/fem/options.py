@@ -22,8 +22,9 @@ OPTIONS = {
     "mesh_size": Option(float, DEFAULT_MESH_SIZE, "target edge length on the plane x3 = 1",
                         check=lambda x: 0 < x <= 1, requirement="must lie in (0, 1]"),
     "target_error": Option(float, DEFAULT_TARGET_ERROR,
-                           "relative L2 accuracy of P and v: the mesh is adapted until the error "
-                           "estimate meets it and wall_target_error (0: one mesh, estimate only)",
+                           "relative L2 accuracy of P and v, and of P and v at every output probe: "
+                           "the mesh is adapted until the error estimates meet it and "
+                           "wall_target_error (0: one mesh, estimate only)",
                            check=lambda x: 0 <= x < 1, requirement="must lie in [0, 1)"),
     "wall_target_error": Option(float, DEFAULT_WALL_TARGET_ERROR,
                                 "relative accuracy of the peak wall normal stress (a pointwise value "

@@ -196,7 +196,7 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
              quadrature_degree=0, snes_type="newtonls", linear_solver="mumps", petsc_options="",
              rtol=1e-10, atol=1e-12, max_iterations=30, continuation=True, symmetry="none",
              target_error=None, wall_target_error=None, max_dofs=DEFAULT_MAX_DOFS, estimate=True,
-             wall_points=512, mesh_data=None, enriched=None, initial=None,
+             wall_points=512, probes=None, mesh_data=None, enriched=None, initial=None,
              guess_scale=1.0, comm=None, jit_options=None):
     """Solve the similarity equations by finite elements on the cross-section.
 
@@ -227,6 +227,10 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
         max_dofs: budget of an adaptive run.
         estimate: compute ``info["accuracy"]`` (one P(k+1) solve per mesh).
         wall_points: wall samples for the peak wall stress of the estimate.
+        probes: points ``(X, Y)`` of the plane where P and v are reported: each gets its
+            own error estimate (``accuracy["probes"]``), held to ``target_error`` as
+            well, with the cells around a probe that misses it refined
+            (:func:`.adapt.probe_sizes`).
         mesh_data: a mesh of the domain made by :func:`~.shared_mesh.fixed_mesh` (one mesh, no
             adaptivity), shared by several degrees (convergence studies); its geometry
             order may exceed ``degree``.  None: meshed here with the mesh options.
@@ -277,7 +281,7 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
                  jit_options=jit_options, estimate=estimate, enriched=enriched,
                  wall_points=wall_points, adaptive=adaptive, judge=judge,
                  wall_target_error=wall_target_error, mesh_size=mesh_size, max_dofs=max_dofs,
-                 axis_size=axis_size)
+                 axis_size=axis_size, probes=probes)
     size_map = None
     while True:
         t_cycle = time.perf_counter()
@@ -319,4 +323,4 @@ def _solve_scene_fe(scene, domain, opts, **given):
         rtol=opts["rtol"], atol=opts["atol"], max_iterations=opts["max_iterations"],
         continuation=opts["continuation"], symmetry=opts["symmetry"],
         target_error=opts["target_error"] or None, wall_target_error=opts["wall_target_error"],
-        max_dofs=opts["max_dofs"], **given)
+        max_dofs=opts["max_dofs"], probes=scene.probes(), **given)

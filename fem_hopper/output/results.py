@@ -86,6 +86,8 @@ def _summary_text(summaries, units):
             lines.append("  estimated relative errors: P {P:.2g}, v {v:.2g}, wall max {wall_max:.2g}"
                          .format(**acc) + ("" if acc.get("resolved", True)
                                            else "  (NOT RESOLVED to the target)"))
+            if "probe_max" in acc:
+                lines.append(f"  estimated error at the probes: at most {acc['probe_max']:.2g}")
         rigid = (s.get("info") or {}).get("checks", {}).get("near_rigid")
         if rigid:
             lines.append("  a region of the section barely deforms: min L / mean L = "
