@@ -8,6 +8,8 @@ Run from the project root:  ``.venv/bin/python bench/bench_accuracy.py [--cases 
   ``output.probes``) against the spectral solution at ``--spectral N,M``: worst relative P and
   worst v difference over 73 probes, relative difference of the peak wall stress
   (each located between wall samples, ``post.peak_wall_normal_stress``).
+* ``square50``: the same at p = 50 (the issue's "default FE 11 % low at the wall peak"),
+  against the spectral solution at ``--spectral50 N,M``; not in the default ``--cases``.
 * ``cone``: MN cone, P3, ``target_error = 1e-6``: true relative L2 errors against the
   radial solution beside the estimate.
 * ``slot``: the 4:1 slot outline (``meshes/slot.csv``, 600 x 150 mm at 500 mm), default
@@ -71,13 +73,13 @@ def _row(case, sol, truth, seconds, cpu_seconds=None):
             "resolved": i["accuracy"]["resolved"], "true": truth}
 
 
-def square(spectral_nm):
+def square(spectral_nm, p=20, laws=("vm", "mn")):
     from fem_hopper.spectral import solve_spectral
 
-    shape = PNorm(30.0, 20)
+    shape = PNorm(30.0, p)
     pts = _probes(shape, shape.rho)
     rows = []
-    for law in ("vm", "mn"):
+    for law in laws:
         mat = make_material(law, 30.0)
         ref = solve_spectral(shape, mat, 0.3, np.array([0.0, 0.0, -1.0]),
                              n_theta=spectral_nm[0], n_phi=spectral_nm[1])
@@ -87,7 +89,7 @@ def square(spectral_nm):
         sol = solve_fe(shape, mat, 0.3, symmetry="auto", target_error=1e-4, wall_target_error=1e-3,
                        probes=pts)
         seconds, cpu = time.perf_counter() - t0, time.process_time() - c0
-        rows.append(_row(f"square p=20 {law}", sol, _compare(sol, ref, pts, shape), seconds, cpu))
+        rows.append(_row(f"square p={p} {law}", sol, _compare(sol, ref, pts, shape), seconds, cpu))
     return rows
 
 
@@ -133,12 +135,15 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--cases", default="square,cone,slot,lshape")
     ap.add_argument("--spectral", default="30,57", help="spectral reference N,M for the square")
+    ap.add_argument("--spectral50", default="34,121", help="spectral reference N,M for p = 50")
     args = ap.parse_args()
     progress.set_quiet(True)
     cases = args.cases.split(",")
     rows = []
     if "square" in cases:
         rows += square(tuple(int(x) for x in args.spectral.split(",")))
+    if "square50" in cases:
+        rows += square(tuple(int(x) for x in args.spectral50.split(",")), p=50)
     if "cone" in cases:
         rows += cone()
     if "slot" in cases:

@@ -150,6 +150,11 @@ def test_petsc_option_without_its_value(linear_solver):
                        ("-snes_linesearch_max_it -snes_monitor", "snes_linesearch_max_it")):
         with pytest.raises(InputError, match=f"-{name} needs a value"):
             parse_petsc_options(text, defaults)
+    if linear_solver == "mumps":  # read only when MUMPS factors: the probe factors a 1 x 1 matrix
+        for name in ("mat_mumps_icntl_14", "mat_mumps_cntl_1"):
+            with pytest.raises(InputError, match=f"-{name} needs a value"):
+                parse_petsc_options(f"-snes_monitor -{name}", defaults)
+        assert parse_petsc_options("-mat_mumps_icntl_14 50", defaults) == {"mat_mumps_icntl_14": "50"}
     flags = "-snes_monitor -ksp_monitor -snes_converged_reason -ksp_converged_reason -snes_view -snes_ksp_ew"
     assert parse_petsc_options(flags, defaults) == {f[1:]: "" for f in flags.split()}
     assert parse_petsc_options("-snes_max_it 3 -ksp_rtol 1e-6", defaults) == {

@@ -192,6 +192,9 @@ CASES = {
     "petsc_int_option_without_value": Case(
         {"c.toml": FE_CONE}, ["run", "c.toml", "--out", "out", "--petsc", "-snes_max_it"], 2,
         ("fe.petsc_options", "-snes_max_it needs a value", "50"), check=_no_newton),
+    "petsc_factor_option_without_value": Case(  # read by MUMPS only when it factors
+        {"c.toml": FE_CONE}, ["run", "c.toml", "--out", "out", "--petsc", "-mat_mumps_icntl_14"], 2,
+        ("fe.petsc_options", "-mat_mumps_icntl_14 needs a value"), check=_no_newton),
     "petsc_real_option_without_value_in_scene": Case(  # -ksp_rtol: not read by preonly
         {"c.toml": FE_CONE.replace("[fe]\n", '[fe]\npetsc_options = "-snes_monitor -ksp_rtol"\n')},
         ["run", "c.toml", "--out", "out"], 2, ("fe.petsc_options", "-ksp_rtol needs a value"),

@@ -15,8 +15,10 @@ only place PETSc states an option's type is its ``-help`` text, printed by the o
 that reads it (``-snes_max_it <now 50 : formerly 50>`` for a value, ``-x: <FALSE : ...>``
 for a flag, ``-snes_monitor ascii[:...]`` for a viewer; PETSc 3.22 puts a colon after
 every name, so a flag is told by its TRUE/FALSE value).  So a valueless option is
-checked against the help that a throw-away SNES of the same configuration prints;
-flags and viewers (``-snes_monitor``, ``-ksp_converged_reason``, ``-log_view``) pass.
+checked against the help that a throw-away SNES of the same configuration prints
+while it sets up its linear solver on a 1 x 1 matrix (so that the factor package prints its own options, read
+only when it factors: ``-mat_mumps_icntl_14``); flags and viewers (``-snes_monitor``,
+``-ksp_converged_reason``, ``-log_view``) pass.
 """
 
 import contextlib
@@ -110,7 +112,7 @@ def _values_needed(options, names):
     had_help = opts.hasName("help")
     opts["help"] = ""
     text = ""
-    snes = None
+    snes = matrix = None
     sys.stdout.flush()
     saved = os.dup(1)
     # PETSc prints through C stdio to descriptor 1, or (petsc4py, when sys.stdout is
@@ -124,6 +126,13 @@ def _values_needed(options, names):
                     snes = PETSc.SNES().create(PETSc.COMM_SELF)
                     snes.setOptionsPrefix(prefix)
                     snes.setFromOptions()
+                    # the factor package reads its options (-mat_mumps_icntl_14) only
+                    # when it factors: a 1 x 1 matrix makes it print them
+                    matrix = PETSc.Mat().createAIJ([1, 1], nnz=1, comm=PETSc.COMM_SELF)
+                    matrix.setValue(0, 0, 1.0)
+                    matrix.assemble()
+                    snes.getKSP().setOperators(matrix)
+                    snes.getKSP().setUp()
             except PETSc.Error:
                 pass  # a bad type or the like: the real setup names it (petsc_errors)
             finally:
@@ -133,8 +142,9 @@ def _values_needed(options, names):
             text = capture.read().decode(errors="replace") + python_side.getvalue()
     finally:
         os.close(saved)
-        if snes is not None:
-            snes.destroy()
+        for obj in (snes, matrix):
+            if obj is not None:
+                obj.destroy()
         if not had_help:
             opts.delValue("help")
         for key in options:
