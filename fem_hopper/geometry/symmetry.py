@@ -104,7 +104,10 @@ def _critical_angles(outline):
                 cand.append(p.point(best.x))
     v = np.array(cand) - ax
     ang = np.mod(np.arctan2(v[:, 1], v[:, 0]), math.pi)
-    ang = np.sort(ang)
+    # a direction a rounding error below pi is the line at 0: without this the sector
+    # (from the first mirror line) depended on the last bit of arctan2 on the machine
+    # (the square's sector 45..90 deg on one machine, 0..45 on another)
+    ang = np.sort(np.where(ang > math.pi - 1e-9, 0.0, ang))
     keep = np.concatenate([[True], np.diff(ang) > 1e-9])
     return ang[keep]
 
