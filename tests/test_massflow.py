@@ -157,6 +157,28 @@ def test_chart_limit_is_bracketed_by_solves(model):
         assert not deforms(s), f"a mass-flow solution beyond the located limit ({s.margin}, {s.ratio})"
 
 
+def test_approach_goes_on_onto_richer_grids_where_the_coarse_branch_ends():
+    """The p = 2 pyramid at 40 deg (von Mises): on (14, 1) the approach toward 0.99 mu_w*
+    ends early; with polar refinements it goes on onto the richer grids, every accepted
+    state deforming everywhere, and stops on the last grid where a resolved state's
+    min L / mean L reaches MIN_RATIO (a further grid gives the same margin there)."""
+    from fem_hopper.massflow.window import MIN_RATIO, approach, deforms, locate_mu_w, polar_refinements
+
+    section, m, tw = parse_section("square:2"), make_material("vm", delta_deg=30.0), math.radians(40.0)
+    branch = SpectralBranch(section, m, 14, 1)
+    limit = locate_mu_w(branch, tw)
+    _, plain = approach(branch, limit, 0.99)
+    trail = []
+    reached, last = approach(branch, limit, 0.99, max_solves=150, trail=trail,
+                             richer=polar_refinements(section, m, (14, 1), (24, 40, 64)))
+    assert reached is None and last.mu_w < 0.99 * limit.value
+    assert last.solution.info["n_theta"] == 64 and last.mu_w > plain.mu_w + 5e-3
+    assert all(deforms(s) for s in trail) and last.ratio < 2 * MIN_RATIO
+    check = SpectralBranch(section, m, 48, 1)
+    again = check.solve(tw, last.mu_w, check.adopt(last), max_iterations=30)
+    assert abs(again.margin - last.margin) < 1e-3
+
+
 def test_rectangle_is_the_p_norm_of_the_plane():
     r = Rectangle(30.0, 2.0)
     phi = np.linspace(-math.pi, math.pi, 64)

@@ -30,6 +30,16 @@ branch ends, Newton stagnating, with ``m`` still ~ 0.3; that end moves with the 
 (0.260 on (14, 21), 0.306 on (18, 29) at 37 deg), so it is not a located limit.  The
 result is then the last converged ``mu_w``, a lower bound, with criterion
 :data:`BRANCH_END`.
+
+Bracket (:func:`approach`, :func:`direct_solves`).  Continuing from the window toward
+0.99 mu_w*, each fixed grid's branch ends short of it; :func:`approach` can move onto
+richer grids (:func:`polar_refinements`) where it does.  On the p = 20 square (von
+Mises, 30 deg) that carries it from 0.971 mu_w* on (14, 21) to 0.975 on (17, 33), 0.984
+on (24, 33) and 0.987 on (32, 33) (57 s CPU); more polar or azimuthal nodes ((40, 33)
+.. (64, 33), (32, 45), (32, 57)) stall at 0.985, their margins agreeing to 2e-4.  There
+``min L / mean L`` is 1.5e-6 and falling like ``exp(-c / m)``, below :data:`MIN_RATIO`
+before 0.99 mu_w*, so the bracket's 0.99 half does not hold by :func:`deforms`
+(bench/results/mass_flow_bracket.md).
 """
 
 import numpy as np
@@ -39,8 +49,8 @@ from .criterion import CRITERION
 from .limit import Limit
 
 __all__ = ["TARGETS", "WINDOW", "FLOOR", "BRANCH_END", "FOLD", "MAX_RELATIVE_ERROR", "DEFORMING",
-           "MIN_RATIO", "locate_mu_w", "fit_root", "unresolved", "deforms", "approach",
-           "direct_solves"]
+           "MIN_RATIO", "REFINE_STEP", "TREND", "locate_mu_w", "fit_root", "unresolved", "deforms",
+           "polar_refinements", "approach", "direct_solves"]
 
 #: Target margins of the window solves, from the first to the last.
 TARGETS = (0.24, 0.17, 0.12, 0.085)
@@ -248,7 +258,12 @@ DEFORMING = 1e-3
 #: ... and when ``min L / mean L`` is at least this: where a fixed grid cannot resolve the
 #: velocity layer it converges to states with a region all but rigid (1e-12 to 1e-10,
 #: seen even above the law's wall-friction bound, where no mass flow exists), while
-#: resolved states 1 % below a limit have 1e-4 to 0.2.
+#: resolved states 1 % below a limit have 1e-4 to 0.2 in narrow sections (p = 2 and
+#: p = 4 squares at 30 deg).  Not in all: ``min L / mean L`` falls like ``exp(-c / m)``
+#: and resolved states fall below this before 0.99 mu_w* in the p = 20 square at 30 deg
+#: (3.1e-6 at 0.985 mu_w* on (32, 57), the same on (32, 33) .. (64, 33)) and in the wide
+#: cone (the radial solver at 40 deg: 1.5e-15 at 0.99 of its limit), so there the
+#: bracket's 0.99 half cannot hold by this test, on any grid.
 MIN_RATIO = 1e-6
 
 
@@ -258,7 +273,50 @@ def deforms(state):
     return state.margin >= DEFORMING and state.ratio >= MIN_RATIO
 
 
-def approach(branch, limit, factor, max_solves=40, min_step=1e-5, max_iterations=30):
+#: With richer grids to go on, :func:`approach` moves to the next one when its step in
+#: ``mu_w`` falls below this (Newton fails at every step: the discrete branch ends) ...
+REFINE_STEP = 1e-4
+#: ... or when a converged margin falls below this fraction of the secant trend: the grid
+#: no longer resolves the margin's linear fall (p = 20 square at 0.976 mu_w*: 0.015 on
+#: (14, 21) against 0.041 on (17, 33), (20, 45) and (32, 33)).
+TREND = 0.9
+
+
+def polar_refinements(section, material, grid, n_thetas=(24, 32, 40, 48), max_memory_gb=None):
+    """Branches on grids of more polar nodes than ``grid`` (same azimuth nodes), for
+    :func:`approach`.
+
+    The velocity layer sits at the wall in the polar direction (min L at the wall
+    nodes of the corner on the p = 20 square, next to the wall in the wide cone), so
+    it is ``n_theta`` that carries the approach closer (p = 20 square, von Mises,
+    30 deg: (20, 45) stalls at 0.979 mu_w*, (24, 33) at 0.984, (32, 33) at 0.987).
+    """
+    from .branch import SpectralBranch
+
+    return [SpectralBranch(section, material, n, grid[1], max_memory_gb=max_memory_gb)
+            for n in n_thetas if n > grid[0]]
+
+
+def _adopt(branch, theta_w, states, max_iterations, tries=4):
+    """The last two of ``states`` (another grid's, by ``mu_w``) that converge when
+    interpolated onto ``branch`` and re-solved at their ``mu_w``, latest first
+    (at most ``tries`` tried: the last state, at the coarse grid's branch end, can be
+    too poor a guess for the richer grid)."""
+    out = []
+    for s in sorted(states, key=lambda s: -s.mu_w)[:tries]:
+        try:
+            got = branch.solve(theta_w, s.mu_w, branch.adopt(s), max_iterations=max_iterations)
+        except FAILURES:
+            continue
+        if deforms(got):
+            out.insert(0, got)
+            if len(out) == 2:
+                break
+    return out
+
+
+def approach(branch, limit, factor, max_solves=40, min_step=1e-5, max_iterations=30, richer=(),
+             refine_step=REFINE_STEP, trail=None):
     """Continue from ``limit``'s states toward ``factor * limit.value``; the bracket's solves.
 
     Steps in ``mu_w`` from the last two accepted states below the target, each from the
@@ -268,39 +326,74 @@ def approach(branch, limit, factor, max_solves=40, min_step=1e-5, max_iterations
     (a long step can land on the discrete branch whose wall sits at ``A_rr = 0``; that
     is no mass-flow solution).
 
+    Grid refinement.  With ``richer`` (branches on richer grids, in order, e.g.
+    :func:`polar_refinements`) the walk moves to the next grid when its step falls
+    below ``refine_step`` or a converged margin falls below :data:`TREND` of the
+    trend's (that state is not accepted): the last accepted states are interpolated
+    onto the next grid and re-solved at their ``mu_w`` (latest first, until two
+    converge).  The last grid walks on as without refinement (to ``min_step``, the
+    quarter-trend rule).  Without ``richer`` the walk is the same as before.
+
+    Args:
+        max_solves: solves on all the grids together.
+        trail: optional list; every accepted state (of every grid) is appended.
+
     Returns:
         ``(state at the target or None, last accepted state)``.
     """
     target = factor * limit.value
     states = sorted((s for s in limit.states if s.mu_w < target), key=lambda s: s.mu_w)[-2:]
-    step, used0 = 0.25 * (target - states[-1].mu_w), branch.solves
-    while step > min_step and branch.solves - used0 < max_solves:
+    branches = [branch, *richer]
+    level, current = 0, branch
+    step, used0 = 0.25 * (target - states[-1].mu_w), sum(b.solves for b in branches)
+    while sum(b.solves for b in branches) - used0 < max_solves:
+        final = level == len(branches) - 1
+        if step <= (min_step if final else refine_step):
+            if final:
+                break
+            level, current = level + 1, branches[level + 1]
+            adopted = _adopt(current, limit.theta_w, states, max_iterations)
+            if not adopted:
+                break
+            states = adopted
+            if trail is not None:
+                trail.extend(adopted)
+            step = max(2.0 * refine_step, 0.25 * (target - states[-1].mu_w))
+            continue
         a, b = (states[-2] if len(states) > 1 else None), states[-1]
         mu = min(target, b.mu_w + step)
         predicted, guess = 0.0, b.u  # one state only: no trend yet
         if a is not None:
             predicted = b.margin + (b.margin - a.margin) / (b.mu_w - a.mu_w) * (mu - b.mu_w)
-            guess = branch.predict(a, b, (mu - b.mu_w) / (b.mu_w - a.mu_w))
+            guess = current.predict(a, b, (mu - b.mu_w) / (b.mu_w - a.mu_w))
         try:
-            s = branch.solve(limit.theta_w, mu, guess, max_iterations=max_iterations)
+            s = current.solve(limit.theta_w, mu, guess, max_iterations=max_iterations)
         except FAILURES:
             s = None
         if s is None or not (deforms(s) and s.margin >= 0.25 * predicted):
             step *= 0.5
             continue
+        if not final and s.margin < TREND * predicted:
+            step = 0.0  # off the trend: this grid no longer resolves the fall; refine
+            continue
         states.append(s)
+        if trail is not None:
+            trail.append(s)
         if mu == target:
             return s, s
         step = min(1.5 * step, target - mu)
     return None, states[-1]
 
 
-def direct_solves(branch, limit, factor, max_iterations=30):
+def direct_solves(branch, limit, factor, max_iterations=30, states=None):
     """The states that direct solves at ``factor * limit.value`` converge to, each started
     from one of the window's last states or from the secant prediction through the last
-    two (the bracket's other half: beyond the limit none may deform everywhere)."""
+    two (the bracket's other half: beyond the limit none may deform everywhere).
+
+    ``states``: start from these instead (on ``branch``'s grid, e.g. the last accepted
+    states of a refined :func:`approach`)."""
     target = factor * limit.value
-    states = sorted(limit.window, key=lambda s: s.mu_w)
+    states = sorted(limit.window if states is None else states, key=lambda s: s.mu_w)
     found = []
     for a, b in zip(states[-3:], states[-2:]):
         for guess in (branch.predict(a, b, (target - b.mu_w) / (b.mu_w - a.mu_w)), b.u):
