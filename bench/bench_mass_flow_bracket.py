@@ -35,7 +35,8 @@ OUT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results")
 
 #: (section, theta_w in degrees, polar node counts of the refinements).  On the p = 20
 #: square, grids beyond n_theta = 32 (40, 48, 64 with 33 azimuth nodes; 32 x 45, 32 x 57)
-#: were tried and stall at the same 0.985 mu_w* (469 and 694 s CPU): not in the default run.
+#: stall at the same 0.985 mu_w* (exploratory runs of the same ``approach`` toward 0.99
+#: only, 469 and 694 s CPU, not recorded by this bench): not in the default run.
 CASES = (("square:20", 30.0, (24, 32)), ("square:2", 40.0, (24, 32, 40, 48, 64)))
 
 

@@ -36,10 +36,10 @@ Bracket (:func:`approach`, :func:`direct_solves`).  Continuing from the window t
 richer grids (:func:`polar_refinements`) where it does.  On the p = 20 square (von
 Mises, 30 deg) that carries it from 0.971 mu_w* on (14, 21) to 0.975 on (17, 33), 0.984
 on (24, 33) and 0.987 on (32, 33) (57 s CPU); more polar or azimuthal nodes ((40, 33)
-.. (64, 33), (32, 45), (32, 57)) stall at 0.985, their margins agreeing to 2e-4.  There
-``min L / mean L`` is 1.5e-6 and falling like ``exp(-c / m)``, below :data:`MIN_RATIO`
-before 0.99 mu_w*, so the bracket's 0.99 half does not hold by :func:`deforms`
-(bench/results/mass_flow_bracket.md).
+.. (64, 33), (32, 45), (32, 57), exploratory runs) stall at 0.985, their margins
+agreeing to 2e-4.  There ``min L / mean L`` is 1.5e-6 and falling like
+``exp(-c / m)``, below :data:`MIN_RATIO` before 0.99 mu_w*, so the bracket's 0.99 half
+does not hold by :func:`deforms` (bench/results/mass_flow_bracket.md).
 """
 
 import numpy as np
