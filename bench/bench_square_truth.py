@@ -22,7 +22,15 @@ the same scene on a given grid (its own estimate printed beside it):
 The "45 deg" cases replace the sector rule by the smallest sector (the choice before
 session 8), inside this process only: a comparison, not an option of the program.
 
-Writes ``bench/results/square_truth.md`` and ``.json`` with the machine.
+``--weighted-wall`` is an experiment on the formulation, not an option of the program:
+the wall's least-squares residuals (impenetrability, friction) are multiplied by
+``(h0 / h_K)^(1/2)``, ``h_K`` the longest edge of the wall's cell and ``h0 = 0.06`` (the
+default ``fe.mesh_size``, where the weight is 1), so their squares carry the mesh-dependent
+``1/h`` weight of the usual least-squares treatment of boundary conditions (a discrete
+``H^(1/2)`` norm) in place of the plain L2 norm (:mod:`fem_hopper.fem.forms`); serial
+runs only.  ``--only REGEX`` keeps the cases whose name matches.
+
+Writes ``bench/results/square_truth[_weighted].md`` and ``.json`` with the machine.
 """
 
 import argparse
@@ -51,6 +59,8 @@ CASES = [
     ("p=20 vm mu_w=0.3", 20, "vm", 0.3, 0, "45", {}, (28, 49)),
     ("p=20 mn tilt=5", 20, "mn", 0.3, 5, "auto", {"max_dofs": 10000}, (30, 81)),
     ("p=20 mn tilt=5", 20, "mn", 0.3, 5, "auto", {}, (30, 81)),
+    ("p=20 mn tilt=10", 20, "mn", 0.3, 10, "auto", {}, (30, 81)),
+    ("p=20 mn tilt=10", 20, "mn", 0.3, 10, "auto", {"max_dofs": 60000}, (30, 81)),
 ]
 
 
@@ -101,6 +111,29 @@ def true_errors(sol, ref, outline):
             "P00": P0, "P00_ref": P0_ref, "P00_rel": abs(P0 / P0_ref - 1)}
 
 
+def weigh_wall_terms(h0=0.06):
+    """Wrap :func:`fem_hopper.fem.forms.residual_terms` (``--weighted-wall``, this process)."""
+    from fem_hopper.fem import forms
+
+    plain = forms.residual_terms
+
+    def weighted(u, *args, **kwargs):
+        import dolfinx
+        import ufl
+
+        from fem_hopper.fem.adapt import cell_geometry
+
+        mesh = u.function_space.mesh
+        h = dolfinx.fem.Function(dolfinx.fem.FunctionSpace(mesh, ("DG", 0)))
+        _, h_cells = cell_geometry(mesh)  # owned cells: a serial run has no others
+        h.x.array[:] = h_cells
+        weight = ufl.sqrt(h0 / h)
+        return [(name, r * weight if name in ("impenetrability", "friction") else r, measure)
+                for name, r, measure in plain(u, *args, **kwargs)]
+
+    forms.residual_terms = weighted
+
+
 def run(cases):
     import fem_hopper
 
@@ -145,21 +178,32 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--quick", action="store_true", help="only the two p = 50 rows at the bench's settings")
     parser.add_argument("--out", default=RESULTS)
+    parser.add_argument("--weighted-wall", action="store_true",
+                        help="experiment: wall residuals weighted by (h0/h)^(1/2) (docstring)")
+    parser.add_argument("--only", metavar="REGEX", help="only the cases whose name matches")
     args = parser.parse_args()
+    import re
     import numpy
     import scipy
 
     t0 = time.perf_counter()
-    rows = run(CASES[:2] if args.quick else CASES)
+    cases = [c for c in (CASES[:2] if args.quick else CASES)
+             if args.only is None or re.search(args.only, c[0])]
+    if args.weighted_wall:
+        weigh_wall_terms()
+    rows = run(cases)
+    stem = "square_truth" + ("_weighted" if args.weighted_wall else "")
     machine = {"platform": platform.platform(), "cpu_count": os.cpu_count(),
                "python": platform.python_version(), "numpy": numpy.__version__,
                "scipy": scipy.__version__, "load_average": os.getloadavg()}
     os.makedirs(args.out, exist_ok=True)
-    with open(os.path.join(args.out, "square_truth.json"), "w") as f:
-        json.dump({"machine": machine, "rows": rows, "wall_seconds": time.perf_counter() - t0}, f, indent=1)
-    lines = ["# FE squares of the hard-cases grid against the spectral solver", "",
+    with open(os.path.join(args.out, stem + ".json"), "w") as f:
+        json.dump({"machine": machine, "weighted_wall": args.weighted_wall, "rows": rows, "wall_seconds": time.perf_counter() - t0}, f, indent=1)
+    lines = ["# FE squares of the hard-cases grid against the spectral solver"
+             + (" (EXPERIMENT: wall residuals weighted by (h0/h)^(1/2))" if args.weighted_wall else ""), "",
              "Machine: " + ", ".join(f"{k} {v}" for k, v in machine.items()) + " (load at the end)", "",
-             "`python3 bench/bench_square_truth.py` (module docstring: scenes, measures). MN/VM, "
+             f"`python3 bench/bench_square_truth.py {' '.join(sys.argv[1:])}` (module docstring: "
+             "scenes, measures). MN/VM, "
              "delta 30, theta_w 30, mu_w 0.3, P2, wall target 3e-2. Estimate / true: the FE's own "
              "estimate beside its difference from the spectral solution (grid and its own estimate "
              "in the JSON). CPU: the FE solve's process seconds.", "",
@@ -167,7 +211,7 @@ def main():
              "| P est / true | v est / true | wall peak est / true | FE peak (spectral) | P(0,0) true |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     lines += [_line(r) for r in rows]
-    with open(os.path.join(args.out, "square_truth.md"), "w") as f:
+    with open(os.path.join(args.out, stem + ".md"), "w") as f:
         f.write("\n".join(lines) + "\n")
     return 0
 
