@@ -18,7 +18,7 @@ on the true curves (``fem_hopper.geometry.mesh``).
 Probes (:func:`probe_sizes`).  The values a scene reports at its probes are pointwise
 quantities: a probe whose estimated error misses the target has the cells around it
 (a ball of :data:`PROBE_BALL` of its cell's size) refined at the interior pointwise rate
-``h^(k+1)`` of smooth least-squares solutions.  The L2 rule alone leaves them: on the
+``h^(k+1)`` of smooth least-squares solutions, and at least halved (:data:`PROBE_REFINE`).  The L2 rule alone leaves them: on the
 p = 20 square (von Mises, P3, one cycle) the L2 estimate of P is 3.3e-5 while P at
 0.3 rho on the diagonal is 1.6e-4 off (the P(k+1) estimate there: 1.55e-4).
 """
@@ -30,13 +30,15 @@ from .forms import N_FIELDS
 
 __all__ = ["cell_geometry", "gathered_cells", "refined_sizes", "halved_size_map", "size_map",
            "axis_sizes", "probe_sizes", "predicted_cells", "budgeted_size_map",
-           "uniform_mesh_estimate", "PROBE_BALL"]
+           "uniform_mesh_estimate", "PROBE_BALL", "PROBE_REFINE"]
 
 _SAFETY = 0.7
 _MAX_REFINE = 4.0
 _MAX_COARSEN = 2.0
 #: Radius, in sizes of the probe's cell, of the ball refined around a probe that misses
 PROBE_BALL = 3.0
+#: ... and the largest ratio of new to old edge length in it
+PROBE_REFINE = 0.5
 
 
 def cell_geometry(mesh):
@@ -130,7 +132,11 @@ def probe_sizes(points, h, probes, errors, degree, target):
             continue
         distance = np.hypot(points[:, 0] - X, points[:, 1] - Y)
         ball = distance <= PROBE_BALL * h[np.argmin(distance)]
-        factor = max((_SAFETY * target / error) ** (1.0 / (degree + 1)), 1.0 / _MAX_REFINE)
+        # at least halved: a probe's error answers to its whole neighbourhood, so the rate
+        # model's small refinement near the target (factor 0.86 at 1.1x the target) left the
+        # axis of the P2 cone at 2.2e-3 for three cycles (target 2e-3)
+        factor = min(max((_SAFETY * target / error) ** (1.0 / (degree + 1)), 1.0 / _MAX_REFINE),
+                     PROBE_REFINE)
         sizes[ball] = np.minimum(sizes[ball], factor * h[ball])
     return sizes
 
