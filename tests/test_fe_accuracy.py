@@ -108,9 +108,11 @@ def test_adaptive_run_meets_its_target_on_the_cone():
 
 def test_probes_are_held_to_the_target():
     """MN cone, P2 from h = 0.2, target 2e-3: the L2 targets alone stop with P on the
-    axis 4e-3 off (2x the target); with probes, each probe's estimate is within [1/2, 2]
-    of its true error against the radial solution, the loop refines around the ones
-    that miss, and every probe ends within the target."""
+    axis 4e-3 off (2x the target); with probes the loop refines around the ones that
+    miss, every probe ends within the target, and each probe's estimate is within the
+    issue's effectivity band [1/3, 3] of its true error against the radial solution
+    (measured 0.81-0.99 on Debian 12; 0.91-2.0 on Debian 13, the 2.0 at a probe 36x
+    below the target, where the P(k+1) companion's own error is no longer negligible)."""
     mat = make_material("mn", DELTA)
     exact = solve_radial(mat, math.radians(THETA_W), MU_W)
     e = exact.evaluate(PROBES[:, 0], PROBES[:, 1], clamp=True)
@@ -126,7 +128,7 @@ def test_probes_are_held_to_the_target():
     assert acc["resolved"] and acc["probe_max"] <= 2e-3
     assert len(sol.info["cycles"]) > len(plain.info["cycles"])
     assert np.all(true <= 2e-3)
-    assert np.all((estimated >= true / 2) & (estimated <= 2 * true))
+    assert np.all((estimated >= true / 3) & (estimated <= 3 * true))
 
 
 def test_budget_stop_is_reported(capfd):
