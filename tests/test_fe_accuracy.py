@@ -112,7 +112,8 @@ def test_probes_are_held_to_the_target():
     miss, every probe ends within the target, and each probe's estimate is within the
     issue's effectivity band [1/3, 3] of its true error against the radial solution
     (measured 0.81-0.99 on Debian 12; 0.91-2.0 on Debian 13, the 2.0 at a probe 36x
-    below the target, where the P(k+1) companion's own error is no longer negligible)."""
+    below the target, where the P(k+1) companion's own error is no longer negligible),
+    and within [1/2, 2] at the probes within 4x of the target (0.97-1.05 on both)."""
     mat = make_material("mn", DELTA)
     exact = solve_radial(mat, math.radians(THETA_W), MU_W)
     e = exact.evaluate(PROBES[:, 0], PROBES[:, 1], clamp=True)
@@ -129,6 +130,8 @@ def test_probes_are_held_to_the_target():
     assert len(sol.info["cycles"]) > len(plain.info["cycles"])
     assert np.all(true <= 2e-3)
     assert np.all((estimated >= true / 3) & (estimated <= 3 * true))
+    near = true >= 2e-3 / 4  # where the estimate decides whether the target is met
+    assert near.any() and np.all((estimated[near] >= true[near] / 2) & (estimated[near] <= 2 * true[near]))
 
 
 def test_budget_stop_is_reported(capfd):
