@@ -5,7 +5,8 @@ Run from the project root:  ``.venv/bin/python bench/bench_accuracy.py [--cases 
 * ``square``: the paper's p = 20 square (theta_w = 30, delta = 30, mu_w = 0.3), both
   laws, default adaptive run (``fe.target_error = 1e-4``, ``fe.wall_target_error =
   1e-3``) with the 73 probes as its probes (each held to the target, as a scene's
-  ``output.probes``) against the spectral solution at ``--spectral N,M``: worst relative P and
+  ``output.probes``; ``--no-probe-targets``: the L2 targets alone) against the spectral
+  solution at ``--spectral N,M``: worst relative P and
   worst v difference over 73 probes, relative difference of the peak wall stress
   (each located between wall samples, ``post.peak_wall_normal_stress``).
 * ``square50``: the same at p = 50 (the issue's "default FE 11 % low at the wall peak"),
@@ -73,7 +74,7 @@ def _row(case, sol, truth, seconds, cpu_seconds=None):
             "resolved": i["accuracy"]["resolved"], "true": truth}
 
 
-def square(spectral_nm, p=20, laws=("vm", "mn")):
+def square(spectral_nm, p=20, laws=("vm", "mn"), probe_targets=True):
     from fem_hopper.spectral import solve_spectral
 
     shape = PNorm(30.0, p)
@@ -87,9 +88,10 @@ def square(spectral_nm, p=20, laws=("vm", "mn")):
         # the 73 probes are the run's probes, as `output.probes` of a scene: each is held
         # to the target (its own P(k+1) estimate), as the "at every probe" asks
         sol = solve_fe(shape, mat, 0.3, symmetry="auto", target_error=1e-4, wall_target_error=1e-3,
-                       probes=pts)
+                       probes=pts if probe_targets else None)
         seconds, cpu = time.perf_counter() - t0, time.process_time() - c0
-        rows.append(_row(f"square p={p} {law}", sol, _compare(sol, ref, pts, shape), seconds, cpu))
+        case = f"square p={p} {law}" + ("" if probe_targets else " (L2 targets only)")
+        rows.append(_row(case, sol, _compare(sol, ref, pts, shape), seconds, cpu))
     return rows
 
 
@@ -136,14 +138,18 @@ def main():
     ap.add_argument("--cases", default="square,cone,slot,lshape")
     ap.add_argument("--spectral", default="30,57", help="spectral reference N,M for the square")
     ap.add_argument("--spectral50", default="34,121", help="spectral reference N,M for p = 50")
+    ap.add_argument("--no-probe-targets", action="store_true",
+                    help="the squares without their probes as targets (the L2 targets alone)")
     args = ap.parse_args()
     progress.set_quiet(True)
     cases = args.cases.split(",")
     rows = []
     if "square" in cases:
-        rows += square(tuple(int(x) for x in args.spectral.split(",")))
+        rows += square(tuple(int(x) for x in args.spectral.split(",")),
+                       probe_targets=not args.no_probe_targets)
     if "square50" in cases:
-        rows += square(tuple(int(x) for x in args.spectral50.split(",")), p=50)
+        rows += square(tuple(int(x) for x in args.spectral50.split(",")), p=50,
+                       probe_targets=not args.no_probe_targets)
     if "cone" in cases:
         rows += cone()
     if "slot" in cases:

@@ -111,9 +111,8 @@ def test_probes_are_held_to_the_target():
     axis 4e-3 off (2x the target); with probes the loop refines around the ones that
     miss, every probe ends within the target, and each probe's estimate is within the
     issue's effectivity band [1/3, 3] of its true error against the radial solution
-    (measured 0.81-0.99 on Debian 12; 0.91-2.0 on Debian 13, the 2.0 at a probe 36x
-    below the target, where the P(k+1) companion's own error is no longer negligible),
-    and within [1/2, 2] at the probes within 4x of the target (0.97-1.05 on both)."""
+    (far below the target the P(k+1) companion's own error is no longer negligible),
+    and within [1/2, 2] at the probes within 4x of the target, where it decides."""
     mat = make_material("mn", DELTA)
     exact = solve_radial(mat, math.radians(THETA_W), MU_W)
     e = exact.evaluate(PROBES[:, 0], PROBES[:, 1], clamp=True)

@@ -18,9 +18,10 @@ on the true curves (``fem_hopper.geometry.mesh``).
 Probes (:func:`probe_sizes`).  The values a scene reports at its probes are pointwise
 quantities: a probe whose estimated error misses the target has the cells around it
 (a ball of :data:`PROBE_BALL` of its cell's size) refined at the interior pointwise rate
-``h^(k+1)`` of smooth least-squares solutions, and at least halved (:data:`PROBE_REFINE`).  The L2 rule alone leaves them: on the
-p = 20 square (von Mises, P3, one cycle) the L2 estimate of P is 3.3e-5 while P at
-0.3 rho on the diagonal is 1.6e-4 off (the P(k+1) estimate there: 1.55e-4).
+``h^(k+1)`` of smooth least-squares solutions, and at least halved
+(:data:`PROBE_REFINE`).  The L2 rule alone leaves them: on the p = 20 square (von
+Mises, P3) the first cycle's L2 estimate of P is 3.3e-5 and its worst probe estimate
+1.6e-4 (``bench/bench_accuracy.py``'s cycle table).
 """
 
 import numpy as np
@@ -132,9 +133,9 @@ def probe_sizes(points, h, probes, errors, degree, target):
             continue
         distance = np.hypot(points[:, 0] - X, points[:, 1] - Y)
         ball = distance <= PROBE_BALL * h[np.argmin(distance)]
-        # at least halved: a probe's error answers to its whole neighbourhood, so the rate
-        # model's small refinement near the target (factor 0.86 at 1.1x the target) left the
-        # axis of the P2 cone at 2.2e-3 for three cycles (target 2e-3)
+        # at least halved: a probe's error answers to its whole neighbourhood, and the rate
+        # model alone barely refines near the target (a factor 0.86 at 1.1x the target),
+        # so a probe just above it could stay there cycle after cycle
         factor = min(max((_SAFETY * target / error) ** (1.0 / (degree + 1)), 1.0 / _MAX_REFINE),
                      PROBE_REFINE)
         sizes[ball] = np.minimum(sizes[ball], factor * h[ball])

@@ -132,8 +132,7 @@ class MeshSolve:
     flux_target: float
     flow_rate: float  #: over the whole cross-section
     checks: dict
-    dofs: int
-    record: dict  #: this cycle's entry of ``info["cycles"]``
+    record: dict  #: this cycle's entry of ``info["cycles"]`` (cells, dofs, ...)
     t_start: float  #: ``perf_counter`` at the start of the cycle (meshing included)
     accuracy: dict = None
     indicator: object = None
@@ -208,8 +207,8 @@ class Cycles:
         return MeshSolve(mesh_data, u, FESolution(self.material, u, mesh_data, self.outline, {},
                                                   self.reduction),
                          velocity_scale, problem.flux_target,
-                         self._flow_rate(velocity_scale, problem.flux_target), checks, dofs,
-                         record, t_start)
+                         self._flow_rate(velocity_scale, problem.flux_target), checks, record,
+                         t_start)
 
     # -- the estimate and the decision -----------------------------------------------
     def conclude(self, step):
@@ -317,7 +316,7 @@ class Cycles:
         # adaptive run refines the whole mesh and tries again
         why = _cycles_end(self.adaptive, self.cycles)
         size_map, why = ((None, why) if why else adapt.halved_size_map(
-            step.mesh_data.mesh, self.mesh_size, step.dofs / max(step.record["cells"], 1),
+            step.mesh_data.mesh, self.mesh_size, step.record["dofs"] / max(step.record["cells"], 1),
             self.max_dofs))
         if size_map is None:
             raise ConvergenceError(
@@ -347,5 +346,5 @@ class Cycles:
             h_new = np.minimum(h_new, adapt.probe_sizes(points, h, self.sector_probes, errors,
                                                         self.degree, self.judge))
         size_map, why = adapt.budgeted_size_map(
-            points, h, h_new, step.dofs / max(cycles[-1]["cells"], 1), self.max_dofs)
+            points, h, h_new, step.record["dofs"] / max(step.record["cells"], 1), self.max_dofs)
         return size_map is None, why, size_map

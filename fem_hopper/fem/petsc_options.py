@@ -16,9 +16,9 @@ that reads it (``-snes_max_it <now 50 : formerly 50>`` for a value, ``-x: <FALSE
 for a flag, ``-snes_monitor ascii[:...]`` for a viewer; PETSc 3.22 puts a colon after
 every name, so a flag is told by its TRUE/FALSE value).  So a valueless option is
 checked against the help that a throw-away SNES of the same configuration prints
-while it sets up its linear solver on a 1 x 1 matrix (so that the factor package prints its own options, read
-only when it factors: ``-mat_mumps_icntl_14``); flags and viewers (``-snes_monitor``,
-``-ksp_converged_reason``, ``-log_view``) pass.
+while it sets up its linear solver on a 1 x 1 matrix (so that the factor package prints
+its own options, read only when it factors: ``-mat_mumps_icntl_14``); flags and viewers
+(``-snes_monitor``, ``-ksp_converged_reason``, ``-log_view``) pass.
 """
 
 import contextlib

@@ -115,11 +115,11 @@ def _first_guess(domain, material, mu_w, initial):
     or the solution ``initial`` on another mesh; ``close``: exact Newton from it first."""
     from ..radial import solve_radial
 
-    radial = solve_radial(material, domain.mean_half_angle, mu_w)
     if initial is not None:
         # the same discrete problem on a coarser mesh: its solution is within the
         # discretisation error of this one, the basin of exact Newton
         return transferred_guess(initial), True
+    radial = solve_radial(material, domain.mean_half_angle, mu_w)
     # a cone's guess is its radial solution: exact Newton converges from it directly
     return (lambda u: radial_guess(u, radial, material)), domain.cone_half_angle is not None
 
@@ -171,7 +171,7 @@ def _info(step, run, comm, reduction, degree, mesh_size, q, theta_g, snes_type, 
         "degree": degree,
         "mesh_size": mesh_size,
         "quadrature_degree": q,
-        "dofs": step.dofs,
+        "dofs": step.record["dofs"],
         "cells": step.record["cells"],
         "ranks": comm.size,
         "newton_iterations": run.iterations,

@@ -35,9 +35,8 @@ Bracket (:func:`approach`, :func:`direct_solves`).  Continuing from the window t
 0.99 mu_w*, each fixed grid's branch ends short of it; :func:`approach` can move onto
 richer grids (:func:`polar_refinements`) where it does.  On the p = 20 square (von
 Mises, 30 deg) that carries it from 0.971 mu_w* on (14, 21) to 0.975 on (17, 33), 0.984
-on (24, 33) and 0.987 on (32, 33) (57 s CPU); more polar or azimuthal nodes ((40, 33)
-.. (64, 33), (32, 45), (32, 57), exploratory runs) stall at 0.985, their margins
-agreeing to 2e-4.  There ``min L / mean L`` is 1.5e-6 and falling like
+on (24, 33) and 0.987 on (32, 33) (57 s CPU).  There ``min L / mean L`` is 1.5e-6 and
+falling like
 ``exp(-c / m)``, below :data:`MIN_RATIO` before 0.99 mu_w*, so the bracket's 0.99 half
 does not hold by :func:`deforms` (bench/results/mass_flow_bracket.md).
 """
@@ -261,8 +260,7 @@ DEFORMING = 1e-3
 #: resolved states 1 % below a limit have 1e-4 to 0.2 in narrow sections (p = 2 and
 #: p = 4 squares at 30 deg).  Not in all: ``min L / mean L`` falls like ``exp(-c / m)``
 #: and resolved states fall below this before 0.99 mu_w* in the p = 20 square at 30 deg
-#: (3.1e-6 at 0.985 mu_w* on (32, 57), the same on (32, 33) .. (64, 33)) and in the wide
-#: cone (the radial solver at 40 deg: 1.5e-15 at 0.99 of its limit), so there the
+#: (1.5e-6 at 0.987 mu_w* on (32, 33)) and in the wide cone (the radial solver at 40 deg: 1.5e-15 at 0.99 of its limit), so there the
 #: bracket's 0.99 half cannot hold by this test, on any grid.
 MIN_RATIO = 1e-6
 
@@ -277,8 +275,8 @@ def deforms(state):
 #: ``mu_w`` falls below this (Newton fails at every step: the discrete branch ends) ...
 REFINE_STEP = 1e-4
 #: ... or when a converged margin falls below this fraction of the secant trend: the grid
-#: no longer resolves the margin's linear fall (p = 20 square at 0.976 mu_w*: 0.015 on
-#: (14, 21) against 0.041 on (17, 33), (20, 45) and (32, 33)).
+#: no longer resolves the margin's linear fall (the coarse grid's margin drops well below
+#: the richer grids' at the same mu_w near its branch end).
 TREND = 0.9
 
 
@@ -289,7 +287,8 @@ def polar_refinements(section, material, grid, n_thetas=(24, 32, 40, 48), max_me
     The velocity layer sits at the wall in the polar direction (min L at the wall
     nodes of the corner on the p = 20 square, next to the wall in the wide cone), so
     it is ``n_theta`` that carries the approach closer (p = 20 square, von Mises,
-    30 deg: (20, 45) stalls at 0.979 mu_w*, (24, 33) at 0.984, (32, 33) at 0.987).
+    30 deg: (24, 33) stops at 0.984 mu_w*, (32, 33) at 0.987;
+    ``bench/results/mass_flow_bracket.md``).
     """
     from .branch import SpectralBranch
 
