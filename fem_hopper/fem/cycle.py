@@ -29,7 +29,9 @@ would stop on it, or when the looser estimate misses the targets by less than
 A failed estimate.  When the P(k+1) solve does not converge from the P(k) solution, the
 P(k) solution is far from its companion, so its error is large: an adaptive run records
 the cycle (``estimate_failed``), refines the whole mesh (every cell halved) and goes on
-from that solution; a single mesh raises ``ConvergenceError``.
+from that solution; a single mesh raises ``ConvergenceError``.  When MUMPS could not
+factor the P(k+1) Hessian (:mod:`.mumps`: after its workspace retries), the cause is
+the linear algebra, which a finer mesh only makes harder: ``ConvergenceError`` naming it.
 """
 
 import math
@@ -84,7 +86,7 @@ def _solve_on_mesh(mesh_data, material, mu_w, gravity, degree, quadrature, setti
     if not ok:
         given = settings.get("petsc_options")
         raise ConvergenceError(
-            f"fe: Newton did not converge ({snes_reason(reason)}) after "
+            f"fe: Newton did not converge ({problem.factor_failure or snes_reason(reason)}) after "
             f"{len(attempts.path)} attempt(s), {attempts.iterations} Newton steps on "
             f"{mesh_data.info.get('cells', '?')} cells; "
             + (f"the PETSc options given (fe.petsc_options = {given!r}) are a likely cause; "
@@ -292,7 +294,8 @@ class Cycles:
         if not est["converged"]:
             raise ConvergenceError(
                 f"fe: the P{self.degree + 1} solve of the error estimate did not converge "
-                f"({snes_reason(est['reason'])}) from its own looser solution")
+                f"({est['factor_failure'] or snes_reason(est['reason'])}) from its own looser "
+                "solution")
         _, companion, flow_rate_1 = self._companion(step, u1)
         self._record(step, companion, est, flow_rate_1)
         self.totals["estimate_seconds"] += time.perf_counter() - t_est
@@ -309,6 +312,12 @@ class Cycles:
         failure = (f"the P{self.degree + 1} solve of the error estimate did not converge "
                    f"({snes_reason(est['reason'])}) from the P{self.degree} solution")
         self.totals["estimate_seconds"] += time.perf_counter() - t_est
+        if est.get("factor_failure"):
+            # the linear algebra failed, not the P(k) solution: a finer mesh cannot help
+            raise ConvergenceError(
+                f"fe: the P{self.degree + 1} solve of the error estimate failed on "
+                f"{step.record['cells']} cells: {est['factor_failure']}; the estimate cannot "
+                "be computed on this mesh (a smaller fe.max_dofs stops the adaptive run before it)")
         step.record.update(estimate=None, estimate_failed=failure,
                            seconds=time.perf_counter() - step.t_start)
         self.cycles.append(step.record)

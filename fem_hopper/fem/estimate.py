@@ -118,9 +118,10 @@ def enriched_solution(u_k, mesh_data, material, gravity, mu_w, settings, jit_opt
     Returns:
         ``(u1, info)``: the P_(k+1) Function and ``{"solve", "newton_steps",
         "chord_steps", "chord_ratio", "newton_iterations", "seconds", "converged",
-        "reason", "compile_seconds", "fraction"}``; ``solve`` is ``"newton"`` (the
-        corrections) or ``"snes"`` (the fallback, solved to its own tolerance:
-        ``fraction`` is then :data:`CHORD_FRACTION`).
+        "reason", "compile_seconds", "fraction", "factor_failure"}``; ``solve`` is
+        ``"newton"`` (the corrections) or ``"snes"`` (the fallback, solved to its own
+        tolerance: ``fraction`` is then :data:`CHORD_FRACTION`); ``factor_failure``:
+        why MUMPS could not factor the last Hessian of a failed solve (else None).
     """
     import dolfinx
 
@@ -158,6 +159,8 @@ def enriched_solution(u_k, mesh_data, material, gravity, mu_w, settings, jit_opt
                         newton_iterations=info["newton_steps"] + attempts.iterations,
                         converged=bool(ok and np.all(np.isfinite(u1.x.array))), reason=int(reason))
         info["compile_seconds"] = problem.timings["compile_seconds"]
+        # a failed factorisation is the cause, not the distance from u_k (fem/mumps.py)
+        info["factor_failure"] = None if info["converged"] else problem.factor_failure
     finally:
         problem.destroy()
     info["seconds"] = time.perf_counter() - t0

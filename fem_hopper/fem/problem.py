@@ -41,6 +41,7 @@ from petsc4py import PETSc
 from .. import compat, progress
 from ..errors import InputError
 from . import forms
+from .mumps import factorise
 from .petsc_options import parse_petsc_options, petsc_errors, report_unused
 from .sparsity import bordered_csr
 
@@ -139,6 +140,9 @@ class FluxConstrainedProblem:
         self.f = self.z.duplicate()
         self._A = self._border = self._csr = None
         self.multiplier = 0.0
+        #: why the last Jacobian's MUMPS factorisation failed (None: it did not)
+        self.factor_failure = None
+        self._workspace = 0  # the largest ICNTL(14) a factorisation of this matrix used
         self.residual_history = []
         self.snes = None
 
@@ -190,6 +194,10 @@ class FluxConstrainedProblem:
         if A.handle != P.handle:
             A.assemble()
         self.timings["assemble_seconds"] += time.perf_counter() - t0
+        # factored here, not in the KSP solve, so that MUMPS can retry with more
+        # workspace (fem/mumps.py); the solve then reuses this factorisation
+        self.factor_failure, percent = factorise(snes.getKSP(), P)
+        self._workspace = max(self._workspace, percent or 0)
 
     def _bordered_matrix(self):
         """The matrix ``[[H, b], [b^T, 0]]``, preallocated once per problem and kept for
@@ -316,6 +324,9 @@ class FluxConstrainedProblem:
         settings.update(DEFAULT_PETSC_OPTIONS[linear_solver])
         user = parse_petsc_options(petsc_options, settings)
         settings.update(user)
+        if float(settings.get("mat_mumps_icntl_14", self._workspace)) < self._workspace:
+            # the margin an earlier SNES's retry found (fem/mumps.py), not its failure again
+            settings["mat_mumps_icntl_14"] = str(self._workspace)
         for key, value in settings.items():
             opts[prefix + key] = value
         self._option_keys = [prefix + k for k in settings]
