@@ -60,8 +60,8 @@ def _fresh_factor(ksp, pc, matrix, prefix, percent):
     skips the numerical phase of an instance whose last phase failed (``INFOG(1) < 0``),
     so the factor is reset and the option read afresh (the analysis is repeated: the
     slot's 55 s of CPU for both, against 60 s for analysis and factorisation with the
-    same margin given from the start).  The raised value stays on the new factor for the next
-    Newton steps of this solve; the options database gets its previous value back.
+    same margin given from the start).  The raised value stays on the new factor for
+    the next Newton steps of this solve; the options database gets its previous value.
     """
     opts, key = PETSc.Options(), prefix + "mat_mumps_icntl_14"
     previous = opts.getString(key, None)
