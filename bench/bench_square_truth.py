@@ -22,15 +22,13 @@ the same scene on a given grid (its own estimate printed beside it):
 The "45 deg" cases replace the sector rule by the smallest sector (the choice before
 session 8), inside this process only: a comparison, not an option of the program.
 
-``--weighted-wall`` is an experiment on the formulation, not an option of the program:
-the wall's least-squares residuals (impenetrability, friction) are multiplied by
-``(h0 / h_K)^(1/2)``, ``h_K`` the longest edge of the wall's cell and ``h0 = 0.06`` (the
-default ``fe.mesh_size``, where the weight is 1), so their squares carry the mesh-dependent
-``1/h`` weight of the usual least-squares treatment of boundary conditions (a discrete
-``H^(1/2)`` norm) in place of the plain L2 norm (:mod:`fem_hopper.fem.forms`); serial
-runs only.  ``--only REGEX`` keeps the cases whose name matches.
+``--unweighted`` reproduces the discrete problem before the boundary residuals were
+weighted by ``(1/h_K)^(1/2)`` (:func:`fem_hopper.fem.forms.boundary_weight`, the module
+docstring of :mod:`fem_hopper.fem.forms` says why): plain L2 wall and mirror-cut terms,
+inside this process only, a comparison, not an option of the program.
+``--only REGEX`` keeps the cases whose name matches.
 
-Writes ``bench/results/square_truth[_weighted].md`` and ``.json`` with the machine.
+Writes ``bench/results/square_truth[_unweighted].md`` and ``.json`` with the machine.
 """
 
 import argparse
@@ -111,27 +109,11 @@ def true_errors(sol, ref, outline):
             "P00": P0, "P00_ref": P0_ref, "P00_rel": abs(P0 / P0_ref - 1)}
 
 
-def weigh_wall_terms(h0=0.06):
-    """Wrap :func:`fem_hopper.fem.forms.residual_terms` (``--weighted-wall``, this process)."""
+def unweigh_boundary_terms():
+    """Plain L2 boundary residuals (``--unweighted``, this process)."""
     from fem_hopper.fem import forms
 
-    plain = forms.residual_terms
-
-    def weighted(u, *args, **kwargs):
-        import dolfinx
-        import ufl
-
-        from fem_hopper.fem.adapt import cell_geometry
-
-        mesh = u.function_space.mesh
-        h = dolfinx.fem.Function(dolfinx.fem.FunctionSpace(mesh, ("DG", 0)))
-        _, h_cells = cell_geometry(mesh)  # owned cells: a serial run has no others
-        h.x.array[:] = h_cells
-        weight = ufl.sqrt(h0 / h)
-        return [(name, r * weight if name in ("impenetrability", "friction") else r, measure)
-                for name, r, measure in plain(u, *args, **kwargs)]
-
-    forms.residual_terms = weighted
+    forms.boundary_weight = lambda cell_size: 1
 
 
 def run(cases):
@@ -178,8 +160,8 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--quick", action="store_true", help="only the two p = 50 rows at the bench's settings")
     parser.add_argument("--out", default=RESULTS)
-    parser.add_argument("--weighted-wall", action="store_true",
-                        help="experiment: wall residuals weighted by (h0/h)^(1/2) (docstring)")
+    parser.add_argument("--unweighted", action="store_true",
+                        help="comparison: plain L2 boundary residuals, as before the 1/h weight (docstring)")
     parser.add_argument("--only", metavar="REGEX", help="only the cases whose name matches")
     args = parser.parse_args()
     import re
@@ -189,18 +171,18 @@ def main():
     t0 = time.perf_counter()
     cases = [c for c in (CASES[:2] if args.quick else CASES)
              if args.only is None or re.search(args.only, c[0])]
-    if args.weighted_wall:
-        weigh_wall_terms()
+    if args.unweighted:
+        unweigh_boundary_terms()
     rows = run(cases)
-    stem = "square_truth" + ("_weighted" if args.weighted_wall else "")
+    stem = "square_truth" + ("_unweighted" if args.unweighted else "")
     machine = {"platform": platform.platform(), "cpu_count": os.cpu_count(),
                "python": platform.python_version(), "numpy": numpy.__version__,
                "scipy": scipy.__version__, "load_average": os.getloadavg()}
     os.makedirs(args.out, exist_ok=True)
     with open(os.path.join(args.out, stem + ".json"), "w") as f:
-        json.dump({"machine": machine, "weighted_wall": args.weighted_wall, "rows": rows, "wall_seconds": time.perf_counter() - t0}, f, indent=1)
+        json.dump({"machine": machine, "unweighted": args.unweighted, "rows": rows, "wall_seconds": time.perf_counter() - t0}, f, indent=1)
     lines = ["# FE squares of the hard-cases grid against the spectral solver"
-             + (" (EXPERIMENT: wall residuals weighted by (h0/h)^(1/2))" if args.weighted_wall else ""), "",
+             + (" (COMPARISON: plain L2 boundary residuals, before the 1/h weight)" if args.unweighted else ""), "",
              "Machine: " + ", ".join(f"{k} {v}" for k, v in machine.items()) + " (load at the end)", "",
              f"`python3 bench/bench_square_truth.py {' '.join(sys.argv[1:])}` (module docstring: "
              "scenes, measures). MN/VM, "

@@ -150,8 +150,10 @@ def test_progress_has_one_channel_silent_off_a_terminal(monkeypatch, tty, quiet,
     assert (err.getvalue() != "") == shown
 
 
+# mu_w = 0.1: at 0.3 the far arm stagnates and the finer reference's estimate cannot be
+# computed (tests/test_fe_outline.py), so the study would fall back to Richardson
 L_SHAPE = {"hopper": {"shape": "outline", "file": "meshes/l_shape.dxf", "units": "mm", "height": 500},
-           "material": {"model": "mn", "delta_deg": 30.0, "mu_w": 0.3},
+           "material": {"model": "mn", "delta_deg": 30.0, "mu_w": 0.1},
            "output": {"probes": [[0.0, 0.0]]}}
 
 

@@ -5,6 +5,7 @@ adaptive loop on shapes with corners (``fem_hopper/fem/estimate.py``, ``adapt.py
 
 import logging
 import math
+import os
 
 import numpy as np
 import pytest
@@ -20,6 +21,7 @@ logging.getLogger("ffcx").setLevel(logging.WARNING)
 logging.getLogger("UFL").setLevel(logging.WARNING)
 
 THETA_W, MU_W, DELTA = 30.0, 0.3, 30.0
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 PROBES = np.array([[0.0, 0.0], [0.2, 0.1], [-0.3, 0.2], [0.1, -0.4], [0.45, 0.0]])
 
 
@@ -162,18 +164,23 @@ def test_coarse_slot_says_it_is_not_resolved(capfd):
     assert "accuracy target 0.0001 not met" in capfd.readouterr().err
 
 
+SLOT = {"shape": "outline", "file": "meshes/slot.csv", "units": "mm", "height": 500}
+
+
 @pytest.mark.parametrize("hopper, expected", [
     ({"shape": "cone", "theta_w_deg": THETA_W}, "newton"),
-    ({"shape": "pnorm", "p": 20, "theta_w_deg": THETA_W}, "snes")], ids=["cone", "square"])
+    ({"shape": "pnorm", "p": 20, "theta_w_deg": THETA_W}, "newton"),
+    (SLOT, "snes")], ids=["cone", "square", "slot"])
 def test_estimate_companion_by_newton_corrections_is_the_full_solve(hopper, expected):
     """The P(k+1) companion of the estimate is taken by exact Newton corrections from the
     interpolated P(k) solution, stopped by a chord check (chord below CHORD_FRACTION of the
     total correction and below CONTRACTION of the last step), with the full SNES solve as
-    the fallback.  P2 on coarse sector meshes, MN: on the cone the corrections are
-    accepted; on the p = 20 square they contract only linearly (about 0.5 per step), so
-    the fallback runs (once accepted there at a chord ratio of 0.009 alone, the estimate
-    was 5 % off).  Either way the estimate is the one from the fully converged P3 solve
-    on the same mesh, to CHORD_FRACTION."""
+    the fallback.  P2 on coarse sector meshes, MN: on the cone and the p = 20 square the
+    corrections are accepted (on the square they once contracted only linearly, about 0.5
+    per step, before the wall residuals were weighted by 1/h); on the coarse 4:1 slot the
+    first exact step diverges (its chord is larger than the step), so the fallback runs.
+    Either way the estimate is the one from the fully converged P3 solve on the same
+    mesh, to CHORD_FRACTION."""
     from fem_hopper.fem import estimate
     from fem_hopper.fem.shared_mesh import fixed_mesh
     from fem_hopper.fem.solver import solve_scene
@@ -183,7 +190,7 @@ def test_estimate_companion_by_newton_corrections_is_the_full_solve(hopper, expe
         return scene_from_dict({
             "hopper": hopper, "material": {"model": "mn", "delta_deg": DELTA, "mu_w": MU_W},
             "solver": {"method": "fe"},
-            "fe": {"degree": degree, "mesh_size": 0.15, "target_error": 0}})
+            "fe": {"degree": degree, "mesh_size": 0.15, "target_error": 0}}, base_dir=ROOT)
 
     mesh = fixed_mesh(scene(3), 3)
     p3 = solve_scene(scene(3), mesh_data=mesh)

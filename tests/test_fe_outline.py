@@ -28,10 +28,10 @@ PROBES = np.array([[0.0, 0.0], [0.2, 0.1], [-0.3, 0.2], [0.1, -0.35]])
 _ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
-def _outline_scene(name, **fe):
+def _outline_scene(name, mu_w=MU_W, **fe):
     return scene_from_dict({
         "hopper": {"shape": "outline", "file": f"meshes/{name}", "units": "mm", "height": 500},
-        "material": {"model": "mn", "delta_deg": DELTA, "mu_w": MU_W},
+        "material": {"model": "mn", "delta_deg": DELTA, "mu_w": mu_w},
         "solver": {"method": "fe"}, "fe": {"target_error": 0, **fe}}, base_dir=_ROOT)
 
 
@@ -99,31 +99,22 @@ def test_square_pyramid_in_three_formats():
         assert sol.info["checks"]["min_stress_eigenvalue"] > 0 and sol.info["checks"]["min_L"] > 0
 
 
-def test_l_shape_solves_but_its_far_arm_stagnates_under_refinement():
-    """l_shape.dxf (not star-shaped, one re-entrant corner; FE only): Newton converges
-    (globalised path) to a state with T > 0, L > 0 and friction opposing slip, but the
-    arm far from the axis (half-angles to 48.5 degrees) carries almost no flow and its
-    plastic multiplier falls with refinement (min L 0.018 -> 0.0085 -> 0.0044 at h = 0.1,
-    0.1 + corner 0.02, 0.05 + corner 0.01): the fully plastic similarity solution is
-    approached only by a near-rigid (dead) zone, so L-shape values are mesh dependent."""
-    coarse = solve_scene(_outline_scene("l_shape.dxf", degree=2, mesh_size=0.1))
-    try:
-        refined = solve_scene(_outline_scene("l_shape.dxf", degree=2, mesh_size=0.1,
-                                             corner_size=0.02))
-    except (NotPhysicalError, ConvergenceError) as exc:
-        # the refined far arm stagnates so far that the solver refuses it (friction along
-        # the slip, or an error estimate that cannot be computed): an honest outcome of the
-        # same finding, no fully plastic solution there; the coarse result says how
-        # inaccurate it is
-        assert "friction sign violated" in str(exc) or "error estimate" in str(exc)
-        assert coarse.info["checks"]["min_L_over_mean_L"] < 0.1
-        assert not coarse.info["accuracy"]["resolved"] and coarse.info["accuracy"]["v"] > 0.01
-        return
-    far = np.array([[-0.6, 0.6]])  # in the far arm
-    v_far = [s.evaluate(far[:, 0], far[:, 1])["v"][0, 2] for s in (coarse, refined)]
-    for sol in (coarse, refined):
-        checks = sol.info["checks"]
-        assert checks["min_stress_eigenvalue"] > 0 and checks["min_L"] > 0
-        assert checks["friction_sign_violation"] < 1e-3
-    assert -0.1 < v_far[0] < 0 and abs(v_far[1]) < 0.5 * abs(v_far[0])  # near stagnation, decaying
-    assert refined.info["checks"]["min_L"] < 0.6 * coarse.info["checks"]["min_L"]
+def test_l_shape_is_refused_where_its_far_arm_stagnates():
+    """l_shape.dxf (not star-shaped, one re-entrant corner; FE only).  At mu_w = 0.3 the
+    arm far from the axis (half-angles to 48.5 degrees) carries almost no flow: with plain
+    L2 wall terms Newton converged to a state whose plastic multiplier fell with
+    refinement (min L 0.018 -> 0.0085 -> 0.0044 at h = 0.1, 0.1 + corner 0.02, 0.05 +
+    corner 0.01), approached only by a near-rigid (dead) zone.  With the wall residuals
+    weighted by 1/h (fem/forms.py) the P3 companion of the error estimate does not
+    converge from that state, and the run refuses, naming the estimate.  At mu_w = 0.1
+    the same mesh gives a physical state whose estimate says how far from resolved it is,
+    with the far arm flowing much slower than the axis."""
+    with pytest.raises(ConvergenceError, match="error estimate did not converge"):
+        solve_scene(_outline_scene("l_shape.dxf", degree=2, mesh_size=0.1))
+    low = solve_scene(_outline_scene("l_shape.dxf", mu_w=0.1, degree=2, mesh_size=0.1))
+    checks, acc = low.info["checks"], low.info["accuracy"]
+    assert checks["min_stress_eigenvalue"] > 0 and checks["min_L"] > 0
+    assert checks["friction_sign_violation"] < 1e-3
+    assert not acc["resolved"] and 0.01 < acc["P"] < 1 and 0.01 < acc["v"] < 1
+    v = low.evaluate(np.array([-0.6, 0.0]), np.array([0.6, 0.0]))["v"][:, 2]
+    assert v[1] < 0 and 0 < v[0] / v[1] < 0.5  # measured 0.24

@@ -37,8 +37,11 @@ def test_square_fields_on_the_mesh_carry_psi(tmp_path):
 
 
 def test_non_star_outline_results(tmp_path):
+    # mu_w = 0.1: at the default 0.3 the L-shape's far arm stagnates and its error
+    # estimate cannot be computed (tests/test_fe_outline.py); here its results are the point
     scene = scene_from_dict({"hopper": {"shape": "outline", "file": "meshes/l_shape.dxf",
                                         "units": "mm", "height": 500},
+                             "material": {"mu_w": 0.1},
                              "fe": {"degree": 2, "mesh_size": 0.1, "target_error": 0}}, base_dir=ROOT)
     assert not scene.is_star_shaped()
     solutions, files = run_scene(scene, tmp_path)

@@ -29,7 +29,7 @@ import numpy as np
 from .. import compat
 from .forms import N_FIELDS
 
-__all__ = ["cell_geometry", "gathered_cells", "refined_sizes", "halved_size_map", "size_map",
+__all__ = ["cell_geometry", "cell_size_function", "gathered_cells", "refined_sizes", "halved_size_map", "size_map",
            "axis_sizes", "probe_sizes", "predicted_cells", "budgeted_size_map",
            "uniform_mesh_estimate", "PROBE_BALL", "PROBE_REFINE"]
 
@@ -42,15 +42,30 @@ PROBE_BALL = 3.0
 PROBE_REFINE = 0.5
 
 
+def _vertices(mesh, n_cells=None):
+    nodes = compat.cell_geometry_nodes(mesh)[:n_cells]
+    return mesh.geometry.x[:, :2][nodes[:, :3]]
+
+
+def _longest_edges(vert):
+    return np.linalg.norm(vert - np.roll(vert, 1, axis=1), axis=2).max(axis=1)
+
+
 def cell_geometry(mesh):
     """Midpoints ``(n, 2)`` and longest vertex-edge lengths of the owned cells."""
-    n_owned = compat.owned_cells(mesh)
-    nodes = compat.cell_geometry_nodes(mesh)[:n_owned]
-    x = mesh.geometry.x[:, :2]
-    vert = x[nodes[:, :3]]
-    mid = vert.mean(axis=1)
-    edges = np.linalg.norm(vert - np.roll(vert, 1, axis=1), axis=2)
-    return mid, edges.max(axis=1)
+    vert = _vertices(mesh, compat.owned_cells(mesh))
+    return vert.mean(axis=1), _longest_edges(vert)
+
+
+def cell_size_function(mesh):
+    """The longest vertex edge of each cell as a DG0 function (owned and ghost cells alike,
+    so a parallel run weighs every facet as the serial one does)."""
+    import dolfinx
+
+    space = compat.function_space(mesh, compat.dg0_element(mesh))
+    size = dolfinx.fem.Function(space)
+    size.x.array[compat.dofmap_array(space)[:, 0]] = _longest_edges(_vertices(mesh))
+    return size
 
 
 def gathered_cells(mesh, *indicators):
@@ -88,8 +103,8 @@ def refined_sizes(indicator, h, degree, target, max_size, wall_indicator=None, w
         wall_indicator: squared relative pointwise wall-stress error per cell (0 off
             the wall): the peak wall stress is a pointwise quantity, so each wall cell
             must meet ``target`` itself (no equidistribution), at the pointwise rate
-            ``h^(k-1)`` measured for the wall traction of this least-squares method (the
-            wall terms are plain L2); its target is ``wall_target`` (default ``target``).
+            ``h^(k-1)`` measured for the wall traction of this least-squares method (with
+            plain L2 wall terms, a model); its target is ``wall_target`` (default ``target``).
     """
     wall_target = target if wall_target is None else wall_target
     eta = np.sqrt(np.maximum(np.asarray(indicator, dtype=float), 0.0))

@@ -95,7 +95,7 @@ NEWTON_STEPS = 4
 # The fallback SNES solve stops once its residual fell by this factor; a coarse P1 start
 # far from the P2 solution needs many steps, up to the cap
 _ENRICHED_RTOL = 1e-7
-_ENRICHED_STEPS = 12
+_ENRICHED_STEPS = 50
 # Steps of the fallback's direct exact-Newton attempt before the globalised solve
 _DIRECT_FALLBACK_STEPS = 4
 

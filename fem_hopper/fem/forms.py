@@ -58,20 +58,41 @@ becomes a stiff viscous creep law whose traction stays inside the Coulomb cone, 
 standard regularisation of frictional contact.  Tests check that the result does not
 change when ``eps`` is divided by 10.
 
+Boundary residuals' weight (:func:`boundary_weight`).  The wall residuals enter the
+functional multiplied by ``(1/h_K)^(1/2)``, ``h_K`` the longest edge of the wall's cell
+in units of the apex distance: their squares carry the weight ``1/h``, the discrete
+``H^(1/2)`` norm in which the trace of an ``H^1`` field lives (the standard least-squares
+treatment of boundary conditions of first-order systems: Bochev and Gunzburger,
+"Least-Squares Finite Element Methods", Springer 2009), instead of the plain ``L2``
+norm.  Why: with plain ``L2`` wall terms the interior residuals outweigh the boundary
+conditions as the mesh is refined towards a wall, and the solution does not converge
+where the wall is sharply curved: the p = 50 square's wall peak went 2.30 -> 2.47
+against the spectral 2.137 at 100 000 dofs, and the tilted square's P error grew under
+refinement.  Weighted, the p = 50 square meets ``3e-3`` in P and ``3e-2`` in the wall
+peak in two cycles, its wall peak 1.6e-3 from the spectral one
+(``bench/bench_square_truth.py``, ``bench/results/square_truth.md``).  The length ``1``
+(the apex distance) is the problem's own: no constant the user did not choose (a length
+of 0.06 instead left the p = 50 wall peak 7e-3 off), and the weight depends on the mesh
+alone.  The mirror cuts of a reduced sector stay unweighted: weighting them too gave no
+consistent gain (p = 50: the v error 1.5e-3 -> 6.3e-4, but the wall peak 1.6e-3 ->
+3.7e-3).
+
 Functional.  ``J(u) = 1/2 int_Omega (|R|^2 + |F|^2 + Y^2) + 1/2 int_wall ((v.N)^2 +
-|s_T + mu_w s_N v_T/|v_T|_eps|^2)``.  A least-squares minimiser without a scale
-collapses to ``v = 0`` and a *point* normalisation collapses to a spike (feasibility
-trial), so we minimise ``J`` subject to the global flux constraint above with one
-Lagrange multiplier (a bordered Newton system, :mod:`fem_hopper.fem.problem`) and
-rescale ``(v, Lhat)`` afterwards so that ``v3(0, 0) = -1``.
+|s_T + mu_w s_N v_T/|v_T|_eps|^2) / h`` (plus the mirror cuts' unweighted terms).  A
+least-squares minimiser without a scale collapses to ``v = 0`` and a *point*
+normalisation collapses to a spike (feasibility trial), so we minimise ``J`` subject to
+the global flux constraint above with one Lagrange multiplier (a bordered Newton system,
+:mod:`fem_hopper.fem.problem`) and rescale ``(v, Lhat)`` afterwards so that
+``v3(0, 0) = -1``.
 
 Newton uses the exact Hessian of ``J`` (``ufl.derivative`` of its gradient); far from
 the solution, where that Hessian may be indefinite, the solver falls back to the
 Gauss-Newton Hessian with a line search on ``J`` itself (:func:`gauss_newton_form`).
 
 Convergence.  Every residual of the exact solution vanishes, so the method is
-consistent and ``J(u_h) <= J(I_h u) = O(h^2k)``.  It is not norm-equivalent to ``H1``
-(plain ``L2`` wall terms, a nonlinear first-order system), so the L2 rates are lower
+consistent and ``J(u_h) <= J(I_h u) = O(h^2k)`` (the weighted boundary terms
+included: the trace of the interpolation error is ``O(h^(k+1/2))``).  It is a nonlinear
+first-order system, for which no norm equivalence is proven, so the L2 rates are lower
 bounds stated in ``docs/equations.md`` (stresses ``k``, velocity ``k + 1``, the latter
 superconvergent in practice) and checked, with the effectivity of the error estimate
 of every result, in ``tests/test_fe.py``.  Quadrature ``2k + 2`` versus ``10`` changed
@@ -115,6 +136,7 @@ __all__ = [
     "slip_direction",
     "wall_traction",
     "SLIP_REGULARISATION",
+    "boundary_weight",
     "friction_sign_functionals",
 ]
 
@@ -222,6 +244,15 @@ def symmetry_residuals(T, v, n):
     return ufl.dot(v, m), s - ufl.dot(s, m) * m
 
 
+def boundary_weight(cell_size):
+    """``(1 / h_K)^(1/2)``: the wall residuals' weight (module docstring).
+
+    ``cell_size``: a DG0 function (or any UFL expression) of the cells' sizes, in units
+    of the apex distance (:func:`fem_hopper.fem.adapt.cell_size_function`).
+    """
+    return 1 / ufl.sqrt(cell_size)
+
+
 def _domain(u):
     from .. import compat  # UFL-version shim (lazy: compat imports dolfinx)
 
@@ -233,7 +264,7 @@ def _nested(T):
 
 
 def residual_terms(u, material, gravity, mu_w, dx, ds_wall, ds_symmetry=None, eps=None,
-                   yield_parameter=None):
+                   yield_parameter=None, cell_size=None):
     """The residuals of the module docstring as ``[(name, UFL expression, measure)]``.
 
     ``mu_w``, ``gravity``, ``eps`` (slip regularisation, default
@@ -242,20 +273,23 @@ def residual_terms(u, material, gravity, mu_w, dx, ds_wall, ds_symmetry=None, ep
     generated code, constants are not: with constants one compiled form serves every
     wall friction (continuation), tilt, friction angle and regularisation, so a
     compiled-form cache warmed once serves every scene of the same law and degree.
-    ``ds_symmetry``: the mirror cuts of a reduced sector (:func:`symmetry_residuals`),
-    unweighted like the wall terms.
+    ``ds_symmetry``: the mirror cuts of a reduced sector (:func:`symmetry_residuals`).
+    ``cell_size``: the cells' sizes (a DG0 function); the wall residuals are then
+    multiplied by :func:`boundary_weight` (the discrete problem of every solver run);
+    ``None`` leaves them unweighted (plain ``L2``).
     """
     mesh = _domain(u)
     x = ufl.SpatialCoordinate(mesh)
     n = ufl.FacetNormal(mesh)
     T, v, Lhat = split(u)
+    weight = 1 if cell_size is None else boundary_weight(cell_size)
     imp, fric = wall_residuals(T, v, x, n, mu_w, eps)
     return [
         ("momentum", momentum_residual(T, x, gravity), dx),
         ("flow_rule", flow_rule_residual(T, v, Lhat, x, material), dx),
         ("yield", yield_residual(T, material, yield_parameter), dx),
-        ("impenetrability", imp, ds_wall),
-        ("friction", fric, ds_wall),
+        ("impenetrability", weight * imp, ds_wall),
+        ("friction", weight * fric, ds_wall),
     ] + ([] if ds_symmetry is None else [
         (name, r, ds_symmetry) for name, r in zip(("symmetry_velocity", "symmetry_traction"),
                                                   symmetry_residuals(T, v, n))])

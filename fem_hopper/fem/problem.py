@@ -41,6 +41,7 @@ from petsc4py import PETSc
 from .. import compat, progress
 from ..errors import InputError
 from . import forms
+from .adapt import cell_size_function
 from .petsc_options import parse_petsc_options, petsc_errors, report_unused
 from .sparsity import bordered_csr
 
@@ -435,7 +436,8 @@ def build_problem(u, mesh_data, material, gravity, mu_w, quadrature_degree, jit_
     terms = forms.residual_terms(u, material, constant(np.asarray(gravity, dtype=float)),
                                  mu_constant, dx, ds_wall, ds_cuts,
                                  eps=constant(forms.SLIP_REGULARISATION),
-                                 yield_parameter=constant(material.yield_parameter))
+                                 yield_parameter=constant(material.yield_parameter),
+                                 cell_size=cell_size_function(mesh))
     flux_target = compat.assemble_scalar(
         compat.form(forms.canonical_flux(dx), jit_options=jit_options), mesh.comm)
     problem = FluxConstrainedProblem(u, terms, forms.flux_functional(u, dx), flux_target,
