@@ -4,7 +4,9 @@ The default 4:1 slot run once stopped at its sixth cycle because MUMPS's LDL^T o
 P4 estimate's Hessian delayed 92 927 pivots and ran out of the workspace reserved at
 the analysis (``INFOG(1) = -9`` with ``ICNTL(14) = 100``), reported as "linear solve
 failed".  The same failure at CI size: the P2 Hessian of the slot's quarter, its corner
-graded down to 1e-5, delays about 1600 pivots, which an ``ICNTL(14)`` of 0 cannot hold.
+graded down to 1e-6, delays about 900 pivots, which an ``ICNTL(14)`` of 0 cannot hold
+(graded to 1e-5 it delayed about 1600 with plain L2 wall terms, 327 with the 1/h weight
+of ``fem/forms.py``, and then fits).
 """
 
 import logging
@@ -45,7 +47,7 @@ def slot_problem():
     domain, material, gravity = scene.section(), scene.material(), scene.gravity()
     outline = domain.planar_outline()
     reduction = choose_reduction(outline, gravity, "auto")
-    mesh_data = build_mesh(outline, mesh_size=0.06, order=2, corner_size=1e-5,
+    mesh_data = build_mesh(outline, mesh_size=0.06, order=2, corner_size=1e-6,
                            sector=reduction.sector)
     mesh = mesh_data.mesh
     V = compat.function_space(mesh, compat.lagrange_element(mesh, 2, shape=(forms.N_FIELDS,)))
