@@ -13,7 +13,7 @@ import pytest
 
 pytest.importorskip("dolfinx")
 
-from fem_hopper.errors import ConvergenceError, NotPhysicalError  # noqa: E402
+from fem_hopper.errors import ConvergenceError  # noqa: E402
 from fem_hopper.fem import solve_fe, solve_scene  # noqa: E402
 from fem_hopper.geometry.shapes import Cone  # noqa: E402
 from fem_hopper.materials import make_material  # noqa: E402
