@@ -11,17 +11,13 @@ from ..errors import InputError, NotPhysicalError
 from . import forms
 from .solution import multiplier, tensor_from_columns
 
-__all__ = ["physical_check", "check_friction", "velocity_scale"]
+__all__ = ["physical_check", "check_friction", "velocity_scale", "plastic_range"]
 
 _FRICTION_TOL = 1e-3  # allowed relative wall traction along the slip
 
 
-def physical_check(material, u, ds_wall):
-    """Raise NotPhysicalError unless T > 0 and L > 0 at the nodes; measure the friction sign.
-
-    The wall traction's component along the slip is returned (``friction_sign_violation``,
-    relative) and judged by :func:`check_friction` once the error estimate is known.
-    """
+def plastic_range(material, u):
+    """``(smallest stress eigenvalue, min L, mean L)`` over the nodes of ``u`` (collective)."""
     from mpi4py import MPI
 
     comm = u.function_space.mesh.comm
@@ -34,6 +30,17 @@ def physical_check(material, u, ds_wall):
     L_min = comm.allreduce(float(L.min()), op=MPI.MIN)
     L_mean = (comm.allreduce(float(np.sum(L[np.isfinite(L)])), op=MPI.SUM)
               / max(comm.allreduce(int(np.sum(np.isfinite(L))), op=MPI.SUM), 1))
+    return eig_min, L_min, L_mean
+
+
+def physical_check(material, u, ds_wall):
+    """Raise NotPhysicalError unless T > 0 and L > 0 at the nodes; measure the friction sign.
+
+    The wall traction's component along the slip is returned (``friction_sign_violation``,
+    relative) and judged by :func:`check_friction` once the error estimate is known.
+    """
+    comm = u.function_space.mesh.comm
+    eig_min, L_min, L_mean = plastic_range(material, u)
     if eig_min <= 0:
         raise NotPhysicalError(f"fe: stress not positive definite (smallest eigenvalue {eig_min:.3g})")
     if L_min <= 0:

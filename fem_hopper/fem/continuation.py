@@ -5,25 +5,47 @@ Direct exact Newton first (capped at a few steps when continuation is on: from a
 guess it needs 2-4); then Gauss-Newton steps with a line search on the functional
 ``J`` (descent directions even where the exact Hessian is indefinite) followed by exact
 Newton; then a path in ``mu_w`` from the frictionless wall, halving the step on failure.
+
+Where the path stalls.  Along the path the plastic multiplier of every converged state is
+recorded (``min L / mean L`` at the nodes, :attr:`Attempts.reached`).  On the default
+L-shape (``meshes/l_shape.dxf``, MN, delta 30, ``mu_w = 0.3``, P3, h = 0.06) it collapses
+in the arm far from the axis as ``mu_w`` grows: 0.43 at ``mu_w = 0``, 0.21 at 0.1, 0.11
+at 0.15, 0.0043 at 0.2, 0.0013-0.006 from 0.225 to 0.275; the Newton steps per path step
+grow towards 0.275 (19, 25, 30, 62) and no step beyond it converges (0.28, 0.2875, 0.3:
+the descent slides to ``L < 0``), at P2 on a mesh of 4x the cells (h = 0.03) as at P3.
+The fully plastic branch ends there, below the target: a dead zone forms.  A path that
+stalls after such a collapse (below :data:`L_COLLAPSE` times its frictionless value)
+stops at its next failure and is reported as that (:func:`stall_message`), not as a
+Newton failure that another SNES type or a finer mesh would cure (measured: neither
+``newtontr``, ``corner_size = 0.01`` nor h = 0.03 or 0.02 at P2 solves it).
 """
 
 import numpy as np
 
-__all__ = ["Attempts", "solve_with_continuation", "PATH_NEWTON_STEPS"]
+__all__ = ["Attempts", "solve_with_continuation", "stall_message", "PATH_NEWTON_STEPS",
+           "L_COLLAPSE"]
 
 _DIRECT_STEPS = 8
 #: Newton steps (all attempts together) after which the friction path gives up: a path
 #: that has not arrived by then is not converging (the default L-shape run is such a
 #: path), and a bounded failure with its reason beats a run that seems to hang
 PATH_NEWTON_STEPS = 300
+#: a stalled path whose last state's ``min L / mean L`` is below this fraction of the
+#: frictionless wall's has met the end of the fully plastic branch (module docstring: on
+#: the L-shape 0.01 and below from mu_w = 0.2 on, 0.26 at 0.15, 0.49 at 0.1)
+L_COLLAPSE = 0.1
 
 
 class Attempts:
     """Runs Newton solves from saved states and records the path."""
 
-    def __init__(self, problem, mu_constant, u, settings):
+    def __init__(self, problem, mu_constant, u, settings, material=None):
         self.problem, self.mu, self.u, self.settings = problem, mu_constant, u, settings
+        self.material = material
         self.path, self.iterations, self.history = [], 0, []
+        #: ``(mu_w, min L / mean L)`` of the friction path's converged states (the
+        #: ratio None without a material); ``stalled``: the target it failed last
+        self.reached, self.stalled = [], None
         self.timings = {"compile_seconds": 0.0, "assemble_seconds": 0.0, "solve_seconds": 0.0}
 
     def run(self, mu_w, snes_type, start, hessian="exact", **overrides):
@@ -44,6 +66,16 @@ class Attempts:
         finite = bool(np.all(np.isfinite(self.u.x.array)))
         return ok and finite, reason
 
+    def reach(self, mu_w):
+        """Record the current state as the path's converged state at ``mu_w``."""
+        ratio = None
+        if self.material is not None:
+            from .checks import plastic_range
+
+            _, L_min, L_mean = plastic_range(self.material, self.u)
+            ratio = L_min / L_mean if L_mean > 0 else None
+        self.reached.append((float(mu_w), ratio))
+
     def globalised(self, mu_w, snes_type, start):
         """Gauss-Newton descent on ``J`` to a loose tolerance, then exact Newton."""
         ok, reason = self.run(mu_w, "newtonls", start, hessian="gauss-newton", rtol=1e-4,
@@ -51,6 +83,12 @@ class Attempts:
         if not ok and reason != -5:  # keep going from an unfinished descent, not from garbage
             return ok, reason
         if not np.all(np.isfinite(self.u.x.array)):
+            return False, reason
+        history = self.history[-1]
+        if not ok and len(history) > 1 and history[-1] > history[0]:
+            # an unfinished descent that ends farther from a stationary point than it began
+            # has left the basin (the L-shape's friction path past 0.275: 8e-4 -> 1.5e-1,
+            # towards L < 0); exact Newton from there never converged (30 steps wasted)
             return False, reason
         return self.run(mu_w, snes_type, self.u.x.array.copy())
 
@@ -74,17 +112,49 @@ def solve_with_continuation(attempts, mu_w, snes_type, continuation, guess, gues
     ok, reason = attempts.globalised(0.0, snes_type, guess)
     if not ok:
         return ok, reason
-    state, done, step = attempts.u.x.array.copy(), 0.0, mu_w
+    attempts.reach(0.0)
+    # half way first: the globalised solve at mu_w has just failed from the guess
+    state, done, step = attempts.u.x.array.copy(), 0.0, 0.5 * mu_w
     while done < mu_w:
         target = min(mu_w, done + step)
         ok, reason = attempts.globalised(target, snes_type, state)
         if ok:
             state, done = attempts.u.x.array.copy(), target
+            attempts.reach(target)
             step *= 1.5
         else:
-            step *= 0.5
+            attempts.stalled = target
+            # below the failed target: a step grown past it would retry it from the same
+            # state, the same failure (the L-shape's path tried 0.3 twice from 0.2625)
+            step = 0.5 * min(step, target - done)
+            # past a collapse of the multiplier smaller steps creep towards the end of
+            # the fully plastic branch and never past it (module docstring)
             if (step < 1e-3 * max(mu_w, 1e-300) or len(attempts.path) > 40
-                    or attempts.iterations > PATH_NEWTON_STEPS):
+                    or attempts.iterations > PATH_NEWTON_STEPS or _collapsed(attempts.reached)):
                 attempts.u.x.array[:] = state
                 return False, reason
     return True, reason
+
+
+def _collapsed(reached):
+    """Whether the last converged state's ``min L / mean L`` (``reached``: the path's
+    ``(mu_w, ratio)``) is below :data:`L_COLLAPSE` times the frictionless wall's."""
+    if len(reached) < 2 or reached[0][1] is None or reached[-1][1] is None:
+        return False
+    return reached[-1][1] < L_COLLAPSE * reached[0][1]
+
+
+def stall_message(attempts, mu_w):
+    """``(clause, collapsed)``: where the friction path stopped ('' if it never started),
+    and whether its plastic multiplier had collapsed there (module docstring)."""
+    if not attempts.reached or attempts.stalled is None:
+        return "", False
+    (_, frictionless), (done, ratio) = attempts.reached[0], attempts.reached[-1]
+    text = (f"; the friction path from mu_w = 0 converged up to mu_w = {done:.4g}, not at "
+            f"{attempts.stalled:.4g}")
+    if not _collapsed(attempts.reached):
+        return text, False
+    return (text + f", its plastic multiplier collapsing (min L / mean L {frictionless:.2g} at "
+            f"mu_w = 0, {ratio:.2g} at {done:.4g}): a region of the section stops deforming (a "
+            f"dead zone) below mu_w = {attempts.stalled:.4g}, so material.mu_w = {mu_w:g} is "
+            "probably beyond this section's wall-friction limit; try a smaller mu_w"), True

@@ -42,7 +42,7 @@ from .. import compat, progress
 from ..errors import ConvergenceError
 from . import adapt, forms
 from .checks import check_friction, physical_check, velocity_scale as _velocity_scale_of
-from .continuation import Attempts, solve_with_continuation
+from .continuation import Attempts, solve_with_continuation, stall_message
 from .estimate import (CHORD_FRACTION, MARKING_FRACTION, MARKING_MARGIN, accuracy_record,
                        enriched_solution)
 from .petsc_options import snes_reason
@@ -76,21 +76,25 @@ def _solve_on_mesh(mesh_data, material, mu_w, gravity, degree, quadrature, setti
     u.x.array.reshape(-1, forms.N_FIELDS)[:, 6:10] *= scale
     u.x.scatter_forward()
     guess = u.x.array.copy()
-    attempts = Attempts(problem, problem.mu_w, u, settings)
+    attempts = Attempts(problem, problem.mu_w, u, settings, material)
     try:
         ok, reason = solve_with_continuation(attempts, mu_w, snes_type, continuation, guess, close)
     finally:
         problem.destroy()
     if not ok:
         given = settings.get("petsc_options")
+        stall, collapsed = stall_message(attempts, mu_w)
+        # a collapsed multiplier is the physics (continuation.py): no SNES type or mesh
+        # size cures it, so the usual advice would mislead
+        advice = "" if collapsed and not given else (
+            "; " + (f"the PETSc options given (fe.petsc_options = {given!r}) are a likely "
+                    "cause; " if given else "")
+            + "try another fe.snes_type, fe.linear_solver or a finer fe.mesh_size"
+            + ("" if continuation else ", or fe.continuation = true"))
         raise ConvergenceError(
             f"fe: Newton did not converge ({snes_reason(reason)}) after "
             f"{len(attempts.path)} attempt(s), {attempts.iterations} Newton steps on "
-            f"{mesh_data.info.get('cells', '?')} cells; "
-            + (f"the PETSc options given (fe.petsc_options = {given!r}) are a likely cause; "
-               if given else "")
-            + "try another fe.snes_type, fe.linear_solver or a finer fe.mesh_size"
-            + ("" if continuation else ", or fe.continuation = true"))
+            f"{mesh_data.info.get('cells', '?')} cells" + stall + advice)
     return u, problem, attempts
 
 

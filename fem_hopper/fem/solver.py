@@ -25,6 +25,9 @@ first Gauss-Newton steps with a line search on the functional ``J`` (descent
 directions even where the exact Hessian is indefinite) followed by exact Newton, then
 a path in the wall friction from ``mu_w = 0`` to the target with the same two phases,
 halving the step on failure.  Every attempt is recorded in ``info["continuation"]``.
+A path that stalls says how far it got, and, where the plastic multiplier of its states
+collapsed (the default L-shape: a dead zone forming before the target ``mu_w``), that the
+friction is probably beyond the section's limit (:mod:`.continuation`).
 
 Symmetry (option ``symmetry``, :mod:`.symmetry`): with ``"auto"`` the mesh is the
 sector between adjacent mirror lines of outline and gravity (the half plane for a
