@@ -13,7 +13,11 @@ in the arm far from the axis as ``mu_w`` grows: 0.43 at ``mu_w = 0``, 0.21 at 0.
 at 0.15, 0.0043 at 0.2, 0.0013-0.006 from 0.225 to 0.275; the Newton steps per path step
 grow towards 0.275 (19, 25, 30, 62) and no step beyond it converges (0.28, 0.2875, 0.3:
 the descent slides to ``L < 0``), at P2 on a mesh of 4x the cells (h = 0.03) as at P3.
-The fully plastic branch ends there, below the target: a dead zone forms.  A path that
+On that mesh the fully plastic branch appears to end there, below the target (a dead zone).
+Under refinement it ends earlier: at ``mu_w = 0.15`` the default run's second mesh (P3,
+1806 cells) stalls after 0.1125, min L / mean L 0.029 there against 0.40 at ``mu_w = 0``
+(as ``tests/test_fe_outline.py`` found of the far arm's multiplier), so the section's own
+wall-friction limit is probably below 0.15, and not resolved by these meshes.  A path that
 stalls after such a collapse (below :data:`L_COLLAPSE` times its frictionless value)
 stops at its next failure and is reported as that (:func:`stall_message`), not as a
 Newton failure that another SNES type or a finer mesh would cure (measured: neither
