@@ -25,10 +25,13 @@ session 8), inside this process only: a comparison, not an option of the program
 ``--unweighted`` reproduces the discrete problem before the boundary residuals were
 weighted by ``(1/h_K)^(1/2)`` (:func:`fem_hopper.fem.forms.boundary_weight`, the module
 docstring of :mod:`fem_hopper.fem.forms` says why): plain L2 wall and mirror-cut terms,
-inside this process only, a comparison, not an option of the program.
+inside this process only, a comparison, not an option of the program.  Likewise
+``--weight-length L`` (the wall weight ``(L/h_K)^(1/2)``: ``L = 0.06``, the default mesh
+size, was the first experiment's) and ``--weight-cuts`` (the mirror cuts' residuals
+weighted like the wall's): the two choices the forms module's docstring gives numbers for.
 ``--only REGEX`` keeps the cases whose name matches.
 
-Writes ``bench/results/square_truth[_unweighted].md`` and ``.json`` with the machine.
+Writes ``bench/results/square_truth[_<comparison>].md`` and ``.json`` with the machine.
 """
 
 import argparse
@@ -109,11 +112,27 @@ def true_errors(sol, ref, outline):
             "P00": P0, "P00_ref": P0_ref, "P00_rel": abs(P0 / P0_ref - 1)}
 
 
-def unweigh_boundary_terms():
-    """Plain L2 boundary residuals (``--unweighted``, this process)."""
+def vary_boundary_terms(unweighted=False, length=None, cuts=False):
+    """The comparisons of ``--unweighted``, ``--weight-length`` and ``--weight-cuts``
+    (this process only): plain L2 wall terms, the weight ``(length / h)^(1/2)``, or the
+    mirror cuts' terms weighted like the wall's."""
+    import ufl
+
     from fem_hopper.fem import forms
 
-    forms.boundary_weight = lambda cell_size: 1
+    if unweighted:
+        forms.boundary_weight = lambda cell_size: 1
+    elif length is not None:
+        forms.boundary_weight = lambda cell_size: ufl.sqrt(length / cell_size)
+    if cuts:
+        plain = forms.residual_terms
+
+        def with_cuts(*args, **kwargs):
+            weight = forms.boundary_weight(kwargs["cell_size"])
+            return [(name, weight * r if name.startswith("symmetry") else r, measure)
+                    for name, r, measure in plain(*args, **kwargs)]
+
+        forms.residual_terms = with_cuts
 
 
 def run(cases):
@@ -162,6 +181,10 @@ def main():
     parser.add_argument("--out", default=RESULTS)
     parser.add_argument("--unweighted", action="store_true",
                         help="comparison: plain L2 boundary residuals, as before the 1/h weight (docstring)")
+    parser.add_argument("--weight-length", type=float, metavar="L",
+                        help="comparison: the wall weight (L/h)^(1/2) instead of (1/h)^(1/2)")
+    parser.add_argument("--weight-cuts", action="store_true",
+                        help="comparison: the mirror cuts' residuals weighted like the wall's")
     parser.add_argument("--only", metavar="REGEX", help="only the cases whose name matches")
     args = parser.parse_args()
     import re
@@ -171,18 +194,23 @@ def main():
     t0 = time.perf_counter()
     cases = [c for c in (CASES[:2] if args.quick else CASES)
              if args.only is None or re.search(args.only, c[0])]
-    if args.unweighted:
-        unweigh_boundary_terms()
+    vary_boundary_terms(args.unweighted, args.weight_length, args.weight_cuts)
     rows = run(cases)
-    stem = "square_truth" + ("_unweighted" if args.unweighted else "")
+    # (file suffix, title) of each comparison asked for
+    parts = ([("_unweighted", "plain L2 boundary residuals, before the 1/h weight")] if args.unweighted
+             else [(f"_length{args.weight_length:g}", f"the wall weight (L/h)^(1/2), L = {args.weight_length:g}")]
+             if args.weight_length is not None else [])
+    parts += [("_cuts", "the mirror cuts weighted like the wall")] if args.weight_cuts else []
+    variant = "".join(suffix for suffix, _ in parts)
+    stem = "square_truth" + variant
     machine = {"platform": platform.platform(), "cpu_count": os.cpu_count(),
                "python": platform.python_version(), "numpy": numpy.__version__,
                "scipy": scipy.__version__, "load_average": os.getloadavg()}
     os.makedirs(args.out, exist_ok=True)
     with open(os.path.join(args.out, stem + ".json"), "w") as f:
-        json.dump({"machine": machine, "unweighted": args.unweighted, "rows": rows, "wall_seconds": time.perf_counter() - t0}, f, indent=1)
+        json.dump({"machine": machine, "variant": variant or "program", "rows": rows, "wall_seconds": time.perf_counter() - t0}, f, indent=1)
     lines = ["# FE squares of the hard-cases grid against the spectral solver"
-             + (" (COMPARISON: plain L2 boundary residuals, before the 1/h weight)" if args.unweighted else ""), "",
+             + "".join(f" (COMPARISON: {title})" for _, title in parts), "",
              "Machine: " + ", ".join(f"{k} {v}" for k, v in machine.items()) + " (load at the end)", "",
              f"`python3 bench/bench_square_truth.py {' '.join(sys.argv[1:])}` (module docstring: "
              "scenes, measures). MN/VM, "

@@ -4,9 +4,9 @@ The default 4:1 slot run once stopped at its sixth cycle because MUMPS's LDL^T o
 P4 estimate's Hessian delayed 92 927 pivots and ran out of the workspace reserved at
 the analysis (``INFOG(1) = -9`` with ``ICNTL(14) = 100``), reported as "linear solve
 failed".  The same failure at CI size: the P2 Hessian of the slot's quarter, its corner
-graded down to 1e-6, delays about 900 pivots, which an ``ICNTL(14)`` of 0 cannot hold
-(graded to 1e-5 it delayed about 1600 with plain L2 wall terms, 327 with the 1/h weight
-of ``fem/forms.py``, and then fits).
+graded down to 1e-6, delays enough pivots (more than 100, asserted) that an
+``ICNTL(14)`` of 0 cannot hold them (graded to 1e-5 only, the Hessian with the 1/h wall
+weight of ``fem/forms.py`` fits in no margin).
 """
 
 import logging

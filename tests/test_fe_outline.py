@@ -103,8 +103,8 @@ def test_l_shape_is_refused_where_its_far_arm_stagnates():
     """l_shape.dxf (not star-shaped, one re-entrant corner; FE only).  At mu_w = 0.3 the
     arm far from the axis (half-angles to 48.5 degrees) carries almost no flow: with plain
     L2 wall terms Newton converged to a state whose plastic multiplier fell with
-    refinement (min L 0.018 -> 0.0085 -> 0.0044 at h = 0.1, 0.1 + corner 0.02, 0.05 +
-    corner 0.01), approached only by a near-rigid (dead) zone.  With the wall residuals
+    refinement (this test's earlier version asserted it), approached only by a
+    near-rigid (dead) zone.  With the wall residuals
     weighted by 1/h (fem/forms.py) the P3 companion of the error estimate does not
     converge from that state, and the run refuses, naming the estimate.  At mu_w = 0.1
     the same mesh gives a physical state whose estimate says how far from resolved it is,

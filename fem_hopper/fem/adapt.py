@@ -29,8 +29,8 @@ import numpy as np
 from .. import compat
 from .forms import N_FIELDS
 
-__all__ = ["cell_geometry", "cell_size_function", "gathered_cells", "refined_sizes", "halved_size_map", "size_map",
-           "axis_sizes", "probe_sizes", "predicted_cells", "budgeted_size_map",
+__all__ = ["cell_geometry", "cell_size_function", "gathered_cells", "refined_sizes",
+           "halved_size_map", "size_map", "axis_sizes", "probe_sizes", "predicted_cells", "budgeted_size_map",
            "uniform_mesh_estimate", "PROBE_BALL", "PROBE_REFINE"]
 
 _SAFETY = 0.7

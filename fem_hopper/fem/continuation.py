@@ -9,19 +9,18 @@ Newton; then a path in ``mu_w`` from the frictionless wall, halving the step on 
 Where the path stalls.  Along the path the plastic multiplier of every converged state is
 recorded (``min L / mean L`` at the nodes, :attr:`Attempts.reached`).  On the default
 L-shape (``meshes/l_shape.dxf``, MN, delta 30, ``mu_w = 0.3``, P3, h = 0.06) it collapses
-in the arm far from the axis as ``mu_w`` grows: 0.43 at ``mu_w = 0``, 0.21 at 0.1, 0.11
-at 0.15, 0.0043 at 0.2, 0.0013-0.006 from 0.225 to 0.275; the Newton steps per path step
-grow towards 0.275 (19, 25, 30, 62) and no step beyond it converges (0.28, 0.2875, 0.3:
-the descent slides to ``L < 0``), at P2 on a mesh of 4x the cells (h = 0.03) as at P3.
-On that mesh the fully plastic branch appears to end there, below the target (a dead zone).
-Under refinement it ends earlier: at ``mu_w = 0.15`` the default run's second mesh (P3,
-1806 cells) stalls after 0.1125, min L / mean L 0.029 there against 0.40 at ``mu_w = 0``
-(as ``tests/test_fe_outline.py`` found of the far arm's multiplier), so the section's own
-wall-friction limit is probably below 0.15, and not resolved by these meshes.  A path that
-stalls after such a collapse (below :data:`L_COLLAPSE` times its frictionless value)
+in the arm far from the axis as ``mu_w`` grows, the Newton steps per path step grow, and
+no step past a friction below the target converges (the descent slides to ``L < 0``):
+the fully plastic branch appears to end there (a dead zone), and under refinement it
+ends earlier (as ``tests/test_fe_outline.py`` found of the far arm's multiplier), so
+the section's own wall-friction limit lies below the target and is not resolved by
+these meshes.  (A diagnosis of session 10, with plain L2 wall terms: ratios 0.43 at
+``mu_w = 0`` down to 0.0013 at 0.225, no convergence past 0.275; neither ``newtontr``,
+``corner_size = 0.01`` nor P2 at h = 0.03 or 0.02 cured it.  The refusal message prints
+the ratios at ``mu_w = 0`` and at the last converged step of the run at hand.)  A path
+that stalls after such a collapse (below :data:`L_COLLAPSE` times its frictionless value)
 stops at its next failure and is reported as that (:func:`stall_message`), not as a
-Newton failure that another SNES type or a finer mesh would cure (measured: neither
-``newtontr``, ``corner_size = 0.01`` nor h = 0.03 or 0.02 at P2 solves it).
+Newton failure that another SNES type or a finer mesh would cure.
 """
 
 import numpy as np
@@ -36,7 +35,7 @@ _DIRECT_STEPS = 8
 PATH_NEWTON_STEPS = 300
 #: a stalled path whose last state's ``min L / mean L`` is below this fraction of the
 #: frictionless wall's has met the end of the fully plastic branch (module docstring: on
-#: the L-shape 0.01 and below from mu_w = 0.2 on, 0.26 at 0.15, 0.49 at 0.1)
+#: the L-shape, plain L2 wall terms, 0.01 and below from mu_w = 0.2 on, 0.26 at 0.15)
 L_COLLAPSE = 0.1
 
 

@@ -93,9 +93,9 @@ CHORD_STEPS = 4
 #: exact Newton corrections before the fallback to the full SNES solve
 NEWTON_STEPS = 4
 # The fallback SNES solve stops once its residual fell by this factor; a coarse P1 start
-# far from the P2 solution needs many steps, up to the cap: the coarse 4:1 slot (P2,
-# h = 0.1, 78 cells) needs 85 in all (direct 4, Gauss-Newton 60, exact Newton 21; 12 were
-# enough before the wall residuals were weighted by 1/h)
+# far from the P2 solution needs many steps, up to the cap: with the wall residuals
+# weighted by 1/h the coarse 4:1 slot (P2, h = 0.1, 78 cells) needs more than the 12 that
+# were enough before (tests/test_fe_accuracy.py::test_coarse_slot_says_it_is_not_resolved)
 _ENRICHED_RTOL = 1e-7
 _ENRICHED_STEPS = 50
 # Steps of the fallback's direct exact-Newton attempt before the globalised solve

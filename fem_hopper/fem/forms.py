@@ -72,10 +72,10 @@ refinement.  Weighted, the p = 50 square meets ``3e-3`` in P and ``3e-2`` in the
 peak in two cycles, its wall peak 1.6e-3 from the spectral one
 (``bench/bench_square_truth.py``, ``bench/results/square_truth.md``).  The length ``1``
 (the apex distance) is the problem's own: no constant the user did not choose (a length
-of 0.06 instead left the p = 50 wall peak 7e-3 off), and the weight depends on the mesh
-alone.  The mirror cuts of a reduced sector stay unweighted: weighting them too gave no
-consistent gain (p = 50: the v error 1.5e-3 -> 6.3e-4, but the wall peak 1.6e-3 ->
-3.7e-3).
+of 0.06 instead left the p = 50 wall peak 7.4e-3 off: ``--weight-length 0.06``), and the
+weight depends on the mesh alone.  The mirror cuts of a reduced sector stay unweighted:
+weighting them too gave no consistent gain (p = 50, ``--weight-cuts``: the v error
+1.5e-3 -> 6.3e-4, but the wall peak 1.6e-3 -> 3.7e-3).
 
 Functional.  ``J(u) = 1/2 int_Omega (|R|^2 + |F|^2 + Y^2) + 1/2 int_wall ((v.N)^2 +
 |s_T + mu_w s_N v_T/|v_T|_eps|^2) / h`` (plus the mirror cuts' unweighted terms).  A

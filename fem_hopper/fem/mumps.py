@@ -1,23 +1,24 @@
 """MUMPS factorisations of the bordered Hessian: a workspace retry, and failures named.
 
-Why a retry.  MUMPS reserves its main workspace at the analysis: the estimate of the
-fronts plus ``ICNTL(14)`` per cent.  The estimate assumes the pivots are taken in the
+Why a retry. MUMPS reserves its main workspace at the analysis: the estimate of the
+fronts plus ``ICNTL(14)`` per cent. The estimate assumes the pivots are taken in the
 analysed order; MUMPS's LDL^T of this symmetric indefinite matrix delays every pivot
 that fails the threshold test (``CNTL(1)``), and delayed pivots grow the fronts beyond
-it.  Measured on the default 4:1 slot run (``meshes/slot.csv``, MN, P3), cycle 6: on
-3240 cells graded from h = 0.06 down to 4e-5 at the corner, the P4 estimate's matrix
-(267 930 unknowns) delayed 92 927 pivots and needed more than the 73 M entries
-estimated plus 100 %: ``INFOG(1) = -9`` (``INFOG(2) = 774 191`` entries missing), which
-PETSc reports as a failed preconditioner and SNES as "linear solve failed" (reason
--3), for the exact and the Gauss-Newton Hessian alike, and the run stopped calling
-its P3 solution untrustworthy.  The cycles before delayed fewer pivots (40 482 on
-1865 cells, 32 % beyond the estimate).  How many pivots are delayed is known only
-during the numerical factorisation, so :func:`factorise` factors afresh with
-``ICNTL(14)`` doubled until it fits or :data:`MAX_WORKSPACE_PERCENT` is reached (that
-matrix: 200 % fits, 126 M entries, relative residual of the solve 5.6e-11; the failed
-attempt costs 22 s of CPU, the new factorisation 55 s).  The raised value stays on the factor for
-the next Newton steps of the same solve, and the problem asks for it in its later
-SNES set-ups (:class:`~.problem.FluxConstrainedProblem`).
+it. Measured once on the default 4:1 slot run (``meshes/slot.csv``, MN, P3, with the
+plain L2 wall terms of the time), cycle 6: on 3240 cells graded from h = 0.06 down to
+4e-5 at the corner, the P4 estimate's matrix (267 930 unknowns) delayed 92 927 pivots
+and needed more than the 73 M entries estimated plus 100 %: ``INFOG(1) = -9``
+(``INFOG(2) = 774 191`` entries missing), which PETSc reports as a failed preconditioner
+and SNES as "linear solve failed" (reason -3), for the exact and the Gauss-Newton
+Hessian alike, and the run stopped calling its P3 solution untrustworthy. The cycles
+before delayed fewer pivots (40 482 on 1865 cells, 32 % beyond the estimate);
+``tests/test_fe_mumps.py`` reproduces the failure at CI size. How many pivots are
+delayed is known only during the numerical factorisation, so :func:`factorise` factors
+afresh with ``ICNTL(14)`` doubled until it fits or :data:`MAX_WORKSPACE_PERCENT` is
+reached (that matrix: 200 % fits, 126 M entries, relative residual of the solve 5.6e-11;
+the failed attempt costs 22 s of CPU, the new factorisation 55 s). The raised value
+stays on the factor for the next Newton steps of the same solve, and the problem asks
+for it in its later SNES set-ups (:class:`~.problem.FluxConstrainedProblem`).
 
 A factorisation that still fails is named (:func:`mumps_failure`) instead of the
 generic SNES reason: out of workspace, out of memory (``INFOG(1) = -13``: more
