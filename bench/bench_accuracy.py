@@ -11,7 +11,7 @@ Run from the project root:  ``.venv/bin/python bench/bench_accuracy.py [--cases 
   (each located between wall samples, ``post.peak_wall_normal_stress``).
 * ``square50``: the same at p = 50 (the issue's "default FE 11 % low at the wall peak"),
   against the spectral solution at ``--spectral50 N,M``; not in the default ``--cases``.
-* ``cone``: MN cone, P3, ``target_error = 1e-6``: true relative L2 errors against the
+* ``cone``: MN cone, ``target_error = 1e-6`` (the default degree, or ``--degree``): true relative L2 errors against the
   radial solution beside the estimate.
 * ``slot``: the 4:1 slot outline (``meshes/slot.csv``, 600 x 150 mm at 500 mm), default
   run, against a run with a 10x smaller target.
@@ -74,7 +74,7 @@ def _row(case, sol, truth, seconds, cpu_seconds=None):
             "resolved": i["accuracy"]["resolved"], "true": truth}
 
 
-def square(spectral_nm, p=20, laws=("vm", "mn"), probe_targets=True):
+def square(spectral_nm, p=20, laws=("vm", "mn"), probe_targets=True, degree=None):
     from fem_hopper.spectral import solve_spectral
 
     shape = PNorm(30.0, p)
@@ -88,33 +88,38 @@ def square(spectral_nm, p=20, laws=("vm", "mn"), probe_targets=True):
         # the 73 probes are the run's probes, as `output.probes` of a scene: each is held
         # to the target (its own P(k+1) estimate), as the "at every probe" asks
         sol = solve_fe(shape, mat, 0.3, symmetry="auto", target_error=1e-4, wall_target_error=1e-3,
-                       probes=pts if probe_targets else None)
+                       probes=pts if probe_targets else None, **_degree(degree))
         seconds, cpu = time.perf_counter() - t0, time.process_time() - c0
-        case = f"square p={p} {law}" + ("" if probe_targets else " (L2 targets only)")
+        case = (f"square p={p} {law}" + ("" if degree is None else f" P{degree}")
+                + ("" if probe_targets else " (L2 targets only)"))
         rows.append(_row(case, sol, _compare(sol, ref, pts, shape), seconds, cpu))
     return rows
 
 
-def cone():
+def _degree(degree):
+    return {} if degree is None else {"degree": int(degree)}
+
+
+def cone(degree=None):
     mat = make_material("mn", 30.0)
     t0, c0 = time.perf_counter(), time.process_time()
-    sol = solve_fe(Cone(30.0), mat, 0.3, degree=3, symmetry="auto", target_error=1e-6,
-                   wall_target_error=1e-5)
+    sol = solve_fe(Cone(30.0), mat, 0.3, symmetry="auto", target_error=1e-6,
+                   wall_target_error=1e-5, **_degree(degree))
     cpu = time.process_time() - c0
     exact = solve_radial(mat, math.radians(30.0), 0.3)
     eP, ev = sol.errors_against(lambda X, Y: exact.evaluate(X, Y, clamp=True))
-    return [_row("cone mn target 1e-6", sol, {"P_l2": float(eP), "v_l2": float(ev)},
+    return [_row("cone mn target 1e-6" + ("" if degree is None else f" P{degree}"), sol, {"P_l2": float(eP), "v_l2": float(ev)},
                  time.perf_counter() - t0, cpu)]
 
 
-def _outline_case(name, file):
+def _outline_case(name, file, degree=None):
     from fem_hopper.scene import scene_from_dict
 
     def scene(**fe):
         return scene_from_dict({
             "hopper": {"shape": "outline", "file": f"meshes/{file}", "units": "mm", "height": 500},
             "material": {"model": "mn", "delta_deg": 30.0, "mu_w": 0.3},
-            "solver": {"method": "fe"}, "fe": fe}, base_dir=ROOT)
+            "solver": {"method": "fe"}, "fe": dict(fe, **_degree(degree))}, base_dir=ROOT)
 
     from fem_hopper.fem import solve_scene
 
@@ -138,6 +143,10 @@ def main():
     ap.add_argument("--cases", default="square,cone,slot,lshape")
     ap.add_argument("--spectral", default="30,57", help="spectral reference N,M for the square")
     ap.add_argument("--spectral50", default="34,121", help="spectral reference N,M for p = 50")
+    ap.add_argument("--degree", type=int, default=None,
+                    help="FE degree of every case (default: the package's fe.degree)")
+    ap.add_argument("--output", default="accuracy",
+                    help="name of the result files in bench/results (NAME plus .md and .json)")
     ap.add_argument("--no-probe-targets", action="store_true",
                     help="the squares without their probes as targets (the L2 targets alone)")
     args = ap.parse_args()
@@ -146,23 +155,23 @@ def main():
     rows = []
     if "square" in cases:
         rows += square(tuple(int(x) for x in args.spectral.split(",")),
-                       probe_targets=not args.no_probe_targets)
+                       probe_targets=not args.no_probe_targets, degree=args.degree)
     if "square50" in cases:
         rows += square(tuple(int(x) for x in args.spectral50.split(",")), p=50,
-                       probe_targets=not args.no_probe_targets)
+                       probe_targets=not args.no_probe_targets, degree=args.degree)
     if "cone" in cases:
-        rows += cone()
+        rows += cone(args.degree)
     if "slot" in cases:
-        rows += _outline_case("slot 4:1 (slot.csv)", "slot.csv")
+        rows += _outline_case("slot 4:1 (slot.csv)", "slot.csv", args.degree)
     if "lshape" in cases:
-        rows += _outline_case("L-shape (l_shape.dxf)", "l_shape.dxf")
+        rows += _outline_case("L-shape (l_shape.dxf)", "l_shape.dxf", args.degree)
     import dolfinx
 
     meta = {"machine": platform.platform(), "cpus": os.cpu_count(), "python": platform.python_version(),
             "dolfinx": dolfinx.__version__, "numpy": np.__version__,
             "date": time.strftime("%Y-%m-%d %H:%M"), "load_average": os.getloadavg()}
     os.makedirs(RESULTS, exist_ok=True)
-    with open(os.path.join(RESULTS, "accuracy.json"), "w") as f:
+    with open(os.path.join(RESULTS, args.output + ".json"), "w") as f:
         json.dump({"meta": meta, "rows": rows}, f, indent=1)
     lines = ["# FE accuracy: estimate against truth, and cost", "",
              f"Machine: {meta['machine']}, {meta['cpus']} cores, load {meta['load_average'][0]:.1f}; "
@@ -179,7 +188,7 @@ def main():
                      + f" | {true} | {r['resolved']} | {r['solve_seconds']:.1f} | "
                      f"{r['total_seconds']:.1f} | "
                      + ("-" if r.get("cpu_seconds") is None else f"{r['cpu_seconds']:.1f}") + " |")
-    with open(os.path.join(RESULTS, "accuracy.md"), "w") as f:
+    with open(os.path.join(RESULTS, args.output + ".md"), "w") as f:
         f.write("\n".join(lines) + "\n")
     print("\n".join(lines))
 

@@ -16,7 +16,7 @@ pytest.importorskip("dolfinx")
 
 from fem_hopper.errors import ConvergenceError, InputError  # noqa: E402
 from fem_hopper.fem import solve_fe  # noqa: E402
-from fem_hopper.fem.options import DEFAULT_DEGREE, DEFAULT_MESH_SIZE  # noqa: E402
+from fem_hopper.fem.options import DEFAULT_DEGREE, DEFAULT_MESH_SIZE, geometry_order  # noqa: E402
 from fem_hopper.fem.petsc_options import parse_petsc_options  # noqa: E402
 from fem_hopper.geometry.shapes import Cone  # noqa: E402
 from fem_hopper.materials import make_material  # noqa: E402
@@ -78,6 +78,15 @@ class _ConeConvergence:
     check_rates = True
     finest_stress = None
     finest_velocity = None
+    #: the velocity estimate's effectivity is checked at the sizes whose true velocity
+    #: error lies above this (the error the estimate cannot see: P4's cubic geometry)
+    velocity_floor = 0.0
+
+    @property
+    def rate_degree(self):
+        """The degree the theory's rates follow: the fields', or the geometry's where it
+        is lower (P4 fields on cubic walls: ``fem.options.geometry_order``)."""
+        return geometry_order(self.degree)
 
     @pytest.fixture(scope="class", params=["vm", "mn"])
     def study(self, request, radial):
@@ -96,18 +105,21 @@ class _ConeConvergence:
     def test_stress_rate(self, study):
         errors = study[0][:, 0]
         if self.check_rates:
-            assert self._rate(errors) >= self.degree - 0.5 - 0.1
+            assert self._rate(errors) >= self.rate_degree - 0.5 - 0.1
         assert errors[-1] <= self.finest_stress
 
     def test_velocity_rate(self, study):
         errors = study[0][:, 1]
         if self.check_rates:
-            assert self._rate(errors) >= self.degree - 0.1
+            assert self._rate(errors) >= self.rate_degree - 0.1
         assert errors[-1] <= self.finest_velocity
 
     def test_estimate_is_honest(self, study):
         ratio = study[1] / study[0]
-        assert np.all(ratio >= 1 / 3) and np.all(ratio <= 3), ratio
+        checked = np.ones_like(ratio, dtype=bool)
+        checked[:, 1] = study[0][:, 1] > self.velocity_floor
+        assert checked[:, 0].all() and checked[:2, 1].all()  # the floor spares the fine end only
+        assert np.all(ratio[checked] >= 1 / 3) and np.all(ratio[checked] <= 3), ratio
 
 
 class TestConvergenceP1(_ConeConvergence):
@@ -127,6 +139,19 @@ class TestConvergenceP3(_ConeConvergence):
     degree = 3
     sizes = (0.1, 0.07, 0.05, 0.035)
     finest_stress, finest_velocity = 2e-5, 2e-6
+
+
+class TestConvergenceP4(_ConeConvergence):
+    """P4 fields on cubic geometry.  Measured (2026-12-24): P rates 3.49 (VM) and 3.24
+    (MN), v 3.84 and 3.97, P effectivities 1.00-1.04.  The velocity error stops falling
+    at about 1e-8 (VM 3.3e-8 -> 1.9e-8, MN 1.7e-8 -> 8.7e-9 from h = 0.05 to 0.035,
+    the radial reference converged to 1e-15 there): the wall's cubic geometry, shared by
+    the P5 companion, so the estimate cannot see it (effectivity 0.25 and 0.30 at h =
+    0.035).  ``docs/equations.md`` section 8.2 states that floor."""
+    degree = 4
+    sizes = (0.1, 0.07, 0.05, 0.035)
+    finest_stress, finest_velocity = 3e-7, 3e-8
+    velocity_floor = 3e-8
 
 
 # ---------------------------------------------------------------------------------
@@ -164,7 +189,7 @@ def test_petsc_option_without_its_value(linear_solver):
 def test_bad_input_names_the_key():
     mat = make_material("vm", DELTA)
     with pytest.raises(InputError, match="fe.degree"):
-        solve_fe(Cone(THETA_W), mat, MU_W, degree=4)
+        solve_fe(Cone(THETA_W), mat, MU_W, degree=5)
     with pytest.raises(InputError, match="mu_w"):
         solve_fe(Cone(THETA_W), mat, -0.1)
     with pytest.raises(InputError, match="linear_solver"):

@@ -8,7 +8,14 @@ with ``s = k + 1`` (an L2 error of order ``h^k`` over an area ``h^2``: the rate
 the next cycle simply refines again), so the size that meets its share is
 ``h_K (target / (sqrt(n) eta_K))^(1/s)``, taken with a safety factor, limited to a
 refinement by 4 and a coarsening by 2 per cycle (the indicator is a model, not a
-law, far from its share) and never above the scene's ``mesh_size``.
+law, far from its share) and never above the scene's ``mesh_size``.  The exponent is
+milder than the model's own: a region remeshed with the edge ``f h_K`` holds ``f^-2``
+cells, so the model asks for ``1/k``.  Measured with ``1/k`` (2026-12-24, same code
+otherwise), every benchmark case took as many cycles and more dofs: the MN cone at P3 and
+1e-6 3 cycles, 338 321 dofs instead of 257 441 (its second cycle 1.02e-6 instead of
+1.74e-6, still short of the target); the p = 20 square 40 661 / 70 991 dofs (VM / MN)
+instead of 36 041 / 58 691, both in 2 cycles; the default slot 60 551 instead of 55 541,
+both in 6.
 
 The new sizes live at the old cells' midpoints; gmsh asks for sizes at points of the
 exact outline and the interior through its size callback (:func:`size_map`), answered

@@ -3,13 +3,30 @@
 from ..options import Option
 
 __all__ = ["OPTIONS", "DEFAULT_DEGREE", "DEFAULT_MESH_SIZE", "DEFAULT_TARGET_ERROR",
-           "DEFAULT_MAX_DOFS", "DEFAULT_WALL_TARGET_ERROR"]
+           "DEFAULT_MAX_DOFS", "DEFAULT_WALL_TARGET_ERROR", "DEGREES", "MAX_GEOMETRY_ORDER",
+           "geometry_order"]
 
 DEFAULT_DEGREE = 3
 DEFAULT_MESH_SIZE = 0.06
 DEFAULT_TARGET_ERROR = 1e-4
 DEFAULT_WALL_TARGET_ERROR = 1e-3
 DEFAULT_MAX_DOFS = 400_000
+#: the Lagrange degrees of the fields
+DEGREES = (1, 2, 3, 4)
+#: the highest degree of curved triangles dolfinx reads from gmsh (its gmsh reader maps
+#: the 3-node, 6-node and 10-node triangles only, in 0.5 and in 0.9 alike)
+MAX_GEOMETRY_ORDER = 3
+
+
+def geometry_order(degree):
+    """The geometry's degree for fields of ``degree``: the same up to
+    :data:`MAX_GEOMETRY_ORDER`, which P4 fields share.  The curved wall's position is
+    then exact to ``O(h^4)`` against the fields' ``O(h^5)`` interpolation error; on the
+    cone at ``fe.target_error = 1e-6`` the P4 estimate (which both P4 and P5 share the
+    geometry of, so it cannot see a geometry error) equals the true error against the
+    radial solution to 2e-4 of itself (``bench/bench_accuracy.py --cases cone --degree
+    4``): the geometry's error is not what limits it there."""
+    return min(int(degree), MAX_GEOMETRY_ORDER)
 
 
 def _positive_or_none(x):
@@ -17,8 +34,9 @@ def _positive_or_none(x):
 
 
 OPTIONS = {
-    "degree": Option(int, DEFAULT_DEGREE, "Lagrange degree k of all ten fields and of the geometry",
-                     choices=(1, 2, 3)),
+    "degree": Option(int, DEFAULT_DEGREE, "Lagrange degree k of all ten fields and of the geometry "
+                     "(at most 3 for the geometry): 4 for tight targets on smooth sections",
+                     choices=DEGREES),
     "mesh_size": Option(float, DEFAULT_MESH_SIZE, "target edge length on the plane x3 = 1",
                         check=lambda x: 0 < x <= 1, requirement="must lie in (0, 1]"),
     "target_error": Option(float, DEFAULT_TARGET_ERROR,

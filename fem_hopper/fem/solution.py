@@ -9,6 +9,8 @@ smallest cell of the curved mesh are evaluated in their nearest cell; the output
 With a symmetry reduction the sector's solution is mapped onto the whole section.
 """
 
+import math
+
 import numpy as np
 
 from .. import compat
@@ -267,7 +269,8 @@ class FESolution(Solution):
 
     def _mesh_output_points(self, cell_values=None):
         nodes = compat.cell_geometry_nodes(self.mesh)[: compat.owned_cells(self.mesh)]
-        k = compat.element_degree(self.u.function_space)
+        # the geometry's degree (P4 fields live on cubic geometry: fem.options.geometry_order)
+        k = geometry_degree(nodes.shape[1])
         x = self.mesh.geometry.x[:, :2]
         gid = np.asarray(self.mesh.geometry.input_global_indices, dtype=np.int64)
         tri, parent = _sub_triangles(x, nodes, k)
@@ -297,6 +300,14 @@ def _counter_clockwise(X, Y, tri):
     flip = area2 < 0
     tri[flip] = tri[flip][:, [0, 2, 1]]
     return tri
+
+
+def geometry_degree(nodes_per_cell):
+    """The degree ``k`` of a Lagrange triangle with ``(k + 1) (k + 2) / 2`` nodes."""
+    k = int(round((math.sqrt(8 * nodes_per_cell + 1) - 3) / 2))
+    if (k + 1) * (k + 2) // 2 != nodes_per_cell:
+        raise ValueError(f"{nodes_per_cell} nodes per cell: not a complete Lagrange triangle")
+    return k
 
 
 def _sub_triangles(x, cell_nodes, k):

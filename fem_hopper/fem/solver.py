@@ -55,8 +55,8 @@ from ..friction_limit import explained_scene
 from . import adapt
 from .cycle import Cycles
 from .guess import radial_guess, transferred_guess
-from .options import (DEFAULT_DEGREE, DEFAULT_MAX_DOFS, DEFAULT_MESH_SIZE, DEFAULT_TARGET_ERROR,
-                      DEFAULT_WALL_TARGET_ERROR)
+from .options import (DEGREES, DEFAULT_DEGREE, DEFAULT_MAX_DOFS, DEFAULT_MESH_SIZE,
+                      DEFAULT_TARGET_ERROR, DEFAULT_WALL_TARGET_ERROR, geometry_order)
 from .shared_mesh import check_given_mesh
 from .symmetry import axis_size as axis_size_of, choose_reduction
 
@@ -68,8 +68,8 @@ NEAR_RIGID = 1e-3
 
 def _check_inputs(degree, mesh_size, mu_w, gravity, target_error, estimate, mesh_data):
     """The checks of the arguments alone -> gravity as a 3-vector."""
-    if degree not in (1, 2, 3):
-        raise InputError(f"fe.degree = {degree}: expected 1, 2 or 3")
+    if degree not in DEGREES:
+        raise InputError(f"fe.degree = {degree}: expected 1, 2, 3 or 4")
     if not (mesh_size > 0 and math.isfinite(mesh_size)):
         raise InputError(f"fe.mesh_size = {mesh_size}: must be a positive length")
     if not (mu_w >= 0 and math.isfinite(mu_w)):
@@ -271,7 +271,7 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
     adaptive, judge, wall_target_error = _targets(target_error, wall_target_error, sharp_corners)
     _check_first_mesh(outline, reduction, mesh_size, degree, max_dofs, mesh_data, enriched)
     axis_size = axis_size_of(reduction, mesh_size)
-    mesh_options = dict(mesh_size=mesh_size, order=degree, corner_size=corner_size,
+    mesh_options = dict(mesh_size=mesh_size, order=geometry_order(degree), corner_size=corner_size,
                         wall_size=wall_size, comm=comm, axis_size=axis_size,
                         curvature_points=curvature_points or None,
                         sector=None if reduction is None else reduction.sector)

@@ -10,6 +10,7 @@ import time
 
 from .. import progress
 from ..errors import HopperError, InputError
+from ..fem.options import DEGREES, geometry_order
 from . import plan, reference, runs
 from .bar import StudyProgress
 from .measure import QUANTITIES, Sampler, fit_rates
@@ -33,8 +34,8 @@ def _check(scene, methods, degrees, levels, quantities):
         if m not in admitted_methods(scene):
             raise InputError(f"--methods: {m} does not apply to this scene")
     for k in degrees:
-        if k not in (1, 2, 3):
-            raise InputError(f"--degrees: {k}: FE degrees are 1, 2 or 3")
+        if k not in DEGREES:
+            raise InputError(f"--degrees: {k}: FE degrees are " + ", ".join(map(str, DEGREES)))
     if levels < 2:
         raise InputError(f"--levels = {levels}: a ladder needs at least 2 levels")
     for q in quantities:
@@ -181,7 +182,8 @@ def converge_scene(scene, methods=None, degrees=(1, 2, 3), levels=4, budget=None
     return {
         "scene": scene.data, "methods": list(methods), "degrees": list(degrees), "levels": levels,
         "budget": budget, "quantities": list(quantities),
-        "fe_geometry": "isoparametric" if fe_isoparametric else f"shared, order {max(degrees)}",
+        "fe_geometry": ("isoparametric" if fe_isoparametric
+                        else f"shared, order {geometry_order(max(degrees))}"),
         "reference": {"kind": kind, "description": description, "estimate": ref_estimate,
                       "seconds": ref_seconds, "cpu_seconds": ref_cpu, "warnings": list(ref_warnings),
                       "doubtful": {q: {"reference_estimate": e, "smallest_error": s}

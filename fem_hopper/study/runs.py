@@ -20,6 +20,7 @@ richer solve.  Each estimate record is the solver's own
 
 import time
 
+from ..fem.options import geometry_order
 from .plan import variant
 
 __all__ = ["FELevels", "SpectralChain"]
@@ -29,13 +30,14 @@ class FELevels:
     """FE solves of one study, mesh once per level.
 
     Args:
-        degrees: the study's FE degrees (the mesh's geometry order is their maximum).
+        degrees: the study's FE degrees (the mesh's geometry order is their maximum, at
+            most :data:`~fem_hopper.fem.options.MAX_GEOMETRY_ORDER`).
         isoparametric: instead, one mesh per level and degree with geometry of that degree
             (as ``fem-hopper run`` meshes), each degree with its own P(k+1) estimate solve.
     """
 
     def __init__(self, degrees, isoparametric=False):
-        self.order = max(degrees)
+        self.order = geometry_order(max(degrees))
         self.isoparametric = bool(isoparametric)
         self._level = None      # (level index, MeshData)
         self._previous = None   # the last FE solution of the current level (its companion)
@@ -52,7 +54,7 @@ class FELevels:
         if self._level is None or self._level[0] != key:
             self.release()
             t0 = time.perf_counter()
-            order = level.degree if self.isoparametric else self.order
+            order = geometry_order(level.degree) if self.isoparametric else self.order
             self._level = (key, fixed_mesh(level_scene, order))
             mesh_seconds = time.perf_counter() - t0
         mesh_data = self._level[1]
