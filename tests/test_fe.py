@@ -270,7 +270,6 @@ def test_points_just_outside_the_curved_mesh_are_extrapolated():
     near the rounded corners; they are evaluated in the nearest cell, consistently with
     the field just inside, and the flow rate integrates.  Far points still fail."""
     from fem_hopper import compat
-    from fem_hopper.fem.solution import SNAP_FRACTION
     from fem_hopper.solution import polar_flow_rate
     from fem_hopper.geometry.shapes import PNorm
 
@@ -281,9 +280,8 @@ def test_points_just_outside_the_curved_mesh_are_extrapolated():
     pts = np.column_stack([r * np.cos(phi), r * np.sin(phi), np.zeros_like(phi)])
     outside = compat.owned_colliding_cells(sol.mesh, sol._tree, pts) < 0
     assert outside.sum() >= 1  # the situation of the bug report exists on this mesh
-    _, dist = compat.nearest_owned_cells(sol.mesh, pts[outside])
-    assert np.all(dist > 0) and np.all(dist <= sol.snap_tolerance)
-    assert sol.snap_tolerance == pytest.approx(SNAP_FRACTION * sol._h_min)
+    near, dist = compat.nearest_owned_cells(sol.mesh, pts[outside])
+    assert np.all(dist > 0) and np.all(dist <= sol.snap_tolerances(near))
     f_out = sol.evaluate(pts[outside, 0], pts[outside, 1])
     inner = pts[outside] * (1 - 3 * dist / np.hypot(pts[outside, 0], pts[outside, 1]))[:, None]
     assert np.all(compat.owned_colliding_cells(sol.mesh, sol._tree, inner) >= 0)

@@ -228,3 +228,45 @@ def test_failed_estimate_refines_the_whole_mesh(monkeypatch):
     calls.clear()
     with pytest.raises(ConvergenceError, match="error estimate did not converge"):
         solve_fe(Cone(THETA_W), mat, MU_W, degree=2, mesh_size=0.2, symmetry="auto")
+
+
+def test_hopeless_estimate_refines_without_the_fallback(monkeypatch):
+    """Newton corrections whose chord is more than ``HOPELESS_CONTRACTION`` times their
+    step: an adaptive run halves every cell without the globalised fallback (which took
+    40 s and 150 s on the square at von Mises mu_w = 0.45 before refusing), refuses when
+    it happens on the halved mesh again, and a single-mesh run still takes the fallback."""
+    from fem_hopper.errors import ConvergenceError
+
+    real, fallbacks = estimate._newton_corrections, []
+    hopeless = {"left": 0}
+
+    def corrections(*args, **kwargs):
+        info = real(*args, **kwargs)
+        if hopeless["left"] > 0:
+            hopeless["left"] -= 1
+            info.update(converged=False, contraction=10 * estimate.HOPELESS_CONTRACTION, reason=-5)
+        return info
+
+    class CountedAttempts(estimate.Attempts):
+        def __init__(self, *args, **kwargs):
+            fallbacks.append(1)
+            super().__init__(*args, **kwargs)
+
+    monkeypatch.setattr(estimate, "_newton_corrections", corrections)
+    monkeypatch.setattr(estimate, "Attempts", CountedAttempts)
+    mat = make_material("vm", DELTA)
+    adaptive = dict(degree=2, mesh_size=0.2, symmetry="auto", target_error=1e-2,
+                    wall_target_error=0.1, max_dofs=20000)
+    hopeless["left"] = 1
+    sol = solve_fe(Cone(THETA_W), mat, MU_W, **adaptive)
+    first, second = sol.info["cycles"][:2]
+    assert first["estimate_hopeless"] and "diverged" in first["estimate_failed"]
+    assert second["cells"] > 3 * first["cells"] and second["estimate"] is not None
+    assert not fallbacks
+    hopeless["left"] = 2
+    with pytest.raises(ConvergenceError, match="as on the previous mesh"):
+        solve_fe(Cone(THETA_W), mat, MU_W, **adaptive)
+    assert not fallbacks
+    hopeless["left"] = 1
+    one_mesh = solve_fe(Cone(THETA_W), mat, MU_W, degree=2, mesh_size=0.2, symmetry="auto")
+    assert fallbacks and one_mesh.info["accuracy"]["estimate_solve"]["solve"] == "snes"

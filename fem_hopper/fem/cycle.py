@@ -230,7 +230,8 @@ class Cycles:
             if self.enriched is None:
                 progress.report(f"fe: error estimate (P{self.degree + 1} on the same mesh)")
                 u1, est = self._enriched_solve(step, 1.0 / step.velocity_scale,
-                                               fraction=self._fraction())
+                                               fraction=self._fraction(),
+                                               fallback=self._fallback(step))
                 if not est["converged"]:
                     return self._estimate_failed(step, est, t_est)
                 scale_1, companion, flow_rate_1 = self._companion(step, u1)
@@ -262,6 +263,23 @@ class Cycles:
         return (MARKING_FRACTION if self.adaptive and len(self.cycles) + 1 < _MAX_CYCLES and (
             not previous or _miss(previous[-1], self.targets) > 2 * MARKING_MARGIN)
             else CHORD_FRACTION)
+
+    def _halved_mesh(self, step):
+        """``(size map, None)`` of ``step``'s mesh with every cell halved, the remedy of a
+        failed estimate, or ``(None, why not)`` (one mesh, the cycles or the budget)."""
+        why = _cycles_end(self.adaptive, self.cycles + [step.record])
+        return (None, why) if why else adapt.halved_size_map(
+            step.mesh_data.mesh, self.mesh_size, step.record["dofs"] / max(step.record["cells"], 1),
+            self.max_dofs)
+
+    def _fallback(self, step):
+        """Whether a P(k+1) solve whose Newton corrections diverge hopelessly goes on to
+        the globalised fallback (:func:`~.estimate.enriched_solution`): not when the whole
+        mesh can be refined instead, nor when it diverged so on the previous mesh too
+        (the square at von Mises mu_w = 0.45, P2: 7e15 on 334 cells, 4.5e18 on 1461,
+        whose fallbacks took 40 s and 150 s before the refusal)."""
+        previous_hopeless = bool(self.cycles and self.cycles[-1].get("estimate_hopeless"))
+        return not previous_hopeless and self._halved_mesh(step)[0] is None
 
     def _enriched_solve(self, step, velocity_scale, **kwargs):
         return enriched_solution(step.u, step.mesh_data, self.material, self.gravity, self.mu_w,
@@ -313,8 +331,10 @@ class Cycles:
     def _estimate_failed(self, step, est, t_est):
         """Record a cycle whose P(k+1) solve failed -> ``(False, None, halved size map)``;
         raises ConvergenceError where the loop cannot refine."""
+        cause = (f"its Newton corrections diverged, a chord {est['contraction']:.1e} times "
+                 "its step" if est.get("hopeless") else snes_reason(est["reason"]))
         failure = (f"the P{self.degree + 1} solve of the error estimate did not converge "
-                   f"({snes_reason(est['reason'])}) from the P{self.degree} solution")
+                   f"({cause}) from the P{self.degree} solution")
         self.totals["estimate_seconds"] += time.perf_counter() - t_est
         if est.get("factor_failure"):
             # the linear algebra failed, not the P(k) solution: a finer mesh cannot help
@@ -323,14 +343,17 @@ class Cycles:
                 f"{step.record['cells']} cells: {est['factor_failure']}; the estimate cannot "
                 "be computed on this mesh (a smaller fe.max_dofs stops the adaptive run before it)")
         step.record.update(estimate=None, estimate_failed=failure,
+                           estimate_hopeless=bool(est.get("hopeless")),
                            seconds=time.perf_counter() - step.t_start)
-        self.cycles.append(step.record)
+        if est.get("hopeless") and len(self.cycles) and self.cycles[-1].get("estimate_hopeless"):
+            self.cycles.append(step.record)
+            raise ConvergenceError(
+                f"fe: {failure}, as on the previous mesh (whose every cell this one halved): "
+                f"the P{self.degree} solution is not trustworthy; try a finer fe.mesh_size")
         # so far from its P(k+1) companion, the P(k) solution's error is large: an
         # adaptive run refines the whole mesh and tries again
-        why = _cycles_end(self.adaptive, self.cycles)
-        size_map, why = ((None, why) if why else adapt.halved_size_map(
-            step.mesh_data.mesh, self.mesh_size, step.record["dofs"] / max(step.record["cells"], 1),
-            self.max_dofs))
+        size_map, why = self._halved_mesh(step)
+        self.cycles.append(step.record)
         if size_map is None:
             raise ConvergenceError(
                 f"fe: {failure}: the P{self.degree} solution is not trustworthy "

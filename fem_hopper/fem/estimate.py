@@ -34,7 +34,10 @@ corners' slow contraction), hence the chord check rather than a fixed single ste
 checks that the accepted corrections (cone) and the fallback (coarse square) give
 estimates within ``CHORD_FRACTION`` of the fully converged companion's.  A P(k+1)
 problem whose corrections do not converge (the coarse P2 square at ``mu_w = 0.45``, near
-the friction limit) makes an adaptive run refine the whole mesh (:mod:`.cycle`).
+the friction limit) makes an adaptive run refine the whole mesh (:mod:`.cycle`); where
+they diverge hopelessly (a chord :data:`HOPELESS_CONTRACTION` times its step) and the
+whole mesh can be refined, the fallback is skipped, and the same again on the halved
+mesh refuses the run (that square: refused in 34 s instead of 244 s, the same message).
 The estimates are
 
 * ``e_P = |P_k - P_(k+1)|_L2 / |P_(k+1)|_L2`` and ``e_v`` likewise for the velocity
@@ -100,10 +103,17 @@ _ENRICHED_RTOL = 1e-7
 _ENRICHED_STEPS = 50
 # Steps of the fallback's direct exact-Newton attempt before the globalised solve
 _DIRECT_FALLBACK_STEPS = 4
+#: a chord this many times larger than its exact step says Newton from ``u_k`` is
+#: hopeless, not slow: the square's P3 companion at von Mises mu_w = 0.45 (P2, 334
+#: cells) 7e15, the coarse L-shape's 1e24, where the globalised fallback then took
+#: 40 s and 150 s and failed or met the refusal anyway; the fallback converges the
+#: p = 50 square's 3e2 to 4e3 and the slot's 1.5 to 3.  With ``fallback=False`` (an
+#: adaptive cycle that can refine the whole mesh instead) such a solve stops there.
+HOPELESS_CONTRACTION = 1e6
 
 
 def enriched_solution(u_k, mesh_data, material, gravity, mu_w, settings, jit_options=None,
-                      velocity_scale=1.0, fraction=CHORD_FRACTION, start=None):
+                      velocity_scale=1.0, fraction=CHORD_FRACTION, start=None, fallback=True):
     """Solve the same discrete problem in P_(k+1) from ``u_k`` times ``velocity_scale`` in
     ``(v, Lhat)`` (the factor back to the canonical flux when ``u_k`` was normalised).
 
@@ -116,6 +126,9 @@ def enriched_solution(u_k, mesh_data, material, gravity, mu_w, settings, jit_opt
             finishes such a solve, ``start``, before it reports or stops on it).
         start: a P_(k+1) Function on the same mesh (an earlier, looser solve of this
             problem) to continue from instead of ``u_k``, whose degree it must exceed by one.
+        fallback: whether corrections whose chord exceeded :data:`HOPELESS_CONTRACTION`
+            times their step go on to the globalised solve (False: the solve stops,
+            ``info["hopeless"]``, for a caller that has a cheaper remedy).
 
     Returns:
         ``(u1, info)``: the P_(k+1) Function and ``{"solve", "newton_steps",
@@ -145,7 +158,9 @@ def enriched_solution(u_k, mesh_data, material, gravity, mu_w, settings, jit_opt
         ratio = info["chord_ratio"]
         info["fraction"] = (CHORD_FRACTION if info["converged"] and ratio is not None
                             and ratio <= CHORD_FRACTION else fraction)
-        if not info["converged"]:
+        info["hopeless"] = bool(not info["converged"]
+                                and (info["contraction"] or 0.0) > HOPELESS_CONTRACTION)
+        if not info["converged"] and not (info["hopeless"] and not fallback):
             # the corrections did not contract: the globalised solve, never the friction
             # path (a P(k+1) problem that needs it says u_k is not trustworthy)
             attempts = Attempts(problem, problem.mu_w, u1,

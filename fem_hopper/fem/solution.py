@@ -21,7 +21,11 @@ from . import forms
 __all__ = ["FESolution", "SNAP_FRACTION", "tensor_from_columns", "multiplier", "columns_from_fields"]
 
 _T_PAIRS = ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))
-SNAP_FRACTION = 0.25  # of the smallest cell: evaluation tolerance outside the curved mesh
+#: evaluation tolerance outside the curved mesh, as a fraction of the nearest cell's
+#: longest edge: a curved wall cell departs from the exact curve by an amount set by its
+#: own size, not by the mesh's smallest cell (a quarter of that failed the wall samples of
+#: the adapted nozzle, offset 2, at 3.5e-5 from a 3137-cell mesh whose h_min is 1.3e-4)
+SNAP_FRACTION = 0.25
 
 
 # ---------------------------------------------------------------------------------
@@ -80,9 +84,7 @@ class FESolution(Solution):
         self.wall_tag = mesh_data.wall_tag
         self.outline = outline
         self._tree = compat.bounding_box_tree(self.mesh)
-        # points this close to the mesh are evaluated in their nearest cell
-        self._h_min = float(mesh_data.info.get("h_min", 0.0))
-        self.snap_tolerance = SNAP_FRACTION * self._h_min
+        self._cell_sizes = None  # longest edge of each owned cell, for snap_tolerances
         self._flux_form = None  # the compiled form of flow_rate
 
     @property
@@ -110,7 +112,7 @@ class FESolution(Solution):
         """Fields at points of the meshed domain (the sector when reduced); collective.
 
         Raises:
-            InputError: a point farther than :attr:`snap_tolerance` from the mesh.
+            InputError: a point farther than :meth:`snap_tolerances` from the mesh.
         """
         X, Y = np.broadcast_arrays(np.asarray(X, dtype=float), np.asarray(Y, dtype=float))
         shape = X.shape
@@ -121,6 +123,18 @@ class FESolution(Solution):
             "v": values[:, 6:9].reshape(shape + (3,)),
             "L": multiplier(self.material, T, values[:, 9]).reshape(shape),
         }
+
+    def snap_tolerances(self, cells):
+        """How far outside the mesh a point near each of these owned ``cells`` may lie and
+        still be evaluated there: :data:`SNAP_FRACTION` of the cell's longest edge."""
+        if self._cell_sizes is None:
+            from .adapt import cell_geometry
+
+            self._cell_sizes = cell_geometry(self.mesh)[1]
+        cells = np.asarray(cells, dtype=np.int64)
+        if len(self._cell_sizes) == 0:  # a rank without cells (MPI) is never the owner
+            return np.zeros(len(cells))
+        return SNAP_FRACTION * self._cell_sizes[cells]
 
     def min_L_over_mean_L(self):
         return float(self.info["checks"]["min_L_over_mean_L"])  # measured by the solver
@@ -180,7 +194,7 @@ class FESolution(Solution):
 
         Each rank evaluates the points in the cells it owns; the results are summed
         over ranks.  A point in no cell but within ``tolerance`` (default
-        :attr:`snap_tolerance`; ``numpy.inf`` to accept every point, as when moving a
+        :meth:`snap_tolerances`; ``numpy.inf`` to accept every point, as when moving a
         solution to another mesh of the same outline) is evaluated in its closest
         cell, i.e. that cell's polynomial is extrapolated; exactly one rank (the
         closest, lowest rank on ties) does it.
@@ -190,7 +204,6 @@ class FESolution(Solution):
         """
         from mpi4py import MPI
 
-        tolerance = self.snap_tolerance if tolerance is None else tolerance
         points = np.asarray(points, dtype=float).reshape(-1, 2)
         pts = np.zeros((len(points), 3))
         pts[:, :2] = points
@@ -204,16 +217,21 @@ class FESolution(Solution):
             dist = np.ascontiguousarray(dist, dtype=np.float64)
             best = np.empty_like(dist)
             self.comm.Allreduce(dist, best, op=MPI.MIN)
-            if np.any(best > tolerance):
-                bad = missing[int(np.argmax(best > tolerance))]
-                raise InputError(
-                    f"output.probes: point (X, Y) = ({pts[bad, 0]:.6g}, {pts[bad, 1]:.6g}) lies "
-                    f"outside the meshed cross-section (distance {best.max():.3g} > "
-                    f"{tolerance:.3g})")
             mine = np.where(dist == best, self.comm.rank, self.comm.size).astype(np.int64)
             owner = np.empty_like(mine)
             self.comm.Allreduce(mine, owner, op=MPI.MIN)
             chosen = owner == self.comm.rank
+            if tolerance is None:  # the nearest cell's own tolerance, from its owner
+                allowed = np.where(chosen, self.snap_tolerances(near), 0.0)
+                self.comm.Allreduce(MPI.IN_PLACE, allowed, op=MPI.MAX)
+            else:
+                allowed = np.full(len(missing), float(tolerance))
+            if np.any(best > allowed):
+                bad = int(np.argmax(best > allowed))
+                raise InputError(
+                    f"output.probes: point (X, Y) = ({pts[missing[bad], 0]:.6g}, "
+                    f"{pts[missing[bad], 1]:.6g}) lies outside the meshed cross-section "
+                    f"(distance {best[bad]:.3g} > {allowed[bad]:.3g})")
             cells[missing[chosen]] = near[chosen]
             found[missing[chosen]] = True
             count[missing] = 1
