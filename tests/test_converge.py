@@ -110,7 +110,7 @@ def test_square_command_writes_every_file(tmp_path):
 
 @pytest.mark.parametrize("args, words", [
     (["--levels", "1"], ["--levels"]),
-    (["--degrees", "4"], ["--degrees"]),
+    (["--degrees", "5"], ["--degrees"]),
     (["--methods", "radial"], ["--methods"]),
     (["--budget", "-1"], ["--budget"]),
     (["--spectral-start", "10", "12"], ["--spectral-start"]),

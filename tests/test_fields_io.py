@@ -262,3 +262,34 @@ def test_every_written_file_is_one_a_rerun_clears(run, request):
     shutil.copytree(out, copy)
     clear_results(copy)
     assert not list(copy.iterdir())
+
+
+def test_degree_four_fields_on_cubic_geometry(tmp_path):
+    """``fe.degree = 4``: the degree-k VTK file holds 15-node Lagrange cells on the cubic
+    geometry's cells, with the solution's values at their nodes, and the checkpoint
+    reloads into a P4 Function on a rebuilt cubic mesh."""
+    pyvista = pytest.importorskip("pyvista")
+    from mpi4py import MPI
+
+    from fem_hopper import compat
+    from fem_hopper.fem.checkpoint import load_checkpoint
+
+    scene = {"hopper": {"shape": "pnorm", "p": 4}, "solver": {"method": "fe", "quiet": True},
+             "material": {"model": "mn"},
+             "fe": {"degree": 4, "mesh_size": 0.3, "target_error": 0},
+             "output": {"fields": True, "wall": False, "figures": False}}
+    solutions, files = fem_hopper.run_scene(scene, tmp_path)
+    sol = solutions["mn"]
+    assert "fields_mn_P4.pvd" in files and sol.info["accuracy"]["P"] < 1e-2
+    grid = pyvista.read(tmp_path / "fields_mn_P4_p0_000000.vtu")
+    assert grid.cells.reshape(-1, 16).shape[0] == sol.info["cells"]  # 15 nodes per P4 cell
+    f = sol._evaluate_mesh(grid.points[:, 0], grid.points[:, 1])
+    assert np.allclose(grid.point_data["P"], np.trace(f["T"], axis1=1, axis2=2) / 3, atol=1e-10)
+    assert compat.cell_geometry_nodes(sol.mesh).shape[1] == 10  # cubic geometry
+    u, meta = load_checkpoint(str(tmp_path / "solution_mn.npz"), MPI.COMM_WORLD)
+    assert meta["degree"] == 4 and compat.element_degree(u.function_space) == 4
+    points = np.array([[0.02, 0.01, 0.0], [0.2, 0.1, 0.0], [0.3, 0.25, 0.0]])
+    mesh = u.function_space.mesh
+    cells = compat.owned_colliding_cells(mesh, compat.bounding_box_tree(mesh), points)
+    assert np.all(cells >= 0)
+    assert np.max(np.abs(compat.eval_function(u, points, cells) - sol.nodal_columns(points[:, :2]))) < 1e-12

@@ -116,7 +116,10 @@ def load_checkpoint(path, comm):
     root = comm.rank == 0
     cells = data["cells"] if root else np.zeros((0, data["cells"].shape[1]), dtype=np.int64)
     x = data["x"] if root else np.zeros((0, 2))
-    mesh = compat.create_mesh(comm, cells, x, meta["degree"])
+    from .solution import geometry_degree
+
+    # the geometry's degree from its cells' nodes: P4 fields live on cubic geometry
+    mesh = compat.create_mesh(comm, cells, x, geometry_degree(data["cells"].shape[1]))
     V = _space(mesh, meta["degree"], forms.N_FIELDS)
     u = dolfinx.fem.Function(V, name="fields")
     saved = data["dof_coordinates"]
