@@ -6,13 +6,15 @@ Run from the project root:  ``.venv/bin/python bench/bench_converge.py [--cases 
   4 levels each, against the spectral reference beyond the finest spectral level (the
   issue's "converge on the square demo" case, timed as a whole);
 * ``cone``: ``demos/cone_mn.toml``, the same ladders against the radial solution;
-* ``lshape``: ``meshes/l_shape.dxf`` (not star-shaped, one re-entrant corner), FE P1,
+* ``lshape``: ``meshes/l_shape.dxf`` (not star-shaped, one re-entrant corner) at
+  ``mu_w = 0.1`` (at the demo's 0.3 its far arm's plastic multiplier collapses along the
+  friction path and the solve is refused as a dead zone, README's limitations), FE P1,
   3 levels from h = 0.2 (ratio 2), measured with the planar quadrature against the P1
   level one finer than the ladder (or, if that solve fails, the Richardson extrapolation
   of the ladder), whose estimate says whether it can measure the ladder.  P2 is left
-  out: on this outline its P3 estimate solve does not converge from h = 0.1 down (an
-  arm tends to a rigid zone, README's limitations), and at h = 0.2 and 0.141 the meshes
-  are alike (the corner sizing sets them).
+  out: at h = 0.2 and 0.141 the meshes are alike (the corner sizing sets them), and at
+  mu_w = 0.3, where this study ran before, its P3 estimate solve did not converge from
+  h = 0.1 down (the arm tending to a rigid zone).
 
 Each study is :func:`fem_hopper.study.converge_scene`, the function of the command (no
 second implementation); its files go to ``bench/results/converge_<case>/`` and the
@@ -42,7 +44,7 @@ RESULTS = os.path.join(ROOT, "bench", "results")
 CASES = {"square": "demos/square_mn.toml", "cone": "demos/cone_mn.toml", "lshape": "meshes/l_shape.dxf"}
 #: scene tables and study options of the cases that are no demo scene
 LSHAPE = {"hopper": {"shape": "outline", "file": "meshes/l_shape.dxf", "units": "mm", "height": 500},
-          "material": {"model": "mn", "delta_deg": 30.0, "mu_w": 0.3},
+          "material": {"model": "mn", "delta_deg": 30.0, "mu_w": 0.1},
           "output": {"probes": [[0.0, 0.0]]}}
 OPTIONS = {"lshape": dict(degrees=(1,), levels=3, fe_coarsest=0.2, fe_ratio=2.0, fe_curvature_h=0.2)}
 
