@@ -264,10 +264,12 @@ def test_every_written_file_is_one_a_rerun_clears(run, request):
     assert not list(copy.iterdir())
 
 
-def test_degree_four_fields_on_cubic_geometry(tmp_path):
-    """``fe.degree = 4``: the degree-k VTK file holds 15-node Lagrange cells on the cubic
-    geometry's cells, with the solution's values at their nodes, and the checkpoint
-    reloads into a P4 Function on a rebuilt cubic mesh."""
+@pytest.mark.parametrize("degree", [3, 4])
+def test_fields_on_cubic_geometry(tmp_path, degree):
+    """Cubic geometry (P3, and P4 fields on it): the degree-k VTK file holds Lagrange
+    cells of the fields' degree, one per mesh cell, with the solution's values at their
+    nodes, and the checkpoint reloads onto a rebuilt cubic mesh (each edge's two interior
+    nodes in the order dolfinx reads them: dolfinx 0.9 keeps its own)."""
     pyvista = pytest.importorskip("pyvista")
     from mpi4py import MPI
 
@@ -276,18 +278,19 @@ def test_degree_four_fields_on_cubic_geometry(tmp_path):
 
     scene = {"hopper": {"shape": "pnorm", "p": 4}, "solver": {"method": "fe", "quiet": True},
              "material": {"model": "mn"},
-             "fe": {"degree": 4, "mesh_size": 0.3, "target_error": 0},
+             "fe": {"degree": degree, "mesh_size": 0.3, "target_error": 0},
              "output": {"fields": True, "wall": False, "figures": False}}
     solutions, files = fem_hopper.run_scene(scene, tmp_path)
     sol = solutions["mn"]
-    assert "fields_mn_P4.pvd" in files and sol.info["accuracy"]["P"] < 1e-2
-    grid = pyvista.read(tmp_path / "fields_mn_P4_p0_000000.vtu")
-    assert grid.cells.reshape(-1, 16).shape[0] == sol.info["cells"]  # 15 nodes per P4 cell
+    assert f"fields_mn_P{degree}.pvd" in files and sol.info["accuracy"]["P"] < 1e-2
+    grid = pyvista.read(tmp_path / f"fields_mn_P{degree}_p0_000000.vtu")
+    per_cell = (degree + 1) * (degree + 2) // 2
+    assert grid.cells.reshape(-1, per_cell + 1).shape[0] == sol.info["cells"]
     f = sol._evaluate_mesh(grid.points[:, 0], grid.points[:, 1])
     assert np.allclose(grid.point_data["P"], np.trace(f["T"], axis1=1, axis2=2) / 3, atol=1e-10)
     assert compat.cell_geometry_nodes(sol.mesh).shape[1] == 10  # cubic geometry
     u, meta = load_checkpoint(str(tmp_path / "solution_mn.npz"), MPI.COMM_WORLD)
-    assert meta["degree"] == 4 and compat.element_degree(u.function_space) == 4
+    assert meta["degree"] == degree and compat.element_degree(u.function_space) == degree
     points = np.array([[0.02, 0.01, 0.0], [0.2, 0.1, 0.0], [0.3, 0.25, 0.0]])
     mesh = u.function_space.mesh
     cells = compat.owned_colliding_cells(mesh, compat.bounding_box_tree(mesh), points)
