@@ -374,7 +374,11 @@ def create_mesh(comm, cells, x, degree):
     if _NEW:
         import basix.ufl
 
-        domain = ufl.Mesh(basix.ufl.element("Lagrange", "triangle", degree, shape=(x.shape[1],)))
+        # equispaced geometry nodes, as gmsh writes them and as dolfinx's gmsh reader
+        # declares them; basix's default variant (GLL-warped) reads the same nodes as a
+        # different curve (a reloaded P3 mesh's dofs 5e-3 off the saved ones)
+        domain = ufl.Mesh(basix.ufl.element("Lagrange", "triangle", degree, shape=(x.shape[1],),
+                                            lagrange_variant=basix.LagrangeVariant.equispaced))
     else:
         domain = ufl.Mesh(ufl.VectorElement("Lagrange", ufl.triangle, degree, dim=x.shape[1]))
     return jit_call(lambda: dolfinx.mesh.create_mesh(comm, cells, x, domain))

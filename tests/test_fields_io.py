@@ -268,8 +268,9 @@ def test_every_written_file_is_one_a_rerun_clears(run, request):
 def test_fields_on_cubic_geometry(tmp_path, degree):
     """Cubic geometry (P3, and P4 fields on it): the degree-k VTK file holds Lagrange
     cells of the fields' degree, one per mesh cell, with the solution's values at their
-    nodes, and the checkpoint reloads onto a rebuilt cubic mesh (each edge's two interior
-    nodes in the order dolfinx reads them: dolfinx 0.9 keeps its own)."""
+    nodes, and the checkpoint reloads onto a rebuilt cubic mesh (read as gmsh's
+    equispaced nodes: with basix's default GLL-warped variant dolfinx 0.9 bent the
+    rebuilt cells, whose P3 dofs then missed the saved ones by 5e-3)."""
     pyvista = pytest.importorskip("pyvista")
     from mpi4py import MPI
 

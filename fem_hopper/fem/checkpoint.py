@@ -79,7 +79,7 @@ def save_checkpoint(solution, path, metadata=None):
     n_cells = compat.owned_cells(mesh)
     gid = np.asarray(mesh.geometry.input_global_indices, dtype=np.int64)
     x = mesh.geometry.x[:, :2]
-    nodes = _input_order(compat.cell_geometry_nodes(mesh)[:n_cells], x)
+    nodes = compat.cell_geometry_nodes(mesh)[:n_cells]
     n_owned = V.dofmap.index_map.size_local
     parts = comm.gather((gid[nodes], gid, x, V.tabulate_dof_coordinates()[:n_owned, :2],
                          _nodal(solution.u)[:n_owned]), root=0)
@@ -95,33 +95,6 @@ def save_checkpoint(solution, path, metadata=None):
              dof_coordinates=np.concatenate([p[3] for p in parts]),
              dof_values=np.concatenate([p[4] for p in parts]), metadata=json.dumps(meta))
     return path
-
-
-#: the interior nodes of each edge of a 10-node (cubic) triangle in dolfinx's cell
-#: numbering, with the edge's vertices: edge (v1, v2) holds nodes 3, 4; (v0, v2) 5, 6;
-#: (v0, v1) 7, 8 (node 9 is the cell's own)
-_CUBIC_EDGES = ((1, 2, 3, 4), (0, 2, 5, 6), (0, 1, 7, 8))
-
-
-def _input_order(nodes, x):
-    """The cells' geometry nodes in the order ``create_mesh`` reads: on each edge of a
-    cubic cell, the node nearer the edge's first vertex first.
-
-    dolfinx 0.9 keeps the geometry's edge nodes in its own orientation (from the lower
-    global vertex), and reading them back so would swap the two nodes of some edges,
-    bending the cell (a P4 checkpoint's rebuilt nodes then missed the saved ones);
-    dolfinx 0.5 already keeps this order.  Placing them by distance needs no knowledge of
-    either convention.
-    """
-    nodes = np.array(nodes, dtype=np.int64, copy=True)
-    if nodes.shape[1] != 10:
-        return nodes  # one node per edge at most: nothing to orient
-    for first, _, a, b in _CUBIC_EDGES:
-        start = x[nodes[:, first]]
-        swap = (np.linalg.norm(x[nodes[:, b]] - start, axis=1)
-                < np.linalg.norm(x[nodes[:, a]] - start, axis=1))
-        nodes[swap, a], nodes[swap, b] = nodes[swap, b], nodes[swap, a].copy()
-    return nodes
 
 
 def load_checkpoint(path, comm):
