@@ -132,15 +132,16 @@ CASES = {
     # sector the coarse solution's flow margin was negative (refused as "not a mass-flow
     # solution", checked by test_flow_margin_check_refuses_outward_flow_direction); on
     # the quarter sector (the corner inside the wall) no resolved state exists within
-    # the budget: refused for its estimated error (P 0.07 > solver.max_error, Debian 12)
-    # or for a P(k+1) estimate that does not converge (Debian 13), both naming mu_w and
-    # the limit
+    # the budget: refused because its P(k+1) estimate diverges hopelessly on the first
+    # mesh and on the halved one (fem/estimate.py, HOPELESS_CONTRACTION), naming mu_w and
+    # the limit (before that rule: refused for its estimated error, or for a P(k+1)
+    # estimate that did not converge within the budget)
     "square_beyond_its_own_limit": Case(
         {"s.toml": SQUARE.replace("mu_w = 0.7", "mu_w = 0.48").replace(
             "degree = 1\nmesh_size = 0.15\ntarget_error = 0",
             "degree = 2\nmesh_size = 0.06\ntarget_error = 0.003\nmax_dofs = 30000")},
         ["run", "s.toml", "--out", "out"], 2,
-        ("fe.max_dofs = 30000", "material.mu_w = 0.48 is near the wall-friction limit",
+        ("not trustworthy", "material.mu_w = 0.48 is near the wall-friction limit",
          "below 0.5 at 30 deg"),
         check=_no_results),
     # -- an adaptive run far short of its target: no result (solver.max_error) --------
