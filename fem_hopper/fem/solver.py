@@ -209,7 +209,7 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
         material: a :mod:`fem_hopper.materials` material.
         mu_w: wall friction coefficient.
         gravity: unit vector ``rho g`` in the hopper frame (``scene.gravity()``).
-        degree: Lagrange degree of the fields and of the geometry (1, 2, 3).
+        degree: Lagrange degree of the fields (1 to 4) and of the geometry (at most 3).
         mesh_size, corner_size, wall_size, curvature_points: mesh options (the first
             mesh of an adaptive run; ``mesh_size`` stays the largest edge length).
         quadrature_degree: 0 for the default ``2 degree + 2``.

@@ -27,7 +27,7 @@ def add_converge_parser(sub, finite_float):
     p.add_argument("--methods", nargs="+", choices=("fe", "spectral"),
                    help="ladder methods (default: every method the scene admits)")
     p.add_argument("--degrees", nargs="+", type=int, default=[1, 2, 3], metavar="K",
-                   help="FE degrees, one ladder each (default 1 2 3)")
+                   help="FE degrees 1 to 4, one ladder each (default 1 2 3)")
     p.add_argument("--levels", type=int, default=4, metavar="N", help="levels per ladder (default 4)")
     p.add_argument("--budget", type=finite_float, metavar="SECONDS",
                    help="stop a ladder when its next level would take the study past SECONDS")
