@@ -1,6 +1,6 @@
 """Benchmark: is the FE solver's stated accuracy true, and what does it cost?
 
-Run from the project root:  ``.venv/bin/python bench/bench_accuracy.py [--cases square,cone,slot,lshape]``
+Run from the project root:  ``.venv/bin/python bench/bench_accuracy.py [--cases square,cone,cone4,slot,lshape]``
 
 * ``square``: the paper's p = 20 square (theta_w = 30, delta = 30, mu_w = 0.3), both
   laws, default adaptive run (``fe.target_error = 1e-4``, ``fe.wall_target_error =
@@ -13,6 +13,8 @@ Run from the project root:  ``.venv/bin/python bench/bench_accuracy.py [--cases 
   against the spectral solution at ``--spectral50 N,M``; not in the default ``--cases``.
 * ``cone``: MN cone, ``target_error = 1e-6`` (the default degree, or ``--degree``): true relative L2 errors against the
   radial solution beside the estimate.
+* ``cone4``: the same at ``fe.degree = 4`` (P4 fields on cubic geometry, a P5 estimate):
+  the issue's cone row, met at that degree (``--degree`` does not change it).
 * ``slot``: the 4:1 slot outline (``meshes/slot.csv``, 600 x 150 mm at 500 mm), default
   run, against a run with a 10x smaller target.
 * ``lshape``: ``meshes/l_shape.dxf``, default run, against a run with a 4x smaller
@@ -140,7 +142,7 @@ def _outline_case(name, file, degree=None):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--cases", default="square,cone,slot,lshape")
+    ap.add_argument("--cases", default="square,cone,cone4,slot,lshape")
     ap.add_argument("--spectral", default="30,57", help="spectral reference N,M for the square")
     ap.add_argument("--spectral50", default="34,121", help="spectral reference N,M for p = 50")
     ap.add_argument("--degree", type=int, default=None,
@@ -161,6 +163,8 @@ def main():
                        probe_targets=not args.no_probe_targets, degree=args.degree)
     if "cone" in cases:
         rows += cone(args.degree)
+    if "cone4" in cases:
+        rows += cone(4)
     if "slot" in cases:
         rows += _outline_case("slot 4:1 (slot.csv)", "slot.csv", args.degree)
     if "lshape" in cases:

@@ -108,6 +108,24 @@ def test_adaptive_run_meets_its_target_on_the_cone():
     assert dofs == sorted(dofs)
 
 
+def test_degree_four_meets_a_tight_target_on_the_cone():
+    """MN cone, P4 (cubic geometry) from h = 0.2, the issue's tight target 1e-6: the loop
+    refines until the estimate is met, and the true error against the radial solution is
+    within the issue's 2e-6.  Measured: 3 cycles, 8531 -> 32 051 -> 48 511 dofs, estimate
+    5.74e-7 against the true 5.74e-7 (the benchmark's run from the default h = 0.06 takes
+    2 cycles, 46 831 dofs, 4.3 s of solve: bench/results/accuracy.md)."""
+    mat = make_material("mn", DELTA)
+    sol = solve_fe(Cone(THETA_W), mat, MU_W, degree=4, mesh_size=0.2, symmetry="auto",
+                   target_error=1e-6, wall_target_error=1e-5)
+    acc = sol.info["accuracy"]
+    assert acc["resolved"] and len(sol.info["cycles"]) >= 2
+    assert sol.info["degree"] == 4 and max(acc["P"], acc["v"]) <= 1e-6
+    exact = solve_radial(mat, math.radians(THETA_W), MU_W)
+    eP, ev = sol.errors_against(lambda X, Y: exact.evaluate(X, Y, clamp=True))
+    assert max(eP, ev) <= 2e-6
+    assert 1 / 3 <= acc["P"] / eP <= 3
+
+
 def test_probes_are_held_to_the_target():
     """MN cone, P2 from h = 0.2, target 2e-3: the L2 targets alone stop with P on the
     axis 4e-3 off (2x the target); with probes the loop refines around the ones that
