@@ -90,3 +90,4 @@ def test_friction_path_without_collapse_is_a_plain_convergence_failure():
     assert not ok and attempts.iterations > continuation.PATH_NEWTON_STEPS  # on its budget
     clause, collapsed = continuation.stall_message(attempts, 0.3)
     assert not collapsed and "converged up to mu_w = 0.2" in clause and "collapsing" not in clause
+    assert "min L / mean L 0.4 at mu_w = 0, 0.4 at 0.2" in clause  # the trend, for the user
