@@ -10,8 +10,10 @@ the next cycle simply refines again), so the size that meets its share is
 refinement by 4 and a coarsening by 2 per cycle (the indicator is a model, not a
 law, far from its share) and never above the scene's ``mesh_size``.  The exponent is
 milder than the model's own: a region remeshed with the edge ``f h_K`` holds ``f^-2``
-cells, so the model asks for ``1/k``.  Measured with ``1/k`` (2026-12-24, same code
-otherwise), every benchmark case took as many cycles and more dofs: the MN cone at P3 and
+cells, so the model asks for ``1/k``.  Measured with ``1/k`` (2026-12-24, one-off runs
+of ``bench/bench_accuracy.py --cases cone / square`` and of the default slot scene with
+this exponent edited in place; no option reproduces them), every case took as many
+cycles and more dofs: the MN cone at P3 and
 1e-6 3 cycles, 338 321 dofs instead of 257 441 (its second cycle 1.02e-6 instead of
 1.74e-6, still short of the target); the p = 20 square 40 661 / 70 991 dofs (VM / MN)
 instead of 36 041 / 58 691, both in 2 cycles; the default slot 60 551 instead of 55 541,

@@ -155,15 +155,14 @@ def stall_message(attempts, mu_w):
     (_, frictionless), (done, ratio) = attempts.reached[0], attempts.reached[-1]
     text = (f"; the friction path from mu_w = 0 converged up to mu_w = {done:.4g}, not at "
             f"{attempts.stalled:.4g}")
+    # the multiplier's trend, collapsed or not: a fall toward a dead zone (the P2
+    # L-shape's far arm, short of the collapse rule) is the user's clue that mu_w, not the
+    # solver, is the matter
+    trend = ("" if frictionless is None or ratio is None else
+             f"(min L / mean L {frictionless:.2g} at mu_w = 0, {ratio:.2g} at {done:.4g})")
     if not _collapsed(attempts.reached):
-        if frictionless is not None and ratio is not None:
-            # the multiplier's trend, collapsed or not: a fall toward a dead zone (the P2
-            # L-shape's far arm, short of the collapse rule) is the user's
-            # clue that mu_w, not the solver, is the matter
-            text += (f" (min L / mean L {frictionless:.2g} at mu_w = 0, {ratio:.2g} at "
-                     f"{done:.4g})")
-        return text, False
-    return (text + f", its plastic multiplier collapsing (min L / mean L {frictionless:.2g} at "
-            f"mu_w = 0, {ratio:.2g} at {done:.4g}): a region of the section stops deforming (a "
-            f"dead zone) below mu_w = {attempts.stalled:.4g}, so material.mu_w = {mu_w:g} is "
-            "probably beyond this section's wall-friction limit; try a smaller mu_w"), True
+        return text + (f" {trend}" if trend else ""), False
+    return (text + f", its plastic multiplier collapsing {trend}: a region of the section "
+            f"stops deforming (a dead zone) below mu_w = {attempts.stalled:.4g}, so "
+            f"material.mu_w = {mu_w:g} is probably beyond this section's wall-friction "
+            "limit; try a smaller mu_w"), True

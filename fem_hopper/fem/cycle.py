@@ -231,7 +231,7 @@ class Cycles:
                 progress.report(f"fe: error estimate (P{self.degree + 1} on the same mesh)")
                 u1, est = self._enriched_solve(step, 1.0 / step.velocity_scale,
                                                fraction=self._fraction(),
-                                               fallback=self._fallback(step))
+                                               fallback=lambda: self._fallback(step))
                 if not est["converged"]:
                     return self._estimate_failed(step, est, t_est)
                 scale_1, companion, flow_rate_1 = self._companion(step, u1)
@@ -278,8 +278,11 @@ class Cycles:
         mesh can be refined instead, nor when it diverged so on the previous mesh too
         (the square at von Mises mu_w = 0.45, P2: 7e15 on 334 cells, 4.5e18 on 1461,
         whose fallbacks took 40 s and 150 s before the refusal)."""
-        previous_hopeless = bool(self.cycles and self.cycles[-1].get("estimate_hopeless"))
-        return not previous_hopeless and self._halved_mesh(step)[0] is None
+        return not self._previous_hopeless() and self._halved_mesh(step)[0] is None
+
+    def _previous_hopeless(self):
+        """Whether the last cycle's P(k+1) corrections diverged hopelessly."""
+        return bool(self.cycles and self.cycles[-1].get("estimate_hopeless"))
 
     def _enriched_solve(self, step, velocity_scale, **kwargs):
         return enriched_solution(step.u, step.mesh_data, self.material, self.gravity, self.mu_w,
@@ -345,7 +348,7 @@ class Cycles:
         step.record.update(estimate=None, estimate_failed=failure,
                            estimate_hopeless=bool(est.get("hopeless")),
                            seconds=time.perf_counter() - step.t_start)
-        if est.get("hopeless") and len(self.cycles) and self.cycles[-1].get("estimate_hopeless"):
+        if est.get("hopeless") and self._previous_hopeless():
             self.cycles.append(step.record)
             raise ConvergenceError(
                 f"fe: {failure}, as on the previous mesh (whose every cell this one halved): "

@@ -106,7 +106,9 @@ _DIRECT_FALLBACK_STEPS = 4
 #: a chord this many times larger than its exact step says Newton from ``u_k`` is
 #: hopeless, not slow: the square's P3 companion at von Mises mu_w = 0.45 (P2, 334
 #: cells) 7e15, the coarse L-shape's 1e24, where the globalised fallback then took
-#: 40 s and 150 s and failed or met the refusal anyway; the fallback converges the
+#: 40 s and 150 s and failed or met the refusal anyway (the run before this rule:
+#: bench/results/hard_cases_logs/weighted11/square_vm_mu_w=0.45_before_the_rule.log);
+#: the fallback converges the
 #: p = 50 square's 3e2 to 4e3 and the slot's 1.5 to 3.  With ``fallback=False`` (an
 #: adaptive cycle that can refine the whole mesh instead) such a solve stops there.
 HOPELESS_CONTRACTION = 1e6
@@ -128,7 +130,8 @@ def enriched_solution(u_k, mesh_data, material, gravity, mu_w, settings, jit_opt
             problem) to continue from instead of ``u_k``, whose degree it must exceed by one.
         fallback: whether corrections whose chord exceeded :data:`HOPELESS_CONTRACTION`
             times their step go on to the globalised solve (False: the solve stops,
-            ``info["hopeless"]``, for a caller that has a cheaper remedy).
+            ``info["hopeless"]``, for a caller that has a cheaper remedy); a callable is
+            asked only then (the adaptive driver's answer gathers the mesh's cells).
 
     Returns:
         ``(u1, info)``: the P_(k+1) Function and ``{"solve", "newton_steps",
@@ -160,7 +163,8 @@ def enriched_solution(u_k, mesh_data, material, gravity, mu_w, settings, jit_opt
                             and ratio <= CHORD_FRACTION else fraction)
         info["hopeless"] = bool(not info["converged"]
                                 and (info["contraction"] or 0.0) > HOPELESS_CONTRACTION)
-        if not info["converged"] and not (info["hopeless"] and not fallback):
+        if not info["converged"] and not (info["hopeless"] and not (
+                fallback() if callable(fallback) else fallback)):
             # the corrections did not contract: the globalised solve, never the friction
             # path (a P(k+1) problem that needs it says u_k is not trustworthy)
             attempts = Attempts(problem, problem.mu_w, u1,

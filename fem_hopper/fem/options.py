@@ -22,10 +22,11 @@ def geometry_order(degree):
     """The geometry's degree for fields of ``degree``: the same up to
     :data:`MAX_GEOMETRY_ORDER`, which P4 fields share.  The curved wall's position is
     then exact to ``O(h^4)`` against the fields' ``O(h^5)`` interpolation error; on the
-    cone at ``fe.target_error = 1e-6`` the P4 estimate (which both P4 and P5 share the
-    geometry of, so it cannot see a geometry error) equals the true error against the
-    radial solution to 2e-4 of itself (``bench/bench_accuracy.py --cases cone --degree
-    4``): the geometry's error is not what limits it there."""
+    cone at ``fe.target_error = 1e-6`` the P4 estimate (P4 and P5 share the geometry, so
+    it cannot see a geometry error) equals the true error of P against the radial
+    solution to 2e-3 of itself (``bench/bench_accuracy.py --cases cone4``: 5.63e-7 and
+    5.62e-7): the geometry's error is not what limits P there.  It does limit the
+    velocity below about 1e-8 (``tests/test_fe.py::TestConvergenceP4``)."""
     return min(int(degree), MAX_GEOMETRY_ORDER)
 
 

@@ -23,8 +23,9 @@ __all__ = ["FESolution", "SNAP_FRACTION", "tensor_from_columns", "multiplier", "
 _T_PAIRS = ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))
 #: evaluation tolerance outside the curved mesh, as a fraction of the nearest cell's
 #: longest edge: a curved wall cell departs from the exact curve by an amount set by its
-#: own size, not by the mesh's smallest cell (a quarter of that failed the wall samples of
-#: the adapted nozzle, offset 2, at 3.5e-5 from a 3137-cell mesh whose h_min is 1.3e-4)
+#: own size, not by the mesh's smallest cell (a quarter of that failed, once, the wall
+#: samples of the nozzle at offset 2 and the default settings, a point 3.47e-5 outside
+#: its adapted 3137-cell mesh against a tolerance of 3.27e-5)
 SNAP_FRACTION = 0.25
 
 

@@ -69,7 +69,7 @@ NEAR_RIGID = 1e-3
 def _check_inputs(degree, mesh_size, mu_w, gravity, target_error, estimate, mesh_data):
     """The checks of the arguments alone -> gravity as a 3-vector."""
     if degree not in DEGREES:
-        raise InputError(f"fe.degree = {degree}: expected 1, 2, 3 or 4")
+        raise InputError(f"fe.degree = {degree}: expected one of " + ", ".join(map(str, DEGREES)))
     if not (mesh_size > 0 and math.isfinite(mesh_size)):
         raise InputError(f"fe.mesh_size = {mesh_size}: must be a positive length")
     if not (mu_w >= 0 and math.isfinite(mu_w)):
