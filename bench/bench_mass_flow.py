@@ -68,8 +68,9 @@ _CPU = {}
 
 
 def _peak_rss_mb():
-    """The process's peak resident set so far (MB; Linux reports ``ru_maxrss`` in kB)."""
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    """The peak resident set so far of this process or its largest finished worker (MB;
+    Linux reports ``ru_maxrss`` in kB)."""
+    return max(resource.getrusage(who).ru_maxrss for who in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN)) / 1024.0
 
 
 def _timed(fn, *args, **kw):
@@ -365,23 +366,18 @@ FULL_SHAPES = ("cone", "square:20", "rect:2", "rect:4")
 FULL_THETAS = (10.0, 15.0, 20.0, 25.0, 30.0, 35.0, 40.0, 45.0)
 
 
-def bench_full(shapes=FULL_SHAPES):
-    """The full chart; with ``--shapes`` a part of it (``full_parts``, one entry per run).
-
-    Parts run as separate processes side by side (the curves are independent: the
-    chart is the loop over them); their CPU seconds add up to the chart's.
-    """
-    t0 = time.perf_counter()
-    chart, curves_cpu = {"curves": []}, []
-    for shape in shapes:
-        for model in ("vm", "mn"):
-            c0 = time.process_time()
-            part = compute_chart([shape], [model], [30.0], list(FULL_THETAS))
-            curves_cpu.append({"shape": part["curves"][0]["shape"], "model": model,
-                               "cpu_seconds": time.process_time() - c0})
-            chart = dict(part, curves=chart["curves"] + part["curves"])
-    return {"shapes": list(shapes), "seconds": time.perf_counter() - t0, "cpu_seconds": sum(
-        c["cpu_seconds"] for c in curves_cpu), "curves_cpu": curves_cpu, "chart": chart, "peak_rss_mb": _peak_rss_mb()}
+def bench_full(shapes=FULL_SHAPES, jobs=2):
+    """The full chart in one ``compute_chart`` call with ``jobs`` worker processes (the
+    chart command's own parallelism: whole curves side by side); with ``--shapes`` a part
+    of it (``full_parts``, one entry per run).  Wall seconds of the chart; CPU seconds
+    summed over the curves (each measured in its worker)."""
+    load0 = os.getloadavg()
+    chart = compute_chart(list(shapes), ["vm", "mn"], [30.0], list(FULL_THETAS), jobs=jobs)
+    curves_cpu = [{"shape": c["shape"], "model": c["model"], "cpu_seconds": c["cpu_seconds"],
+                   "seconds": c["seconds"]} for c in chart["curves"]]
+    return {"shapes": list(shapes), "jobs": chart["jobs"], "seconds": chart["seconds"],
+            "cpu_seconds": chart["cpu_seconds"], "curves_cpu": curves_cpu, "chart": chart,
+            "peak_rss_mb": _peak_rss_mb(), "load": [load0, os.getloadavg()]}
 
 
 def combine_full_parts(parts):
@@ -428,7 +424,8 @@ def write_markdown(res, path):
     if "full" in res:
         f = res["full"]
         how = (f" (parts {', '.join('+'.join(p) for p in f['parts'])} run side by side: wall of the longest, "
-               "CPU summed)" if "parts" in f else "")
+               "CPU summed)" if "parts" in f else f" ({f['jobs']} worker processes, `chart --jobs {f['jobs']}`; "
+               "CPU summed over the curves)" if "jobs" in f else "")
         lines.append(f"| full chart (cone, square p=20, 2:1, 4:1; both laws; delta 30; 8 points) | <= 15 min | "
                      f"{f['seconds'] / 60:.1f} min wall, {f['cpu_seconds'] / 60:.1f} min CPU"
                      + (f", peak RSS {f['peak_rss_mb']:.0f} MB" if "peak_rss_mb" in f else "") + how + " |")
@@ -575,6 +572,7 @@ def main():
     ap.add_argument("--shapes", default=None,
                     help="full: only these comma-separated shapes of the chart (a part, recorded in "
                          "full_parts; the parts that cover the chart are combined into full)")
+    ap.add_argument("--jobs", type=int, default=2, help="full: worker processes (curves side by side)")
     args = ap.parse_args()
     os.makedirs(OUT, exist_ok=True)
     jpath = os.path.join(OUT, "mass_flow.json")
@@ -592,7 +590,8 @@ def main():
                                                                [(14, 21), (24, 13), (24, 21)]), "figure": bench_figure, "fe": bench_fe}
     for name in args.sections.split(","):
         part = name == "full" and args.shapes is not None
-        out = bench_full(tuple(args.shapes.split(","))) if part else sections[name]()
+        out = (bench_full(tuple(args.shapes.split(",")) if part else FULL_SHAPES, jobs=args.jobs)
+               if name == "full" else sections[name]())
         for partial in (out if hasattr(out, "__next__") else [out]):  # generators: save every step
             # Several runs may share the file (sections run in parallel): merge into the latest.
             res = json.load(open(jpath)) if os.path.exists(jpath) else res

@@ -207,6 +207,42 @@ def test_chart_writes_files_and_csv_matches_json(tmp_path):
                                                     math.radians(45.0))) < 2e-5
 
 
+def test_chart_curves_in_worker_processes_equal_the_serial_chart():
+    """``jobs = 2`` spreads whole curves over spawned workers, in the serial order, each
+    curve keeping its own CPU seconds; every point is the serial one, to the rounding of
+    the workers' fewer BLAS threads (the limits to 1e-8, far inside the cone walk's
+    tolerance 1e-4; the spectral ones agree to 1e-14)."""
+    from fem_hopper.massflow.chart import compute_chart
+
+    args = (["square:2", "cone"], ["vm", "mn"], [30.0], [20.0, 30.0])
+    serial = compute_chart(*args, n_theta=12, n_phi=1, jobs=1)
+    workers = compute_chart(*args, n_theta=12, n_phi=1, jobs=2)
+    assert workers["jobs"] == 2 and serial["jobs"] == 1
+    assert [(c["shape"], c["model"]) for c in workers["curves"]] == [
+        ("square p=2", "vm"), ("square p=2", "mn"), ("cone", "vm"), ("cone", "mn")]
+    for a, b in zip(serial["curves"], workers["curves"]):
+        assert [p["theta_w_deg"] for p in a["points"]] == [p["theta_w_deg"] for p in b["points"]]
+        for p, q in zip(a["points"], b["points"]):
+            assert p["criterion"] == q["criterion"] and (p["mu_w_limit"] is None) == (q["mu_w_limit"] is None)
+            for key in ("mu_w_limit", "unresolved_mu_w_limit", "error"):
+                if p.get(key) is not None:
+                    assert abs(p[key] - q[key]) < 1e-8, (a["shape"], a["model"], key)
+    assert all(c["cpu_seconds"] > 0 for c in workers["curves"])
+    assert workers["cpu_seconds"] == pytest.approx(sum(c["cpu_seconds"] for c in workers["curves"]))
+
+
+def test_chart_runs_only_the_workers_that_fit_in_memory(monkeypatch, capsys):
+    """Two workers whose estimates (0.4 GB each, the baseline) exceed the memory the
+    process may use run as one, and the chart says so."""
+    from fem_hopper.massflow import memory
+    from fem_hopper.massflow.chart import compute_chart
+
+    monkeypatch.setattr(memory, "process_memory_bytes", lambda: 0.6e9)
+    chart = compute_chart(["square:2", "cone"], ["vm"], [30.0], [30.0], n_theta=12, n_phi=1, jobs=2)
+    assert chart["jobs"] == 1
+    assert "2 workers of about 0.4 GB each do not fit into 0.6 GB: 1 instead" in capsys.readouterr().err
+
+
 def test_chart_scene_table(tmp_path):
     scene = tmp_path / "chart.toml"
     scene.write_text('[chart]\nshapes = ["cone"]\nmodels = ["mn"]\ntheta_w_deg = [30.0]\n')
@@ -219,6 +255,7 @@ def test_chart_scene_table(tmp_path):
 @pytest.mark.parametrize("argv, words", [
     (["--shapes", "blob"], "chart.shapes"),
     (["--theta-w", "95"], "--theta-w"),
+    (["--jobs", "-1"], "--jobs"),
     (["--models", "vm", "--deltas", "70"], "von Mises"),
     (["--shapes", "outline:" + os.path.join(MESHES, "l_shape.dxf")], "star-shaped"),
     (["--shapes", "outline:" + os.path.join(MESHES, "missing.dxf")], "no such file"),

@@ -24,7 +24,6 @@ import numpy as np
 from .. import progress
 from ..output.results import _jsonable
 from ..errors import HopperError
-from ..materials import make_material
 from .branch import FAILURES, RadialBranch, SpectralBranch
 from .criterion import CRITERION
 from .limit import mu_w_limit
@@ -62,11 +61,16 @@ def curve(section, material, thetas_deg, tol=1e-4, n_theta=14, n_phi=21, estimat
 
 
 def check_memory(section, thetas_deg, n_theta, n_phi, estimate, max_memory_gb):
-    """Refuse (InputError) a 2-D curve whose grids need more than ``max_memory_gb``."""
-    if section.kind != "cone":
-        shape = section(math.radians(float(min(thetas_deg))))
-        check_grids(shape, section_grids(section, n_theta, n_phi, estimate), max_memory_gb,
-                    f"chart: {section.label}")
+    """Refuse (InputError) a 2-D curve whose grids need more than ``max_memory_gb``.
+
+    Returns:
+        the curve's estimated peak bytes (0 for a cone, whose memory is negligible).
+    """
+    if section.kind == "cone":
+        return 0.0
+    shape = section(math.radians(float(min(thetas_deg))))
+    return check_grids(shape, section_grids(section, n_theta, n_phi, estimate), max_memory_gb,
+                       f"chart: {section.label}")
 
 
 def _report(section, material, theta_deg, limit, seconds, doubt=None):
@@ -214,25 +218,34 @@ def _radial_curve(section, material, thetas_deg, tol):
 
 
 def compute_chart(shapes, models, deltas_deg, thetas_deg, tol=1e-4, n_theta=14, n_phi=21,
-                  calibration="paper", estimate=True, max_memory_gb=DEFAULT_MAX_MEMORY_GB):
+                  calibration="paper", estimate=True, max_memory_gb=DEFAULT_MAX_MEMORY_GB, jobs=1):
     """Every curve of a chart (shape x law x delta) as a JSON-ready dict (see :func:`curve`).
 
-    Every section's memory estimate is checked before the first solve.
+    Every section's memory estimate is checked before the first solve.  ``jobs``: worker
+    processes computing whole curves side by side (:mod:`.jobs`; the same chart as
+    ``jobs = 1``).  The chart records its wall ``seconds`` and the curves' summed
+    ``cpu_seconds``; each curve its own.  Workers run only as many at once as their
+    memory estimates fit into the memory this process may use.
     """
+    from .jobs import cpu_seconds, map_curves
+    from .memory import process_memory_bytes
+
     sections = [parse_section(s) for s in shapes]
-    for section in sections:
-        check_memory(section, thetas_deg, n_theta, n_phi, estimate, max_memory_gb)
+    need = max(check_memory(section, thetas_deg, n_theta, n_phi, estimate, max_memory_gb)
+               for section in sections)
+    if jobs > 1 and need * jobs > process_memory_bytes():
+        fit = max(1, int(process_memory_bytes() // need))
+        progress.report(f"chart: {jobs} workers of about {need / 1e9:.2g} GB each do not fit into "
+                        f"{process_memory_bytes() / 1e9:.3g} GB: {fit} instead")
+        jobs = fit
     t0 = time.perf_counter()
-    curves = []
-    for section in sections:
-        for model in models:
-            for delta in deltas_deg:
-                material = make_material(model, delta_deg=float(delta), calibration=calibration)
-                progress.report(f"chart: {section.label}, {model}, delta = {float(delta):g} deg")
-                curves.append(curve(section, material, thetas_deg, tol, n_theta, n_phi, estimate,
-                                    max_memory_gb))
-    return {"criterion": CRITERION, "tol": tol, "calibration": calibration,
-            "seconds": time.perf_counter() - t0, "curves": curves}
+    tasks = [(shape, model, float(delta), list(thetas_deg), tol, n_theta, n_phi, calibration, estimate,
+              max_memory_gb) for shape in shapes for model in models for delta in deltas_deg]
+    curves = map_curves(tasks, jobs)
+    chart = {"criterion": CRITERION, "tol": tol, "calibration": calibration,
+             "seconds": time.perf_counter() - t0, "curves": curves}
+    chart["cpu_seconds"], chart["jobs"] = cpu_seconds(chart), max(1, min(int(jobs), len(tasks)))
+    return chart
 
 
 def rows(chart):

@@ -45,6 +45,9 @@ def add_chart_parser(sub, add_overrides):
     chart.add_argument("--max-memory-gb", type=float, metavar="GB",
                        help="refuse grids whose estimated memory exceeds this (default "
                        f"{OPTIONS['max_memory_gb'].default:g})")
+    chart.add_argument("--jobs", type=int, metavar="N",
+                       help="worker processes computing whole curves side by side (default 0: every "
+                       "core this process may use; the chart is the same as with 1)")
     chart.add_argument("--no-figure", action="store_true", help="skip chart.png")
     add_overrides(chart)
 
@@ -87,6 +90,7 @@ def run_chart(args):
     """Compute and write the chart; returns the exit status (0)."""
     from .. import progress
     from .chart import compute_chart, write_chart
+    from .jobs import default_jobs
     from .sections import parse_section
 
     scene, s = _settings(args)
@@ -99,7 +103,7 @@ def run_chart(args):
     chart = compute_chart(s["shapes"], s["models"], s["deltas_deg"], s["theta_w_deg"], tol=s["tol"],
                           n_theta=s["n_theta"], n_phi=s["n_phi"],
                           calibration=scene.data["material"]["calibration"],
-                          max_memory_gb=s["max_memory_gb"])
+                          max_memory_gb=s["max_memory_gb"], jobs=s["jobs"] or default_jobs())
     chart["settings"] = s
     for path in write_chart(chart, args.out, figure=not args.no_figure):
         progress.report(f"wrote {path}")

@@ -34,4 +34,7 @@ OPTIONS = {
     "max_memory_gb": Option(float, DEFAULT_MAX_MEMORY_GB,
                             "refuse 2-D sections whose spectral grids need more memory (GB, estimated "
                             "before any solve)", check=lambda x: x > 0, requirement="must be positive"),
+    "jobs": Option(int, 0, "worker processes computing curves side by side (0: every core this "
+                   "process may use; 1 under mpirun)", check=lambda x: 0 <= x <= 256,
+                   requirement="must lie in [0, 256] (0: every core)"),
 }
