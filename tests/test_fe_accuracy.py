@@ -182,6 +182,51 @@ def test_coarse_slot_says_it_is_not_resolved(capfd):
     assert "accuracy target 0.0001 not met" in capfd.readouterr().err
 
 
+def test_unmet_estimate_is_located_at_the_outline_junctions():
+    """``adapt.error_at_junctions``: an indicator at a corner of a square is located there
+    (share 1, 4 corners); at the joints of a stadium (lines meeting half circles) as
+    joints; spread over the section it is not located."""
+    from fem_hopper.fem.adapt import JUNCTION_RADIUS, error_at_junctions
+    from fem_hopper.geometry.outline import PlanarOutline
+    from fem_hopper.geometry.pieces import Arc, Line
+
+    square = PlanarOutline([Line((-1, -1), (1, -1)), Line((1, -1), (1, 1)), Line((1, 1), (-1, 1)),
+                            Line((-1, 1), (-1, -1))])
+    r, a = 0.3, 0.4
+    stadium = PlanarOutline([Line((-a, -r), (a, -r)), Arc((a, 0), r, -np.pi / 2, np.pi / 2),
+                             Line((a, r), (-a, r)), Arc((-a, 0), r, np.pi / 2, 3 * np.pi / 2)])
+    grid = np.stack(np.meshgrid(np.linspace(-0.9, 0.9, 19), np.linspace(-0.9, 0.9, 19)), -1).reshape(-1, 2)
+    points = np.vstack([grid, [[0.99, 0.99], [0.98, 0.97]]])
+    eta = np.concatenate([np.full(len(grid), 1e-9), [1.0, 0.5]])
+    where, words = error_at_junctions(points, eta, square, stalled=True)
+    assert where["corners"] == 4 and where["joints"] == 0 and where["share"] > 0.99
+    assert where["radius"] == pytest.approx(JUNCTION_RADIUS * square.size)
+    assert "4 sharp corner(s)" in words and "refining does not reduce it" in words
+    assert error_at_junctions(points, np.ones(len(points)), square, stalled=True) == (None, "")
+    where, words = error_at_junctions(np.array([[a, -r + 0.01], [0.0, 0.0]]), np.array([1.0, 0.2]),
+                                      stadium, stalled=False)
+    assert where["corners"] == 0 and where["joints"] == 4 and where["share"] == pytest.approx(1 / 1.2)
+    assert "4 joint(s) between its pieces" in words and "refining" not in words
+
+
+def test_chamfered_square_says_where_its_estimate_stalls(capfd):
+    """The chamfered square (meshes/chamfered_square.dxf, eight 135 deg corners) at P2 and a
+    3e-3 target (the hard-cases grid's settings): the estimate stops falling, and the
+    result says that the error sits at the sharp corners (99 % of the indicator)."""
+    from fem_hopper.fem.solver import solve_scene
+    from fem_hopper.scene import scene_from_dict
+
+    scene = scene_from_dict({
+        "hopper": {"shape": "outline", "file": "meshes/chamfered_square.dxf", "units": "mm", "height": 500},
+        "solver": {"method": "fe"},
+        "fe": {"degree": 2, "target_error": 3e-3, "wall_target_error": 3e-2, "max_dofs": 30000}},
+        base_dir=ROOT)
+    acc = solve_scene(scene).info["accuracy"]
+    assert acc["resolved"] is False and "stopped improving" in acc["stopped"]
+    assert acc["error_at_junctions"]["corners"] == 8 and acc["error_at_junctions"]["share"] > 0.9
+    assert "of the outline's 8 sharp corner(s)" in capfd.readouterr().err
+
+
 SLOT = {"shape": "outline", "file": "meshes/slot.csv", "units": "mm", "height": 500}
 
 

@@ -24,6 +24,16 @@ exact outline and the interior through its size callback (:func:`size_map`), ans
 by the smallest size among the nearest old cells, so walls and corners are remeshed
 on the true curves (``fem_hopper.geometry.mesh``).
 
+Where an unmet estimate sits (:func:`error_at_junctions`).  When three cycles do not
+reduce the estimate, or the budget stops the run (:mod:`.cycle`), the reason names
+where the error is, if most of it is at the junctions of the outline's pieces: at sharp corners (the
+chamfered square's eight 135 deg corners hold 99.5 % of the indicator on a uniform
+h = 0.03 mesh, and P next to a corner grows as the mesh there is refined: 0.488, 0.499,
+0.522 at 3e-4 from it for h = 0.06, 0.03, 0.015; one-off runs 2026-12-24) or at joints
+where only the curvature jumps (the nozzle's flat walls meeting its small circle:
+offset 2, 89 % within 5 % of the outline's size of such joints).  The fields are not
+smooth there, which no mesh of the P(k) spaces resolves at the rate the rule assumes.
+
 Probes (:func:`probe_sizes`).  The values a scene reports at its probes are pointwise
 quantities: a probe whose estimated error misses the target has the cells around it
 (a ball of :data:`PROBE_BALL` of its cell's size) refined at the interior pointwise rate
@@ -38,7 +48,7 @@ import numpy as np
 from .. import compat
 from .forms import N_FIELDS
 
-__all__ = ["cell_geometry", "cell_size_function", "gathered_cells", "refined_sizes",
+__all__ = ["error_at_junctions", "JUNCTION_RADIUS", "cell_geometry", "cell_size_function", "gathered_cells", "refined_sizes",
            "halved_size_map", "size_map", "axis_sizes", "probe_sizes", "predicted_cells", "budgeted_size_map",
            "uniform_mesh_estimate", "PROBE_BALL", "PROBE_REFINE"]
 
@@ -49,6 +59,47 @@ _MAX_COARSEN = 2.0
 PROBE_BALL = 3.0
 #: ... and the largest ratio of new to old edge length in it
 PROBE_REFINE = 0.5
+
+
+#: Cells whose midpoints lie this close (a fraction of the outline's size) to a junction
+#: of its pieces count as "at" the junction in :func:`error_at_junctions`.
+JUNCTION_RADIUS = 0.05
+#: ... and an unmet estimate is located there when that share of the indicator is.
+JUNCTION_SHARE = 0.5
+
+
+def error_at_junctions(points, indicator, outline, stalled):
+    """Where an unmet estimate sits: ``(record, words)`` or ``(None, "")``.
+
+    Args:
+        points, indicator: the cells' midpoints and ``eta_K^2`` (gathered).
+        outline: the :class:`~fem_hopper.geometry.outline.PlanarOutline` meshed.
+        stalled: the estimate stopped falling under refinement (the words say so).
+
+    Returns:
+        ``record``: ``{"share", "radius", "corners", "joints"}`` (the indicator's share
+        within ``radius`` of the outline's sharp corners and other piece joints) when
+        the share is at least :data:`JUNCTION_SHARE`; ``words``: the same for a message.
+    """
+    corners = [np.asarray(c, dtype=float) for c, _ in outline.corners()]
+    starts = [np.asarray(piece.start, dtype=float) for piece in outline.pieces] if len(outline.pieces) > 1 else []
+    radius = JUNCTION_RADIUS * outline.size
+    joints = [q for q in starts if all(np.linalg.norm(q - c) > 1e-9 * outline.size for c in corners)]
+    junctions = corners + joints
+    total = float(np.sum(indicator))
+    if not junctions or total <= 0.0 or len(points) == 0:
+        return None, ""
+    distance = np.min(np.linalg.norm(points[:, None, :] - np.array(junctions)[None, :, :], axis=2), axis=1)
+    share = float(np.sum(indicator[distance <= radius])) / total
+    if share < JUNCTION_SHARE:
+        return None, ""
+    near = [f"{len(corners)} sharp corner(s)"] if corners else []
+    near += [f"{len(joints)} joint(s) between its pieces"] if joints else []
+    words = (f"; {share:.0%} of the estimated error sits within {radius:.2g} of the outline's "
+             f"{' and '.join(near)}, where the fields are not smooth"
+             + (" and refining does not reduce it (round the corners, or accept the estimate)"
+                if stalled else ""))
+    return {"share": share, "radius": radius, "corners": len(corners), "joints": len(joints)}, words
 
 
 def _vertices(mesh, n_cells=None):

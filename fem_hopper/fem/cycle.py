@@ -371,11 +371,12 @@ class Cycles:
         why = None if resolved else _cycles_end(self.adaptive, cycles)
         if resolved or why:
             return True, why, None
-        progress_ratio = [_miss(c["estimate"], accuracy) for c in cycles[-3:] if c.get("estimate")]
-        if len(progress_ratio) == 3 and min(progress_ratio[1:]) > 0.8 * progress_ratio[0]:
-            return True, "the estimate stopped improving under refinement", None
         points, h, eta, eta_wall = adapt.gathered_cells(step.mesh_data.mesh, step.indicator,
                                                         step.wall_indicator)
+        progress_ratio = [_miss(c["estimate"], accuracy) for c in cycles[-3:] if c.get("estimate")]
+        if len(progress_ratio) == 3 and min(progress_ratio[1:]) > 0.8 * progress_ratio[0]:
+            return True, "the estimate stopped improving under refinement" + self._located(
+                accuracy, points, eta, True), None
         h_new = adapt.refined_sizes(eta, h, self.degree, self.judge, self.mesh_size, eta_wall,
                                     accuracy["wall_target"] or math.inf)
         if self.axis_size is not None:
@@ -386,4 +387,14 @@ class Cycles:
                                                         self.degree, self.judge))
         size_map, why = adapt.budgeted_size_map(
             points, h, h_new, step.record["dofs"] / max(step.record["cells"], 1), self.max_dofs)
+        if size_map is None:
+            why += self._located(accuracy, points, eta, False)
         return size_map is None, why, size_map
+
+    def _located(self, accuracy, points, eta, stalled):
+        """Words on where the unmet estimate sits, recorded as ``accuracy["error_at_junctions"]``
+        (:func:`.adapt.error_at_junctions`)."""
+        where, words = adapt.error_at_junctions(points, eta, self.outline, stalled)
+        if where is not None:
+            accuracy["error_at_junctions"] = where
+        return words
