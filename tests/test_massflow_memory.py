@@ -98,7 +98,7 @@ def test_branch_refuses_a_grid_beyond_its_memory_limit():
 
 def test_chart_refuses_every_section_before_any_solve(monkeypatch):
     solved = []
-    monkeypatch.setattr("fem_hopper.massflow.chart.curve", lambda *a, **k: solved.append(a))
+    monkeypatch.setattr("fem_hopper.massflow.chart.curve", lambda *a, **k: solved.append(a) or {})
     with pytest.raises(InputError, match=r"chart: rect 4:1: the spectral grid \(14, 41\) with its richer "
                                          r"grid \(17, 53\) needs about 0\.52 GB"):
         compute_chart(["cone", "square:20", "rect:4"], ["mn"], [30.0], [30.0], max_memory_gb=0.5)
