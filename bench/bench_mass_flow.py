@@ -324,6 +324,37 @@ def bench_fe():
     yield {"mu_w": mu, "rows": rows}
 
 
+def bench_fe_limit():
+    """The FE branch's located limit (``massflow.fe_branch``, the window of ``massflow.window``
+    with the next degree as its error estimate) against the spectral one: the p = 20 square
+    (VM, theta_w = delta = 30 deg) at P2 and P3 on the default first mesh, and the L-shape
+    (MN, not star-shaped: no spectral branch), the limit an ``output.mass_flow`` summary of
+    it reports."""
+    from fem_hopper.massflow.fe_branch import FEBranch
+    from fem_hopper.scene import scene_from_dict
+
+    cases = [("square p=20 vm", {"shape": "pnorm", "p": 20, "theta_w_deg": 30.0}, "vm", 2),
+             ("square p=20 vm", {"shape": "pnorm", "p": 20, "theta_w_deg": 30.0}, "vm", 3),
+             ("l_shape.dxf mn", {"shape": "outline", "file": os.path.join(os.path.dirname(OUT), "..", "meshes",
+                                                                          "l_shape.dxf"),
+                                 "units": "mm", "height": 500.0}, "mn", 2)]
+    rows = []
+    for label, hopper, model, degree in cases:
+        scene = scene_from_dict({"hopper": hopper, "material": {"model": model, "delta_deg": 30.0, "mu_w": 0.3},
+                                 "solver": {"method": "fe"}, "fe": {"degree": degree}})
+        t0, c0 = time.perf_counter(), time.process_time()
+        branch = FEBranch(scene, scene.material(), degree)
+        richer = branch.richer()
+        limit = locate_mu_w(branch, float(scene.section().mean_half_angle), richer=richer)
+        rows.append({"case": label, "degree": degree, "mu_w_limit": limit.value, "error": limit.error,
+                     "coarse_value": limit.coarse_value, "criterion": limit.criterion,
+                     "unresolved": unresolved(scene.material(), limit) if limit.error is not None else None,
+                     "solves": branch.solves, "richer_solves": richer.solves,
+                     "seconds": time.perf_counter() - t0, "cpu_seconds": time.process_time() - c0,
+                     "states": [(s.mu_w, s.margin, s.ratio) for s in limit.states]})
+        yield {"rows": rows, "load": os.getloadavg()}
+
+
 def bench_figure():
     """``docs/fig_mass_flow.png``: the cone curves of both laws, the square curve and the full
     chart's other 2-D curves (when ``full`` was run)."""
@@ -557,6 +588,18 @@ def write_markdown(res, path):
         for name, cells in f["curves"].items():
             lines.append(f"| {name} | " + " | ".join(cells.get(f"{t:g}", "") for t in thetas) + " |")
         lines += ["", "CPU seconds per completed curve: " + ", ".join(f"{k} {v:.0f}" for k, v in f["cpu_seconds"].items())]
+    if "fe_limit" in res:
+        lines += ["", "`fe_limit`: the FE branch's located limit (window fit; error from the next degree on the "
+                  "same mesh, the default first mesh h = 0.06) against the spectral square's 0.3990 +- 4e-4 "
+                  "((14, 21) + (17, 33)); the L-shape has no spectral branch", "",
+                  "| case | P | mu_w* | error | P(k) root | criterion | solves (k / k+1) | s (wall / CPU) |",
+                  "|---|---|---|---|---|---|---|---|"]
+        for r in res["fe_limit"]["rows"]:
+            value = (f">= {r['mu_w_limit']:.4f}" if r["criterion"].startswith("branch end") else f"{r['mu_w_limit']:.5f}")
+            note = f" ({r['unresolved']})" if r.get("unresolved") else ""
+            lines.append(f"| {r['case']} | {r['degree']} | {value}{note} | {_fmt(r['error'], '{:.1e}')} | "
+                         f"{r['coarse_value']:.5f} | {r['criterion'][:40]} | {r['solves']} / {r['richer_solves']} | "
+                         f"{r['seconds']:.0f} / {r['cpu_seconds']:.0f} |")
     if "cone" in res:
         lines += ["", "Cone curve (VM, delta 30), every 4th point", "", "| theta_w [deg] | mu_w* |", "|---|---|"]
         for p in res["cone"]["curve"]["points"][::4]:
@@ -568,7 +611,7 @@ def write_markdown(res, path):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sections", default="cone,square,trend",
-                    help="comma-separated: cone,square,grids,trend,slots,slot_ends,bracket,bracket_squares,bracket_cones,bracket_grids,fe,figure,full")
+                    help="comma-separated: cone,square,grids,trend,slots,slot_ends,bracket,bracket_squares,bracket_cones,bracket_grids,fe,fe_limit,figure,full")
     ap.add_argument("--shapes", default=None,
                     help="full: only these comma-separated shapes of the chart (a part, recorded in "
                          "full_parts; the parts that cover the chart are combined into full)")
@@ -587,7 +630,8 @@ def main():
                 "bracket_cones": lambda: bench_bracket_squares((("square:2", 35.0), ("square:2", 40.0),
                                                                 ("square:2", 45.0))),
                 "bracket_grids": lambda: bench_bracket_squares((("square:4", 30.0),), ("vm",),
-                                                               [(14, 21), (24, 13), (24, 21)]), "figure": bench_figure, "fe": bench_fe}
+                                                               [(14, 21), (24, 13), (24, 21)]), "figure": bench_figure, "fe": bench_fe,
+                "fe_limit": bench_fe_limit}
     for name in args.sections.split(","):
         part = name == "full" and args.shapes is not None
         out = (bench_full(tuple(args.shapes.split(",")) if part else FULL_SHAPES, jobs=args.jobs)

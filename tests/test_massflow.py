@@ -336,6 +336,26 @@ def test_run_summary_reports_mass_flow(tmp_path):
     assert "mass_flow" not in plain and plain["min_L_over_mean_L"] > 0
 
 
+def test_fe_branch_locates_the_square_limit():
+    """The FE branch (P2 on the default first mesh, P3 as its error estimate; the window
+    locator unchanged) locates the p = 20 square's limit (von Mises, theta_w = delta = 30
+    deg) where the spectral branch does, 0.3990 +- 4e-4 (``square_window``: an independent
+    discretisation of the same limit), within its own estimated error and 2e-3."""
+    pytest.importorskip("dolfinx")
+    from fem_hopper.massflow.criterion import CRITERION as ROOT
+    from fem_hopper.massflow.fe_branch import FEBranch
+    from fem_hopper.massflow.window import locate_mu_w
+
+    scene = scene_from_dict({"hopper": {"shape": "pnorm", "p": 20, "theta_w_deg": 30.0},
+                             "material": {"model": "vm", "delta_deg": 30.0, "mu_w": 0.3},
+                             "solver": {"method": "fe"}, "fe": {"degree": 2}})
+    branch = FEBranch(scene, scene.material(), 2)
+    limit = locate_mu_w(branch, TW30, richer=branch.richer())
+    assert limit.criterion == ROOT and limit.grid_error is not None
+    assert abs(limit.value - 0.3990) < min(limit.error, 2e-3)
+    assert all(s.ratio > 0 and s.margin > 0 for s in limit.window)
+
+
 def test_window_fit_finds_the_root_and_a_fold():
     from fem_hopper.massflow.window import CRITERION as ROOT, FOLD, fit_root
 

@@ -96,12 +96,19 @@ class Attempts:
         return self.run(mu_w, snes_type, self.u.x.array.copy())
 
 
+#: ``continuation`` value: direct and globalised attempts at the target only.
+LOCAL = "local"
+
+
 def solve_with_continuation(attempts, mu_w, snes_type, continuation, guess, guess_is_close=True):
     """Direct exact Newton; then Gauss-Newton globalisation; then a friction path.
 
     With continuation enabled the direct attempt is capped at ``_DIRECT_STEPS`` steps:
     from a good guess exact Newton needs 2-4, and beyond that the globalised path is
-    cheaper than a struggling line search.
+    cheaper than a struggling line search.  ``continuation = LOCAL`` stops after the
+    globalised attempt at ``mu_w`` (no friction path from the frictionless wall): for
+    callers that walk in ``mu_w`` themselves and halve their step on a failure (the FE
+    mass-flow branch, :mod:`fem_hopper.massflow.fe_branch`).
     """
     cap = {"max_iterations": min(_DIRECT_STEPS, attempts.settings["max_iterations"])} if continuation else {}
     if guess_is_close or not continuation:
@@ -109,7 +116,7 @@ def solve_with_continuation(attempts, mu_w, snes_type, continuation, guess, gues
         if ok or not continuation:
             return ok, reason
     ok, reason = attempts.globalised(mu_w, snes_type, guess)
-    if ok:
+    if ok or continuation == LOCAL:
         return ok, reason
     # friction continuation from the frictionless wall
     ok, reason = attempts.globalised(0.0, snes_type, guess)

@@ -18,8 +18,10 @@ the corner's wall velocity falls to zero first), that end is reported as a lower
 For a cone this is the end of the branch of radial solutions found by
 :func:`fem_hopper.radial.mass_flow_limit` (the tests compare both).
 
-Modules: :mod:`.criterion`, :mod:`.branch`, :mod:`.limit`, :mod:`.window`, :mod:`.sections` (the
-chart's section families), :mod:`.chart` (curves, CSV/JSON), :mod:`.plot` (the
+Modules: :mod:`.criterion`, :mod:`.branch`, :mod:`.fe_branch` (the FE solver as a branch: an
+independent check of the spectral limit), :mod:`.limit`, :mod:`.window`, :mod:`.sections` (the
+chart's section families), :mod:`.chart` (curves, CSV/JSON), :mod:`.jobs` (curves in worker
+processes), :mod:`.plot` (the
 Jenike-style figure), :mod:`.summary` (``output.mass_flow`` of a run), :mod:`.command`
 (``fem-hopper chart``).
 """
