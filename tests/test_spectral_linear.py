@@ -164,3 +164,18 @@ def test_fe_petsc_options_do_not_reach_the_spectral_factorisation():
     finally:
         for k in user:
             opts.delValue(k)
+
+
+def test_newton_accepts_the_rounding_floor_near_its_tolerance():
+    """A residual that cannot fall below 2e-12 (a rounding floor): with tol = 1e-12 the
+    failed line search there is convergence (within ROUNDOFF_SLACK of tol); with
+    tol = 1e-14 it is still a failure, named as such."""
+    from fem_hopper.spectral.newton import ROUNDOFF_SLACK, newton
+
+    floor = 2e-12
+    residual = lambda u: np.where(np.abs(u - 1.0) > floor, u - 1.0, floor)  # noqa: E731
+    jacobian = lambda u: sp.identity(1, format="csc")  # noqa: E731
+    res = newton(residual, jacobian, np.array([3.0]), tol=1e-12)
+    assert abs(res.u[0] - 1.0) <= floor and res.residual_norm <= ROUNDOFF_SLACK * 1e-12
+    with pytest.raises(ConvergenceError, match="line search failed"):
+        newton(residual, jacobian, np.array([3.0]), tol=1e-14)

@@ -64,6 +64,14 @@ def _preconditioned_step(J, R, factor, maxiter=60, rtol=1e-9):
     return delta
 
 
+#: A line search that fails with the residual already within this factor of the tolerance
+#: has met the residual's rounding floor, which grows with the grid: the p = 20 square
+#: (MN, mu_w = 0.45) on (30, 55) stalls at max |R| = 1.1e-12 against tol = 1e-12, and
+#: the failure sent the estimate's grid through a p-continuation from the cone (150 s
+#: instead of 1 s; ``bench/results/hard_cases_sections.md``).  Accepted as converged.
+ROUNDOFF_SLACK = 10.0
+
+
 def newton(residual, jacobian, u0, tol=1e-12, max_iterations=30, min_step=1.0 / 256, label="spectral",
            factor=None):
     """Solve ``residual(u) = 0``.
@@ -72,7 +80,8 @@ def newton(residual, jacobian, u0, tol=1e-12, max_iterations=30, min_step=1.0 / 
         residual: ``u -> R(u)``.
         jacobian: ``u -> dR/du`` as a scipy sparse matrix.
         u0: initial guess.
-        tol: convergence when ``max |R| <= tol``.
+        tol: convergence when ``max |R| <= tol`` (or ``<= ROUNDOFF_SLACK tol`` when the
+            line search can no longer reduce it).
         max_iterations: Newton steps allowed.
         min_step: smallest line-search step before giving up.
         label: names the solve in error messages.
@@ -112,6 +121,10 @@ def newton(residual, jacobian, u0, tol=1e-12, max_iterations=30, min_step=1.0 / 
                 break
             step *= 0.5
             if step < min_step:
+                if history[-1] <= ROUNDOFF_SLACK * tol:
+                    # at the residual's rounding floor: no step can reduce it further
+                    return NewtonResult(u, it - 1, history[-1], history, time.perf_counter() - t0,
+                                        factor, factorizations)
                 raise ConvergenceError(
                     f"{label}: line search failed at Newton step {it} "
                     f"(residual {history[-1]:.3g})")
