@@ -433,6 +433,11 @@ def _fmt(x, f="{:.5f}"):
     return "-" if x is None else f.format(x)
 
 
+def _table_head(caption, columns):
+    """The lines that open a markdown table: a blank line, the caption, the header rows."""
+    return ["", caption, "", "| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
+
+
 def write_markdown(res, path):
     meta = res["meta"]
     lines = ["# Mass-flow limits: benchmark (`bench/bench_mass_flow.py`)", "",
@@ -487,11 +492,10 @@ def write_markdown(res, path):
             lines.append(f"| {r['model']} | {r['shape']} | {tuple(r['grid']) if 'grid' in r else '-'} | "
                          f"{_fmt(r['mu_w_limit'])} | {_fmt(r.get('error'), '{:.1e}')} | {note} |")
     if "slots" in res:
-        lines += ["", "Slot -> wedge trend at theta_w = 30 deg, delta = 30 deg: rectangles of aspect ratio A "
-                  "(superellipse p = 20 on the plane x3 = 1), one chart point each (`>=`: branch end, a lower "
-                  "bound)", "",
-                  "| law | section | grids | mu_w* | error | criterion | solves | CPU s |",
-                  "|---|---|---|---|---|---|---|---|"]
+        lines += _table_head("Slot -> wedge trend at theta_w = 30 deg, delta = 30 deg: rectangles of aspect ratio A "
+                             "(superellipse p = 20 on the plane x3 = 1), one chart point each (`>=`: branch end, "
+                             "a lower bound)",
+                             ("law", "section", "grids", "mu_w*", "error", "criterion", "solves", "CPU s"))
         from fem_hopper.massflow.window import MAX_RELATIVE_ERROR
 
         for r in res["slots"]["rows"]:
@@ -589,11 +593,11 @@ def write_markdown(res, path):
             lines.append(f"| {name} | " + " | ".join(cells.get(f"{t:g}", "") for t in thetas) + " |")
         lines += ["", "CPU seconds per completed curve: " + ", ".join(f"{k} {v:.0f}" for k, v in f["cpu_seconds"].items())]
     if "fe_limit" in res:
-        lines += ["", "`fe_limit`: the FE branch's located limit (window fit; error from the next degree on the "
-                  "same mesh, the default first mesh h = 0.06) against the spectral square's 0.3990 +- 4e-4 "
-                  "((14, 21) + (17, 33)); the L-shape has no spectral branch", "",
-                  "| case | P | mu_w* | error | P(k) root | criterion | solves (k / k+1) | s (wall / CPU) |",
-                  "|---|---|---|---|---|---|---|---|"]
+        lines += _table_head("`fe_limit`: the FE branch's located limit (window fit; error from the next degree on "
+                             "the same mesh, the default first mesh h = 0.06) against the spectral square's "
+                             "0.3990 +- 4e-4 ((14, 21) + (17, 33)); the L-shape has no spectral branch",
+                             ("case", "P", "mu_w*", "error", "P(k) root", "criterion", "solves (k / k+1)",
+                              "s (wall / CPU)"))
         for r in res["fe_limit"]["rows"]:
             value = (f">= {r['mu_w_limit']:.4f}" if r["criterion"].startswith("branch end") else f"{r['mu_w_limit']:.5f}")
             note = f" ({r['unresolved']})" if r.get("unresolved") else ""
