@@ -207,6 +207,12 @@ def test_unmet_estimate_is_located_at_the_outline_junctions():
                                       stadium, stalled=False)
     assert where["corners"] == 0 and where["joints"] == 4 and where["share"] == pytest.approx(1 / 1.2)
     assert "4 joint(s) between its pieces" in words and "refining" not in words
+    # a polygon of 200 short sides (a circle drawn as a polyline): its joints cover the
+    # whole wall, so they locate nothing
+    t = np.linspace(0.0, 2 * np.pi, 201)[:-1]
+    ring = np.stack([np.cos(t), np.sin(t)], -1)
+    polygon = PlanarOutline([Line(ring[k], ring[(k + 1) % 200]) for k in range(200)])
+    assert error_at_junctions(ring * 0.99, np.ones(200), polygon, stalled=True) == (None, "")
 
 
 def test_chamfered_square_says_where_its_estimate_stalls(capfd):

@@ -79,7 +79,8 @@ def error_at_junctions(points, indicator, outline, stalled):
     Returns:
         ``record``: ``{"share", "radius", "corners", "joints"}`` (the indicator's share
         within ``radius`` of the outline's sharp corners and other piece joints) when
-        the share is at least :data:`JUNCTION_SHARE`; ``words``: the same for a message.
+        the share is at least :data:`JUNCTION_SHARE` and those neighbourhoods cover at
+        most that share of the wall; ``words``: the same for a message.
     """
     corners = [np.asarray(c, dtype=float) for c, _ in outline.corners()]
     starts = [np.asarray(piece.start, dtype=float) for piece in outline.pieces] if len(outline.pieces) > 1 else []
@@ -89,7 +90,16 @@ def error_at_junctions(points, indicator, outline, stalled):
     total = float(np.sum(indicator))
     if not junctions or total <= 0.0 or len(points) == 0:
         return None, ""
-    distance = np.min(np.linalg.norm(points[:, None, :] - np.array(junctions)[None, :, :], axis=2), axis=1)
+
+    def distance(x):
+        return np.min(np.linalg.norm(x[:, None, :] - np.array(junctions)[None, :, :], axis=2), axis=1)
+
+    # Junctions whose neighbourhoods cover most of the wall (a polyline of many short
+    # pieces: every vertex a joint) locate nothing.
+    wall = np.asarray(outline.boundary_points(400), dtype=float)
+    if np.mean(distance(wall) <= radius) > JUNCTION_SHARE:
+        return None, ""
+    distance = distance(points)
     share = float(np.sum(indicator[distance <= radius])) / total
     if share < JUNCTION_SHARE:
         return None, ""
