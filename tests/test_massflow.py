@@ -234,10 +234,12 @@ def test_chart_curves_in_worker_processes_equal_the_serial_chart():
 def test_chart_runs_only_the_workers_that_fit_in_memory(monkeypatch, capsys):
     """Two workers whose estimates (0.4 GB each, the baseline) exceed the memory the
     process may use run as one, and the chart says so."""
+    from fem_hopper import progress
     from fem_hopper.massflow import memory
     from fem_hopper.massflow.chart import compute_chart
 
     monkeypatch.setattr(memory, "process_memory_bytes", lambda: 0.6e9)
+    monkeypatch.setitem(progress._state, "quiet", False)  # an earlier --quiet test may have set it
     chart = compute_chart(["square:2", "cone"], ["vm"], [30.0], [30.0], n_theta=12, n_phi=1, jobs=2)
     assert chart["jobs"] == 1
     assert "2 workers of about 0.4 GB each do not fit into 0.6 GB: 1 instead" in capsys.readouterr().err
