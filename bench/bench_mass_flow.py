@@ -61,6 +61,7 @@ from fem_hopper.materials import make_material
 from fem_hopper.spectral.solver import richer_grid
 
 OUT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results")
+MESHES = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "meshes")
 TW30 = math.radians(30.0)
 
 
@@ -335,8 +336,7 @@ def bench_fe_limit():
 
     cases = [("square p=20 vm", {"shape": "pnorm", "p": 20, "theta_w_deg": 30.0}, "vm", 2),
              ("square p=20 vm", {"shape": "pnorm", "p": 20, "theta_w_deg": 30.0}, "vm", 3),
-             ("l_shape.dxf mn", {"shape": "outline", "file": os.path.join(os.path.dirname(OUT), "..", "meshes",
-                                                                          "l_shape.dxf"),
+             ("l_shape.dxf mn", {"shape": "outline", "file": os.path.join(MESHES, "l_shape.dxf"),
                                  "units": "mm", "height": 500.0}, "mn", 2)]
     rows = []
     for label, hopper, model, degree in cases:

@@ -9,7 +9,7 @@ import sys
 
 from .parallel import is_root
 
-__all__ = ["report", "warn", "set_quiet", "is_quiet", "collected_warnings"]
+__all__ = ["report", "warn", "set_quiet", "is_quiet", "silenced", "collected_warnings"]
 
 _state = {"quiet": os.environ.get("FEM_HOPPER_QUIET", "") not in ("", "0")}
 
@@ -38,6 +38,23 @@ def warn(message):
         _state["collect"].append(message)
     elif is_root():
         print(f"fem-hopper: warning: {message}", file=sys.stderr, flush=True)
+
+
+class silenced:
+    """Context manager: no :func:`report` lines inside (the quiet state restored after).
+
+    For loops of solves that report once per result, not per Newton step (the
+    mass-flow branches).
+    """
+
+    def __enter__(self):
+        self._was = _state["quiet"]
+        _state["quiet"] = True
+        return self
+
+    def __exit__(self, *exc):
+        _state["quiet"] = self._was
+        return False
 
 
 class collected_warnings:

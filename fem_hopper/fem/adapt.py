@@ -27,11 +27,13 @@ on the true curves (``fem_hopper.geometry.mesh``).
 Where an unmet estimate sits (:func:`error_at_junctions`).  When three cycles do not
 reduce the estimate, or the budget stops the run (:mod:`.cycle`), the reason names
 where the error is, if most of it is at the junctions of the outline's pieces: at sharp corners (the
-chamfered square's eight 135 deg corners hold 99.5 % of the indicator on a uniform
-h = 0.03 mesh, and P next to a corner grows as the mesh there is refined: 0.488, 0.499,
-0.522 at 3e-4 from it for h = 0.06, 0.03, 0.015; one-off runs 2026-12-24) or at joints
-where only the curvature jumps (the nozzle's flat walls meeting its small circle:
-offset 2, 89 % within 5 % of the outline's size of such joints).  The fields are not
+chamfered square's eight 135 deg corners hold 99 % of the indicator when its P2 run
+stalls, ``tests/test_fe_accuracy.py``; P next to a corner grows as the mesh there is
+refined: 0.488, 0.499, 0.522 at 3e-4 from it for h = 0.06, 0.03, 0.015, one-off runs
+2026-12-24) or at joints where only the curvature jumps (the nozzle's flat walls meeting
+its small circle: offset 2 at P2 and a 30 000-dof budget, 57 % within 5 % of the
+outline's size of such joints; row ``nozzle offset=2.0`` of
+``bench/results/hard_cases_sections.md``).  The fields are not
 smooth there, which no mesh of the P(k) spaces resolves at the rate the rule assumes.
 
 Probes (:func:`probe_sizes`).  The values a scene reports at its probes are pointwise
@@ -91,22 +93,21 @@ def error_at_junctions(points, indicator, outline, stalled):
     if not junctions or total <= 0.0 or len(points) == 0:
         return None, ""
 
-    def distance(x):
-        return np.min(np.linalg.norm(x[:, None, :] - np.array(junctions)[None, :, :], axis=2), axis=1)
+    def near(x):
+        gaps = np.linalg.norm(x[:, None, :] - np.array(junctions)[None, :, :], axis=2)
+        return np.min(gaps, axis=1) <= radius
 
     # Junctions whose neighbourhoods cover most of the wall (a polyline of many short
     # pieces: every vertex a joint) locate nothing.
-    wall = np.asarray(outline.boundary_points(400), dtype=float)
-    if np.mean(distance(wall) <= radius) > JUNCTION_SHARE:
+    if np.mean(near(np.asarray(outline.boundary_points(400), dtype=float))) > JUNCTION_SHARE:
         return None, ""
-    distance = distance(points)
-    share = float(np.sum(indicator[distance <= radius])) / total
+    share = float(np.sum(indicator[near(points)])) / total
     if share < JUNCTION_SHARE:
         return None, ""
-    near = [f"{len(corners)} sharp corner(s)"] if corners else []
-    near += [f"{len(joints)} joint(s) between its pieces"] if joints else []
+    which = [f"{len(corners)} sharp corner(s)"] if corners else []
+    which += [f"{len(joints)} joint(s) between its pieces"] if joints else []
     words = (f"; {share:.0%} of the estimated error sits within {radius:.2g} of the outline's "
-             f"{' and '.join(near)}, where the fields are not smooth"
+             f"{' and '.join(which)}, where the fields are not smooth"
              + (" and refining does not reduce it (round the corners, or accept the estimate)"
                 if stalled else ""))
     return {"share": share, "radius": radius, "corners": len(corners), "joints": len(joints)}, words

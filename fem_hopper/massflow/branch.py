@@ -204,13 +204,9 @@ class SpectralBranch:
         from ..spectral.scene import Problem
 
         problem = Problem(self.material, mu_w, shape.C, shape.dC, self._scene.g, self._scene.stress_scale)
-        quiet = progress.is_quiet()
-        progress.set_quiet(True)  # one line per point from the chart, not per Newton step
-        try:
-            with np.errstate(all="ignore"):
-                res = newton_at(self._disc, problem, guess, self.tol, max_iterations)
-        finally:
-            progress.set_quiet(quiet)
+        # one line per point from the chart, not per Newton step
+        with progress.silenced(), np.errstate(all="ignore"):
+            res = newton_at(self._disc, problem, guess, self.tol, max_iterations)
         reason = check_physical(self._disc, problem, res.u, self.material.polynomial_factor)
         if reason:
             raise NotPhysicalError(f"spectral: {reason}")

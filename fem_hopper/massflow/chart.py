@@ -222,30 +222,30 @@ def compute_chart(shapes, models, deltas_deg, thetas_deg, tol=1e-4, n_theta=14, 
     """Every curve of a chart (shape x law x delta) as a JSON-ready dict (see :func:`curve`).
 
     Every section's memory estimate is checked before the first solve.  ``jobs``: worker
-    processes computing whole curves side by side (:mod:`.jobs`; the same chart as
-    ``jobs = 1``).  The chart records its wall ``seconds`` and the curves' summed
+    processes computing whole curves side by side (:mod:`.jobs`; the chart of
+    ``jobs = 1``, to rounding).  The chart records its wall ``seconds`` and the curves' summed
     ``cpu_seconds``; each curve its own.  Workers run only as many at once as their
     memory estimates fit into the memory this process may use.
     """
-    from .jobs import cpu_seconds, map_curves
+    from .jobs import map_curves, worker_count
     from .memory import process_memory_bytes
 
     sections = [parse_section(s) for s in shapes]
     need = max(check_memory(section, thetas_deg, n_theta, n_phi, estimate, max_memory_gb)
                for section in sections)
-    if jobs > 1 and need * jobs > process_memory_bytes():
-        fit = max(1, int(process_memory_bytes() // need))
-        progress.report(f"chart: {jobs} workers of about {need / 1e9:.2g} GB each do not fit into "
-                        f"{process_memory_bytes() / 1e9:.3g} GB: {fit} instead")
-        jobs = fit
-    t0 = time.perf_counter()
     tasks = [(shape, model, float(delta), list(thetas_deg), tol, n_theta, n_phi, calibration, estimate,
               max_memory_gb) for shape in shapes for model in models for delta in deltas_deg]
+    jobs, available = worker_count(jobs, tasks), process_memory_bytes()
+    if jobs > 1 and need * jobs > available:
+        fit = max(1, int(available // need))
+        progress.report(f"chart: {jobs} workers of about {need / 1e9:.2g} GB each do not fit into "
+                        f"{available / 1e9:.3g} GB: {fit} instead")
+        jobs = fit
+    t0 = time.perf_counter()
     curves = map_curves(tasks, jobs)
-    chart = {"criterion": CRITERION, "tol": tol, "calibration": calibration,
-             "seconds": time.perf_counter() - t0, "curves": curves}
-    chart["cpu_seconds"], chart["jobs"] = cpu_seconds(chart), max(1, min(int(jobs), len(tasks)))
-    return chart
+    return {"criterion": CRITERION, "tol": tol, "calibration": calibration,
+            "seconds": time.perf_counter() - t0, "cpu_seconds": math.fsum(c["cpu_seconds"] for c in curves),
+            "jobs": jobs, "curves": curves}
 
 
 def rows(chart):

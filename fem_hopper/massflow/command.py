@@ -47,7 +47,7 @@ def add_chart_parser(sub, add_overrides):
                        f"{OPTIONS['max_memory_gb'].default:g})")
     chart.add_argument("--jobs", type=int, metavar="N",
                        help="worker processes computing whole curves side by side (default 0: every "
-                       "core this process may use; the chart is the same as with 1)")
+                       "core this process may use; the chart is the one of 1, to rounding)")
     chart.add_argument("--no-figure", action="store_true", help="skip chart.png")
     add_overrides(chart)
 

@@ -67,23 +67,19 @@ class FEBranch:
         # From a guess (the secant through the last two states, or another branch's
         # state) exact Newton first, then Gauss-Newton globalisation at this mu_w (exact
         # Newton's line search creeps from a neighbour 0.015 away: 12 steps, residual
-        # 5e-2 -> 5e-4 on the p = 20 square); no friction path: a failure halves the
+        # 5e-2 -> 5e-4 on the p = 20 square, a one-off run); no friction path: a failure halves the
         # window's step instead.  The first state is the solver's own full solve.
         continuation = True if initial is None else LOCAL
-        quiet = progress.is_quiet()
-        progress.set_quiet(True)  # one line per located limit, not per Newton step
-        try:
-            # the solver's own warnings (near-rigid states along the walk) are the
-            # window's business: the margin and min L / mean L of each state say it
-            with progress.collected_warnings():
-                sol = solve_fe(scene.section(), self.material, mu_w, gravity=scene.gravity(), degree=self.degree,
-                               quadrature_degree=opts["quadrature_degree"], snes_type=opts["snes_type"],
-                               linear_solver=opts["linear_solver"], petsc_options=opts["petsc_options"],
-                               rtol=opts["rtol"], atol=opts["atol"], max_iterations=max_iterations,
-                               continuation=continuation, symmetry=opts["symmetry"], estimate=False,
-                               mesh_data=self.mesh_data, initial=initial)
-        finally:
-            progress.set_quiet(quiet)
+        # One line per located limit, not per Newton step; the solver's own warnings
+        # (near-rigid states along the walk) are the window's business: the margin and
+        # min L / mean L of each state say it.
+        with progress.silenced(), progress.collected_warnings():
+            sol = solve_fe(scene.section(), self.material, mu_w, gravity=scene.gravity(), degree=self.degree,
+                           quadrature_degree=opts["quadrature_degree"], snes_type=opts["snes_type"],
+                           linear_solver=opts["linear_solver"], petsc_options=opts["petsc_options"],
+                           rtol=opts["rtol"], atol=opts["atol"], max_iterations=max_iterations,
+                           continuation=continuation, symmetry=opts["symmetry"], estimate=False,
+                           mesh_data=self.mesh_data, initial=initial)
         margin, ratio = margin_at(sol, *margin_points(scene.outline()))
         return State(theta_w, mu_w, sol, margin, ratio, sol)
 

@@ -5,7 +5,7 @@ between them), so they parallelise perfectly: each worker computes whole curves 
 arithmetic as one process.  The chart is the same as a serial one to the last bit when
 the workers' BLAS runs as many threads as the caller's; with fewer (below) the rounding
 of the linear algebra differs, and a radial walk may take another path to the same limit
-within its tolerance (the p = 2 pyramid and the cone: limits within 3e-9, tested).  A
+within its tolerance (the p = 2 pyramid and the cone: limits within 1e-8, tested).  A
 point within a curve cannot move to another worker: it starts from its neighbour's
 states.
 
@@ -17,8 +17,9 @@ needs the usual ``if __name__ == "__main__":`` guard; the library default is the
 
 Order.  The costliest curves go first (longest-processing-time order, which keeps the
 slowest worker within 4/3 of the best split): 2-D sections by the unknowns of their
-grids, Matsuoka-Nakai before von Mises (its Newton solves take about 1.5x as long on the
-same grid, bench/results/mass_flow.md), cones (milliseconds) last.
+grids, Matsuoka-Nakai before von Mises (its curves take about twice the CPU on the same
+grids: the full chart's per-curve seconds in bench/results/mass_flow.md), cones
+(milliseconds) last.
 
 Threads.  A lone process lets OpenBLAS use every core (the square p = 20 curve: 46 s
 wall, 87 s CPU); workers side by side would then fight over the cores, so each worker
@@ -29,14 +30,13 @@ Interrupts.  Workers ignore SIGINT; a Ctrl-C reaches the parent, which terminate
 (the pool's exit), so the command line's one-line "interrupted" is all that shows.
 """
 
-import math
 import os
 import signal
 import time
 
 from .. import progress
 
-__all__ = ["default_jobs", "map_curves"]
+__all__ = ["default_jobs", "worker_count", "map_curves"]
 
 
 #: Thread counts of the numerical libraries, read when a worker loads them.
@@ -53,6 +53,11 @@ def default_jobs():
         return max(1, len(os.sched_getaffinity(0)))
     except AttributeError:  # not Linux
         return max(1, os.cpu_count() or 1)
+
+
+def worker_count(jobs, tasks):
+    """Workers for ``tasks`` asked ``jobs``: at least one, at most one per task."""
+    return max(1, min(int(jobs), len(tasks)))
 
 
 def _cost(task):
@@ -77,10 +82,10 @@ def run_curve(task):
     from .sections import parse_section
 
     shape, model, delta, thetas, tol, n_theta, n_phi, calibration, estimate, max_memory_gb = task
-    material = make_material(model, delta_deg=float(delta), calibration=calibration)
-    progress.report(f"chart: {parse_section(shape).label}, {model}, delta = {float(delta):g} deg")
+    material, section = make_material(model, delta_deg=float(delta), calibration=calibration), parse_section(shape)
+    progress.report(f"chart: {section.label}, {model}, delta = {float(delta):g} deg")
     t0, c0 = time.perf_counter(), time.process_time()
-    out = curve(parse_section(shape), material, thetas, tol, n_theta, n_phi, estimate, max_memory_gb)
+    out = curve(section, material, thetas, tol, n_theta, n_phi, estimate, max_memory_gb)
     out.update({"seconds": time.perf_counter() - t0, "cpu_seconds": time.process_time() - c0})
     return out
 
@@ -106,7 +111,7 @@ def map_curves(tasks, jobs=1):
     Raises:
         HopperError: the first error of any curve (the other workers are terminated).
     """
-    jobs = max(1, min(int(jobs), len(tasks)))
+    jobs = worker_count(jobs, tasks)
     if jobs == 1:
         return [run_curve(t) for t in tasks]
     import multiprocessing
@@ -126,7 +131,3 @@ def map_curves(tasks, jobs=1):
         done = dict(pool.imap_unordered(_indexed, [(k, tasks[k]) for k in order], chunksize=1))
     return [done[k] for k in range(len(tasks))]
 
-
-def cpu_seconds(chart):
-    """The CPU seconds of a chart's curves, summed (NaN when a curve did not record them)."""
-    return math.fsum(c.get("cpu_seconds", math.nan) for c in chart["curves"])

@@ -67,8 +67,9 @@ def _preconditioned_step(J, R, factor, maxiter=60, rtol=1e-9):
 #: A line search that fails with the residual already within this factor of the tolerance
 #: has met the residual's rounding floor, which grows with the grid: the p = 20 square
 #: (MN, mu_w = 0.45) on (30, 55) stalls at max |R| = 1.1e-12 against tol = 1e-12, and
-#: the failure sent the estimate's grid through a p-continuation from the cone (150 s
-#: instead of 1 s; ``bench/results/hard_cases_sections.md``).  Accepted as converged.
+#: the failure sent the estimate's grid through a p-continuation from the cone: the run
+#: took 170 s instead of 12 s (rows [junctions12] and [roundoff12] of
+#: ``bench/results/hard_cases_sections.md``).  Accepted as converged.
 ROUNDOFF_SLACK = 10.0
 
 
