@@ -51,6 +51,16 @@ def _finite_float(text):
     return value
 
 
+def _jobs(text):
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be at least 0 (0: every core), not {value}")
+    return value
+
+
 def _add_overrides(parser):
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                         help="override a scene key, e.g. --set material.mu_w=0.25 (repeatable)")
@@ -126,6 +136,11 @@ def build_parser():
                      help="PETSc options for the fe method, e.g. \"-snes_monitor -ksp_type gmres\"")
     run.add_argument("--json", metavar="FILE",
                      help="also write summary.json's content to FILE ('-' for stdout)")
+    run.add_argument("--jobs", type=_jobs, default=0, metavar="N",
+                     help="processes for the two laws of output.compare_models: 2 or more solves "
+                     "von Mises in a worker beside Matsuoka-Nakai (default 0: 2 when this process "
+                     "may use two cores or more, 1 under mpirun; the results are those of 1, to "
+                     "rounding)")
     _add_overrides(run)
 
     compare = sub.add_parser(
@@ -207,6 +222,7 @@ def _cmd_radial(args):
 def _cmd_run(args):
     from .output.folder import check_out_dir, clear_results
     from .run import run_scene
+    from .workers import default_jobs
 
     overrides = list(args.overrides)
     if args.method:
@@ -224,7 +240,7 @@ def _cmd_run(args):
     scene = _load_scene(args.scene, overrides)
     progress.set_quiet(args.quiet or scene.quiet or progress.is_quiet())
     try:
-        run_scene(scene, args.out)
+        run_scene(scene, args.out, jobs=args.jobs or default_jobs())
     except KeyboardInterrupt:
         raise _Interrupted(f"interrupted: no results written to {args.out}") from None
     if args.json and is_root():

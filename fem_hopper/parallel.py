@@ -7,7 +7,7 @@ rank 0 only, so every module asks here.
 
 import sys
 
-__all__ = ["rank", "is_root"]
+__all__ = ["rank", "is_root", "alone"]
 
 
 #: Variables in which MPI launchers give each process its rank (Open MPI, PMIx, MPICH
@@ -38,3 +38,13 @@ def rank():
 def is_root():
     """True on rank 0 (or without MPI): the rank that writes files and messages."""
     return rank() == 0
+
+
+def alone():
+    """True for a process that is the whole run: no other MPI rank beside it."""
+    import os
+
+    mpi = sys.modules.get("mpi4py.MPI")
+    if mpi is not None:
+        return mpi.COMM_WORLD.size == 1
+    return not any(os.environ.get(name, "").isdigit() for name in _RANK_VARIABLES)

@@ -153,6 +153,8 @@ CASES = {
         ["run", "c.toml", "--out", "out", "--set", "solver.max_error=1"], 0,
         warnings=("accuracy target", "not met", "fe.max_dofs")),
     # -- the output folder, checked before the solve ----------------------------------
+    "run_jobs_negative": Case({"c.toml": CONE}, ["run", "c.toml", "--out", "out", "--jobs", "-1"], 2,
+                              ("--jobs", "at least 0")),
     "out_is_a_file": Case({"c.toml": CONE, "out": "x"}, ["run", "c.toml", "--out", "out"], 2,
                           ("--out", "existing file")),
     "out_under_a_file": Case({"c.toml": CONE, "f": "x"}, ["run", "c.toml", "--out", "f/out"], 2,
@@ -566,18 +568,24 @@ def test_ctrl_c_while_loading_is_one_line(monkeypatch, capsys):
     assert err == ["fem-hopper: error: interrupted"], err
 
 
-def test_ctrl_c_exit_130(tmp_path):
-    """Ctrl-C during a solve: one line, exit 130, and no result in the folder."""
+@pytest.mark.parametrize("laws", ["one", "side by side"])
+def test_ctrl_c_exit_130(tmp_path, laws):
+    """Ctrl-C during a solve: one line, exit 130, no result in the folder and, with the
+    two laws of compare_models side by side (``--jobs 2``), no worker left running."""
     scene = tmp_path / "s.toml"
     scene.write_text('[hopper]\nshape = "pnorm"\np = 20\n[solver]\nmethod = "spectral"\n'
-                     '[spectral]\nn_theta = 30\nn_phi = 57\n')
-    env = dict(os.environ, PYTHONPATH=ROOT, OMP_NUM_THREADS="1")
-    proc = subprocess.Popen([sys.executable, "-m", "fem_hopper", "run", str(scene), "--out", "out"],
+                     '[spectral]\nn_theta = 30\nn_phi = 57\n'
+                     + ('[output]\ncompare_models = true\n' if laws != "one" else ""))
+    mark = f"fem-hopper-test-{os.getpid()}-{time.time()}"
+    env = dict(os.environ, PYTHONPATH=ROOT, OMP_NUM_THREADS="1", FEM_HOPPER_TEST_MARK=mark)
+    proc = subprocess.Popen([sys.executable, "-m", "fem_hopper", "run", str(scene), "--out", "out",
+                             "--jobs", "2"],
                             cwd=tmp_path, env=env, stderr=subprocess.PIPE, text=True,
                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     # wait until the solve has started (its first progress line), then interrupt
     line = proc.stderr.readline()
     assert "solving" in line or line.startswith("[fem-hopper]"), line
+    assert ("side by side" in line) == (laws != "one"), line
     time.sleep(1.0)
     proc.send_signal(signal.SIGINT)
     rest = proc.communicate(timeout=120)[1]
@@ -585,7 +593,22 @@ def test_ctrl_c_exit_130(tmp_path):
     errors = [ln for ln in rest.splitlines() if ln.startswith("fem-hopper: error:")]
     assert len(errors) == 1 and "interrupted" in errors[0], rest
     assert "Traceback" not in rest
-    assert not (tmp_path / "out" / "summary.json").exists()
+    assert os.listdir(tmp_path / "out") == []
+    time.sleep(1.0)
+    assert not _processes_marked(mark)
+
+
+def _processes_marked(mark):
+    """PIDs of live processes whose environment holds ``FEM_HOPPER_TEST_MARK=mark``."""
+    found = []
+    for pid in filter(str.isdigit, os.listdir("/proc")):
+        try:
+            with open(f"/proc/{pid}/environ", "rb") as f:
+                if f"FEM_HOPPER_TEST_MARK={mark}".encode() in f.read().split(b"\0"):
+                    found.append(int(pid))
+        except OSError:
+            pass
+    return found
 
 
 def test_help_states_ranges_and_defaults():

@@ -9,11 +9,8 @@ within its tolerance (the p = 2 pyramid and the cone: limits within 1e-8, tested
 point within a curve cannot move to another worker: it starts from its neighbour's
 states.
 
-Workers are *spawned* (fresh interpreters), not forked: a curve may factor with MUMPS
-through petsc4py, and a forked copy of an MPI-initialised parent is not safe.  Spawned
-workers re-import the caller's main module, so a script that asks for ``jobs > 1``
-needs the usual ``if __name__ == "__main__":`` guard; the library default is therefore
-``jobs = 1`` and only the command line (a guarded entry point) defaults to every core.
+Workers are spawned, get a share of the cores' BLAS threads and ignore SIGINT
+(:mod:`fem_hopper.workers`).
 
 Order.  The costliest curves go first (longest-processing-time order, which keeps the
 slowest worker within 4/3 of the best split): 2-D sections by the unknowns of their
@@ -22,37 +19,15 @@ grids: the full chart's per-curve seconds in bench/results/mass_flow.md), cones
 (milliseconds) last.
 
 Threads.  A lone process lets OpenBLAS use every core (the square p = 20 curve: 46 s
-wall, 87 s CPU); workers side by side would then fight over the cores, so each worker
-gets ``cores // jobs`` BLAS and OpenMP threads (as joblib does), unless the caller set
-those variables itself.
-
-Interrupts.  Workers ignore SIGINT; a Ctrl-C reaches the parent, which terminates them
-(the pool's exit), so the command line's one-line "interrupted" is all that shows.
+wall, 87 s CPU); each worker gets ``cores // jobs`` threads instead.
 """
 
-import os
-import signal
 import time
 
 from .. import progress
+from ..workers import default_jobs, spawn_pool
 
 __all__ = ["default_jobs", "worker_count", "map_curves"]
-
-
-#: Thread counts of the numerical libraries, read when a worker loads them.
-_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
-
-
-def default_jobs():
-    """The cores this process may use; 1 under an MPI launcher (its ranks are the parallelism)."""
-    from ..parallel import _RANK_VARIABLES
-
-    if any(os.environ.get(name, "").isdigit() for name in _RANK_VARIABLES):
-        return 1
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except AttributeError:  # not Linux
-        return max(1, os.cpu_count() or 1)
 
 
 def worker_count(jobs, tasks):
@@ -90,11 +65,6 @@ def run_curve(task):
     return out
 
 
-def _worker_init(quiet):
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    progress.set_quiet(quiet)
-
-
 def _indexed(item):
     k, task = item
     return k, run_curve(task)
@@ -114,19 +84,9 @@ def map_curves(tasks, jobs=1):
     jobs = worker_count(jobs, tasks)
     if jobs == 1:
         return [run_curve(t) for t in tasks]
-    import multiprocessing
-
     order = sorted(range(len(tasks)), key=lambda k: _cost(tasks[k]))
     progress.report(f"chart: {len(tasks)} curves on {jobs} worker processes")
-    threads = str(max(1, default_jobs() // jobs))
-    added = [name for name in _THREAD_VARIABLES if name not in os.environ]
-    os.environ.update({name: threads for name in added})  # spawned workers inherit them
-    try:
-        pool = multiprocessing.get_context("spawn").Pool(jobs, initializer=_worker_init,
-                                                         initargs=(progress.is_quiet(),))
-    finally:
-        for name in added:
-            del os.environ[name]
+    pool = spawn_pool(jobs)
     with pool:
         done = dict(pool.imap_unordered(_indexed, [(k, tasks[k]) for k in order], chunksize=1))
     return [done[k] for k in range(len(tasks))]

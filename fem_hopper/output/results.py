@@ -17,11 +17,15 @@ from .. import post, progress
 from ..errors import InputError
 from ..parallel import is_root
 
-__all__ = ["write_results", "summary_record", "SCHEMA_VERSION"]
+__all__ = ["write_results", "collect_law", "write_collected", "lagrange_folder", "summary_record",
+           "SCHEMA_VERSION"]
 
 # Version of the summary.json layout (docs/formats.md, section 4.1): raised when a key
 # changes meaning or disappears; adding keys keeps it.
 SCHEMA_VERSION = 1
+
+#: Hidden folder of the results folder that the FE files are written into first
+LAGRANGE_FOLDER = ".partial-lagrange"
 
 
 def _jsonable(x):
@@ -203,6 +207,30 @@ def write_results(scene, solutions, out_dir, seconds=None, cpu_seconds=None):
     Returns:
         list of written file names.
     """
+    fe = [sol for sol in solutions.values() if sol.method == "fe"]
+    lagrange = lagrange_folder(scene, out_dir, bool(fe), fe[0].comm if fe else None)
+    try:
+        collected = {model: collect_law(scene, model, sol, lagrange) for model, sol in solutions.items()}
+    except BaseException:
+        if lagrange is not None and is_root():
+            shutil.rmtree(lagrange, ignore_errors=True)
+        raise
+    return write_collected(scene, collected, out_dir, seconds, cpu_seconds, lagrange)
+
+
+def collect_law(scene, model, solution, lagrange=None):
+    """What the results folder needs of one law's solution, as plain data.
+
+    The summary record (without the run's timings), the wall samples, the field samples
+    and, into the folder ``lagrange`` (:func:`lagrange_folder`), the FE solution's
+    degree-k files.  Nothing returned refers to the solver's objects, so a law solved
+    in another process (:mod:`fem_hopper.run`) hands over this instead of its solution.
+    Collective under MPI.
+
+    Returns:
+        dict with ``summary``, and ``wall``, ``sample``, ``mesh`` where the scene's
+        ``[output]`` asks for them.
+    """
     out = scene["output"]
     units = scene.units()
     # Polar sampling (grids, psi, the discharge quadrature) needs theta < C(phi); other
@@ -210,46 +238,71 @@ def write_results(scene, solutions, out_dir, seconds=None, cpu_seconds=None):
     star = scene.is_star_shaped()
     section = scene.section()
     shape = section.polar_shape() if star else None
-    summaries, samples, walls, meshes = {}, {}, {}, {}
-    for model, sol in solutions.items():
-        s = summary_record(scene.with_material(model) if model != scene["material"]["model"]
-                           else scene, sol, seconds, cpu_seconds)
-        s["flow_rate"] = sol.flow_rate()
+    law_scene = scene.with_material(model) if model != scene["material"]["model"] else scene
+    s = summary_record(law_scene, solution)
+    s["flow_rate"] = solution.flow_rate()
+    if units is not None:
+        s["units"] = {"bulk_density_kg_m3": units.bulk_density, "gravity_m_s2": units.gravity,
+                      "height_m": units.height,
+                      "probe_P_kPa": [units.stress_kpa(p["P"]) for p in s["probes"]]}
+        vs = units.velocity_scale(s["flow_rate"]) if s["flow_rate"] else None
+        if vs is not None:
+            s["units"]["velocity_scale_m_s"] = vs
+    law = {"summary": s}
+    if out["wall"] or out["figures"]:
+        progress.report(f"{model}: sampling wall stresses")
+        w = post.sample_wall(solution, section, n=out["wall_points"])
+        law["wall"] = w
+        peak = post.peak_wall_normal_stress(solution, section, n=out["wall_points"])
+        s["wall"] = {"min": float(w["normal_stress"].min()), "max": peak["value"],
+                     "max_at": [peak["X"], peak["Y"]],
+                     "shear_max": float(w["shear_stress"].max())}
         if units is not None:
-            s["units"] = {"bulk_density_kg_m3": units.bulk_density, "gravity_m_s2": units.gravity,
-                          "height_m": units.height,
-                          "probe_P_kPa": [units.stress_kpa(p["P"]) for p in s["probes"]]}
-            vs = units.velocity_scale(s["flow_rate"]) if s["flow_rate"] else None
-            if vs is not None:
-                s["units"]["velocity_scale_m_s"] = vs
-        if out["wall"] or out["figures"]:
-            progress.report(f"{model}: sampling wall stresses")
-            w = post.sample_wall(sol, section, n=out["wall_points"])
-            walls[model] = w
-            peak = post.peak_wall_normal_stress(sol, section, n=out["wall_points"])
-            s["wall"] = {"min": float(w["normal_stress"].min()), "max": peak["value"],
-                         "max_at": [peak["X"], peak["Y"]],
-                         "shear_max": float(w["shear_stress"].max())}
-            if units is not None:
-                for key in ("min", "max", "shear_max"):
-                    s["wall"][f"{key}_kpa"] = float(units.stress_kpa(s["wall"][key]))
-        volume = out["volume"] is not None
-        if out["fields"] or out["figures"] or volume:
-            progress.report(f"{model}: sampling fields")
-            polar = post.sample_polar(sol, shape, *out["grid"]) if star else None
-            mesh = _mesh_samples(sol, polar) if (out["fields"] or polar is None) else None
-            if polar is None and mesh is None:
-                raise InputError("output: fields of a non-star-shaped outline need the fe method")
-            # figures and the volume: the polar grid where there is one (smooth and
-            # compact), the FE sub-triangulation otherwise
-            samples[model] = polar if polar is not None else mesh
-            if out["fields"]:
-                meshes[model] = mesh if mesh is not None else polar
-        summaries[model] = s
-    lagrange = _lagrange_files(scene, solutions, summaries, out_dir) if out["fields"] else None
+            for key in ("min", "max", "shear_max"):
+                s["wall"][f"{key}_kpa"] = float(units.stress_kpa(s["wall"][key]))
+    volume = out["volume"] is not None
+    if out["fields"] or out["figures"] or volume:
+        progress.report(f"{model}: sampling fields")
+        polar = post.sample_polar(solution, shape, *out["grid"]) if star else None
+        mesh = _mesh_samples(solution, polar) if (out["fields"] or polar is None) else None
+        if polar is None and mesh is None:
+            raise InputError("output: fields of a non-star-shaped outline need the fe method")
+        # figures and the volume: the polar grid where there is one (smooth and
+        # compact), the FE sub-triangulation otherwise
+        law["sample"] = polar if polar is not None else mesh
+        if out["fields"]:
+            law["mesh"] = mesh if mesh is not None else polar
+    if lagrange is not None and solution.method == "fe":
+        _lagrange_files(model, solution, s, lagrange)
+    return law
+
+
+def _with_timings(summary, seconds, cpu_seconds):
+    """``summary`` with the run's wall and CPU seconds after its accuracy (contract order)."""
+    out = {}
+    for key, value in summary.items():
+        out[key] = seconds if key == "solve_seconds" and value is None else value
+        if key == "accuracy":
+            if seconds is not None:
+                out["total_seconds"] = seconds
+            if cpu_seconds is not None:
+                out["total_cpu_seconds"] = cpu_seconds
+    return out
+
+
+def write_collected(scene, collected, out_dir, seconds=None, cpu_seconds=None, lagrange=None):
+    """Write the results folder from :func:`collect_law`'s records (dict model -> record,
+    the scene's own model first) and the run's timings; rank 0 writes.
+
+    Returns:
+        list of written file names (empty on other ranks).
+    """
     if not is_root():
         return []
-    return _write(out_dir, scene, summaries, samples, walls, meshes, units, lagrange)
+    summaries = {m: _with_timings(law["summary"], seconds, cpu_seconds) for m, law in collected.items()}
+    pick = lambda key: {m: law[key] for m, law in collected.items() if key in law}  # noqa: E731
+    return _write(out_dir, scene, summaries, pick("sample"), pick("wall"), pick("mesh"), scene.units(),
+                  lagrange)
 
 
 def _write_volume(stage, scene, model, f, keep, tri, arrays, units, summary):
@@ -276,44 +329,44 @@ def _frame(scene):
     return output_frame(scene)
 
 
-def _lagrange_files(scene, solutions, summaries, out_dir):
-    """The FE solutions' degree-k VTK files and checkpoints (collective).
-
-    Written into a hidden folder of ``out_dir`` that :func:`_write` empties into place.
-
-    Returns:
-        the folder, or None without FE solutions.
-    """
-    fe = {m: sol for m, sol in solutions.items() if sol.method == "fe"}
-    if not fe:
+def lagrange_folder(scene, out_dir, fe=True, comm=None):
+    """The hidden folder of ``out_dir`` for the FE solutions' degree-k VTK files and
+    checkpoints, created empty (collective over ``comm``, default this process alone), or
+    None when the scene asks no fields or no law is solved by FE (``fe``).
+    :func:`_write` empties it into place."""
+    if not (scene["output"]["fields"] and fe):
         return None
-    from ..fem.checkpoint import save_checkpoint, write_lagrange_vtk
-
-    comm = next(iter(fe.values())).comm
-    folder = os.path.join(out_dir, ".partial-lagrange")
-    if comm.rank == 0:
+    folder = os.path.join(out_dir, LAGRANGE_FOLDER)
+    if comm is None or comm.rank == 0:
         shutil.rmtree(folder, ignore_errors=True)
         os.makedirs(folder)
-    comm.barrier()
-    for model, sol in fe.items():
-        degree = sol.info.get("degree")
-        stem = f"fields_{model}_P{degree}"
-        meta = _metadata(summaries[model], model)
-        write_lagrange_vtk(sol, os.path.join(folder, stem + ".pvd"))
-        save_checkpoint(sol, os.path.join(folder, f"solution_{model}.npz"), meta)
+    if comm is not None:
         comm.barrier()
-        if comm.rank == 0:  # dolfinx writes no field data: the metadata goes into each piece
-            import pyvista
-
-            from .fields import _set_metadata
-
-            meta["coordinates"] = "hopper frame, the solved (sector) mesh on the plane x3 = 1"
-            for name in sorted(os.listdir(folder)):
-                if name.startswith(stem + "_p") and name.endswith(".vtu"):
-                    piece = pyvista.read(os.path.join(folder, name))
-                    _set_metadata(piece, meta)
-                    piece.save(os.path.join(folder, name))
     return folder
+
+
+def _lagrange_files(model, sol, summary, folder):
+    """One FE solution's degree-k VTK file and checkpoint, into ``folder`` (collective)."""
+    from ..fem.checkpoint import save_checkpoint, write_lagrange_vtk
+
+    comm = sol.comm
+    degree = sol.info.get("degree")
+    stem = f"fields_{model}_P{degree}"
+    meta = _metadata(summary, model)
+    write_lagrange_vtk(sol, os.path.join(folder, stem + ".pvd"))
+    save_checkpoint(sol, os.path.join(folder, f"solution_{model}.npz"), meta)
+    comm.barrier()
+    if comm.rank == 0:  # dolfinx writes no field data: the metadata goes into each piece
+        import pyvista
+
+        from .fields import _set_metadata
+
+        meta["coordinates"] = "hopper frame, the solved (sector) mesh on the plane x3 = 1"
+        for name in sorted(os.listdir(folder)):
+            if name.startswith(stem + "_p") and name.endswith(".vtu"):
+                piece = pyvista.read(os.path.join(folder, name))
+                _set_metadata(piece, meta)
+                piece.save(os.path.join(folder, name))
 
 
 def _write(out_dir, scene, summaries, samples, walls, meshes, units, lagrange=None):
