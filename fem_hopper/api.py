@@ -85,16 +85,21 @@ def solve(scene, method=None, overrides=(), quiet=None):
         return _solve(scene, method)
 
 
-def run_scene(scene, out_dir, overrides=(), quiet=None):
+def run_scene(scene, out_dir, overrides=(), quiet=None, jobs=1):
     """Solve ``scene`` as ``fem-hopper run`` does and write the results folder ``out_dir``.
+
+    ``jobs = 2`` solves the two laws of ``output.compare_models`` side by side, von
+    Mises in a spawned worker (:mod:`fem_hopper.run`; the calling script needs an
+    ``if __name__ == "__main__":`` guard); its Solution then stays in the worker.
 
     Returns:
         ``(solutions, files)``: dict model -> Solution (both laws with
-        ``output.compare_models``) and the names of the files written.
+        ``output.compare_models``, unless one was solved in a worker) and the names of
+        the files written.
     """
     from .run import run_scene as _run_scene
 
     check_dependencies()
     scene = load_scene(scene, overrides)
     with _progress(scene, quiet):
-        return _run_scene(scene, out_dir)
+        return _run_scene(scene, out_dir, jobs=jobs)
