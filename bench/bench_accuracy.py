@@ -11,8 +11,9 @@ Run from the project root:  ``.venv/bin/python bench/bench_accuracy.py [--cases 
   (each located between wall samples, ``post.peak_wall_normal_stress``).
 * ``square50``: the same at p = 50 (the issue's "default FE 11 % low at the wall peak"),
   against the spectral solution at ``--spectral50 N,M``; not in the default ``--cases``.
-* ``cone``: MN cone, ``target_error = 1e-6`` (the default degree, or ``--degree``): true relative L2 errors against the
-  radial solution beside the estimate.
+* ``cone``: MN cone, ``fe.target_error = 1e-6`` as a scene runs it (the degree the
+  solver chooses for that target on a round wall, P4; or ``--degree``): true relative L2
+  errors against the radial solution beside the estimate.
 * ``cone4``: the same at ``fe.degree = 4`` (P4 fields on cubic geometry, a P5 estimate):
   the issue's cone row, met at that degree (``--degree`` does not change it).
 * ``slot``: the 4:1 slot outline (``meshes/slot.csv``, 600 x 150 mm at 500 mm), default
@@ -38,7 +39,7 @@ logging.disable(logging.INFO)
 
 from fem_hopper import post, progress  # noqa: E402
 from fem_hopper.fem import solve_fe  # noqa: E402
-from fem_hopper.geometry.shapes import Cone, PNorm  # noqa: E402
+from fem_hopper.geometry.shapes import PNorm  # noqa: E402
 from fem_hopper.materials import make_material  # noqa: E402
 from fem_hopper.radial import solve_radial  # noqa: E402
 
@@ -103,10 +104,18 @@ def _degree(degree):
 
 
 def cone(degree=None):
+    """The MN cone at ``fe.target_error = 1e-6`` as a scene runs it: without ``degree``
+    the degree the solver chooses for the target (``fem/options.py``, chosen_degree)."""
+    from fem_hopper.scene import scene_from_dict
+    from fem_hopper.solve import solve
+
     mat = make_material("mn", 30.0)
+    scene = scene_from_dict({"hopper": {"shape": "cone", "theta_w_deg": 30.0},
+                             "material": {"model": "mn", "delta_deg": 30.0, "mu_w": 0.3},
+                             "solver": {"method": "fe", "quiet": True},
+                             "fe": {"target_error": 1e-6, "wall_target_error": 1e-5, **_degree(degree)}})
     t0, c0 = time.perf_counter(), time.process_time()
-    sol = solve_fe(Cone(30.0), mat, 0.3, symmetry="auto", target_error=1e-6,
-                   wall_target_error=1e-5, **_degree(degree))
+    sol = solve(scene)
     cpu = time.process_time() - c0
     exact = solve_radial(mat, math.radians(30.0), 0.3)
     eP, ev = sol.errors_against(lambda X, Y: exact.evaluate(X, Y, clamp=True))

@@ -441,3 +441,25 @@ def test_every_kind_of_section_follows_one_protocol():
     phi = np.linspace(-3.0, 3.0, 7)
     np.testing.assert_allclose(square.polar_shape().rho(phi),
                                0.4 / np.maximum(np.abs(np.cos(phi)), np.abs(np.sin(phi))), rtol=1e-12)
+
+
+def test_curvature_spread_and_the_chosen_degree():
+    """A circle's spread is 1, a p-norm square's grows with p, an outline of several
+    pieces (the nozzle's arcs and lines) is not round; P4 only for tight targets on round
+    walls (fem/options.py, chosen_degree)."""
+    from fem_hopper.fem.options import DEFAULT_DEGREE, ROUND_WALL, TIGHT_TARGET, chosen_degree
+
+    circle = Cone(30.0).planar_outline()
+    assert circle.curvature_spread() == pytest.approx(1.0, abs=1e-5)
+    spreads = [PNorm(30.0, p).planar_outline().curvature_spread() for p in (3, 4, 8, 20)]
+    assert spreads == sorted(spreads) and spreads[0] > 2 and spreads[-1] > 15
+    nozzle = Nozzle(30.0).planar_outline()
+    assert nozzle.curvature_spread() == math.inf
+    assert chosen_degree(0, 1e-6, circle) == 4
+    assert chosen_degree(0, TIGHT_TARGET, circle) == 4
+    assert chosen_degree(0, 1e-4, circle) == DEFAULT_DEGREE
+    assert chosen_degree(0, 0.0, circle) == DEFAULT_DEGREE  # one mesh: no target
+    assert chosen_degree(0, 1e-6, nozzle) == DEFAULT_DEGREE
+    assert chosen_degree(2, 1e-6, circle) == 2
+    square = PNorm(30.0, 20).planar_outline()
+    assert (chosen_degree(0, 1e-6, square) == 4) == (square.curvature_spread() <= ROUND_WALL)

@@ -4,7 +4,7 @@ from ..options import Option
 
 __all__ = ["OPTIONS", "DEFAULT_DEGREE", "DEFAULT_MESH_SIZE", "DEFAULT_TARGET_ERROR",
            "DEFAULT_MAX_DOFS", "DEFAULT_WALL_TARGET_ERROR", "DEGREES", "MAX_GEOMETRY_ORDER",
-           "geometry_order"]
+           "TIGHT_TARGET", "ROUND_WALL", "geometry_order", "chosen_degree"]
 
 DEFAULT_DEGREE = 3
 DEFAULT_MESH_SIZE = 0.06
@@ -30,14 +30,44 @@ def geometry_order(degree):
     return min(int(degree), MAX_GEOMETRY_ORDER)
 
 
+#: ``fe.target_error`` at or below which a round wall is solved with P4 (:func:`chosen_degree`)
+TIGHT_TARGET = 1e-5
+#: the largest :meth:`~fem_hopper.geometry.outline.PlanarOutline.curvature_spread` of a
+#: "round" wall: circles (cones, tilted or not) are 1, the p = 3 square 2.16
+ROUND_WALL = 1.5
+
+
+def chosen_degree(degree, target_error, outline):
+    """The fields' degree of a run: ``degree`` if the scene gives one (1-4), else 3, or 4
+    for a target of :data:`TIGHT_TARGET` or tighter on a round wall (one smooth piece,
+    :data:`ROUND_WALL`).
+
+    Why (``bench/results/accuracy.md``, session 11): on the cone at ``target_error =
+    1e-6`` P4 meets the target in 2 cycles, 46 831 dofs, 4.3 s of solve (11.3 s in all),
+    where P3 needs 3 cycles, 257 441 dofs, 17.9 s (42.6 s in all); on the p = 20 square
+    at 1e-5 P4 is slower than P3 (MN 51.6 s against 39.9 s, VM 19.7 s against 15.8 s):
+    there the peak wall stress sits at the rounded corners, where the cubic geometry
+    that P4 fields share (:func:`geometry_order`), not the fields' degree, limits.  At
+    the default target P4 is not faster either (the square: VM 10.4 s, MN 13.3 s against
+    5.4 s and 8.2 s).  Walls between (the p = 3 and p = 4 squares, spread 2.2 and 3.4)
+    were not measured and keep P3.
+    """
+    if degree:
+        return int(degree)
+    if target_error and target_error <= TIGHT_TARGET and outline.curvature_spread() <= ROUND_WALL:
+        return 4
+    return DEFAULT_DEGREE
+
+
 def _positive_or_none(x):
     return x is None or x > 0
 
 
 OPTIONS = {
-    "degree": Option(int, DEFAULT_DEGREE, "Lagrange degree k of all ten fields and of the geometry "
-                     "(at most 3 for the geometry): 4 for tight targets on smooth sections",
-                     choices=DEGREES),
+    "degree": Option(int, 0, "Lagrange degree k of all ten fields and of the geometry "
+                     f"(at most 3 for the geometry); 0: chosen, {DEFAULT_DEGREE}, or 4 when "
+                     f"target_error <= {TIGHT_TARGET:g} on a round wall (a cone's circle)",
+                     choices=(0,) + DEGREES),
     "mesh_size": Option(float, DEFAULT_MESH_SIZE, "target edge length on the plane x3 = 1",
                         check=lambda x: 0 < x <= 1, requirement="must lie in (0, 1]"),
     "target_error": Option(float, DEFAULT_TARGET_ERROR,

@@ -56,7 +56,7 @@ from . import adapt
 from .cycle import Cycles
 from .guess import radial_guess, transferred_guess
 from .options import (DEGREES, DEFAULT_DEGREE, DEFAULT_MAX_DOFS, DEFAULT_MESH_SIZE,
-                      DEFAULT_TARGET_ERROR, DEFAULT_WALL_TARGET_ERROR, geometry_order)
+                      DEFAULT_TARGET_ERROR, DEFAULT_WALL_TARGET_ERROR, chosen_degree, geometry_order)
 from .shared_mesh import check_given_mesh
 from .symmetry import axis_size as axis_size_of, choose_reduction
 
@@ -317,9 +317,10 @@ def solve_scene(scene, mesh_data=None, enriched=None, initial=None):
 
 
 def _solve_scene_fe(scene, domain, opts, **given):
+    degree = chosen_degree(opts["degree"], opts["target_error"], domain.planar_outline())
     return solve_fe(
         domain, scene.material(), scene.mu_w, gravity=scene.gravity(),
-        degree=opts["degree"], mesh_size=opts["mesh_size"], corner_size=opts["corner_size"],
+        degree=degree, mesh_size=opts["mesh_size"], corner_size=opts["corner_size"],
         wall_size=opts["wall_size"], curvature_points=opts["curvature_points"],
         quadrature_degree=opts["quadrature_degree"], snes_type=opts["snes_type"],
         linear_solver=opts["linear_solver"], petsc_options=opts["petsc_options"],

@@ -175,6 +175,23 @@ class PlanarOutline:
         inside = Path(self.polygon()).contains_points(np.column_stack([X.ravel(), Y.ravel()]))
         return inside.reshape(X.shape)
 
+    def curvature_spread(self, n=2048):
+        """Largest wall curvature against a circle's of the same perimeter, ``max kappa P / (2 pi)``.
+
+        1 for a circle; ``inf`` for an outline of more than one piece (at its joints the
+        curvature jumps, or the tangent turns: the fields are not smooth there).  From the
+        turning of the chords between ``n`` points of the curve.
+        """
+        if len(self.pieces) > 1 or self.corners():
+            return math.inf
+        points = self.boundary_points(n)
+        chords = np.roll(points, -1, axis=0) - points
+        lengths = np.linalg.norm(chords, axis=1)
+        heading = np.arctan2(chords[:, 1], chords[:, 0])
+        turn = np.abs(np.angle(np.exp(1j * (np.roll(heading, -1) - heading))))
+        kappa = turn / (0.5 * (lengths + np.roll(lengths, -1)))
+        return float(np.max(kappa) * self.perimeter() / (2.0 * math.pi))
+
     def corners(self, min_angle_deg=CORNER_TURN_DEG):
         """Junctions where the tangent turns by at least ``min_angle_deg``.
 
