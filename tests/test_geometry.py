@@ -445,21 +445,20 @@ def test_every_kind_of_section_follows_one_protocol():
 
 def test_curvature_spread_and_the_chosen_degree():
     """A circle's spread is 1, a p-norm square's grows with p, an outline of several
-    pieces (the nozzle's arcs and lines) is not round; P4 only for tight targets on round
-    walls (fem/options.py, chosen_degree)."""
-    from fem_hopper.fem.options import DEFAULT_DEGREE, ROUND_WALL, TIGHT_TARGET, chosen_degree
+    pieces (the nozzle's arcs and lines) is not smooth; P4 only for tight targets on
+    smooth walls (fem/options.py, chosen_degree)."""
+    from fem_hopper.fem.options import DEFAULT_DEGREE, chosen_degree
 
     circle = Cone(30.0).planar_outline()
     assert circle.curvature_spread() == pytest.approx(1.0, abs=1e-5)
     spreads = [PNorm(30.0, p).planar_outline().curvature_spread() for p in (3, 4, 8, 20)]
-    assert spreads == sorted(spreads) and spreads[0] > 2 and spreads[-1] > 15
+    assert spreads == sorted(spreads) and 2 < spreads[0] and 3 < spreads[1] < 4 and spreads[-1] > 15
     nozzle = Nozzle(30.0).planar_outline()
     assert nozzle.curvature_spread() == math.inf
-    assert chosen_degree(0, 1e-6, circle) == 4
-    assert chosen_degree(0, TIGHT_TARGET, circle) == 4
+    square4, square20 = PNorm(30.0, 4).planar_outline(), PNorm(30.0, 20).planar_outline()
+    assert [chosen_degree(0, 1e-6, o) for o in (circle, square4, square20, nozzle)] == [4, 4, 4, 3]
+    assert [chosen_degree(0, 1e-5, o) for o in (circle, square4, square20, nozzle)] == [4, 4, 3, 3]
+    assert chosen_degree(0, 1e-5, PNorm(30.0, 8).planar_outline()) == DEFAULT_DEGREE
     assert chosen_degree(0, 1e-4, circle) == DEFAULT_DEGREE
     assert chosen_degree(0, 0.0, circle) == DEFAULT_DEGREE  # one mesh: no target
-    assert chosen_degree(0, 1e-6, nozzle) == DEFAULT_DEGREE
     assert chosen_degree(2, 1e-6, circle) == 2
-    square = PNorm(30.0, 20).planar_outline()
-    assert (chosen_degree(0, 1e-6, square) == 4) == (square.curvature_spread() <= ROUND_WALL)

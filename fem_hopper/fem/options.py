@@ -1,10 +1,13 @@
 """Scene options of the ``[fe]`` table (light: imported by the scene validator)."""
 
+import math
+
 from ..options import Option
 
 __all__ = ["OPTIONS", "DEFAULT_DEGREE", "DEFAULT_MESH_SIZE", "DEFAULT_TARGET_ERROR",
            "DEFAULT_MAX_DOFS", "DEFAULT_WALL_TARGET_ERROR", "DEGREES", "MAX_GEOMETRY_ORDER",
-           "TIGHT_TARGET", "ROUND_WALL", "geometry_order", "chosen_degree"]
+           "TIGHT_TARGET", "VERY_TIGHT_TARGET", "ROUND_WALL", "geometry_order",
+           "chosen_degree"]
 
 DEFAULT_DEGREE = 3
 DEFAULT_MESH_SIZE = 0.06
@@ -30,32 +33,49 @@ def geometry_order(degree):
     return min(int(degree), MAX_GEOMETRY_ORDER)
 
 
-#: ``fe.target_error`` at or below which a round wall is solved with P4 (:func:`chosen_degree`)
+#: ``fe.target_error`` at or below which a smooth, round-ish wall is solved with P4
+#: (:func:`chosen_degree`) ...
 TIGHT_TARGET = 1e-5
-#: the largest :meth:`~fem_hopper.geometry.outline.PlanarOutline.curvature_spread` of a
-#: "round" wall: circles (cones, tilted or not) are 1, the p = 3 square 2.16
-ROUND_WALL = 1.5
+#: ... when its :meth:`~fem_hopper.geometry.outline.PlanarOutline.curvature_spread` is
+#: at most this (circles 1, the p = 4 square 3.4, p = 8 6.4, p = 20 17 to 24; at 1e-5
+#: the measured crossover lies between 3.4 and 6.4) ...
+ROUND_WALL = 5.0
+#: ... and at or below this target on any wall of one smooth piece
+VERY_TIGHT_TARGET = 1e-6
 
 
 def chosen_degree(degree, target_error, outline):
     """The fields' degree of a run: ``degree`` if the scene gives one (1-4), else 3, or 4
-    for a target of :data:`TIGHT_TARGET` or tighter on a round wall (one smooth piece,
-    :data:`ROUND_WALL`).
+    for tight targets on smooth walls: ``target_error <=`` :data:`TIGHT_TARGET` on a
+    wall of spread at most :data:`ROUND_WALL`, or ``<=`` :data:`VERY_TIGHT_TARGET` on
+    any wall of one smooth piece (no corners, no joints).
 
-    Why (``bench/results/accuracy.md``, session 11): on the cone at ``target_error =
-    1e-6`` P4 meets the target in 2 cycles, 46 831 dofs, 4.3 s of solve (11.3 s in all),
-    where P3 needs 3 cycles, 257 441 dofs, 17.9 s (42.6 s in all); on the p = 20 square
-    at 1e-5 P4 is slower than P3 (MN 51.6 s against 39.9 s, VM 19.7 s against 15.8 s):
-    there the peak wall stress sits at the rounded corners, where the cubic geometry
-    that P4 fields share (:func:`geometry_order`), not the fields' degree, limits.  At
-    the default target P4 is not faster either (the square: VM 10.4 s, MN 13.3 s against
-    5.4 s and 8.2 s).  Walls between (the p = 3 and p = 4 squares, spread 2.2 and 3.4)
-    were not measured and keep P3.
+    Measured (VM, theta_w = delta = 30 deg, mu_w = 0.3, wall target 10x the target, L2
+    targets, one process on a quiet machine, seconds of the whole solve, one-off runs of
+    session 13 recorded in ``bench/results/accuracy.md``):
+
+    ============  ======  ======  =========  ======  =======
+    target        cone    p = 3   p = 4      p = 8   p = 20
+    ============  ======  ======  =========  ======  =======
+    1e-6, P3      42.6*   21.5    59.3       68.0    101.5
+    1e-6, P4      11.3*   7.0     9.0        12.3    21.0
+    1e-5, P3                      8.8 (8.6)  9.9     14.1
+    1e-5, P4                      4.4 (7.9)  10.0    14.9
+    ============  ======  ======  =========  ======  =======
+
+    (* the MN cone, ``bench/bench_accuracy.py``, session 11; in brackets MN.)  At 1e-5
+    P4 stops paying between p = 4 and p = 8 (spread 3.4 and 6.4), and on the p = 20
+    square it is slower for Matsuoka-Nakai (51.6 s against 39.9 s, wall target 1e-4,
+    session 11): the peak wall stress sits at the rounded corners, where the cubic
+    geometry P4 fields share (:func:`geometry_order`), not the fields' degree, limits.  At the default 1e-4 P3 is the faster (the square: VM
+    5.4 s, MN 8.2 s against 10.4 s and 13.3 s with P4).
     """
     if degree:
         return int(degree)
-    if target_error and target_error <= TIGHT_TARGET and outline.curvature_spread() <= ROUND_WALL:
-        return 4
+    if target_error and target_error <= TIGHT_TARGET:
+        spread = outline.curvature_spread()
+        if spread <= ROUND_WALL or (target_error <= VERY_TIGHT_TARGET and math.isfinite(spread)):
+            return 4
     return DEFAULT_DEGREE
 
 
@@ -65,8 +85,9 @@ def _positive_or_none(x):
 
 OPTIONS = {
     "degree": Option(int, 0, "Lagrange degree k of all ten fields and of the geometry "
-                     f"(at most 3 for the geometry); 0: chosen, {DEFAULT_DEGREE}, or 4 when "
-                     f"target_error <= {TIGHT_TARGET:g} on a round wall (a cone's circle)",
+                     f"(at most 3 for the geometry); 0: chosen, {DEFAULT_DEGREE}, or 4 for "
+                     f"target_error <= {TIGHT_TARGET:g} on a smooth wall (no corners or joints; "
+                     f"curvature spread <= {ROUND_WALL:g}, any below {VERY_TIGHT_TARGET:g})",
                      choices=(0,) + DEGREES),
     "mesh_size": Option(float, DEFAULT_MESH_SIZE, "target edge length on the plane x3 = 1",
                         check=lambda x: 0 < x <= 1, requirement="must lie in (0, 1]"),
