@@ -52,9 +52,14 @@ from .forms import N_FIELDS
 
 __all__ = ["error_at_junctions", "JUNCTION_RADIUS", "cell_geometry", "cell_size_function", "gathered_cells", "refined_sizes",
            "halved_size_map", "size_map", "axis_sizes", "probe_sizes", "predicted_cells", "budgeted_size_map",
-           "uniform_mesh_estimate", "PROBE_BALL", "PROBE_REFINE"]
+           "uniform_mesh_estimate", "PROBE_BALL", "PROBE_REFINE", "BUDGET_SHARE", "MIN_GROWTH"]
 
 _SAFETY = 0.7
+#: A refinement whose mesh the budget cannot hold is scaled to this share of
+#: ``fe.max_dofs`` (the cell count is a model: gmsh's meshes land within ~10 % of it) ...
+BUDGET_SHARE = 0.85
+#: ... when that mesh still has at least this many times the present cells
+MIN_GROWTH = 1.25
 _MAX_REFINE = 4.0
 _MAX_COARSEN = 2.0
 #: Radius, in sizes of the probe's cell, of the ball refined around a probe that misses
@@ -147,19 +152,35 @@ def gathered_cells(mesh, *indicators):
 
 
 def budgeted_size_map(points, h, h_new, dofs_per_cell, max_dofs):
-    """``(size_map, None)`` for the new edge lengths ``h_new`` at the cells ``(points, h)``,
-    or ``(None, why not)`` when the remeshed domain would exceed ``max_dofs``."""
-    predicted = predicted_cells(h, h_new) * dofs_per_cell
-    if predicted > max_dofs:
-        return None, f"the next mesh would need about {predicted:.3g} dofs > fe.max_dofs = {max_dofs}"
-    return size_map(points, h_new), None
+    """The size map of the next mesh within the budget ``max_dofs``.
+
+    The new edge lengths ``h_new`` at the cells ``(points, h)`` when their mesh fits;
+    when it does not, the same lengths scaled up alike (the indicator's distribution
+    kept) to a mesh of :data:`BUDGET_SHARE` of the budget, provided that still refines
+    (at least :data:`MIN_GROWTH` times the present cells): the budget is spent before
+    the run stops on it.
+
+    Returns:
+        ``(size_map, None, asked)``, ``asked`` the dofs the unscaled lengths would need
+        when they were scaled (else None), or ``(None, why not, None)``.
+    """
+    cells = predicted_cells(h, h_new)
+    predicted = cells * dofs_per_cell
+    if predicted <= max_dofs:
+        return size_map(points, h_new), None, None
+    allowed = BUDGET_SHARE * max_dofs / dofs_per_cell
+    if allowed < MIN_GROWTH * len(h):
+        return None, (f"the next mesh would need about {predicted:.3g} dofs > fe.max_dofs = "
+                      f"{max_dofs}"), None
+    return size_map(points, h_new * np.sqrt(cells / allowed)), None, predicted
 
 
 def halved_size_map(mesh, max_size, dofs_per_cell, max_dofs):
     """:func:`budgeted_size_map` halving every cell of ``mesh`` (the refinement of a mesh
-    on which no error estimate could be computed: no indicator says where to refine)."""
+    on which no error estimate could be computed: no indicator says where to refine);
+    ``(size_map, why not)``."""
     points, h = gathered_cells(mesh)
-    return budgeted_size_map(points, h, np.minimum(0.5 * h, max_size), dofs_per_cell, max_dofs)
+    return budgeted_size_map(points, h, np.minimum(0.5 * h, max_size), dofs_per_cell, max_dofs)[:2]
 
 
 def refined_sizes(indicator, h, degree, target, max_size, wall_indicator=None, wall_target=None):

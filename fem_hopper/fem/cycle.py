@@ -14,8 +14,9 @@ and continuation paths, the timings) and does the work of each mesh:
   sign judged against the estimate (:func:`.checks.check_friction`), and the decision:
   stop (the targets met; one mesh; ``_MAX_CYCLES`` cycles; the estimate stopped
   improving: neither of the last two cycles missed the targets by less than 0.8 times
-  the one before them; the next mesh beyond ``max_dofs``), or go on with the size map
-  the indicators ask for (:mod:`.adapt`; the axis refinement of a symmetry sector kept).
+  the one before them; the budget ``max_dofs`` spent: the next mesh beyond it even
+  scaled to it, :func:`.adapt.budgeted_size_map`), or go on with the size map the
+  indicators ask for (:mod:`.adapt`; the axis refinement of a symmetry sector kept).
 
 Marking-only estimates.  A cycle of an adaptive run whose predecessor missed the targets
 by more than twice :data:`~.estimate.MARKING_MARGIN` (a cycle divides the miss by 1.5-3
@@ -385,10 +386,14 @@ class Cycles:
             errors = [max(e["P"], e["v"]) for e in accuracy["probes"]]
             h_new = np.minimum(h_new, adapt.probe_sizes(points, h, self.sector_probes, errors,
                                                         self.degree, self.judge))
-        size_map, why = adapt.budgeted_size_map(
+        size_map, why, asked = adapt.budgeted_size_map(
             points, h, h_new, step.record["dofs"] / max(step.record["cells"], 1), self.max_dofs)
         if size_map is None:
             why += self._located(accuracy, points, eta, False)
+        elif asked is not None:
+            step.record["next_mesh_scaled_from_dofs"] = asked
+            progress.report(f"fe: the next mesh would need about {asked:.3g} dofs > fe.max_dofs = "
+                            f"{self.max_dofs}: its sizes scaled to the budget")
         return size_map is None, why, size_map
 
     def _located(self, accuracy, points, eta, stalled):
