@@ -164,6 +164,35 @@ def test_budget_stop_is_reported(capfd):
     assert "accuracy target 1e-06 not met" in capfd.readouterr().err
 
 
+def test_a_refinement_beyond_the_budget_is_cut_to_it():
+    """The next mesh that the budget cannot hold: the cells asked to refine most are
+    refined to a mesh of BUDGET_SHARE of it, none coarsened; no room to refine by
+    MIN_GROWTH: the stop, with the budget named."""
+    from fem_hopper.fem import adapt
+
+    rng = np.random.default_rng(1)
+    h = rng.uniform(0.02, 0.08, 500)
+    h_new = h * rng.uniform(0.25, 2.0, 500)
+    asked = adapt.predicted_cells(h, h_new)
+    cut = adapt.capped_sizes(h, h_new, 0.5 * (len(h) + asked))
+    assert adapt.predicted_cells(h, cut) == pytest.approx(0.5 * (len(h) + asked), rel=1e-6)
+    assert np.all(cut <= h) and np.all(cut >= np.minimum(h_new, h) - 1e-15)
+    refined = cut < h
+    # the cut keeps the order of the marking: a cell refined is one asked to refine more
+    # than every cell left as it was
+    assert (h_new / h)[refined].max() <= (h_new / h)[~refined].min() + 1e-12
+    points = rng.random((500, 2))
+    dofs_per_cell = 10.0
+    budget = int(0.9 * asked * dofs_per_cell)  # 85 % of it: more than a quarter more cells
+    assert adapt.BUDGET_SHARE * budget / dofs_per_cell > adapt.MIN_GROWTH * len(h)
+    size_map, why, scaled_from = adapt.budgeted_size_map(points, h, h_new, dofs_per_cell, budget)
+    assert why is None and scaled_from == pytest.approx(asked * dofs_per_cell)
+    assert callable(size_map)
+    tight = int(1.2 * len(h) * dofs_per_cell)  # 85 % of it is not a quarter more cells
+    size_map, why, _ = adapt.budgeted_size_map(points, h, h_new, dofs_per_cell, tight)
+    assert size_map is None and f"fe.max_dofs = {tight}" in why
+
+
 def test_coarse_slot_says_it_is_not_resolved(capfd):
     """The 4:1 slot (meshes/slot.csv, 600 x 150 mm at 500 mm) on one coarse mesh: the
     result says it misses the default targets (once silently 1.9 % off in P)."""

@@ -52,7 +52,8 @@ from .forms import N_FIELDS
 
 __all__ = ["error_at_junctions", "JUNCTION_RADIUS", "cell_geometry", "cell_size_function", "gathered_cells", "refined_sizes",
            "halved_size_map", "size_map", "axis_sizes", "probe_sizes", "predicted_cells", "budgeted_size_map",
-           "uniform_mesh_estimate", "PROBE_BALL", "PROBE_REFINE", "BUDGET_SHARE", "MIN_GROWTH"]
+           "uniform_mesh_estimate", "PROBE_BALL", "PROBE_REFINE", "BUDGET_SHARE", "MIN_GROWTH",
+           "capped_sizes"]
 
 _SAFETY = 0.7
 #: A refinement whose mesh the budget cannot hold is scaled to this share of
@@ -155,10 +156,11 @@ def budgeted_size_map(points, h, h_new, dofs_per_cell, max_dofs):
     """The size map of the next mesh within the budget ``max_dofs``.
 
     The new edge lengths ``h_new`` at the cells ``(points, h)`` when their mesh fits;
-    when it does not, the same lengths scaled up alike (the indicator's distribution
-    kept) to a mesh of :data:`BUDGET_SHARE` of the budget, provided that still refines
-    (at least :data:`MIN_GROWTH` times the present cells): the budget is spent before
-    the run stops on it.
+    when it does not, the lengths ``min(s h_new, h)`` with the one factor ``s > 1`` that
+    makes a mesh of :data:`BUDGET_SHARE` of the budget, provided that still refines (at
+    least :data:`MIN_GROWTH` times the present cells): the cells the indicator asks to
+    refine most are refined, nothing is coarsened, and the budget is spent before the
+    run stops on it.
 
     Returns:
         ``(size_map, None, asked)``, ``asked`` the dofs the unscaled lengths would need
@@ -172,7 +174,21 @@ def budgeted_size_map(points, h, h_new, dofs_per_cell, max_dofs):
     if allowed < MIN_GROWTH * len(h):
         return None, (f"the next mesh would need about {predicted:.3g} dofs > fe.max_dofs = "
                       f"{max_dofs}"), None
-    return size_map(points, h_new * np.sqrt(cells / allowed)), None, predicted
+    return size_map(points, capped_sizes(h, h_new, allowed)), None, predicted
+
+
+def capped_sizes(h, h_new, cells):
+    """``min(s h_new, h)`` with the factor ``s >= 1`` whose mesh has ``cells`` cells
+    (:func:`predicted_cells`; ``cells`` between ``len(h)`` and the cells of ``h_new``)."""
+    h, h_new = np.asarray(h, dtype=float), np.asarray(h_new, dtype=float)
+    low, high = 0.0, max(np.log(np.max(h / h_new)), 0.0) + 1e-12
+    for _ in range(60):  # bisection on log s: the cell count falls as s grows
+        mid = 0.5 * (low + high)
+        if predicted_cells(h, np.minimum(np.exp(mid) * h_new, h)) > cells:
+            low = mid
+        else:
+            high = mid
+    return np.minimum(np.exp(high) * h_new, h)
 
 
 def halved_size_map(mesh, max_size, dofs_per_cell, max_dofs):
