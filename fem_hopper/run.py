@@ -87,20 +87,20 @@ def _solve_side_by_side(scenes, out_dir):
         last law was solved and the CPU seconds of both solves.
     """
     from .output.results import collect_law, lagrange_folder
-    from .workers import default_jobs, limited_threads, spawn_pool
+    from .workers import Worker, default_jobs, limited_threads
 
     scene = next(iter(scenes.values()))
     here, there = "mn", "vm"
     lagrange = lagrange_folder(scene, out_dir, any(resolve_method(s) == "fe" for s in scenes.values()))
     progress.report(f"solving {here} and {there} ({scene['hopper']['shape']}) side by side")
     start, cpu0 = time.time(), time.process_time()
-    with spawn_pool(1, processes=2) as pool, limited_threads(max(1, default_jobs() // 2)):
-        task = (scenes[there].data, os.path.abspath(scenes[there].base_dir), lagrange)
-        pending = pool.apply_async(_solve_law, (task,))
+    task = (scenes[there].data, os.path.abspath(scenes[there].base_dir), lagrange)
+    with Worker(_solve_law, (task,), "the von Mises solve") as worker, \
+            limited_threads(max(1, default_jobs() // 2)):
         solution = solve(scenes[here])
         solved_here, cpu_here = time.time(), time.process_time() - cpu0
         collected = {here: collect_law(scene, here, solution, lagrange)}
-        law, solved_there, cpu_there = pending.get()
+        law, solved_there, cpu_there = worker.result()
     collected[there] = law
     return ({here: solution}, {m: collected[m] for m in scenes}, lagrange,
             max(solved_here, solved_there) - start, cpu_here + cpu_there)

@@ -18,6 +18,10 @@ thread each it stays near its lone time (``bench/results/cold_start.md``, sessio
 
 Interrupts.  Workers ignore SIGINT; a Ctrl-C reaches the parent, which terminates them
 (the pool's exit), so the command line's one-line "interrupted" is all that shows.
+
+A pool waits for ever on a task whose worker died (killed for memory): the chart
+starts only the workers whose memory estimates fit together.  A single call
+(:class:`Worker`, a run's second law) is watched instead, and its death is an error.
 """
 
 import contextlib
@@ -26,7 +30,7 @@ import signal
 
 from . import progress
 
-__all__ = ["default_jobs", "spawn_pool", "limited_threads"]
+__all__ = ["default_jobs", "spawn_pool", "limited_threads", "Worker"]
 
 #: Thread counts of the numerical libraries, read when a worker loads them.
 _THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
@@ -49,6 +53,23 @@ def _worker_init(quiet):
     progress.set_quiet(quiet)
 
 
+def _thread_environment(processes):
+    """The thread variables a spawned worker should inherit: ``{name: count}`` for those
+    the caller did not set (``cores // processes`` each)."""
+    threads = str(max(1, default_jobs() // processes))
+    return {name: threads for name in _THREAD_VARIABLES if name not in os.environ}
+
+
+@contextlib.contextmanager
+def _environment(variables):
+    os.environ.update(variables)  # spawned processes inherit them
+    try:
+        yield
+    finally:
+        for name in variables:
+            del os.environ[name]
+
+
 def spawn_pool(workers, processes=None):
     """A ``multiprocessing`` pool of ``workers`` spawned processes (use it as a context
     manager: leaving it terminates them).
@@ -60,15 +81,85 @@ def spawn_pool(workers, processes=None):
     """
     import multiprocessing
 
-    threads = str(max(1, default_jobs() // (processes or workers)))
-    added = [name for name in _THREAD_VARIABLES if name not in os.environ]
-    os.environ.update({name: threads for name in added})  # spawned workers inherit them
-    try:
+    with _environment(_thread_environment(processes or workers)):
         return multiprocessing.get_context("spawn").Pool(workers, initializer=_worker_init,
                                                          initargs=(progress.is_quiet(),))
-    finally:
-        for name in added:
-            del os.environ[name]
+
+
+def _call(send, function, args, quiet):
+    """A :class:`Worker`'s process: ``(True, result)`` or ``(False, error)`` down ``send``."""
+    _worker_init(quiet)
+    try:
+        outcome = (True, function(*args))
+    except BaseException as exc:  # noqa: B902 -- every failure goes back to the caller
+        outcome = (False, exc)
+    try:
+        send.send(outcome)
+    except Exception as exc:  # an error that does not pickle: its words still go back
+        from .errors import HopperError
+
+        send.send((False, HopperError(f"{type(exc).__name__} in a worker process: {exc}")))
+
+
+class Worker:
+    """One call ``function(*args)`` in a spawned process, with a share of the cores.
+
+    Unlike a pool's task, a worker that dies (killed for memory, a crash of a native
+    library) is noticed: :meth:`result` raises a one-line :class:`HopperError` instead
+    of waiting for ever.  Use it as a context manager: leaving it terminates the
+    process if it still runs (an error or Ctrl-C in the caller).
+
+    Args:
+        function, args: a picklable module-level function and its arguments.
+        what: words for the error message (e.g. "the von Mises solve").
+        processes: processes sharing the cores, this one included.
+    """
+
+    def __init__(self, function, args, what, processes=2):
+        import multiprocessing
+
+        context = multiprocessing.get_context("spawn")
+        self.what = what
+        self._receive, send = context.Pipe(duplex=False)
+        self._process = context.Process(target=_call, args=(send, function, args, progress.is_quiet()),
+                                        daemon=True)
+        with _environment(_thread_environment(processes)):
+            self._process.start()
+        send.close()
+
+    def result(self):
+        """The call's value; its exception re-raised here; HopperError if the process died."""
+        from .errors import HopperError
+
+        while not self._receive.poll(0.2):
+            if not self._process.is_alive() and not self._receive.poll(0):
+                break
+        try:
+            ok, value = self._receive.recv()
+        except EOFError:  # the process ended (its end of the pipe closed) without sending
+            self._process.join()
+            code = self._process.exitcode
+            cause = (f"killed by signal {-code}" + (", probably for want of memory" if code == -9 else "")
+                     if code is not None and code < 0 else f"exit status {code}")
+            raise HopperError(f"{self.what} in a worker process ended without a result ({cause}); "
+                              "try --jobs 1") from None
+        self._process.join()
+        if not ok:
+            raise value
+        return value
+
+    def stop(self):
+        if self._process.is_alive():
+            self._process.terminate()
+        self._process.join()
+        self._receive.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.stop()
+        return False
 
 
 def _loaded_libraries(*names):

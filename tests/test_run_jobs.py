@@ -65,3 +65,23 @@ def test_run_jobs_on_the_command_line(tmp_path, capsys):
     assert main(["run", str(path), "--out", str(tmp_path / "out"), "--jobs", "2", "--quiet"]) == 0
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert set(summary["models"]) == {"mn", "vm"}
+
+
+def test_a_worker_that_dies_is_an_error_not_a_hang():
+    """A worker process killed mid-call (here it aborts; in life, for want of memory)
+    gives a one-line HopperError; its value and its own errors come back as such."""
+    import math
+    import os
+
+    from fem_hopper.errors import HopperError
+    from fem_hopper.workers import Worker
+
+    with Worker(math.sqrt, (4.0,), "a square root") as worker:
+        assert worker.result() == 2.0
+    with Worker(scene_from_dict, ("not a table",), "a scene") as worker:
+        with pytest.raises(InputError, match="expected a table of tables"):
+            worker.result()
+    with Worker(os.abort, (), "an abort") as worker:
+        with pytest.raises(HopperError, match="an abort in a worker process ended without a result "
+                                              r"\(killed by signal 6\)"):
+            worker.result()
