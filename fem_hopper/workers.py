@@ -17,11 +17,12 @@ worker's one made the Matsuoka-Nakai solve 15-16 s instead of 10-12 s alone; wit
 thread each it stays near its lone time (``bench/results/cold_start.md``, session 13).
 
 Interrupts.  Workers ignore SIGINT; a Ctrl-C reaches the parent, which terminates them
-(the pool's exit), so the command line's one-line "interrupted" is all that shows.
+(leaving a :class:`Worker`'s block), so the command line's one-line "interrupted" is all
+that shows.
 
-A pool waits for ever on a task whose worker died (killed for memory): the chart
-starts only the workers whose memory estimates fit together.  A single call
-(:class:`Worker`, a run's second law) is watched instead, and its death is an error.
+A pool waits for ever on a task whose worker died (killed for memory), so each call
+(:class:`Worker`: a run's second law, a chart's curve) has a watched process of its own,
+and its death is an error.
 """
 
 import contextlib
@@ -30,7 +31,7 @@ import signal
 
 from . import progress
 
-__all__ = ["default_jobs", "spawn_pool", "limited_threads", "Worker"]
+__all__ = ["default_jobs", "limited_threads", "Worker"]
 
 #: Thread counts of the numerical libraries, read when a worker loads them.
 _THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
@@ -68,22 +69,6 @@ def _environment(variables):
     finally:
         for name in variables:
             del os.environ[name]
-
-
-def spawn_pool(workers, processes=None):
-    """A ``multiprocessing`` pool of ``workers`` spawned processes (use it as a context
-    manager: leaving it terminates them).
-
-    Args:
-        workers: processes in the pool.
-        processes: processes sharing the cores, the caller's included when it computes
-            too (default ``workers``); each worker gets ``cores // processes`` threads.
-    """
-    import multiprocessing
-
-    with _environment(_thread_environment(processes or workers)):
-        return multiprocessing.get_context("spawn").Pool(workers, initializer=_worker_init,
-                                                         initargs=(progress.is_quiet(),))
 
 
 def _call(send, function, args, quiet):
@@ -144,9 +129,14 @@ class Worker:
             raise HopperError(f"{self.what} in a worker process ended without a result ({cause}); "
                               "try --jobs 1") from None
         self._process.join()
+        self._receive.close()
         if not ok:
             raise value
         return value
+
+    def ready(self):
+        """Whether :meth:`result` would return (or raise) without waiting."""
+        return self._receive.poll(0) or not self._process.is_alive()
 
     def stop(self):
         if self._process.is_alive():

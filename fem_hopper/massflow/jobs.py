@@ -25,7 +25,7 @@ wall, 87 s CPU); each worker gets ``cores // jobs`` threads instead.
 import time
 
 from .. import progress
-from ..workers import default_jobs, spawn_pool
+from ..workers import Worker, default_jobs
 
 __all__ = ["default_jobs", "worker_count", "map_curves"]
 
@@ -65,13 +65,13 @@ def run_curve(task):
     return out
 
 
-def _indexed(item):
-    k, task = item
-    return k, run_curve(task)
-
-
 def map_curves(tasks, jobs=1):
     """The curves of ``tasks`` (in their order), computed by ``jobs`` processes.
+
+    Each curve runs in its own watched worker process (:class:`fem_hopper.workers.Worker`),
+    at most ``jobs`` at a time, the costliest first: a worker that dies (killed for
+    memory) is an error naming its curve, where a pool would wait for ever.  A worker's
+    start (the imports, about a second) is small beside a 2-D curve's tens of seconds.
 
     Args:
         tasks: ``(shape, model, delta_deg, thetas_deg, tol, n_theta, n_phi, calibration,
@@ -86,8 +86,20 @@ def map_curves(tasks, jobs=1):
         return [run_curve(t) for t in tasks]
     order = sorted(range(len(tasks)), key=lambda k: _cost(tasks[k]))
     progress.report(f"chart: {len(tasks)} curves on {jobs} worker processes")
-    pool = spawn_pool(jobs)
-    with pool:
-        done = dict(pool.imap_unordered(_indexed, [(k, tasks[k]) for k in order], chunksize=1))
+    running, done = {}, {}
+    try:
+        while order or running:
+            while order and len(running) < jobs:
+                k = order.pop(0)
+                shape, model, delta = tasks[k][:3]
+                running[k] = Worker(run_curve, (tasks[k],), f"the chart's curve {shape}, {model}, "
+                                    f"delta = {float(delta):g} deg", processes=jobs)
+            finished = [k for k, worker in running.items() if worker.ready()]
+            for k in finished:
+                done[k] = running.pop(k).result()
+            if not finished:
+                time.sleep(0.05)
+    finally:
+        for worker in running.values():
+            worker.stop()
     return [done[k] for k in range(len(tasks))]
-
