@@ -169,24 +169,17 @@ def limited_threads(threads):
     import ctypes
 
     restore = []
-    for path in _loaded_libraries("libopenblas"):
-        try:
-            lib = ctypes.CDLL(path)
-            before = lib.openblas_get_num_threads()
-            if before > threads:
-                lib.openblas_set_num_threads(int(threads))
-                restore.append((lib.openblas_set_num_threads, before))
-        except (OSError, AttributeError):
-            pass
-    for path in _loaded_libraries("libgomp"):
-        try:
-            lib = ctypes.CDLL(path)
-            before = lib.omp_get_max_threads()
-            if before > threads:
-                lib.omp_set_num_threads(int(threads))
-                restore.append((lib.omp_set_num_threads, before))
-        except (OSError, AttributeError):
-            pass
+    for name, get, put in (("libopenblas", "openblas_get_num_threads", "openblas_set_num_threads"),
+                           ("libgomp", "omp_get_max_threads", "omp_set_num_threads")):
+        for path in _loaded_libraries(name):
+            try:
+                lib = ctypes.CDLL(path)
+                before = getattr(lib, get)()
+                if before > threads:
+                    getattr(lib, put)(int(threads))
+                    restore.append((getattr(lib, put), before))
+            except (OSError, AttributeError):
+                pass
     try:
         yield
     finally:

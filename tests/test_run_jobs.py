@@ -85,3 +85,21 @@ def test_a_worker_that_dies_is_an_error_not_a_hang():
         with pytest.raises(HopperError, match="an abort in a worker process ended without a result "
                                               r"\(killed by signal 6\)"):
             worker.result()
+
+
+def test_limited_threads_lowers_and_restores_openblas():
+    """The parent's BLAS threads while it computes beside a worker (workers.limited_threads)."""
+    import ctypes
+
+    import numpy  # noqa: F401  (loads OpenBLAS)
+
+    from fem_hopper.workers import _loaded_libraries, limited_threads
+
+    paths = _loaded_libraries("libopenblas")
+    if not paths:
+        pytest.skip("numpy is not linked against OpenBLAS here")
+    lib = ctypes.CDLL(paths[0])
+    lib.openblas_set_num_threads(2)
+    with limited_threads(1):
+        assert lib.openblas_get_num_threads() == 1
+    assert lib.openblas_get_num_threads() == 2
