@@ -100,6 +100,8 @@ def test_limited_threads_lowers_and_restores_openblas():
         pytest.skip("numpy is not linked against OpenBLAS here")
     lib = ctypes.CDLL(paths[0])
     lib.openblas_set_num_threads(2)
+    if lib.openblas_get_num_threads() < 2:
+        pytest.skip("OpenBLAS runs one thread on this machine")
     with limited_threads(1):
         assert lib.openblas_get_num_threads() == 1
     assert lib.openblas_get_num_threads() == 2
