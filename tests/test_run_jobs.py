@@ -91,10 +91,11 @@ def test_limited_threads_lowers_and_restores_openblas():
     """The parent's BLAS threads while it computes beside a worker (workers.limited_threads)."""
     import ctypes
 
-    import numpy  # noqa: F401  (loads OpenBLAS)
+    import numpy
 
     from fem_hopper.workers import _loaded_libraries, limited_threads
 
+    assert numpy.ones(2).sum() == 2.0  # numpy loads OpenBLAS
     paths = _loaded_libraries("libopenblas")
     if not paths:
         pytest.skip("numpy is not linked against OpenBLAS here")
