@@ -87,7 +87,7 @@ def _solve_side_by_side(scenes, out_dir):
         last law was solved and the CPU seconds of both solves.
     """
     from .output.results import collect_law, lagrange_folder
-    from .workers import Worker, default_jobs, limited_threads
+    from .workers import Worker, limited_threads, thread_share
 
     scene = next(iter(scenes.values()))
     here, there = "mn", "vm"
@@ -95,8 +95,8 @@ def _solve_side_by_side(scenes, out_dir):
     progress.report(f"solving {here} and {there} ({scene['hopper']['shape']}) side by side")
     start, cpu0 = time.time(), time.process_time()
     task = (scenes[there].data, os.path.abspath(scenes[there].base_dir), lagrange)
-    with Worker(_solve_law, (task,), "the von Mises solve") as worker, \
-            limited_threads(max(1, default_jobs() // 2)):
+    with Worker(_solve_law, (task,), "the von Mises solve", processes=2) as worker, \
+            limited_threads(thread_share(2)):
         solution = solve(scenes[here])
         solved_here, cpu_here = time.time(), time.process_time() - cpu0
         collected = {here: collect_law(scene, here, solution, lagrange)}

@@ -31,7 +31,7 @@ import signal
 
 from . import progress
 
-__all__ = ["default_jobs", "limited_threads", "Worker"]
+__all__ = ["default_jobs", "thread_share", "limited_threads", "Worker"]
 
 #: Thread counts of the numerical libraries, read when a worker loads them.
 _THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
@@ -39,9 +39,9 @@ _THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS
 
 def default_jobs():
     """The cores this process may use; 1 under an MPI launcher (its ranks are the parallelism)."""
-    from .parallel import _RANK_VARIABLES
+    from .parallel import alone
 
-    if any(os.environ.get(name, "").isdigit() for name in _RANK_VARIABLES):
+    if not alone():
         return 1
     try:
         return max(1, len(os.sched_getaffinity(0)))
@@ -54,10 +54,15 @@ def _worker_init(quiet):
     progress.set_quiet(quiet)
 
 
+def thread_share(processes):
+    """BLAS/OpenMP threads of each of ``processes`` processes sharing the cores."""
+    return max(1, default_jobs() // processes)
+
+
 def _thread_environment(processes):
     """The thread variables a spawned worker should inherit: ``{name: count}`` for those
-    the caller did not set (``cores // processes`` each)."""
-    threads = str(max(1, default_jobs() // processes))
+    the caller did not set (:func:`thread_share` each)."""
+    threads = str(thread_share(processes))
     return {name: threads for name in _THREAD_VARIABLES if name not in os.environ}
 
 

@@ -56,8 +56,11 @@ __all__ = ["error_at_junctions", "JUNCTION_RADIUS", "cell_geometry", "cell_size_
            "capped_sizes"]
 
 _SAFETY = 0.7
-#: A refinement whose mesh the budget cannot hold is scaled to this share of
-#: ``fe.max_dofs`` (the cell count is a model: gmsh's meshes land within ~10 % of it) ...
+#: A refinement whose mesh the budget cannot hold is cut to a predicted this share of
+#: ``fe.max_dofs``.  The cell count is a model (:func:`predicted_cells`) that gmsh's
+#: graded meshes can exceed: the nozzle at offset 2 (P2, budget 30 000) was cut to a
+#: predicted 25 500 dofs and meshed with 31 271 (row ``nozzle offset=2.0`` of
+#: ``bench/results/hard_cases_sections.md``, its dofs from the same scene's summary) ...
 BUDGET_SHARE = 0.85
 #: ... when that mesh still has at least this many times the present cells
 MIN_GROWTH = 1.25
@@ -163,8 +166,8 @@ def budgeted_size_map(points, h, h_new, dofs_per_cell, max_dofs):
     run stops on it.
 
     Returns:
-        ``(size_map, None, asked)``, ``asked`` the dofs the unscaled lengths would need
-        when they were scaled (else None), or ``(None, why not, None)``.
+        ``(size_map, None, asked)``, ``asked`` the dofs the uncut lengths would need
+        when they were cut (else None), or ``(None, why not, None)``.
     """
     cells = predicted_cells(h, h_new)
     predicted = cells * dofs_per_cell

@@ -14,8 +14,8 @@ and continuation paths, the timings) and does the work of each mesh:
   sign judged against the estimate (:func:`.checks.check_friction`), and the decision:
   stop (the targets met; one mesh; ``_MAX_CYCLES`` cycles; the estimate stopped
   improving: neither of the last two cycles missed the targets by less than 0.8 times
-  the one before them; the budget ``max_dofs`` spent: the next mesh beyond it even
-  scaled to it, :func:`.adapt.budgeted_size_map`), or go on with the size map the
+  the one before them; the budget ``max_dofs`` spent: no next mesh within it refines
+  enough, :func:`.adapt.budgeted_size_map`), or go on with the size map the
   indicators ask for (:mod:`.adapt`; the axis refinement of a symmetry sector kept).
 
 Marking-only estimates.  A cycle of an adaptive run whose predecessor missed the targets
@@ -391,9 +391,9 @@ class Cycles:
         if size_map is None:
             why += self._located(accuracy, points, eta, False)
         elif asked is not None:
-            step.record["next_mesh_scaled_from_dofs"] = asked
+            step.record["next_mesh_cut_from_dofs"] = asked
             progress.report(f"fe: the next mesh would need about {asked:.3g} dofs > fe.max_dofs = "
-                            f"{self.max_dofs}: its sizes scaled to the budget")
+                            f"{self.max_dofs}: cut to the budget, the cells asked to refine most first")
         return size_map is None, why, size_map
 
     def _located(self, accuracy, points, eta, stalled):

@@ -51,8 +51,8 @@ def chosen_degree(degree, target_error, outline):
     any wall of one smooth piece (no corners, no joints).
 
     Measured (VM, theta_w = delta = 30 deg, mu_w = 0.3, wall target 10x the target, L2
-    targets, one process on a quiet machine, seconds of the whole solve, one-off runs of
-    session 13 recorded in ``bench/results/accuracy.md``):
+    targets, one process on a quiet machine, seconds of the whole solve; session 13,
+    ``bench/bench_degree.py``, recorded in ``bench/results/accuracy.md``):
 
     ============  ======  ======  =========  ======  =======
     target        cone    p = 3   p = 4      p = 8   p = 20

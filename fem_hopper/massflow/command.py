@@ -90,7 +90,7 @@ def run_chart(args):
     """Compute and write the chart; returns the exit status (0)."""
     from .. import progress
     from .chart import compute_chart, write_chart
-    from .jobs import default_jobs
+    from ..workers import default_jobs
     from .sections import parse_section
 
     scene, s = _settings(args)

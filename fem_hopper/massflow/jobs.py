@@ -25,9 +25,9 @@ wall, 87 s CPU); each worker gets ``cores // jobs`` threads instead.
 import time
 
 from .. import progress
-from ..workers import Worker, default_jobs
+from ..workers import Worker
 
-__all__ = ["default_jobs", "worker_count", "map_curves"]
+__all__ = ["worker_count", "map_curves"]
 
 
 def worker_count(jobs, tasks):
