@@ -7,7 +7,7 @@ Run from the project root::
 The grid's scene (MN, delta 30, theta_w 30, mu_w 0.3, p = ``P``, default 50; P2,
 ``fe.target_error = 3e-3``, ``fe.wall_target_error = 3e-2``, ``fe.max_dofs = 30000``,
 ``KEY=VALUE`` FE settings over these, JSON values) is solved with the indicator of each
-cycle logged (:func:`fem_hopper.fem.adapt.refined_sizes` and ``budgeted_size_map``
+cycle logged (:func:`fem_hopper.fem.adapt.refined_sizes` and ``budgeted_sizes``
 wrapped in this process).  Printed per cycle: the cells, the share of ``sum eta^2``, the
 largest pointwise wall indicator and the cells the next mesh would have, by region (the
 axis ``r < 0.15``, within 0.15 of a corner, other wall cells, the rest) and by distance
@@ -42,19 +42,19 @@ def main(argv):
     # the tip of the rounded corner at 45 deg: rho = tan C(pi/4), C = theta_w 2^(1/2 - 1/p)
     tip = math.tan(math.radians(30.0) * 2 ** (0.5 - 1 / p)) / math.sqrt(2) * np.ones(2)
     log = []
-    refined, budgeted = adapt.refined_sizes, adapt.budgeted_size_map
+    refined, budgeted = adapt.refined_sizes, adapt.budgeted_sizes
 
     def logged_refined(indicator, h, degree, target, max_size, wall_indicator=None, wall_target=None):
         out = refined(indicator, h, degree, target, max_size, wall_indicator, wall_target)
         log.append({"eta": np.asarray(indicator), "wall": np.asarray(wall_indicator), "h_ind": out})
         return out
 
-    def logged_budgeted(points, h, h_new, dofs_per_cell, max_dofs):
+    def logged_budgeted(points, h, h_new, dofs_per_cell, max_dofs, ratio=1.0):
         log[-1].update(points=np.asarray(points), h=np.asarray(h), h_new=np.asarray(h_new),
                        dofs_per_cell=dofs_per_cell)
-        return budgeted(points, h, h_new, dofs_per_cell, max_dofs)
+        return budgeted(points, h, h_new, dofs_per_cell, max_dofs, ratio)
 
-    adapt.refined_sizes, adapt.budgeted_size_map = logged_refined, logged_budgeted
+    adapt.refined_sizes, adapt.budgeted_sizes = logged_refined, logged_budgeted
     t0, c0 = time.perf_counter(), time.process_time()
     sol = fem_hopper.fem.solve_scene(fem_hopper.load_scene(scene))
     info = sol.info

@@ -185,12 +185,66 @@ def test_a_refinement_beyond_the_budget_is_cut_to_it():
     dofs_per_cell = 10.0
     budget = int(0.9 * asked * dofs_per_cell)  # 85 % of it: more than a quarter more cells
     assert adapt.BUDGET_SHARE * budget / dofs_per_cell > adapt.MIN_GROWTH * len(h)
-    size_map, why, scaled_from = adapt.budgeted_size_map(points, h, h_new, dofs_per_cell, budget)
-    assert why is None and scaled_from == pytest.approx(asked * dofs_per_cell)
-    assert callable(size_map)
+    plan, why = adapt.budgeted_sizes(points, h, h_new, dofs_per_cell, budget)
+    assert why is None and plan.asked == pytest.approx(asked * dofs_per_cell)
+    assert plan.model_cells * dofs_per_cell == pytest.approx(adapt.BUDGET_SHARE * budget, rel=1e-6)
+    assert callable(plan.size_map())
     tight = int(1.2 * len(h) * dofs_per_cell)  # 85 % of it is not a quarter more cells
-    size_map, why, _ = adapt.budgeted_size_map(points, h, h_new, dofs_per_cell, tight)
-    assert size_map is None and f"fe.max_dofs = {tight}" in why
+    plan, why = adapt.budgeted_sizes(points, h, h_new, dofs_per_cell, tight)
+    assert plan is None and f"fe.max_dofs = {tight}" in why
+
+
+class _Mesh:
+    def __init__(self, cells):
+        self.info = {"cells": cells}
+
+
+def test_a_mesh_beyond_the_budget_is_cut_again(monkeypatch):
+    """gmsh's graded meshes exceed the cell model (the nozzle at offset 2: from 961
+    cells, 1203 predicted, 1480 meshed, beyond its 30 000-dof budget): a mesher that adds
+    1.4 times the cells the model adds gets its sizes cut again until the mesh holds the
+    budget, the next prediction is calibrated by the miss, and a mesher that no cut
+    brings within the budget stops the run."""
+    from fem_hopper.fem import adapt
+    from fem_hopper.fem.cycle import Cycles, MeshSolve
+
+    rng = np.random.default_rng(2)
+    points, h = rng.random((400, 2)), rng.uniform(0.02, 0.08, 400)
+    h_new = h * rng.uniform(0.3, 0.7, 400)  # about four times the cells asked for
+    inflation, dofs_per_cell = [1.4], 10.0
+    # the mesher is handed the sizes themselves, and adds inflation x the model's cells
+    monkeypatch.setattr(adapt, "size_map", lambda points, sizes: sizes)
+
+    def mesher(sizes, t_start):
+        cells = int(len(h) + inflation[0] * (adapt.predicted_cells(h, sizes) - len(h)))
+        inflation[0] *= growth
+        return _Mesh(cells)
+
+    def run(budget):
+        inflation[0] = 1.4
+        cycles = Cycles.__new__(Cycles)
+        cycles.max_dofs, cycles.mesh_ratio = budget, 1.0
+        step = MeshSolve(*[None] * 7, {}, 0.0)
+        plan, why = adapt.budgeted_sizes(points, h, h_new, dofs_per_cell, budget)
+        assert why is None and plan.asked is not None
+        return cycles, step, cycles._mesh_within_budget(step, plan, mesher)
+
+    budget, growth = 3 * len(h) * dofs_per_cell, 1.0
+    cycles, step, (mesh, why) = run(budget)
+    assert why is None and mesh.info["cells"] * dofs_per_cell <= budget
+    # the first cut, to 85 % of the budget by the model, came out beyond it
+    cut_cells = adapt.BUDGET_SHARE * budget / dofs_per_cell
+    assert step.record["next_mesh_recut_from_dofs"] == [pytest.approx(
+        (len(h) + 1.4 * (cut_cells - len(h))) * dofs_per_cell, rel=0.01)]
+    assert cycles.mesh_ratio == pytest.approx(1.4, rel=0.01)
+    # calibrated by the last mesh, the prediction of the uncut sizes is the mesher's count
+    asked = adapt.predicted_cells(h, h_new)
+    plan, _ = adapt.budgeted_sizes(points, h, h_new, dofs_per_cell, budget, cycles.mesh_ratio)
+    assert plan.asked == pytest.approx((len(h) + 1.4 * (asked - len(h))) * dofs_per_cell, rel=0.01)
+    # a mesher that overshoots each cut by more than the last: the stop, the budget named
+    growth = 1.5
+    _, step, (mesh, why) = run(budget)
+    assert mesh is None and "fe.max_dofs" in why and len(step.record["next_mesh_recut_from_dofs"]) == 3
 
 
 def test_coarse_slot_says_it_is_not_resolved(capfd):

@@ -45,25 +45,31 @@ Mises, P3) the first cycle's L2 estimate of P is 3.3e-5 and its worst probe esti
 1.6e-4 (``bench/bench_accuracy.py``'s cycle table).
 """
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from .. import compat
 from .forms import N_FIELDS
 
 __all__ = ["error_at_junctions", "JUNCTION_RADIUS", "cell_geometry", "cell_size_function", "gathered_cells", "refined_sizes",
-           "halved_size_map", "size_map", "axis_sizes", "probe_sizes", "predicted_cells", "budgeted_size_map",
+           "halved_sizes", "size_map", "axis_sizes", "probe_sizes", "predicted_cells", "budgeted_sizes", "Refinement",
            "uniform_mesh_estimate", "PROBE_BALL", "PROBE_REFINE", "BUDGET_SHARE", "MIN_GROWTH",
-           "capped_sizes"]
+           "capped_sizes", "RATIO_RANGE", "RATIO_BASE"]
 
 _SAFETY = 0.7
 #: A refinement whose mesh the budget cannot hold is cut to a predicted this share of
-#: ``fe.max_dofs``.  The cell count is a model (:func:`predicted_cells`) that gmsh's
-#: graded meshes can exceed: the nozzle at offset 2 (P2, budget 30 000) was cut to a
-#: predicted 25 500 dofs and meshed with 31 271 (row ``nozzle offset=2.0`` of
-#: ``bench/results/hard_cases_sections.md``, its dofs from the same scene's summary) ...
+#: ``fe.max_dofs``.  The cell count is a model (:func:`predicted_cells`, calibrated by
+#: the last mesh: :func:`budgeted_sizes`) that gmsh's graded meshes still exceed: the
+#: nozzle at offset 2 (P2, budget 30 000) cut to a predicted 25 500 dofs came out with
+#: 28 521 (a mesh beyond the budget is cut again: :mod:`.cycle`) ...
 BUDGET_SHARE = 0.85
 #: ... when that mesh still has at least this many times the present cells
 MIN_GROWTH = 1.25
+#: The range of the calibration of the cell model by the last mesh (:func:`budgeted_sizes`)
+RATIO_RANGE = (0.5, 4.0)
+#: ... which a mesh calibrates only when the model added this share of its cells
+RATIO_BASE = 0.05
 _MAX_REFINE = 4.0
 _MAX_COARSEN = 2.0
 #: Radius, in sizes of the probe's cell, of the ball refined around a probe that misses
@@ -155,8 +161,54 @@ def gathered_cells(mesh, *indicators):
     return [np.concatenate(comm.allgather(a)) for a in (mid, h) + indicators]
 
 
-def budgeted_size_map(points, h, h_new, dofs_per_cell, max_dofs):
-    """The size map of the next mesh within the budget ``max_dofs``.
+@dataclass
+class Refinement:
+    """The sizes of the next mesh, cut to the budget where they must be.
+
+    Attributes:
+        points, h: the present cells' midpoints and edge lengths (gathered).
+        h_new: the edge lengths the indicators ask for at them.
+        dofs_per_cell: the present mesh's dofs per cell.
+        max_dofs: the budget.
+        sizes: the lengths the next mesh is made with (``h_new``, or cut).
+        model_cells: :func:`predicted_cells` of ``sizes``, the model's count.
+        asked: the dofs ``h_new`` would need (calibrated), when they were cut; else None.
+    """
+
+    points: np.ndarray
+    h: np.ndarray
+    h_new: np.ndarray
+    dofs_per_cell: float
+    max_dofs: int
+    sizes: np.ndarray
+    model_cells: float
+    asked: float = None
+
+    def size_map(self):
+        """The ``f(X, Y) -> size`` gmsh meshes with (:func:`size_map`)."""
+        return size_map(self.points, self.sizes)
+
+    def fits(self, meshed_cells):
+        """Whether a mesh of ``meshed_cells`` cells holds the budget."""
+        return meshed_cells * self.dofs_per_cell <= self.max_dofs
+
+    def ratio(self, meshed_cells):
+        """The cells gmsh added to the present mesh's, over those the model added, in
+        the mesh it made from :attr:`sizes` (1 when the model added almost none)."""
+        added = self.model_cells - len(self.h)
+        if added < RATIO_BASE * len(self.h):
+            return 1.0
+        return float(np.clip((meshed_cells - len(self.h)) / added, *RATIO_RANGE))
+
+    def recut(self, meshed_cells):
+        """The sizes cut again after gmsh meshed these with ``meshed_cells`` cells,
+        beyond the budget: :func:`budgeted_sizes` calibrated by :meth:`ratio`."""
+        return budgeted_sizes(self.points, self.h, self.h_new, self.dofs_per_cell,
+                              self.max_dofs, self.ratio(meshed_cells))
+
+
+def budgeted_sizes(points, h, h_new, dofs_per_cell, max_dofs, ratio=1.0):
+    """The sizes of the next mesh within the budget ``max_dofs``.
 
     The new edge lengths ``h_new`` at the cells ``(points, h)`` when their mesh fits;
     when it does not, the lengths ``min(s h_new, h)`` with the one factor ``s > 1`` that
@@ -165,19 +217,31 @@ def budgeted_size_map(points, h, h_new, dofs_per_cell, max_dofs):
     refine most are refined, nothing is coarsened, and the budget is spent before the
     run stops on it.
 
+    Args:
+        ratio: the cells gmsh added over those the model added in the last mesh it
+            made from sizes (:meth:`Refinement.ratio`): the cell count is a model that
+            graded meshes exceed (the nozzle at offset 2: from 269 cells, 694 predicted and
+            961 meshed; from 961, 1203 predicted and 1480 meshed), by more cells the more
+            the sizes change (gmsh grades the jumps), so each prediction scales the cells
+            it adds by the last one's miss.
+
     Returns:
-        ``(size_map, None, asked)``, ``asked`` the dofs the uncut lengths would need
-        when they were cut (else None), or ``(None, why not, None)``.
+        ``(Refinement, None)``, or ``(None, why not)``.
     """
+    h, h_new = np.asarray(h, dtype=float), np.asarray(h_new, dtype=float)
+    ratio = float(np.clip(ratio, *RATIO_RANGE))
     cells = predicted_cells(h, h_new)
-    predicted = cells * dofs_per_cell
+    predicted = (len(h) + ratio * max(cells - len(h), 0.0)) * dofs_per_cell
+    common = dict(points=points, h=h, h_new=h_new, dofs_per_cell=dofs_per_cell, max_dofs=max_dofs)
     if predicted <= max_dofs:
-        return size_map(points, h_new), None, None
+        return Refinement(sizes=h_new, model_cells=cells, **common), None
     allowed = BUDGET_SHARE * max_dofs / dofs_per_cell
     if allowed < MIN_GROWTH * len(h):
         return None, (f"the next mesh would need about {predicted:.3g} dofs > fe.max_dofs = "
-                      f"{max_dofs}"), None
-    return size_map(points, capped_sizes(h, h_new, allowed)), None, predicted
+                      f"{max_dofs}")
+    sizes = capped_sizes(h, h_new, len(h) + (allowed - len(h)) / ratio)  # the model's cells
+    return Refinement(sizes=sizes, model_cells=predicted_cells(h, sizes), asked=predicted,
+                      **common), None
 
 
 def capped_sizes(h, h_new, cells):
@@ -194,12 +258,12 @@ def capped_sizes(h, h_new, cells):
     return np.minimum(np.exp(high) * h_new, h)
 
 
-def halved_size_map(mesh, max_size, dofs_per_cell, max_dofs):
-    """:func:`budgeted_size_map` halving every cell of ``mesh`` (the refinement of a mesh
+def halved_sizes(mesh, max_size, dofs_per_cell, max_dofs, ratio=1.0):
+    """:func:`budgeted_sizes` halving every cell of ``mesh`` (the refinement of a mesh
     on which no error estimate could be computed: no indicator says where to refine);
-    ``(size_map, why not)``."""
+    ``(Refinement, why not)``."""
     points, h = gathered_cells(mesh)
-    return budgeted_size_map(points, h, np.minimum(0.5 * h, max_size), dofs_per_cell, max_dofs)[:2]
+    return budgeted_sizes(points, h, np.minimum(0.5 * h, max_size), dofs_per_cell, max_dofs, ratio)
 
 
 def refined_sizes(indicator, h, degree, target, max_size, wall_indicator=None, wall_target=None):

@@ -15,8 +15,11 @@ and continuation paths, the timings) and does the work of each mesh:
   stop (the targets met; one mesh; ``_MAX_CYCLES`` cycles; the estimate stopped
   improving: neither of the last two cycles missed the targets by less than 0.8 times
   the one before them; the budget ``max_dofs`` spent: no next mesh within it refines
-  enough, :func:`.adapt.budgeted_size_map`), or go on with the size map the
-  indicators ask for (:mod:`.adapt`; the axis refinement of a symmetry sector kept).
+  enough, :func:`.adapt.budgeted_sizes`), or go on with the sizes the indicators ask
+  for (:mod:`.adapt`; the axis refinement of a symmetry sector kept).  It makes the
+  next mesh: one that gmsh makes beyond ``max_dofs`` (the cell count of a size map is
+  a model) is cut again with the model calibrated by it, and the run stops on the
+  budget when that does not bring it within.
 
 Marking-only estimates.  A cycle of an adaptive run whose predecessor missed the targets
 by more than twice :data:`~.estimate.MARKING_MARGIN` (a cycle divides the miss by 1.5-3
@@ -55,6 +58,8 @@ from .solution import FESolution
 __all__ = ["Cycles", "MeshSolve"]
 
 _MAX_CYCLES = 8
+#: A mesh gmsh made beyond ``max_dofs`` is cut again at most this many times
+_RECUTS = 2
 _ONE_MESH = "one mesh (fe.target_error = 0)"
 _TIMINGS = ("mesh_seconds", "compile_seconds", "assemble_seconds", "solve_seconds",
             "estimate_seconds")
@@ -186,6 +191,9 @@ class Cycles:
         self.cycles = []  #: ``info["cycles"]``
         self.totals = {key: 0.0 for key in _TIMINGS}
         self.iterations, self.history, self.path = 0, [], []
+        #: meshed to predicted cells of the last mesh made from sizes (adapt.budgeted_sizes)
+        self.mesh_ratio = 1.0
+        self.meshing_started = None  #: when the next mesh's meshing began
 
     def _flow_rate(self, velocity_scale, flux_target):
         # Q = -int v3 dX dY over the whole cross-section (the constraint: exact on the mesh)
@@ -218,12 +226,17 @@ class Cycles:
                          t_start)
 
     # -- the estimate and the decision -----------------------------------------------
-    def conclude(self, step):
+    def conclude(self, step, mesher):
         """Estimate ``step``'s error, record the cycle and decide what next.
 
+        Args:
+            step: this cycle's :class:`MeshSolve`.
+            mesher: ``mesher(size_map, t_start) -> MeshData``, the next mesh's maker.
+
         Returns:
-            ``(stop, why, size_map)``: whether the loop stops (``why``: the reason when
-            the targets are not met), else the size map of the next mesh.
+            ``(stop, why, next_mesh)``: whether the loop stops (``why``: the reason when
+            the targets are not met), else the next mesh, within ``max_dofs``
+            (:meth:`_mesh_within_budget`; :attr:`meshing_started`: when its meshing began).
         """
         est = u1 = scale_1 = None
         if self.estimate:
@@ -234,7 +247,7 @@ class Cycles:
                                                fraction=self._fraction(),
                                                fallback=lambda: self._fallback(step))
                 if not est["converged"]:
-                    return self._estimate_failed(step, est, t_est)
+                    return self._estimate_failed(step, est, t_est, mesher)
                 scale_1, companion, flow_rate_1 = self._companion(step, u1)
             else:  # the P(k+1) solve of this mesh, done by the caller
                 companion, flow_rate_1 = self.enriched, self.enriched.info["flow_rate"]
@@ -245,15 +258,46 @@ class Cycles:
             step.record["estimate_newton_steps"] = est["newton_steps"] if est else 0
         step.record["seconds"] = time.perf_counter() - step.t_start
         self.cycles.append(step.record)
-        stop, why, size_map = self._next_step(step)
-        if est is not None and est["fraction"] > CHORD_FRACTION and (
-                stop or _miss(step.accuracy, step.accuracy) <= MARKING_MARGIN):
+        stop, why, plan = self._next_step(step)
+        loose = est is not None and est["fraction"] > CHORD_FRACTION
+        if loose and (stop or _miss(step.accuracy, step.accuracy) <= MARKING_MARGIN):
             # the loop may report or stop on this estimate, or the looser solve cannot
             # tell whether the targets are met: finish the P(k+1) solve from where it stopped
             self._finish(step, u1, scale_1)
-            stop, why, size_map = self._next_step(step)
+            loose = False
+            stop, why, plan = self._next_step(step)
+        next_mesh = None
+        if not stop:
+            next_mesh, why = self._mesh_within_budget(step, plan, mesher)
+            stop = next_mesh is None
+            if stop and loose:  # the run stops on this estimate after all
+                self._finish(step, u1, scale_1)
+                why = None if step.accuracy["resolved"] else why
         check_friction(step.checks, step.accuracy)
-        return stop, why, size_map
+        return stop, why, next_mesh
+
+    def _mesh_within_budget(self, step, plan, mesher):
+        """The next mesh, made from ``plan`` (:class:`.adapt.Refinement`) and cut again
+        while gmsh's mesh is beyond ``max_dofs`` (at most :data:`_RECUTS` times):
+        ``(MeshData, None)`` or ``(None, why)``.  Each mesh made calibrates the cell model
+        of the next prediction (:attr:`mesh_ratio`)."""
+        self.meshing_started = time.perf_counter()
+        for attempt in range(_RECUTS + 1):
+            mesh_data = mesher(plan.size_map(), time.perf_counter())
+            cells = int(mesh_data.info.get("cells", 0))
+            self.mesh_ratio = plan.ratio(cells)
+            if plan.fits(cells):
+                return mesh_data, None
+            dofs = cells * plan.dofs_per_cell
+            step.record.setdefault("next_mesh_recut_from_dofs", []).append(round(dofs))
+            recut, why = plan.recut(cells) if attempt < _RECUTS else (None, None)
+            if recut is None:
+                return None, (f"the next mesh came out with about {dofs:.3g} dofs > fe.max_dofs = "
+                              f"{self.max_dofs}" + (f" ({why})" if why else
+                                                    f", cut {_RECUTS} times"))
+            progress.report(f"fe: {cells} cells, about {dofs:.3g} dofs > fe.max_dofs = "
+                            f"{self.max_dofs}: cut again")
+            plan = recut
 
     def _fraction(self):
         """The bound of this cycle's P(k+1) solve: marking only while far from the targets."""
@@ -266,12 +310,12 @@ class Cycles:
             else CHORD_FRACTION)
 
     def _halved_mesh(self, step):
-        """``(size map, None)`` of ``step``'s mesh with every cell halved, the remedy of a
-        failed estimate, or ``(None, why not)`` (one mesh, the cycles or the budget)."""
+        """``(Refinement, None)`` of ``step``'s mesh with every cell halved, the remedy of
+        a failed estimate, or ``(None, why not)`` (one mesh, the cycles or the budget)."""
         why = _cycles_end(self.adaptive, self.cycles + [step.record])
-        return (None, why) if why else adapt.halved_size_map(
+        return (None, why) if why else adapt.halved_sizes(
             step.mesh_data.mesh, self.mesh_size, step.record["dofs"] / max(step.record["cells"], 1),
-            self.max_dofs)
+            self.max_dofs, self.mesh_ratio)
 
     def _fallback(self, step):
         """Whether a P(k+1) solve whose Newton corrections diverge hopelessly goes on to
@@ -332,8 +376,8 @@ class Cycles:
                       estimate_newton_steps=record["estimate_newton_steps"] + est["newton_steps"],
                       seconds=time.perf_counter() - step.t_start)
 
-    def _estimate_failed(self, step, est, t_est):
-        """Record a cycle whose P(k+1) solve failed -> ``(False, None, halved size map)``;
+    def _estimate_failed(self, step, est, t_est, mesher):
+        """Record a cycle whose P(k+1) solve failed -> ``(False, None, next mesh)``, every cell halved;
         raises ConvergenceError where the loop cannot refine."""
         cause = (f"its Newton corrections diverged, a chord {est['contraction']:.1e} times "
                  "its step" if est.get("hopeless") else snes_reason(est["reason"]))
@@ -356,17 +400,19 @@ class Cycles:
                 f"the P{self.degree} solution is not trustworthy; try a finer fe.mesh_size")
         # so far from its P(k+1) companion, the P(k) solution's error is large: an
         # adaptive run refines the whole mesh and tries again
-        size_map, why = self._halved_mesh(step)
+        plan, why = self._halved_mesh(step)
         self.cycles.append(step.record)
-        if size_map is None:
-            raise ConvergenceError(
-                f"fe: {failure}: the P{self.degree} solution is not trustworthy "
-                f"({why}); try a finer fe.mesh_size")
-        progress.report(f"fe: {failure}: refining the whole mesh")
-        return False, why, size_map
+        if plan is not None:
+            progress.report(f"fe: {failure}: refining the whole mesh")
+            next_mesh, why = self._mesh_within_budget(step, plan, mesher)
+            if next_mesh is not None:
+                return False, None, next_mesh
+        raise ConvergenceError(
+            f"fe: {failure}: the P{self.degree} solution is not trustworthy "
+            f"({why}); try a finer fe.mesh_size")
 
     def _next_step(self, step):
-        """``(stop, why, size map of the next mesh)`` after the last of the cycles."""
+        """``(stop, why, Refinement of the next mesh)`` after the last of the cycles."""
         accuracy, cycles = step.accuracy, self.cycles
         resolved = accuracy is not None and accuracy["resolved"]
         why = None if resolved else _cycles_end(self.adaptive, cycles)
@@ -386,15 +432,16 @@ class Cycles:
             errors = [max(e["P"], e["v"]) for e in accuracy["probes"]]
             h_new = np.minimum(h_new, adapt.probe_sizes(points, h, self.sector_probes, errors,
                                                         self.degree, self.judge))
-        size_map, why, asked = adapt.budgeted_size_map(
-            points, h, h_new, step.record["dofs"] / max(step.record["cells"], 1), self.max_dofs)
-        if size_map is None:
+        plan, why = adapt.budgeted_sizes(
+            points, h, h_new, step.record["dofs"] / max(step.record["cells"], 1), self.max_dofs,
+            self.mesh_ratio)
+        if plan is None:
             why += self._located(accuracy, points, eta, False)
-        elif asked is not None:
-            step.record["next_mesh_cut_from_dofs"] = asked
-            progress.report(f"fe: the next mesh would need about {asked:.3g} dofs > fe.max_dofs = "
+        elif plan.asked is not None:
+            step.record["next_mesh_cut_from_dofs"] = plan.asked
+            progress.report(f"fe: the next mesh would need about {plan.asked:.3g} dofs > fe.max_dofs = "
                             f"{self.max_dofs}: cut to the budget, the cells asked to refine most first")
-        return size_map is None, why, size_map
+        return plan is None, why, plan
 
     def _located(self, accuracy, points, eta, stalled):
         """Words on where the unmet estimate sits, recorded as ``accuracy["error_at_junctions"]``

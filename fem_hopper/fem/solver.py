@@ -285,14 +285,18 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
                  wall_points=wall_points, adaptive=adaptive, judge=judge,
                  wall_target_error=wall_target_error, mesh_size=mesh_size, max_dofs=max_dofs,
                  axis_size=axis_size, probes=probes)
-    size_map = None
+
+    def mesher(size_map, t_start):
+        return _cycle_mesh(outline, None, size_map, mesh_options, run.totals, t_start)
+
+    t_cycle = time.perf_counter()
+    next_mesh = _cycle_mesh(outline, mesh_data, None, mesh_options, run.totals, t_cycle)
     while True:
-        t_cycle = time.perf_counter()
-        step = run.solve(_cycle_mesh(outline, mesh_data, size_map, mesh_options, run.totals, t_cycle),
-                         fill_guess, close, t_cycle)
-        stop, stop_reason, size_map = run.conclude(step)
+        step = run.solve(next_mesh, fill_guess, close, t_cycle)
+        stop, stop_reason, next_mesh = run.conclude(step, mesher)
         if stop:
             break
+        t_cycle = run.meshing_started
         # from the previous cycle's solution, Gauss-Newton first: exact Newton stalls on
         # the refined corners at a residual of ~1e-7 (measured on the p = 20 square)
         fill_guess, close = transferred_guess(step.solution), False
