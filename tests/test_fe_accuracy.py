@@ -164,6 +164,59 @@ def test_budget_stop_is_reported(capfd):
     assert "accuracy target 1e-06 not met" in capfd.readouterr().err
 
 
+def test_memory_stop_is_reported(capfd, monkeypatch):
+    """A machine whose memory cannot hold the next mesh: the run stops on that, not on
+    fe.max_dofs, with resolved = false, the memory named, and a warning line."""
+    from fem_hopper.fem import memory
+
+    # the memory left is 1.1 times what the first cycle took: no room to refine by MIN_GROWTH
+    # (before the run's budget exists, the first mesh's check sees plenty)
+    def available():
+        return 1.1 * (memory._status_bytes("VmHWM") - budget[0].baseline) if budget else 1e12
+
+    budget = []
+    real = memory.MemoryBudget.__init__
+
+    def remembered(self, comm):
+        real(self, comm)
+        budget.append(self)
+
+    monkeypatch.setattr(memory.MemoryBudget, "__init__", remembered)
+    monkeypatch.setattr(memory, "_available_bytes", available)
+    sol = solve_fe(Cone(THETA_W), make_material("vm", DELTA), MU_W, degree=1, mesh_size=0.2,
+                   symmetry="auto", target_error=1e-6, max_dofs=400000)
+    if not budget[0].enabled:
+        pytest.skip("VmHWM cannot be reset here")
+    acc = sol.info["accuracy"]
+    assert acc["resolved"] is False and "memory this run can still take" in acc["stopped"]
+    assert "fe.max_dofs" not in acc["stopped"] and len(sol.info["cycles"]) == 1
+    assert sol.info["cycles"][0]["memory_dofs"] < 1.25 * sol.info["cycles"][0]["dofs"]
+    assert "accuracy target 1e-06 not met" in capfd.readouterr().err
+
+
+def test_memory_budget_follows_the_measured_bytes_per_dof(monkeypatch):
+    """The dofs allowed: MEMORY_SHARE of the memory left (and what the run holds beyond
+    its start), at SAFETY times the bytes per dof measured, grown as dofs^FILL_GROWTH."""
+    from mpi4py import MPI
+
+    from fem_hopper.fem import memory
+
+    status = {"VmRSS": 1e9, "VmHWM": 1e9}
+    monkeypatch.setattr(memory, "_status_bytes", lambda key: status.get(key))
+    monkeypatch.setattr(memory, "_reset_peak", lambda: True)
+    monkeypatch.setattr(memory, "_available_bytes", lambda: 10e9)
+    budget = memory.MemoryBudget(MPI.COMM_SELF)
+    status.update(VmRSS=1.5e9, VmHWM=2e9)  # the cycle took 1 GB at its peak, holds 0.5 GB
+    dofs = 50000
+    allowed, words = budget.allowed_dofs(dofs)
+    per_dof = memory.SAFETY * 1e9 / dofs
+    room = memory.MEMORY_SHARE * (10e9 + 0.5e9)
+    assert per_dof * (allowed / dofs) ** memory.FILL_GROWTH * allowed == pytest.approx(room, rel=1e-4)
+    assert "8.4 GB" in words
+    monkeypatch.setattr(memory, "_available_bytes", lambda: None)
+    assert budget.allowed_dofs(dofs) == (None, None)
+
+
 def test_a_refinement_beyond_the_budget_is_cut_to_it():
     """The next mesh that the budget cannot hold: the cells asked to refine most are
     refined to a mesh of BUDGET_SHARE of it, none coarsened; no room to refine by

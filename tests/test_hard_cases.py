@@ -221,6 +221,11 @@ CASES = {
     "fine_mesh_refused_before_meshing": Case(
         {"c.toml": FE_CONE}, ["run", "c.toml", "--out", "out", "--set", "fe.mesh_size=1e-6"], 2,
         ("fe.mesh_size", "cells", "fe.max_dofs")),
+    # a budget raised beyond the machine: the memory refuses the first mesh before meshing
+    "fine_mesh_beyond_the_memory": Case(
+        {"c.toml": FE_CONE}, ["run", "c.toml", "--out", "out", "--set", "fe.mesh_size=1e-5",
+                              "--set", "fe.max_dofs=100000000000"], 2,
+        ("fe.mesh_size", "cells", "GB of memory", "available")),
     "coarse_mesh_flagged": Case(
         {"c.toml": FE_CONE}, ["run", "c.toml", "--out", "out", "--set", "fe.mesh_size=1"], 0,
         warnings=("accuracy target", "not met")),

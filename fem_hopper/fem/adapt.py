@@ -170,6 +170,7 @@ class Refinement:
         h_new: the edge lengths the indicators ask for at them.
         dofs_per_cell: the present mesh's dofs per cell.
         max_dofs: the budget.
+        limit: words naming it (``fe.max_dofs = N``, or the memory).
         sizes: the lengths the next mesh is made with (``h_new``, or cut).
         model_cells: :func:`predicted_cells` of ``sizes``, the model's count.
         asked: the dofs ``h_new`` would need (calibrated), when they were cut; else None.
@@ -180,6 +181,7 @@ class Refinement:
     h_new: np.ndarray
     dofs_per_cell: float
     max_dofs: int
+    limit: str
     sizes: np.ndarray
     model_cells: float
     asked: float = None
@@ -204,10 +206,10 @@ class Refinement:
         """The sizes cut again after gmsh meshed these with ``meshed_cells`` cells,
         beyond the budget: :func:`budgeted_sizes` calibrated by :meth:`ratio`."""
         return budgeted_sizes(self.points, self.h, self.h_new, self.dofs_per_cell,
-                              self.max_dofs, self.ratio(meshed_cells))
+                              self.max_dofs, self.ratio(meshed_cells), self.limit)
 
 
-def budgeted_sizes(points, h, h_new, dofs_per_cell, max_dofs, ratio=1.0):
+def budgeted_sizes(points, h, h_new, dofs_per_cell, max_dofs, ratio=1.0, limit=None):
     """The sizes of the next mesh within the budget ``max_dofs``.
 
     The new edge lengths ``h_new`` at the cells ``(points, h)`` when their mesh fits;
@@ -224,6 +226,7 @@ def budgeted_sizes(points, h, h_new, dofs_per_cell, max_dofs, ratio=1.0):
             961 meshed; from 961, 1203 predicted and 1480 meshed), by more cells the more
             the sizes change (gmsh grades the jumps), so each prediction scales the cells
             it adds by the last one's miss.
+        limit: words naming the budget in the reasons (default ``fe.max_dofs = N``).
 
     Returns:
         ``(Refinement, None)``, or ``(None, why not)``.
@@ -232,13 +235,14 @@ def budgeted_sizes(points, h, h_new, dofs_per_cell, max_dofs, ratio=1.0):
     ratio = float(np.clip(ratio, *RATIO_RANGE))
     cells = predicted_cells(h, h_new)
     predicted = (len(h) + ratio * max(cells - len(h), 0.0)) * dofs_per_cell
-    common = dict(points=points, h=h, h_new=h_new, dofs_per_cell=dofs_per_cell, max_dofs=max_dofs)
+    limit = f"fe.max_dofs = {max_dofs}" if limit is None else limit
+    common = dict(points=points, h=h, h_new=h_new, dofs_per_cell=dofs_per_cell, max_dofs=max_dofs,
+                  limit=limit)
     if predicted <= max_dofs:
         return Refinement(sizes=h_new, model_cells=cells, **common), None
     allowed = BUDGET_SHARE * max_dofs / dofs_per_cell
     if allowed < MIN_GROWTH * len(h):
-        return None, (f"the next mesh would need about {predicted:.3g} dofs > fe.max_dofs = "
-                      f"{max_dofs}")
+        return None, f"the next mesh would need about {predicted:.3g} dofs > {limit}"
     sizes = capped_sizes(h, h_new, len(h) + (allowed - len(h)) / ratio)  # the model's cells
     return Refinement(sizes=sizes, model_cells=predicted_cells(h, sizes), asked=predicted,
                       **common), None
@@ -258,12 +262,13 @@ def capped_sizes(h, h_new, cells):
     return np.minimum(np.exp(high) * h_new, h)
 
 
-def halved_sizes(mesh, max_size, dofs_per_cell, max_dofs, ratio=1.0):
+def halved_sizes(mesh, max_size, dofs_per_cell, max_dofs, ratio=1.0, limit=None):
     """:func:`budgeted_sizes` halving every cell of ``mesh`` (the refinement of a mesh
     on which no error estimate could be computed: no indicator says where to refine);
     ``(Refinement, why not)``."""
     points, h = gathered_cells(mesh)
-    return budgeted_sizes(points, h, np.minimum(0.5 * h, max_size), dofs_per_cell, max_dofs, ratio)
+    return budgeted_sizes(points, h, np.minimum(0.5 * h, max_size), dofs_per_cell, max_dofs, ratio,
+                          limit)
 
 
 def refined_sizes(indicator, h, degree, target, max_size, wall_indicator=None, wall_target=None):

@@ -51,6 +51,7 @@ from .checks import check_friction, physical_check, velocity_scale as _velocity_
 from .continuation import Attempts, solve_with_continuation, stall_message
 from .estimate import (CHORD_FRACTION, MARKING_FRACTION, MARKING_MARGIN, accuracy_record,
                        enriched_solution)
+from .memory import MemoryBudget
 from .petsc_options import snes_reason
 from .problem import build_problem
 from .solution import FESolution
@@ -114,6 +115,12 @@ def _normalise(u, mesh):
     return velocity_scale
 
 
+def _world():
+    from mpi4py import MPI
+
+    return MPI.COMM_WORLD
+
+
 def _cycles_end(adaptive, cycles):
     """Why the adaptive loop may not go on after ``cycles`` (None: it may)."""
     if not adaptive:
@@ -165,12 +172,13 @@ class Cycles:
         mesh_size, max_dofs, axis_size: the largest edge, the budget and the axis
             refinement of the next meshes.
         probes: ``(n, 2)`` points of the whole section held to the target, or None.
+        comm: the run's communicator (default ``MPI.COMM_WORLD``), for the memory budget.
     """
 
     def __init__(self, *, material, mu_w, gravity, outline, reduction, degree, quadrature,
                  settings, snes_type, continuation, guess_scale, jit_options, estimate, enriched,
                  wall_points, adaptive, judge, wall_target_error, mesh_size, max_dofs, axis_size,
-                 probes=None):
+                 probes=None, comm=None):
         self.material, self.mu_w, self.gravity = material, mu_w, gravity
         self.outline, self.reduction = outline, reduction
         self.degree, self.quadrature = degree, quadrature
@@ -193,6 +201,8 @@ class Cycles:
         self.iterations, self.history, self.path = 0, [], []
         #: meshed to predicted cells of the last mesh made from sizes (adapt.budgeted_sizes)
         self.mesh_ratio = 1.0
+        #: what the cycles take of the machine's memory (adaptive runs only)
+        self.memory = MemoryBudget(_world() if comm is None else comm) if adaptive else None
         self.meshing_started = None  #: when the next mesh's meshing began
 
     def _flow_rate(self, velocity_scale, flux_target):
@@ -292,11 +302,9 @@ class Cycles:
             step.record.setdefault("next_mesh_recut_from_dofs", []).append(round(dofs))
             recut, why = plan.recut(cells) if attempt < _RECUTS else (None, None)
             if recut is None:
-                return None, (f"the next mesh came out with about {dofs:.3g} dofs > fe.max_dofs = "
-                              f"{self.max_dofs}" + (f" ({why})" if why else
-                                                    f", cut {_RECUTS} times"))
-            progress.report(f"fe: {cells} cells, about {dofs:.3g} dofs > fe.max_dofs = "
-                            f"{self.max_dofs}: cut again")
+                return None, (f"the next mesh came out with about {dofs:.3g} dofs > {plan.limit}"
+                              + (f" ({why})" if why else f", cut {_RECUTS} times"))
+            progress.report(f"fe: {cells} cells, about {dofs:.3g} dofs > {plan.limit}: cut again")
             plan = recut
 
     def _fraction(self):
@@ -313,9 +321,12 @@ class Cycles:
         """``(Refinement, None)`` of ``step``'s mesh with every cell halved, the remedy of
         a failed estimate, or ``(None, why not)`` (one mesh, the cycles or the budget)."""
         why = _cycles_end(self.adaptive, self.cycles + [step.record])
-        return (None, why) if why else adapt.halved_sizes(
+        if why:
+            return None, why
+        max_dofs, limit = self._budget(step)
+        return adapt.halved_sizes(
             step.mesh_data.mesh, self.mesh_size, step.record["dofs"] / max(step.record["cells"], 1),
-            self.max_dofs, self.mesh_ratio)
+            max_dofs, self.mesh_ratio, limit)
 
     def _fallback(self, step):
         """Whether a P(k+1) solve whose Newton corrections diverge hopelessly goes on to
@@ -432,16 +443,26 @@ class Cycles:
             errors = [max(e["P"], e["v"]) for e in accuracy["probes"]]
             h_new = np.minimum(h_new, adapt.probe_sizes(points, h, self.sector_probes, errors,
                                                         self.degree, self.judge))
+        max_dofs, limit = self._budget(step)
         plan, why = adapt.budgeted_sizes(
-            points, h, h_new, step.record["dofs"] / max(step.record["cells"], 1), self.max_dofs,
-            self.mesh_ratio)
+            points, h, h_new, step.record["dofs"] / max(step.record["cells"], 1), max_dofs,
+            self.mesh_ratio, limit)
         if plan is None:
             why += self._located(accuracy, points, eta, False)
         elif plan.asked is not None:
             step.record["next_mesh_cut_from_dofs"] = plan.asked
-            progress.report(f"fe: the next mesh would need about {plan.asked:.3g} dofs > fe.max_dofs = "
-                            f"{self.max_dofs}: cut to the budget, the cells asked to refine most first")
+            progress.report(f"fe: the next mesh would need about {plan.asked:.3g} dofs > {limit}: "
+                            "cut to the budget, the cells asked to refine most first")
         return plan is None, why, plan
+
+    def _budget(self, step):
+        """``(max dofs, words)`` of the next mesh: ``max_dofs``, or less where the memory
+        measured on ``step`` allows less (:mod:`.memory`)."""
+        allowed, words = self.memory.allowed_dofs(step.record["dofs"]) if self.memory else (None, None)
+        step.record["memory_dofs"] = allowed
+        if allowed is not None and allowed < self.max_dofs:
+            return allowed, words
+        return self.max_dofs, None
 
     def _located(self, accuracy, points, eta, stalled):
         """Words on where the unmet estimate sits, recorded as ``accuracy["error_at_junctions"]``

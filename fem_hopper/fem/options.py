@@ -100,7 +100,11 @@ OPTIONS = {
                                 "relative accuracy of the peak wall normal stress (a pointwise value "
                                 "at a corner: it converges more slowly than the L2 errors)",
                                 check=lambda x: 0 < x < 1, requirement="must lie in (0, 1)"),
-    "max_dofs": Option(int, DEFAULT_MAX_DOFS, "budget of the adaptive run (unknowns of the last mesh)",
+    "max_dofs": Option(int, DEFAULT_MAX_DOFS, ("budget of the adaptive run (unknowns of the last mesh); the machine's memory "
+                        "can allow fewer: after each cycle the next mesh gets no more dofs than 80 % of "
+                        "the memory left holds at the bytes per dof measured (the reason then names "
+                        "the memory), and a first mesh that surely cannot fit (10 kB per dof) is "
+                        "refused before meshing"),
                        check=lambda x: x >= 1000, requirement="must be at least 1000"),
     "corner_size": Option(float, None, "edge length at the outline's corners (default: mesh_size)",
                           check=_positive_or_none, requirement="must be positive"),

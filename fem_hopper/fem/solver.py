@@ -55,6 +55,7 @@ from ..friction_limit import explained_scene
 from . import adapt
 from .cycle import Cycles
 from .guess import radial_guess, transferred_guess
+from .memory import first_mesh_memory
 from .options import (DEGREES, DEFAULT_DEGREE, DEFAULT_MAX_DOFS, DEFAULT_MESH_SIZE,
                       DEFAULT_TARGET_ERROR, DEFAULT_WALL_TARGET_ERROR, chosen_degree, geometry_order)
 from .shared_mesh import check_given_mesh
@@ -86,7 +87,7 @@ def _check_inputs(degree, mesh_size, mu_w, gravity, target_error, estimate, mesh
     return g
 
 
-def _check_first_mesh(outline, reduction, mesh_size, degree, max_dofs, mesh_data, enriched):
+def _check_first_mesh(outline, reduction, mesh_size, degree, max_dofs, mesh_data, enriched, comm):
     """A given mesh must fit the run; a mesh made here must fit ``max_dofs``."""
     cells, dofs = adapt.uniform_mesh_estimate(
         outline.area() / (1 if reduction is None else reduction.order), mesh_size, degree)
@@ -97,6 +98,13 @@ def _check_first_mesh(outline, reduction, mesh_size, degree, max_dofs, mesh_data
             f"fe.mesh_size = {mesh_size:g}: the first mesh would have at least {cells:.2g} cells "
             f"({dofs:.2g} unknowns at degree {degree}), beyond fe.max_dofs = {max_dofs}; use a "
             "larger fe.mesh_size (the adaptive run refines where needed) or raise fe.max_dofs")
+    else:
+        why = first_mesh_memory(dofs, comm)
+        if why:
+            raise InputError(
+                f"fe.mesh_size = {mesh_size:g}: the first mesh would have at least {cells:.2g} "
+                f"cells ({dofs:.2g} unknowns at degree {degree}) and need {why}; use a larger "
+                "fe.mesh_size (the adaptive run refines where needed)")
 
 
 def _targets(target_error, wall_target_error, sharp_corners):
@@ -269,7 +277,7 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
     reduction = choose_reduction(outline, gravity, symmetry)
     sharp_corners = len(outline.corners())
     adaptive, judge, wall_target_error = _targets(target_error, wall_target_error, sharp_corners)
-    _check_first_mesh(outline, reduction, mesh_size, degree, max_dofs, mesh_data, enriched)
+    _check_first_mesh(outline, reduction, mesh_size, degree, max_dofs, mesh_data, enriched, comm)
     axis_size = axis_size_of(reduction, mesh_size)
     mesh_options = dict(mesh_size=mesh_size, order=geometry_order(degree), corner_size=corner_size,
                         wall_size=wall_size, comm=comm, axis_size=axis_size,
@@ -284,7 +292,7 @@ def solve_fe(domain, material, mu_w, gravity=(0.0, 0.0, -1.0), degree=DEFAULT_DE
                  jit_options=jit_options, estimate=estimate, enriched=enriched,
                  wall_points=wall_points, adaptive=adaptive, judge=judge,
                  wall_target_error=wall_target_error, mesh_size=mesh_size, max_dofs=max_dofs,
-                 axis_size=axis_size, probes=probes)
+                 axis_size=axis_size, probes=probes, comm=comm)
 
     def mesher(size_map, t_start):
         return _cycle_mesh(outline, None, size_map, mesh_options, run.totals, t_start)

@@ -112,6 +112,9 @@ def _critical_angles(outline):
     return ang[keep]
 
 
+#: every this-many-th wall sample is mapped first (:func:`_detect_symmetry`)
+_COARSE_STRIDE = 50
+
 _known = {}  # fingerprint of an outline -> its Symmetry (a study solves one outline many times)
 
 
@@ -150,8 +153,12 @@ def _detect_symmetry(outline, rel_tol, max_order, n_samples):
     if np.ptp(r) <= tol:  # a circle about the axis
         return Symmetry(0, [], None)
 
+    # most candidate maps fail at once: a sparse subset of the samples rejects them before
+    # the whole set is mapped (25 maps of 3000 samples took 0.48 s of the demo's solve)
+    coarse = samples[::_COARSE_STRIDE]
+
     def maps_onto(matrix):
-        return bool(dist(samples @ matrix.T + ax).max() <= tol)
+        return all(bool(dist(points @ matrix.T + ax).max() <= tol) for points in (coarse, samples))
 
     order = 1
     for n in range(max_order, 1, -1):
