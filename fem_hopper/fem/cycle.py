@@ -14,8 +14,9 @@ and continuation paths, the timings) and does the work of each mesh:
   sign judged against the estimate (:func:`.checks.check_friction`), and the decision:
   stop (the targets met; one mesh; ``_MAX_CYCLES`` cycles; the estimate stopped
   improving: neither of the last two cycles missed the targets by less than 0.8 times
-  the one before them; the budget ``max_dofs`` spent: no next mesh within it refines
-  enough, :func:`.adapt.budgeted_sizes`), or go on with the sizes the indicators ask
+  the one before them; the budget spent, ``max_dofs`` or the dofs the machine's memory
+  holds (:mod:`.memory`): no next mesh within it refines enough,
+  :func:`.adapt.budgeted_sizes`), or go on with the sizes the indicators ask
   for (:mod:`.adapt`; the axis refinement of a symmetry sector kept).  It makes the
   next mesh: one that gmsh makes beyond ``max_dofs`` (the cell count of a size map is
   a model) is cut again with the model calibrated by it, and the run stops on the
@@ -288,7 +289,8 @@ class Cycles:
 
     def _mesh_within_budget(self, step, plan, mesher):
         """The next mesh, made from ``plan`` (:class:`.adapt.Refinement`) and cut again
-        while gmsh's mesh is beyond ``max_dofs`` (at most :data:`_RECUTS` times):
+        while gmsh's mesh is beyond the plan's budget (``max_dofs``, or less where the
+        memory holds less: :meth:`_budget`; at most :data:`_RECUTS` times):
         ``(MeshData, None)`` or ``(None, why)``.  Each mesh made calibrates the cell model
         of the next prediction (:attr:`mesh_ratio`)."""
         self.meshing_started = time.perf_counter()
