@@ -169,10 +169,14 @@ def test_memory_stop_is_reported(capfd, monkeypatch):
     fe.max_dofs, with resolved = false, the memory named, and a warning line."""
     from fem_hopper.fem import memory
 
-    # the memory left is 1.1 times what the first cycle took: no room to refine by MIN_GROWTH
-    # (before the run's budget exists, the first mesh's check sees plenty)
+    # the memory the run can still take (available + what it holds beyond its start) is
+    # 1.1 times what the first cycle took: no room to refine by MIN_GROWTH (before the
+    # run's budget exists, the first mesh's check sees plenty)
     def available():
-        return 1.1 * (memory._status_bytes("VmHWM") - budget[0].baseline) if budget else 1e12
+        if not budget:
+            return 1e12
+        held = memory._status_bytes("VmRSS") - budget[0].baseline
+        return 1.1 * (memory._status_bytes("VmHWM") - budget[0].baseline) - max(held, 0)
 
     budget = []
     real = memory.MemoryBudget.__init__

@@ -61,8 +61,9 @@ _SAFETY = 0.7
 #: A refinement whose mesh the budget cannot hold is cut to a predicted this share of
 #: ``fe.max_dofs``.  The cell count is a model (:func:`predicted_cells`, calibrated by
 #: the last mesh: :func:`budgeted_sizes`) that gmsh's graded meshes still exceed: the
-#: nozzle at offset 2 (P2, budget 30 000) cut to a predicted 25 500 dofs came out with
-#: 28 521 (a mesh beyond the budget is cut again: :mod:`.cycle`) ...
+#: nozzle at offset 2 (P2, budget 30 000; ``bench/bench_budget_cut.py``) cut to a
+#: predicted 25 500 dofs came out with 28 521 (a mesh beyond the budget is cut again:
+#: :mod:`.cycle`) ...
 BUDGET_SHARE = 0.85
 #: ... when that mesh still has at least this many times the present cells
 MIN_GROWTH = 1.25
@@ -196,11 +197,12 @@ class Refinement:
 
     def ratio(self, meshed_cells):
         """The cells gmsh added to the present mesh's, over those the model added, in
-        the mesh it made from :attr:`sizes` (1 when the model added almost none)."""
+        the mesh it made from :attr:`sizes` (1 when the model added almost none;
+        :func:`budgeted_sizes` clips it to :data:`RATIO_RANGE`)."""
         added = self.model_cells - len(self.h)
         if added < RATIO_BASE * len(self.h):
             return 1.0
-        return float(np.clip((meshed_cells - len(self.h)) / added, *RATIO_RANGE))
+        return (meshed_cells - len(self.h)) / added
 
     def recut(self, meshed_cells):
         """The sizes cut again after gmsh meshed these with ``meshed_cells`` cells,
@@ -222,8 +224,10 @@ def budgeted_sizes(points, h, h_new, dofs_per_cell, max_dofs, ratio=1.0, limit=N
     Args:
         ratio: the cells gmsh added over those the model added in the last mesh it
             made from sizes (:meth:`Refinement.ratio`): the cell count is a model that
-            graded meshes exceed (the nozzle at offset 2: from 269 cells, 694 predicted and
-            961 meshed; from 961, 1203 predicted and 1480 meshed), by more cells the more
+            graded meshes exceed (the nozzle at offset 2, ``bench/bench_budget_cut.py``: from
+            269 cells, 694 predicted and 961 meshed, 1.63 times the cells the model added;
+            from 961, the cut calibrated by that planned 1110 and gmsh meshed 1347, 2.6
+            times), by more cells the more
             the sizes change (gmsh grades the jumps), so each prediction scales the cells
             it adds by the last one's miss.
         limit: words naming the budget in the reasons (default ``fe.max_dofs = N``).

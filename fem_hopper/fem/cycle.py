@@ -116,12 +116,6 @@ def _normalise(u, mesh):
     return velocity_scale
 
 
-def _world():
-    from mpi4py import MPI
-
-    return MPI.COMM_WORLD
-
-
 def _cycles_end(adaptive, cycles):
     """Why the adaptive loop may not go on after ``cycles`` (None: it may)."""
     if not adaptive:
@@ -173,13 +167,13 @@ class Cycles:
         mesh_size, max_dofs, axis_size: the largest edge, the budget and the axis
             refinement of the next meshes.
         probes: ``(n, 2)`` points of the whole section held to the target, or None.
-        comm: the run's communicator (default ``MPI.COMM_WORLD``), for the memory budget.
+        comm: the run's communicator, for the memory budget.
     """
 
     def __init__(self, *, material, mu_w, gravity, outline, reduction, degree, quadrature,
                  settings, snes_type, continuation, guess_scale, jit_options, estimate, enriched,
                  wall_points, adaptive, judge, wall_target_error, mesh_size, max_dofs, axis_size,
-                 probes=None, comm=None):
+                 comm, probes=None):
         self.material, self.mu_w, self.gravity = material, mu_w, gravity
         self.outline, self.reduction = outline, reduction
         self.degree, self.quadrature = degree, quadrature
@@ -203,7 +197,7 @@ class Cycles:
         #: meshed to predicted cells of the last mesh made from sizes (adapt.budgeted_sizes)
         self.mesh_ratio = 1.0
         #: what the cycles take of the machine's memory (adaptive runs only)
-        self.memory = MemoryBudget(_world() if comm is None else comm) if adaptive else None
+        self.memory = MemoryBudget(comm) if adaptive else None
         self.meshing_started = None  #: when the next mesh's meshing began
 
     def _flow_rate(self, velocity_scale, flux_target):

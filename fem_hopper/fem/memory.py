@@ -1,9 +1,9 @@
 """The memory an adaptive FE run may use: the dofs its next mesh may have.
 
 ``fe.max_dofs`` (default 400 000) is a budget of work, not of memory: measured on this
-project's 2-core, 23 GB machine, a run's resident memory grows by about 16.5 kB per dof
-of its last mesh (the MN square of ``make demo``: 44 681 P3 dofs, 0.73 GB with the P4
-estimate) to 18.6 kB (the MN cone at 1e-6 and P3: 307 811 dofs, 5.7 GB), so 400 000 P3
+project's 2-core, 23 GB machine (``bench/bench_memory.py``, ``bench/results/memory.md``), a
+run's resident memory grows by about 16.5-16.6 kB per dof of its last mesh (the MN square
+of ``make demo``: 44 681 P3 dofs, 0.74 GB with the P4 estimate) to 18.6 kB (the MN cone at 1e-6 and P3: 307 811 dofs, 5.7 GB), so 400 000 P3
 dofs need about 7.5 GB and a P4 run more: a machine with less would kill the run.
 
 So after each cycle the loop measures what that cycle took (the peak resident memory
@@ -26,11 +26,13 @@ __all__ = ["MemoryBudget", "first_mesh_memory", "MEMORY_SHARE", "FILL_GROWTH", "
 
 #: Share of the memory the process can still have that the next mesh may take
 MEMORY_SHARE = 0.8
-#: Bytes per dof grow like ``dofs^FILL_GROWTH``: 16.5 kB at 44 681 dofs, 18.6 kB at 307 811
+#: Bytes per dof grow like ``dofs^FILL_GROWTH``: 16.5-16.6 kB at 44 681 dofs, 18.6 kB at
+#: 307 811
 FILL_GROWTH = 0.07
 #: ... and the prediction is taken this much larger
 SAFETY = 1.25
-#: Below the least measured (16.5 kB): a first mesh is refused only when it surely cannot fit
+#: Below the least measured (16.5 kB, ``bench/bench_memory.py``): a first mesh is refused
+#: only when it surely cannot fit
 BYTES_PER_DOF_AT_LEAST = 10e3
 
 
@@ -86,8 +88,7 @@ class MemoryBudget:
         self.enabled = self.baseline is not None and _reset_peak()
         if self.enabled:
             self.baseline = _status_bytes("VmRSS")
-            # ranks on one machine share its memory
-            self.sharing = comm.Split_type(_shared_type()).size if comm.size > 1 else 1
+            self.sharing = _ranks_on_this_machine(comm)
 
     def allowed_dofs(self, dofs):
         """``(dofs the next mesh may have, words naming the limit)`` after a cycle of
@@ -114,10 +115,17 @@ class MemoryBudget:
                               "measured on this mesh)")
 
 
-def _shared_type():
+def _ranks_on_this_machine(comm):
+    """How many ranks of ``comm`` share this rank's machine (and so its memory)."""
+    if comm.size == 1:
+        return 1
     from mpi4py import MPI
 
-    return MPI.COMM_TYPE_SHARED
+    local = comm.Split_type(MPI.COMM_TYPE_SHARED)
+    try:
+        return local.size
+    finally:
+        local.Free()
 
 
 def first_mesh_memory(dofs, comm):
@@ -128,7 +136,7 @@ def first_mesh_memory(dofs, comm):
         return None
     from mpi4py import MPI
 
-    sharing = comm.Split_type(_shared_type()).size if comm.size > 1 else 1
+    sharing = _ranks_on_this_machine(comm)
     available = comm.allreduce(available / sharing, op=MPI.MIN) * sharing
     need = dofs * BYTES_PER_DOF_AT_LEAST
     if need <= available:

@@ -153,8 +153,8 @@ def _detect_symmetry(outline, rel_tol, max_order, n_samples):
     if np.ptp(r) <= tol:  # a circle about the axis
         return Symmetry(0, [], None)
 
-    # most candidate maps fail at once: a sparse subset of the samples rejects them before
-    # the whole set is mapped (25 maps of 3000 samples took 0.48 s of the demo's solve)
+    # most of the ~25 candidate maps fail at once: a sparse subset of the samples rejects
+    # them before all 3000 are mapped
     coarse = samples[::_COARSE_STRIDE]
 
     def maps_onto(matrix):
