@@ -42,6 +42,28 @@ def test_result_does_not_depend_on_the_guess_scale(shape):
         assert np.max(np.abs(v - out[0][1])) <= 1e-9
 
 
+@pytest.mark.parametrize("shape", [Cone(THETA_W), PNorm(THETA_W, 8)], ids=["cone", "pnorm8"])
+def test_chord_steps_reach_the_exact_newton_answer(shape, monkeypatch):
+    """Newton steps that reuse the last factorised Hessian (fem/problem.py: chord steps)
+    save factorisations and converge to the state exact Newton reaches (to 1e-9)."""
+    from fem_hopper.fem import problem
+
+    mat = make_material("mn", DELTA)
+
+    def run():
+        sol = solve_fe(shape, mat, MU_W, degree=2, mesh_size=0.2, symmetry="auto",
+                       estimate=False)
+        return sol.info["cycles"][-1]["hessians"], _fields(sol)
+
+    chords, (P, v) = run()
+    monkeypatch.setattr(problem, "REUSE_AFTER_FRESH", 0.0)
+    exact, (P_exact, v_exact) = run()
+    assert exact["reused"] == 0 and chords["reused"] >= 2
+    assert chords["factorised"] < exact["factorised"]
+    assert np.max(np.abs(P - P_exact)) <= 1e-9 * np.max(np.abs(P_exact))
+    assert np.max(np.abs(v - v_exact)) <= 1e-9
+
+
 def test_friction_is_finite_where_the_wall_does_not_slip():
     """At a stagnant wall point (v = 0) the smoothed slip direction is 0, not NaN: the
     friction residual and its derivative are finite, so Newton can pass through it."""

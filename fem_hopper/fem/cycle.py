@@ -223,7 +223,10 @@ class Cycles:
         dofs = int(u.function_space.dofmap.index_map.size_global * forms.N_FIELDS + 1)
         record = {"cells": int(mesh_data.info.get("cells", 0)), "dofs": dofs,
                   "h_min": float(mesh_data.info.get("h_min", 0.0)),
-                  "newton_iterations": attempts.iterations}
+                  "newton_iterations": attempts.iterations,
+                  # the steps that assembled and factorised a Hessian, and the chord
+                  # steps that reused one (fem/problem.py)
+                  "hessians": dict(problem.hessians)}
         return MeshSolve(mesh_data, u, FESolution(self.material, u, mesh_data, self.outline, {},
                                                   self.reduction),
                          velocity_scale, problem.flux_target,

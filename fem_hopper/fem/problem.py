@@ -16,6 +16,21 @@ map, so dolfinx assembles ``H`` straight into it (``compat.assemble_matrix_local
 same in dolfinx 0.5 and 0.9 and in parallel); the border entries are added after it.
 The matrix is kept across SNES set-ups (continuation attempts, Hessian kinds).
 
+Chord steps.  An exact Newton step that cut the residual norm by at least
+:data:`REUSE_AFTER_FRESH` has left the iterate deep in Newton's basin, where the
+Hessian barely changes over the remaining steps: the next step reuses the factorised
+Hessian (one residual and one back-substitution instead of an assembly and a
+factorisation, which are most of a step's time), and so does each step after a chord
+step that cut the residual by :data:`REUSE_AFTER_CHORD`; a chord step that contracts
+less hands the next step a fresh Hessian again.  Gauss-Newton steps never reuse (their
+matrix is not the Jacobian, and their phase ends at a loose tolerance anyway).  The
+convergence test is the residual's, as for exact steps, so the converged state is the
+same to the SNES tolerances.  Measured on the demo's MN square (P3, last of two meshes):
+after the Gauss-Newton descent the exact steps cut the residual 1600x, 170x and 60x
+(the smoothed friction direction near stagnant points, not the linear solve, limits
+them: GMRES on the factorisation to 1e-13 gives the same steps), and three chord steps
+after the first cut it 11x, 9x and 9x, at a fifteenth of the cost each.
+
 Linear solvers (option ``linear_solver``):
 
 * ``"mumps"``: ``preonly`` + symmetric-indefinite ``LDL^T`` (MUMPS ``cholesky`` on the
@@ -50,6 +65,13 @@ __all__ = ["FluxConstrainedProblem", "build_problem", "measures", "parse_petsc_o
            "DEFAULT_PETSC_OPTIONS"]
 
 _ids = count()
+#: an exact step with a fresh Hessian that multiplied the residual norm by at most this
+#: lets the next step reuse its factorisation (module docstring: chord steps)
+REUSE_AFTER_FRESH = 1e-2
+#: a chord step that multiplied the residual norm by at most this lets the next one reuse
+#: the factorisation again (chords contract linearly: 0.2 still costs less per digit
+#: than a fresh Hessian, about fifteen times a chord's time)
+REUSE_AFTER_CHORD = 0.2
 
 DEFAULT_PETSC_OPTIONS = {
     "mumps": {
@@ -99,6 +121,9 @@ class FluxConstrainedProblem:
 
     Attributes:
         timings: ``compile_seconds``, ``assemble_seconds`` (cumulative).
+        hessians: ``{"factorised": n, "reused": n}``, the SNES Jacobians of this
+            problem factorised afresh and those answered by the last factorisation
+            (chord steps).
     """
 
     def __init__(self, u, terms, flux, flux_target, flux_component, jit_options=None):
@@ -145,6 +170,8 @@ class FluxConstrainedProblem:
         self.factor_failure = None
         self._workspace = 0  # the largest ICNTL(14) a factorisation of this matrix used
         self.residual_history = []
+        self.hessians = {"factorised": 0, "reused": 0}
+        self._chords = self._reused = False
         self.snes = None
 
     # -- augmented vector <-> Function ------------------------------------------------
@@ -180,6 +207,11 @@ class FluxConstrainedProblem:
         self.timings["assemble_seconds"] += time.perf_counter() - t0
 
     def _jacobian(self, snes, z, A, P):
+        self._reused = self._chord_step(snes)
+        if self._reused:
+            # the matrix is left untouched, so PETSc's PC keeps its factorisation
+            self.hessians["reused"] += 1
+            return
         t0 = time.perf_counter()
         self._unpack(z)
         P.zeroEntries()
@@ -199,6 +231,16 @@ class FluxConstrainedProblem:
         # workspace (fem/mumps.py); the solve then reuses this factorisation
         self.factor_failure, percent = factorise(snes.getKSP(), P)
         self._workspace = max(self._workspace, percent or 0)
+        self.hessians["factorised"] += 1
+
+    def _chord_step(self, snes):
+        """Whether this Newton step reuses the factorised Hessian (module docstring)."""
+        history = snes.getConvergenceHistory()[0]
+        # history: the residual norms up to this step's (the same on every rank)
+        if not (self._chords and len(history) >= 2 and self.factor_failure is None):
+            return False
+        limit = REUSE_AFTER_CHORD if self._reused else REUSE_AFTER_FRESH
+        return bool(history[-1] <= limit * history[-2])
 
     def _bordered_matrix(self):
         """The matrix ``[[H, b], [b^T, 0]]``, preallocated once per problem and kept for
@@ -317,6 +359,9 @@ class FluxConstrainedProblem:
         self.destroy_snes()
         prefix = f"fem_hopper_{next(_ids)}_"
         self._H = self._hessian_form(hessian)
+        # Gauss-Newton's matrix is not the Jacobian: its phase ends loose (rtol 1e-4) and
+        # a chord there only moves work into the exact phase (measured on the demo)
+        self._chords, self._reused = hessian == "exact", False
         self._bordered_matrix().setOptionsPrefix(prefix)
         snes = PETSc.SNES().create(self.comm)
         snes.setOptionsPrefix(prefix)
