@@ -326,6 +326,23 @@ def test_a_mesh_beyond_the_budget_is_cut_again(monkeypatch):
     assert mesh is None and "fe.max_dofs" in why and len(step.record["next_mesh_recut_from_dofs"]) == 3
 
 
+def test_a_mesh_that_adds_few_cells_keeps_the_calibration():
+    """A mesh whose model adds almost no cells (below adapt.RATIO_BASE of them) says
+    nothing of gmsh's grading: the calibration the plan was made with stands (it was
+    reset to 1 before); a mesh that adds cells calibrates the next prediction."""
+    from fem_hopper.fem import adapt
+
+    rng = np.random.default_rng(3)
+    points, h = rng.random((400, 2)), rng.uniform(0.02, 0.08, 400)
+    barely = h * 0.995  # the model adds about 1 % of the cells
+    plan, why = adapt.budgeted_sizes(points, h, barely, 10.0, 10 ** 6, ratio=2.5)
+    assert why is None and plan.model_cells - len(h) < adapt.RATIO_BASE * len(h)
+    assert plan.ratio(len(h) + 1) == 2.5
+    plan, _ = adapt.budgeted_sizes(points, h, 0.5 * h, 10.0, 10 ** 6, ratio=2.5)
+    added = plan.model_cells - len(h)
+    assert plan.ratio(len(h) + 1.5 * added) == pytest.approx(1.5)
+
+
 def test_coarse_slot_says_it_is_not_resolved(capfd):
     """The 4:1 slot (meshes/slot.csv, 600 x 150 mm at 500 mm) on one coarse mesh: the
     result says it misses the default targets (once silently 1.9 % off in P)."""

@@ -69,7 +69,9 @@ BUDGET_SHARE = 0.85
 MIN_GROWTH = 1.25
 #: The range of the calibration of the cell model by the last mesh (:func:`budgeted_sizes`)
 RATIO_RANGE = (0.5, 4.0)
-#: ... which a mesh calibrates only when the model added this share of its cells
+#: ... which a mesh calibrates only when the model added this share of its cells (a
+#: mesh that adds fewer says nothing of gmsh's grading: the calibration it was planned
+#: with stands)
 RATIO_BASE = 0.05
 _MAX_REFINE = 4.0
 _MAX_COARSEN = 2.0
@@ -175,6 +177,7 @@ class Refinement:
         sizes: the lengths the next mesh is made with (``h_new``, or cut).
         model_cells: :func:`predicted_cells` of ``sizes``, the model's count.
         asked: the dofs ``h_new`` would need (calibrated), when they were cut; else None.
+        calibration: the ratio the prediction was calibrated with (:func:`budgeted_sizes`).
     """
 
     points: np.ndarray
@@ -186,6 +189,7 @@ class Refinement:
     sizes: np.ndarray
     model_cells: float
     asked: float = None
+    calibration: float = 1.0
 
     def size_map(self):
         """The ``f(X, Y) -> size`` gmsh meshes with (:func:`size_map`)."""
@@ -197,11 +201,12 @@ class Refinement:
 
     def ratio(self, meshed_cells):
         """The cells gmsh added to the present mesh's, over those the model added, in
-        the mesh it made from :attr:`sizes` (1 when the model added almost none;
-        :func:`budgeted_sizes` clips it to :data:`RATIO_RANGE`)."""
+        the mesh it made from :attr:`sizes` (:attr:`calibration` when the model added
+        almost none, :data:`RATIO_BASE`; :func:`budgeted_sizes` clips it to
+        :data:`RATIO_RANGE`)."""
         added = self.model_cells - len(self.h)
         if added < RATIO_BASE * len(self.h):
-            return 1.0
+            return self.calibration
         return (meshed_cells - len(self.h)) / added
 
     def recut(self, meshed_cells):
@@ -241,7 +246,7 @@ def budgeted_sizes(points, h, h_new, dofs_per_cell, max_dofs, ratio=1.0, limit=N
     predicted = (len(h) + ratio * max(cells - len(h), 0.0)) * dofs_per_cell
     limit = f"fe.max_dofs = {max_dofs}" if limit is None else limit
     common = dict(points=points, h=h, h_new=h_new, dofs_per_cell=dofs_per_cell, max_dofs=max_dofs,
-                  limit=limit)
+                  limit=limit, calibration=ratio)
     if predicted <= max_dofs:
         return Refinement(sizes=h_new, model_cells=cells, **common), None
     allowed = BUDGET_SHARE * max_dofs / dofs_per_cell
