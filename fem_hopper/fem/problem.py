@@ -27,9 +27,11 @@ matrix is not the Jacobian, and their phase ends at a loose tolerance anyway).  
 convergence test is the residual's, as for exact steps, so the converged state is the
 same to the SNES tolerances.  Measured on the demo's MN square (P3, last of two meshes):
 after the Gauss-Newton descent the exact steps cut the residual 1600x, 170x and 60x
-(the smoothed friction direction near stagnant points, not the linear solve, limits
-them: GMRES on the factorisation to 1e-13 gives the same steps), and three chord steps
-after the first cut it 11x, 9x and 9x, at a fifteenth of the cost each.
+(not the linear solve: GMRES on the factorisation to a relative 1e-13 gives the same
+steps; nor the slip smoothing: ``SLIP_REGULARISATION`` 100 times larger gives 1650x,
+180x, 53x; the cause is not known), and three chord steps after the first cut it 11x,
+9x and 9x, each at about a twentieth of a fresh step's cost (cProfile of that solve:
+11 Hessians assembled and factorised in 7.3 s, five back-substitutions in 0.11 s).
 
 Linear solvers (option ``linear_solver``):
 
@@ -70,7 +72,7 @@ _ids = count()
 REUSE_AFTER_FRESH = 1e-2
 #: a chord step that multiplied the residual norm by at most this lets the next one reuse
 #: the factorisation again (chords contract linearly: 0.2 still costs less per digit
-#: than a fresh Hessian, about fifteen times a chord's time)
+#: than a fresh Hessian, about twenty times a chord's time)
 REUSE_AFTER_CHORD = 0.2
 
 DEFAULT_PETSC_OPTIONS = {
