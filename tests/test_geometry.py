@@ -462,3 +462,55 @@ def test_curvature_spread_and_the_chosen_degree():
     assert chosen_degree(0, 1e-4, circle) == DEFAULT_DEGREE
     assert chosen_degree(0, 0.0, circle) == DEFAULT_DEGREE  # one mesh: no target
     assert chosen_degree(2, 1e-6, circle) == 2
+
+
+def _crossing_by_all_pairs(pts):
+    """Whether two non-adjacent edges of the closed polygon ``pts`` intersect (every pair,
+    proper crossings and touching alike): the reference of the sweep below."""
+    n = len(pts)
+
+    def orient(p, q, r):
+        return np.sign((q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0]))
+
+    def on_segment(p, q, r):
+        return min(p[0], q[0]) <= r[0] <= max(p[0], q[0]) and min(p[1], q[1]) <= r[1] <= max(p[1], q[1])
+
+    for i in range(n):
+        for j in range(i + 2, n):
+            if i == 0 and j == n - 1:
+                continue
+            p1, p2, q1, q2 = pts[i], pts[(i + 1) % n], pts[j], pts[(j + 1) % n]
+            o1, o2, o3, o4 = orient(p1, p2, q1), orient(p1, p2, q2), orient(q1, q2, p1), orient(q1, q2, p2)
+            if o1 != o2 and o3 != o4:
+                return True
+            for o, a, b, c in ((o1, p1, p2, q1), (o2, p1, p2, q2), (o3, q1, q2, p1), (o4, q1, q2, p2)):
+                if o == 0 and on_segment(a, b, c):
+                    return True
+    return False
+
+
+def test_self_intersection_sweep_finds_what_all_pairs_find():
+    """The validation's sweep in x (geometry/loops.py) finds a crossing exactly when the
+    check of every pair of edges does, on random polygons with and without crossings."""
+    from fem_hopper.geometry.loops import self_intersection
+
+    class Polygon:
+        def __init__(self, pts):
+            self.pts, self.size = pts, float(np.ptp(pts, axis=0).max())
+
+        def polygon(self, tol, max_points):
+            return self.pts
+
+    rng = np.random.default_rng(7)
+    found = []
+    for trial in range(300):
+        n = int(rng.integers(4, 40))
+        theta = np.sort(rng.uniform(0, 2 * np.pi, n))
+        radius = 1 + rng.uniform(0, 0.8) * rng.standard_normal(n) if trial % 2 else np.ones(n)
+        pts = np.c_[radius * np.cos(theta), radius * np.sin(theta)]
+        if trial % 3 == 0:
+            pts = rng.uniform(-1, 1, (n, 2))
+        crossing = _crossing_by_all_pairs(pts)
+        assert (self_intersection(Polygon(pts), 1e-12) is not None) == crossing, trial
+        found.append(crossing)
+    assert 50 < sum(found) < 250  # both kinds were tried
