@@ -64,6 +64,30 @@ def test_chord_steps_reach_the_exact_newton_answer(shape, monkeypatch):
     assert np.max(np.abs(v - v_exact)) <= 1e-9
 
 
+def test_newton_that_fails_with_chord_steps_is_retried_with_fresh_hessians(monkeypatch):
+    """Chord steps forced at every step after the first (thresholds no step can miss) do
+    not converge within the cone's capped direct attempt; the solve is then run again with
+    a fresh Hessian at every step (fem/problem.py) and reaches exact Newton's answer."""
+    from fem_hopper.fem import problem
+
+    mat = make_material("mn", DELTA)
+
+    def run():
+        sol = solve_fe(Cone(THETA_W), mat, MU_W, degree=2, mesh_size=0.2, symmetry="auto",
+                       estimate=False)
+        return sol.info["cycles"][-1]["hessians"], sol.info["continuation"], _fields(sol)
+
+    monkeypatch.setattr(problem, "REUSE_AFTER_FRESH", 0.0)
+    _, _, (P_exact, v_exact) = run()
+    monkeypatch.setattr(problem, "REUSE_AFTER_FRESH", 1e3)
+    monkeypatch.setattr(problem, "REUSE_AFTER_CHORD", 1e3)
+    hessians, path, (P, v) = run()
+    assert hessians["retried"] == 1 and hessians["reused"] >= 5
+    assert path == []  # the direct attempt, not the globalised fallback
+    assert np.max(np.abs(P - P_exact)) <= 1e-9 * np.max(np.abs(P_exact))
+    assert np.max(np.abs(v - v_exact)) <= 1e-9
+
+
 def test_friction_is_finite_where_the_wall_does_not_slip():
     """At a stagnant wall point (v = 0) the smoothed slip direction is 0, not NaN: the
     friction residual and its derivative are finite, so Newton can pass through it."""

@@ -22,7 +22,10 @@ Hessian barely changes over the remaining steps: the next step reuses the factor
 Hessian (one residual and one back-substitution instead of an assembly and a
 factorisation, which are most of a step's time), and so does each step after a chord
 step that cut the residual by :data:`REUSE_AFTER_CHORD`; a chord step that contracts
-less hands the next step a fresh Hessian again.  Gauss-Newton steps never reuse (their
+less hands the next step a fresh Hessian again; a solve that fails after chord steps
+(a line search that a chord direction could not satisfy: the Hessian changed faster
+than the last step said, as on the 4:1 slot's adapted meshes at target 2.5e-5) is run
+again from its start with a fresh Hessian at every step.  Gauss-Newton steps never reuse (their
 matrix is not the Jacobian, and their phase ends at a loose tolerance anyway).  The
 convergence test is the residual's, as for exact steps, so the converged state is the
 same to the SNES tolerances.  Measured on the demo's MN square (P3, last of two meshes):
@@ -125,7 +128,7 @@ class FluxConstrainedProblem:
         timings: ``compile_seconds``, ``assemble_seconds`` (cumulative).
         hessians: ``{"factorised": n, "reused": n}``, the SNES Jacobians of this
             problem factorised afresh and those answered by the last factorisation
-            (chord steps).
+            (chord steps); ``"retried": n`` the solves run again without chords.
     """
 
     def __init__(self, u, terms, flux, flux_target, flux_component, jit_options=None):
@@ -426,20 +429,39 @@ class FluxConstrainedProblem:
     def solve(self):
         """Run SNES from the Function's current values.
 
+        A solve that fails after chord steps is run again from the same start with a
+        fresh Hessian at every step (module docstring: chord steps).
+
         Returns:
-            ``(converged, reason, iterations, seconds)``; the Function holds the last iterate.
+            ``(converged, reason, iterations, seconds)``; the Function holds the last
+            iterate; ``iterations`` and :attr:`residual_history` count both runs.
         """
         t0 = time.perf_counter()
+        start = self.u.x.array.copy()
+        reused = self.hessians["reused"]
+        reason, iterations, history = self._run_snes()
+        if reason <= 0 and self.hessians["reused"] > reused:
+            progress.report("fe: Newton with chord steps failed; again with a fresh Hessian "
+                            "at every step")
+            self.hessians["retried"] = self.hessians.get("retried", 0) + 1
+            self._chords = False
+            self.u.x.array[:] = start
+            self.u.x.scatter_forward()
+            reason, more, again = self._run_snes()
+            iterations, history = iterations + more, history + again
+        report_unused(self._prefix, self._user_keys)
+        self.residual_history = history
+        return reason > 0, reason, iterations, time.perf_counter() - t0
+
+    def _run_snes(self):
+        """One SNES solve from the Function: ``(reason, iterations, residual norms)``."""
         z = self.initial_vector()
         with petsc_errors(self._user_options):
             self.snes.solve(None, z)
-        report_unused(self._prefix, self._user_keys)
-        seconds = time.perf_counter() - t0
         self._unpack(z)
-        reason = self.snes.getConvergedReason()
         history = self.snes.getConvergenceHistory()[0]
-        self.residual_history = [float(r) for r in history]
-        return reason > 0, reason, self.snes.getIterationNumber(), seconds
+        return (self.snes.getConvergedReason(), self.snes.getIterationNumber(),
+                [float(r) for r in history])
 
     def destroy_snes(self):
         """Free the SNES, the bordered matrix and this problem's PETSc options."""
