@@ -23,9 +23,9 @@ Hessian (one residual and one back-substitution instead of an assembly and a
 factorisation, which are most of a step's time), and so does each step after a chord
 step that cut the residual by :data:`REUSE_AFTER_CHORD`; a chord step that contracts
 less hands the next step a fresh Hessian again; a solve that fails after chord steps
-(a line search that a chord direction could not satisfy: the Hessian changed faster
-than the last step said, as on the 4:1 slot's adapted meshes at target 2.5e-5) is run
-again from its start with a fresh Hessian at every step.  Gauss-Newton steps never reuse (their
+is run again from its start with a fresh Hessian at every step (the 4:1 slot at target
+2.5e-5: on its seventh mesh the exact phase stopped at the chord step after a fresh one
+that had cut the residual to 3e-9, and the friction path that followed diverged).  Gauss-Newton steps never reuse (their
 matrix is not the Jacobian, and their phase ends at a loose tolerance anyway).  The
 convergence test is the residual's, as for exact steps, so the converged state is the
 same to the SNES tolerances.  Measured on the demo's MN square (P3, last of two meshes):
