@@ -22,19 +22,25 @@ Hessian barely changes over the remaining steps: the next step reuses the factor
 Hessian (one residual and one back-substitution instead of an assembly and a
 factorisation, which are most of a step's time), and so does each step after a chord
 step that cut the residual by :data:`REUSE_AFTER_CHORD`; a chord step that contracts
-less hands the next step a fresh Hessian again; a solve that fails after chord steps
-is run again from its start with a fresh Hessian at every step (the 4:1 slot at target
-2.5e-5: on its seventh mesh the exact phase stopped at the chord step after a fresh one
-that had cut the residual to 3e-9, and the friction path that followed diverged).  Gauss-Newton steps never reuse (their
+less hands the next step a fresh Hessian again.  Gauss-Newton steps never reuse (their
 matrix is not the Jacobian, and their phase ends at a loose tolerance anyway).  The
 convergence test is the residual's, as for exact steps, so the converged state is the
-same to the SNES tolerances.  Measured on the demo's MN square (P3, last of two meshes):
-after the Gauss-Newton descent the exact steps cut the residual 1600x, 170x and 60x
-(not the linear solve: GMRES on the factorisation to a relative 1e-13 gives the same
-steps; nor the slip smoothing: ``SLIP_REGULARISATION`` 100 times larger gives 1650x,
-180x, 53x; the cause is not known), and three chord steps after the first cut it 11x,
-9x and 9x, each at about a twentieth of a fresh step's cost (cProfile of that solve:
-11 Hessians assembled and factorised in 7.3 s, five back-substitutions in 0.11 s).
+same to the SNES tolerances.
+
+A solve that fails after chord steps is run again with a fresh Hessian at every step,
+from where it stopped if its residual fell, else from its start.  Measured where this
+was needed: the 4:1 slot at target 2.5e-5, on its seventh mesh, stopped at the chord
+step after a fresh one that had cut the residual to 3e-9, and the friction path that
+followed diverged; and a capped direct attempt of the estimate's fallback ran out of
+steps at 1.1e-8 (the globalised solve then did the rest).
+
+Measured on the demo's MN square (P3, last of two meshes): after the Gauss-Newton
+descent the exact steps cut the residual 1600x, 170x and 60x (not the linear solve:
+GMRES on the factorisation to a relative 1e-13 gives the same steps; nor the slip
+smoothing: ``SLIP_REGULARISATION`` 100 times larger gives 1650x, 180x, 53x; the cause is
+not known), and three chord steps after the first cut it 11x, 9x and 9x, each at about a
+twentieth of a fresh step's cost (cProfile of that solve: 11 Hessians assembled and
+factorised in 7.3 s, five back-substitutions in 0.11 s).
 
 Linear solvers (option ``linear_solver``):
 
@@ -429,8 +435,9 @@ class FluxConstrainedProblem:
     def solve(self):
         """Run SNES from the Function's current values.
 
-        A solve that fails after chord steps is run again from the same start with a
-        fresh Hessian at every step (module docstring: chord steps).
+        A solve that fails after chord steps is run again with a fresh Hessian at every
+        step, from its last iterate when that is closer than its start (module docstring:
+        chord steps).
 
         Returns:
             ``(converged, reason, iterations, seconds)``; the Function holds the last
@@ -445,8 +452,11 @@ class FluxConstrainedProblem:
                             "at every step")
             self.hessians["retried"] = self.hessians.get("retried", 0) + 1
             self._chords = False
-            self.u.x.array[:] = start
-            self.u.x.scatter_forward()
+            if not history or history[-1] >= history[0]:
+                # from the start unless the failed run got closer (a capped attempt that
+                # ran out of steps, or a line search that failed at its last point)
+                self.u.x.array[:] = start
+                self.u.x.scatter_forward()
             reason, more, again = self._run_snes()
             iterations, history = iterations + more, history + again
         report_unused(self._prefix, self._user_keys)
