@@ -34,13 +34,13 @@ step after a fresh one that had cut the residual to 3e-9, and the friction path 
 followed diverged; and a capped direct attempt of the estimate's fallback ran out of
 steps at 1.1e-8 (the globalised solve then did the rest).
 
-Measured on the demo's MN square (P3, last of two meshes): after the Gauss-Newton
-descent the exact steps cut the residual 1600x, 170x and 60x (not the linear solve:
-GMRES on the factorisation to a relative 1e-13 gives the same steps; nor the slip
-smoothing: ``SLIP_REGULARISATION`` 100 times larger gives 1650x, 180x, 53x; the cause is
-not known), and three chord steps after the first cut it 11x, 9x and 9x, each at about a
-twentieth of a fresh step's cost (cProfile of that solve: 11 Hessians assembled and
-factorised in 7.3 s, five back-substitutions in 0.11 s).
+Measured on the demo's MN square (``bench/bench_chord_steps.py``,
+``bench/results/chord_steps.md``; P3, last of two meshes): after the Gauss-Newton descent
+the exact steps cut the residual 1600x, 170x and 60x (not the linear solve: GMRES on the
+factorisation to a relative 1e-13 gives the same steps; nor the slip smoothing:
+``SLIP_REGULARISATION`` 100 times larger gives about the same; the cause is not known),
+and three chord steps after the first cut it 12x, 9x and 9x; the P3 solves factorise 7
+Hessians instead of 9.
 
 Linear solvers (option ``linear_solver``):
 
@@ -80,8 +80,8 @@ _ids = count()
 #: lets the next step reuse its factorisation (module docstring: chord steps)
 REUSE_AFTER_FRESH = 1e-2
 #: a chord step that multiplied the residual norm by at most this lets the next one reuse
-#: the factorisation again (chords contract linearly: 0.2 still costs less per digit
-#: than a fresh Hessian, about twenty times a chord's time)
+#: the factorisation again (chords contract linearly, but a chord is one residual and one
+#: back-substitution, a fresh step an assembly and a factorisation)
 REUSE_AFTER_CHORD = 0.2
 
 DEFAULT_PETSC_OPTIONS = {
@@ -134,7 +134,7 @@ class FluxConstrainedProblem:
         timings: ``compile_seconds``, ``assemble_seconds`` (cumulative).
         hessians: ``{"factorised": n, "reused": n}``, the SNES Jacobians of this
             problem factorised afresh and those answered by the last factorisation
-            (chord steps); ``"retried": n`` the solves run again without chords.
+            (chord steps), and ``"retried"`` the solves run again without chords.
     """
 
     def __init__(self, u, terms, flux, flux_target, flux_component, jit_options=None):
@@ -181,7 +181,7 @@ class FluxConstrainedProblem:
         self.factor_failure = None
         self._workspace = 0  # the largest ICNTL(14) a factorisation of this matrix used
         self.residual_history = []
-        self.hessians = {"factorised": 0, "reused": 0}
+        self.hessians = {"factorised": 0, "reused": 0, "retried": 0}
         self._chords = self._reused = False
         self.snes = None
 
@@ -218,11 +218,16 @@ class FluxConstrainedProblem:
         self.timings["assemble_seconds"] += time.perf_counter() - t0
 
     def _jacobian(self, snes, z, A, P):
+        # SNES's callback: a chord step or a fresh Hessian (module docstring)
         self._reused = self._chord_step(snes)
         if self._reused:
             # the matrix is left untouched, so PETSc's PC keeps its factorisation
             self.hessians["reused"] += 1
             return
+        self._fresh_jacobian(snes, z, A, P)
+
+    def _fresh_jacobian(self, snes, z, A, P):
+        """Assemble the bordered Hessian at ``z`` into ``P`` and factorise it."""
         t0 = time.perf_counter()
         self._unpack(z)
         P.zeroEntries()
@@ -371,7 +376,8 @@ class FluxConstrainedProblem:
         prefix = f"fem_hopper_{next(_ids)}_"
         self._H = self._hessian_form(hessian)
         # Gauss-Newton's matrix is not the Jacobian: its phase ends loose (rtol 1e-4) and
-        # a chord there only moves work into the exact phase (measured on the demo)
+        # a chord there only hands the exact phase a looser start (tried on the demo: no
+        # Hessian fewer)
         self._chords, self._reused = hessian == "exact", False
         self._bordered_matrix().setOptionsPrefix(prefix)
         snes = PETSc.SNES().create(self.comm)
@@ -419,7 +425,8 @@ class FluxConstrainedProblem:
         with petsc_errors(self._user_options):
             snes.computeFunction(z, self.f)
             if new_jacobian:
-                snes.computeJacobian(z, self._A, self._A)
+                # straight to the assembly: the chord decision is the SNES solve's own
+                self._fresh_jacobian(snes, z, self._A, self._A)
                 ksp.setOperators(self._A, self._A)
             ksp.solve(self.f, dz)
         dz.scale(-1.0)
@@ -450,7 +457,7 @@ class FluxConstrainedProblem:
         if reason <= 0 and self.hessians["reused"] > reused:
             progress.report("fe: Newton with chord steps failed; again with a fresh Hessian "
                             "at every step")
-            self.hessians["retried"] = self.hessians.get("retried", 0) + 1
+            self.hessians["retried"] += 1
             self._chords = False
             if not history or history[-1] >= history[0]:
                 # from the start unless the failed run got closer (a capped attempt that

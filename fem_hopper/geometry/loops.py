@@ -24,8 +24,8 @@ def self_intersection(outline, tol):
     """First crossing of two non-adjacent edges of a fine polygonisation, or ``None``.
 
     The candidate pairs come from a sweep in ``x`` (edges sorted by their left end: an
-    edge's candidates are those that start before it ends), not from all ``n^2`` pairs:
-    for the demo's p = 20 square (4000 edges) 0.02 s instead of 0.28 s.
+    edge's candidates are those that start before it ends), not from all ``n^2`` pairs
+    (the demo's p = 20 square, 4000 edges: ``bench/bench_chord_steps.py`` times it).
     """
     poly = outline.polygon(tol=max(tol, 1e-6 * outline.size), max_points=4000)
     n = len(poly)
