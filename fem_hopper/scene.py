@@ -60,6 +60,10 @@ _HOPPER = {
     "z_outlet": Option(float, None, "outline: height of the outlet section (with outlet_file)"),
     "layer": Option(str, None, "outline: DXF layer holding the outline"),
     "spline": Option(bool, False, "outline: point lists are a periodic spline, not a polygon"),
+    "corner_radius": Option(float, None, "outline: radius of fillets rounding every sharp corner "
+                            "(drawing units): with wall friction a sharp corner off the "
+                            "section's mirror lines makes the fields singular, and no mesh "
+                            "resolves them", check=lambda x: x > 0, requirement="must be positive"),
     "similarity_tol": Option(float, 1e-3, "outline: relative tolerance of the self-similarity check",
                              check=lambda x: 0 < x < 1, requirement="must lie in (0, 1)"),
     "tilt_deg": Option(float, 0.0, "tilt of the hopper axis from vertical, about e2",

@@ -16,7 +16,7 @@ _SHAPE_KEYS = {
     "theta_w_deg": ("cone", "pnorm", "nozzle"),
 }
 _OUTLINE_KEYS = ("file", "units", "height", "apex", "outlet_file", "z_rim", "z_outlet", "layer",
-                 "spline", "similarity_tol")
+                 "spline", "similarity_tol", "corner_radius")
 # method-specific tables and the methods that read them
 _METHOD_TABLES = {"fe": ("fe",), "spectral": ("spectral",), "radial": ("radial",)}
 

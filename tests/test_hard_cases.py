@@ -319,6 +319,15 @@ CASES = {
                    'target_error = 0\n[output]\nprobes = []\n'},
         ["run", "o.toml", "--out", "out"], 0, warnings=("hopper.height", "hopper.apex",
                                                         "outlet_file")),
+    "corner_radius_too_large": Case(
+        {"o.toml": '[hopper]\nshape = "outline"\nunits = "mm"\nheight = 500\ncorner_radius = 500\n'
+                   f'file = "{os.path.join(MESHES, "chamfered_square.dxf")}"\n[solver]\n'
+                   'method = "fe"\n'},
+        ["run", "o.toml", "--out", "out"], 2,
+        ("hopper.corner_radius = 500 mm", "too large", "102.4 mm"), check=_no_solve),
+    "corner_radius_on_a_cone": Case({"c.toml": CONE.replace('"cone"\n', '"cone"\ncorner_radius = 5\n')},
+                                    ["run", "c.toml", "--out", "out"], 0,
+                                    warnings=("hopper.corner_radius", "outline")),
     # -- CAD (the rows of tests/test_outline_io.py CRASH_CASES, one through the CLI) -----
     "csv_spline_outline": Case({}, ["outline", os.path.join(MESHES, "square.csv"), "--units", "mm",
                                     "--height", "500", "--spline", "--png", "o.png",

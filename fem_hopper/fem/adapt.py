@@ -126,8 +126,9 @@ def error_at_junctions(points, indicator, outline, stalled):
     which += [f"{len(joints)} joint(s) between its pieces"] if joints else []
     words = (f"; {share:.0%} of the estimated error sits within {radius:.2g} of the outline's "
              f"{' and '.join(which)}, where the fields are not smooth"
-             + (" and refining does not reduce it (round the corners, or accept the estimate)"
-                if stalled else ""))
+             + (" and refining does not reduce it" if stalled else "")
+             + (" (with wall friction a sharp corner off a mirror line makes them singular: "
+                "give the corners their real radius, hopper.corner_radius)" if corners else ""))
     return {"share": share, "radius": radius, "corners": len(corners), "joints": len(joints)}, words
 
 

@@ -23,6 +23,7 @@ import os
 import numpy as np
 
 from ..errors import InputError
+from .fillet import round_corners
 from .outline import PlanarOutline, chain_pieces
 from .placement import UNITS, outline_from_sections, place_outline, unit_scale
 
@@ -119,13 +120,16 @@ def read_drawing(path, units, layer=None, spline=False, name=None):
 
 
 def read_outline(path, units=None, height=None, apex=(0.0, 0.0), outlet=None, z_rim=None,
-                 z_outlet=None, layer=None, spline=False, rel_tol=1e-3, validate=True):
+                 z_outlet=None, layer=None, spline=False, rel_tol=1e-3, validate=True,
+                 corner_radius=None):
     """Cross-section on ``x3 = 1`` from a CAD file, validated.
 
     Exactly one placement: ``height`` (+ ``apex``) for a drawing; ``outlet`` (second
     drawing) with ``z_rim`` and ``z_outlet``; or nothing for a STEP/IGES/BREP hopper
     surface (sliced at a quarter and three quarters of its height).  All lengths
-    (``height``, ``apex``, ``z_*``) are in the drawing ``units``.
+    (``height``, ``apex``, ``z_*``) are in the drawing ``units``.  ``corner_radius`` (drawing
+    units) rounds every sharp corner of the section (:func:`.fillet.round_corners`); with
+    two sections or a surface it applies to the rim section (``file``).
 
     Raises:
         InputError: as :func:`read_drawing`, :func:`outline_from_sections` and
@@ -146,6 +150,7 @@ def read_outline(path, units=None, height=None, apex=(0.0, 0.0), outlet=None, z_
             low = _loop_outline(lo, scale, name, dict(src))
             out = outline_from_sections(top, z_hi * scale, low, z_lo * scale, rel_tol, name)
             out.source.update(placement="surface slices", slices_m=[z_lo * scale, z_hi * scale])
+            out = _rounded_placed(out, corner_radius, scale, units)
             return out.validate() if validate else out
     if outlet is not None:
         if z_rim is None or z_outlet is None:
@@ -155,15 +160,27 @@ def read_outline(path, units=None, height=None, apex=(0.0, 0.0), outlet=None, z_
         out = outline_from_sections(rim, float(z_rim) * scale, low, float(z_outlet) * scale,
                                     rel_tol, name)
         out.source.update(placement="two sections", outlet_file=str(outlet))
+        out = _rounded_placed(out, corner_radius, scale, units)
     else:
         if height is None:
             raise InputError(f"hopper.height missing for {name}: give the outline plane's height "
                              "above the apex (or an outlet section)")
         drawing, z = read_drawing(path, units, layer, spline)
+        if corner_radius is not None:  # in the drawing's frame: messages name its points
+            drawing = round_corners(drawing, float(corner_radius) * scale, scale, units)
         out = place_outline(drawing, float(height) * scale, np.asarray(apex, dtype=float) * scale)
         # the drawing's plane in its own frame (a 2-D drawing: z = 0), for output there
         out.source.update(placement="height", plane_z_m=0.0 if z is None else float(z))
     return out.validate() if validate else out
+
+
+def _rounded_placed(out, corner_radius, scale, units):
+    """``out`` (placed on ``x3 = 1``) with its corners rounded, the radius given in the
+    drawing's units at the rim section's height."""
+    if corner_radius is None:
+        return out
+    per_unit = scale / out.source["height_m"]
+    return round_corners(out, float(corner_radius) * per_unit, per_unit, units)
 
 
 def outline_from_table(hopper, base_dir="."):
@@ -171,7 +188,7 @@ def outline_from_table(hopper, base_dir="."):
 
     Keys: ``file`` (relative to ``base_dir``), ``units``, then ``height`` and
     optional ``apex = [x, y]``, or ``outlet_file``, ``z_rim``, ``z_outlet``;
-    optional ``layer`` (DXF), ``spline`` (point lists), ``similarity_tol``.
+    optional ``layer`` (DXF), ``spline`` (point lists), ``similarity_tol``, ``corner_radius``.
     """
     if "file" not in hopper:
         raise InputError("hopper.file missing: shape = 'outline' needs a drawing")
@@ -184,4 +201,5 @@ def outline_from_table(hopper, base_dir="."):
         apex=hopper.get("apex", (0.0, 0.0)),
         outlet=resolve(hopper["outlet_file"]) if hopper.get("outlet_file") else None,
         z_rim=hopper.get("z_rim"), z_outlet=hopper.get("z_outlet"), layer=hopper.get("layer"),
-        spline=bool(hopper.get("spline", False)), rel_tol=float(hopper.get("similarity_tol", 1e-3)))
+        spline=bool(hopper.get("spline", False)), rel_tol=float(hopper.get("similarity_tol", 1e-3)),
+        corner_radius=hopper.get("corner_radius"))
