@@ -118,3 +118,23 @@ def test_l_shape_is_refused_where_its_far_arm_stagnates():
     assert not acc["resolved"] and 0.01 < acc["P"] < 1 and 0.01 < acc["v"] < 1
     v = low.evaluate(np.array([-0.6, 0.0]), np.array([0.6, 0.0]))["v"][:, 2]
     assert v[1] < 0 and 0 < v[0] / v[1] < 0.5  # measured 0.24
+
+
+def test_rounded_chamfers_meet_the_target_the_sharp_ones_cannot():
+    """The chamfered square's 135 degree corners, off its mirror lines, make the fields
+    singular with wall friction: at P2 its estimate stalls near 6e-3 under refinement
+    (``bench/bench_corner_fillet.py``).  Rounded with ``hopper.corner_radius = 10`` mm
+    (``geometry/fillet.py``) the adaptive run meets 3e-3 in P and v and 3e-2 in the wall
+    peak (measured: 2 cycles, P 1.6e-3, wall max 2.9e-2), deforming everywhere."""
+    scene = scene_from_dict({
+        "hopper": {"shape": "outline", "file": "meshes/chamfered_square.dxf", "units": "mm",
+                   "height": 500, "corner_radius": 10.0},
+        "material": {"model": "mn", "delta_deg": DELTA, "mu_w": MU_W},
+        "solver": {"method": "fe"},
+        "fe": {"degree": 2, "target_error": 3e-3, "wall_target_error": 3e-2, "max_dofs": 30000}},
+        base_dir=_ROOT)
+    sol = solve_scene(scene)
+    acc, checks = sol.info["accuracy"], sol.info["checks"]
+    assert acc["resolved"] and acc["P"] <= 3e-3 and acc["v"] <= 3e-3 and acc["wall_max"] <= 3e-2
+    assert checks["min_L_over_mean_L"] > 0.5 and checks["friction_sign_violation"] < 1e-3
+    assert sol.info["symmetry"]["order"] == 8  # the rounded outline keeps its mirror group
