@@ -176,6 +176,9 @@ def build_parser():
     outline.add_argument("--z-outlet", type=_finite_float, metavar="Z", help="height of the outlet")
     outline.add_argument("--layer", help="DXF layer holding the outline")
     outline.add_argument("--spline", action="store_true", help="point lists are a periodic spline")
+    outline.add_argument("--corner-radius", type=_finite_float, metavar="R",
+                         help="round every sharp corner with a tangent fillet of radius R "
+                              "(drawing units; the scene's hopper.corner_radius)")
     outline.add_argument("--mesh-size", type=_finite_float, metavar="H",
                          help="mesh size on the plane x3 = 1 (default: 1/15 of the outline size)")
     outline.add_argument("--png", default="outline.png", metavar="FILE",
@@ -284,7 +287,7 @@ def _cmd_outline(args):
     outline = read_outline(args.file, args.units, height=args.height,
                            apex=tuple(args.apex) if args.apex else (0.0, 0.0), outlet=args.outlet,
                            z_rim=args.z_rim, z_outlet=args.z_outlet, layer=args.layer,
-                           spline=args.spline)
+                           spline=args.spline, corner_radius=args.corner_radius)
     summary = describe_outline(outline, png_path=args.png or None, mesh_size=args.mesh_size)
     summary["symmetry"] = detect_symmetry(outline).as_dict()
     from .output.results import _jsonable

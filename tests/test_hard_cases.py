@@ -101,6 +101,10 @@ def _two_models(tmp, proc):
     assert set(summary["models"]) == {"vm", "mn"}
 
 
+def _rounded_summary(summary):
+    assert summary["corners"] == [] and summary["pieces"] == {"line": 8, "arc": 8, "spline": 0}
+
+
 def _bom(text):
     return b"\xef\xbb\xbf" + text.encode()
 
@@ -325,6 +329,10 @@ CASES = {
                    'method = "fe"\n'},
         ["run", "o.toml", "--out", "out"], 2,
         ("hopper.corner_radius = 500 mm", "too large", "102.4 mm"), check=_no_solve),
+    "outline_with_corner_radius": Case(
+        {}, ["outline", os.path.join(MESHES, "chamfered_square.dxf"), "--units", "mm",
+             "--height", "500", "--corner-radius", "10", "--png", "", "--json", "o.json"], 0,
+        check=lambda tmp, proc: _rounded_summary(json.loads((tmp / "o.json").read_text()))),
     "corner_radius_on_a_cone": Case({"c.toml": CONE.replace('"cone"\n', '"cone"\ncorner_radius = 5\n')},
                                     ["run", "c.toml", "--out", "out"], 0,
                                     warnings=("hopper.corner_radius", "outline")),
