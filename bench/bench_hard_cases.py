@@ -119,6 +119,11 @@ def section_cases(full, fe):
         if name.startswith("inkscape_"):  # drawn on a page: apex at its centre (meshes/README.md)
             hopper["apex"] = [300.0, -300.0]
         yield f"outline {name}", _scene(hopper, fe=fe)
+    if full:  # sharp corners given a 10 mm radius (hopper.corner_radius, geometry/fillet.py)
+        for name in ("chamfered_square.dxf", "slot.dxf", "l_shape.dxf"):
+            hopper = {"shape": "outline", "file": os.path.join(MESHES, name), "units": "mm",
+                      "height": 500.0, "corner_radius": 10.0}
+            yield f"outline {name} corner_radius=10", _scene(hopper, fe=fe)
 
 
 # -- outcome of one command ------------------------------------------------------------
