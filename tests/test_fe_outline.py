@@ -121,8 +121,8 @@ def test_l_shape_is_refused_where_its_far_arm_stagnates():
 
 
 def test_rounded_chamfers_meet_the_target_the_sharp_ones_cannot():
-    """The chamfered square's 135 degree corners, off its mirror lines, make the fields
-    singular with wall friction: at P2 its estimate stalls near 6e-3 under refinement
+    """With wall friction the FE solutions do not converge at the chamfered square's 135
+    degree corners (off its mirror lines): at P2 its estimate stalls near 6e-3 under refinement
     (``bench/bench_corner_fillet.py``).  Rounded with ``hopper.corner_radius = 10`` mm
     (``geometry/fillet.py``) the adaptive run meets 3e-3 in P and v and 3e-2 in the wall
     peak (measured: 2 cycles, P 1.6e-3, wall max 2.9e-2), deforming everywhere."""

@@ -127,8 +127,8 @@ def error_at_junctions(points, indicator, outline, stalled):
     words = (f"; {share:.0%} of the estimated error sits within {radius:.2g} of the outline's "
              f"{' and '.join(which)}, where the fields are not smooth"
              + (" and refining does not reduce it" if stalled else "")
-             + (" (with wall friction a sharp corner off a mirror line makes them singular: "
-                "give the corners their real radius, hopper.corner_radius)" if corners else ""))
+             + (" (with wall friction a sharp corner can make them singular: give the "
+                "corners their real radius, hopper.corner_radius)" if corners else ""))
     return {"share": share, "radius": radius, "corners": len(corners), "joints": len(joints)}, words
 
 

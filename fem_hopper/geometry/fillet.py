@@ -1,19 +1,16 @@
 """Rounding the sharp corners of an outline: tangent circular fillets of one radius.
 
-Why.  At a sharp corner of the wall that is not on a mirror line of the section, wall
-friction makes the similarity solution singular.  A count of the conditions at the
-corner suggests why (an argument, not a proof): both walls hold the velocity, so there
-it points along the corner's generator; the two walls' Coulomb conditions and the yield
-condition then fix the corner stress up to its scale, and the flow rule, coaxial with
-that stress, asks one condition more of the velocity gradient than the two walls leave
-free.  Measured, the discrete solutions do not converge there: on the chamfered square
-(``meshes/chamfered_square.dxf``, 135 deg corners, Matsuoka-Nakai, ``mu_w = 0.3``) the
-P2 error of ``P`` against a P3 solution on ``h = 0.0075`` stays at 1.0e-2, 1.2e-2,
-8.3e-3 on ``h = 0.06, 0.03, 0.015``, the adaptive run's estimate stalls near 6e-3, and
-``P`` at 0.002 from a corner (on the plane ``x3 = 1``) differs by up to 28 % between
-corner cell sizes of 0.002 and 0.0005.  Without friction the same outline converges like
-``h^2`` (2.3e-4, 6.3e-5, 1.7e-5, each estimate within 1 % of the true error).  Real
-hoppers are welded or folded, so their corners have a radius; given it
+Why.  With wall friction, the finite-element solutions do not converge at the 135 deg
+corners of the chamfered square (``meshes/chamfered_square.dxf``; corners off the
+section's mirror lines, Matsuoka-Nakai, ``mu_w = 0.3``): the P2 error of ``P`` against a
+P3 solution on ``h = 0.0075`` stays at 1.0e-2, 1.2e-2, 8.3e-3 on ``h = 0.06, 0.03,
+0.015``, the adaptive run's estimate stalls near 6e-3, and ``P`` at 0.002 from a corner
+(on the plane ``x3 = 1``) differs by up to 28 % between corner cell sizes of 0.002 and
+0.0005.  Without friction the same outline converges like ``h^2`` (2.3e-4, 6.3e-5,
+1.7e-5, each estimate within 1 % of the true error).  Not every sharp corner does this:
+the 4:1 slot's 90 deg corners, also off its mirror lines, converge (its default run
+resolves 1e-4, ``bench/results/accuracy.md``).  Why the 135 deg corners do not is not
+known.  Real hoppers are welded or folded, so their corners have a radius; given it
 (``hopper.corner_radius``), the wall is tangent-continuous and the adaptive run meets
 its target (radii of 20, 10 and 5 mm at the hard-case grid's settings; 3 mm needs more
 than its 30 000 dofs).  ``bench/bench_corner_fillet.py`` measures all of this.
