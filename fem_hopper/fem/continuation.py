@@ -20,7 +20,12 @@ these meshes.  (A diagnosis of session 10, with plain L2 wall terms: ratios 0.43
 the ratios at ``mu_w = 0`` and at the last converged step of the run at hand.)  A path
 that stalls after such a collapse (below :data:`L_COLLAPSE` times its frictionless value)
 stops at its next failure and is reported as that (:func:`stall_message`), not as a
-Newton failure that another SNES type or a finer mesh would cure.
+Newton failure that another SNES type or a finer mesh would cure.  That the collapse is
+the section's own and not its corners' or a mesh's: with every corner of the L-shape
+rounded (``hopper.corner_radius = 10`` mm) ``min L / mean L`` at ``mu_w = 0.05, 0.1,
+0.12`` is 0.20, 0.059, 0.027 on 628 cells, 0.17, 0.042, 0.014 on 1374 and 0.18, 0.038,
+0.0097 on 3320 (P2), and no run converges at 0.14 or 0.16
+(``bench/bench_lshape_dead_zone.py``).
 """
 
 import numpy as np
