@@ -1,4 +1,4 @@
-"""Benchmark: does the L-shape's far arm stop deforming, whatever the mesh and its corners?
+"""Benchmark: does part of the L-shape stop deforming, whatever the mesh and its corners?
 
 Run from the project root:  ``.venv/bin/python bench/bench_lshape_dead_zone.py``
 (about 25 minutes on one core).
@@ -64,7 +64,7 @@ def main():
     stamp = (f"`bench/bench_lshape_dead_zone.py`, {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}; "
              f"{platform.platform()}, {os.cpu_count()} CPUs, load {os.getloadavg()[0]:.1f}; "
              f"dolfinx {dolfinx.__version__}, numpy {numpy.__version__}.")
-    lines = ["# The L-shape's far arm: min L / mean L against mu_w on three meshes", "", stamp, "",
+    lines = ["# The L-shape, corners rounded: min L / mean L against mu_w on three meshes", "", stamp, "",
              "`meshes/l_shape.dxf` with `hopper.corner_radius = 10` mm, MN, delta = 30 deg, P2, "
              "one mesh each (`fe.target_error = 0`). Cells: min L / mean L (P estimate), or "
              "refused.", "",

@@ -24,8 +24,8 @@ Newton failure that another SNES type or a finer mesh would cure.  That the coll
 the section's own and not its corners' or a mesh's: with every corner of the L-shape
 rounded (``hopper.corner_radius = 10`` mm) ``min L / mean L`` at ``mu_w = 0.05, 0.1,
 0.12`` is 0.20, 0.059, 0.027 on 628 cells, 0.17, 0.042, 0.014 on 1374 and 0.18, 0.038,
-0.0097 on 3320 (P2), and no run converges at 0.14 or 0.16
-(``bench/bench_lshape_dead_zone.py``).
+0.0097 on 3320 (P2), and every run at 0.14 and 0.16 is refused, five by this rule and
+one by its estimate's diverging P3 solve (``bench/bench_lshape_dead_zone.py``).
 """
 
 import numpy as np
