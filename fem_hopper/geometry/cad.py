@@ -128,8 +128,9 @@ def read_outline(path, units=None, height=None, apex=(0.0, 0.0), outlet=None, z_
     drawing) with ``z_rim`` and ``z_outlet``; or nothing for a STEP/IGES/BREP hopper
     surface (sliced at a quarter and three quarters of its height).  All lengths
     (``height``, ``apex``, ``z_*``) are in the drawing ``units``.  ``corner_radius`` (drawing
-    units) rounds every sharp corner of the section (:func:`.fillet.round_corners`); with
-    two sections or a surface it applies to the rim section (``file``).
+    units) rounds every sharp corner of the section (:func:`.fillet.round_corners`): of the
+    drawing; with two sections, of the rim section (``file``) at its height; of a hopper
+    surface, of its upper slice at that slice's height.
 
     Raises:
         InputError: as :func:`read_drawing`, :func:`outline_from_sections` and
