@@ -138,3 +138,23 @@ def test_rounded_chamfers_meet_the_target_the_sharp_ones_cannot():
     assert acc["resolved"] and acc["P"] <= 3e-3 and acc["v"] <= 3e-3 and acc["wall_max"] <= 3e-2
     assert checks["min_L_over_mean_L"] > 0.5 and checks["friction_sign_violation"] < 1e-3
     assert sol.info["symmetry"]["order"] == 8  # the rounded outline keeps its mirror group
+
+
+def test_sharp_chamfers_do_not_converge_but_their_estimate_stays_honest():
+    """A user's outline with sharp corners (the chamfered square, 135 degrees, mu_w = 0.3):
+    against a finer, higher-degree solution (P3 on h = 0.015) the P2 error of P does not
+    fall from h = 0.06 to 0.03 (measured 1.03e-2, 9.2e-3: the corners do not converge,
+    ``geometry/fillet.py``), and the stated estimate stays within a factor 3 of it
+    (measured effectivity P 0.58, 0.81; v 1.23, 0.76)."""
+    def solve(h, degree):
+        return solve_scene(_outline_scene("chamfered_square.dxf", degree=degree, mesh_size=h))
+
+    reference = solve(0.015, 3)
+    errors = []
+    for h in (0.06, 0.03):
+        sol = solve(h, 2)
+        e_P, e_v = sol.errors_against(reference.evaluate)
+        acc = sol.info["accuracy"]
+        assert 1 / 3 <= acc["P"] / e_P <= 3 and 1 / 3 <= acc["v"] / e_v <= 3
+        errors.append(e_P)
+    assert errors[1] > 0.7 * errors[0] and errors[1] > 5e-3  # a P2 rate would give 0.25x
