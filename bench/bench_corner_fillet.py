@@ -20,7 +20,12 @@ The chamfered square (``meshes/chamfered_square.dxf``: 400 mm with 60 mm chamfer
    20, 10, 5 and 3 mm; outcome, cycles, the last estimate, seconds, flow rate and P at
    the axis.
 
-Results: ``bench/results/corner_fillet.md`` and ``.json``.
+4. *A regular octagon* (``--octagon``: the same 135 deg corners, but on the section's
+   mirror lines; apothem 200 mm at 500 mm, a CSV written to a temporary folder):
+   uniform P2 on ``h = 0.06, 0.03`` against P3 on ``h = 0.015``, ``mu_w = 0.3``.
+
+Results: ``bench/results/corner_fillet.md`` and ``.json`` (``--octagon`` alone adds its
+section to the recorded results).
 """
 
 import argparse
@@ -41,12 +46,11 @@ GRID_FE = {"degree": 2, "target_error": 3e-3, "wall_target_error": 3e-2, "max_do
 RADII_MM = (20.0, 10.0, 5.0, 3.0)
 
 
-def solve(mu_w, fe, corner_radius=None):
+def solve(mu_w, fe, corner_radius=None, file="meshes/chamfered_square.dxf"):
     from fem_hopper.fem import solve_scene
     from fem_hopper.scene import scene_from_dict
 
-    hopper = {"shape": "outline", "file": "meshes/chamfered_square.dxf", "units": "mm",
-              "height": 500.0}
+    hopper = {"shape": "outline", "file": file, "units": "mm", "height": 500.0}
     if corner_radius is not None:
         hopper["corner_radius"] = corner_radius
     scene = scene_from_dict({"hopper": hopper,
@@ -106,16 +110,50 @@ def adaptive():
     return rows
 
 
+def octagon():
+    import tempfile
+
+    radius = 200.0 / np.cos(np.pi / 8)  # apothem 200 mm, the chamfered square's half-side
+    angles = np.pi / 8 + np.arange(8) * np.pi / 4
+    with tempfile.TemporaryDirectory() as tmp:
+        path = os.path.join(tmp, "octagon.csv")
+        np.savetxt(path, np.column_stack([radius * np.cos(angles), radius * np.sin(angles)]),
+                   delimiter=",")
+        reference, t_ref = solve(0.3, {"target_error": 0, "degree": 3, "mesh_size": 0.015},
+                                 file=path)
+        rows = []
+        for h in (0.06, 0.03):
+            sol, t = solve(0.3, {"target_error": 0, "degree": 2, "mesh_size": h}, file=path)
+            e_P, e_v = sol.errors_against(reference.evaluate)
+            rows.append({"h": h, "cells": sol.info["cells"], "error_P": e_P, "error_v": e_v,
+                         "estimate_P": sol.info["accuracy"]["P"], "seconds": t})
+            print(f"octagon h {h}: P {e_P:.2e}", flush=True)
+    return {"reference_estimate_P": reference.info["accuracy"]["P"], "reference_seconds": t_ref,
+            "rows": rows}
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="skip the uniform-refinement study")
+    ap.add_argument("--octagon", action="store_true",
+                    help="only the octagon study, added to the recorded results")
     ap.add_argument("--render", action="store_true",
                     help="only rewrite the table from bench/results/corner_fillet.json")
     args = ap.parse_args()
     base = os.path.join(ROOT, "bench", "results", "corner_fillet")
-    if args.render:
+    if args.render or args.octagon:
         with open(base + ".json") as f:
-            render(json.load(f), base)
+            results = json.load(f)
+        if args.octagon:
+            import dolfinx
+
+            results["octagon"] = octagon()
+            results["octagon"]["run"] = (
+                f"`--octagon`, {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}; load "
+                f"{os.getloadavg()[0]:.1f}; dolfinx {dolfinx.__version__}")
+            with open(base + ".json", "w") as f:
+                json.dump(results, f, indent=1)
+        render(results, base)
         return
     import dolfinx
 
@@ -165,6 +203,15 @@ def render(results, base):
                      f"{', '.join(map(str, r['cycles']))} | {r['P']:.2e} | {r['v']:.2e} | "
                      f"{r['wall_max']:.2e} | {r['seconds']:.1f} | {r['flow_rate']:.5f} | "
                      f"{r['P_axis']:.5f} | {r['stopped'].split(';')[0].split(':')[0]} |")
+    if results.get("octagon"):
+        octa = results["octagon"]
+        lines += ["", "## 4. A regular octagon: 135 deg corners on the mirror lines, mu_w = 0.3", "",
+                  f"Relative L2 errors against P3 on h = 0.015 (its own P estimate "
+                  f"{octa['reference_estimate_P']:.2e}); {octa['run']}.", "",
+                  "| h | cells | error P | estimate P | error v | s |", "|---|---|---|---|---|---|"]
+        for r in octa["rows"]:
+            lines.append(f"| {r['h']} | {r['cells']} | {r['error_P']:.2e} | {r['estimate_P']:.2e} | "
+                         f"{r['error_v']:.2e} | {r['seconds']:.1f} |")
     lines.append("")
     with open(base + ".md", "w") as f:
         f.write("\n".join(lines))

@@ -8,12 +8,15 @@ P3 solution on ``h = 0.0075`` stays at 1.0e-2, 1.2e-2, 8.3e-3 on ``h = 0.06, 0.0
 (on the plane ``x3 = 1``) differs by up to 28 % between corner cell sizes of 0.002 and
 0.0005.  Without friction the same outline converges like ``h^2`` (2.3e-4, 6.3e-5,
 1.7e-5, each estimate within 1 % of the true error).  Not every sharp corner does this:
-the 4:1 slot's 90 deg corners, also off its mirror lines, converge (its default run
-resolves 1e-4, ``bench/results/accuracy.md``).  Why the 135 deg corners do not is not
-known.  Real hoppers are welded or folded, so their corners have a radius; given it
+a regular octagon's 135 deg corners, on its mirror lines, converge, slowly (5.2e-3,
+3.6e-3 on ``h = 0.06, 0.03`` against P3 on 0.015), and the 4:1 slot's 90 deg corners,
+off its mirror lines, converge (its default run resolves 1e-4,
+``bench/results/accuracy.md``).  Why the chamfered square's do not is not known.  Real
+hoppers are welded or folded, so their corners have a radius; given it
 (``hopper.corner_radius``), the wall is tangent-continuous and the adaptive run meets
 its target (radii of 20, 10 and 5 mm at the hard-case grid's settings; 3 mm needs more
-than its 30 000 dofs).  ``bench/bench_corner_fillet.py`` measures all of this.
+than its 30 000 dofs).  ``bench/bench_corner_fillet.py`` measures all of this but the
+slot.
 
 What.  :func:`round_corners` replaces every corner of :meth:`PlanarOutline.corners
 <fem_hopper.geometry.outline.PlanarOutline.corners>` (a tangent turn of at least
@@ -92,7 +95,8 @@ def _intersections(a, b):
 
 
 def _parameter(piece, point):
-    """The parameter in ``[0, 1]`` (unclipped) of the foot of ``point`` on the piece."""
+    """The parameter of the foot of ``point`` on the piece (outside ``[0, 1]`` when the
+    foot lies beyond the piece's ends)."""
     if piece.kind == "line":
         d = piece.p1 - piece.p0
         return float((point - piece.p0) @ d / (d @ d))
