@@ -65,11 +65,13 @@ def _P(fields):
     return np.trace(fields["T"], axis1=-2, axis2=-1) / 3
 
 
-def uniform(mu_w):
-    reference, t_ref = solve(mu_w, {"target_error": 0, "degree": 3, "mesh_size": 0.0075})
+def ladder(mu_w, reference_h, mesh_sizes, file="meshes/chamfered_square.dxf"):
+    """P2 on ``mesh_sizes`` against P3 on ``reference_h``: relative L2 errors and estimates."""
+    reference, t_ref = solve(mu_w, {"target_error": 0, "degree": 3, "mesh_size": reference_h},
+                             file=file)
     rows = []
-    for h in (0.06, 0.03, 0.015):
-        sol, t = solve(mu_w, {"target_error": 0, "degree": 2, "mesh_size": h})
+    for h in mesh_sizes:
+        sol, t = solve(mu_w, {"target_error": 0, "degree": 2, "mesh_size": h}, file=file)
         e_P, e_v = sol.errors_against(reference.evaluate)
         acc = sol.info["accuracy"]
         rows.append({"h": h, "cells": sol.info["cells"], "error_P": e_P, "error_v": e_v,
@@ -119,17 +121,7 @@ def octagon():
         path = os.path.join(tmp, "octagon.csv")
         np.savetxt(path, np.column_stack([radius * np.cos(angles), radius * np.sin(angles)]),
                    delimiter=",")
-        reference, t_ref = solve(0.3, {"target_error": 0, "degree": 3, "mesh_size": 0.015},
-                                 file=path)
-        rows = []
-        for h in (0.06, 0.03):
-            sol, t = solve(0.3, {"target_error": 0, "degree": 2, "mesh_size": h}, file=path)
-            e_P, e_v = sol.errors_against(reference.evaluate)
-            rows.append({"h": h, "cells": sol.info["cells"], "error_P": e_P, "error_v": e_v,
-                         "estimate_P": sol.info["accuracy"]["P"], "seconds": t})
-            print(f"octagon h {h}: P {e_P:.2e}", flush=True)
-    return {"reference_estimate_P": reference.info["accuracy"]["P"], "reference_seconds": t_ref,
-            "rows": rows}
+        return ladder(0.3, 0.015, (0.06, 0.03), file=path)
 
 
 def main():
@@ -157,7 +149,8 @@ def main():
         return
     import dolfinx
 
-    results = {"uniform": [] if args.quick else [uniform(0.3), uniform(0.0)],
+    sizes = (0.06, 0.03, 0.015)
+    results = {"uniform": [] if args.quick else [ladder(0.3, 0.0075, sizes), ladder(0.0, 0.0075, sizes)],
                "near_corner": near_corner(), "adaptive": adaptive()}
     results["run"] = (f"`bench/bench_corner_fillet.py{' --quick' if args.quick else ''}`, "
                       f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}; {platform.platform()}, "

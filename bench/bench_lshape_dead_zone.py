@@ -31,25 +31,20 @@ MESH_SIZES = (0.1, 0.05, 0.025)
 MU_W = (0.05, 0.1, 0.12, 0.14, 0.16)
 
 
-def solve(h, mu_w):
-    from fem_hopper.errors import HopperError
-    from fem_hopper.fem import solve_scene
-    from fem_hopper.scene import scene_from_dict
+def solve_at(h, mu_w):
+    from bench_corner_fillet import solve  # this folder's: the outline scene of both benches
 
-    scene = scene_from_dict({
-        "hopper": {"shape": "outline", "file": "meshes/l_shape.dxf", "units": "mm",
-                   "height": 500.0, "corner_radius": 10.0},
-        "material": {"model": "mn", "delta_deg": 30.0, "mu_w": mu_w},
-        "solver": {"method": "fe", "quiet": True},
-        "fe": {"target_error": 0, "degree": 2, "mesh_size": h}}, base_dir=ROOT)
+    from fem_hopper.errors import HopperError
+
     t = time.perf_counter()
     try:
-        sol = solve_scene(scene)
+        sol, seconds = solve(mu_w, {"target_error": 0, "degree": 2, "mesh_size": h},
+                             corner_radius=10.0, file="meshes/l_shape.dxf")
     except HopperError as e:
         return {"h": h, "mu_w": mu_w, "refused": str(e), "seconds": time.perf_counter() - t}
     return {"h": h, "mu_w": mu_w, "cells": sol.info["cells"],
             "min_L_over_mean_L": sol.info["checks"]["min_L_over_mean_L"],
-            "estimate_P": sol.info["accuracy"]["P"], "seconds": time.perf_counter() - t}
+            "estimate_P": sol.info["accuracy"]["P"], "seconds": seconds}
 
 
 def main():
@@ -59,7 +54,7 @@ def main():
     rows = []
     for h in MESH_SIZES:
         for mu_w in MU_W:
-            rows.append(solve(h, mu_w))
+            rows.append(solve_at(h, mu_w))
             print(rows[-1], flush=True)
     stamp = (f"`bench/bench_lshape_dead_zone.py`, {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}; "
              f"{platform.platform()}, {os.cpu_count()} CPUs, load {os.getloadavg()[0]:.1f}; "

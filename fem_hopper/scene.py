@@ -62,7 +62,8 @@ _HOPPER = {
     "spline": Option(bool, False, "outline: point lists are a periodic spline, not a polygon"),
     "corner_radius": Option(float, None, "outline: radius of fillets rounding every sharp corner "
                             "(drawing units): with wall friction some sharp corners make the "
-                            "fields singular, and no mesh resolves them (e.g. 135 deg ones)", check=lambda x: x > 0, requirement="must be positive"),
+                            "fields singular, and no mesh resolves them (e.g. 135 deg ones)",
+                            check=lambda x: x > 0, requirement="must be positive"),
     "similarity_tol": Option(float, 1e-3, "outline: relative tolerance of the self-similarity check",
                              check=lambda x: 0 < x < 1, requirement="must lie in (0, 1)"),
     "tilt_deg": Option(float, 0.0, "tilt of the hopper axis from vertical, about e2",

@@ -25,7 +25,7 @@ def _cut_area(turn, r):
 def _joints(outline):
     """Largest gap and largest tangent turn (radians) over the outline's joints."""
     gap = turn = 0.0
-    for a, b in zip(np.roll(np.array(outline.pieces, dtype=object), 1), outline.pieces):
+    for a, b in zip(outline.pieces[-1:] + outline.pieces[:-1], outline.pieces):
         ta, tb = a.tangent(1.0), b.tangent(0.0)
         gap = max(gap, float(np.linalg.norm(a.end - b.start)))
         turn = max(turn, abs(math.atan2(ta[0] * tb[1] - ta[1] * tb[0], float(ta @ tb))))
@@ -108,3 +108,23 @@ def test_the_scene_key_rounds_the_placed_section():
                                            rel=1e-12)
     assert rounded.source["corner_radius"] == pytest.approx(0.01)  # metres in the drawing
     assert len(sharp.corners()) == 8 and rounded.corners() == []
+
+
+@pytest.mark.parametrize("name", sorted(
+    f for f in os.listdir(os.path.join(ROOT, "meshes"))
+    if f.endswith((".dxf", ".svg", ".csv", ".step")) and not f.startswith(("transition", "offset_pyramid"))))
+def test_every_shipped_outline_can_be_rounded(name):
+    """Each drawing in ``meshes/`` read with a 5 mm radius: valid, without corners, and
+    unchanged when it had none."""
+    kwargs = {} if name.endswith("_wall.step") else {"height": 500}  # a surface: no placement
+    if name.startswith("inkscape_"):
+        kwargs["apex"] = (300.0, -300.0)  # drawn on a page (meshes/README.md)
+    path = os.path.join(ROOT, "meshes", name)
+    sharp = read_outline(path, "mm", **kwargs)
+    rounded = read_outline(path, "mm", corner_radius=5.0, **kwargs)
+    assert rounded.corners() == []
+    if sharp.corners():
+        assert len(rounded.pieces) == len(sharp.pieces) + len(sharp.corners())
+        assert rounded.area() < sharp.area() or any(a > 180 for _, a in sharp.corners())
+    else:
+        assert rounded.area() == sharp.area()

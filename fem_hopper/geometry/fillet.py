@@ -44,16 +44,15 @@ __all__ = ["round_corners"]
 KEY = "hopper.corner_radius"
 
 
-def _unit(v):
-    v = np.asarray(v, dtype=float)
-    return v / np.linalg.norm(v)
+def _cross(a, b):
+    return float(a[0] * b[1] - a[1] * b[0])
 
 
 def _offset(piece, side, radius):
     """The piece's offset by ``radius`` to its left (``side = +1``) or right (``-1``):
     ``("line", point, direction)`` or ``("circle", centre, radius)``."""
     if piece.kind == "line":
-        d = _unit(piece.p1 - piece.p0)
+        d = (piece.p1 - piece.p0) / piece.length
         return "line", piece.p0 + side * radius * np.array([-d[1], d[0]]), d
     # the left of a counter-clockwise arc is its centre's side
     inward = 1.0 if piece.sweep > 0 else -1.0
@@ -65,12 +64,11 @@ def _intersections(a, b):
     if a[0] == "circle" and b[0] == "line":
         a, b = b, a
     if a[0] == "line" and b[0] == "line":
-        (_, p, d), (_, q, e) = a, b
-        det = d[0] * (-e[1]) - d[1] * (-e[0])
+        (_, p, d), (_, q, e) = a, b  # p + s d = q + t e
+        det = _cross(d, e)
         if abs(det) < 1e-14:
             return []
-        s = ((q - p)[0] * (-e[1]) - (q - p)[1] * (-e[0])) / det
-        return [p + s * d]
+        return [p + _cross(q - p, e) / det * d]
     if a[0] == "line":
         (_, p, d), (_, c, R) = a, b
         w = p - c
@@ -136,14 +134,12 @@ class _NoFit(Exception):
 
 
 def _plan(pieces, corners, radius):
-    """``(start t, end t, fillet arc or None)`` per piece, or :class:`_NoFit`."""
+    """``(start t, end t, fillet arc or None)`` per piece, or :class:`_NoFit`;
+    ``corners``: ``(i, turn)`` of :meth:`PlanarOutline.corner_turns`."""
     m = len(pieces)
     start_t, end_t, arcs = [0.0] * m, [1.0] * m, [None] * m
-    for i in range(m):
+    for i, turn in corners:
         prev, nxt = pieces[i - 1], pieces[i]
-        turn = corners.get(tuple(np.round(nxt.start, 12)))
-        if turn is None:
-            continue
         made = _fillet(prev, nxt, radius, turn)
         if made is None or not (0.0 < made[0] < 1.0 and 0.0 < made[1] < 1.0):
             raise _NoFit(("corner", nxt.start))
@@ -194,12 +190,12 @@ def round_corners(outline, radius, scale=1.0, units=""):
     if not (math.isfinite(radius) and radius > 0):
         raise InputError(f"{KEY} = {shown(radius)}: must be positive")
     pieces = list(outline.pieces)
-    corners = {tuple(np.round(c, 12)): 180.0 - a for c, a in outline.corners()}
+    corners = outline.corner_turns()
     if not corners:
         return outline
-    for i in range(len(pieces)):
+    for i, _ in corners:
         prev, nxt = pieces[i - 1], pieces[i]
-        if tuple(np.round(nxt.start, 12)) in corners and "spline" in (prev.kind, nxt.kind):
+        if "spline" in (prev.kind, nxt.kind):
             raise InputError(f"{KEY}: the corner at {fmt_point(nxt.start / scale)} joins a spline "
                              "piece; only corners between lines and arcs can be rounded (round "
                              "it in the drawing)")

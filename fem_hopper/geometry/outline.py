@@ -200,6 +200,13 @@ class PlanarOutline:
             below 180 is a convex corner, above 180 a re-entrant one (singular for
             the flow, the mesher refines toward both).
         """
+        return [(self.pieces[i].start.copy(), 180.0 - turn)
+                for i, turn in self.corner_turns(min_angle_deg)]
+
+    def corner_turns(self, min_angle_deg=CORNER_TURN_DEG):
+        """The corners of :meth:`corners` as ``(i, turn)``: the corner is the start of
+        piece ``i``, where the tangent turns by ``turn`` degrees (positive to the left,
+        a convex corner of this counter-clockwise curve; negative at a re-entrant one)."""
         out = []
         m = len(self.pieces)
         for i in range(m):
@@ -210,7 +217,7 @@ class PlanarOutline:
             turn = math.degrees(math.atan2(t_in[0] * t_out[1] - t_in[1] * t_out[0],
                                            float(np.dot(t_in, t_out))))
             if abs(turn) >= min_angle_deg - 1e-9:
-                out.append((nxt.start.copy(), 180.0 - turn))
+                out.append((i, turn))
         return out
 
     def distance_range(self, q=None):
