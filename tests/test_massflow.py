@@ -371,6 +371,41 @@ def test_window_fit_finds_the_root_and_a_fold():
     assert crit == FOLD and abs(value - 0.3) < 1e-12
 
 
+class _AnalyticBranch:
+    """A branch whose states' margin is a known function of ``mu_w`` (no solver)."""
+
+    def __init__(self, margin):
+        self.margin, self.solves = margin, 0
+
+    def solve(self, theta_w, mu_w, guess, max_iterations=None):
+        from fem_hopper.massflow.branch import State
+
+        self.solves += 1
+        return State(theta_w, mu_w, None, self.margin(mu_w), 1.0, None)
+
+    def start(self, theta_w, mu_w=0.0):
+        return self.solve(theta_w, mu_w, None)
+
+    @staticmethod
+    def predict(a, b, frac):
+        return None
+
+
+def test_window_filled_when_one_step_falls_past_two_targets():
+    """Margins that fall fast at first (the L-shape's on FE: 0.38 at mu_w = 0, 0.14 at
+    0.05, one step) leave the target 0.17 between two states: it is filled between them,
+    once, and the window's states have distinct mu_w (the walk from the state above
+    repeated the 0.05 solve and divided by zero at the next target)."""
+    from fem_hopper.massflow.window import locate_mu_w
+
+    branch = _AnalyticBranch(lambda mu: 0.3 * math.exp(-mu / 0.02) + 0.14 - 0.6 * mu)
+    limit = locate_mu_w(branch, TW30)
+    mus = [s.mu_w for s in limit.states]
+    assert len(set(mus)) == len(mus) >= 4
+    assert any(0.0 < mu < 0.05 for mu in mus)  # the interpolated fill
+    # The margin is linear beyond the first states: the root 0.14 / 0.6 within the fit's error.
+    assert abs(limit.value - 0.14 / 0.6) <= limit.error + 1e-3
+
 @pytest.fixture(scope="module")
 def square_window():
     """The p = 20 square's window limit (von Mises, theta_w = 30 deg): the default grid with

@@ -153,6 +153,18 @@ def _fill(branch, theta_w, states, max_step, budget):
         if any(abs(s.margin - target) < 0.03 for s in states):
             continue
         above = [s for s in states if s.margin > target]
+        below = [s for s in states if s.margin < target]
+        if above and below:
+            # A step that fell past this target too (margins fall fast in a wide
+            # section): one solve at the interpolated mu_w between the two states
+            # around it, not a second walk from the state above (which repeated the
+            # same solve and left two states at one mu_w).
+            a, b = above[-1], below[0]
+            mu = a.mu_w + (target - a.margin) * (b.mu_w - a.mu_w) / (b.margin - a.margin)
+            s = _solve(branch, theta_w, mu, [branch.predict(a, b, (mu - b.mu_w) / (b.mu_w - a.mu_w)), a.u])
+            if s is not None and FLOOR < s.margin < a.margin:
+                states.append(s)
+            continue
         if not above:
             # Every state is already below the target: one solve back up the secant.
             a, b = states[0], states[1] if len(states) > 1 else None
