@@ -279,8 +279,9 @@ def eval_function(u, points, cells):
     return np.asarray(out).reshape(len(points), -1)
 
 
-def owned_colliding_cells(mesh, tree, points):
-    """First *owned* cell containing each point (``-1`` where none on this rank).
+def owned_colliding_cells(mesh, tree, points, every=False):
+    """First *owned* cell containing each point (``-1`` where none on this rank); with
+    ``every``, the list of all owned cells containing each point instead.
 
     Ghost cells are skipped so that, in parallel, every point is found by the rank(s)
     owning a cell that contains it.
@@ -292,13 +293,10 @@ def owned_colliding_cells(mesh, tree, points):
         candidates = dolfinx.geometry.compute_collisions(tree, points)
     cells = dolfinx.geometry.compute_colliding_cells(mesh, candidates, points)
     n_owned = owned_cells(mesh)
-    first = np.full(len(points), -1, dtype=np.int32)
-    for i in range(len(points)):
-        links = cells.links(i)
-        links = links[links < n_owned]
-        if len(links):
-            first[i] = links[0]
-    return first
+    links = [cells.links(i)[cells.links(i) < n_owned] for i in range(len(points))]
+    if every:
+        return links
+    return np.array([found[0] if len(found) else -1 for found in links], dtype=np.int32)
 
 
 def element_degree(V):

@@ -158,3 +158,39 @@ def test_sharp_chamfers_do_not_converge_but_their_estimate_stays_honest():
         assert 1 / 3 <= acc["P"] / e_P <= 3 and 1 / 3 <= acc["v"] / e_v <= 3
         errors.append(e_P)
     assert errors[1] > 0.7 * errors[0] and errors[1] > 5e-3  # a P2 rate would give 0.25x
+
+
+def test_a_field_on_coarse_curved_cells_is_read_anywhere_in_them():
+    """The rounded L-shape on a coarse mesh (h = 0.2: its 10 mm fillets make strongly
+    curved P2 cells) read at the nodes of the P3-geometry mesh of the same outline, as
+    the next degree's guess is: the first cell found for some nodes holds them only on
+    its nodes' convex hull and its pull-back diverges (dolfinx raised), another cell
+    holding them, or the point moved a little toward a cell's midpoint, gives the
+    value.  A linear field is reproduced exactly inside the outline."""
+    import dolfinx
+
+    from fem_hopper import compat
+    from fem_hopper.fem import forms
+    from fem_hopper.fem.shared_mesh import fixed_mesh
+    from fem_hopper.fem.solution import FESolution
+
+    scene = scene_from_dict({
+        "hopper": {"shape": "outline", "file": "meshes/l_shape.dxf", "units": "mm", "height": 500,
+                   "corner_radius": 10.0},
+        "material": {"model": "mn", "delta_deg": DELTA, "mu_w": 0.1},
+        "solver": {"method": "fe"}, "fe": {"mesh_size": 0.2}}, base_dir=_ROOT)
+    coarse, other = fixed_mesh(scene, 2), fixed_mesh(scene, 3)
+    V = compat.function_space(coarse.mesh, compat.lagrange_element(coarse.mesh, 2, shape=(forms.N_FIELDS,)))
+    u = dolfinx.fem.Function(V)
+    weights = np.arange(1.0, forms.N_FIELDS + 1.0)
+    u.interpolate(lambda x: weights[:, None] * (1.0 + 2.0 * x[0] - 3.0 * x[1])[None, :])
+    field = FESolution(scene.material(), u, coarse, scene.section().planar_outline(), {})
+    W = compat.function_space(other.mesh, compat.lagrange_element(other.mesh, 3, shape=(forms.N_FIELDS,)))
+    x = W.tabulate_dof_coordinates()[:, :2]
+    values = field.nodal_columns(x, tolerance=np.inf)
+    expected = weights[None, :] * (1.0 + 2.0 * x[:, 0] - 3.0 * x[:, 1])[:, None]
+    inside = np.asarray(scene.section().planar_outline().contains(x[:, 0], x[:, 1]), dtype=bool)
+    assert np.abs(values - expected)[inside].max() < 1e-10
+    # wall nodes outside the coarse cells are read a hundredth of the way toward a
+    # cell's midpoint at most: the linear field moves by its gradient times that.
+    assert np.abs(values - expected).max() < 1e-4 * np.abs(expected).max()  # measured 2e-7 of it

@@ -30,9 +30,18 @@ def radial_guess(u, radial, material, axis=(0.0, 0.0)):
 
 
 def transferred_guess(previous):
-    """Guess filler: the previous cycle's solution at the new mesh's nodes (collective)."""
+    """Guess filler: the previous cycle's solution at the new mesh's nodes (collective),
+    or interpolated element by element when it lives on the same mesh."""
 
     def fill(u):
+        previous_u = getattr(previous, "u", None)
+        if previous_u is not None and previous_u.function_space.mesh is u.function_space.mesh:
+            # The same mesh (a continuation's secant prediction, the next degree): the
+            # element-wise interpolation needs no point search, which on coarse curved
+            # cells can pick a cell whose pull-back does not converge (dolfinx raises).
+            u.interpolate(previous_u)
+            u.x.scatter_forward()
+            return
         comm = u.function_space.mesh.comm
         x = u.function_space.tabulate_dof_coordinates()[:, :2]
         counts = comm.allgather(len(x))

@@ -14,7 +14,7 @@ import math
 import numpy as np
 
 from .. import compat
-from ..errors import InputError
+from ..errors import ConvergenceError, InputError
 from ..solution import Solution
 from . import forms
 
@@ -236,11 +236,54 @@ class FESolution(Solution):
             cells[missing[chosen]] = near[chosen]
             found[missing[chosen]] = True
             count[missing] = 1
-        values = np.zeros((len(pts), forms.N_FIELDS))
+        values, failure = np.zeros((len(pts), forms.N_FIELDS)), None
         if found.any():
-            values[found] = compat.eval_function(self.u, pts[found], cells[found])
+            outside = np.zeros(len(pts), dtype=bool)
+            outside[missing] = True
+            try:
+                values[found] = self._eval(pts[found], cells[found], outside[found])
+            except ConvergenceError as exc:  # raised on every rank, not only this one
+                failure = str(exc)
+        failures = [f for f in self.comm.allgather(failure) if f]
+        if failures:
+            raise ConvergenceError(failures[0])
         values = self.comm.allreduce(values, op=MPI.SUM)
         return values / count[:, None]
+
+    def _eval(self, pts, cells, outside):
+        """The unknowns at ``pts`` in their local ``cells``, point by point where the
+        batch fails.  On coarse curved cells (P2, P3 cells at a tight fillet) dolfinx's
+        pull-back can diverge for a point on the wall of another mesh: inside the
+        convex hull of a cell's nodes, or within the snap tolerance, but outside the
+        curved cell.  Then the other cells holding it are tried, and then the point
+        moved toward a cell's midpoint by a thousandth, then a hundredth of the way
+        (a wall node moves by less than the snap tolerance)."""
+        try:
+            return compat.eval_function(self.u, pts, cells)
+        except RuntimeError:
+            pass
+        nodes, x = compat.cell_geometry_nodes(self.mesh), self.mesh.geometry.x
+        out = np.empty((len(pts), forms.N_FIELDS))
+        for i, (point, cell) in enumerate(zip(pts, cells)):
+            holding = [cell]
+            if not outside[i]:
+                others = compat.owned_colliding_cells(self.mesh, self._tree, point[None], every=True)[0]
+                holding += [c for c in others if c != cell]
+            tries = [(point, c) for c in holding]
+            for c in holding:
+                middle = x[nodes[c]].mean(axis=0)
+                tries += [(point + t * (middle - point), c) for t in (1e-3, 1e-2)]
+            for where, candidate in tries:
+                try:
+                    out[i] = compat.eval_function(self.u, where[None], [candidate])[0]
+                    break
+                except RuntimeError:
+                    continue
+            else:
+                raise ConvergenceError(
+                    f"fe: the solution cannot be evaluated at (X, Y) = ({point[0]:.6g}, {point[1]:.6g}):"
+                    " the pull-back of its curved cells diverges; try a finer fe.mesh_size")
+        return out
 
     def owned_cell_ids(self):
         """Global indices of this rank's owned cells (the ``parent_cell`` of output triangles)."""
