@@ -338,6 +338,32 @@ def test_run_summary_reports_mass_flow(tmp_path):
     assert "mass_flow" not in plain and plain["min_L_over_mean_L"] > 0
 
 
+def test_run_summary_of_a_section_that_is_not_star_shaped(monkeypatch):
+    """The rounded L-shape (no spectral branch): the window on its FE P2 branch (P3 the
+    estimate) is not resolved, as the window's fit cannot be there (its margin bends:
+    estimated error near a quarter of the value, ``bench/results/lshape_mass_flow.md``),
+    and the branch, continued toward that value (three solves here, ten in a run),
+    gives a lower bound: a converged state beyond every window state, deforming
+    everywhere.  CI size: h = 0.2 (480 cells)."""
+    pytest.importorskip("dolfinx")
+    import fem_hopper.massflow.summary as summary
+    from fem_hopper.massflow.window import DEFORMING, MAX_RELATIVE_ERROR, MIN_RATIO
+
+    monkeypatch.setattr(summary, "FE_APPROACH_SOLVES", 3)
+    scene = scene_from_dict({
+        "hopper": {"shape": "outline", "file": os.path.join(MESHES, "l_shape.dxf"), "units": "mm",
+                   "height": 500.0, "corner_radius": 10.0},
+        "material": {"model": "mn", "delta_deg": 30.0, "mu_w": 0.1},
+        "solver": {"method": "fe"}, "fe": {"mesh_size": 0.2}, "output": {"mass_flow": True}})
+    mf = summary.mass_flow_record(scene, scene.material())
+    json.dumps(mf, allow_nan=False)
+    assert mf["method"] == "fe" and mf["degree"] == 2 and mf["mu_w_limit"] is None
+    assert mf["unresolved_mu_w_limit"] > mf["lower_bound"] > scene.mu_w
+    assert mf["error"] > MAX_RELATIVE_ERROR * mf["unresolved_mu_w_limit"]
+    assert mf["margin_at_lower_bound"] >= DEFORMING and mf["min_L_over_mean_L_at_lower_bound"] >= MIN_RATIO
+    assert f"mass flow found up to mu_w = {mf['lower_bound']:.5g}" in mf["note"]
+
+
 def test_fe_branch_locates_the_square_limit():
     """The FE branch (P2 on the default first mesh, P3 as its error estimate; the window
     locator unchanged) locates the p = 20 square's limit (von Mises, theta_w = delta = 30
@@ -405,6 +431,46 @@ def test_window_filled_when_one_step_falls_past_two_targets():
     assert any(0.0 < mu < 0.05 for mu in mus)  # the interpolated fill
     # The margin is linear beyond the first states: the root 0.14 / 0.6 within the fit's error.
     assert abs(limit.value - 0.14 / 0.6) <= limit.error + 1e-3
+
+def test_fold_ahead_of_a_continued_branch():
+    """A branch that turns back at mu_f = 0.1424 (margin 0.0535 + 0.095 sqrt(mu_f - mu_w),
+    as the rounded L-shape's FE branch near its end) continued by :func:`approach`, whose
+    solves fail beyond the fold: the fold is located to FOLD_TOL from the states crowding
+    toward it, and the walk stops there.  A straight branch whose solves fail at the same
+    place (a Newton basin shrinking, no fold) has none."""
+    from fem_hopper.errors import ConvergenceError
+    from fem_hopper.massflow.window import FOLD_TOL, approach, fold_ahead, locate_mu_w
+
+    mu_f = 0.1424
+
+    class Ending(_AnalyticBranch):
+        def solve(self, theta_w, mu_w, guess, max_iterations=None):
+            if mu_w >= mu_f:
+                self.solves += 1
+                raise ConvergenceError("beyond the branch end")
+            return super().solve(theta_w, mu_w, guess, max_iterations)
+
+    def folding(mu):  # margin 0.29 at mu_w = 0, 0.096 at 0.1, as the L-shape's
+        d = mu_f - mu
+        return 0.0535 + 0.095 * math.sqrt(d) + 0.3 * d + 8 * d * d
+
+    def straight(mu):  # slope -0.8 at the end
+        d = mu_f - mu
+        return 0.0535 + 0.8 * d + 8 * d * d
+
+    for margin, folds in ((folding, True), (straight, False)):
+        branch = Ending(margin)
+        limit = locate_mu_w(branch, TW30)
+        trail = []
+        approach(branch, limit, 1.0, max_solves=40, trail=trail,
+                 until=lambda _: fold_ahead([*limit.states, *trail]) is not None)
+        found = fold_ahead([*limit.states, *trail])
+        if folds:
+            assert found is not None and abs(found[0] - mu_f) < 2 * FOLD_TOL * mu_f
+            assert found[1] <= FOLD_TOL * found[0] and branch.solves < limit.solves + 40
+        else:
+            assert found is None and max(s.mu_w for s in trail) > mu_f - 1e-3
+
 
 @pytest.fixture(scope="module")
 def square_window():

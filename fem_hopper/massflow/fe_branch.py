@@ -14,12 +14,14 @@ What it shows (``bench/bench_mass_flow.py --sections fe_limit``): on the p = 20 
 0.3999 +- 0.055, where the spectral branch gives 0.3990 +- 4e-4: the window method
 agrees across discretisations (tested at P2).
 
-Why summaries do not use it for sections without a spectral branch (the L-shape): there
-its branch depends on the mesh beyond what the estimate sees.  On the first mesh of
-h = 0.06 (MN, P2) the walk ends at mu_w = 0.229 with the margin still 0.28 (the far
-arm's multiplier collapses: a branch end, a lower bound), while on h = 0.08 it reaches
-the window and locates 0.415 +- 0.008 (one-off runs, 2026-12-24).  A limit whose
-estimate cannot tell those apart is not reported.
+Sections without a spectral branch (not star-shaped).  A ``run`` summary's limit uses
+this branch there (:mod:`.summary`: the window, then the branch continued to its lower
+bound and fold).  Sharp corners make it mesh-dependent: on the sharp L-shape (MN, P2)
+the walk on h = 0.06 ended at mu_w = 0.229 with the margin still 0.28 (the far arm's
+multiplier collapsing), while on h = 0.08 it reached the window and located 0.415 +-
+0.008 (one-off runs, 2026-12-24); with the corners rounded (``hopper.corner_radius``)
+the continued branch turns back on every mesh of ``bench/results/lshape_mass_flow.md``,
+but where moves with the mesh (0.139, 0.142, 0.129 on h = 0.2, 0.1, 0.05).
 """
 
 from .branch import State

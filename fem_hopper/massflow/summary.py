@@ -7,9 +7,28 @@ solver's own check), and with ``output.mass_flow = true``
     "mass_flow": {"mu_w_limit": ..., "margin": mu_w_limit - mu_w, "criterion": "...", ...}
 
 located at the scene's half-angle and material: by :mod:`.limit` on the radial branch
-for a vertical cone; otherwise by :mod:`.window` on the spectral branch of the scene's
-section (the scene's ``spectral.n_theta``, ``n_phi`` or :data:`DEFAULT_GRID`), with an
-``error`` estimate from the richer grid and the ``criterion`` that ended the branch.
+for a vertical cone; by :mod:`.window` on the spectral branch of the scene's section
+(the scene's ``spectral.n_theta``, ``n_phi`` or :data:`DEFAULT_GRID`) for any other
+star-shaped section, with an ``error`` estimate from the richer grid and the
+``criterion`` that ended the branch; and for a section that is not star-shaped (no
+spectral branch) by the same window on the FE branch (:mod:`.fe_branch`: P2 on the
+scene's ``fe.mesh_size`` mesh, P3 on it the richer branch), continued toward the
+located value (:func:`.window.approach`).  Its last state deforming everywhere is a
+``lower_bound`` (mass flow is found up to it), and where the continued branch turns
+back (:func:`.window.fold_ahead`) the fold is ``fold_mu_w``: this mesh's branch has no
+solution beyond it.
+
+Why the continuation (the L-shape, corners rounded 10 mm, MN, delta = 30 deg;
+``bench/bench_lshape_mass_flow.py``, ``bench/results/lshape_mass_flow.md``): its
+margin falls fast at first and bends, so the window's fit extrapolates to 0.19 to 0.2
+with an estimated error of a quarter to a third of that (not a located limit), while
+the branch, continued, turns back with its margin still about 0.05 (a fold: the
+vertices of ``mu_w(m)`` through its last states converge, as they do where the margin
+goes like ``sqrt(mu_f - mu_w)``).  The fold is not reported as ``mu_w_limit``: one
+mesh gives no estimate of its discretisation error, and the bench finds it at 0.139,
+0.142, 0.129 on h = 0.2, 0.1, 0.05 (480, 628, 1374 cells; 4.4 to 11 min each, on one
+core), not converging.  What holds on every mesh is its lower bound: mass flow found
+up to 0.129 at least.
 """
 
 import math
@@ -47,8 +66,7 @@ def mass_flow_record(scene, material):
         record["note"] = "not computed: the limit is located for vertical hoppers only"
         return record
     if not scene.is_star_shaped():
-        record["note"] = "not computed: the section is not star-shaped (no spectral branch)"
-        return record
+        return _fe_record(scene, material, record)
     shape = scene.shape()
     theta = float(shape.nominal_half_angle)
     if shape.cone_half_angle is not None:
@@ -81,10 +99,68 @@ def mass_flow_record(scene, material):
                            "unresolved_mu_w_limit": limit.value})
             progress.warn(f"mass flow: the limit is not located ({record['note']})")
             return record
-    record.update({"mu_w_limit": limit.value, "margin": limit.value - mu_w,
-                   "phi_w_limit_deg": math.degrees(math.atan(limit.value))})
-    if limit.value < mu_w:
-        progress.warn(f"material.mu_w = {mu_w:g} is beyond the mass-flow limit mu_w* = {limit.value:.4g}")
+    return _located(record, mu_w, limit.value)
+
+
+#: Lagrange degree of the FE branch of a section that is not star-shaped (its richer
+#: branch is the next degree on the same mesh).
+FE_DEGREE = 2
+#: Solves of the FE continuation beyond the window (failed ones count: near the branch
+#: end each costs a full Gauss-Newton descent); it stops sooner at a located fold.
+FE_APPROACH_SOLVES = 24
+
+
+def _fe_record(scene, material, record):
+    """The ``mass_flow`` table of a section without a spectral branch: the FE window,
+    then the FE branch continued toward its value (the last state deforming everywhere
+    is the ``lower_bound``)."""
+    from .fe_branch import FEBranch
+    from .window import FOLD, approach, deforms, fold_ahead
+
+    branch = FEBranch(scene, material, FE_DEGREE)
+    record.update({"method": "fe", "degree": FE_DEGREE, "mesh_size": scene.data["fe"]["mesh_size"],
+                   "cells": branch.mesh_data.mesh.topology.index_map(2).size_global})
+    progress.report(f"mass flow: locating the limit mu_w* (fe P{FE_DEGREE} branch, {material.name})")
+    try:
+        limit = locate_mu_w(branch, math.nan, richer=branch.richer())
+    except HopperError as exc:
+        record["note"] = f"not located: {' '.join(str(exc).split())}"
+        return record
+    trail = []
+    if limit.criterion != BRANCH_END:
+        approach(branch, limit, 1.0, max_solves=FE_APPROACH_SOLVES, trail=trail,
+                 until=lambda _: fold_ahead([*limit.states, *trail]) is not None)
+    record.update({"criterion": limit.criterion, "error": limit.error, "solves": branch.solves,
+                   "extrapolated": limit.stalled, "window_value": limit.value})
+    deforming = [s for s in [*limit.states, *trail] if deforms(s)]
+    if deforming:
+        last = max(deforming, key=lambda s: s.mu_w)
+        record.update({"lower_bound": last.mu_w, "margin_at_lower_bound": last.margin,
+                       "min_L_over_mean_L_at_lower_bound": last.ratio})
+    found = (f"; mass flow found up to mu_w = {record['lower_bound']:.5g}" if deforming else "")
+    fold = fold_ahead(deforming)
+    if fold is not None:
+        # The branch's own end on this mesh, not a located limit: no discretisation
+        # estimate of where the fold sits (bench/results/lshape_mass_flow.md per mesh).
+        record.update({"criterion": FOLD, "fold_mu_w": fold[0], "fold_fit_error": fold[1],
+                       "note": f"not located: the FE branch turns back at mu_w = {fold[0]:.5g} "
+                               f"(a fold, +- {fold[1]:.1g}) on this mesh{found}"})
+    elif limit.criterion == BRANCH_END:
+        record["note"] = "not located: the branch ends before its margin vanishes" + found
+    elif unresolved(material, limit):
+        record.update({"note": f"not located: mu_w* = {limit.value:.4g}, {unresolved(material, limit)}{found}",
+                       "unresolved_mu_w_limit": limit.value})
+    else:
+        return _located(record, scene.mu_w, limit.value)
+    progress.warn(f"mass flow: the limit is not located ({record['note']})")
+    return record
+
+
+def _located(record, mu_w, value):
+    record.update({"mu_w_limit": value, "margin": value - mu_w,
+                   "phi_w_limit_deg": math.degrees(math.atan(value))})
+    if value < mu_w:
+        progress.warn(f"material.mu_w = {mu_w:g} is beyond the mass-flow limit mu_w* = {value:.4g}")
     return record
 
 

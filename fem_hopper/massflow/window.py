@@ -48,7 +48,7 @@ from .criterion import CRITERION
 from .limit import Limit
 
 __all__ = ["TARGETS", "WINDOW", "FLOOR", "BRANCH_END", "FOLD", "MAX_RELATIVE_ERROR", "DEFORMING",
-           "MIN_RATIO", "REFINE_STEP", "TREND", "locate_mu_w", "fit_root", "unresolved", "deforms",
+           "MIN_RATIO", "REFINE_STEP", "TREND", "FOLD_TOL", "locate_mu_w", "fold_ahead", "fit_root", "unresolved", "deforms",
            "polar_refinements", "approach", "direct_solves"]
 
 #: Target margins of the window solves, from the first to the last.
@@ -327,7 +327,7 @@ def _adopt(branch, theta_w, states, max_iterations, tries=4):
 
 
 def approach(branch, limit, factor, max_solves=40, min_step=1e-5, max_iterations=30, richer=(),
-             refine_step=REFINE_STEP, trail=None):
+             refine_step=REFINE_STEP, trail=None, until=None):
     """Continue from ``limit``'s states toward ``factor * limit.value``; the bracket's solves.
 
     Steps in ``mu_w`` from the last two accepted states below the target, each from the
@@ -348,6 +348,8 @@ def approach(branch, limit, factor, max_solves=40, min_step=1e-5, max_iterations
     Args:
         max_solves: solves on all the grids together.
         trail: optional list; every accepted state (of every grid) is appended.
+        until: optional test of the accepted states (a list, oldest first): the walk
+            stops when it is true (e.g. :func:`fold_ahead` has located a fold).
 
     Returns:
         ``(state at the target or None, last accepted state)``.
@@ -392,8 +394,48 @@ def approach(branch, limit, factor, max_solves=40, min_step=1e-5, max_iterations
             trail.append(s)
         if mu == target:
             return s, s
+        if until is not None and until(states):
+            break
         step = min(1.5 * step, target - mu)
     return None, states[-1]
+
+
+#: :func:`fold_ahead` locates a fold when its last two vertex estimates agree to this
+#: fraction of the value.
+FOLD_TOL = 2e-3
+
+
+def fold_ahead(states):
+    """``(mu_w of the fold, its change over the last state)`` when the continued branch
+    ``states`` (converged, any order) turns back just ahead of its last state, else None.
+
+    Near a fold the margin goes like ``m_f + c sqrt(mu_f - mu_w)``, so ``mu_w(m)`` is a
+    parabola with its vertex at the fold.  The vertex of the quadratic ``mu_w(m)``
+    through each run of three consecutive states (by ``mu_w``) is one estimate; they
+    converge as the states crowd toward the fold (a continuation whose steps keep
+    halving there).  Located when the last two estimates agree to :data:`FOLD_TOL` of
+    the value, each a maximum ahead of its own states by at most their span; the
+    change between them is the returned error.  A branch that ends for any other
+    reason (a Newton basin shrinking on a straight branch) has no such vertex.
+    """
+    pts = sorted((s.mu_w, s.margin) for s in states)
+    vertices = []
+    for (mu0, m0), (mu1, m1), (mu2, m2) in zip(pts, pts[1:], pts[2:]):
+        if not m0 > m1 > m2:
+            vertices.append(None)
+            continue
+        a, b, _ = np.polyfit([m0, m1, m2], [mu0, mu1, mu2], 2)
+        if a >= 0:
+            vertices.append(None)
+            continue
+        m_v = -b / (2 * a)
+        mu_v = float(np.polyval(np.polyfit([m0, m1, m2], [mu0, mu1, mu2], 2), m_v))
+        ahead = 0 < m_v <= m2 and mu2 <= mu_v <= mu2 + (mu2 - mu0)
+        vertices.append(mu_v if ahead else None)
+    if len(vertices) < 2 or vertices[-1] is None or vertices[-2] is None:
+        return None
+    change = abs(vertices[-1] - vertices[-2])
+    return (vertices[-1], change) if change <= FOLD_TOL * vertices[-1] else None
 
 
 def direct_solves(branch, limit, factor, max_iterations=30, states=None):
