@@ -77,3 +77,27 @@ def test_two_ranks_match_serial(tmp_path, linear_solver, mpirun):
     assert np.max(np.abs(np.array(par["X"]) - X)) + np.max(np.abs(np.array(par["Y"]) - Y)) == 0
     P = np.trace(serial.evaluate(X, Y)["T"], axis1=1, axis2=2) / 3
     assert np.max(np.abs(np.array(par["P"]) - P)) <= 1e-10
+
+
+@pytest.mark.mpi
+def test_coarse_curved_cells_read_on_two_ranks(tmp_path, mpirun):
+    """The coarse-curved-cell evaluation (``tests/test_fe_outline.py``: points whose
+    first cell's pull-back diverges are retried cell by cell) on two ranks: collective,
+    and the same linear field reproduced as in serial."""
+    script = tmp_path / "curved_par.py"
+    script.write_text(textwrap.dedent("""
+        import json, logging, sys
+        logging.disable(logging.INFO)
+        sys.path.insert(0, "tests")
+        from mpi4py import MPI
+        from test_fe_outline import linear_field_errors
+        out = linear_field_errors()
+        if MPI.COMM_WORLD.rank == 0:
+            print("RESULT", json.dumps(out))
+    """))
+    proc = mpirun([script], timeout=300)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("RESULT")]
+    assert len(lines) == 1, proc.stdout[-2000:]
+    inside, anywhere, scale = json.loads(lines[0][len("RESULT"):])
+    assert inside < 1e-10 and anywhere < 1e-4 * scale

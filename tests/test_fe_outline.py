@@ -160,13 +160,10 @@ def test_sharp_chamfers_do_not_converge_but_their_estimate_stays_honest():
     assert errors[1] > 0.7 * errors[0] and errors[1] > 5e-3  # a P2 rate would give 0.25x
 
 
-def test_a_field_on_coarse_curved_cells_is_read_anywhere_in_them():
-    """The rounded L-shape on a coarse mesh (h = 0.2: its 10 mm fillets make strongly
-    curved P2 cells) read at the nodes of the P3-geometry mesh of the same outline, as
-    the next degree's guess is: the first cell found for some nodes holds them only on
-    its nodes' convex hull and its pull-back diverges (dolfinx raised), another cell
-    holding them, or the point moved a little toward a cell's midpoint, gives the
-    value.  A linear field is reproduced exactly inside the outline."""
+def linear_field_errors():
+    """``(max error inside the outline, max error anywhere, max value)`` of a linear field
+    on the rounded L-shape's h = 0.2 P2 mesh read at the nodes of its P3-geometry mesh
+    (collective: every rank gets the same numbers)."""
     import dolfinx
 
     from fem_hopper import compat
@@ -186,11 +183,25 @@ def test_a_field_on_coarse_curved_cells_is_read_anywhere_in_them():
     u.interpolate(lambda x: weights[:, None] * (1.0 + 2.0 * x[0] - 3.0 * x[1])[None, :])
     field = FESolution(scene.material(), u, coarse, scene.section().planar_outline(), {})
     W = compat.function_space(other.mesh, compat.lagrange_element(other.mesh, 3, shape=(forms.N_FIELDS,)))
-    x = W.tabulate_dof_coordinates()[:, :2]
+    comm = other.mesh.comm
+    x = np.concatenate(comm.allgather(W.tabulate_dof_coordinates()[:, :2]))
     values = field.nodal_columns(x, tolerance=np.inf)
     expected = weights[None, :] * (1.0 + 2.0 * x[:, 0] - 3.0 * x[:, 1])[:, None]
     inside = np.asarray(scene.section().planar_outline().contains(x[:, 0], x[:, 1]), dtype=bool)
-    assert np.abs(values - expected)[inside].max() < 1e-10
+    error = np.abs(values - expected)
+    return float(error[inside].max()), float(error.max()), float(np.abs(expected).max())
+
+
+def test_a_field_on_coarse_curved_cells_is_read_anywhere_in_them():
+    """The rounded L-shape on a coarse mesh (h = 0.2: its 10 mm fillets make strongly
+    curved P2 cells) read at the nodes of the P3-geometry mesh of the same outline, as
+    the next degree's guess is: the first cell found for some nodes holds them only on
+    its nodes' convex hull and its pull-back diverges (dolfinx raised), another cell
+    holding them, or the point moved a little toward a cell's midpoint, gives the
+    value.  A linear field is reproduced exactly inside the outline
+    (``tests/test_fe_mpi.py`` reads it on two ranks)."""
+    inside, anywhere, scale = linear_field_errors()
+    assert inside < 1e-10
     # wall nodes outside the coarse cells are read a hundredth of the way toward a
     # cell's midpoint at most: the linear field moves by its gradient times that.
-    assert np.abs(values - expected).max() < 1e-4 * np.abs(expected).max()  # measured 2e-7 of it
+    assert anywhere < 1e-4 * scale  # measured 2e-7 of it
