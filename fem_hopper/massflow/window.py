@@ -48,8 +48,8 @@ from .criterion import CRITERION
 from .limit import Limit
 
 __all__ = ["TARGETS", "WINDOW", "FLOOR", "BRANCH_END", "FOLD", "MAX_RELATIVE_ERROR", "DEFORMING",
-           "MIN_RATIO", "REFINE_STEP", "TREND", "FOLD_TOL", "locate_mu_w", "fold_ahead", "fit_root", "unresolved", "deforms",
-           "polar_refinements", "approach", "direct_solves"]
+           "MIN_RATIO", "REFINE_STEP", "TREND", "FOLD_TOL", "locate_mu_w", "fold_ahead", "fit_root",
+           "unresolved", "deforms", "polar_refinements", "approach", "direct_solves"]
 
 #: Target margins of the window solves, from the first to the last.
 TARGETS = (0.24, 0.17, 0.12, 0.085)
@@ -424,12 +424,13 @@ def fold_ahead(states):
         if not m0 > m1 > m2:
             vertices.append(None)
             continue
-        a, b, _ = np.polyfit([m0, m1, m2], [mu0, mu1, mu2], 2)
+        coefficients = np.polyfit([m0, m1, m2], [mu0, mu1, mu2], 2)
+        a, b = coefficients[:2]
         if a >= 0:
             vertices.append(None)
             continue
         m_v = -b / (2 * a)
-        mu_v = float(np.polyval(np.polyfit([m0, m1, m2], [mu0, mu1, mu2], 2), m_v))
+        mu_v = float(np.polyval(coefficients, m_v))
         ahead = 0 < m_v <= m2 and mu2 <= mu_v <= mu2 + (mu2 - mu0)
         vertices.append(mu_v if ahead else None)
     if len(vertices) < 2 or vertices[-1] is None or vertices[-2] is None:
