@@ -1,7 +1,8 @@
 """Benchmark: the mass-flow record of a section that is not star-shaped (the L-shape).
 
 Run from the project root:  ``.venv/bin/python bench/bench_lshape_mass_flow.py``
-(about 15 minutes on one core; ``--mesh-sizes 0.2`` for one coarse mesh).
+(about 20 minutes on one core; ``--mesh-sizes 0.2`` for one coarse mesh;
+``--degree 3 --append`` adds P3 rows, its richer branch P4, to the results).
 
 ``meshes/l_shape.dxf`` with every corner rounded (``hopper.corner_radius = 10`` mm),
 Matsuoka-Nakai, ``delta = 30 deg``, the scene's ``mu_w = 0.1``: the ``mass_flow`` table
@@ -29,9 +30,11 @@ sys.path.insert(0, ROOT)
 MESH_SIZES = (0.2, 0.1, 0.05)
 
 
-def record_at(h):
-    from fem_hopper.massflow.summary import mass_flow_record
+def record_at(h, degree):
+    import fem_hopper.massflow.summary as summary
     from fem_hopper.scene import scene_from_dict
+
+    summary.FE_DEGREE = degree  # a bench knob: a run's record is always P2
 
     scene = scene_from_dict({
         "hopper": {"shape": "outline", "file": "meshes/l_shape.dxf", "units": "mm", "height": 500.0,
@@ -39,8 +42,9 @@ def record_at(h):
         "material": {"model": "mn", "delta_deg": 30.0, "mu_w": 0.1},
         "solver": {"method": "fe", "quiet": True}, "fe": {"mesh_size": h}}, base_dir=ROOT)
     t = time.perf_counter()
-    record = mass_flow_record(scene, scene.material())
+    record = summary.mass_flow_record(scene, scene.material())
     record["seconds"] = time.perf_counter() - t
+    record["run_at"] = f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, load {os.getloadavg()[0]:.1f}"
     return record
 
 
@@ -54,10 +58,16 @@ def main():
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--mesh-sizes", type=float, nargs="+", default=list(MESH_SIZES))
+    parser.add_argument("--degree", type=int, default=2)
+    parser.add_argument("--append", action="store_true", help="keep the rows already recorded")
     args = parser.parse_args()
+    base = os.path.join(ROOT, "bench", "results", "lshape_mass_flow")
     rows = []
+    if args.append and os.path.exists(base + ".json"):
+        with open(base + ".json") as f:
+            rows = json.load(f)["rows"]
     for h in args.mesh_sizes:
-        rows.append(record_at(h))
+        rows.append(record_at(h, args.degree))
         print(json.dumps(rows[-1]), flush=True)
     stamp = (f"`bench/bench_lshape_mass_flow.py`, {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}; "
              f"{platform.platform()}, {os.cpu_count()} CPUs, load {os.getloadavg()[0]:.1f}; "
@@ -66,17 +76,17 @@ def main():
              "`meshes/l_shape.dxf`, `hopper.corner_radius = 10` mm, MN, delta = 30 deg, mu_w = 0.1, "
              "`output.mass_flow = true`: the window on the P2 branch of the scene's mesh (P3 its "
              "estimate), continued toward the value.", "",
-             "| fe.mesh_size | cells | window value | its error | fold | its fit error | lower bound | "
-             "margin there | min L / mean L there | solves | seconds |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+             "| degree | fe.mesh_size | cells | window value | its error | fold | its fit error | "
+             "lower bound | margin there | min L / mean L there | solves | seconds |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         value = r.get("mu_w_limit") or r.get("unresolved_mu_w_limit") or r.get("window_value")
-        lines.append(f"| {r['mesh_size']} | {r.get('cells', '-')} | {_g(value)} | {_g(r.get('error'), '.2g')} | "
+        lines.append(f"| P{r['degree']} | {r['mesh_size']} | {r.get('cells', '-')} | {_g(value)} | {_g(r.get('error'), '.2g')} | "
                      f"{_g(r.get('fold_mu_w'))} | {_g(r.get('fold_fit_error'), '.1g')} | {_g(r.get('lower_bound'))} | {_g(r.get('margin_at_lower_bound'), '.3g')} | "
                      f"{_g(r.get('min_L_over_mean_L_at_lower_bound'), '.3g')} | {r.get('solves', '-')} | "
                      f"{r['seconds']:.0f} |")
-    lines += ["", "Notes:", ""] + [f"- h = {r['mesh_size']}: {r.get('note', 'located')}" for r in rows] + [""]
-    base = os.path.join(ROOT, "bench", "results", "lshape_mass_flow")
+    lines += ["", "Notes:", ""] + [f"- P{r['degree']}, h = {r['mesh_size']}: {r.get('note', 'located')}"
+                                   for r in rows] + [""]
     with open(base + ".md", "w") as f:
         f.write("\n".join(lines))
     with open(base + ".json", "w") as f:
