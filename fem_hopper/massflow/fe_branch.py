@@ -21,7 +21,7 @@ the walk on h = 0.06 ended at mu_w = 0.229 with the margin still 0.28 (the far a
 multiplier collapsing), while on h = 0.08 it reached the window and located 0.415 +-
 0.008 (one-off runs, 2026-12-24); with the corners rounded (``hopper.corner_radius``)
 the continued branch turns back on every mesh of ``bench/results/lshape_mass_flow.md``,
-but where moves with the mesh (0.139, 0.142, 0.129 on h = 0.2, 0.1, 0.05).
+at 0.139, 0.142, 0.1291 for P2 on h = 0.2, 0.1, 0.05 and at 0.1291 for P3 on h = 0.1.
 """
 
 from .branch import State

@@ -25,10 +25,12 @@ with an estimated error of a quarter to a third of that (not a located limit), w
 the branch, continued, turns back with its margin still about 0.05 (a fold: the
 vertices of ``mu_w(m)`` through its last states converge, as they do where the margin
 goes like ``sqrt(mu_f - mu_w)``).  The fold is not reported as ``mu_w_limit``: one
-mesh gives no estimate of its discretisation error, and the bench finds it at 0.139,
-0.142, 0.129 on h = 0.2, 0.1, 0.05 (480, 628, 1374 cells; 4.4 to 11 min each, on one
-core), not converging.  What holds on every mesh is its lower bound: mass flow found
-up to 0.129 at least.
+mesh gives no estimate of its discretisation error.  The bench finds it, for P2, at
+0.1390, 0.1423, 0.1291 on h = 0.2, 0.1, 0.05 (480, 628, 1374 cells; 4.4 to 11 min each,
+on one core) and, for P3 on h = 0.1, at 0.1291 (20 min): the two finest
+discretisations agree to 4e-5, the coarser P2 meshes are off by up to 0.013, and a
+single run cannot tell which kind it is.  What holds on every discretisation is the
+lower bound: mass flow found up to 0.129 at least.
 """
 
 import math
