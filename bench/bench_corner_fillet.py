@@ -46,16 +46,22 @@ GRID_FE = {"degree": 2, "target_error": 3e-3, "wall_target_error": 3e-2, "max_do
 RADII_MM = (20.0, 10.0, 5.0, 3.0)
 
 
-def solve(mu_w, fe, corner_radius=None, file="meshes/chamfered_square.dxf"):
-    from fem_hopper.fem import solve_scene
+def outline_scene(mu_w, fe, corner_radius=None, file="meshes/chamfered_square.dxf"):
+    """The benches' outline scene: MN, delta = 30 deg, the drawing in mm at 500 mm."""
     from fem_hopper.scene import scene_from_dict
 
     hopper = {"shape": "outline", "file": file, "units": "mm", "height": 500.0}
     if corner_radius is not None:
         hopper["corner_radius"] = corner_radius
-    scene = scene_from_dict({"hopper": hopper,
-                             "material": {"model": "mn", "delta_deg": 30.0, "mu_w": mu_w},
-                             "solver": {"method": "fe", "quiet": True}, "fe": fe}, base_dir=ROOT)
+    return scene_from_dict({"hopper": hopper,
+                            "material": {"model": "mn", "delta_deg": 30.0, "mu_w": mu_w},
+                            "solver": {"method": "fe", "quiet": True}, "fe": fe}, base_dir=ROOT)
+
+
+def solve(mu_w, fe, corner_radius=None, file="meshes/chamfered_square.dxf"):
+    from fem_hopper.fem import solve_scene
+
+    scene = outline_scene(mu_w, fe, corner_radius, file)
     t = time.perf_counter()
     sol = solve_scene(scene)
     return sol, time.perf_counter() - t

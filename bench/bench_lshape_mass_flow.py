@@ -31,18 +31,13 @@ MESH_SIZES = (0.2, 0.1, 0.05)
 
 
 def record_at(h, degree):
-    import fem_hopper.massflow.summary as summary
-    from fem_hopper.scene import scene_from_dict
+    from bench_corner_fillet import outline_scene  # this folder's: the benches' outline scene
 
-    summary.FE_DEGREE = degree  # a bench knob: a run's record is always P2
+    from fem_hopper.massflow.summary import mass_flow_record
 
-    scene = scene_from_dict({
-        "hopper": {"shape": "outline", "file": "meshes/l_shape.dxf", "units": "mm", "height": 500.0,
-                   "corner_radius": 10.0},
-        "material": {"model": "mn", "delta_deg": 30.0, "mu_w": 0.1},
-        "solver": {"method": "fe", "quiet": True}, "fe": {"mesh_size": h}}, base_dir=ROOT)
+    scene = outline_scene(0.1, {"mesh_size": h}, corner_radius=10.0, file="meshes/l_shape.dxf")
     t = time.perf_counter()
-    record = summary.mass_flow_record(scene, scene.material())
+    record = mass_flow_record(scene, scene.material(), fe_degree=degree)
     record["seconds"] = time.perf_counter() - t
     record["run_at"] = f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, load {os.getloadavg()[0]:.1f}"
     return record

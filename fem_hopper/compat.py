@@ -293,7 +293,7 @@ def owned_colliding_cells(mesh, tree, points, every=False):
         candidates = dolfinx.geometry.compute_collisions(tree, points)
     cells = dolfinx.geometry.compute_colliding_cells(mesh, candidates, points)
     n_owned = owned_cells(mesh)
-    links = [cells.links(i)[cells.links(i) < n_owned] for i in range(len(points))]
+    links = [found[found < n_owned] for found in map(cells.links, range(len(points)))]
     if every:
         return links
     return np.array([found[0] if len(found) else -1 for found in links], dtype=np.int32)

@@ -28,9 +28,12 @@ PROBES = np.array([[0.0, 0.0], [0.2, 0.1], [-0.3, 0.2], [0.1, -0.35]])
 _ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
-def _outline_scene(name, mu_w=MU_W, **fe):
+def _outline_scene(name, mu_w=MU_W, corner_radius=None, **fe):
+    hopper = {"shape": "outline", "file": f"meshes/{name}", "units": "mm", "height": 500}
+    if corner_radius is not None:
+        hopper["corner_radius"] = corner_radius
     return scene_from_dict({
-        "hopper": {"shape": "outline", "file": f"meshes/{name}", "units": "mm", "height": 500},
+        "hopper": hopper,
         "material": {"model": "mn", "delta_deg": DELTA, "mu_w": mu_w},
         "solver": {"method": "fe"}, "fe": {"target_error": 0, **fe}}, base_dir=_ROOT)
 
@@ -126,14 +129,8 @@ def test_rounded_chamfers_meet_the_target_the_sharp_ones_cannot():
     (``bench/bench_corner_fillet.py``).  Rounded with ``hopper.corner_radius = 10`` mm
     (``geometry/fillet.py``) the adaptive run meets 3e-3 in P and v and 3e-2 in the wall
     peak (measured: 2 cycles, P 1.6e-3, wall max 2.9e-2), deforming everywhere."""
-    scene = scene_from_dict({
-        "hopper": {"shape": "outline", "file": "meshes/chamfered_square.dxf", "units": "mm",
-                   "height": 500, "corner_radius": 10.0},
-        "material": {"model": "mn", "delta_deg": DELTA, "mu_w": MU_W},
-        "solver": {"method": "fe"},
-        "fe": {"degree": 2, "target_error": 3e-3, "wall_target_error": 3e-2, "max_dofs": 30000}},
-        base_dir=_ROOT)
-    sol = solve_scene(scene)
+    sol = solve_scene(_outline_scene("chamfered_square.dxf", corner_radius=10.0, degree=2, target_error=3e-3,
+                                     wall_target_error=3e-2, max_dofs=30000))
     acc, checks = sol.info["accuracy"], sol.info["checks"]
     assert acc["resolved"] and acc["P"] <= 3e-3 and acc["v"] <= 3e-3 and acc["wall_max"] <= 3e-2
     assert checks["min_L_over_mean_L"] > 0.5 and checks["friction_sign_violation"] < 1e-3
@@ -171,11 +168,7 @@ def linear_field_errors():
     from fem_hopper.fem.shared_mesh import fixed_mesh
     from fem_hopper.fem.solution import FESolution
 
-    scene = scene_from_dict({
-        "hopper": {"shape": "outline", "file": "meshes/l_shape.dxf", "units": "mm", "height": 500,
-                   "corner_radius": 10.0},
-        "material": {"model": "mn", "delta_deg": DELTA, "mu_w": 0.1},
-        "solver": {"method": "fe"}, "fe": {"mesh_size": 0.2}}, base_dir=_ROOT)
+    scene = _outline_scene("l_shape.dxf", mu_w=0.1, corner_radius=10.0, mesh_size=0.2)
     coarse, other = fixed_mesh(scene, 2), fixed_mesh(scene, 3)
     V = compat.function_space(coarse.mesh, compat.lagrange_element(coarse.mesh, 2, shape=(forms.N_FIELDS,)))
     u = dolfinx.fem.Function(V)

@@ -338,7 +338,7 @@ def test_run_summary_reports_mass_flow(tmp_path):
     assert "mass_flow" not in plain and plain["min_L_over_mean_L"] > 0
 
 
-def test_run_summary_of_a_section_that_is_not_star_shaped(monkeypatch):
+def test_run_summary_of_a_section_that_is_not_star_shaped():
     """The rounded L-shape (no spectral branch): the window on its FE P2 branch (P3 the
     estimate) is not resolved, as the window's fit cannot be there (its margin bends:
     estimated error near a quarter of the value, ``bench/results/lshape_mass_flow.md``),
@@ -349,13 +349,12 @@ def test_run_summary_of_a_section_that_is_not_star_shaped(monkeypatch):
     import fem_hopper.massflow.summary as summary
     from fem_hopper.massflow.window import DEFORMING, MAX_RELATIVE_ERROR, MIN_RATIO
 
-    monkeypatch.setattr(summary, "FE_APPROACH_SOLVES", 3)
     scene = scene_from_dict({
         "hopper": {"shape": "outline", "file": os.path.join(MESHES, "l_shape.dxf"), "units": "mm",
                    "height": 500.0, "corner_radius": 10.0},
         "material": {"model": "mn", "delta_deg": 30.0, "mu_w": 0.1},
         "solver": {"method": "fe"}, "fe": {"mesh_size": 0.2}, "output": {"mass_flow": True}})
-    mf = summary.mass_flow_record(scene, scene.material())
+    mf = summary.mass_flow_record(scene, scene.material(), fe_solves=3)
     json.dumps(mf, allow_nan=False)
     assert mf["method"] == "fe" and mf["degree"] == 2 and mf["mu_w_limit"] is None
     assert mf["unresolved_mu_w_limit"] > mf["lower_bound"] > scene.mu_w
@@ -418,8 +417,8 @@ class _AnalyticBranch:
 
 
 def test_window_filled_when_one_step_falls_past_two_targets():
-    """Margins that fall fast at first (the L-shape's on FE: 0.38 at mu_w = 0, 0.14 at
-    0.05, one step) leave the target 0.17 between two states: it is filled between them,
+    """Margins that fall fast at first (as the L-shape's FE margins do: past two
+    targets in the first step) leave the target 0.17 between two states: it is filled between them,
     once, and the window's states have distinct mu_w (the walk from the state above
     repeated the 0.05 solve and divided by zero at the next target)."""
     from fem_hopper.massflow.window import locate_mu_w
@@ -433,8 +432,9 @@ def test_window_filled_when_one_step_falls_past_two_targets():
     assert abs(limit.value - 0.14 / 0.6) <= limit.error + 1e-3
 
 def test_fold_ahead_of_a_continued_branch():
-    """A branch that turns back at mu_f = 0.1424 (margin 0.0535 + 0.095 sqrt(mu_f - mu_w),
-    as the rounded L-shape's FE branch near its end) continued by :func:`approach`, whose
+    """A branch that turns back at mu_f = 0.1424 with its margin still 0.0535 (shaped like
+    the rounded L-shape's FE branch near its end, bench/results/lshape_mass_flow.md)
+    continued by :func:`approach`, whose
     solves fail beyond the fold: the fold is located to FOLD_TOL from the states crowding
     toward it, and the walk stops there.  A straight branch whose solves fail at the same
     place (a Newton basin shrinking, no fold) has none."""

@@ -60,15 +60,19 @@ def min_L_over_mean_L(solution):
         return None
 
 
-def mass_flow_record(scene, material):
-    """The ``mass_flow`` table for ``scene`` solved with ``material``."""
+def mass_flow_record(scene, material, fe_degree=None, fe_solves=None):
+    """The ``mass_flow`` table for ``scene`` solved with ``material``.
+
+    ``fe_degree``, ``fe_solves``: the FE branch's degree and continuation budget for a
+    section that is not star-shaped (default :data:`FE_DEGREE`,
+    :data:`FE_APPROACH_SOLVES`; studies and tests vary them)."""
     mu_w = scene.mu_w
     record = {"mu_w_limit": None, "margin": None, "criterion": CRITERION}
     if scene.tilt_deg != 0.0:
         record["note"] = "not computed: the limit is located for vertical hoppers only"
         return record
     if not scene.is_star_shaped():
-        return _fe_record(scene, material, record)
+        return _fe_record(scene, material, record, fe_degree or FE_DEGREE, fe_solves or FE_APPROACH_SOLVES)
     shape = scene.shape()
     theta = float(shape.nominal_half_angle)
     if shape.cone_half_angle is not None:
@@ -112,17 +116,17 @@ FE_DEGREE = 2
 FE_APPROACH_SOLVES = 24
 
 
-def _fe_record(scene, material, record):
+def _fe_record(scene, material, record, degree, solves):
     """The ``mass_flow`` table of a section without a spectral branch: the FE window,
     then the FE branch continued toward its value (the last state deforming everywhere
     is the ``lower_bound``)."""
     from .fe_branch import FEBranch
     from .window import FOLD, approach, deforms, fold_ahead
 
-    branch = FEBranch(scene, material, FE_DEGREE)
-    record.update({"method": "fe", "degree": FE_DEGREE, "mesh_size": scene.data["fe"]["mesh_size"],
+    branch = FEBranch(scene, material, degree)
+    record.update({"method": "fe", "degree": degree, "mesh_size": scene.data["fe"]["mesh_size"],
                    "cells": branch.mesh_data.mesh.topology.index_map(2).size_global})
-    progress.report(f"mass flow: locating the limit mu_w* (fe P{FE_DEGREE} branch, {material.name})")
+    progress.report(f"mass flow: locating the limit mu_w* (fe P{degree} branch, {material.name})")
     try:
         limit = locate_mu_w(branch, math.nan, richer=branch.richer())
     except HopperError as exc:
@@ -130,8 +134,10 @@ def _fe_record(scene, material, record):
         return record
     trail = []
     if limit.criterion != BRANCH_END:
-        approach(branch, limit, 1.0, max_solves=FE_APPROACH_SOLVES, trail=trail,
-                 until=lambda _: fold_ahead([*limit.states, *trail]) is not None)
+        # the walk's accepted states (the last two window states, then its own) are
+        # what fold_ahead reads: only the states nearest the end decide it
+        approach(branch, limit, 1.0, max_solves=solves, trail=trail,
+                 until=lambda walked: fold_ahead(walked) is not None)
     record.update({"criterion": limit.criterion, "error": limit.error, "solves": branch.solves,
                    "extrapolated": limit.stalled, "window_value": limit.value})
     deforming = [s for s in [*limit.states, *trail] if deforms(s)]
@@ -149,8 +155,8 @@ def _fe_record(scene, material, record):
                                f"(a fold, +- {fold[1]:.1g}) on this mesh{found}"})
     elif limit.criterion == BRANCH_END:
         record["note"] = "not located: the branch ends before its margin vanishes" + found
-    elif unresolved(material, limit):
-        record.update({"note": f"not located: mu_w* = {limit.value:.4g}, {unresolved(material, limit)}{found}",
+    elif (doubt := unresolved(material, limit)):
+        record.update({"note": f"not located: mu_w* = {limit.value:.4g}, {doubt}{found}",
                        "unresolved_mu_w_limit": limit.value})
     else:
         return _located(record, scene.mu_w, limit.value)

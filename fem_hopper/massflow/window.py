@@ -418,25 +418,29 @@ def fold_ahead(states):
     change between them is the returned error.  A branch that ends for any other
     reason (a Newton basin shrinking on a straight branch) has no such vertex.
     """
-    pts = sorted((s.mu_w, s.margin) for s in states)
-    vertices = []
-    for (mu0, m0), (mu1, m1), (mu2, m2) in zip(pts, pts[1:], pts[2:]):
-        if not m0 > m1 > m2:
-            vertices.append(None)
-            continue
-        coefficients = np.polyfit([m0, m1, m2], [mu0, mu1, mu2], 2)
-        a, b = coefficients[:2]
-        if a >= 0:
-            vertices.append(None)
-            continue
-        m_v = -b / (2 * a)
-        mu_v = float(np.polyval(coefficients, m_v))
-        ahead = 0 < m_v <= m2 and mu2 <= mu_v <= mu2 + (mu2 - mu0)
-        vertices.append(mu_v if ahead else None)
-    if len(vertices) < 2 or vertices[-1] is None or vertices[-2] is None:
+    pts = sorted((s.mu_w, s.margin) for s in states)[-4:]  # the last two triples decide
+    if len(pts) < 4:
         return None
-    change = abs(vertices[-1] - vertices[-2])
-    return (vertices[-1], change) if change <= FOLD_TOL * vertices[-1] else None
+    vertices = [_vertex_ahead(pts[k:k + 3]) for k in (0, 1)]
+    if None in vertices:
+        return None
+    change = abs(vertices[1] - vertices[0])
+    return (vertices[1], change) if change <= FOLD_TOL * vertices[1] else None
+
+
+def _vertex_ahead(triple):
+    """The maximum of the quadratic ``mu_w(m)`` through three ``(mu_w, margin)`` points
+    (margins falling), if it lies ahead of them by at most their span, else None."""
+    (mu0, m0), (mu1, m1), (mu2, m2) = triple
+    if not m0 > m1 > m2:
+        return None
+    coefficients = np.polyfit([m0, m1, m2], [mu0, mu1, mu2], 2)
+    a, b = coefficients[:2]
+    if a >= 0:
+        return None
+    m_v = -b / (2 * a)
+    mu_v = float(np.polyval(coefficients, m_v))
+    return mu_v if 0 < m_v <= m2 and mu2 <= mu_v <= mu2 + (mu2 - mu0) else None
 
 
 def direct_solves(branch, limit, factor, max_iterations=30, states=None):
