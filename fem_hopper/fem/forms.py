@@ -77,6 +77,15 @@ weight depends on the mesh alone.  The mirror cuts of a reduced sector stay unwe
 weighting them too gave no consistent gain (p = 50, ``--weight-cuts``: the v error
 1.5e-3 -> 6.3e-4, but the wall peak 1.6e-3 -> 3.7e-3).
 
+Wall normal (``wall_normal`` of :func:`residual_terms`).  On an outline with a curved
+piece and no corner the wall conditions take the exact outward normal, interpolated at
+degree ``k + 1`` (:mod:`fem_hopper.fem.wall_normal`), instead of the facet normal of the
+cubic (at most) cells, which is ``O(h^3)`` off and kinked at every facet: fitted by the
+``1/h``-weighted wall terms, it made the P4 wall stress of the p = 20 square less
+accurate than P3's at the corners, and so the estimate of the peak wall stress (P3
+against P4) 3x low.  Outlines with corners keep ``ufl.FacetNormal`` (exact on
+straight facets; one continuous field cannot carry a corner's two normals).
+
 Functional.  ``J(u) = 1/2 int_Omega (|R|^2 + |F|^2 + Y^2) + 1/2 int_wall ((v.N)^2 +
 |s_T + mu_w s_N v_T/|v_T|_eps|^2) / h`` (plus the mirror cuts' unweighted terms).  A
 least-squares minimiser without a scale collapses to ``v = 0`` and a *point*
@@ -264,7 +273,7 @@ def _nested(T):
 
 
 def residual_terms(u, material, gravity, mu_w, dx, ds_wall, ds_symmetry=None, eps=None,
-                   yield_parameter=None, cell_size=None):
+                   yield_parameter=None, cell_size=None, wall_normal=None):
     """The residuals of the module docstring as ``[(name, UFL expression, measure)]``.
 
     ``mu_w``, ``gravity``, ``eps`` (slip regularisation, default
@@ -276,14 +285,16 @@ def residual_terms(u, material, gravity, mu_w, dx, ds_wall, ds_symmetry=None, ep
     ``ds_symmetry``: the mirror cuts of a reduced sector (:func:`symmetry_residuals`).
     ``cell_size``: the cells' sizes (a DG0 function); the wall residuals are then
     multiplied by :func:`boundary_weight` (the discrete problem of every solver run);
-    ``None`` leaves them unweighted (plain ``L2``).
+    ``None`` leaves them unweighted (plain ``L2``).  ``wall_normal``: the wall's unit
+    normal for the wall residuals (a function: "Wall normal" above); ``None``: the facet
+    normal (the mirror cuts always take it: they are straight).
     """
     mesh = _domain(u)
     x = ufl.SpatialCoordinate(mesh)
     n = ufl.FacetNormal(mesh)
     T, v, Lhat = split(u)
     weight = 1 if cell_size is None else boundary_weight(cell_size)
-    imp, fric = wall_residuals(T, v, x, n, mu_w, eps)
+    imp, fric = wall_residuals(T, v, x, n if wall_normal is None else wall_normal, mu_w, eps)
     return [
         ("momentum", momentum_residual(T, x, gravity), dx),
         ("flow_rule", flow_rule_residual(T, v, Lhat, x, material), dx),

@@ -45,6 +45,8 @@ class MeshData:
         cell_tags, facet_tags: ``dolfinx.mesh.MeshTags``.
         wall_tag: facet tag of the wall.
         seconds: wall time of the gmsh meshing (geometry + generate + setOrder).
+        outline: the :class:`~fem_hopper.geometry.outline.PlanarOutline` meshed (its
+            exact wall normal enters the wall conditions: :mod:`fem_hopper.fem.wall_normal`).
         info: ``cells``, ``vertices``, ``nodes``, ``h_min``, ``h_max``, ``order``,
             ``mesh_seconds``, ``distribute_seconds``, ``symmetry_tags``, ``sector``.
     """
@@ -55,6 +57,9 @@ class MeshData:
     wall_tag: int = WALL_TAG
     seconds: float = 0.0
     info: dict = field(default_factory=dict)
+    outline: object = None
+    #: exact wall normals by degree (:func:`fem_hopper.fem.wall_normal.exact_wall_normal`)
+    wall_normals: dict = field(default_factory=dict, repr=False)
 
     def area(self, quadrature_degree=8):
         """Area of the meshed domain through its (curved) geometry map, summed over ranks.
@@ -325,7 +330,7 @@ def build_mesh(outline, mesh_size=0.05, order=2, corner_size=None, wall_size=Non
         mesh, cell_tags, facet_tags = compat.model_to_mesh(gmsh.model, comm, 0, gdim=2)
         info = comm.bcast(None, root=0)
     info["ranks"] = comm.size
-    return MeshData(mesh, cell_tags, facet_tags, WALL_TAG, info["mesh_seconds"], info)
+    return MeshData(mesh, cell_tags, facet_tags, WALL_TAG, info["mesh_seconds"], info, outline)
 
 
 def triangulate(outline, mesh_size=0.05, corner_size=None, wall_size=None, sector=None,
