@@ -28,7 +28,7 @@ import time
 import numpy as np
 
 from fem_hopper import post, progress
-from fem_hopper.fem import problem, solve_fe
+from fem_hopper.fem import estimate, problem, solve_fe
 from fem_hopper.fem.symmetry import choose_reduction
 from fem_hopper.geometry.mesh import build_mesh
 from fem_hopper.geometry.outline_shape import piece_edges, wall_points_at
@@ -45,8 +45,9 @@ CORNER_BAND = 5.0
 
 
 def _facet_normal_only():
-    """The wall conditions with the facet normal (this process only)."""
-    problem.exact_wall_normal = lambda mesh_data, degree: None
+    """The wall conditions and the estimate's wall terms with the facet normal (this
+    process only)."""
+    problem.exact_wall_normal = estimate.exact_wall_normal = lambda mesh_data, degree: None
 
 
 def _wall_errors(solution, reference, shape, peak_ref):
