@@ -10,7 +10,7 @@ on the p = 20 square (VM, h = 0.05, cubic geometry) P4's wall normal stress was
 over the corners' azimuths), so the P(k+1) companion of the error estimate
 (:mod:`.estimate`) measured its own geometry error at the wall, not P3's error.  With
 the exact normal, interpolated at degree ``k + 1`` into a continuous Lagrange space,
-P4's error there falls to 5.7e-6 and P3's is unchanged (4.0e-5)
+P4's error there falls to 4.0e-6 against P3's 4.0e-5
 (``bench/bench_wall_normal.py``, ``bench/results/wall_normal.md``).
 
 Which walls.  Only outlines with a curved piece and no corner get it: a straight
