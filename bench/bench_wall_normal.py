@@ -28,10 +28,9 @@ import time
 import numpy as np
 
 from fem_hopper import post, progress
-from fem_hopper.fem import estimate, problem, solve_fe
+from fem_hopper.fem import solve_fe, wall_normal
 from fem_hopper.fem.symmetry import choose_reduction
 from fem_hopper.geometry.mesh import build_mesh
-from fem_hopper.geometry.outline_shape import piece_edges, wall_points_at
 from fem_hopper.geometry.shapes import PNorm
 from fem_hopper.materials import make_material
 from fem_hopper.spectral import solve_spectral
@@ -46,16 +45,14 @@ CORNER_BAND = 5.0
 
 def _facet_normal_only():
     """The wall conditions and the estimate's wall terms with the facet normal (this
-    process only)."""
-    problem.exact_wall_normal = estimate.exact_wall_normal = lambda mesh_data, degree: None
+    process only): no outline gets the exact one."""
+    wall_normal.uses_exact_normal = lambda outline: False
 
 
 def _wall_errors(solution, reference, shape, peak_ref):
-    s = np.linspace(0.0, piece_edges(shape)[-1], WALL_SAMPLES, endpoint=False)
-    X, Y, nX, nY, _ = wall_points_at(shape, s)
-    sN, sN_ref = (post._wall_tractions(f, X, Y, nX, nY, 1e-9)[1] for f in (solution, reference))
-    err = np.abs(sN - sN_ref) / peak_ref
-    phi = np.degrees(np.arctan2(Y, X)) % 90.0
+    sN, sN_ref = (post.sample_wall(f, shape, n=WALL_SAMPLES) for f in (solution, reference))
+    err = np.abs(sN["normal_stress"] - sN_ref["normal_stress"]) / peak_ref
+    phi = np.degrees(np.arctan2(sN["Y"], sN["X"])) % 90.0
     corner = np.abs(phi - 45.0) <= CORNER_BAND
     peak = post.peak_wall_normal_stress(solution, shape)["value"]
     return {"wall_rms": float(np.sqrt(np.mean(err**2))), "wall_max": float(err.max()),

@@ -74,24 +74,21 @@ def _corner_rms(solution, reference, shape):
     reference peak."""
     from fem_hopper import post
 
-    s = np.linspace(0.0, piece_edges(shape)[-1], 2048, endpoint=False)
-    X, Y, nX, nY, _ = wall_points_at(shape, s)
-    corner = np.abs(np.degrees(np.arctan2(Y, X)) % 90.0 - 45.0) <= 5.0
-    sN, sN_ref = (post._wall_tractions(f, X[corner], Y[corner], nX[corner], nY[corner], 1e-9)[1]
-                  for f in (solution, reference))
+    sN, sN_ref = (post.sample_wall(f, shape, n=2048) for f in (solution, reference))
+    corner = np.abs(np.degrees(np.arctan2(sN["Y"], sN["X"])) % 90.0 - 45.0) <= 5.0
     peak = post.peak_wall_normal_stress(reference, shape)["value"]
-    return float(np.sqrt(np.mean((sN - sN_ref) ** 2)) / peak)
+    return float(np.sqrt(np.mean((sN["normal_stress"] - sN_ref["normal_stress"])[corner] ** 2)) / peak)
 
 
 def _corner_errors(exact_normal, monkeypatch):
     pytest.importorskip("dolfinx")
-    from fem_hopper.fem import problem, solve_fe
+    from fem_hopper.fem import solve_fe, wall_normal
     from fem_hopper.fem.symmetry import choose_reduction
     from fem_hopper.geometry.mesh import build_mesh
     from fem_hopper.materials import make_material
 
     if not exact_normal:
-        monkeypatch.setattr(problem, "exact_wall_normal", lambda mesh_data, degree: None)
+        monkeypatch.setattr(wall_normal, "uses_exact_normal", lambda outline: False)
     shape = PNorm(THETA_W, 20)
     outline = shape.planar_outline()
     sector = choose_reduction(outline, GRAVITY, "auto").sector
@@ -103,7 +100,7 @@ def _corner_errors(exact_normal, monkeypatch):
 
 def test_exact_normal_makes_p4_wall_stress_better_than_p3_at_the_corners(monkeypatch):
     """VM, h = 0.05, cubic geometry: with the exact normal P4's corner error is a tenth
-    of P3's (measured 4.0e-6 against 4.0e-5); with the facet normal P4 was the worse
+    of P3's (measured 4.0e-6 against 3.9e-5); with the facet normal P4 was the worse
     (5.4e-4 against 5.6e-5), which is what made the P3 estimate of the peak dishonest."""
     p3, p4 = _corner_errors(True, monkeypatch)
     assert p4 <= 0.2 * p3 and p3 <= 1e-4

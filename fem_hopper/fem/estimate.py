@@ -70,7 +70,7 @@ from .. import compat, post, progress
 from . import forms
 from .continuation import Attempts
 from .problem import build_problem
-from .wall_normal import exact_wall_normal
+from .wall_normal import wall_unit_normal
 
 __all__ = ["ESTIMATOR", "CHORD_FRACTION", "MARKING_FRACTION", "MARKING_MARGIN", "enriched_solution",
            "probe_errors", "accuracy_record"]
@@ -342,8 +342,7 @@ def accuracy_record(solution_k, solution_1, mesh_data, boundary, quadrature_degr
     dv, nv = _l2_pair(_velocity(uk), _velocity(u1), dx, comm)
     x = ufl.SpatialCoordinate(mesh)
     # the normal of the wall conditions the solutions satisfy (exact where the wall is smooth)
-    n = exact_wall_normal(mesh_data, compat.element_degree(uk.function_space) + 1)
-    n = ufl.FacetNormal(mesh) if n is None else n
+    n = wall_unit_normal(mesh_data, compat.element_degree(uk.function_space) + 1)
     sN_k = forms.wall_traction(forms.stress_tensor(uk), _velocity(uk), x, n)[1]
     sN_1 = forms.wall_traction(forms.stress_tensor(u1), _velocity(u1), x, n)[1]
     dw, nw = _l2_pair(sN_k, sN_1, ds_wall, comm)

@@ -71,7 +71,7 @@ from .adapt import cell_size_function
 from .mumps import factorise
 from .petsc_options import parse_petsc_options, petsc_errors, report_unused
 from .sparsity import bordered_csr
-from .wall_normal import exact_wall_normal
+from .wall_normal import wall_unit_normal
 
 __all__ = ["FluxConstrainedProblem", "build_problem", "measures", "parse_petsc_options",
            "DEFAULT_PETSC_OPTIONS"]
@@ -536,7 +536,7 @@ def build_problem(u, mesh_data, material, gravity, mu_w, quadrature_degree, jit_
                                  eps=constant(forms.SLIP_REGULARISATION),
                                  yield_parameter=constant(material.yield_parameter),
                                  cell_size=cell_size_function(mesh),
-                                 wall_normal=exact_wall_normal(
+                                 wall_normal=wall_unit_normal(
                                      mesh_data, compat.element_degree(u.function_space) + 1))
     flux_target = compat.assemble_scalar(
         compat.form(forms.canonical_flux(dx), jit_options=jit_options), mesh.comm)

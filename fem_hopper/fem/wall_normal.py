@@ -10,7 +10,7 @@ on the p = 20 square (VM, h = 0.05, cubic geometry) P4's wall normal stress was
 over the corners' azimuths), so the P(k+1) companion of the error estimate
 (:mod:`.estimate`) measured its own geometry error at the wall, not P3's error.  With
 the exact normal, interpolated at degree ``k + 1`` into a continuous Lagrange space,
-P4's error there falls to 4.0e-6 against P3's 4.0e-5
+P4's error there falls to 4.0e-6 against P3's 3.9e-5
 (``bench/bench_wall_normal.py``, ``bench/results/wall_normal.md``).
 
 Which walls.  Only outlines with a curved piece and no corner get it: a straight
@@ -28,7 +28,7 @@ import numpy as np
 
 from .. import compat
 
-__all__ = ["KINK_DEG", "uses_exact_normal", "exact_wall_normal"]
+__all__ = ["KINK_DEG", "uses_exact_normal", "exact_wall_normal", "wall_unit_normal"]
 
 #: a tangent turn at a junction of two pieces larger than this (degrees) is a corner
 KINK_DEG = 1e-3
@@ -55,6 +55,15 @@ def exact_wall_normal(mesh_data, degree):
     if degree not in mesh_data.wall_normals:
         mesh_data.wall_normals[degree] = _interpolated_normal(mesh_data, outline, degree)
     return mesh_data.wall_normals[degree]
+
+
+def wall_unit_normal(mesh_data, degree):
+    """The normal the wall conditions take on ``mesh_data`` (fields of ``degree - 1``):
+    :func:`exact_wall_normal` where the outline allows it, else ``ufl.FacetNormal``."""
+    import ufl
+
+    normal = exact_wall_normal(mesh_data, degree)
+    return ufl.FacetNormal(mesh_data.mesh) if normal is None else normal
 
 
 def _interpolated_normal(mesh_data, outline, degree):
